@@ -1,0 +1,16 @@
+"""Shared fixtures."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED_MOCAP = ROOT.parent / "shared" / "mocap"
+SYNTHETIC_VIDEOS = ROOT / "synthetic_videos"
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(12345)

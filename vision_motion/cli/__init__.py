@@ -1,0 +1,104 @@
+"""Command-line interface: ``vision-motion <command> ...``.
+
+Each sub-command lives in its own module of this package (``render.py``,
+``track.py``, ...) and defines
+
+- ``HELP``: a one-line summary,
+- ``add_arguments(parser)``: its options (argparse only; no heavy imports),
+- ``run(args) -> int``: calls one library function and saves or prints.
+
+Modules are discovered automatically, so adding a command is adding a file.
+Errors caused by the input (:class:`~vision_motion.errors.VisionMotionError`,
+``OSError``) are printed as one ``error: ...`` line with exit code 2; the
+traceback is shown only with ``--debug``.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import pkgutil
+import sys
+from collections.abc import Sequence
+
+from .. import __version__
+from ..errors import VisionMotionError
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_USAGE = 2
+
+
+def _common_options() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-q", "--quiet", action="store_true", help="no progress bars, only warnings and errors")
+    common.add_argument("-v", "--verbose", action="store_true", help="log progress messages (INFO)")
+    common.add_argument("--debug", action="store_true", help="show the full traceback on errors")
+    return common
+
+
+def _command_modules() -> list[tuple[str, object]]:
+    mods = []
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
+        if info.name.startswith("_"):
+            continue
+        mods.append((info.name.replace("_", "-"), importlib.import_module(f"{__name__}.{info.name}")))
+    return mods
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the top-level parser with one sub-parser per command module."""
+    common = _common_options()
+    parser = argparse.ArgumentParser(
+        prog="vision-motion",
+        description="Recognise and synthesise locomotion with morphable motion models (Giese & Poggio, IJCV 2000).",
+        parents=[common],
+    )
+    parser.add_argument("--version", action="version", version=f"vision-motion {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, mod in _command_modules():
+        p = sub.add_parser(name, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP), parents=[common])
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def _configure_logging(args: argparse.Namespace) -> None:
+    level = logging.DEBUG if args.debug else logging.INFO if args.verbose else logging.WARNING
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s: %(message)s"))
+    logger = logging.getLogger("vision_motion")
+    logger.handlers[:] = [handler]
+    logger.setLevel(level)
+    logger.propagate = False
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit code (0 ok, 2 bad input, 1 internal error)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "_run", None) is None:
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    _configure_logging(args)
+    try:
+        return int(args._run(args) or EXIT_OK)
+    except VisionMotionError as exc:
+        if args.debug:
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:
+        if args.debug:
+            raise
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        print(f"error: {where}{exc.strerror or exc}. Check the path, free space and permissions.", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("error: interrupted; finished outputs are kept, partial ones removed.", file=sys.stderr)
+        return 130
+
+
+def progress_enabled(args: argparse.Namespace) -> bool:
+    """Whether a command should show progress bars (not with ``--quiet``)."""
+    return not getattr(args, "quiet", False)

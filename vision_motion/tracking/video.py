@@ -1,0 +1,140 @@
+"""Reading and writing video files with OpenCV, with clear errors for bad files.
+
+Frames are ``uint8`` BGR arrays of shape ``(height, width, 3)``.
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from .._io import atomic_path
+from .._validation import check_input_file, check_number, fail
+
+VIDEO_EXTENSIONS: tuple[str, ...] = (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".webm", ".wmv")
+"""File endings treated as video (lower case)."""
+
+MAX_FRAME_PIXELS: int = 4096 * 4096
+"""Largest frame (width x height) accepted, to refuse absurd headers early."""
+
+WRITE_FOURCC: str = "mp4v"
+"""Codec used for writing .mp4 files (available in the opencv-python builds)."""
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What the container header says about a video.
+
+    Attributes
+    ----------
+    path : Path
+    width, height : int
+        Frame size in pixels.
+    fps : float
+        Frames per second.
+    n_frames : int
+        Frame count from the header (may be approximate; decoding is the truth).
+    """
+
+    path: Path
+    width: int
+    height: int
+    fps: float
+    n_frames: int
+
+
+def _open(path: Path, param: str) -> cv2.VideoCapture:
+    cap = cv2.VideoCapture(str(path))
+    if not cap.isOpened():
+        cap.release()
+        raise fail(param, "a video file OpenCV can decode (e.g. H.264 or MPEG-4 in .mp4/.avi)", str(path),
+                   "The file is not a video or is damaged; re-encode it, e.g. with ffmpeg -i in.mov -c:v libx264 out.mp4.")
+    return cap
+
+
+def read_video_info(path: str | os.PathLike, param: str = "video") -> VideoInfo:
+    """Open a video, check its header and return its size, fps and frame count.
+
+    Raises
+    ------
+    InputError
+        Missing, empty or undecodable file, zero frames, absurd frame size or fps.
+    """
+    p = check_input_file(path, param, what="video file")
+    cap = _open(p, param)
+    try:
+        w = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH))
+        h = int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+        fps = float(cap.get(cv2.CAP_PROP_FPS))
+        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+        ok, frame = cap.read()
+    finally:
+        cap.release()
+    if not ok or frame is None:
+        raise fail(param, "a video with at least one decodable frame", f"{p} (no frame could be decoded)",
+                   "The file is truncated or not a video; record or copy it again.")
+    h, w = frame.shape[:2]
+    if w * h > MAX_FRAME_PIXELS:
+        raise fail(param, f"frames of at most {MAX_FRAME_PIXELS} pixels", f"{w}x{h} in {p}", "Downscale the video first.")
+    if not (fps > 0 and np.isfinite(fps)):
+        raise fail(param, "a video whose header gives a positive frame rate", f"fps={fps} in {p}",
+                   "Re-encode the video with a frame rate (ffmpeg -r 30).")
+    return VideoInfo(path=p, width=w, height=h, fps=fps, n_frames=max(n, 1))
+
+
+def iter_frames(path: str | os.PathLike, param: str = "video", *, gray: bool = False) -> Iterator[np.ndarray]:
+    """Yield the decoded frames of a video in order (BGR, or gray when ``gray``).
+
+    The caller should compare the count it receives with
+    :attr:`VideoInfo.n_frames` to notice truncation.
+    """
+    p = check_input_file(path, param, what="video file")
+    cap = _open(p, param)
+    try:
+        while True:
+            ok, frame = cap.read()
+            if not ok:
+                return
+            yield cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if gray else frame
+    finally:
+        cap.release()
+
+
+def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: float, param: str = "output") -> int:
+    """Write BGR uint8 frames to ``path`` atomically; return the number of frames.
+
+    The codec is :data:`WRITE_FOURCC` (MPEG-4 part 2 in an .mp4 container). All
+    frames must have the same size. Nothing is left at ``path`` unless every
+    frame was written.
+    """
+    fps = check_number(fps, "fps", low=0, low_inclusive=False)
+    target = Path(os.fspath(path))
+    if target.suffix.lower() not in (".mp4", ".avi", ".m4v", ".mov"):
+        raise fail(param, "a video file name ending in .mp4", str(target), "Name the output e.g. clip.mp4.")
+    count = 0
+    with atomic_path(target, param) as tmp:
+        writer = None
+        try:
+            for frame in frames:
+                frame = np.asarray(frame)
+                if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3:
+                    raise fail("frames", "uint8 BGR arrays of shape (height, width, 3)", f"{frame.dtype} {frame.shape}")
+                if writer is None:
+                    h, w = frame.shape[:2]
+                    writer = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*WRITE_FOURCC), fps, (w, h))
+                    if not writer.isOpened():
+                        raise fail(param, f"a writable video path for codec {WRITE_FOURCC}", str(target), "Check the folder and the file name ending.")
+                elif frame.shape[:2] != (h, w):
+                    raise fail("frames", f"all frames of size {w}x{h}", f"a frame of {frame.shape[1]}x{frame.shape[0]}")
+                writer.write(frame)
+                count += 1
+        finally:
+            if writer is not None:
+                writer.release()
+        if count == 0:
+            raise fail("frames", "at least one frame", "none")
+    return count
