@@ -19,6 +19,9 @@ import numpy as np
 
 from ._validation import check_input_file, check_output_path, fail
 
+VIDEO_EXTENSIONS: tuple[str, ...] = (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".webm", ".wmv")
+"""File endings treated as video (lower case)."""
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, param: str = "output") -> Iterator[Path]:

@@ -12,11 +12,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .._io import atomic_path
+from .._io import VIDEO_EXTENSIONS, atomic_path
 from .._validation import check_input_file, check_number, fail
 
-VIDEO_EXTENSIONS: tuple[str, ...] = (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".webm", ".wmv")
-"""File endings treated as video (lower case)."""
+__all__ = ["VIDEO_EXTENSIONS", "VideoInfo", "read_video_info", "iter_frames", "write_video"]
 
 MAX_FRAME_PIXELS: int = 4096 * 4096
 """Largest frame (width x height) accepted, to refuse absurd headers early."""
