@@ -1,0 +1,120 @@
+import csv
+import hashlib
+from pathlib import Path
+
+import pytest
+
+from vision_motion import batch
+from vision_motion.errors import InputError
+
+
+def fake_analyse(path, rel, model_dir):
+    """Per-clip stand-in for the pipeline: deterministic fields from the file content; 'bad' files fail."""
+    data = Path(path).read_bytes()
+    if b"bad" in data:
+        return {"file": rel, "error": f"{rel}: cannot decode"}
+    h = int(hashlib.sha1(data).hexdigest(), 16)
+    return {"file": rel, "label": "walk" if h % 2 else "run", "scores": {"walk": 0.8, "run": 0.2},
+            "direction_deg": float(h % 90 - 45), "azimuth_deg": None, "elevation_deg": 0.0, "march_degree": None,
+            "period_s": 1.1, "seconds": 0.01}
+
+
+@pytest.fixture
+def clips(tmp_path):
+    d = tmp_path / "clips"
+    (d / "sub").mkdir(parents=True)
+    for i in range(5):
+        (d / f"c{i}.mp4").write_bytes(f"clip {i}".encode())
+    (d / "sub" / "deep.MOV").write_bytes(b"deep clip")
+    (d / "sub" / "broken.avi").write_bytes(b"bad bytes")
+    (d / "notes.txt").write_text("not a clip")
+    (d / ".hidden.mp4").write_bytes(b"x")
+    return d
+
+
+def _rows(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_find_videos_recursive_and_filtered(clips):
+    names = [p.relative_to(clips).as_posix() for p in batch.find_videos(clips)]
+    assert names == ["c0.mp4", "c1.mp4", "c2.mp4", "c3.mp4", "c4.mp4", "sub/broken.avi", "sub/deep.MOV"]
+
+
+def test_batch_rows_errors_and_resume(clips, tmp_path):
+    out = tmp_path / "results.csv"
+    s = batch.run_batch(clips, out, analyse_fn=fake_analyse)
+    assert (s.total, s.skipped, s.succeeded, s.failed) == (7, 0, 6, 1)
+    rows = _rows(out)
+    assert tuple(rows[0].keys()) == batch.COLUMNS
+    by_file = {r["file"]: r for r in rows}
+    assert by_file["sub/broken.avi"]["error"] == "sub/broken.avi: cannot decode"
+    assert by_file["c1.mp4"]["best_score"] == "0.8" and by_file["c1.mp4"]["azimuth_deg"] == ""
+    s2 = batch.run_batch(clips, out, analyse_fn=fake_analyse)
+    assert (s2.skipped, s2.succeeded, s2.failed) == (7, 0, 0)
+    assert len(_rows(out)) == 7
+
+
+def test_killed_run_partial_row_is_redone(clips, tmp_path):
+    out = tmp_path / "results.csv"
+    batch.run_batch(clips, out, analyse_fn=fake_analyse)
+    text = out.read_text()
+    lines = text.splitlines(keepends=True)
+    out.write_text("".join(lines[:3]) + lines[3][:10])  # header + 2 rows + a cut row
+    s = batch.run_batch(clips, out, analyse_fn=fake_analyse)
+    assert s.skipped == 2 and s.succeeded + s.failed == 5
+    rows = _rows(out)
+    assert sorted(r["file"] for r in rows) == sorted(r["file"] for r in _rows_from_text(text))
+
+
+def _rows_from_text(text):
+    import io
+
+    return list(csv.DictReader(io.StringIO(text)))
+
+
+def test_two_workers_same_rows(clips, tmp_path):
+    one, two = tmp_path / "one.csv", tmp_path / "two.csv"
+    batch.run_batch(clips, one, analyse_fn=fake_analyse)
+    batch.run_batch(clips, two, analyse_fn=fake_analyse, workers=2)
+    strip = lambda rows: sorted((r["file"], r["label"], r["direction_deg"], r["error"]) for r in rows)  # noqa: E731
+    assert strip(_rows(one)) == strip(_rows(two))
+
+
+@pytest.mark.parametrize("kwargs, pattern", [
+    (dict(workers=0), r"--workers: expected a value in \[1, inf\], got 0"),
+    (dict(workers=1.5), r"--workers: expected a whole number, got 1\.5"),
+])
+def test_bad_options(clips, tmp_path, kwargs, pattern):
+    with pytest.raises(InputError, match=pattern):
+        batch.run_batch(clips, tmp_path / "r.csv", analyse_fn=fake_analyse, **kwargs)
+
+
+def test_bad_folders(tmp_path):
+    with pytest.raises(InputError, match=r"INPUT_DIR: expected an existing folder of clips"):
+        batch.run_batch(tmp_path / "nope", tmp_path / "r.csv", analyse_fn=fake_analyse)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(InputError, match=r"INPUT_DIR: expected a folder containing videos .*, got none in"):
+        batch.run_batch(tmp_path / "empty", tmp_path / "r.csv", analyse_fn=fake_analyse)
+
+
+def test_foreign_csv_is_not_touched(clips, tmp_path):
+    out = tmp_path / "results.csv"
+    out.write_text("a,b\n1,2\n")
+    with pytest.raises(InputError, match=r"-o: expected a results CSV with columns file,label"):
+        batch.run_batch(clips, out, analyse_fn=fake_analyse)
+    assert out.read_text() == "a,b\n1,2\n"
+
+
+@pytest.mark.dask
+def test_dask_local_cluster_same_rows(clips, tmp_path):
+    distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed")
+    ref, out = tmp_path / "ref.csv", tmp_path / "dask.csv"
+    batch.run_batch(clips, ref, analyse_fn=fake_analyse)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            s = batch.run_batch(clips, out, analyse_fn=fake_analyse, scheduler=client)
+    assert (s.succeeded, s.failed) == (6, 1)
+    strip = lambda rows: sorted((r["file"], r["label"], r["direction_deg"], r["error"]) for r in rows)  # noqa: E731
+    assert strip(_rows(ref)) == strip(_rows(out))

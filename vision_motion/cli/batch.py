@@ -1,0 +1,29 @@
+"""``vision-motion batch``: analyse every clip of a folder into one CSV (resumable)."""
+from __future__ import annotations
+
+import argparse
+
+HELP = "analyse every video in a folder (recursively) into a results CSV; resumable, parallel, Dask-ready"
+DESCRIPTION = (
+    "Track, normalise, classify and estimate every video below INPUT_DIR. One row per clip is appended to the "
+    "CSV as soon as it finishes; re-running skips clips already in the CSV; a failing clip gives an error row."
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("input_dir", metavar="INPUT_DIR", help="folder of clips (searched recursively)")
+    p.add_argument("-o", "--output", required=True, help="results CSV (appended to; existing rows are skipped)")
+    p.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786")
+    p.add_argument("--model", default=None, metavar="MODEL_DIR", help="saved model folder (default: built-in model)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..batch import run_batch
+    from . import progress_enabled
+
+    s = run_batch(args.input_dir, args.output, model_dir=args.model, workers=args.workers,
+                  scheduler=args.scheduler, show_progress=progress_enabled(args))
+    if not args.quiet:
+        print(f"{s.succeeded} ok, {s.failed} failed, {s.skipped} skipped of {s.total} clips in {s.seconds:.1f} s -> {s.output}")
+    return 0
