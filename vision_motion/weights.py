@@ -1,0 +1,415 @@
+"""Weights of the linear combination of prototype correspondence fields (paper section 5.4, eq. 8-9).
+
+A new pattern, brought into correspondence with the model's reference, has the
+fields ``tau (N_STEPS,)`` (steps) and ``xi (N_STEPS, N_MARKERS, 2)`` (hip-head
+units). Eq. 4 approximates them by a linear combination of the prototypes'
+fields, ``xi ~ sum_p c_p xi_p`` and ``tau ~ sum_p c_p tau_p``. The weights ``c``
+are estimated here in two ways:
+
+- :func:`fit_weights_ls` -- least squares, eq. 8: minimise
+  ``E_a(c) = int |xi - sum c_p xi_p|^2 + lambda_a (tau - sum c_p tau_p)^2 dt``.
+- :class:`MSRMSolver` / :func:`fit_weights_msrm` -- the modified structural risk
+  minimisation of eq. 9: minimise ``E_a(c) + c^T W c`` subject to ``c >= 0`` and
+  (by default) ``sum(c) = 1``, a convex quadratic programme solved with cvxpy.
+
+The time integral is the trapezoidal rule on the closed cycle (row 0 and row
+``N_STEPS - 1`` are the same posture and get half weight each), with ``dt = 1``
+cycle, so ``E_a`` does not depend on the number of steps. Both are written as
+one least-squares problem on *feature vectors* (:func:`field_features`):
+``E_a(c) = |f - F c|^2`` with ``f = [sqrt(w) xi, sqrt(lambda_a w) tau]``.
+
+The penalty matrix ``W`` (:func:`msrm_penalty`) has non-negative elements:
+
+- a **capacity** term on the diagonal, ``capacity * |c|^2`` -- the norm bound
+  through which structural risk minimisation limits the capacity (VC dimension)
+  of a linear function system; together with ``c >= 0`` it keeps few prototypes
+  active, and it is also the diagonal that makes the programme convex;
+- an **incompatibility** term off the diagonal, ``W_pq > 0`` for prototypes of
+  different styles, growing with the distance of their views (paper Table I and
+  Fig. 7: the pattern space is only locally linear, superpositions of prototypes
+  that are far apart leave the manifold of natural movements).
+
+Off-diagonal non-negative entries make ``c^T W c`` indefinite; the programme is
+convex only when the Hessian of the whole objective, ``2 (F^T F + W_sym)``, is
+positive semi-definite on the feasible set. :class:`MSRMSolver` checks this
+(:func:`convexity_margin`) and refuses non-convex problems;
+:func:`convexify` returns the smallest extra diagonal (capacity) that is needed.
+
+Only this module imports cvxpy, and only inside functions.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ._log import get_logger
+from ._validation import check_array, check_choice, check_number, fail
+from .containers import N_STEPS
+from .errors import SolverError
+from .markers import N_MARKERS
+
+log = get_logger(__name__)
+
+DEFAULT_LAMBDA_A: float = 0.1
+"""Default trade-off of eq. 8 between temporal and spatial errors of the linear
+approximation. Units: ``tau`` in steps of the ``N_STEPS`` grid, ``xi`` in hip-head
+units, so ``lambda_a`` converts steps^2 into (hip-head units)^2 summed over the
+``2 N_MARKERS`` coordinates. At 0.1 a mismatch of one step counts like a spatial
+error of about 0.065 hip-head units on every coordinate."""
+
+SOLVERS = ("CLARABEL", "OSQP", "SCS")
+"""cvxpy solvers accepted by :class:`MSRMSolver` (CLARABEL, an interior-point
+method, is accurate to about 1e-8 and the default)."""
+
+
+def time_weights() -> np.ndarray:
+    """Trapezoidal quadrature weights of the closed cycle, shape (N_STEPS,), summing to 1."""
+    w = np.full(N_STEPS, 1.0 / (N_STEPS - 1))
+    w[[0, -1]] *= 0.5
+    return w
+
+
+def _fields(tau: Any, xi: Any, name: str) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Validate fields; return (tau (B, S), xi (B, S, M, 2), was_single)."""
+    t = np.asarray(tau, dtype=float)
+    single = t.ndim == 1
+    tau_a = check_array(t[None] if single else t, f"{name}tau", (None, N_STEPS))
+    xi_a = check_array(np.asarray(xi, dtype=float)[None] if single else xi, f"{name}xi", (tau_a.shape[0], N_STEPS, N_MARKERS, 2),
+                       fix="tau and xi must describe the same patterns (xi has shape (..., N_STEPS, N_MARKERS, 2)).")
+    return tau_a, xi_a, single
+
+
+def field_features(tau: Any, xi: Any, lambda_a: float = DEFAULT_LAMBDA_A) -> np.ndarray:
+    """Feature vectors whose squared distance is the error functional E_a of eq. 8.
+
+    Parameters
+    ----------
+    tau : array_like, shape (N_STEPS,) or (B, N_STEPS)
+        Temporal shifts in steps.
+    xi : array_like, shape (N_STEPS, N_MARKERS, 2) or (B, N_STEPS, N_MARKERS, 2)
+        Spatial shifts in hip-head units.
+    lambda_a : float
+        Temporal/spatial trade-off (see :data:`DEFAULT_LAMBDA_A`).
+
+    Returns
+    -------
+    ndarray, shape (D,) or (B, D), D = N_STEPS * (2 N_MARKERS + 1)
+        ``[sqrt(w_t) xi_t, sqrt(lambda_a w_t) tau_t]`` with the trapezoidal
+        weights ``w_t`` of :func:`time_weights`.
+    """
+    lambda_a = check_number(lambda_a, "lambda_a", low=0.0)
+    tau_a, xi_a, single = _fields(tau, xi, "")
+    sw = np.sqrt(time_weights())
+    f = np.concatenate([(xi_a * sw[None, :, None, None]).reshape(len(tau_a), -1), tau_a * (np.sqrt(lambda_a) * sw)], axis=1)
+    return f[0] if single else f
+
+
+def _proto_matrix(proto_tau: Any, proto_xi: Any, lambda_a: float) -> np.ndarray:
+    """Design matrix F, shape (D, P), of the prototypes' features."""
+    pt = check_array(proto_tau, "proto_tau", (None, N_STEPS))
+    if len(pt) == 0:
+        raise fail("proto_tau", "at least one prototype", "0 prototypes", "Pass the fields of the model's prototypes.")
+    px = check_array(proto_xi, "proto_xi", (len(pt), N_STEPS, N_MARKERS, 2),
+                     fix="proto_tau and proto_xi must list the same prototypes.")
+    return field_features(pt, px, lambda_a).T
+
+
+def fit_weights_ls(
+    tau: Any,
+    xi: Any,
+    proto_tau: Any,
+    proto_xi: Any,
+    lambda_a: float = DEFAULT_LAMBDA_A,
+    *,
+    ridge: float = 0.0,
+    sum_to_one: bool = False,
+) -> np.ndarray:
+    """Least-squares weights of eq. 8, for one pattern or a batch.
+
+    Parameters
+    ----------
+    tau : array_like, shape (N_STEPS,) or (B, N_STEPS)
+        Temporal shifts of the pattern(s) against the reference, in steps.
+    xi : array_like, shape (N_STEPS, N_MARKERS, 2) or (B, N_STEPS, N_MARKERS, 2)
+        Spatial shifts in hip-head units.
+    proto_tau : array_like, shape (P, N_STEPS)
+        Temporal shifts of the P prototypes against the same reference.
+    proto_xi : array_like, shape (P, N_STEPS, N_MARKERS, 2)
+        Spatial shifts of the prototypes.
+    lambda_a : float
+        Temporal/spatial trade-off of eq. 8.
+    ridge : float, default 0
+        Optional Tikhonov term ``ridge * |c|^2`` (the paper's "regularised"
+        least squares); 0 gives the minimum-norm least-squares solution.
+    sum_to_one : bool, default False
+        Constrain ``sum(c) = 1`` (an affine combination, solved through the KKT
+        system).
+
+    Returns
+    -------
+    ndarray, shape (P,) or (B, P)
+        The weights ``c``.
+    """
+    ridge = check_number(ridge, "ridge", low=0.0)
+    F = _proto_matrix(proto_tau, proto_xi, lambda_a)
+    f = np.atleast_2d(field_features(tau, xi, lambda_a))
+    P = F.shape[1]
+    if not sum_to_one:
+        if ridge == 0.0:
+            c = np.linalg.pinv(F) @ f.T
+        else:
+            c = np.linalg.solve(F.T @ F + ridge * np.eye(P), F.T @ f.T)
+    else:
+        K = np.zeros((P + 1, P + 1))
+        K[:P, :P] = F.T @ F + ridge * np.eye(P)
+        K[:P, P] = K[P, :P] = 1.0
+        rhs = np.vstack([F.T @ f.T, np.ones((1, len(f)))])
+        c = (np.linalg.pinv(K) @ rhs)[:P]
+    c = c.T
+    return c[0] if np.asarray(tau).ndim == 1 else c
+
+
+# ----------------------------------------------------------------------------- MSRM penalty
+
+
+def msrm_penalty(
+    labels: Sequence[str],
+    views_deg: Any,
+    *,
+    capacity: float = 0.0,
+    incompat: float = 1.0,
+    same_view: float = 0.25,
+    view_scale_deg: float = 25.0,
+) -> np.ndarray:
+    """The MSRM penalty matrix W of eq. 9 (non-negative elements).
+
+    ``W = capacity * I + incompat * K`` with, for prototypes p != q,
+    ``K_pq = 0`` for the same style and, for different styles,
+    ``K_pq = same_view + (1 - same_view) * (1 - exp(-d_pq^2 / (2 view_scale_deg^2)))``
+    where ``d_pq`` is the Euclidean distance of their view/direction angles.
+    Different styles at the same view cost ``same_view`` (paper Table I: "+"),
+    different styles at far-apart views cost up to 1 ("-").
+
+    Parameters
+    ----------
+    labels : sequence of str, length P
+        Style of each prototype.
+    views_deg : array_like, shape (P, V)
+        View parameters of each prototype in degrees (e.g. azimuth and
+        elevation); use zeros when the prototypes have no views.
+    capacity : float, default 0
+        Diagonal capacity term (add at least what :func:`convexify` asks for).
+    incompat, same_view, view_scale_deg : float
+        Strength of the incompatibility penalty, its floor for different styles
+        at the same view, and its angular scale in degrees.
+
+    Returns
+    -------
+    ndarray, shape (P, P), symmetric, non-negative
+    """
+    labels = [str(lab) for lab in labels]
+    v = check_array(views_deg, "views_deg", (len(labels), None))
+    capacity = check_number(capacity, "capacity", low=0.0)
+    incompat = check_number(incompat, "incompat", low=0.0)
+    same_view = check_number(same_view, "same_view", low=0.0, high=1.0)
+    scale = check_number(view_scale_deg, "view_scale_deg", low=0.0, low_inclusive=False)
+    d2 = ((v[:, None, :] - v[None, :, :]) ** 2).sum(-1)
+    far = same_view + (1.0 - same_view) * (1.0 - np.exp(-d2 / (2.0 * scale**2)))
+    lab = np.asarray(labels)
+    K = np.where(lab[:, None] != lab[None, :], far, 0.0)
+    return capacity * np.eye(len(labels)) + incompat * K
+
+
+def _tangent_basis(P: int) -> np.ndarray:
+    """Orthonormal basis (P, P-1) of the subspace sum(d) = 0."""
+    q, _ = np.linalg.qr(np.hstack([np.ones((P, 1)), np.eye(P)[:, : P - 1]]))
+    return q[:, 1:]
+
+
+def convexity_margin(gram: Any, W: Any, *, sum_to_one: bool = True) -> float:
+    """Smallest eigenvalue of the MSRM objective's Hessian / 2 on the feasible set.
+
+    Parameters
+    ----------
+    gram : array_like, shape (P, P)
+        ``F^T F``, the Gram matrix of the prototypes' features (E_a's Hessian / 2).
+    W : array_like, shape (P, P)
+        Penalty matrix (symmetrised here).
+    sum_to_one : bool
+        With the constraint ``sum(c) = 1`` only directions with ``sum(d) = 0``
+        matter, so the Hessian is projected onto that subspace.
+
+    Returns
+    -------
+    float
+        ``>= 0`` (up to rounding) when the programme is convex.
+    """
+    G = check_array(gram, "gram", (None, None))
+    Wm = check_array(W, "W", G.shape)
+    H = G + 0.5 * (Wm + Wm.T)
+    if sum_to_one and len(H) > 1:
+        B = _tangent_basis(len(H))
+        H = B.T @ H @ B
+    return float(np.linalg.eigvalsh(H)[0])
+
+
+def convexify(gram: Any, W: Any, *, sum_to_one: bool = True, margin: float = 0.0) -> np.ndarray:
+    """Return ``W + delta I`` with the smallest ``delta >= 0`` that makes the MSRM programme convex.
+
+    ``delta = max(0, margin - convexity_margin(gram, W))``: the capacity term
+    the incompatibility penalty needs (``margin > 0`` asks for strict
+    convexity, i.e. a unique solution).
+    """
+    Wm = check_array(W, "W", (None, None))
+    delta = max(0.0, float(margin) - convexity_margin(gram, Wm, sum_to_one=sum_to_one))
+    return Wm + delta * np.eye(len(Wm))
+
+
+# ----------------------------------------------------------------------------- MSRM solver
+
+
+class MSRMSolver:
+    """The MSRM quadratic programme of eq. 9, built once and re-solved per pattern.
+
+    Minimises ``E_a(c) + c^T W c`` over ``c`` subject to ``c >= 0`` (if
+    ``nonneg``) and ``sum(c) = 1`` (if ``sum_to_one``). Written as the
+    DPP-compliant cvxpy problem ``minimise |A c - b|^2`` with parameters ``A``
+    and ``b``, where ``A^T A = F^T F + W_sym (+ rho 1 1^T)`` is a Cholesky factor
+    and ``A^T b = F^T f``; the term ``rho (sum c)^2`` (``rho = trace / P``, only
+    with ``sum_to_one``) is constant on the feasible set and makes ``A^T A``
+    positive definite when the Hessian is positive definite on that set.
+
+    Why these constraints: the prototypes' fields are measured against their
+    centroid, so a convex combination (``c >= 0``, ``sum c = 1``) is a morph
+    between prototypes as in section 5.3 -- the reference itself is the uniform
+    combination, and the weights read as a distribution over prototypes whose
+    share per style is meaningful for eq. 10. Non-negativity also makes the
+    solution sparse (the fit is a projection onto the convex hull of the
+    prototypes' fields).
+
+    Parameters
+    ----------
+    proto_tau : array_like, shape (P, N_STEPS)
+    proto_xi : array_like, shape (P, N_STEPS, N_MARKERS, 2)
+        The prototypes' fields against the reference.
+    W : array_like, shape (P, P)
+        Penalty matrix (:func:`msrm_penalty`, :func:`convexify`).
+    lambda_a : float
+        Trade-off of eq. 8.
+    nonneg, sum_to_one : bool
+        The constraints (both default True).
+    solver : {"CLARABEL", "OSQP", "SCS"}
+        cvxpy solver.
+
+    Raises
+    ------
+    InputError
+        If the programme is not convex (the message says how much capacity to add).
+    """
+
+    def __init__(self, proto_tau: Any, proto_xi: Any, W: Any, lambda_a: float = DEFAULT_LAMBDA_A, *,
+                 nonneg: bool = True, sum_to_one: bool = True, solver: str = "CLARABEL") -> None:
+        self.lambda_a = check_number(lambda_a, "lambda_a", low=0.0)
+        self.F = _proto_matrix(proto_tau, proto_xi, self.lambda_a)
+        P = self.F.shape[1]
+        self.n_prototypes = P
+        self.W = check_array(W, "W", (P, P), fix=f"W must be ({P}, {P}): one row and column per prototype.")
+        if (self.W < 0).any():
+            raise fail("W", "a matrix with non-negative elements", f"{int((self.W < 0).sum())} negative entries",
+                       "Use msrm_penalty() to build W.")
+        self.nonneg, self.sum_to_one = bool(nonneg), bool(sum_to_one)
+        self.solver = check_choice(solver, "solver", SOLVERS)
+        gram = self.F.T @ self.F
+        H = gram + 0.5 * (self.W + self.W.T)
+        scale = max(float(np.trace(H)) / P, 1e-300)
+        margin = convexity_margin(gram, self.W, sum_to_one=self.sum_to_one)
+        self.convexity_margin = margin
+        if margin < -1e-9 * scale:
+            raise fail("W", "a penalty that keeps the MSRM problem convex", f"a Hessian with eigenvalue {margin:.3g} < 0",
+                       f"Add at least {-margin:.3g} to the diagonal of W (capacity), e.g. with weights.convexify(gram, W).")
+        if self.sum_to_one:
+            H = H + scale * np.ones((P, P))
+        # A tiny jitter keeps the Cholesky factor defined for semi-definite H.
+        L = np.linalg.cholesky(H + 1e-10 * scale * np.eye(P))
+        self._A = L.T
+        self._L = L
+        self._problem: Any = None
+
+    def _build(self) -> None:
+        import cvxpy as cp
+
+        P = self.n_prototypes
+        self._c = cp.Variable(P)
+        self._Ap = cp.Parameter((P, P), value=self._A)
+        self._bp = cp.Parameter(P, value=np.zeros(P))
+        cons = []
+        if self.nonneg:
+            cons.append(self._c >= 0)
+        if self.sum_to_one:
+            cons.append(cp.sum(self._c) == 1)
+        self._problem = cp.Problem(cp.Minimize(cp.sum_squares(self._Ap @ self._c - self._bp)), cons)
+        assert self._problem.is_dpp()
+
+    def _b(self, f: np.ndarray) -> np.ndarray:
+        """Right-hand sides b = L^{-1} F^T f, shape (B, P)."""
+        from scipy.linalg import solve_triangular
+
+        return solve_triangular(self._L, self.F.T @ f.T, lower=True).T
+
+    def objective(self, c: Any, tau: Any, xi: Any) -> np.ndarray:
+        """Value of ``E_a(c) + c^T W c`` for weights (P,) or (B, P) and matching fields."""
+        f = np.atleast_2d(field_features(tau, xi, self.lambda_a))
+        C = np.atleast_2d(np.asarray(c, float))
+        r = f - C @ self.F.T
+        val = (r**2).sum(1) + np.einsum("bp,pq,bq->b", C, self.W, C)
+        return val[0] if np.asarray(tau).ndim == 1 else val
+
+    def solve(self, tau: Any, xi: Any) -> np.ndarray:
+        """MSRM weights for one pattern (tau (N_STEPS,), xi (N_STEPS, N_MARKERS, 2)) or a batch.
+
+        Returns
+        -------
+        ndarray, shape (P,) or (B, P)
+
+        Raises
+        ------
+        SolverError
+            If cvxpy does not report an optimal solution.
+        """
+        f = np.atleast_2d(field_features(tau, xi, self.lambda_a))
+        if self._problem is None:
+            self._build()
+        import cvxpy as cp
+
+        out = np.empty((len(f), self.n_prototypes))
+        for i, b in enumerate(self._b(f)):
+            self._bp.value = b
+            try:
+                self._problem.solve(solver=self.solver)
+            except cp.error.SolverError as exc:
+                raise SolverError(f"MSRM: the {self.solver} solver failed ({exc}). Try solver='SCS' or check the "
+                                  "prototype fields for NaN/huge values.") from exc
+            status = self._problem.status
+            if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self._c.value is None:
+                raise SolverError(f"MSRM: the {self.solver} solver ended with status {status!r} instead of 'optimal'. "
+                                  "Check that the constraints can be met and W is finite.")
+            if status == cp.OPTIMAL_INACCURATE:
+                log.warning("MSRM: solver %s reported an inaccurate optimum", self.solver)
+            c = np.asarray(self._c.value, float)
+            if self.nonneg:
+                c = np.clip(c, 0.0, None)
+                if self.sum_to_one and c.sum() > 0:
+                    c = c / c.sum()
+            out[i] = c
+        return out[0] if np.asarray(tau).ndim == 1 else out
+
+
+def fit_weights_msrm(tau: Any, xi: Any, proto_tau: Any, proto_xi: Any, W: Any, lambda_a: float = DEFAULT_LAMBDA_A,
+                     **kwargs: Any) -> np.ndarray:
+    """MSRM weights of eq. 9 for one pattern or a batch (builds a :class:`MSRMSolver`; reuse one for many calls).
+
+    Parameters and returns as :class:`MSRMSolver` and :meth:`MSRMSolver.solve`.
+    """
+    return MSRMSolver(proto_tau, proto_xi, W, lambda_a, **kwargs).solve(tau, xi)
