@@ -1,0 +1,351 @@
+"""Tests of vision_motion.correspondence: DP vs brute force and dtw-python, fields, warp, synthesis."""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from vision_motion import InputError
+from vision_motion.containers import N_STEPS, Correspondence, Pattern, step_phases
+from vision_motion.correspondence import (
+    DEFAULT_UPSAMPLE,
+    CorrespondenceBatch,
+    _dp,
+    _reference_at,
+    _trig_matrix,
+    centroid_reference,
+    correspond,
+    correspond_batch,
+    synthesize,
+    warp,
+    warp_at,
+)
+from vision_motion.markers import N_MARKERS
+
+UPSAMPLES = (1, DEFAULT_UPSAMPLE)
+
+
+# ---------------------------------------------------------------- helpers
+
+
+def smooth_cycle(rng: np.random.Generator, phase: np.ndarray, n_harm: int = 3) -> np.ndarray:
+    """A random closed smooth cycle (sum of sinusoids) at the given phases, shape (n, 12, 2)."""
+    out = np.zeros((phase.size, N_MARKERS, 2))
+    for k in range(1, n_harm + 1):
+        a = rng.normal(scale=0.3 / k, size=(N_MARKERS, 2))
+        b = rng.normal(scale=0.3 / k, size=(N_MARKERS, 2))
+        out += a * np.cos(2 * np.pi * k * phase)[:, None, None] + b * np.sin(2 * np.pi * k * phase)[:, None, None]
+    return out
+
+
+def cycle_pair(seed: int, warp_fn=None, n_harm: int = 3):
+    """Coefficients drawn once; the same cycle at the grid phases and at warped phases."""
+    t = step_phases()
+    rng = np.random.default_rng(seed)
+    ref = smooth_cycle(np.random.default_rng(seed), t, n_harm)
+    pat = smooth_cycle(np.random.default_rng(seed), t if warp_fn is None else warp_fn(t), n_harm)
+    return ref, pat, rng
+
+
+def limp_like(p: np.ndarray) -> np.ndarray:
+    """Footnote-3-like monotone warp of the phase (fixed ends)."""
+    return p + (4 * np.sin(np.pi * p) + 2 * np.sin(2 * np.pi * p)) / 20 / (N_STEPS - 1) * 4
+
+
+def brute_force(cost: np.ndarray) -> tuple[float, np.ndarray]:
+    """Enumerate every admissible path r[0]=0 .. r[M-1]=R-1 with increments 0, 1, 2."""
+    m_len, r_len = cost.shape
+    best, best_path = np.inf, None
+    for steps in itertools.product((0, 1, 2), repeat=m_len - 1):
+        r = np.concatenate([[0], np.cumsum(steps)])
+        if r[-1] != r_len - 1:
+            continue
+        c = cost[np.arange(m_len), r].sum()
+        if c < best:
+            best, best_path = c, r
+    return best, best_path
+
+
+# ---------------------------------------------------------------- dynamic programming
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 6, 7])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_dp_matches_brute_force(n, seed):
+    rng = np.random.default_rng(seed)
+    costs = rng.random((4, n, n)) ** 2
+    total, path = _dp(costs)
+    for b in range(4):
+        want, want_path = brute_force(costs[b])
+        assert total[b] == pytest.approx(want, rel=1e-12)
+        np.testing.assert_array_equal(path[b], want_path)
+        assert costs[b][np.arange(n), path[b]].sum() == pytest.approx(total[b], rel=1e-12)
+
+
+@pytest.mark.parametrize("shape", [(5, 3), (4, 7), (6, 9)])
+def test_dp_rectangular_matches_brute_force(shape):
+    costs = np.random.default_rng(7).random(shape)
+    total, path = _dp(costs)
+    want, want_path = brute_force(costs)
+    assert total == pytest.approx(want, rel=1e-12)
+    np.testing.assert_array_equal(path, want_path)
+
+
+@pytest.mark.parametrize("seed", [3, 4, 5])
+def test_dp_matches_dtw_python_asymmetric(seed):
+    dtw = pytest.importorskip("dtw")
+    rng = np.random.default_rng(seed)
+    ref = smooth_cycle(rng, step_phases()).reshape(N_STEPS, -1)
+    pat = smooth_cycle(rng, step_phases()).reshape(N_STEPS, -1)
+    lam = 0.01
+    m = np.arange(N_STEPS)
+    cost = ((pat[:, None, :] - ref[None, :, :]) ** 2).sum(-1) + lam * (m[None, :] - m[:, None]) ** 2
+    total, path = _dp(cost)
+    al = dtw.dtw(cost, step_pattern=dtw.asymmetric, keep_internals=False)
+    assert total == pytest.approx(al.distance, rel=1e-10)
+    np.testing.assert_array_equal(al.index1, m)  # the query (pattern) steps by one
+    np.testing.assert_array_equal(al.index2, path)
+
+
+def test_dp_end_window_is_reachability():
+    # eq. 14: every optimal path satisfies 2m - (N-1) <= r[m] <= 2m
+    costs = np.random.default_rng(11).random((50, N_STEPS, N_STEPS))
+    _, path = _dp(costs)
+    m = np.arange(N_STEPS)
+    assert np.all(path <= 2 * m) and np.all(path >= 2 * m - (N_STEPS - 1))
+    d = np.diff(path, axis=1)
+    assert d.min() >= 0 and d.max() <= 2
+
+
+def test_dp_rejects_unreachable_end():
+    with pytest.raises(InputError, match=r"cost: expected a cost matrix with R - 1 <= 2 \(M - 1\), got shape \(3, 8\)"):
+        _dp(np.zeros((3, 8)))
+
+
+# ---------------------------------------------------------------- interpolation
+
+
+def test_trig_interpolation_reproduces_band_limited_cycles():
+    rng = np.random.default_rng(0)
+    t = step_phases()
+    x = smooth_cycle(np.random.default_rng(1), t, n_harm=9).reshape(N_STEPS, -1)
+    s = rng.uniform(-3, 25, size=40)
+    truth = smooth_cycle(np.random.default_rng(1), s / (N_STEPS - 1), n_harm=9).reshape(40, -1)
+    np.testing.assert_allclose(_reference_at(x, s, 4), truth, atol=1e-12)
+    dense = _trig_matrix(3) @ x
+    np.testing.assert_allclose(dense, _reference_at(x, np.arange(dense.shape[0]) / 3, 4), atol=1e-12)
+    np.testing.assert_allclose(dense[::3], x, atol=1e-12)
+
+
+def test_linear_interpolation_is_eq_15():
+    x = np.random.default_rng(2).random((N_STEPS, 3))
+    s = np.array([0.0, 0.25, 3.5, 19.75, 20.0])
+    want = np.stack([np.interp(s, np.arange(N_STEPS), x[:, j]) for j in range(3)], axis=1)
+    np.testing.assert_allclose(_reference_at(x, s, 1), want, atol=1e-14)
+
+
+# ---------------------------------------------------------------- correspondence fields
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+@pytest.mark.parametrize("lam", [1e-4, 0.01, 1.0])
+def test_self_correspondence_is_zero(upsample, lam):
+    ref, _, _ = cycle_pair(0)
+    c = correspond(ref, ref, lam=lam, upsample=upsample)
+    np.testing.assert_allclose(c.tau, 0.0, atol=1e-9)
+    np.testing.assert_allclose(c.xi, 0.0, atol=1e-9)
+    np.testing.assert_array_equal(c.path, np.arange(N_STEPS))
+    assert c.cost == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("upsample,tol", [(1, 0.35), (DEFAULT_UPSAMPLE, 0.05)])
+def test_pure_time_warp_recovered_as_temporal_shift(seed, upsample, tol):
+    ref, pat, _ = cycle_pair(seed, warp_fn=limp_like)
+    true_tau = (limp_like(step_phases()) - step_phases()) * (N_STEPS - 1)
+    assert np.abs(true_tau).max() > 1.0  # the warp is substantial
+    c = correspond(ref, pat, lam=1e-4, upsample=upsample)
+    assert np.abs(c.tau - true_tau).max() < tol
+    # the spatial shifts are small compared with the pattern amplitude
+    assert np.abs(c.xi).max() < 0.1 * np.abs(pat).max()
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+def test_large_lambda_prefers_spatial_shifts(upsample):
+    ref, pat, _ = cycle_pair(1, warp_fn=limp_like)
+    small = correspond(ref, pat, lam=1e-4, upsample=upsample)
+    large = correspond(ref, pat, lam=100.0, upsample=upsample)
+    assert np.abs(large.tau).mean() < 0.2 * np.abs(small.tau).mean()
+    assert np.abs(large.xi).mean() > 3 * np.abs(small.xi).mean()
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+@pytest.mark.parametrize("seed", range(4))
+def test_fields_are_monotone_with_fixed_ends_and_warp_reproduces(upsample, seed):
+    rng = np.random.default_rng(seed)
+    ref = smooth_cycle(rng, step_phases()) + rng.normal(scale=0.05, size=(N_STEPS, N_MARKERS, 2))
+    pats = smooth_cycle(rng, step_phases()) + rng.normal(scale=0.2, size=(8, N_STEPS, N_MARKERS, 2))
+    ref[-1] = ref[0]
+    pats[:, -1] = pats[:, 0]
+    batch = correspond_batch(ref, pats, lam=1e-3, upsample=upsample)
+    s = np.arange(N_STEPS) + batch.tau
+    assert np.all(np.diff(s, axis=1) >= -1e-12)  # non-decreasing up to the rounding of s - m + m
+    assert np.all(batch.tau[:, 0] == 0) and np.all(batch.tau[:, -1] == 0)
+    assert np.all((s >= 0) & (s <= N_STEPS - 1))
+    for i in range(len(batch)):
+        np.testing.assert_allclose(warp(ref, batch[i], upsample=upsample).points, pats[i], atol=1e-12)
+
+
+def test_continuous_step_is_optimal_on_the_linear_interpolation():
+    # upsample=1: every unclipped s[m] minimises |pat[m] - ref_lin(s)|^2 + lam (s - m)^2 on [r-1, r+1]
+    rng = np.random.default_rng(5)
+    ref, pat, _ = cycle_pair(5, warp_fn=limp_like)
+    pat = pat + rng.normal(scale=0.02, size=pat.shape)
+    lam = 0.01
+    c = correspond(ref, pat, lam=lam, upsample=1)
+    rf, pf = ref.reshape(N_STEPS, -1), pat.reshape(N_STEPS, -1)
+    s = np.arange(N_STEPS) + c.tau
+    n_checked = 0
+    for m in range(1, N_STEPS - 1):
+        if s[m] != s[m - 1] and (m + 1 == N_STEPS - 1 or s[m] != s[m + 1]):
+            r = c.path[m]
+            grid = np.linspace(max(r - 1, 0), min(r + 1, N_STEPS - 1), 4001)
+            err = ((pf[m] - _reference_at(rf, grid, 1)) ** 2).sum(-1) + lam * (grid - m) ** 2
+            got = ((pf[m] - _reference_at(rf, s[m:m + 1], 1)) ** 2).sum() + lam * (s[m] - m) ** 2
+            assert got <= err.min() + 1e-12
+            n_checked += 1
+    assert n_checked > N_STEPS // 2
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+def test_batch_equals_single(upsample):
+    rng = np.random.default_rng(9)
+    ref = smooth_cycle(rng, step_phases())
+    pats = [Pattern(points=smooth_cycle(rng, limp_like(step_phases()))) for _ in range(5)]
+    batch = correspond_batch(Pattern(points=ref), pats, lam=0.02, upsample=upsample)
+    assert len(batch) == 5
+    for i, p in enumerate(pats):
+        single = correspond(ref, p, lam=0.02, upsample=upsample)
+        np.testing.assert_allclose(batch[i].tau, single.tau, atol=1e-12)
+        np.testing.assert_allclose(batch[i].xi, single.xi, atol=1e-12)
+        np.testing.assert_array_equal(batch[i].path, single.path)
+        assert batch[i].cost == pytest.approx(single.cost, rel=1e-12)
+    sub = batch[1:3]
+    assert isinstance(sub, CorrespondenceBatch) and len(sub) == 2
+    np.testing.assert_array_equal(sub.tau, batch.tau[1:3])
+
+
+def test_cost_matches_path_sum_paper_mode():
+    ref, pat, _ = cycle_pair(3, warp_fn=limp_like)
+    lam = 0.05
+    c = correspond(ref, pat, lam=lam, upsample=1)
+    rf, pf = ref.reshape(N_STEPS, -1), pat.reshape(N_STEPS, -1)
+    m = np.arange(N_STEPS)
+    want = ((pf - rf[c.path]) ** 2).sum(-1) + lam * (c.path - m) ** 2
+    assert c.cost == pytest.approx(want.sum(), rel=1e-10)
+
+
+# ---------------------------------------------------------------- warp, synthesis, centroid
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+def test_warp_at_grid_phases_equals_warp(upsample):
+    ref, pat, _ = cycle_pair(4, warp_fn=limp_like)
+    c = correspond(ref, pat, upsample=upsample)
+    np.testing.assert_allclose(warp_at(ref, c, step_phases(), upsample=upsample), pat, atol=1e-12)
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+def test_one_hot_synthesis_returns_prototype(upsample):
+    rng = np.random.default_rng(6)
+    protos = np.stack([smooth_cycle(rng, limp_like(step_phases()) if i % 2 else step_phases()) for i in range(4)])
+    ref, batch = centroid_reference(protos, upsample=upsample)
+    for i in range(4):
+        w = np.zeros(4)
+        w[i] = 1.0
+        np.testing.assert_allclose(synthesize(ref, batch, w).points, protos[i], atol=1e-12)
+        np.testing.assert_allclose(synthesize(ref, list(batch), w, upsample=upsample).points, protos[i], atol=1e-12)
+
+
+def test_synthesis_combines_tau_and_xi_linearly():
+    rng = np.random.default_rng(8)
+    protos = np.stack([smooth_cycle(rng, step_phases()) for _ in range(3)])
+    ref, batch = centroid_reference(protos)
+    w = np.array([0.2, 0.5, 0.3])
+    out = synthesize(ref, batch, w)
+    tau = w @ batch.tau
+    xi = np.tensordot(w, batch.xi, axes=1)
+    c = Correspondence(tau=tau, xi=xi)
+    np.testing.assert_allclose(out.points, warp(ref, c, upsample=batch.upsample).points, atol=1e-12)
+    assert out.meta["weights"] == pytest.approx(list(w))
+
+
+def test_time_warp_blend_interpolates_timing():
+    # walk and its time warp: the 50/50 morph is (close to) the half-way time warp, not a spatial average
+    t = step_phases()
+    coef_rng = 21
+    walk = smooth_cycle(np.random.default_rng(coef_rng), t)
+    limp = smooth_cycle(np.random.default_rng(coef_rng), limp_like(t))
+    half = smooth_cycle(np.random.default_rng(coef_rng), 0.5 * (t + limp_like(t)))
+    batch = correspond_batch(walk, np.stack([walk, limp]), lam=1e-4)
+    morph = synthesize(walk, batch, [0.5, 0.5]).points
+    naive = 0.5 * (walk + limp)
+    err_morph = np.abs(morph - half).max()
+    assert err_morph < 0.1 * np.abs(naive - half).max()
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+def test_centroid_is_centred(upsample):
+    rng = np.random.default_rng(10)
+    protos = np.stack([smooth_cycle(np.random.default_rng(30), limp_like(step_phases()) * a + step_phases() * (1 - a))
+                       + rng.normal(scale=0.01, size=(N_STEPS, N_MARKERS, 2)) for a in (0.0, 0.5, 1.0, 1.5)])
+    first = correspond_batch(protos[0], protos, upsample=upsample)
+    ref, batch = centroid_reference(protos, upsample=upsample)
+    assert ref.label == "centroid"
+    assert np.abs(batch.tau.mean(0)).mean() < 0.25 * np.abs(first.tau.mean(0)).mean()
+
+
+# ---------------------------------------------------------------- bad input
+
+
+def test_bad_inputs_have_clear_messages():
+    ref, pat, _ = cycle_pair(0)
+    with pytest.raises(InputError, match=r"pattern: expected an array of shape \(21, 12, 2\), got shape \(20, 12, 2\)"):
+        correspond(ref, pat[:-1])
+    with pytest.raises(InputError, match=r"reference: expected an array of shape \(21, 12, 2\), got shape \(21, 11, 2\)"):
+        correspond(ref[:, :-1], pat)
+    bad = pat.copy()
+    bad[3, 2, 1] = np.nan
+    with pytest.raises(InputError, match=r"pattern: expected no NaN values, got 1 NaN entries"):
+        correspond(ref, bad)
+    with pytest.raises(InputError, match=r"lam: expected a value in \[0, inf\], got -1.0"):
+        correspond(ref, pat, lam=-1.0)
+    with pytest.raises(InputError, match=r"upsample: expected a value in \[1, 16\], got 0"):
+        correspond(ref, pat, upsample=0)
+    with pytest.raises(InputError, match=r"upsample: expected a whole number, got 2.5"):
+        correspond(ref, pat, upsample=2.5)
+    with pytest.raises(InputError, match=r"patterns: expected an array of shape \(n, 21, 12, 2\), got shape \(21, 12, 2, 1\)"):
+        correspond_batch(ref, pat[..., None])
+    with pytest.raises(InputError, match=r"patterns: expected at least one pattern, got an empty batch"):
+        correspond_batch(ref, np.zeros((0, N_STEPS, N_MARKERS, 2)))
+
+
+def test_bad_synthesis_inputs_have_clear_messages():
+    rng = np.random.default_rng(1)
+    protos = np.stack([smooth_cycle(rng, step_phases()) for _ in range(3)])
+    ref, batch = centroid_reference(protos)
+    with pytest.raises(InputError, match=r"weights: expected 3 weights \(one per prototype\), got shape \(2,\)"):
+        synthesize(ref, batch, [0.5, 0.5])
+    with pytest.raises(InputError, match=r"weights: expected finite numbers, got 1 non-finite entries"):
+        synthesize(ref, batch, [0.5, np.nan, 0.5])
+    with pytest.raises(InputError, match=r"weights: expected 3 numbers \(one per prototype\), got str"):
+        synthesize(ref, batch, "abc")
+    with pytest.raises(InputError, match=r"weights: expected a sequence of 3 numbers \(one per prototype\), got a mapping"):
+        synthesize(ref, batch, {"walk": 1.0})
+    with pytest.raises(InputError, match=r"correspondences: expected a CorrespondenceBatch or a non-empty list of Correspondence, got list"):
+        synthesize(ref, [], [])
+    with pytest.raises(InputError, match=r"correspondence: expected a Correspondence \(from correspond\), got CorrespondenceBatch"):
+        warp(ref, batch)
+    with pytest.raises(InputError, match=r"reference: expected an array of shape \(21, 12, 2\), got shape \(3, 21, 12, 2\)"):
+        synthesize(protos, batch, [1, 0, 0])
