@@ -1,0 +1,135 @@
+"""Stick-figure snapshots of the synthetic walker, to check that the gaits look natural.
+
+Writes ``<out>/walker_snapshots.png`` (one row per style / march degree: side
+view of one cycle in the world frame, left limbs blue, right limbs red, ground
+line, footprints of the ankles), ``<out>/walker_views.png`` (the normalised
+patterns at a few azimuths / elevations) and prints a table of gait figures
+(cadence, speed, flight fraction, foot slip, hip flexion range, knee peak).
+
+Run: ``.venv/bin/python scripts/plot_walker.py [--quick] [--out reports/plot_walker] [--seed S]``
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from vision_motion import walker as W
+from vision_motion.markers import MARKER_INDEX, SKELETON_SEGMENTS
+
+ROWS = [("walk", 0.0), ("run", 0.0), ("limp", 0.0), ("march", 0.25), ("march", 0.5), ("march", 0.75), ("march", 1.0)]
+
+
+def _side(a: int, b: int) -> str:
+    names = {v: k for k, v in MARKER_INDEX.items()}
+    pair = names[a] + names[b]
+    return "left" if "left" in pair else "right" if "right" in pair else "mid"
+
+
+COLORS = {"left": "tab:blue", "right": "tab:red", "mid": "k"}
+
+
+def gait_figures(style: str, m: float, seed: int | None) -> dict[str, float]:
+    """Cadence, speed, flight fraction, stance-foot slip and angle ranges of one walker."""
+    fps = 200.0
+    mot = W.simulate_walker(style, march_degree=m, cycles=2.0, fps=fps, random_state=seed)
+    j = mot.joints3d
+    ank = j[:, [MARKER_INDEX["left_ankle"], MARKER_INDEX["right_ankle"]]]
+    h = mot.params.ankle_height
+    contact = ank[..., 1] < h + 0.015
+    vx = np.gradient(ank[..., 0], 1.0 / fps, axis=0)
+    flight = float(np.mean(~contact.any(1)))
+    slip = float(np.abs(vx[contact]).mean()) if contact.any() else float("nan")
+    speed = mot.params.stride_m * mot.params.cadence_hz
+    ang = W.joint_angles(style, np.linspace(0, 1, 401), march_degree=m, params=mot.params)
+    return {
+        "cadence_hz": mot.params.cadence_hz,
+        "steps_per_min": 120 * mot.params.cadence_hz,
+        "speed_mps": speed,
+        "stride_m": mot.params.stride_m,
+        "flight_fraction": flight,
+        "stance_slip_mps": slip,
+        "slip_rel_speed": slip / speed,
+        "hip_min_deg": float(ang["hip_flexion"].min()),
+        "hip_max_deg": float(ang["hip_flexion"].max()),
+        "knee_min_deg": float(ang["knee_flexion"].min()),
+        "knee_max_deg": float(ang["knee_flexion"].max()),
+        "elbow_max_deg": float(ang["elbow_flexion"].max()),
+    }
+
+
+def plot_snapshots(path: Path, seed: int | None, n_snap: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(ROWS), 1, figsize=(16, 2.6 * len(ROWS)))
+    for ax, (style, m) in zip(axes, ROWS):
+        mot = W.simulate_walker(style, march_degree=m, cycles=1.0, fps=n_snap * W.sample_params(style).cadence_hz, random_state=seed)
+        j = mot.joints3d.copy()
+        spread = np.arange(j.shape[0]) * 0.9  # separate the snapshots beyond the real translation
+        j[..., 0] += spread[:, None] - np.arange(j.shape[0])[:, None] * 0.0
+        for k in range(j.shape[0]):
+            # draw far (left, -z) side first, near side on top
+            for a, b in sorted(SKELETON_SEGMENTS, key=lambda s: _side(*s) != "left"):
+                ax.plot(j[k, [a, b], 0], j[k, [a, b], 1], color=COLORS[_side(a, b)], lw=1.6)
+            ax.plot(j[k, :, 0], j[k, :, 1], "k.", ms=3)
+            ax.text(j[k, MARKER_INDEX["hip"], 0], -0.15, f"{mot.phase[k]:.2f}", ha="center", fontsize=7)
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        ax.set_aspect("equal")
+        ax.set_ylim(-0.25, 1.9)
+        ax.set_title(f"{style}" + (f" degree {m:g}" if style == "march" else "") + " (side view, phase under each figure; blue = left, red = right)", fontsize=9)
+        ax.set_yticks([0, 1])
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def plot_views(path: Path, seed: int | None) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    views = [(0, 0), (25, 0), (-25, 0), (0, 25), (0, -25), (45, 20)]
+    fig, axes = plt.subplots(2, len(views), figsize=(3 * len(views), 6))
+    for col, (az, el) in enumerate(views):
+        for row, style in enumerate(("walk", "run")):
+            pat = W.walker_pattern(style, azimuth=az, elevation=el, random_state=seed).points
+            ax = axes[row, col]
+            for k in range(0, pat.shape[0] - 1, 4):
+                for a, b in SKELETON_SEGMENTS:
+                    ax.plot(pat[k, [a, b], 0] + 1.2 * (k // 4), pat[k, [a, b], 1], color=COLORS[_side(a, b)], lw=1)
+            ax.set_aspect("equal")
+            ax.set_title(f"{style} az {az} el {el}", fontsize=8)
+            ax.set_xticks([])
+    fig.tight_layout()
+    fig.savefig(path, dpi=70)
+    plt.close(fig)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="reports/plot_walker")
+    ap.add_argument("--seed", type=int, default=None, help="population member (default: canonical walker)")
+    ap.add_argument("--quick", action="store_true", help="fewer snapshots")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    plot_snapshots(out / "walker_snapshots.png", args.seed, 8 if args.quick else 12)
+    plot_views(out / "walker_views.png", args.seed)
+    table = {f"{s}{'' if s != 'march' else f' {m:g}'}": gait_figures(s, m, args.seed) for s, m in ROWS}
+    cols = ["steps_per_min", "speed_mps", "stride_m", "flight_fraction", "slip_rel_speed", "hip_min_deg", "hip_max_deg", "knee_min_deg", "knee_max_deg", "elbow_max_deg"]
+    print(f"{'style':<12}" + "".join(f"{c:>15}" for c in cols))
+    for name, row in table.items():
+        print(f"{name:<12}" + "".join(f"{row[c]:>15.3f}" for c in cols))
+    (out / "gait_figures.json").write_text(json.dumps(table, indent=1))
+    print(f"wrote {out / 'walker_snapshots.png'}, {out / 'walker_views.png'}, {out / 'gait_figures.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,197 @@
+"""Tests of the synthetic walker (vision_motion.walker)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vision_motion import InputError, limp_warp, simulate_walker, walker_pattern
+from vision_motion import walker as W
+from vision_motion.containers import N_STEPS, step_phases
+from vision_motion.markers import HEAD, HIP, MARKER_INDEX, N_MARKERS
+
+CASES = [("walk", 0.0), ("run", 0.0), ("limp", 0.0), ("march", 0.0), ("march", 0.3), ("march", 0.5), ("march", 0.8), ("march", 1.0)]
+PHASES = np.linspace(-1.3, 2.7, 57)
+
+
+@pytest.mark.parametrize("style,m", CASES)
+@pytest.mark.parametrize("seed", [None, 3])
+def test_body_joints_periodic(style, m, seed):
+    params = W.sample_params(style, seed)
+    a = W.body_joints(style, PHASES, march_degree=m, params=params)
+    b = W.body_joints(style, PHASES + 1.0, march_degree=m, params=params)
+    assert a.shape == (PHASES.size, N_MARKERS, 3)
+    np.testing.assert_allclose(a, b, atol=1e-12)
+    np.testing.assert_array_equal(a[:, HIP], 0.0)
+
+
+@pytest.mark.parametrize("style,m", CASES)
+@pytest.mark.parametrize("seed", [None, 1, 2])
+def test_bone_lengths_constant(style, m, seed):
+    mot = simulate_walker(style, march_degree=m, cycles=1.5, fps=40.0, random_state=seed)
+    lengths = W.bone_lengths(mot.joints3d)
+    np.testing.assert_allclose(lengths, np.broadcast_to(lengths[0], lengths.shape), atol=1e-12)
+    p = mot.params
+    i = MARKER_INDEX
+    np.testing.assert_allclose(np.linalg.norm(mot.joints3d[:, i["left_knee"]] - mot.joints3d[:, i["left_ankle"]], axis=-1), p.shank)
+    np.testing.assert_allclose(np.linalg.norm(mot.joints3d[:, i["head"]] - mot.joints3d[:, i["hip"]], axis=-1), p.trunk + p.neck_head)
+    np.testing.assert_allclose(np.linalg.norm(mot.joints3d[:, i["hip"]] - mot.joints3d[:, i["left_knee"]], axis=-1), np.hypot(p.thigh, p.pelvis_half_width))
+
+
+def test_limp_warp_matches_footnote_3_on_the_grid():
+    t_prime = np.arange(1, N_STEPS + 1, dtype=float)
+    t = t_prime + 4 * np.sin((t_prime - 1) * np.pi / 20) + 2 * np.sin((t_prime - 1) * np.pi / 10)
+    np.testing.assert_allclose(limp_warp(step_phases()) * (N_STEPS - 1) + 1, t, atol=1e-12)
+
+
+def test_limp_warp_fixed_points_monotone_and_cyclic():
+    p = np.linspace(-2, 3, 5001)
+    w = limp_warp(p)
+    assert np.all(np.diff(w) > 0)
+    np.testing.assert_allclose(limp_warp(np.arange(-2.0, 4.0)), np.arange(-2.0, 4.0), atol=1e-15)
+    np.testing.assert_allclose(limp_warp(p + 1.0), w + 1.0, atol=1e-12)
+    assert limp_warp(0.25) > 0.25  # first part slowed down: the walk posture is reached early
+
+
+@pytest.mark.parametrize("seed", [None, 7])
+def test_limp_is_walk_at_warped_phase(seed):
+    p = np.linspace(0, 1, 101)
+    params = W.sample_params("walk", seed)
+    np.testing.assert_allclose(
+        W.body_joints("limp", p, params=params), W.body_joints("walk", limp_warp(p), params=params), atol=1e-12
+    )
+    limp = simulate_walker("limp", random_state=seed, fps=25.0)
+    walk = simulate_walker("walk", random_state=seed, fps=25.0)
+    assert limp.params == walk.params
+    # world motion: limp frame at phase p == walk at warped phase (same path, planted feet)
+    np.testing.assert_allclose(limp.phase, walk.phase)
+    again = W.body_joints("walk", limp_warp(limp.phase), params=walk.params)
+    np.testing.assert_allclose(limp.joints3d - limp.joints3d[:, HIP : HIP + 1], again, atol=1e-12)
+
+
+def test_march_degree_zero_is_walk_and_intermediate_between_anchors():
+    p = np.linspace(0, 1, 61)
+    params = W.sample_params("walk")
+    np.testing.assert_allclose(W.body_joints("march", p, march_degree=0.0, params=params), W.body_joints("walk", p, params=params))
+    for lo, mid, hi in ((0.0, 0.2, 0.5), (0.5, 0.9, 1.0)):
+        a, b, c = (W.joint_angles("march", p, march_degree=d, params=params) for d in (lo, mid, hi))
+        for name in a:
+            low = np.minimum(a[name], c[name]) - 1e-12
+            high = np.maximum(a[name], c[name]) + 1e-12
+            assert np.all((b[name] >= low) & (b[name] <= high)), name
+
+
+def test_goose_step_raises_the_leg_high():
+    ang = W.joint_angles("march", np.linspace(0, 1, 201), march_degree=1.0)
+    walk = W.joint_angles("walk", np.linspace(0, 1, 201))
+    assert 65 <= ang["hip_flexion"].max() <= 95
+    assert ang["hip_flexion"].max() > walk["hip_flexion"].max() + 30
+    assert np.ptp(ang["shoulder_flexion"]) > 2 * np.ptp(walk["shoulder_flexion"])
+
+
+@pytest.mark.parametrize("style", W.STYLES)
+def test_sample_params_reproducible_and_in_range(style):
+    base = W.sample_params(style)
+    assert W.sample_params(style) == base
+    assert W.sample_params(style, 11) == W.sample_params(style, 11)
+    members = [W.sample_params(style, s) for s in range(30)]
+    assert len({(m.thigh, m.cadence_hz) for m in members}) == 30
+    for m in members:
+        for name in ("thigh", "shank", "trunk", "neck_head", "upper_arm", "forearm", "shoulder_half_width", "pelvis_half_width"):
+            assert abs(getattr(m, name) / getattr(base, name) - 1) <= W.BODY_VARIATION + 1e-12
+        assert abs(m.cadence_hz / base.cadence_hz - 1) <= W.CADENCE_VARIATION + 1e-12
+        assert m.stride_m > 0
+
+
+def test_default_cadences():
+    c = {s: W.sample_params(s).cadence_hz for s in W.STYLES}
+    assert 0.85 <= c["walk"] <= 0.95 and 1.3 <= c["run"] <= 1.5
+    assert c["march"] < c["walk"] and c["limp"] == c["walk"]
+
+
+@pytest.mark.parametrize("style,m", CASES)
+def test_simulate_walker_world_motion(style, m):
+    fps = 30.0
+    mot = simulate_walker(style, march_degree=m, cycles=2.0, fps=fps)
+    p = mot.params
+    assert mot.joints3d.shape == (round(2.0 * fps / p.cadence_hz), N_MARKERS, 3)
+    assert mot.period_frames == pytest.approx(fps / p.cadence_hz)
+    assert np.all((mot.phase >= 0) & (mot.phase < 1))
+    ankles = mot.joints3d[:, [MARKER_INDEX["left_ankle"], MARKER_INDEX["right_ankle"]], 1]
+    # the lowest ankle of the cycle (dense grid) is at ankle height; frames sample it
+    assert p.ankle_height - 1e-3 <= ankles.min() <= p.ankle_height + 5e-3
+    # mean speed over whole cycles = stride x cadence
+    n = int(round(mot.period_frames))
+    dx = mot.joints3d[n, HIP, 0] - mot.joints3d[0, HIP, 0]
+    cycles_done = n / mot.period_frames
+    if style == "limp":  # the world motion follows the warped phase
+        cycles_done = float(limp_warp(cycles_done))
+    assert dx == pytest.approx(p.stride_m * cycles_done, rel=1e-9)
+    still = simulate_walker(style, march_degree=m, cycles=2.0, fps=fps, translate=False)
+    np.testing.assert_allclose(still.joints3d[..., 0] - still.joints3d[:, HIP : HIP + 1, 0], mot.joints3d[..., 0] - mot.joints3d[:, HIP : HIP + 1, 0])
+    np.testing.assert_array_equal(still.joints3d[:, HIP, 0], 0.0)
+
+
+@pytest.mark.parametrize("style,m", CASES)
+@pytest.mark.parametrize("az,el", [(0, 0), (25, -10), (-45, 45)])
+def test_walker_pattern_normalised(style, m, az, el):
+    pat = walker_pattern(style, march_degree=m, azimuth=az, elevation=el)
+    assert pat.points.shape == (N_STEPS, N_MARKERS, 2)
+    np.testing.assert_array_equal(pat.points[:, HIP], 0.0)
+    assert np.linalg.norm(pat.points[:, HEAD], axis=-1).mean() == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(pat.points[-1], pat.points[0], atol=1e-12)
+    assert pat.label == style
+    assert pat.params == {"azimuth_deg": az, "elevation_deg": el, "march_degree": m}
+
+
+def test_walker_pattern_is_the_projected_model():
+    from scipy.spatial.transform import Rotation
+
+    j = W.body_joints("run", step_phases(), params=W.sample_params("run", 5))
+    rot = Rotation.from_euler("yx", [-20.0, 15.0], degrees=True).as_matrix()
+    xy = (j @ rot.T)[..., :2]
+    xy /= np.linalg.norm(xy[:, HEAD], axis=-1).mean()
+    np.testing.assert_allclose(walker_pattern("run", azimuth=20, elevation=15, random_state=5).points, xy, atol=1e-12)
+
+
+def test_walker_walks_toward_plus_x_and_faces_it():
+    pat = walker_pattern("walk").points
+    # left ankle ahead of the hip at left heel strike (phase 0)
+    assert pat[0, MARKER_INDEX["left_ankle"], 0] > 0.2
+    assert pat[0, MARKER_INDEX["right_ankle"], 0] < -0.1
+    j = W.body_joints("walk", [0.0])[0]
+    assert j[MARKER_INDEX["left_shoulder"], 2] < 0 < j[MARKER_INDEX["right_shoulder"], 2]
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(style="skip"), r"style: expected one of 'walk', 'run', 'limp', 'march', got 'skip'"),
+        (dict(style="march", march_degree=1.5), r"march_degree: expected a value in \[0, 1\], got 1.5"),
+        (dict(style="march", march_degree=-0.1), r"march_degree: expected a value in \[0, 1\], got -0.1"),
+        (dict(style="walk", march_degree=0.5), r"march_degree: expected 0 for style 'walk' \(only 'march' has a degree\), got 0.5"),
+        (dict(style="walk", azimuth=50), r"azimuth: expected a value in \[-45, 45\], got 50"),
+        (dict(style="walk", elevation=-46), r"elevation: expected a value in \[-45, 45\], got -46"),
+    ],
+)
+def test_walker_pattern_bad_input(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        walker_pattern(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(cycles=0), r"cycles: expected a value in \(0, inf\], got 0"),
+        (dict(fps=-5), r"fps: expected a value in \(0, inf\], got -5"),
+        (dict(march_degree=0.2), r"march_degree: expected 0 for style 'run'"),
+        (dict(params="tall"), r"params: expected a WalkerParams or None, got str"),
+    ],
+)
+def test_simulate_walker_bad_input(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        simulate_walker("run", **kwargs)
+
+
+def test_body_joints_bad_style():
+    with pytest.raises(InputError, match=r"style: expected one of"):
+        W.body_joints("hop", [0.0])

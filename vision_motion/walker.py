@@ -1,0 +1,679 @@
+"""Synthetic walker: a 3-D articulated stick figure (paper section 5.1).
+
+Every joint angle -- and the vertical bounce and lateral sway of the pelvis --
+is a second-order Fourier series in the gait phase ``p``::
+
+    q(p) = a0 + a1 cos(2 pi p) + b1 sin(2 pi p) + a2 cos(4 pi p) + b2 sin(4 pi p)
+
+with hand-tuned coefficients (:data:`COEFFICIENTS`). The right limbs follow
+the left limbs half a cycle later. Phase 0 is the heel strike of the left foot.
+
+Styles (:data:`STYLES`):
+
+- ``"walk"`` -- normal walking, about 0.9 cycles/s (108 steps/min).
+- ``"run"`` -- running with a flight phase, forward lean and bent elbows, about
+  1.4 cycles/s.
+- ``"limp"`` -- exactly ``walk`` time-warped by the paper's footnote 3
+  (:func:`limp_warp`): ``limp(p) = walk(limp_warp(p))``. The first part of the
+  cycle is slowed down, the second accelerated, the cycle time is unchanged.
+- ``"march"`` -- marching with a continuous degree ``m`` in [0, 1]: 0 is
+  walking, 0.5 a medium march (high knees, large arm swing), 1 a goose-step
+  (straight leg swung high, large straight-arm swing). The coefficients are
+  interpolated piecewise linearly through these three anchors, so every joint
+  angle at an intermediate ``m`` lies between those of the neighbouring anchors.
+
+Frames and units
+----------------
+Lengths are in metres, angles in degrees, time in seconds, cadence in cycles
+per second. World frame: ``x`` = walking direction, ``y`` = up, ``z`` = toward
+the camera at azimuth 0 (the camera on the +z side sees the walker's RIGHT
+side; the walker's left is -z). The ground is the plane ``y = 0``. The body
+frame of :func:`body_joints` has the same axes with the pelvis centre (the
+``hip`` marker) at the origin.
+
+The 12 points are those of :data:`vision_motion.markers.MARKER_NAMES`: head
+(head centre), shoulders, elbows, wrists, hip (pelvis centre), knees and
+ankles. The two hip joints the thighs hang from are offset laterally from the
+pelvis centre by ``pelvis_half_width``. All segments are rigid: bone lengths
+are constant over time.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ._validation import as_rng, check_array, check_choice, check_number, fail
+from .containers import Pattern, step_phases
+from .markers import HEAD, HIP, MARKER_INDEX, N_MARKERS
+
+__all__ = [
+    "STYLES",
+    "JOINTS",
+    "COEFFICIENTS",
+    "WalkerParams",
+    "WalkerMotion",
+    "limp_warp",
+    "sample_params",
+    "joint_angles",
+    "body_joints",
+    "simulate_walker",
+    "walker_pattern",
+    "bone_lengths",
+]
+
+STYLES: tuple[str, ...] = ("walk", "run", "limp", "march")
+"""Locomotion styles of the synthetic walker."""
+
+JOINTS: tuple[str, ...] = (
+    "hip_flexion",  # left thigh forward of vertical (deg); right = shifted by half a cycle
+    "knee_flexion",  # left knee (deg, 0 = straight)
+    "shoulder_flexion",  # left upper arm forward of the trunk axis (deg)
+    "elbow_flexion",  # left elbow (deg, 0 = straight)
+    "shoulder_abduction",  # both upper arms away from the body (deg)
+    "trunk_lean",  # trunk forward of vertical (deg)
+    "pelvis_rotation",  # about the vertical axis, + = left hip forward (deg)
+    "thorax_rotation",  # about the vertical axis, + = left shoulder forward (deg)
+    "bounce",  # vertical pelvis displacement (m)
+    "sway",  # lateral pelvis displacement, + = toward the walker's right (+z) (m)
+)
+"""Names of the Fourier-driven degrees of freedom, in coefficient order."""
+
+_LIMB_JOINTS = ("hip_flexion", "knee_flexion", "shoulder_flexion", "elbow_flexion")
+
+# (a0, a1, b1, a2, b2) per degree of freedom, for each anchor style. Degrees,
+# except bounce and sway (metres). Hand-tuned against typical gait-lab curves
+# (phase 0 = left heel strike) and checked visually with scripts/plot_walker.py.
+COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
+    "walk": {
+        "hip_flexion": (9.7, 19.2, -2.2, -3.2, -2.1),
+        "knee_flexion": (21.8, -4.5, -18.8, -15.1, 8.4),
+        "shoulder_flexion": (-2.0, -16.0, -3.0, 0.0, 0.0),
+        "elbow_flexion": (20.0, -8.0, -2.0, 0.0, 0.0),
+        "shoulder_abduction": (6.0, 0.0, 0.0, 0.0, 0.0),
+        "trunk_lean": (4.0, 0.0, 0.0, 1.0, 0.0),
+        "pelvis_rotation": (0.0, 5.0, 0.0, 0.0, 0.0),
+        "thorax_rotation": (0.0, -4.0, 0.0, 0.0, 0.0),
+        "bounce": (0.0, 0.0, 0.0, -0.02, 0.0),
+        "sway": (0.0, 0.0, -0.02, 0.0, 0.0),
+    },
+    "run": {
+        "hip_flexion": (15.9, 16.6, -19.1, -4.6, 2.3),
+        "knee_flexion": (49.8, -14.1, -31.0, -12.8, 16.8),
+        "shoulder_flexion": (-5.0, -30.0, -8.0, 0.0, 0.0),
+        "elbow_flexion": (85.0, -15.0, -5.0, 0.0, 0.0),
+        "shoulder_abduction": (10.0, 0.0, 0.0, 0.0, 0.0),
+        "trunk_lean": (10.0, 0.0, 0.0, 1.5, 0.0),
+        "pelvis_rotation": (0.0, 6.0, 0.0, 0.0, 0.0),
+        "thorax_rotation": (0.0, -7.0, 0.0, 0.0, 0.0),
+        "bounce": (0.0, 0.0, 0.0, -0.035, -0.02),
+        "sway": (0.0, 0.0, -0.015, 0.0, 0.0),
+    },
+    "march_medium": {
+        "hip_flexion": (13.0, 22.4, -10.3, -7.5, -4.6),
+        "knee_flexion": (27.0, -5.7, -28.2, -20.2, 7.2),
+        "shoulder_flexion": (2.0, -32.0, -5.0, 0.0, 0.0),
+        "elbow_flexion": (14.0, -6.0, -2.0, 0.0, 0.0),
+        "shoulder_abduction": (6.0, 0.0, 0.0, 0.0, 0.0),
+        "trunk_lean": (1.0, 0.0, 0.0, 0.5, 0.0),
+        "pelvis_rotation": (0.0, 6.0, 0.0, 0.0, 0.0),
+        "thorax_rotation": (0.0, -3.0, 0.0, 0.0, 0.0),
+        "bounce": (0.0, 0.0, 0.0, -0.025, 0.0),
+        "sway": (0.0, 0.0, -0.02, 0.0, 0.0),
+    },
+    "goose": {
+        "hip_flexion": (19.9, 26.3, -26.5, -15.7, -9.8),
+        "knee_flexion": (10.0, -6.7, -5.8, 4.4, 9.3),
+        "shoulder_flexion": (12.0, -48.0, -8.0, 0.0, 0.0),
+        "elbow_flexion": (5.0, -2.0, 0.0, 0.0, 0.0),
+        "shoulder_abduction": (5.0, 0.0, 0.0, 0.0, 0.0),
+        "trunk_lean": (-1.0, 0.0, 0.0, 0.5, 0.0),
+        "pelvis_rotation": (0.0, 7.0, 0.0, 0.0, 0.0),
+        "thorax_rotation": (0.0, -2.0, 0.0, 0.0, 0.0),
+        "bounce": (0.0, 0.0, 0.0, -0.03, 0.0),
+        "sway": (0.0, 0.0, -0.02, 0.0, 0.0),
+    },
+}
+"""Hand-tuned Fourier coefficients ``(a0, a1, b1, a2, b2)`` of every degree of
+freedom (:data:`JOINTS`) for the anchors ``walk``, ``run``, ``march_medium``
+(march degree 0.5) and ``goose`` (march degree 1); march degree 0 is ``walk``."""
+
+_MARCH_ANCHORS = ((0.0, "walk"), (0.5, "march_medium"), (1.0, "goose"))
+
+
+@dataclass(frozen=True)
+class WalkerParams:
+    """Body and gait parameters of one walker (lengths in metres).
+
+    Attributes
+    ----------
+    thigh, shank : float
+        Hip joint to knee, knee to ankle marker.
+    ankle_height : float
+        Height of the ankle marker above the ground with the foot flat.
+    pelvis_half_width : float
+        Lateral offset of each hip joint from the pelvis centre.
+    trunk : float
+        Pelvis centre to the centre of the shoulder line.
+    neck_head : float
+        Shoulder-line centre to the head marker (head centre).
+    shoulder_half_width : float
+        Lateral offset of each shoulder from the shoulder-line centre.
+    upper_arm, forearm : float
+        Shoulder to elbow, elbow to wrist.
+    cadence_hz : float
+        Gait cycles (double steps) per second.
+    stride_m : float
+        Forward translation per cycle (m); the speed is ``stride_m * cadence_hz``.
+        :func:`sample_params` sets it so that the stance foot does not slide.
+    leg_amplitude, arm_amplitude : float
+        Scales of the oscillating part of the leg / arm angles (1 = canonical).
+    trunk_lean_offset : float
+        Added to the trunk lean (degrees).
+    """
+
+    thigh: float = 0.45
+    shank: float = 0.43
+    ankle_height: float = 0.08
+    pelvis_half_width: float = 0.09
+    trunk: float = 0.50
+    neck_head: float = 0.20
+    shoulder_half_width: float = 0.19
+    upper_arm: float = 0.30
+    forearm: float = 0.26
+    cadence_hz: float = 0.9
+    stride_m: float = 1.4
+    leg_amplitude: float = 1.0
+    arm_amplitude: float = 1.0
+    trunk_lean_offset: float = 0.0
+
+    def replace(self, **changes: Any) -> WalkerParams:
+        """Return a copy with some fields replaced."""
+        return dataclasses.replace(self, **changes)
+
+
+_SEGMENTS = ("thigh", "shank", "pelvis_half_width", "trunk", "neck_head", "shoulder_half_width", "upper_arm", "forearm")
+_DEFAULT_CADENCE = {"walk": 0.9, "run": 1.4, "limp": 0.9, "march": 0.85}
+_DEFAULT_SEGMENTS = {name: getattr(WalkerParams(), name) for name in _SEGMENTS}
+
+BODY_VARIATION: float = 0.08
+"""Maximum relative deviation of each segment length in a sampled population."""
+CADENCE_VARIATION: float = 0.10
+"""Maximum relative deviation of the cadence in a sampled population."""
+LEG_AMPLITUDE_RANGE: tuple[float, float] = (0.9, 1.1)
+ARM_AMPLITUDE_RANGE: tuple[float, float] = (0.8, 1.2)
+TRUNK_LEAN_RANGE_DEG: tuple[float, float] = (-2.0, 2.0)
+
+
+@dataclass(frozen=True)
+class WalkerMotion:
+    """A simulated clip: 3-D joints in the world frame and the phase of every frame.
+
+    Attributes
+    ----------
+    joints3d : ndarray, shape (n_frames, N_MARKERS, 3)
+        World coordinates in metres (x walking direction, y up, z toward the camera).
+    phase : ndarray, shape (n_frames,)
+        Gait phase of every frame in [0, 1) (for ``limp``: the phase before the
+        footnote-3 warp, i.e. ``joints = walk(limp_warp(phase))``).
+    fps : float
+        Frames per second.
+    style : str
+        Locomotion style.
+    march_degree : float
+        March degree (0 unless ``style == "march"``).
+    params : WalkerParams
+        The walker.
+    period_frames : float
+        Frames per gait cycle (``fps / params.cadence_hz``).
+    """
+
+    joints3d: np.ndarray
+    phase: np.ndarray
+    fps: float
+    style: str
+    march_degree: float
+    params: WalkerParams
+    period_frames: float
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames."""
+        return int(self.joints3d.shape[0])
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _check_style(style: Any) -> str:
+    return check_choice(style, "style", STYLES)
+
+
+def _check_march(style: str, march_degree: Any) -> float:
+    m = check_number(march_degree, "march_degree", low=0.0, high=1.0)
+    if style != "march" and m != 0.0:
+        raise fail("march_degree", f"0 for style {style!r} (only 'march' has a degree)", m, "Use style='march' or leave march_degree at 0.")
+    return m
+
+
+def _check_params(params: Any, style: str) -> WalkerParams:
+    if params is None:
+        return sample_params(style)
+    if not isinstance(params, WalkerParams):
+        raise fail("params", "a WalkerParams or None", type(params).__name__, "Build one with vision_motion.walker.sample_params().")
+    return params
+
+
+# --------------------------------------------------------------------------- phase and coefficients
+
+
+def limp_warp(phase: Any) -> np.ndarray:
+    """Footnote-3 time warp of the paper on continuous phase.
+
+    ``w(p) = p + (4 sin(pi p) + 2 sin(2 pi p)) / 20`` on [0, 1], extended
+    cycle by cycle as ``floor(p) + w(frac(p))``. On the 21-step grid
+    (``p = (t' - 1) / 20``) this is ``t = t' + 4 sin((t'-1) pi/20) + 2 sin((t'-1) pi/10)``.
+    The warp is strictly increasing with fixed points at every integer.
+
+    Parameters
+    ----------
+    phase : array_like
+        Phase in cycles (any real values).
+
+    Returns
+    -------
+    ndarray
+        Warped phase, same shape as ``phase``.
+    """
+    p = check_array(phase, "phase", [None] * np.ndim(phase)).reshape(np.shape(phase))
+    whole = np.floor(p)
+    f = p - whole
+    return whole + f + (4.0 * np.sin(np.pi * f) + 2.0 * np.sin(2.0 * np.pi * f)) / 20.0
+
+
+def _anchor_coefficients(style: str, march_degree: float) -> np.ndarray:
+    """Coefficient table (len(JOINTS), 5) of a style, interpolated for march."""
+    def table(name: str) -> np.ndarray:
+        return np.array([COEFFICIENTS[name][j] for j in JOINTS], dtype=float)
+
+    if style == "run":
+        return table("run")
+    if style in ("walk", "limp"):
+        return table("walk")
+    for (m0, a), (m1, b) in zip(_MARCH_ANCHORS[:-1], _MARCH_ANCHORS[1:]):
+        if march_degree <= m1:
+            t = (march_degree - m0) / (m1 - m0)
+            return (1.0 - t) * table(a) + t * table(b)
+    return table(_MARCH_ANCHORS[-1][1])  # pragma: no cover (degree validated to <= 1)
+
+
+def _fourier(coef: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """Evaluate series ``coef (J, 5)`` at ``phase (n,)`` -> (n, J)."""
+    w = 2.0 * np.pi * np.mod(phase, 1.0)[:, None]
+    return coef[:, 0] + coef[:, 1] * np.cos(w) + coef[:, 2] * np.sin(w) + coef[:, 3] * np.cos(2 * w) + coef[:, 4] * np.sin(2 * w)
+
+
+def _scaled_coefficients(style: str, march_degree: float, params: WalkerParams) -> np.ndarray:
+    coef = _anchor_coefficients(style, march_degree).copy()
+    j = {name: i for i, name in enumerate(JOINTS)}
+    for name in ("hip_flexion", "shoulder_flexion"):
+        amp = params.leg_amplitude if name == "hip_flexion" else params.arm_amplitude
+        coef[j[name], 1:] *= amp
+    coef[j["knee_flexion"]] *= params.leg_amplitude
+    coef[j["elbow_flexion"], 1:] *= params.arm_amplitude
+    coef[j["trunk_lean"], 0] += params.trunk_lean_offset
+    leg_scale = (params.thigh + params.shank) / (_DEFAULT_SEGMENTS["thigh"] + _DEFAULT_SEGMENTS["shank"])
+    coef[j["bounce"]] *= leg_scale * params.leg_amplitude**2
+    coef[j["sway"]] *= params.pelvis_half_width / _DEFAULT_SEGMENTS["pelvis_half_width"]
+    return coef
+
+
+def _as_phase(phase: Any) -> np.ndarray:
+    p = check_array(np.atleast_1d(np.asarray(phase, dtype=float)) if np.ndim(phase) == 0 else phase, "phase", (None,))
+    return p
+
+
+def joint_angles(style: str, phase: Any, *, march_degree: float = 0.0, params: WalkerParams | None = None) -> dict[str, np.ndarray]:
+    """All Fourier-driven degrees of freedom at the given phases.
+
+    Parameters
+    ----------
+    style : {"walk", "run", "limp", "march"}
+    phase : array_like, shape (n,) or scalar
+        Gait phase in cycles (period 1; 0 = left heel strike).
+    march_degree : float in [0, 1]
+        Only for ``style="march"``; must be 0 otherwise.
+    params : WalkerParams, optional
+        The walker (default: the canonical walker of the style).
+
+    Returns
+    -------
+    dict of str to ndarray
+        For every name in :data:`JOINTS` the left-side value, shape (n,), and for
+        the limb joints also ``"right_<name>"`` (the left curve half a cycle later).
+        Degrees, except ``bounce`` and ``sway`` (metres).
+    """
+    style = _check_style(style)
+    m = _check_march(style, march_degree)
+    params = _check_params(params, style)
+    return _angles(style, _as_phase(phase), m, params)
+
+
+def _angles(style: str, phase: np.ndarray, m: float, params: WalkerParams) -> dict[str, np.ndarray]:
+    if style == "limp":
+        phase = limp_warp(phase)
+    coef = _scaled_coefficients(style, m, params)
+    left = _fourier(coef, phase)
+    right = _fourier(coef, phase + 0.5)
+    out = {name: left[:, i] for i, name in enumerate(JOINTS)}
+    for name in _LIMB_JOINTS:
+        out["right_" + name] = right[:, JOINTS.index(name)]
+    return out
+
+
+# --------------------------------------------------------------------------- kinematics
+
+
+def _rot_y(angle_rad: np.ndarray) -> np.ndarray:
+    """Rotations about the vertical axis, (n, 3, 3); + turns +x toward -z."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    z, o = np.zeros_like(c), np.ones_like(c)
+    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+
+
+def _rot_z(angle_rad: np.ndarray) -> np.ndarray:
+    """Rotations about the lateral axis, (n, 3, 3); + turns +x toward +y."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    z, o = np.zeros_like(c), np.ones_like(c)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+def _sagittal(angle_deg: np.ndarray, length: float) -> np.ndarray:
+    """Vector of ``length`` hanging down, swung forward by ``angle_deg``, (n, 3)."""
+    a = np.radians(angle_deg)
+    return length * np.stack([np.sin(a), -np.cos(a), np.zeros_like(a)], -1)
+
+
+def _apply(rot: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    return np.einsum("nij,nj->ni", rot, vec)
+
+
+def _skeleton(ang: Mapping[str, np.ndarray], params: WalkerParams) -> np.ndarray:
+    """Forward kinematics -> (n, N_MARKERS, 3), pelvis centre at the origin."""
+    n = ang["hip_flexion"].shape[0]
+    out = np.zeros((n, N_MARKERS, 3))
+    # left = -z, right = +z; "+ rotation = left side forward" means R_y(+angle)
+    # moves the -z side toward +x.
+    pelvis = _rot_y(np.radians(ang["pelvis_rotation"]))
+    thorax = np.einsum("nij,njk->nik", _rot_y(np.radians(ang["thorax_rotation"])), _rot_z(-np.radians(ang["trunk_lean"])))
+    up = np.array([0.0, 1.0, 0.0])
+    shoulder_centre = _apply(thorax, np.broadcast_to(up * params.trunk, (n, 3)))
+    out[:, HEAD] = _apply(thorax, np.broadcast_to(up * (params.trunk + params.neck_head), (n, 3)))
+    abd = np.radians(ang["shoulder_abduction"])
+    for side, sign in (("left", -1.0), ("right", 1.0)):
+        pre = "" if side == "left" else "right_"
+        hip_joint = _apply(pelvis, np.broadcast_to([0.0, 0.0, sign * params.pelvis_half_width], (n, 3)))
+        hip_a = ang[pre + "hip_flexion"]
+        knee = hip_joint + _apply(pelvis, _sagittal(hip_a, params.thigh))
+        ankle = knee + _apply(pelvis, _sagittal(hip_a - ang[pre + "knee_flexion"], params.shank))
+        shoulder = shoulder_centre + _apply(thorax, np.broadcast_to([0.0, 0.0, sign * params.shoulder_half_width], (n, 3)))
+        sh_a = ang[pre + "shoulder_flexion"]
+        # upper arm: swung in the sagittal plane, then abducted outward (rigid rotation)
+        ua = _sagittal(sh_a, params.upper_arm)
+        fa = _sagittal(sh_a + ang[pre + "elbow_flexion"], params.forearm)
+        abduct = _rot_x(-sign * abd)
+        elbow = shoulder + _apply(thorax, _apply(abduct, ua))
+        wrist = elbow + _apply(thorax, _apply(abduct, fa))
+        out[:, MARKER_INDEX[f"{side}_shoulder"]] = shoulder
+        out[:, MARKER_INDEX[f"{side}_elbow"]] = elbow
+        out[:, MARKER_INDEX[f"{side}_wrist"]] = wrist
+        out[:, MARKER_INDEX[f"{side}_knee"]] = knee
+        out[:, MARKER_INDEX[f"{side}_ankle"]] = ankle
+    out[:, HIP] = 0.0
+    return out
+
+
+def _rot_x(angle_rad: np.ndarray) -> np.ndarray:
+    """Rotations about the forward axis, (n, 3, 3); + turns +y toward +z."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    z, o = np.zeros_like(c), np.ones_like(c)
+    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+
+
+def body_joints(style: str, phase: Any, *, march_degree: float = 0.0, params: WalkerParams | None = None) -> np.ndarray:
+    """3-D positions of the 12 points relative to the pelvis centre.
+
+    Parameters
+    ----------
+    style : {"walk", "run", "limp", "march"}
+    phase : array_like, shape (n,) or scalar
+        Gait phase in cycles (period 1; 0 = left heel strike). For ``limp`` the
+        phase is warped first: ``body_joints("limp", p) == body_joints("walk", limp_warp(p))``.
+    march_degree : float in [0, 1]
+        Only for ``style="march"``; a non-zero degree for another style raises
+        :class:`~vision_motion.errors.InputError`.
+    params : WalkerParams, optional
+        The walker (default: ``sample_params(style)``).
+
+    Returns
+    -------
+    ndarray, shape (n, N_MARKERS, 3)
+        Metres, body frame (x forward, y up, z = walker's right), hip marker at
+        the origin. Pure: no translation, bounce or sway.
+    """
+    style = _check_style(style)
+    m = _check_march(style, march_degree)
+    params = _check_params(params, style)
+    return _skeleton(_angles(style, _as_phase(phase), m, params), params)
+
+
+def bone_lengths(joints: np.ndarray) -> np.ndarray:
+    """Lengths of the rigid segments of a skeleton, (..., n_bones).
+
+    The segments are those of :data:`vision_motion.markers.SKELETON_SEGMENTS`
+    except ``head-hip`` and the shoulder line's link to the hip, which are
+    rigid too, so all returned lengths are constant over a motion.
+    """
+    idx = MARKER_INDEX
+    pairs = [
+        ("head", "left_shoulder"), ("head", "right_shoulder"), ("left_shoulder", "right_shoulder"),
+        ("hip", "head"), ("hip", "left_shoulder"), ("hip", "right_shoulder"),
+        ("left_shoulder", "left_elbow"), ("left_elbow", "left_wrist"),
+        ("right_shoulder", "right_elbow"), ("right_elbow", "right_wrist"),
+        ("hip", "left_knee"), ("left_knee", "left_ankle"), ("hip", "right_knee"), ("right_knee", "right_ankle"),
+    ]
+    j = np.asarray(joints, dtype=float)
+    return np.stack([np.linalg.norm(j[..., idx[a], :] - j[..., idx[b], :], axis=-1) for a, b in pairs], -1)
+
+
+# --------------------------------------------------------------------------- population
+
+
+def _dense_phase(n: int = 400) -> np.ndarray:
+    return np.arange(n) / n
+
+
+def _ground_and_stride(style: str, m: float, params: WalkerParams) -> tuple[float, float]:
+    """Pelvis height offset putting the lowest ankle at ankle height, and the
+    stride (m/cycle) at which the feet in ground contact do not slide on average."""
+    style_k = "walk" if style == "limp" else style  # limp = warped walk: same path
+    p = _dense_phase()
+    ang = _angles(style_k, p, m, params)
+    joints = _skeleton(ang, params)
+    bounce = ang["bounce"]
+    ankles = joints[:, [MARKER_INDEX["left_ankle"], MARKER_INDEX["right_ankle"]]]  # (n, 2, 3)
+    y = ankles[..., 1] + bounce[:, None]
+    height = params.ankle_height - float(y.min())
+    contact = y - y.min() < 0.02
+    dx = (np.roll(ankles[..., 0], -1, axis=0) - np.roll(ankles[..., 0], 1, axis=0)) / (2.0 / p.size)
+    stride = float(-dx[contact].mean())
+    return height, stride
+
+
+def sample_params(style: str, random_state: Any = None) -> WalkerParams:
+    """Body and gait parameters of one walker.
+
+    Parameters
+    ----------
+    style : {"walk", "run", "limp", "march"}
+        Sets the typical cadence (walk and limp 0.9, run 1.4, march 0.85 cycles/s)
+        and the stride.
+    random_state : None, int or numpy Generator
+        ``None`` = the canonical walker of the style (deterministic). A seed or
+        generator draws a member of a natural population: every segment length
+        within +-8 % of the canonical (a common body scale times a small
+        per-segment factor), cadence within +-10 %, leg amplitude in [0.9, 1.1],
+        arm amplitude in [0.8, 1.2], trunk lean offset in [-2, 2] degrees.
+        The same seed gives the same walker.
+
+    Returns
+    -------
+    WalkerParams
+        With ``stride_m`` set so that the stance foot does not slide (for
+        ``march``: at the medium degree 0.5).
+    """
+    style = _check_style(style)
+    base = WalkerParams(cadence_hz=_DEFAULT_CADENCE[style])
+    if random_state is not None:
+        rng = as_rng(random_state)
+        scale = rng.uniform(0.95, 1.05)
+        seg = {name: float(_DEFAULT_SEGMENTS[name] * scale * rng.uniform(0.972, 1.028)) for name in _SEGMENTS}
+        base = base.replace(
+            **seg,
+            ankle_height=float(base.ankle_height * scale),
+            cadence_hz=float(base.cadence_hz * rng.uniform(1 - CADENCE_VARIATION, 1 + CADENCE_VARIATION)),
+            leg_amplitude=float(rng.uniform(*LEG_AMPLITUDE_RANGE)),
+            arm_amplitude=float(rng.uniform(*ARM_AMPLITUDE_RANGE)),
+            trunk_lean_offset=float(rng.uniform(*TRUNK_LEAN_RANGE_DEG)),
+        )
+    m = 0.5 if style == "march" else 0.0
+    _, stride = _ground_and_stride(style, m, base)
+    return base.replace(stride_m=stride)
+
+
+# --------------------------------------------------------------------------- clips and patterns
+
+
+def simulate_walker(
+    style: str,
+    *,
+    cycles: float = 3.0,
+    fps: float = 30.0,
+    march_degree: float = 0.0,
+    start_phase: float = 0.0,
+    translate: bool = True,
+    random_state: Any = None,
+    params: WalkerParams | None = None,
+) -> WalkerMotion:
+    """Simulate a walker in the world frame.
+
+    Parameters
+    ----------
+    style : {"walk", "run", "limp", "march"}
+    cycles : float > 0
+        Duration in gait cycles; ``round(cycles * fps / cadence)`` frames.
+    fps : float > 0
+        Frames per second.
+    march_degree : float in [0, 1]
+        Only for ``style="march"``.
+    start_phase : float
+        Phase of the first frame (cycles).
+    translate : bool
+        True: the pelvis moves toward +x at ``stride_m * cadence_hz`` m/s (for
+        ``limp`` the whole world motion, translation included, is the walk's at
+        the warped phase, so the feet stay planted exactly as in ``walk``).
+        False: walking on the spot (vertical bounce and lateral sway kept).
+    random_state : None, int or Generator
+        Walker from :func:`sample_params` (ignored when ``params`` is given).
+    params : WalkerParams, optional
+        An explicit walker.
+
+    Returns
+    -------
+    WalkerMotion
+        Frame ``i`` is at time ``i / fps``. The pelvis starts at x = 0, z = 0;
+        the ground is y = 0 (the lowest ankle of the cycle at ``ankle_height``).
+    """
+    style = _check_style(style)
+    m = _check_march(style, march_degree)
+    cycles = check_number(cycles, "cycles", low=0.0, low_inclusive=False)
+    fps = check_number(fps, "fps", low=0.0, low_inclusive=False)
+    start_phase = check_number(start_phase, "start_phase")
+    if params is None:
+        params = sample_params(style, random_state)
+    params = _check_params(params, style)
+    period = fps / params.cadence_hz
+    n = max(1, int(round(cycles * period)))
+    p_total = start_phase + np.arange(n) / period
+    p_world = limp_warp(p_total) - limp_warp(np.array([start_phase]))[0] if style == "limp" else p_total - start_phase
+    body_style = "walk" if style == "limp" else style
+    p_body = limp_warp(p_total) if style == "limp" else p_total
+    ang = _angles(body_style, p_body, m, params)
+    joints = _skeleton(ang, params)
+    height, _ = _ground_and_stride(style, m, params)
+    offset = np.stack([params.stride_m * p_world if translate else np.zeros(n), height + ang["bounce"], ang["sway"]], -1)
+    joints = joints + offset[:, None, :]
+    return WalkerMotion(
+        joints3d=joints,
+        phase=np.mod(p_total, 1.0),
+        fps=fps,
+        style=style,
+        march_degree=m,
+        params=params,
+        period_frames=float(period),
+    )
+
+
+def walker_pattern(
+    style: str,
+    *,
+    march_degree: float = 0.0,
+    azimuth: float = 0.0,
+    elevation: float = 0.0,
+    random_state: Any = None,
+) -> Pattern:
+    """The normalised 21-step cycle straight from the model.
+
+    Parallel projection (:func:`vision_motion.camera.parallel_project`) of the
+    body joints at :func:`~vision_motion.containers.step_phases` (phase 0 = left
+    heel strike, the fixed point of the footnote-3 warp; the last row repeats
+    the first posture), hip at the origin, divided by the mean projected
+    hip-head distance over the cycle (so that mean is exactly 1).
+
+    Parameters
+    ----------
+    style : {"walk", "run", "limp", "march"}
+    march_degree : float in [0, 1]
+        Only for ``style="march"``.
+    azimuth, elevation : float in [-45, 45]
+        Camera angles in degrees (see :func:`vision_motion.camera.parallel_project`).
+    random_state : None, int or Generator
+        Walker from :func:`sample_params`.
+
+    Returns
+    -------
+    Pattern
+        ``points (N_STEPS, N_MARKERS, 2)`` (x = walking direction at azimuth 0,
+        y up), ``label=style``, ``params={"azimuth_deg", "elevation_deg", "march_degree"}``.
+    """
+    from .camera import parallel_project
+
+    style = _check_style(style)
+    m = _check_march(style, march_degree)
+    azimuth = check_number(azimuth, "azimuth", low=-45.0, high=45.0)
+    elevation = check_number(elevation, "elevation", low=-45.0, high=45.0)
+    params = sample_params(style, random_state)
+    joints = _skeleton(_angles(style, step_phases(), m, params), params)
+    pts = parallel_project(joints, azimuth=azimuth, elevation=elevation)
+    pts = pts - pts[:, HIP : HIP + 1]
+    scale = float(np.linalg.norm(pts[:, HEAD] - pts[:, HIP], axis=-1).mean())
+    return Pattern(
+        points=pts / scale,
+        label=style,
+        params={"azimuth_deg": azimuth, "elevation_deg": elevation, "march_degree": m},
+        meta={"source": "vision_motion.walker", "seed": random_state if isinstance(random_state, int) else None,
+              "cadence_hz": params.cadence_hz, "stride_m": params.stride_m},
+    )
