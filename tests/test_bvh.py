@@ -220,6 +220,25 @@ def test_custom_mapping_and_scale(tmp_path):
         B.read_bvh(path, skeleton="BN")
 
 
+def test_head_offset_moves_along_the_neck_head_bone(tmp_path):
+    """A chain Hips -> Neck -> Head with the neck bent 90 deg about z: the head bone points along -x."""
+    text = (
+        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+        "JOINT Neck\n{\nOFFSET 0 50 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+        "JOINT Head\n{\nOFFSET 0 10 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n}\n}\n"
+        "MOTION\nFrames: 1\nFrame Time: 0.1\n0 100 0 0 0 0 90 0 0 0 0 0\n"
+    )
+    data = B.parse_bvh(text)
+    mapping = {m: "Hips" for m in MARKER_NAMES} | {"head": "Head"}
+    base = B.motion_from_bvh(data, skeleton=mapping, scale=0.01)
+    moved = B.motion_from_bvh(data, skeleton=mapping, scale=0.01, head_offset_m=0.1)
+    np.testing.assert_allclose(base.joints3d[0, MARKER_INDEX["head"]], [-0.1, 1.5, 0], atol=1e-12)
+    np.testing.assert_allclose(moved.joints3d[0, MARKER_INDEX["head"]], [-0.2, 1.5, 0], atol=1e-12)
+    np.testing.assert_array_equal(np.delete(moved.joints3d, MARKER_INDEX["head"], axis=1), np.delete(base.joints3d, MARKER_INDEX["head"], axis=1))
+    with pytest.raises(InputError, match=r"head_offset_m: expected a head joint with a parent bone of non-zero length, got joint 'Hips'"):
+        B.motion_from_bvh(data, skeleton=mapping | {"head": "Hips"}, scale=0.01, head_offset_m=0.1)
+
+
 def test_up_z_converts_to_y_up():
     pts = np.array([[1.0, 2.0, 3.0]])
     np.testing.assert_array_equal(B.to_world(pts, "z"), [[1.0, 3.0, -2.0]])

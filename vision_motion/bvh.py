@@ -554,10 +554,12 @@ def motion_from_bvh(
     skeleton: str | Mapping[str, str] = "auto",
     scale: float | None = None,
     up: str = "y",
+    head_offset_m: float = 0.0,
     source: str = "",
 ) -> Motion3D:
     """Build the 12-point :class:`Motion3D` of a parsed BVH (pure; see :func:`read_bvh`)."""
     label = source or "BVH data"
+    head_offset_m = check_number(head_offset_m, "head_offset_m", low=-0.5, high=0.5)
     name, mapping = _resolve_mapping(skeleton, bvh.names, label)
     if scale is None:
         if name not in SKELETON_UNITS:
@@ -568,8 +570,17 @@ def motion_from_bvh(
         units = f"{scale:g} m"
     index = {n: i for i, n in enumerate(bvh.names)}
     cols = [index[mapping[m]] for m in MARKER_NAMES]
-    world = forward_kinematics(bvh)[:, cols] * scale
-    meta: dict[str, Any] = {"n_joints": len(bvh.joints), "up_axis_in_file": up, "frame_time_s": bvh.frame_time}
+    fk = forward_kinematics(bvh) * scale
+    world = fk[:, cols]
+    if head_offset_m:
+        head_j = index[mapping["head"]]
+        parent = bvh.joints[head_j].parent
+        bone = fk[:, head_j] - fk[:, parent] if parent >= 0 else np.zeros_like(world[:, 0])
+        length = np.linalg.norm(bone, axis=1, keepdims=True)
+        if parent < 0 or float(length.min()) < 1e-6:
+            raise fail("head_offset_m", "a head joint with a parent bone of non-zero length", f"joint {mapping['head']!r}", "Use head_offset_m=0 or map the head to another joint.")
+        world[:, MARKER_INDEX["head"]] += head_offset_m * bone / length
+    meta: dict[str, Any] = {"n_joints": len(bvh.joints), "up_axis_in_file": up, "frame_time_s": bvh.frame_time, "head_offset_m": head_offset_m}
     meta.update(SKELETON_CREDITS.get(name, {}))
     return Motion3D(
         joints3d=to_world(world, up),
@@ -589,6 +600,7 @@ def read_bvh(
     skeleton: str | Mapping[str, str] = "auto",
     scale: float | None = None,
     up: str = "y",
+    head_offset_m: float = 0.0,
 ) -> Motion3D:
     """Read a BVH file as the 12 marker points in metres, project frame, recorded heading kept.
 
@@ -605,6 +617,12 @@ def read_bvh(
         :data:`CMU_UNIT_M` for CMU-MAX; required for a custom mapping.
     up : {"y", "z"}
         Up axis of the file (both known skeletons are Y-up).
+    head_offset_m : float, default 0
+        Move the head point this far (metres) beyond the head joint along the
+        bone from its parent (neck) to it. The ``Head`` joint of both known
+        skeletons sits at the base of the skull, 0.47 m (BN) or 0.40 m (CMU-MAX)
+        above ``Hips``; the synthetic walker's head marker is the head centre,
+        0.70 m above its hip. About 0.1 m reaches the head centre.
 
     Returns
     -------
@@ -625,7 +643,7 @@ def read_bvh(
     except UnicodeDecodeError:
         raise fail(str(p), "a BVH text file", "binary data", "Is this a BVH motion-capture file?") from None
     bvh = parse_bvh(text, source=str(p))
-    motion = motion_from_bvh(bvh, skeleton=skeleton, scale=scale, up=up, source=str(p))
+    motion = motion_from_bvh(bvh, skeleton=skeleton, scale=scale, up=up, head_offset_m=head_offset_m, source=str(p))
     log.info("%s: %s skeleton, %d frames at %.4g fps", p, motion.skeleton, motion.n_frames, motion.fps)
     return motion
 

@@ -19,6 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--skeleton", default="auto", choices=("auto", "BN", "CMU-MAX"), help="skeleton of the file (default: detect from the joint names)")
     parser.add_argument("--scale", type=float, default=None, help="metres per file unit (default: 0.01 for BN, 0.0254/0.45 for CMU-MAX)")
     parser.add_argument("--up", default="y", choices=("y", "z"), help="up axis of the file (default y)")
+    parser.add_argument("--head-offset", type=float, default=0.0, metavar="M", help="move the head point M metres beyond the head joint along the neck-head bone (default 0: the Head joint)")
     parser.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
 
 
@@ -28,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
     from ..bvh import motion_summary, read_bvh, save_motion3d
 
     check_output_path(args.output, "--output")
-    motion = read_bvh(args.input, skeleton=args.skeleton, scale=args.scale, up=args.up)
+    motion = read_bvh(args.input, skeleton=args.skeleton, scale=args.scale, up=args.up, head_offset_m=args.head_offset)
     summary = motion_summary(motion)
     save_motion3d(args.output, motion, summary=summary)
     if args.json:
