@@ -80,6 +80,8 @@ def test_tiny_file_parses():
     assert data.joints[1].end_site == (0.0, 5.0, 0.0) and data.joints[2].end_site is None
     assert data.motion.shape == (2, 15) and data.frame_time == 0.04 and data.fps == pytest.approx(25.0)
     assert list(data.channel_start()) == [0, 6, 9, 12]
+    assert B.BvhData(data.joints, 0.0083333, data.motion).fps == 120.0
+    assert B.BvhData(data.joints, 0.041, data.motion).fps == pytest.approx(1 / 0.041)  # not rounded
 
 
 def test_tiny_forward_kinematics_hand_computed():
@@ -193,7 +195,7 @@ def test_read_bvh_detects_skeleton_units_and_credit(tmp_path, skeleton, root):
     assert m.skeleton == skeleton and m.scale == pytest.approx(scale) and m.units == B.SKELETON_UNITS[skeleton][0]
     assert m.joint_names == tuple(B.SKELETONS[skeleton][n] for n in MARKER_NAMES)
     np.testing.assert_allclose(m.joints3d, expected * scale, atol=1e-12)
-    assert m.fps == pytest.approx(30.0, rel=1e-5) and m.n_frames == 3 and m.source == str(path)
+    assert m.fps == 30.0 and m.n_frames == 3 and m.source == str(path)  # Frame Time 0.0333333 -> exactly 30
     assert m.meta["credit"] == B.SKELETON_CREDITS[skeleton]["credit"]
     assert ("arXiv:2306.08861" if skeleton == B.BN else "NSF EIA-0196217") in m.meta["credit"]
     assert not m.joints3d.flags.writeable
@@ -418,7 +420,7 @@ def real_clips():
 def test_real_clip_matches_readme(rel, real_clips):
     m, row = real_clips[rel], _readme_table()[rel]
     assert m.skeleton == row["skeleton"]
-    assert m.n_frames == row["frames"] and m.fps == pytest.approx(row["fps"], rel=1e-4)
+    assert m.n_frames == row["frames"] and m.fps == row["fps"]
     s = B.motion_summary(m)
     assert s["speed_mps"] == pytest.approx(row["speed"], rel=0.10)
     wrap = (s["travel_vs_facing_deg"] - row["travel_vs_facing"] + 180) % 360 - 180

@@ -170,8 +170,13 @@ class BvhData:
 
     @property
     def fps(self) -> float:
-        """Frames per second (1 / frame_time)."""
-        return 1.0 / self.frame_time
+        """Frames per second: 1 / frame_time, rounded to a whole number when within 0.01 % of one.
+
+        Files store the frame time with a few digits (``0.0333333``, ``.0083333``),
+        which would otherwise give 30.00003 or 120.0005 fps.
+        """
+        f = 1.0 / self.frame_time
+        return float(round(f)) if abs(f - round(f)) <= 1e-4 * f else f
 
     @property
     def names(self) -> tuple[str, ...]:
