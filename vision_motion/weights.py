@@ -275,11 +275,16 @@ class MSRMSolver:
 
     Minimises ``E_a(c) + c^T W c`` over ``c`` subject to ``c >= 0`` (if
     ``nonneg``) and ``sum(c) = 1`` (if ``sum_to_one``). Written as the
-    DPP-compliant cvxpy problem ``minimise |A c - b|^2`` with parameters ``A``
-    and ``b``, where ``A^T A = F^T F + W_sym (+ rho 1 1^T)`` is a Cholesky factor
-    and ``A^T b = F^T f``; the term ``rho (sum c)^2`` (``rho = trace / P``, only
-    with ``sum_to_one``) is constant on the feasible set and makes ``A^T A``
-    positive definite when the Hessian is positive definite on that set.
+    DPP-compliant cvxpy problem ``minimise |A_c c - b_c|^2`` with parameters
+    ``A_c`` and ``b_c``. Without the sum constraint ``A_c^T A_c = F^T F + W_sym``
+    and ``A_c^T b_c = F^T f``. With it, only directions ``d`` with ``sum(d) = 0``
+    matter: with ``B`` an orthonormal basis of them, ``c0 = 1/P`` and a
+    square-root factor ``A^T A = B^T H B`` (``H = F^T F + W_sym``, from its
+    eigen-decomposition), ``A_c = A B^T`` and ``b_c = A^{-T} B^T (F^T f - H c0) + A_c c0``;
+    the objective then equals ``E_a(c) + c^T W c`` up to a constant on the
+    feasible set, and it stays well defined when ``H`` itself is indefinite
+    along ``1`` (only the projected Hessian must be positive definite). ``A_c``
+    is fixed per model, ``b_c`` changes per pattern; cvxpy compiles once.
 
     Why these constraints: the prototypes' fields are measured against their
     centroid, so a convex combination (``c >= 0``, ``sum c = 1``) is a morph
@@ -329,34 +334,41 @@ class MSRMSolver:
         if margin < -1e-9 * scale:
             raise fail("W", "a penalty that keeps the MSRM problem convex", f"a Hessian with eigenvalue {margin:.3g} < 0",
                        f"Add at least {-margin:.3g} to the diagonal of W (capacity), e.g. with weights.convexify(gram, W).")
-        if self.sum_to_one:
-            H = H + scale * np.ones((P, P))
-        # A tiny jitter keeps the Cholesky factor defined for semi-definite H.
-        L = np.linalg.cholesky(H + 1e-10 * scale * np.eye(P))
-        self._A = L.T
-        self._L = L
+        # Square-root factor on the feasible directions: with sum(c) = 1 write
+        # c = c0 + B z (c0 uniform, B an orthonormal basis of sum(d) = 0).
+        P_free = P - 1 if self.sum_to_one else P
+        self._B = _tangent_basis(P) if self.sum_to_one else np.eye(P)
+        self._c0 = np.full(P, 1.0 / P) if self.sum_to_one else np.zeros(P)
+        self._H = H
+        M = self._B.T @ H @ self._B
+        lam, V = np.linalg.eigh(0.5 * (M + M.T))
+        lam = np.maximum(lam, 1e-12 * scale)  # rounding only: the margin check above passed
+        self._A = np.sqrt(lam)[:, None] * V.T  # A^T A = M
+        self._Ainv_T = V / np.sqrt(lam)[None, :]  # A^{-T}
+        self._n_free = P_free
         self._problem: Any = None
 
     def _build(self) -> None:
         import cvxpy as cp
 
+        n = self._n_free
         P = self.n_prototypes
+        # In c: |A B^T (c - c0) - b|^2 = |A_c c - b_c|^2 with A_c = A B^T, b_c = b + A_c c0.
+        self._Ac = self._A @ self._B.T
         self._c = cp.Variable(P)
-        self._Ap = cp.Parameter((P, P), value=self._A)
-        self._bp = cp.Parameter(P, value=np.zeros(P))
-        cons = []
-        if self.nonneg:
-            cons.append(self._c >= 0)
+        self._Ap = cp.Parameter((n, P), value=self._Ac)
+        self._bp = cp.Parameter(n, value=np.zeros(n))
+        cons = [self._c >= 0] if self.nonneg else []
         if self.sum_to_one:
             cons.append(cp.sum(self._c) == 1)
         self._problem = cp.Problem(cp.Minimize(cp.sum_squares(self._Ap @ self._c - self._bp)), cons)
-        assert self._problem.is_dpp()
+        if not self._problem.is_dpp():  # pragma: no cover - guards the formulation
+            raise SolverError("MSRM: internal error, the programme is not DPP-compliant.")
 
     def _b(self, f: np.ndarray) -> np.ndarray:
-        """Right-hand sides b = L^{-1} F^T f, shape (B, P)."""
-        from scipy.linalg import solve_triangular
-
-        return solve_triangular(self._L, self.F.T @ f.T, lower=True).T
+        """Right-hand sides b = A^{-T} B^T (F^T f - H c0), shape (n_patterns, n_free)."""
+        r = self.F.T @ f.T - (self._H @ self._c0)[:, None]
+        return (self._Ainv_T.T @ (self._B.T @ r)).T + self._A @ (self._B.T @ self._c0)
 
     def objective(self, c: Any, tau: Any, xi: Any) -> np.ndarray:
         """Value of ``E_a(c) + c^T W c`` for weights (P,) or (B, P) and matching fields."""
@@ -397,7 +409,7 @@ class MSRMSolver:
                                   "Check that the constraints can be met and W is finite.")
             if status == cp.OPTIMAL_INACCURATE:
                 log.warning("MSRM: solver %s reported an inaccurate optimum", self.solver)
-            c = np.asarray(self._c.value, float)
+            c = np.asarray(self._c.value, float).reshape(-1)
             if self.nonneg:
                 c = np.clip(c, 0.0, None)
                 if self.sum_to_one and c.sum() > 0:

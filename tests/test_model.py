@@ -1,0 +1,206 @@
+import json
+
+import numpy as np
+import pytest
+
+from vision_motion import model as mm
+from vision_motion.containers import N_STEPS, Pattern
+from vision_motion.correspondence import correspond
+from vision_motion.errors import InputError
+from vision_motion.markers import N_MARKERS
+from vision_motion.walker import walker_pattern
+
+
+@pytest.fixture(scope="module")
+def default():
+    return mm.default_model()
+
+
+@pytest.fixture(scope="module")
+def small():
+    """Walk and run at three views; networks on a 3 x 3 grid of directions x elevations."""
+    pats, proto = [], []
+    for s in ("walk", "run"):
+        for d in (-30.0, 0.0, 30.0):
+            pats.append(walker_pattern(s, azimuth=d).replace(params={"direction_deg": d}))
+            proto.append(True)
+        for d in (-30.0, -15.0, 0.0, 15.0, 30.0):
+            for e in (-10.0, 0.0, 10.0):
+                pats.append(walker_pattern(s, azimuth=d, elevation=e).replace(params={"direction_deg": d, "elevation_deg": e}))
+                proto.append(False)
+    return mm.MorphableModel().fit(pats, prototypes=np.array(proto))
+
+
+@pytest.mark.parametrize("style", ["walk", "run", "limp", "march"])
+@pytest.mark.parametrize("seed", [11, 12])
+def test_default_model_classifies_and_estimates(default, style, seed):
+    rng = np.random.default_rng(seed)
+    d, e = rng.uniform(-40, 40), rng.uniform(-20, 20)
+    m = rng.uniform(0.6, 1.0) if style == "march" else 0.0
+    pat = walker_pattern(style, azimuth=d, elevation=e, march_degree=m, random_state=seed)
+    cls = default.classify(pat)
+    assert cls["label"] == style
+    assert cls["scores"][style] > 0.5
+    assert np.isclose(sum(cls["scores"].values()), 1.0)
+    assert set(cls["weights"]) == set(default.names_)
+    w = np.array(list(cls["weights"].values()))
+    assert (w >= 0).all() and np.isclose(w.sum(), 1.0)
+    est = default.estimate(pat)
+    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"}
+    # population members differ in body and cadence from the training walkers:
+    # scripts/bench_recognition.py measures RMS 0.6-1.0 deg, max 3.6 deg (limp)
+    assert abs(est["direction_deg"] - d) < 4.0
+    assert abs(est["elevation_deg"] - e) < 4.0
+    assert est["azimuth_deg"] is None
+    if style == "march":
+        assert abs(est["march_degree"] - m) < 0.15
+    else:
+        assert est["march_degree"] is None
+
+
+def test_default_model_is_cached_and_deterministic(default):
+    assert mm.default_model() is default
+    again = mm.MorphableModel().fit(*mm.default_training_set()[:1], prototypes=mm.default_training_set()[1])
+    np.testing.assert_array_equal(again.proto_weights_, default.proto_weights_)
+    assert again.names_ == default.names_
+
+
+def test_prototypes_classify_as_themselves(default):
+    res = default.analyse_batch(default.prototype_points_)
+    assert [r["label"] for r in res] == default.labels_
+
+
+def test_share_on_true_style_is_high_for_msrm_and_low_for_ls(small):
+    pats = [walker_pattern(s, azimuth=a, random_state=i) for i, (s, a) in enumerate([("walk", -20), ("walk", 12), ("run", 5), ("run", 25)])]
+    labels = np.array(small.labels_)
+    for method, low, high in (("msrm", 0.9, 1.0 + 1e-9), ("ls", -np.inf, 0.9)):
+        C = np.abs(small.weights(pats, method=method))
+        share = [C[i, labels == p.label].sum() / C[i].sum() for i, p in enumerate(pats)]
+        assert low <= np.mean(share) <= high, (method, share)
+
+
+def test_unknown_when_no_class_passes(small):
+    """A very wide sigma drives every D_k to the class share (1/2 here): below a 0.6 threshold."""
+    vague = mm.MorphableModel()
+    vague.__dict__.update({k: v for k, v in small.__dict__.items() if k.endswith("_") or k.startswith("_")})
+    vague.hyper_ = {**small.hyper_, "sigma": 50.0, "threshold": 0.6}
+    vague._cache = None
+    res = vague.classify(walker_pattern("walk"))
+    assert res["label"] == "unknown"
+    assert max(res["scores"].values()) <= 0.6
+    assert small.classify(walker_pattern("walk"))["label"] == "walk"
+    est = vague.estimate(walker_pattern("walk"))
+    assert est["label"] == "unknown" and est["direction_deg"] is not None  # soft mix of both styles' networks
+
+
+def test_save_load_round_trip(tmp_path, small):
+    out = small.save(tmp_path / "m")
+    assert sorted(p.name for p in out.iterdir()) == ["model.json", "model.npz"]
+    loaded = mm.load_model(out)
+    pats = [walker_pattern("walk", azimuth=7, elevation=3, random_state=3), walker_pattern("run", azimuth=-12, random_state=4)]
+    for p in pats:
+        a, b = loaded.analyse(p), small.analyse(p)
+        assert a["label"] == b["label"] and list(a["weights"]) == list(b["weights"]) and list(a["scores"]) == list(b["scores"])
+        # same arrays, same programme: equal up to the interior-point solver's accuracy
+        np.testing.assert_allclose(list(a["weights"].values()), list(b["weights"].values()), atol=1e-8)
+        np.testing.assert_allclose(list(a["scores"].values()), list(b["scores"].values()), atol=1e-8)
+        for k in ("direction_deg", "elevation_deg"):
+            assert a[k] == pytest.approx(b[k], abs=1e-6)
+        assert a["march_degree"] is None and b["march_degree"] is None
+    assert loaded.names_ == small.names_ and loaded.hyper_ == small.hyper_
+    # saving again over the model folder replaces it atomically
+    small.save(out)
+    assert mm.load_model(out).names_ == small.names_
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_save_refuses_foreign_folder(tmp_path, small):
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "keep.txt").write_text("x")
+    with pytest.raises(InputError, match="output: expected a new folder, an empty folder or an existing model folder"):
+        small.save(tmp_path / "data")
+    assert (tmp_path / "data" / "keep.txt").read_text() == "x"
+
+
+def _corrupt(path, what):
+    if what == "json":
+        (path / "model.json").write_text("{not json")
+    elif what == "version":
+        h = json.loads((path / "model.json").read_text())
+        h["schema_version"] = 99
+        (path / "model.json").write_text(json.dumps(h))
+    elif what == "npz":
+        (path / "model.npz").write_bytes(b"garbage" * 10)
+    elif what == "no_npz":
+        (path / "model.npz").unlink()
+    elif what == "shapes":
+        data = dict(np.load(path / "model.npz"))
+        data["W"] = np.zeros((2, 2))
+        np.savez(path / "model.npz", **data)
+    elif what == "format":
+        h = json.loads((path / "model.json").read_text())
+        h["format"] = "something else"
+        (path / "model.json").write_text(json.dumps(h))
+
+
+@pytest.mark.parametrize("what,match", [
+    ("json", "model: expected a valid JSON file"),
+    ("version", "model: expected model schema version 1, got version 99"),
+    ("npz", "model: expected a valid NPZ file"),
+    ("no_npz", "model: expected a model folder with model.npz"),
+    ("shapes", r"model: expected a consistent model folder.*W: expected an array of shape"),
+    ("format", "model: expected a vision_motion model.json"),
+])
+def test_load_bad_model(tmp_path, small, what, match):
+    path = small.save(tmp_path / "m")
+    _corrupt(path, what)
+    with pytest.raises(InputError, match=match):
+        mm.load_model(path)
+
+
+def test_load_missing_and_not_a_folder(tmp_path):
+    with pytest.raises(InputError, match="model: expected an existing model folder"):
+        mm.load_model(tmp_path / "nope")
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(InputError, match=r"model: expected a model folder \(with model.json and model.npz\)"):
+        mm.load_model(tmp_path / "f")
+
+
+def test_fit_errors():
+    walk = [walker_pattern("walk", azimuth=a) for a in (-10, 0, 10)]
+    with pytest.raises(InputError, match="labels: expected prototypes of at least 2 styles"):
+        mm.MorphableModel().fit(walk)
+    with pytest.raises(InputError, match="labels: expected 3 labels"):
+        mm.MorphableModel().fit(walk, labels=["walk", "run"])
+    with pytest.raises(InputError, match=r"patterns: expected an array of shape \(n, 21, 12, 2\)"):
+        mm.MorphableModel().fit(np.zeros((3, N_STEPS, N_MARKERS, 3)), labels=["a", "b", "a"])
+    with pytest.raises(InputError, match="labels: expected style names other than 'unknown'"):
+        mm.MorphableModel().fit(walk, labels=["walk", "unknown", "walk"])
+    with pytest.raises(InputError, match="model: expected a fitted MorphableModel"):
+        mm.MorphableModel().classify(walk[0])
+
+
+def test_classify_wrong_shape(default):
+    with pytest.raises(InputError, match=r"pattern: expected an array of shape \(21, 12, 2\), got shape \(20, 12, 2\)"):
+        default.classify(np.zeros((N_STEPS - 1, N_MARKERS, 2)))
+
+
+def test_synthesize_one_hot_and_names(default):
+    i = default.names_.index("run_dir0_el0")
+    one = np.eye(len(default.names_))[i]
+    pat = default.synthesize(one)
+    np.testing.assert_allclose(pat.points, default.prototype_points_[i], atol=1e-6)
+    by_style = default.synthesize({"run": 1.0})
+    np.testing.assert_allclose(by_style.points, pat.points)
+    mix = default.synthesize({"walk": 0.5, "run": 0.5})
+    assert isinstance(mix, Pattern)
+    assert default.classify(mix)["label"] in ("walk", "run")
+    with pytest.raises(InputError, match="weights: expected prototype names or styles of the model, got 'skip'"):
+        default.synthesize({"skip": 1.0})
+    with pytest.raises(InputError, match=r"weights: expected an array of shape \(25,\)"):
+        default.synthesize(np.ones(3))
+
+
+def test_reference_is_centroid(default):
+    c = correspond(default.reference, default.prototype_points_[0], default.hyper_["lam"], upsample=default.hyper_["upsample"])
+    np.testing.assert_allclose(c.tau, default.proto_tau_[0], atol=1e-9)

@@ -1,0 +1,716 @@
+"""The morphable model: prototypes, their correspondence fields, weights, classification and estimation.
+
+A :class:`MorphableModel` holds (paper section 5.4)
+
+- the *reference* pattern, the centroid of the prototypes (footnote 4);
+- the *prototypes* (patterns, labels, known parameters, names) and their
+  correspondence fields ``tau``/``xi`` against the reference;
+- the MSRM penalty ``W`` (:func:`vision_motion.weights.msrm_penalty`) and the
+  weights ``c^r`` of every prototype as input (for eq. 10);
+- hyper-parameters (``lam``, ``lambda_a``, ``sigma``, threshold, ...);
+- one RBF network per style and parameter, trained on examples of that style
+  with known values; its inputs are the least-squares weights (eq. 8, with
+  ``sum(c) = 1``) over *that style's* prototypes -- MSRM decides the style, the
+  dense least-squares weights carry the fine view information (a thin-plate
+  network on them reaches a fraction of a degree where sparse MSRM weights give
+  several degrees).
+
+``classify(pattern)`` returns ``{"label", "scores", "weights"}``; ``estimate``
+returns ``{"label", "direction_deg", "azimuth_deg", "elevation_deg",
+"march_degree"}`` (None where the model has no network for it). The networks'
+outputs are mixed with the thresholded discrimination functions
+(:func:`vision_motion.recognition.mix_estimates`).
+
+Models are saved as a folder with ``model.json`` (schema version,
+hyper-parameters, names, labels, parameters) and ``model.npz`` (arrays); never
+pickle. :func:`default_model` builds the built-in model from the synthetic
+walker on first use (deterministic, about a second) and caches it in the
+process.
+"""
+from __future__ import annotations
+
+import contextlib
+import functools
+import hashlib
+import json
+import os
+import shutil
+import uuid
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from ._io import load_json, load_npz, save_json, save_npz, to_jsonable
+from ._log import get_logger
+from ._validation import check_array, check_number, fail
+from .containers import N_STEPS, Pattern
+from .errors import InputError
+from .markers import N_MARKERS
+from .recognition import DEFAULT_THRESHOLD, UNKNOWN, RBFNetwork, decide, discrimination, mix_estimates
+from .weights import DEFAULT_LAMBDA_A
+
+log = get_logger(__name__)
+
+MODEL_SCHEMA_VERSION: int = 1
+"""Version of the model folder layout written by :meth:`MorphableModel.save`."""
+
+MODEL_FORMAT = "vision_motion.model"
+JSON_NAME = "model.json"
+NPZ_NAME = "model.npz"
+
+ESTIMATED_PARAMS: tuple[str, ...] = ("direction_deg", "azimuth_deg", "elevation_deg", "march_degree")
+"""Parameters :meth:`MorphableModel.estimate` reports (keys of its result, with ``label``)."""
+
+VIEW_PARAMS: tuple[str, ...] = ("direction_deg", "azimuth_deg", "elevation_deg")
+"""Parameters (degrees) that place prototypes in view space for the MSRM incompatibility penalty."""
+
+DEFAULT_SIGMA: float = 0.1
+"""Default width of the discrimination functions (eq. 10), in weight units. The
+MSRM weights lie on the simplex, ``|c - c^r| <= sqrt(2)``; since
+``|c - e_r|^2 = |c|^2 - 2 c_r + 1``, ``D_k`` grows like ``exp(c_r / sigma^2)``
+with the weight on class-``k`` prototypes. At 0.1 test patterns between the
+prototypes' views keep true-class ``D_k`` near 1; at 0.5 the scores drift toward
+the class shares of the prototypes (``scripts/fig9_classification.py``)."""
+
+_SHORT = {"direction_deg": "dir", "azimuth_deg": "az", "elevation_deg": "el", "march_degree": "m"}
+
+
+def _as_points(patterns: Any, param: str = "patterns") -> np.ndarray:
+    if isinstance(patterns, Pattern):
+        patterns = [patterns]
+    if isinstance(patterns, (list, tuple)):
+        if not patterns:
+            raise fail(param, "at least one pattern", "an empty list")
+        arr = np.stack([p.points if isinstance(p, Pattern) else np.asarray(p, float) for p in patterns]) \
+            if all(np.shape(p.points if isinstance(p, Pattern) else p) == (N_STEPS, N_MARKERS, 2) for p in patterns) else None
+        if arr is None:
+            bad = next(np.shape(p.points if isinstance(p, Pattern) else p) for p in patterns
+                       if np.shape(p.points if isinstance(p, Pattern) else p) != (N_STEPS, N_MARKERS, 2))
+            raise fail(param, f"patterns of shape ({N_STEPS}, {N_MARKERS}, 2)", f"shape {bad}",
+                       "Make patterns with vision_motion.make_pattern or walker_pattern.")
+        return check_array(arr, param, (None, N_STEPS, N_MARKERS, 2))
+    return check_array(patterns, param, (None, N_STEPS, N_MARKERS, 2),
+                       fix="Make patterns with vision_motion.make_pattern or walker_pattern.")
+
+
+def _one_pattern(pattern: Any) -> np.ndarray:
+    pts = pattern.points if isinstance(pattern, Pattern) else pattern
+    return check_array(pts, "pattern", (N_STEPS, N_MARKERS, 2), fix="Pass one normalised gait cycle (a Pattern).")
+
+
+def _default_names(labels: Sequence[str], params: Sequence[Mapping[str, float]]) -> list[str]:
+    names, seen = [], {}
+    for lab, par in zip(labels, params):
+        parts = [lab] + [f"{_SHORT[k]}{par[k]:+g}" for k in ESTIMATED_PARAMS if k in par and (k != "march_degree" or lab == "march")]
+        name = "_".join(parts).replace("+", "")
+        seen[name] = seen.get(name, 0) + 1
+        names.append(name if seen[name] == 1 else f"{name}_{seen[name]}")
+    return names
+
+
+class MorphableModel:
+    """Linear combinations of prototype motion patterns for recognition and synthesis.
+
+    Parameters (keyword-only; stored as given, used by :meth:`fit`)
+    ----------
+    lam : float, optional
+        Space-time trade-off of the correspondence (default
+        :data:`vision_motion.correspondence.DEFAULT_LAMBDA`).
+    upsample : int, optional
+        Densification of the correspondence (default the correspondence module's).
+    lambda_a : float
+        Temporal/spatial trade-off of the weight estimation (eq. 8).
+    sigma : float
+        Width of the discrimination functions (eq. 10), see :data:`DEFAULT_SIGMA`.
+    threshold : float
+        ``D_k`` needed for a positive classification (0.5).
+    incompat : float
+        Strength of the MSRM incompatibility penalty relative to the mean
+        diagonal of the prototypes' Gram matrix (``trace(F^T F) / P``).
+    same_view, view_scale_deg : float
+        Shape of the incompatibility penalty (:func:`vision_motion.weights.msrm_penalty`).
+    rbf_kernel, rbf_smoothing, rbf_epsilon : str, float, float
+        The parameter networks (:class:`vision_motion.recognition.RBFNetwork`).
+    solver : str
+        cvxpy solver of the MSRM programme.
+    """
+
+    def __init__(self, *, lam: float | None = None, upsample: int | None = None, lambda_a: float = DEFAULT_LAMBDA_A,
+                 sigma: float = DEFAULT_SIGMA, threshold: float = DEFAULT_THRESHOLD, incompat: float = 0.1,
+                 same_view: float = 0.25, view_scale_deg: float = 25.0, rbf_kernel: str = "thin_plate_spline",
+                 rbf_smoothing: float = 1e-3, rbf_epsilon: float = 1.0, solver: str = "CLARABEL") -> None:
+        self.lam = lam
+        self.upsample = upsample
+        self.lambda_a = lambda_a
+        self.sigma = sigma
+        self.threshold = threshold
+        self.incompat = incompat
+        self.same_view = same_view
+        self.view_scale_deg = view_scale_deg
+        self.rbf_kernel = rbf_kernel
+        self.rbf_smoothing = rbf_smoothing
+        self.rbf_epsilon = rbf_epsilon
+        self.solver = solver
+        self._cache: tuple[bytes, dict[str, Any]] | None = None
+
+    # ------------------------------------------------------------------ hyper-parameters
+
+    def get_params(self) -> dict[str, Any]:
+        """The hyper-parameters (constructor arguments)."""
+        return {k: getattr(self, k) for k in ("lam", "upsample", "lambda_a", "sigma", "threshold", "incompat", "same_view",
+                                               "view_scale_deg", "rbf_kernel", "rbf_smoothing", "rbf_epsilon", "solver")}
+
+    def _resolved(self) -> dict[str, Any]:
+        from .correspondence import DEFAULT_LAMBDA, DEFAULT_UPSAMPLE
+
+        hp = self.get_params()
+        hp["lam"] = DEFAULT_LAMBDA if hp["lam"] is None else check_number(hp["lam"], "lam", low=0.0)
+        hp["upsample"] = DEFAULT_UPSAMPLE if hp["upsample"] is None else check_number(hp["upsample"], "upsample", low=1, integer=True)
+        hp["lambda_a"] = check_number(hp["lambda_a"], "lambda_a", low=0.0)
+        hp["sigma"] = check_number(hp["sigma"], "sigma", low=0.0, low_inclusive=False)
+        hp["threshold"] = check_number(hp["threshold"], "threshold", low=0.5, high=1.0, high_inclusive=False)
+        hp["incompat"] = check_number(hp["incompat"], "incompat", low=0.0)
+        return hp
+
+    # ------------------------------------------------------------------ fitting
+
+    def fit(self, patterns: Any, labels: Sequence[str] | None = None, params: Sequence[Mapping[str, float]] | None = None, *,
+            prototypes: Any = None, names: Sequence[str] | None = None, progress: bool = False) -> MorphableModel:
+        """Build the model from labelled patterns.
+
+        Parameters
+        ----------
+        patterns : list of Pattern or ndarray, shape (n, N_STEPS, N_MARKERS, 2)
+            Examples with known style (and optionally known parameters).
+        labels : sequence of str, optional
+            Style of each pattern (default: ``pattern.label``).
+        params : sequence of dict, optional
+            Known parameters of each pattern (default: ``pattern.params``);
+            keys among :data:`ESTIMATED_PARAMS` train the RBF networks.
+        prototypes : array_like of int or bool, optional
+            Which patterns are prototypes (default: all). The others only train
+            the parameter networks.
+        names : sequence of str, optional
+            Prototype names (default from label and parameters, e.g. ``walk_az-25_el0``).
+
+        Returns
+        -------
+        self
+        """
+        from .correspondence import centroid_reference, correspond_batch
+        from .weights import MSRMSolver, convexify, msrm_penalty
+
+        hp = self._resolved()
+        pats = list(patterns) if isinstance(patterns, (list, tuple)) else None
+        X = _as_points(patterns)
+        n = len(X)
+        labels = self._labels(pats, labels, n)
+        params = self._params(pats, params, n)
+        mask = np.ones(n, bool) if prototypes is None else self._mask(prototypes, n)
+        proto_idx = np.flatnonzero(mask)
+        P = len(proto_idx)
+        plabels = [labels[i] for i in proto_idx]
+        if len(set(plabels)) < 2:
+            raise fail("labels", "prototypes of at least 2 styles", f"only {sorted(set(plabels))}",
+                       "Add prototypes of other styles (a classifier needs two classes).")
+        pparams = [params[i] for i in proto_idx]
+        pnames = _default_names(plabels, pparams) if names is None else [str(s) for s in names]
+        if len(pnames) != P or len(set(pnames)) != P:
+            raise fail("names", f"{P} distinct prototype names", f"{len(pnames)} names ({len(set(pnames))} distinct)")
+        bad = [s for s in pnames if "=" in s or "," in s]
+        if bad:
+            raise fail("names", "prototype names without '=' or ','", repr(bad[0]), "They are used in --weights name=value lists.")
+
+        log.info("fitting a morphable model: %d prototypes, %d examples", P, n)
+        reference, pb = centroid_reference(X[proto_idx], hp["lam"], upsample=hp["upsample"])
+        others = np.flatnonzero(~mask)
+        tau = np.zeros((n, N_STEPS))
+        xi = np.zeros((n, N_STEPS, N_MARKERS, 2))
+        tau[proto_idx], xi[proto_idx] = pb.tau, pb.xi
+        if len(others):
+            ob = correspond_batch(reference, X[others], hp["lam"], upsample=hp["upsample"])
+            tau[others], xi[others] = ob.tau, ob.xi
+
+        self.reference_ = reference
+        self.prototype_points_ = X[proto_idx]
+        self.names_ = pnames
+        self.labels_ = plabels
+        self.proto_params_ = pparams
+        self.classes_ = sorted(set(plabels))
+        self.proto_tau_ = np.array(pb.tau)
+        self.proto_xi_ = np.array(pb.xi)
+        self.hyper_ = hp
+        F = self._design()
+        gram = F.T @ F
+        views = np.array([[p.get(k, 0.0) for k in VIEW_PARAMS] for p in pparams], float)
+        W = msrm_penalty(plabels, views, incompat=hp["incompat"] * float(np.trace(gram)) / P, same_view=hp["same_view"],
+                         view_scale_deg=hp["view_scale_deg"])
+        self.W_ = convexify(gram, W, margin=1e-6 * float(np.trace(gram)) / P)
+        self._solver = MSRMSolver(self.proto_tau_, self.proto_xi_, self.W_, hp["lambda_a"], solver=hp["solver"])
+        self.proto_weights_ = self._solver.solve(self.proto_tau_, self.proto_xi_)
+        self._build_ls()
+        self.networks_ = self._train_networks(tau, xi, labels, params)
+        self._cache = None
+        return self
+
+    @staticmethod
+    def _labels(pats: list | None, labels: Sequence[str] | None, n: int) -> list[str]:
+        if labels is None:
+            if pats is None or not all(isinstance(p, Pattern) and p.label for p in pats):
+                raise fail("labels", "a style for every pattern", "patterns without labels",
+                           "Pass labels=... or Patterns with a label.")
+            labels = [p.label for p in pats]
+        labels = [str(s) for s in labels]
+        if len(labels) != n:
+            raise fail("labels", f"{n} labels (one per pattern)", len(labels))
+        if UNKNOWN in labels:
+            raise fail("labels", f"style names other than {UNKNOWN!r}", repr(UNKNOWN), "That name is reserved for rejections.")
+        return labels
+
+    @staticmethod
+    def _params(pats: list | None, params: Sequence[Mapping[str, float]] | None, n: int) -> list[dict[str, float]]:
+        if params is None:
+            params = [dict(p.params) if isinstance(p, Pattern) else {} for p in pats] if pats is not None else [{}] * n
+        params = [dict(p) for p in params]
+        if len(params) != n:
+            raise fail("params", f"{n} parameter dicts (one per pattern)", len(params))
+        return [{k: check_number(v, f"params[{i}][{k!r}]") for k, v in p.items()} for i, p in enumerate(params)]
+
+    @staticmethod
+    def _mask(prototypes: Any, n: int) -> np.ndarray:
+        arr = np.asarray(prototypes)
+        if arr.dtype == bool:
+            mask = check_array(arr, "prototypes", (n,), dtype=bool)
+        else:
+            idx = check_array(arr, "prototypes", (None,), dtype=np.int64)
+            if len(idx) and (idx.min() < 0 or idx.max() >= n):
+                raise fail("prototypes", f"indices in [0, {n - 1}]", f"{idx.min()}..{idx.max()}")
+            mask = np.zeros(n, bool)
+            mask[idx] = True
+        if mask.sum() < 2:
+            raise fail("prototypes", "at least 2 prototypes", int(mask.sum()))
+        return mask
+
+    def _design(self) -> np.ndarray:
+        from .weights import _proto_matrix
+
+        return _proto_matrix(self.proto_tau_, self.proto_xi_, self.hyper_["lambda_a"])
+
+    def _build_ls(self) -> None:
+        """Per-style affine least-squares operators: c_k = M_k f + v_k (eq. 8 with sum(c) = 1)."""
+        F = self._design()
+        labels = np.asarray(self.labels_)
+        self._ls = {}
+        for k in self.classes_:
+            idx = np.flatnonzero(labels == k)
+            Fk = F[:, idx]
+            p = len(idx)
+            K = np.zeros((p + 1, p + 1))
+            K[:p, :p] = Fk.T @ Fk
+            K[:p, p] = K[p, :p] = 1.0
+            Kinv = np.linalg.pinv(K)[:p]
+            self._ls[k] = (idx, Kinv[:, :p] @ Fk.T, Kinv[:, p])
+
+    def _style_weights(self, style: str, f: np.ndarray) -> np.ndarray:
+        _, M, v = self._ls[style]
+        return f @ M.T + v
+
+    def _features(self, tau: np.ndarray, xi: np.ndarray) -> np.ndarray:
+        from .weights import field_features
+
+        return np.atleast_2d(field_features(tau, xi, self.hyper_["lambda_a"]))
+
+    def _train_networks(self, tau: np.ndarray, xi: np.ndarray, labels: list[str], params: list[dict[str, float]]) -> dict[str, dict[str, RBFNetwork]]:
+        f = self._features(tau, xi)
+        labels_a = np.asarray(labels)
+        nets: dict[str, dict[str, RBFNetwork]] = {}
+        for k in self.classes_:
+            rows = np.flatnonzero(labels_a == k)
+            if len(self._ls[k][0]) < 2:
+                log.info("style %s has one prototype: no parameter networks", k)
+                continue
+            Xk = self._style_weights(k, f[rows])
+            for name in ESTIMATED_PARAMS:
+                have = [i for i, r in enumerate(rows) if name in params[r]]
+                if len(have) < 2:
+                    continue
+                y = np.array([params[rows[i]][name] for i in have])
+                if np.ptp(y) <= 1e-9 * max(1.0, np.abs(y).max()):
+                    continue
+                nets.setdefault(k, {})[name] = self._fit_network(Xk[have], y, k, name)
+        return nets
+
+    def _fit_network(self, X: np.ndarray, y: np.ndarray, style: str, name: str) -> RBFNetwork:
+        hp = self.hyper_
+        net = RBFNetwork(kernel=hp["rbf_kernel"], smoothing=hp["rbf_smoothing"], epsilon=hp["rbf_epsilon"])
+        try:
+            return net.fit(X, y)
+        except InputError as exc:
+            log.info("network %s/%s: %s; using a gaussian network", style, name, exc)
+            d = np.sqrt(((X[:, None] - X[None]) ** 2).sum(-1))
+            eps = 1.0 / max(float(np.median(d[d > 0])) if (d > 0).any() else 1.0, 1e-12)
+            return RBFNetwork(kernel="gaussian", smoothing=hp["rbf_smoothing"], epsilon=eps, degree=-1).fit(X, y)
+
+    # ------------------------------------------------------------------ inference
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "proto_weights_"):
+            raise fail("model", "a fitted MorphableModel", "an unfitted one", "Call fit(...) or use load_model / default_model.")
+
+    @property
+    def reference(self) -> Pattern:
+        """The reference pattern (centroid of the prototypes)."""
+        self._check_fitted()
+        return self.reference_
+
+    def correspond(self, patterns: Any) -> Any:
+        """Correspondence fields of patterns (n, N_STEPS, N_MARKERS, 2) against the reference (a CorrespondenceBatch)."""
+        from .correspondence import correspond_batch
+
+        self._check_fitted()
+        return correspond_batch(self.reference_, _as_points(patterns), self.hyper_["lam"], upsample=self.hyper_["upsample"])
+
+    def analyse_batch(self, patterns: Any) -> list[dict[str, Any]]:
+        """Classification and estimation of many patterns in one go (see :meth:`classify`, :meth:`estimate`)."""
+        self._check_fitted()
+        cb = self.correspond(patterns)
+        C = self._solver.solve(cb.tau, cb.xi)
+        D, classes = discrimination(C, self.proto_weights_, self.labels_, self.hyper_["sigma"], self.classes_)
+        labels = decide(D, classes, self.hyper_["threshold"])
+        f = self._features(cb.tau, cb.xi)
+        out = []
+        for i in range(len(C)):
+            scores = {k: float(D[i, j]) for j, k in enumerate(classes)}
+            res = {"label": labels[i], "scores": scores, "weights": {n: float(c) for n, c in zip(self.names_, C[i])}}
+            res.update(self._estimate_params(f[i], scores))
+            out.append(res)
+        return out
+
+    def _estimate_params(self, f: np.ndarray, scores: Mapping[str, float]) -> dict[str, float | None]:
+        res: dict[str, float | None] = {}
+        style_w: dict[str, np.ndarray] = {}
+        for name in ESTIMATED_PARAMS:
+            est = {}
+            for k, nets in self.networks_.items():
+                if name in nets:
+                    if k not in style_w:
+                        style_w[k] = self._style_weights(k, f[None])[0]
+                    est[k] = float(nets[name].predict(style_w[k]))
+            res[name] = mix_estimates(est, scores, self.hyper_["threshold"])
+        return res
+
+    def analyse(self, pattern: Any) -> dict[str, Any]:
+        """Everything about one pattern: ``label``, ``scores``, ``weights`` and the estimated parameters."""
+        pts = _one_pattern(pattern)
+        key = hashlib.sha1(pts.tobytes()).digest()
+        if self._cache is not None and self._cache[0] == key:
+            return self._cache[1]
+        res = self.analyse_batch(pts[None])[0]
+        self._cache = (key, res)
+        return res
+
+    def classify(self, pattern: Any) -> dict[str, Any]:
+        """Locomotion style of one pattern.
+
+        Returns
+        -------
+        dict
+            ``label`` (a style, or ``"unknown"`` when no ``D_k`` exceeds the
+            threshold), ``scores`` ({class: D_k}, summing to 1) and ``weights``
+            ({prototype name: MSRM weight c}).
+        """
+        res = self.analyse(pattern)
+        return {"label": res["label"], "scores": dict(res["scores"]), "weights": dict(res["weights"])}
+
+    def estimate(self, pattern: Any) -> dict[str, Any]:
+        """Continuous parameters of one pattern.
+
+        Returns
+        -------
+        dict
+            ``label`` and ``direction_deg``, ``azimuth_deg``, ``elevation_deg``,
+            ``march_degree`` (float, or None where the model has no network for
+            it or the recognised style has none).
+        """
+        res = self.analyse(pattern)
+        return {"label": res["label"], **{k: res[k] for k in ESTIMATED_PARAMS}}
+
+    def weights(self, patterns: Any, method: str = "msrm") -> np.ndarray:
+        """Weights (n, P) of patterns over all prototypes: ``"msrm"`` (eq. 9) or ``"ls"`` (eq. 8)."""
+        from .weights import fit_weights_ls
+
+        cb = self.correspond(patterns)
+        if method == "msrm":
+            return self._solver.solve(cb.tau, cb.xi)
+        if method == "ls":
+            return fit_weights_ls(cb.tau, cb.xi, self.proto_tau_, self.proto_xi_, self.hyper_["lambda_a"])
+        raise fail("method", "'msrm' or 'ls'", repr(method))
+
+    # ------------------------------------------------------------------ synthesis
+
+    def prototype_batch(self) -> Any:
+        """The prototypes' fields as a :class:`~vision_motion.correspondence.CorrespondenceBatch`."""
+        from .correspondence import CorrespondenceBatch
+
+        self._check_fitted()
+        P = len(self.names_)
+        return CorrespondenceBatch(tau=self.proto_tau_, xi=self.proto_xi_, cost=np.zeros(P), path=np.tile(np.arange(N_STEPS), (P, 1)),
+                                   lam=self.hyper_["lam"], upsample=self.hyper_["upsample"])
+
+    def resolve_weights(self, weights: Mapping[str, float]) -> np.ndarray:
+        """Turn ``{prototype name or style: weight}`` into a weight vector (P,).
+
+        A style name spreads its weight over the style's prototypes at the
+        reference-most view (the prototypes whose view parameters are closest
+        to zero; several of them share it equally).
+        """
+        self._check_fitted()
+        if not weights:
+            raise fail("weights", "at least one name=value pair", "none", f"Use prototype names or styles: {', '.join(self.classes_)}.")
+        c = np.zeros(len(self.names_))
+        for key, val in weights.items():
+            v = check_number(val, f"weights[{key!r}]")
+            if key in self.names_:
+                c[self.names_.index(key)] += v
+            elif key in self.classes_:
+                idx = [i for i, lab in enumerate(self.labels_) if lab == key]
+                dist = np.array([np.linalg.norm([self.proto_params_[i].get(k, 0.0) for k in VIEW_PARAMS]) for i in idx])
+                sel = [i for i, d in zip(idx, dist) if d <= dist.min() + 1e-9]
+                c[sel] += v / len(sel)
+            else:
+                raise fail("weights", "prototype names or styles of the model", repr(key),
+                           f"Styles: {', '.join(self.classes_)}; prototypes: {', '.join(self.names_[:8])}"
+                           + (" ..." if len(self.names_) > 8 else "") + ".")
+        return c
+
+    def synthesize(self, weights: Mapping[str, float] | Any) -> Pattern:
+        """Morph: the pattern of a linear combination of the prototypes (eq. 4).
+
+        Parameters
+        ----------
+        weights : dict or array_like, shape (P,)
+            ``{prototype name or style: weight}`` (see :meth:`resolve_weights`)
+            or one weight per prototype.
+        """
+        from .correspondence import synthesize
+
+        self._check_fitted()
+        if isinstance(weights, Mapping):
+            c = self.resolve_weights(weights)
+        else:
+            c = check_array(weights, "weights", (len(self.names_),), fix=f"Pass one weight per prototype ({len(self.names_)}).")
+        pat = synthesize(self.reference_, self.prototype_batch(), c, upsample=self.hyper_["upsample"])
+        return pat.replace(meta={**pat.meta, "prototypes": self.names_})
+
+    # ------------------------------------------------------------------ persistence
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the model to a folder (``model.json`` + ``model.npz``), atomically.
+
+        The folder is written beside the target under a temporary name and
+        renamed into place, so an interrupted save never leaves a half model; an
+        existing model folder is replaced.
+        """
+        self._check_fitted()
+        target = Path(os.fspath(path))
+        parent = target.parent if str(target.parent) else Path(".")
+        if not parent.is_dir():
+            raise fail("output", "a folder path in an existing folder", str(target), f"Create the folder first: mkdir -p {parent}")
+        if target.exists() and not (target.is_dir() and (target / JSON_NAME).exists() or target.is_dir() and not any(target.iterdir())):
+            raise fail("output", "a new folder, an empty folder or an existing model folder", str(target),
+                       "Choose another path; vision-motion does not overwrite other files.")
+        arrays: dict[str, Any] = {
+            "reference": self.reference_.points, "prototype_points": self.prototype_points_, "proto_tau": self.proto_tau_,
+            "proto_xi": self.proto_xi_, "W": self.W_, "proto_weights": self.proto_weights_,
+        }
+        nets: dict[str, dict[str, Any]] = {}
+        for k, d in self.networks_.items():
+            for name, net in d.items():
+                a = net.to_arrays()
+                key = f"net{len(arrays)}"
+                arrays[f"{key}_X"], arrays[f"{key}_y"] = a.pop("X"), a.pop("y")
+                nets.setdefault(k, {})[name] = {**a, "arrays": key}
+        header = {
+            "format": MODEL_FORMAT, "schema_version": MODEL_SCHEMA_VERSION, "vision_motion_version": __version__,
+            "hyper_parameters": self.hyper_, "names": self.names_, "labels": self.labels_, "params": self.proto_params_,
+            "classes": self.classes_, "networks": nets, "reference_meta": dict(self.reference_.meta),
+            "n_steps": N_STEPS, "n_markers": N_MARKERS,
+        }
+        tmp = parent / f".{target.name}.partial-{uuid.uuid4().hex[:8]}"
+        tmp.mkdir()
+        try:
+            save_npz(tmp / NPZ_NAME, arrays)
+            save_json(tmp / JSON_NAME, header)
+            if target.exists():
+                old = parent / f".{target.name}.old-{uuid.uuid4().hex[:8]}"
+                os.replace(target, old)
+                os.replace(tmp, target)
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                os.replace(tmp, target)
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
+        log.info("saved model to %s", target)
+        return target
+
+    @classmethod
+    def _from_saved(cls, header: Mapping[str, Any], arrays: Mapping[str, np.ndarray], where: str) -> MorphableModel:
+        from .weights import MSRMSolver
+
+        hp = dict(header["hyper_parameters"])
+        model = cls(**{k: hp[k] for k in cls().get_params()})
+        model.hyper_ = hp
+        names, labels = [str(s) for s in header["names"]], [str(s) for s in header["labels"]]
+        P = len(names)
+        if len(labels) != P or P < 2:
+            raise ValueError(f"{len(labels)} labels for {P} prototypes")
+        model.reference_ = Pattern(points=arrays["reference"], label="centroid", meta=header.get("reference_meta", {}))
+        model.prototype_points_ = check_array(arrays["prototype_points"], "prototype_points", (P, N_STEPS, N_MARKERS, 2))
+        model.proto_tau_ = check_array(arrays["proto_tau"], "proto_tau", (P, N_STEPS))
+        model.proto_xi_ = check_array(arrays["proto_xi"], "proto_xi", (P, N_STEPS, N_MARKERS, 2))
+        model.W_ = check_array(arrays["W"], "W", (P, P))
+        model.proto_weights_ = check_array(arrays["proto_weights"], "proto_weights", (P, P))
+        model.names_, model.labels_ = names, labels
+        model.proto_params_ = [{str(k): float(v) for k, v in p.items()} for p in header["params"]]
+        model.classes_ = [str(s) for s in header["classes"]]
+        if sorted(set(labels)) != model.classes_:
+            raise ValueError("classes do not match the labels")
+        model._solver = MSRMSolver(model.proto_tau_, model.proto_xi_, model.W_, hp["lambda_a"], solver=hp["solver"])
+        model._build_ls()
+        model.networks_ = {}
+        for k, d in header["networks"].items():
+            if k not in model.classes_:
+                raise ValueError(f"network for unknown style {k!r}")
+            for name, spec in d.items():
+                key = spec["arrays"]
+                model.networks_.setdefault(k, {})[name] = RBFNetwork.from_arrays({**spec, "X": arrays[f"{key}_X"], "y": arrays[f"{key}_y"]})
+        return model
+
+
+def load_model(path: str | os.PathLike) -> MorphableModel:
+    """Load a model folder written by :meth:`MorphableModel.save`.
+
+    Raises
+    ------
+    InputError
+        If the folder is missing, is from another schema version, or its files
+        are corrupt or inconsistent.
+    """
+    p = Path(os.fspath(path))
+    fix = "Train it again with 'vision-motion train' or omit --model to use the built-in model."
+    if not p.exists():
+        raise fail("model", "an existing model folder", str(p), fix)
+    if not p.is_dir():
+        raise fail("model", "a model folder (with model.json and model.npz)", f"{p} (not a folder)", fix)
+    for name in (JSON_NAME, NPZ_NAME):
+        if not (p / name).is_file():
+            raise fail("model", f"a model folder with {name}", f"{p} without {name}", fix)
+    header = load_json(p / JSON_NAME, "model")
+    if not isinstance(header, dict) or header.get("format") != MODEL_FORMAT:
+        raise fail("model", "a vision_motion model.json", f"{p / JSON_NAME} (format {header.get('format') if isinstance(header, dict) else None!r})", fix)
+    version = header.get("schema_version")
+    if version != MODEL_SCHEMA_VERSION:
+        raise fail("model", f"model schema version {MODEL_SCHEMA_VERSION}", f"version {version!r} ({p})",
+                   "The model was written by another version of vision-motion; train it again with this version.")
+    if header.get("n_steps") != N_STEPS or header.get("n_markers") != N_MARKERS:
+        raise fail("model", f"a model of {N_STEPS}-step patterns of {N_MARKERS} markers",
+                   f"{header.get('n_steps')} steps, {header.get('n_markers')} markers ({p})", fix)
+    arrays = load_npz(p / NPZ_NAME, "model", required=("reference", "prototype_points", "proto_tau", "proto_xi", "W", "proto_weights"))
+    try:
+        return MorphableModel._from_saved(header, arrays, str(p))
+    except (KeyError, ValueError, TypeError, AttributeError, IndexError, InputError, np.linalg.LinAlgError) as exc:
+        raise fail("model", "a consistent model folder", f"{p} ({exc.__class__.__name__}: {exc})",
+                   "The model files are corrupt; " + fix[0].lower() + fix[1:]) from exc
+
+
+# ---------------------------------------------------------------------- the built-in model
+
+DEFAULT_PROTOTYPE_VIEWS: tuple[tuple[float, float], ...] = ((0.0, 0.0), (-45.0, 0.0), (45.0, 0.0), (0.0, -25.0), (0.0, 25.0))
+"""(direction_deg, elevation_deg) of the built-in model's prototypes: a cross
+spanning the directions -45..45 (+ = toward the camera) and elevations -25..25."""
+
+DEFAULT_GRID: tuple[int, int] = (5, 5)
+"""Directions x elevations of the regular grid of examples that train the built-in networks."""
+
+DEFAULT_MARCH_PROTOTYPES: tuple[float, ...] = (0.5, 1.0)
+"""Degrees of marching of the built-in "march" prototypes (below about 0.3 a
+march is hard to tell from a walk)."""
+
+DEFAULT_MARCH_EXAMPLES: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)
+"""Degrees of marching of the examples that train the built-in march networks."""
+
+DEFAULT_POPULATION: int = 40
+"""Seeded members of the walker population per style, at random views, added to
+the network examples so that the networks see body and cadence variation
+(direction RMS on new population members drops from 0.6-1.6 to 0.6-1.0 deg)."""
+
+DEFAULT_SEED: int = 20000
+"""Seed of the built-in model's population examples."""
+
+
+def default_training_set() -> tuple[list[Pattern], np.ndarray]:
+    """The synthetic training set of :func:`default_model` and its prototype mask.
+
+    Prototypes: every style at the views of :data:`DEFAULT_PROTOTYPE_VIEWS`
+    (canonical walker; marching at :data:`DEFAULT_MARCH_PROTOTYPES`), 25 in all.
+    Network examples: every style on a regular grid of directions -45..45 and
+    elevations -25..25 (:data:`DEFAULT_GRID`; marching at
+    :data:`DEFAULT_MARCH_EXAMPLES`) and :data:`DEFAULT_POPULATION` seeded
+    population members per style at random views. Under parallel projection a walk heading
+    ``d`` degrees toward the camera is the same pattern as a camera at azimuth
+    ``d``, so the patterns carry ``direction_deg`` (not ``azimuth_deg``).
+    Chosen by measurement (``scripts/bench_recognition.py``): denser prototype
+    sets (3 x 3 or 5 x 3 views per style) classify no better, estimate worse
+    and cost 2-3 times more per pattern.
+    """
+    from .walker import STYLES, walker_pattern
+
+    pats, proto = [], []
+
+    def add(style: str, d: float, e: float, m: float, is_proto: bool) -> None:
+        p = walker_pattern(style, azimuth=d, elevation=e, march_degree=m)
+        params = {"direction_deg": d, "elevation_deg": e}
+        if style == "march":
+            params["march_degree"] = m
+        pats.append(p.replace(params=params))
+        proto.append(is_proto)
+
+    for style in STYLES:
+        for m in (DEFAULT_MARCH_PROTOTYPES if style == "march" else (0.0,)):
+            for d, e in DEFAULT_PROTOTYPE_VIEWS:
+                add(style, d, e, m, True)
+    rng = np.random.default_rng(DEFAULT_SEED)
+    for style in STYLES:
+        for k in range(DEFAULT_POPULATION):
+            d, e = (float(v) for v in rng.uniform([-45.0, -25.0], [45.0, 25.0]))
+            m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
+            p = walker_pattern(style, azimuth=d, elevation=e, march_degree=m, random_state=DEFAULT_SEED + k)
+            params = {"direction_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
+            pats.append(p.replace(params=params))
+            proto.append(False)
+    dirs = np.linspace(-45.0, 45.0, DEFAULT_GRID[0])
+    elevs = np.linspace(-25.0, 25.0, DEFAULT_GRID[1])
+    for style in STYLES:
+        for m in (DEFAULT_MARCH_EXAMPLES if style == "march" else (0.0,)):
+            for d in dirs:
+                for e in elevs:
+                    add(style, float(d), float(e), m, False)
+    return pats, np.array(proto)
+
+
+@functools.lru_cache(maxsize=1)
+def default_model() -> MorphableModel:
+    """The built-in model, built deterministically from the synthetic walker on first use.
+
+    It recognises ``walk``, ``run``, ``limp`` and ``march`` and estimates
+    ``direction_deg`` (-45..45, + = toward the camera) and ``elevation_deg``
+    (-25..25) for every style and ``march_degree`` (0..1) for marching
+    (``azimuth_deg`` is None: a pattern cannot tell the walker's heading from the
+    camera's side rotation). Cached per process.
+    """
+    pats, proto = default_training_set()
+    return MorphableModel().fit(pats, prototypes=proto)
