@@ -467,3 +467,14 @@ def test_real_walk_heading_is_straight_and_forward(real_clips):
     left_dir = np.array([-np.sin(yaw), 0, -np.cos(yaw)])  # +90 deg from the travel direction
     side = (m.joints3d[:, MARKER_INDEX["left_shoulder"]] - m.joints3d[:, MARKER_INDEX["right_shoulder"]]) @ left_dir
     assert np.median(side) > 0.2
+
+
+@pytest.mark.mocap
+@needs_mocap
+def test_real_left_turn_turns_left_by_the_readme_angle():
+    """README: heading change = last minus first frame of the shoulder-line facing, + = left turn."""
+    rel = "other/dataset-2_walk-turn-left_normal_001.bvh"
+    readme = float(next(ln for ln in (SHARED_MOCAP / "README.md").read_text().splitlines() if rel in ln).split("|")[7])
+    h = B.estimate_heading(B.read_bvh(SHARED_MOCAP / rel))
+    assert h.facing_raw_deg[-1] - h.facing_raw_deg[0] == pytest.approx(readme, abs=1.0)
+    assert 75 < h.heading_change_deg < 110  # stride-averaged: without the trunk sway of the end frames
