@@ -32,26 +32,38 @@ COLORS = {"left": "tab:blue", "right": "tab:red", "mid": "k"}
 
 
 def gait_figures(style: str, m: float, seed: int | None) -> dict[str, float]:
-    """Cadence, speed, flight fraction, stance-foot slip and angle ranges of one walker."""
-    fps = 200.0
-    mot = W.simulate_walker(style, march_degree=m, cycles=2.0, fps=fps, random_state=seed)
+    """Cadence, speed, flight, stance-foot slip and ground error, swing clearance and angle ranges."""
+    fps = 400.0
+    mot = W.simulate_walker(style, march_degree=m, cycles=1.0, fps=fps, random_state=seed)
+    path = W.pelvis_path(style, march_degree=m, params=mot.params)
     j = mot.joints3d
-    ank = j[:, [MARKER_INDEX["left_ankle"], MARKER_INDEX["right_ankle"]]]
     h = mot.params.ankle_height
-    contact = ank[..., 1] < h + 0.015
-    vx = np.gradient(ank[..., 0], 1.0 / fps, axis=0)
-    flight = float(np.mean(~contact.any(1)))
-    slip = float(np.abs(vx[contact]).mean()) if contact.any() else float("nan")
-    speed = mot.params.stride_m * mot.params.cadence_hz
+    phase = W.limp_warp(mot.phase) % 1.0 if style == "limp" else mot.phase
+    speed = mot.stride_m * mot.params.cadence_hz
+    slip, yerr, clear = [], [], []
+    for name, start in (("left_ankle", 0.0), ("right_ankle", 0.5)):
+        ank = j[:, MARKER_INDEX[name]]
+        rel = np.mod(phase - start, 1.0)
+        flat = rel <= W.FLAT_FOOT_SHARE * path.duty
+        swing = (rel > path.duty + 0.03) & (rel < 0.97)
+        vx = np.gradient(ank[:, 0], 1.0 / fps)
+        slip.append(np.abs(vx[flat]))
+        yerr.append(np.abs(ank[flat, 1] - h))
+        clear.append(ank[swing, 1] - h)
+    ank_y = j[:, [MARKER_INDEX["left_ankle"], MARKER_INDEX["right_ankle"]], 1]
     ang = W.joint_angles(style, np.linspace(0, 1, 401), march_degree=m, params=mot.params)
     return {
         "cadence_hz": mot.params.cadence_hz,
         "steps_per_min": 120 * mot.params.cadence_hz,
         "speed_mps": speed,
-        "stride_m": mot.params.stride_m,
-        "flight_fraction": flight,
-        "stance_slip_mps": slip,
-        "slip_rel_speed": slip / speed,
+        "stride_m": mot.stride_m,
+        "duty": path.duty,
+        "both_feet_up": float(np.mean((ank_y > h + 0.02).all(1))),
+        "slip_rel_speed": float(np.concatenate(slip).mean() / speed),
+        "ground_err_cm": 100 * float(np.concatenate(yerr).mean()),
+        "min_ankle_cm": 100 * float(ank_y.min() - h),
+        "swing_clear_cm": 100 * float(np.concatenate(clear).min()),
+        "bounce_cm": 100 * float(np.ptp(j[:, MARKER_INDEX["hip"], 1])),
         "hip_min_deg": float(ang["hip_flexion"].min()),
         "hip_max_deg": float(ang["hip_flexion"].max()),
         "knee_min_deg": float(ang["knee_flexion"].min()),
@@ -60,14 +72,14 @@ def gait_figures(style: str, m: float, seed: int | None) -> dict[str, float]:
     }
 
 
-def plot_snapshots(path: Path, seed: int | None, n_snap: int) -> None:
+def plot_snapshots(path: Path, seed: int | None, n_snap: int, rows: list[tuple[str, float]] = ROWS) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(ROWS), 1, figsize=(16, 2.6 * len(ROWS)))
-    for ax, (style, m) in zip(axes, ROWS):
+    fig, axes = plt.subplots(len(rows), 1, figsize=(16, 2.6 * len(rows)) if len(rows) > 1 else (1.3 * n_snap, 3.4), squeeze=False)
+    for ax, (style, m) in zip(axes[:, 0], rows):
         mot = W.simulate_walker(style, march_degree=m, cycles=1.0, fps=n_snap * W.sample_params(style).cadence_hz, random_state=seed)
         j = mot.joints3d.copy()
         spread = np.arange(j.shape[0]) * 0.9  # separate the snapshots beyond the real translation
@@ -84,7 +96,7 @@ def plot_snapshots(path: Path, seed: int | None, n_snap: int) -> None:
         ax.set_title(f"{style}" + (f" degree {m:g}" if style == "march" else "") + " (side view, phase under each figure; blue = left, red = right)", fontsize=9)
         ax.set_yticks([0, 1])
     fig.tight_layout()
-    fig.savefig(path, dpi=80)
+    fig.savefig(path, dpi=80 if len(rows) > 1 else 110)
     plt.close(fig)
 
 
@@ -116,16 +128,20 @@ def main() -> int:
     ap.add_argument("--out", default="reports/plot_walker")
     ap.add_argument("--seed", type=int, default=None, help="population member (default: canonical walker)")
     ap.add_argument("--quick", action="store_true", help="fewer snapshots")
+    ap.add_argument("--only", default=None, help="also write <out>/walker_<STYLE>[_<M>].png for one row, e.g. run or march:1")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     plot_snapshots(out / "walker_snapshots.png", args.seed, 8 if args.quick else 12)
     plot_views(out / "walker_views.png", args.seed)
+    if args.only:
+        style, _, m = args.only.partition(":")
+        plot_snapshots(out / f"walker_{style}{'_' + m if m else ''}.png", args.seed, 10, [(style, float(m or 0.0))])
     table = {f"{s}{'' if s != 'march' else f' {m:g}'}": gait_figures(s, m, args.seed) for s, m in ROWS}
-    cols = ["steps_per_min", "speed_mps", "stride_m", "flight_fraction", "slip_rel_speed", "hip_min_deg", "hip_max_deg", "knee_min_deg", "knee_max_deg", "elbow_max_deg"]
-    print(f"{'style':<12}" + "".join(f"{c:>15}" for c in cols))
+    cols = list(next(iter(table.values())))[1:]
+    print(f"{'style':<11}" + "".join(f"{c[:9]:>10}" for c in cols))
     for name, row in table.items():
-        print(f"{name:<12}" + "".join(f"{row[c]:>15.3f}" for c in cols))
+        print(f"{name:<11}" + "".join(f"{row[c]:>10.3f}" for c in cols))
     (out / "gait_figures.json").write_text(json.dumps(table, indent=1))
     print(f"wrote {out / 'walker_snapshots.png'}, {out / 'walker_views.png'}, {out / 'gait_figures.json'}")
     return 0

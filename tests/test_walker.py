@@ -110,25 +110,61 @@ def test_default_cadences():
 
 @pytest.mark.parametrize("style,m", CASES)
 def test_simulate_walker_world_motion(style, m):
-    fps = 30.0
-    mot = simulate_walker(style, march_degree=m, cycles=2.0, fps=fps)
+    cadence = W.sample_params(style).cadence_hz
+    per = 40
+    mot = simulate_walker(style, march_degree=m, cycles=2.0, fps=cadence * per)
     p = mot.params
-    assert mot.joints3d.shape == (round(2.0 * fps / p.cadence_hz), N_MARKERS, 3)
-    assert mot.period_frames == pytest.approx(fps / p.cadence_hz)
+    assert mot.joints3d.shape == (2 * per, N_MARKERS, 3)
+    assert mot.period_frames == pytest.approx(per)
     assert np.all((mot.phase >= 0) & (mot.phase < 1))
+    np.testing.assert_allclose(mot.phase[:per], np.arange(per) / per, atol=1e-12)
     ankles = mot.joints3d[:, [MARKER_INDEX["left_ankle"], MARKER_INDEX["right_ankle"]], 1]
-    # the lowest ankle of the cycle (dense grid) is at ankle height; frames sample it
-    assert p.ankle_height - 1e-3 <= ankles.min() <= p.ankle_height + 5e-3
-    # mean speed over whole cycles = stride x cadence
-    n = int(round(mot.period_frames))
-    dx = mot.joints3d[n, HIP, 0] - mot.joints3d[0, HIP, 0]
-    cycles_done = n / mot.period_frames
-    if style == "limp":  # the world motion follows the warped phase
-        cycles_done = float(limp_warp(cycles_done))
-    assert dx == pytest.approx(p.stride_m * cycles_done, rel=1e-9)
-    still = simulate_walker(style, march_degree=m, cycles=2.0, fps=fps, translate=False)
-    np.testing.assert_allclose(still.joints3d[..., 0] - still.joints3d[:, HIP : HIP + 1, 0], mot.joints3d[..., 0] - mot.joints3d[:, HIP : HIP + 1, 0])
+    assert p.ankle_height - 0.02 <= ankles.min() <= p.ankle_height + 0.005  # roughly above the ground (y = 0)
+    # one whole cycle moves the pelvis by the stride: mean speed = stride x cadence
+    dx = mot.joints3d[per:, HIP, 0] - mot.joints3d[:per, HIP, 0]
+    np.testing.assert_allclose(dx, mot.stride_m, rtol=1e-9)
+    if style != "march" or m == 0.5:
+        assert mot.stride_m == pytest.approx(p.stride_m)
+    still = simulate_walker(style, march_degree=m, cycles=2.0, fps=cadence * per, translate=False)
+    rel = lambda mo: mo.joints3d - mo.joints3d[:, HIP : HIP + 1]  # noqa: E731
+    np.testing.assert_allclose(rel(still), rel(mot), atol=1e-12)
     np.testing.assert_array_equal(still.joints3d[:, HIP, 0], 0.0)
+    np.testing.assert_allclose(still.joints3d[:, HIP, 1:], mot.joints3d[:, HIP, 1:])
+
+
+STRIDE_RANGES = {"walk": (1.1, 1.8), "limp": (1.1, 1.8), "run": (1.3, 2.6), "march": (1.1, 2.0)}
+
+
+@pytest.mark.parametrize("style,m", CASES)
+@pytest.mark.parametrize("seed", [None, 4])
+def test_stance_foot_planted(style, m, seed):
+    """While a foot is flat on the ground its ankle stays near ankle height and barely moves."""
+    per = 200
+    params = W.sample_params(style, seed)
+    mot = simulate_walker(style, march_degree=m, cycles=1.0, fps=params.cadence_hz * per, random_state=seed)
+    path = W.pelvis_path(style, march_degree=m, params=params)
+    body_phase = np.mod(limp_warp(mot.phase), 1.0) if style == "limp" else mot.phase
+    lo, hi = STRIDE_RANGES[style]
+    assert lo <= mot.stride_m <= hi
+    for name, start in (("left_ankle", 0.0), ("right_ankle", 0.5)):
+        rel = np.mod(body_phase - start, 1.0)
+        flat = rel <= W.FLAT_FOOT_SHARE * path.duty
+        ankle = mot.joints3d[flat, MARKER_INDEX[name]]
+        assert np.abs(ankle[:, 1] - params.ankle_height).max() < 0.045  # heel strike: ankle a little higher
+        assert np.ptp(ankle[:, 0]) < 0.1 * mot.stride_m
+        swing = (rel > path.duty + 0.05) & (rel < 0.95)
+        assert mot.joints3d[swing, MARKER_INDEX[name], 1].min() > params.ankle_height  # the swing foot clears the ground
+
+
+def test_run_has_a_flight_phase():
+    per = 200
+    params = W.sample_params("run")
+    mot = simulate_walker("run", cycles=1.0, fps=params.cadence_hz * per)
+    ankles = mot.joints3d[:, [MARKER_INDEX["left_ankle"], MARKER_INDEX["right_ankle"]], 1]
+    airborne = (ankles > params.ankle_height + 0.02).all(1)
+    assert 0.15 < airborne.mean() < 0.5
+    walk = simulate_walker("walk", cycles=1.0, fps=W.sample_params("walk").cadence_hz * per)
+    assert (walk.joints3d[:, [MARKER_INDEX["left_ankle"], MARKER_INDEX["right_ankle"]], 1] < params.ankle_height + 0.02).any(1).mean() > 0.85
 
 
 @pytest.mark.parametrize("style,m", CASES)

@@ -56,6 +56,8 @@ __all__ = [
     "COEFFICIENTS",
     "WalkerParams",
     "WalkerMotion",
+    "PelvisPath",
+    "pelvis_path",
     "limp_warp",
     "sample_params",
     "joint_angles",
@@ -77,63 +79,62 @@ JOINTS: tuple[str, ...] = (
     "trunk_lean",  # trunk forward of vertical (deg)
     "pelvis_rotation",  # about the vertical axis, + = left hip forward (deg)
     "thorax_rotation",  # about the vertical axis, + = left shoulder forward (deg)
-    "bounce",  # vertical pelvis displacement (m)
     "sway",  # lateral pelvis displacement, + = toward the walker's right (+z) (m)
 )
-"""Names of the Fourier-driven degrees of freedom, in coefficient order."""
+"""Names of the hand-tuned Fourier-driven degrees of freedom, in coefficient order.
+
+The vertical bounce and the forward surge of the pelvis are second-order
+Fourier series too, but not free: :func:`pelvis_path` fits them to the leg
+kinematics so that the foot in contact stays on the ground and does not slide."""
 
 _LIMB_JOINTS = ("hip_flexion", "knee_flexion", "shoulder_flexion", "elbow_flexion")
 
 # (a0, a1, b1, a2, b2) per degree of freedom, for each anchor style. Degrees,
-# except bounce and sway (metres). Hand-tuned against typical gait-lab curves
+# except sway (metres). Hand-tuned against typical gait-lab curves
 # (phase 0 = left heel strike) and checked visually with scripts/plot_walker.py.
 COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
     "walk": {
-        "hip_flexion": (9.7, 19.2, -2.2, -3.2, -2.1),
-        "knee_flexion": (21.8, -4.5, -18.8, -15.1, 8.4),
+        "hip_flexion": (9.7, 19.7, -2.8, -3.5, -1.2),
+        "knee_flexion": (25.5, -14.2, -23.7, -7.6, 11.3),
         "shoulder_flexion": (-2.0, -16.0, -3.0, 0.0, 0.0),
         "elbow_flexion": (20.0, -8.0, -2.0, 0.0, 0.0),
         "shoulder_abduction": (6.0, 0.0, 0.0, 0.0, 0.0),
         "trunk_lean": (4.0, 0.0, 0.0, 1.0, 0.0),
         "pelvis_rotation": (0.0, 5.0, 0.0, 0.0, 0.0),
         "thorax_rotation": (0.0, -4.0, 0.0, 0.0, 0.0),
-        "bounce": (0.0, 0.0, 0.0, -0.02, 0.0),
         "sway": (0.0, 0.0, -0.02, 0.0, 0.0),
     },
     "run": {
-        "hip_flexion": (15.9, 16.6, -19.1, -4.6, 2.3),
-        "knee_flexion": (49.8, -14.1, -31.0, -12.8, 16.8),
+        "hip_flexion": (14.8, 17.6, -20.8, -4.4, 3.0),
+        "knee_flexion": (52.9, -15.6, -32.3, -11.3, 17.7),
         "shoulder_flexion": (-5.0, -30.0, -8.0, 0.0, 0.0),
         "elbow_flexion": (85.0, -15.0, -5.0, 0.0, 0.0),
         "shoulder_abduction": (10.0, 0.0, 0.0, 0.0, 0.0),
         "trunk_lean": (10.0, 0.0, 0.0, 1.5, 0.0),
         "pelvis_rotation": (0.0, 6.0, 0.0, 0.0, 0.0),
         "thorax_rotation": (0.0, -7.0, 0.0, 0.0, 0.0),
-        "bounce": (0.0, 0.0, 0.0, -0.035, -0.02),
         "sway": (0.0, 0.0, -0.015, 0.0, 0.0),
     },
     "march_medium": {
-        "hip_flexion": (13.0, 22.4, -10.3, -7.5, -4.6),
-        "knee_flexion": (27.0, -5.7, -28.2, -20.2, 7.2),
-        "shoulder_flexion": (2.0, -32.0, -5.0, 0.0, 0.0),
-        "elbow_flexion": (14.0, -6.0, -2.0, 0.0, 0.0),
+        "hip_flexion": (13.8, 21.6, -11.3, -7.7, -3.6),
+        "knee_flexion": (29.9, -14.9, -32.7, -12.5, 11.6),
+        "shoulder_flexion": (5.0, -30.4, 9.9, 0.0, 0.0),
+        "elbow_flexion": (15.0, -4.8, 1.5, 0.0, 0.0),
         "shoulder_abduction": (6.0, 0.0, 0.0, 0.0, 0.0),
         "trunk_lean": (1.0, 0.0, 0.0, 0.5, 0.0),
         "pelvis_rotation": (0.0, 6.0, 0.0, 0.0, 0.0),
         "thorax_rotation": (0.0, -3.0, 0.0, 0.0, 0.0),
-        "bounce": (0.0, 0.0, 0.0, -0.025, 0.0),
         "sway": (0.0, 0.0, -0.02, 0.0, 0.0),
     },
     "goose": {
-        "hip_flexion": (19.9, 26.3, -26.5, -15.7, -9.8),
-        "knee_flexion": (10.0, -6.7, -5.8, 4.4, 9.3),
-        "shoulder_flexion": (12.0, -48.0, -8.0, 0.0, 0.0),
-        "elbow_flexion": (5.0, -2.0, 0.0, 0.0, 0.0),
+        "hip_flexion": (21.3, 23.5, -27.8, -16.8, -3.8),
+        "knee_flexion": (13.2, -13.1, -7.2, 2.0, 3.2),
+        "shoulder_flexion": (15.0, -40.5, 29.4, 0.0, 0.0),
+        "elbow_flexion": (4.0, -1.6, 1.2, 0.0, 0.0),
         "shoulder_abduction": (5.0, 0.0, 0.0, 0.0, 0.0),
-        "trunk_lean": (-1.0, 0.0, 0.0, 0.5, 0.0),
-        "pelvis_rotation": (0.0, 7.0, 0.0, 0.0, 0.0),
+        "trunk_lean": (0.0, 0.0, 0.0, 0.5, 0.0),
+        "pelvis_rotation": (0.0, 8.0, 0.0, 0.0, 0.0),
         "thorax_rotation": (0.0, -2.0, 0.0, 0.0, 0.0),
-        "bounce": (0.0, 0.0, 0.0, -0.03, 0.0),
         "sway": (0.0, 0.0, -0.02, 0.0, 0.0),
     },
 }
@@ -142,6 +143,20 @@ freedom (:data:`JOINTS`) for the anchors ``walk``, ``run``, ``march_medium``
 (march degree 0.5) and ``goose`` (march degree 1); march degree 0 is ``walk``."""
 
 _MARCH_ANCHORS = ((0.0, "walk"), (0.5, "march_medium"), (1.0, "goose"))
+
+DUTY_FACTOR: dict[str, float] = {"walk": 0.62, "run": 0.38, "march_medium": 0.6, "goose": 0.6}
+"""Fraction of the cycle each foot is on the ground, per anchor (interpolated for march)."""
+
+FLAT_FOOT_SHARE: float = 0.62
+"""Share of the ground contact with the foot flat (before the heel rises)."""
+
+NO_SLIP_SHARE: float = 0.85
+"""Share of the ground contact over which the ankle should not move forward or backward."""
+
+FLIGHT_CLEARANCE_M: float = 0.06
+"""Running: height of the lower ankle above its ground-contact height in mid-flight (m)."""
+FLIGHT_WEIGHT: float = 3.0
+"""Least-squares weight of the mid-flight clearance against the flat-foot samples."""
 
 
 @dataclass(frozen=True)
@@ -229,6 +244,9 @@ class WalkerMotion:
         The walker.
     period_frames : float
         Frames per gait cycle (``fps / params.cadence_hz``).
+    stride_m : float
+        Forward translation per cycle actually used (m); the mean speed is
+        ``stride_m * params.cadence_hz`` (see :func:`pelvis_path`).
     """
 
     joints3d: np.ndarray
@@ -238,6 +256,7 @@ class WalkerMotion:
     march_degree: float
     params: WalkerParams
     period_frames: float
+    stride_m: float = float("nan")
 
     @property
     def n_frames(self) -> int:
@@ -325,8 +344,6 @@ def _scaled_coefficients(style: str, march_degree: float, params: WalkerParams) 
     coef[j["knee_flexion"]] *= params.leg_amplitude
     coef[j["elbow_flexion"], 1:] *= params.arm_amplitude
     coef[j["trunk_lean"], 0] += params.trunk_lean_offset
-    leg_scale = (params.thigh + params.shank) / (_DEFAULT_SEGMENTS["thigh"] + _DEFAULT_SEGMENTS["shank"])
-    coef[j["bounce"]] *= leg_scale * params.leg_amplitude**2
     coef[j["sway"]] *= params.pelvis_half_width / _DEFAULT_SEGMENTS["pelvis_half_width"]
     return coef
 
@@ -354,7 +371,7 @@ def joint_angles(style: str, phase: Any, *, march_degree: float = 0.0, params: W
     dict of str to ndarray
         For every name in :data:`JOINTS` the left-side value, shape (n,), and for
         the limb joints also ``"right_<name>"`` (the left curve half a cycle later).
-        Degrees, except ``bounce`` and ``sway`` (metres).
+        Degrees, except ``sway`` (metres).
     """
     style = _check_style(style)
     m = _check_march(style, march_degree)
@@ -496,21 +513,119 @@ def _dense_phase(n: int = 400) -> np.ndarray:
     return np.arange(n) / n
 
 
-def _ground_and_stride(style: str, m: float, params: WalkerParams) -> tuple[float, float]:
-    """Pelvis height offset putting the lowest ankle at ankle height, and the
-    stride (m/cycle) at which the feet in ground contact do not slide on average."""
+def _duty(style: str, m: float) -> float:
+    if style == "march":
+        for (m0, a), (m1, b) in zip(_MARCH_ANCHORS[:-1], _MARCH_ANCHORS[1:]):
+            if m <= m1:
+                t = (m - m0) / (m1 - m0)
+                return (1.0 - t) * DUTY_FACTOR[a] + t * DUTY_FACTOR[b]
+    return DUTY_FACTOR["run" if style == "run" else "walk"]
+
+
+def _harmonic2(p: np.ndarray) -> np.ndarray:
+    """Basis (cos 4 pi p, sin 4 pi p), (n, 2): the half-cycle-periodic second harmonic."""
+    w = 4.0 * np.pi * p
+    return np.stack([np.cos(w), np.sin(w)], -1)
+
+
+@dataclass(frozen=True)
+class PelvisPath:
+    """Fitted pelvis motion of one walker and style (see :func:`pelvis_path`).
+
+    Attributes
+    ----------
+    height : float
+        Mean pelvis height above the ground (m).
+    bounce : tuple of float
+        ``(a2, b2)``: vertical pelvis displacement ``a2 cos 4 pi p + b2 sin 4 pi p`` (m).
+    stride : float
+        Forward translation per cycle (m) at which the flat foot does not slide
+        on average.
+    surge : tuple of float
+        ``(a2, b2)``: forward displacement about the uniform motion (m).
+    duty : float
+        Fraction of the cycle each foot is on the ground.
+    """
+
+    height: float
+    bounce: tuple[float, float]
+    stride: float
+    surge: tuple[float, float]
+    duty: float
+
+
+def _fit_pelvis(style: str, m: float, params: WalkerParams, stride: float | None = None) -> PelvisPath:
     style_k = "walk" if style == "limp" else style  # limp = warped walk: same path
     p = _dense_phase()
-    ang = _angles(style_k, p, m, params)
-    joints = _skeleton(ang, params)
-    bounce = ang["bounce"]
-    ankles = joints[:, [MARKER_INDEX["left_ankle"], MARKER_INDEX["right_ankle"]]]  # (n, 2, 3)
-    y = ankles[..., 1] + bounce[:, None]
-    height = params.ankle_height - float(y.min())
-    contact = y - y.min() < 0.02
-    dx = (np.roll(ankles[..., 0], -1, axis=0) - np.roll(ankles[..., 0], 1, axis=0)) / (2.0 / p.size)
-    stride = float(-dx[contact].mean())
-    return height, stride
+    joints = _skeleton(_angles(style_k, p, m, params), params)
+    duty = _duty(style_k, m)
+    basis = _harmonic2(p)
+    dbasis = 4.0 * np.pi * np.stack([-basis[:, 1], basis[:, 0]], -1)  # d/dp
+    rows_y, rhs_y, rows_x, rhs_x = [], [], [], []
+    for name, start in (("left_ankle", 0.0), ("right_ankle", 0.5)):
+        # the flat-foot part of the contact, before the heel rises
+        flat = np.mod(p - start, 1.0) <= FLAT_FOOT_SHARE * duty
+        planted = np.mod(p - start, 1.0) <= NO_SLIP_SHARE * duty
+        ank = joints[:, MARKER_INDEX[name]]
+        vx = (np.roll(ank[:, 0], -1) - np.roll(ank[:, 0], 1)) * (p.size / 2.0)
+        rows_y.append(np.column_stack([np.ones(flat.sum()), basis[flat]]))
+        rhs_y.append(params.ankle_height - ank[flat, 1])
+        rows_x.append(np.column_stack([np.ones(planted.sum()), dbasis[planted]]))
+        rhs_x.append(-vx[planted])
+    if duty < 0.5:  # running: lift the pelvis so that both feet clear the ground in mid-flight
+        for name, start in (("left_ankle", 0.0), ("right_ankle", 0.5)):
+            mid = np.isclose(np.mod(p - start - (0.5 + duty) / 2.0, 1.0), 0.0, atol=0.6 / p.size)
+            ank = joints[mid, MARKER_INDEX[name]]
+            other = joints[mid, MARKER_INDEX["right_ankle" if name == "left_ankle" else "left_ankle"]]
+            low = np.minimum(ank[:, 1], other[:, 1])
+            rows_y.append(FLIGHT_WEIGHT * np.column_stack([np.ones(mid.sum()), basis[mid]]))
+            rhs_y.append(FLIGHT_WEIGHT * (params.ankle_height + FLIGHT_CLEARANCE_M * params.leg_amplitude - low))
+    (h, b2c, b2s), *_ = np.linalg.lstsq(np.vstack(rows_y), np.concatenate(rhs_y), rcond=None)
+    ax, bx = np.vstack(rows_x), np.concatenate(rhs_x)
+    if stride is None:
+        (stride, s2c, s2s), *_ = np.linalg.lstsq(ax, bx, rcond=None)
+    else:
+        (s2c, s2s), *_ = np.linalg.lstsq(ax[:, 1:], bx - stride, rcond=None)
+    return PelvisPath(height=float(h), bounce=(float(b2c), float(b2s)), stride=float(stride), surge=(float(s2c), float(s2s)), duty=float(duty))
+
+
+def _reference_degree(style: str) -> float:
+    return 0.5 if style == "march" else 0.0
+
+
+def pelvis_path(style: str, *, march_degree: float = 0.0, params: WalkerParams | None = None) -> PelvisPath:
+    """The pelvis motion that keeps the feet planted.
+
+    Height, vertical bounce and forward surge of the pelvis are fitted by least
+    squares (second-order Fourier series, half-cycle periodic) so that each
+    ankle stays at ``ankle_height`` and does not move forward or backward while
+    its foot is flat on the ground (the first ``FLAT_FOOT_SHARE`` of the
+    contact, :data:`DUTY_FACTOR`). The stride used is ``params.stride_m`` scaled
+    by the kinematic stride at ``march_degree`` over that at the reference
+    degree of :func:`sample_params` (0.5 for march; equal for the other styles).
+
+    Parameters
+    ----------
+    style : {"walk", "run", "limp", "march"}
+    march_degree : float in [0, 1]
+    params : WalkerParams, optional
+
+    Returns
+    -------
+    PelvisPath
+    """
+    style = _check_style(style)
+    m = _check_march(style, march_degree)
+    params = _check_params(params, style)
+    return _pelvis(style, m, params)
+
+
+def _pelvis(style: str, m: float, params: WalkerParams) -> PelvisPath:
+    ref = _reference_degree(style)
+    stride = params.stride_m
+    if m != ref:
+        stride *= _fit_pelvis(style, m, params).stride / _fit_pelvis(style, ref, params).stride
+    return _fit_pelvis(style, m, params, stride=stride)
 
 
 def sample_params(style: str, random_state: Any = None) -> WalkerParams:
@@ -549,9 +664,7 @@ def sample_params(style: str, random_state: Any = None) -> WalkerParams:
             arm_amplitude=float(rng.uniform(*ARM_AMPLITUDE_RANGE)),
             trunk_lean_offset=float(rng.uniform(*TRUNK_LEAN_RANGE_DEG)),
         )
-    m = 0.5 if style == "march" else 0.0
-    _, stride = _ground_and_stride(style, m, base)
-    return base.replace(stride_m=stride)
+    return base.replace(stride_m=_fit_pelvis(style, _reference_degree(style), base).stride)
 
 
 # --------------------------------------------------------------------------- clips and patterns
@@ -608,13 +721,18 @@ def simulate_walker(
     period = fps / params.cadence_hz
     n = max(1, int(round(cycles * period)))
     p_total = start_phase + np.arange(n) / period
-    p_world = limp_warp(p_total) - limp_warp(np.array([start_phase]))[0] if style == "limp" else p_total - start_phase
-    body_style = "walk" if style == "limp" else style
+    # limp: the whole walk (posture and pelvis path) at the warped phase
     p_body = limp_warp(p_total) if style == "limp" else p_total
+    body_style = "walk" if style == "limp" else style
     ang = _angles(body_style, p_body, m, params)
     joints = _skeleton(ang, params)
-    height, _ = _ground_and_stride(style, m, params)
-    offset = np.stack([params.stride_m * p_world if translate else np.zeros(n), height + ang["bounce"], ang["sway"]], -1)
+    path = _pelvis(style, m, params)
+    h2 = _harmonic2(p_body)
+    p0 = p_body[0]
+    h20 = _harmonic2(np.array([p0]))[0]
+    x = path.stride * (p_body - p0) + (h2 - h20) @ np.array(path.surge)
+    y = path.height + h2 @ np.array(path.bounce)
+    offset = np.stack([x if translate else np.zeros(n), y, ang["sway"]], -1)
     joints = joints + offset[:, None, :]
     return WalkerMotion(
         joints3d=joints,
@@ -624,6 +742,7 @@ def simulate_walker(
         march_degree=m,
         params=params,
         period_frames=float(period),
+        stride_m=path.stride,
     )
 
 
