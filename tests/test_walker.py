@@ -231,3 +231,77 @@ def test_simulate_walker_bad_input(kwargs, match):
 def test_body_joints_bad_style():
     with pytest.raises(InputError, match=r"style: expected one of"):
         W.body_joints("hop", [0.0])
+
+
+@pytest.mark.parametrize("style,m", CASES)
+@pytest.mark.parametrize("seed", [None, 0, 9])
+def test_no_hyperextension(style, m, seed):
+    ang = W.joint_angles(style, np.linspace(0, 1, 401), march_degree=m, params=W.sample_params(style, seed))
+    for name in ("knee_flexion", "elbow_flexion", "right_knee_flexion", "right_elbow_flexion"):
+        assert ang[name].min() >= 0.0, name
+
+
+@pytest.mark.parametrize("style,m", CASES)
+def test_right_side_is_left_half_a_cycle_later(style, m):
+    p = np.linspace(0, 1, 41)
+    a = W.joint_angles(style, p, march_degree=m)
+    later = W.joint_angles(style, p + 0.5, march_degree=m)
+    for name in ("hip_flexion", "knee_flexion", "shoulder_flexion", "elbow_flexion"):
+        if style == "limp":  # the warp is applied to the phase first: right = walk(w(p) + 1/2)
+            walk = W.joint_angles("walk", limp_warp(p) + 0.5)
+            np.testing.assert_allclose(a["right_" + name], walk[name], atol=1e-12)
+        else:
+            np.testing.assert_allclose(a["right_" + name], later[name], atol=1e-12)
+    j = W.body_joints(style, p, march_degree=m)
+    if style != "limp":  # mirrored posture half a cycle later, up to the (anti-symmetric) sway-free body frame
+        from vision_motion.markers import MIRROR_INDEX
+
+        k = W.body_joints(style, p + 0.5, march_degree=m)[:, list(MIRROR_INDEX)]
+        k[..., 2] *= -1.0
+        np.testing.assert_allclose(k, j, atol=1e-12)
+
+
+def test_march_stride_nearly_constant_over_degrees():
+    params = W.sample_params("march")
+    strides = [simulate_walker("march", march_degree=d, cycles=0.5, params=params).stride_m for d in np.linspace(0, 1, 6)]
+    assert max(strides) / min(strides) < 1.1
+
+
+def test_arms_swing_opposite_to_legs():
+    ang = W.joint_angles("walk", np.linspace(0, 1, 200, endpoint=False))
+    # left arm forward when the left leg is back: negative correlation
+    assert np.corrcoef(ang["hip_flexion"], ang["shoulder_flexion"])[0, 1] < -0.8
+
+
+def test_walker_pattern_population():
+    a = walker_pattern("walk", random_state=1)
+    assert np.array_equal(a.points, walker_pattern("walk", random_state=1).points)
+    b = walker_pattern("walk", random_state=2)
+    diff = np.abs(a.points - b.points).max()
+    assert 0.01 < diff < 0.3  # different walkers, same gait
+    assert a.meta["seed"] == 1
+
+
+def test_scalar_inputs():
+    assert W.body_joints("walk", 0.25).shape == (1, N_MARKERS, 3)
+    assert float(limp_warp(0.5)) == pytest.approx(0.5 + 4 / 20)
+    assert limp_warp(np.zeros((2, 3))).shape == (2, 3)
+
+
+@pytest.mark.parametrize(
+    "change,match",
+    [
+        (dict(thigh=0.0), r"thigh: expected a value in \(0, inf\], got 0.0"),
+        (dict(cadence_hz=-1.0), r"cadence_hz: expected a value in \(0, inf\], got -1.0"),
+        (dict(stride_m=float("nan")), r"stride_m: expected a finite number, got nan"),
+        (dict(trunk_lean_offset=45.0), r"trunk_lean_offset: expected a value in \[-30, 30\], got 45.0"),
+    ],
+)
+def test_walker_params_validated(change, match):
+    with pytest.raises(InputError, match=match):
+        W.sample_params("walk").replace(**change)
+
+
+def test_limp_warp_bad_input():
+    with pytest.raises(InputError, match=r"phase: expected no NaN values"):
+        limp_warp([0.1, float("nan")])

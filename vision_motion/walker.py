@@ -40,6 +40,7 @@ are constant over time.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -205,6 +206,15 @@ class WalkerParams:
     arm_amplitude: float = 1.0
     trunk_lean_offset: float = 0.0
 
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name == "trunk_lean_offset":
+                v = check_number(value, f.name, low=-30.0, high=30.0)
+            else:
+                v = check_number(value, f.name, low=0.0, low_inclusive=False)
+            object.__setattr__(self, f.name, v)
+
     def replace(self, **changes: Any) -> WalkerParams:
         """Return a copy with some fields replaced."""
         return dataclasses.replace(self, **changes)
@@ -313,20 +323,24 @@ def limp_warp(phase: Any) -> np.ndarray:
     return whole + f + (4.0 * np.sin(np.pi * f) + 2.0 * np.sin(2.0 * np.pi * f)) / 20.0
 
 
-def _anchor_coefficients(style: str, march_degree: float) -> np.ndarray:
-    """Coefficient table (len(JOINTS), 5) of a style, interpolated for march."""
-    def table(name: str) -> np.ndarray:
-        return np.array([COEFFICIENTS[name][j] for j in JOINTS], dtype=float)
-
-    if style == "run":
-        return table("run")
-    if style in ("walk", "limp"):
-        return table("walk")
+def _march_blend(march_degree: float) -> tuple[tuple[float, str], tuple[float, str]]:
+    """The two march anchors bracketing ``march_degree`` with their weights (piecewise linear)."""
     for (m0, a), (m1, b) in zip(_MARCH_ANCHORS[:-1], _MARCH_ANCHORS[1:]):
         if march_degree <= m1:
             t = (march_degree - m0) / (m1 - m0)
-            return (1.0 - t) * table(a) + t * table(b)
-    return table(_MARCH_ANCHORS[-1][1])  # pragma: no cover (degree validated to <= 1)
+            return (1.0 - t, a), (t, b)
+    return (0.0, _MARCH_ANCHORS[-2][1]), (1.0, _MARCH_ANCHORS[-1][1])
+
+
+def _anchors(style: str, march_degree: float) -> tuple[tuple[float, str], ...]:
+    if style == "march":
+        return _march_blend(march_degree)
+    return ((1.0, "run" if style == "run" else "walk"),)
+
+
+def _anchor_coefficients(style: str, march_degree: float) -> np.ndarray:
+    """Coefficient table (len(JOINTS), 5) of a style, interpolated for march."""
+    return sum(w * np.array([COEFFICIENTS[name][j] for j in JOINTS], dtype=float) for w, name in _anchors(style, march_degree))
 
 
 def _fourier(coef: np.ndarray, phase: np.ndarray) -> np.ndarray:
@@ -514,12 +528,7 @@ def _dense_phase(n: int = 400) -> np.ndarray:
 
 
 def _duty(style: str, m: float) -> float:
-    if style == "march":
-        for (m0, a), (m1, b) in zip(_MARCH_ANCHORS[:-1], _MARCH_ANCHORS[1:]):
-            if m <= m1:
-                t = (m - m0) / (m1 - m0)
-                return (1.0 - t) * DUTY_FACTOR[a] + t * DUTY_FACTOR[b]
-    return DUTY_FACTOR["run" if style == "run" else "walk"]
+    return float(sum(w * DUTY_FACTOR[name] for w, name in _anchors(style, m)))
 
 
 def _harmonic2(p: np.ndarray) -> np.ndarray:
@@ -634,37 +643,50 @@ def sample_params(style: str, random_state: Any = None) -> WalkerParams:
     Parameters
     ----------
     style : {"walk", "run", "limp", "march"}
-        Sets the typical cadence (walk and limp 0.9, run 1.4, march 0.85 cycles/s)
-        and the stride.
+        Sets the typical cadence (walk and limp 0.9, run 1.4, march 0.85
+        cycles/s) and the stride.
     random_state : None, int or numpy Generator
         ``None`` = the canonical walker of the style (deterministic). A seed or
         generator draws a member of a natural population: every segment length
-        within +-8 % of the canonical (a common body scale times a small
-        per-segment factor), cadence within +-10 %, leg amplitude in [0.9, 1.1],
-        arm amplitude in [0.8, 1.2], trunk lean offset in [-2, 2] degrees.
-        The same seed gives the same walker.
+        (and the ankle height) within +-8 % of the canonical -- a common body
+        scale in [0.95, 1.05] times a per-segment factor in [0.972, 1.028];
+        cadence within +-10 % -- the pendulum scaling ``scale ** -0.5`` times a
+        factor in [0.93, 1.07], so taller walkers step a little slower; leg
+        amplitude in [0.9, 1.1] and arm amplitude in [0.8, 1.2] (scales of the
+        joint oscillations); trunk lean offset in [-2, 2] degrees. The stride
+        follows from legs and amplitude. The same seed gives the same walker.
 
     Returns
     -------
     WalkerParams
         With ``stride_m`` set so that the stance foot does not slide (for
-        ``march``: at the medium degree 0.5).
+        ``march``: at the medium degree 0.5; :func:`simulate_walker` rescales it
+        for other degrees).
     """
     style = _check_style(style)
-    base = WalkerParams(cadence_hz=_DEFAULT_CADENCE[style])
-    if random_state is not None:
-        rng = as_rng(random_state)
-        scale = rng.uniform(0.95, 1.05)
-        seg = {name: float(_DEFAULT_SEGMENTS[name] * scale * rng.uniform(0.972, 1.028)) for name in _SEGMENTS}
-        base = base.replace(
-            **seg,
-            ankle_height=float(base.ankle_height * scale),
-            cadence_hz=float(base.cadence_hz * rng.uniform(1 - CADENCE_VARIATION, 1 + CADENCE_VARIATION)),
-            leg_amplitude=float(rng.uniform(*LEG_AMPLITUDE_RANGE)),
-            arm_amplitude=float(rng.uniform(*ARM_AMPLITUDE_RANGE)),
-            trunk_lean_offset=float(rng.uniform(*TRUNK_LEAN_RANGE_DEG)),
-        )
+    if random_state is None:
+        return _canonical_params(style)
+    rng = as_rng(random_state)
+    scale = rng.uniform(0.95, 1.05)
+    seg = {name: float(_DEFAULT_SEGMENTS[name] * scale * rng.uniform(0.972, 1.028)) for name in _SEGMENTS}
+    base = WalkerParams(
+        **seg,
+        ankle_height=float(WalkerParams.ankle_height * scale),
+        cadence_hz=float(_DEFAULT_CADENCE[style] * scale**-0.5 * rng.uniform(0.93, 1.07)),
+        leg_amplitude=float(rng.uniform(*LEG_AMPLITUDE_RANGE)),
+        arm_amplitude=float(rng.uniform(*ARM_AMPLITUDE_RANGE)),
+        trunk_lean_offset=float(rng.uniform(*TRUNK_LEAN_RANGE_DEG)),
+    )
+    return _with_stride(style, base)
+
+
+def _with_stride(style: str, base: WalkerParams) -> WalkerParams:
     return base.replace(stride_m=_fit_pelvis(style, _reference_degree(style), base).stride)
+
+
+@functools.lru_cache(maxsize=None)
+def _canonical_params(style: str) -> WalkerParams:
+    return _with_stride(style, WalkerParams(cadence_hz=_DEFAULT_CADENCE[style]))
 
 
 # --------------------------------------------------------------------------- clips and patterns
@@ -793,6 +815,6 @@ def walker_pattern(
         points=pts / scale,
         label=style,
         params={"azimuth_deg": azimuth, "elevation_deg": elevation, "march_degree": m},
-        meta={"source": "vision_motion.walker", "seed": random_state if isinstance(random_state, int) else None,
+        meta={"source": "vision_motion.walker", "seed": int(random_state) if isinstance(random_state, (int, np.integer)) else None,
               "cadence_hz": params.cadence_hz, "stride_m": params.stride_m},
     )
