@@ -87,6 +87,14 @@ def test_frame_camera_keeps_the_walk_in_frame(direction, el):
     assert np.all(px[:, 0, 1] < px[:, 10, 1])
     height_px = np.median(px[..., 1].max(1) - px[..., 1].min(1))
     assert 0.2 * 480 < height_px <= 0.6 * 480 * 1.05
+    # the clip is centred, the horizon level and the camera raised by the elevation
+    assert (px[..., 0].min() + px[..., 0].max()) / 2 == pytest.approx(319.5, abs=1.0)
+    assert (px[..., 1].min() + px[..., 1].max()) / 2 == pytest.approx(239.5, abs=1.0)
+    assert cam.rotation[0, 1] == pytest.approx(0.0, abs=1e-12)
+    lo, hi = pts.reshape(-1, 3).min(0), pts.reshape(-1, 3).max(0)
+    offset = cam.position - (lo + hi) / 2
+    assert np.degrees(np.arcsin(offset[1] / np.linalg.norm(offset))) == pytest.approx(el, abs=1e-9)
+    assert offset[0] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_frame_camera_fill_on_the_spot():

@@ -226,12 +226,14 @@ def frame_camera(
 ) -> PerspectiveCamera:
     """A camera on the +z side aimed at the centre of a clip's path.
 
-    The camera looks at the centre of the bounding box of all points from a
-    distance of ``max(MIN_DISTANCE_M, 2.5 * path extent)`` metres, raised by
-    ``elevation`` degrees (looking down). The focal length makes a figure as
-    tall as the median per-frame extent about ``fill`` of the image height,
-    reduced where needed so that every point of every frame stays inside the
-    image with ``margin`` (fraction of each image side) to spare.
+    The camera stands at ``max(MIN_DISTANCE_M, 2.5 * path extent)`` metres from
+    the centre of the bounding box of all points, on the +z side, raised by
+    ``elevation`` degrees (looking down), with a level horizon (no roll), and
+    is turned so that the image of the whole clip is centred. The focal length
+    makes a figure as tall as the median per-frame extent about ``fill`` of
+    the image height, reduced where needed so that every point of every frame
+    stays inside the image with ``margin`` (fraction of each image side) to
+    spare -- a long walk across the view is therefore smaller than ``fill``.
 
     Parameters
     ----------
@@ -265,6 +267,11 @@ def frame_camera(
     distance = max(MIN_DISTANCE_M, 2.5 * extent)
     position = target + distance * np.array([0.0, np.sin(e), np.cos(e)])
     rot = _look_at(position, target)
+    for _ in range(4):  # turn the camera so that the image bounding box is centred
+        cam = (flat - position) @ rot.T
+        xn, yn = cam[:, 0] / cam[:, 2], cam[:, 1] / cam[:, 2]
+        dx, dy = (xn.max() + xn.min()) / 2.0, (yn.max() + yn.min()) / 2.0
+        rot = _look_at(position, position + rot[2] + dx * rot[0] + dy * rot[1])
     cam = (flat - position) @ rot.T
     if np.any(cam[:, 2] <= 0.1):  # pragma: no cover (distance >= 2.5 extents)
         raise fail("points3d_world", "points in front of the camera", "points behind it")
