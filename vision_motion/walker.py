@@ -129,7 +129,7 @@ COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
     },
     "goose": {
         "hip_flexion": (21.3, 23.5, -27.8, -16.8, -3.8),
-        "knee_flexion": (13.2, -13.1, -7.2, 2.0, 3.2),
+        "knee_flexion": (17.0, -18.6, -7.4, 3.6, 3.4),
         "shoulder_flexion": (15.0, -40.5, 29.4, 0.0, 0.0),
         "elbow_flexion": (4.0, -1.6, 1.2, 0.0, 0.0),
         "shoulder_abduction": (5.0, 0.0, 0.0, 0.0, 0.0),
