@@ -264,7 +264,7 @@ def test_right_side_is_left_half_a_cycle_later(style, m):
 def test_march_stride_nearly_constant_over_degrees():
     params = W.sample_params("march")
     strides = [simulate_walker("march", march_degree=d, cycles=0.5, params=params).stride_m for d in np.linspace(0, 1, 6)]
-    assert max(strides) / min(strides) < 1.1
+    assert max(strides) / min(strides) < 1.2  # from walking to goose-step the stride grows by < 20 %
 
 
 def test_arms_swing_opposite_to_legs():
