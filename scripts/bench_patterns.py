@@ -1,0 +1,236 @@
+"""Accuracy of the preprocessing (issue 3): period, pattern vs the generator, start-frame and mirror invariance.
+
+Clips come from the synthetic walker in one of three ways (``--source``):
+
+- ``direct-parallel``: walker joints, parallel projection, pixels (y down), Gaussian
+  noise on every coordinate -- the preprocessing alone, no camera effects;
+- ``direct-perspective``: the same through :func:`vision_motion.camera.frame_camera`
+  (640x480, the subject crossing the view along ``direction``) -- adds the
+  perspective of a real camera;
+- ``video``: :func:`vision_motion.render.render_clip` (perspective, 640x480,
+  sensor noise) -> :func:`vision_motion.tracking.track_video` ->
+  :func:`vision_motion.gaps.fill_gaps` -- the whole chain.
+
+For each clip: period error (% of the true cycle), RMS difference to
+``walker_pattern(style, azimuth=direction, elevation=..., random_state=seed)``
+in hip-head units, the RMS difference between the patterns of the same motion
+started at another phase (``start``), and of the clip crossing the image the
+other way (``mirror``: the walker heading right to left at the same angle
+toward the camera; for ``video``, where the renderer has no such heading, the
+tracks flipped about the image centre, side views only). Targets: period
+<= 2 %, RMS <= 0.02, invariances <= 0.02.
+
+``--orders`` also sweeps the Fourier order on ``direct-parallel`` clips (the
+measurement behind :data:`vision_motion.preprocess.DEFAULT_ORDER`).
+
+Usage::
+
+    .venv/bin/python scripts/bench_patterns.py [--quick] [--source direct-perspective] [--orders] [--out DIR]
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vision_motion import preprocess as pp
+from vision_motion._io import save_json
+from vision_motion.camera import frame_camera, parallel_project
+from vision_motion.containers import Trajectories
+from vision_motion.walker import simulate_walker, walker_pattern
+
+SOURCES = ("direct-parallel", "direct-perspective", "video")
+TARGET_PERIOD_PCT = 2.0
+TARGET_RMS = 0.02
+
+
+def _ry(deg: float) -> np.ndarray:
+    t = np.radians(deg)
+    c, s = np.cos(t), np.sin(t)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def direct_tracks(style: str, *, march: float, direction: float, elevation: float, seed: int, start_phase: float,
+                  projection: str, noise_px: float, rng: np.random.Generator, reverse: bool = False, cycles: float = 3.0,
+                  fps: float = 30.0, size: tuple[int, int] = (640, 480)) -> tuple[Trajectories, float]:
+    """Tracks straight from the walker (no rendering): pixels, y down, noisy. Returns (tracks, true period).
+
+    ``reverse=True``: the same walker heading the other way (right to left in
+    the image, still ``direction`` toward the camera), i.e. the joints rotated
+    by 180 - 2 direction degrees more about the vertical.
+    """
+    mo = simulate_walker(style, cycles=cycles, fps=fps, start_phase=start_phase, random_state=seed,
+                         march_degree=march, translate=projection == "perspective")
+    heading = _ry(direction - 180.0) if reverse else _ry(-direction)  # _ry(-d) = camera.heading_rotation(d)
+    joints = mo.joints3d @ heading.T
+    if projection == "parallel":
+        p2 = parallel_project(joints, elevation=elevation)  # = parallel_project(joints3d, azimuth=direction, ...)
+        px_per_m = 0.8 * size[1] / 1.75
+        px = np.empty_like(p2)
+        px[..., 0] = size[0] / 2 + px_per_m * p2[..., 0]
+        px[..., 1] = size[1] * 0.9 - px_per_m * p2[..., 1]
+    else:
+        cam = frame_camera(joints, *size, elevation=elevation)
+        px, _ = cam.project(joints)
+    px = px + rng.normal(0.0, noise_px, px.shape)
+    traj = Trajectories(px, np.ones(px.shape[:2], bool), fps, frame_size=size)
+    return traj, mo.period_frames
+
+
+def video_tracks(style: str, *, march: float, direction: float, elevation: float, seed: int, start_phase: float,
+                 workdir: Path, cycles: float = 3.0) -> tuple[Trajectories, float]:
+    """Render a perspective clip, track it and fill its gaps."""
+    from vision_motion.gaps import fill_gaps
+    from vision_motion.render import render_clip
+    from vision_motion.tracking import track_video
+
+    path = workdir / f"{style}_{march}_{direction}_{elevation}_{seed}_{start_phase}.mp4"
+    side = render_clip(path, style, march_degree=march if style == "march" else None, direction=direction,
+                       elevation=elevation, projection="perspective", cycles=cycles, noise=2.0, seed=seed,
+                       walker_seed=seed, start_phase=start_phase)
+    traj = fill_gaps(track_video(path))
+    period = side.get("period_frames") or simulate_walker(style, cycles=cycles, random_state=seed,
+                                                           march_degree=march).period_frames
+    return traj, float(period)
+
+
+def flip_x(traj: Trajectories) -> Trajectories:
+    """Tracks mirrored about the image centre: the walker crossing the other way for a side view
+    (direction 0, elevation 0); at other views a mirror-image person (near and far side swapped)."""
+    width = traj.frame_size[0] if traj.frame_size else 2.0 * float(np.nanmax(traj.points[..., 0]))
+    pts = np.array(traj.points)
+    pts[..., 0] = (width - 1) - pts[..., 0]
+    return traj.replace(points=pts)
+
+
+def rms(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((np.asarray(a) - np.asarray(b)) ** 2)))
+
+
+def run_case(style: str, march: float, direction: float, elevation: float, seed: int, args: argparse.Namespace,
+             rng: np.random.Generator, workdir: Path, order: int) -> dict:
+    def tracks(start: float, reverse: bool = False) -> tuple[Trajectories, float]:
+        if args.source == "video":
+            return video_tracks(style, march=march, direction=direction, elevation=elevation, seed=seed,
+                                start_phase=start, workdir=workdir)
+        return direct_tracks(style, march=march, direction=direction, elevation=elevation, seed=seed, start_phase=start,
+                             projection=args.source.split("-")[1], noise_px=args.noise, rng=rng, reverse=reverse)
+
+    traj, period = tracks(0.0)
+    t0 = time.perf_counter()
+    pat = pp.make_pattern(traj, order=order)
+    seconds = time.perf_counter() - t0
+    truth = walker_pattern(style, march_degree=march, azimuth=direction, elevation=elevation, random_state=seed)
+    other, _ = tracks(0.37)
+    pat_start = pp.make_pattern(other, order=order)
+    if args.source != "video":
+        pat_mirror = pp.make_pattern(tracks(0.0, reverse=True)[0], order=order)
+        mirror_rms = rms(pat.points, pat_mirror.points)
+    elif direction == 0 and elevation == 0:  # the renderer cannot walk right to left; flip the tracks
+        pat_mirror = pp.make_pattern(flip_x(traj), order=order)
+        mirror_rms = rms(pat.points, pat_mirror.points)
+    else:
+        pat_mirror, mirror_rms = None, float("nan")
+    return {
+        "style": style, "march_degree": march, "direction": direction, "elevation": elevation, "seed": seed,
+        "period_true": period, "period_est": pat.meta["period_frames"],
+        "period_err_pct": 100.0 * abs(pat.meta["period_frames"] / period - 1.0),
+        "rms": rms(pat.points, truth.points), "start_rms": rms(pat.points, pat_start.points),
+        "mirror_rms": mirror_rms,
+        "mirrored_ok": None if pat_mirror is None else (not pat.meta["mirrored"]) and pat_mirror.meta["mirrored"],
+        "residual": pat.meta["fourier_residual"], "frames_used": pat.meta["frames_used"], "seconds": seconds,
+    }
+
+
+STYLE_CASES = (("walk", 0.0), ("run", 0.0), ("limp", 0.0), ("march", 0.5), ("march", 1.0))
+
+
+def grid(quick: bool) -> list[tuple]:
+    if quick:
+        return [(s, m, d, e, 3) for (s, m), (d, e) in itertools.product(STYLE_CASES, [(0.0, 0.0), (45.0, -25.0), (-45.0, 25.0)])]
+    views = list(itertools.product((-45.0, -20.0, 0.0, 20.0, 45.0), (-25.0, 0.0, 25.0)))
+    return [(s, m, d, e, seed) for (s, m), (d, e), seed in itertools.product(STYLE_CASES, views, (3, 11))]
+
+
+def print_table(rows: list[dict]) -> None:
+    head = f"{'style':6} {'m':>4} {'dir':>5} {'elev':>5} {'seed':>4} {'T true':>7} {'err %':>6} {'RMS':>7} {'start':>7} {'mirror':>7} {'resid':>7}"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        print(f"{r['style']:6} {r['march_degree']:4.2f} {r['direction']:5.0f} {r['elevation']:5.0f} {r['seed']:4d} "
+              f"{r['period_true']:7.2f} {r['period_err_pct']:6.3f} {r['rms']:7.4f} {r['start_rms']:7.4f} "
+              f"{r['mirror_rms']:7.4f} {r['residual']:7.4f}")
+
+
+def summary(rows: list[dict]) -> dict:
+    out = {}
+    for style, m in STYLE_CASES:
+        sel = [r for r in rows if r["style"] == style and r["march_degree"] == m]
+        if not sel:
+            continue
+        out[f"{style}{'' if style != 'march' else f'({m:g})'}"] = {
+            key: float(np.nanmax([r[key] for r in sel])) for key in ("period_err_pct", "rms", "start_rms", "mirror_rms")}
+    return out
+
+
+def print_summary(summ: dict) -> None:
+    print(f"\n{'worst case':12} {'period %':>9} {'RMS':>7} {'start':>7} {'mirror':>7}   (targets {TARGET_PERIOD_PCT} %, {TARGET_RMS})")
+    for name, s in summ.items():
+        flags = "".join("!" if s[k] > t else " " for k, t in (("period_err_pct", TARGET_PERIOD_PCT), ("rms", TARGET_RMS),
+                                                                 ("start_rms", TARGET_RMS), ("mirror_rms", TARGET_RMS)))
+        print(f"{name:12} {s['period_err_pct']:9.3f} {s['rms']:7.4f} {s['start_rms']:7.4f} {s['mirror_rms']:7.4f}   {flags}")
+
+
+def order_sweep(args: argparse.Namespace, orders: tuple[int, ...]) -> dict:
+    """Worst pattern RMS per style for each Fourier order (direct-parallel clips)."""
+    sweep_args = argparse.Namespace(**{**vars(args), "source": "direct-parallel"})
+    cases = grid(True)
+    result: dict[str, dict[str, float]] = {}
+    for order in orders:
+        rng = np.random.default_rng(0)
+        rows = [run_case(*c, sweep_args, rng, Path("."), order) for c in cases]
+        result[str(order)] = {k: v["rms"] for k, v in summary(rows).items()}
+        result[str(order)]["residual"] = float(np.median([r["residual"] for r in rows]))
+    names = list(next(iter(result.values())))
+    print(f"\nFourier order sweep (direct-parallel, noise {args.noise} px): worst RMS vs walker_pattern, median residual")
+    print(f"{'order':>5} " + " ".join(f"{n:>10}" for n in names))
+    for order, vals in result.items():
+        print(f"{order:>5} " + " ".join(f"{vals[n]:10.4f}" for n in names))
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="few views, one seed")
+    ap.add_argument("--source", choices=SOURCES, default="direct-perspective")
+    ap.add_argument("--noise", type=float, default=0.3, help="tracking noise in px for the direct sources (default 0.3)")
+    ap.add_argument("--order", type=int, default=pp.DEFAULT_ORDER, help="Fourier order")
+    ap.add_argument("--orders", action="store_true", help="also sweep the Fourier order (2, 3, 4, 6, 8)")
+    ap.add_argument("--out", default="reports/bench_patterns", help="folder for results.json")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(0)
+    with tempfile.TemporaryDirectory() as tmp:
+        rows = [run_case(*c, args, rng, Path(tmp), args.order) for c in grid(args.quick)]
+    print(f"source {args.source}, Fourier order {args.order}, {len(rows)} clips, "
+          f"{np.mean([r['seconds'] for r in rows]) * 1000:.0f} ms per make_pattern\n")
+    print_table(rows)
+    summ = summary(rows)
+    print_summary(summ)
+    result = {"source": args.source, "order": args.order, "noise_px": args.noise, "rows": rows, "summary": summ}
+    if args.orders:
+        result["order_sweep"] = order_sweep(args, (2, 3, 4, 6, 8))
+    save_json(out / f"results_{args.source}.json", result)
+    print(f"\nwrote {out / f'results_{args.source}.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

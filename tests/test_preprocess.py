@@ -1,0 +1,399 @@
+"""Tests of vision_motion.preprocess against the synthetic walker's ground truth."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from vision_motion import preprocess as pp
+from vision_motion.camera import frame_camera, parallel_project
+from vision_motion.containers import N_STEPS, Pattern, Trajectories, load, save
+from vision_motion.errors import InputError
+from vision_motion.markers import HEAD, HIP, LEFT_ANKLE, MARKER_INDEX, MIRROR_INDEX, N_MARKERS, RIGHT_ANKLE
+from vision_motion.walker import simulate_walker, walker_pattern
+
+FPS = 30.0
+PX_PER_M = 200.0
+
+
+def _ry(deg: float) -> np.ndarray:
+    t = np.radians(deg)
+    c, s = np.cos(t), np.sin(t)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def walker_tracks(style="walk", *, cycles=2.5, start_phase=0.0, seed=3, direction=0.0, elevation=0.0, reverse=False,
+                  translate=True, perspective=False, noise=0.2, march=0.0, rng=0, fps=FPS):
+    """Trajectories (pixels, y down, noisy) of the walker; returns (traj, motion).
+
+    ``direction`` turns the walker toward the camera (for the parallel camera the
+    same as azimuth); ``reverse`` makes it walk right to left at that angle.
+    """
+    mo = simulate_walker(style, cycles=cycles, fps=fps, start_phase=start_phase, random_state=seed,
+                         march_degree=march, translate=translate)
+    joints = mo.joints3d @ (_ry(direction - 180.0) if reverse else _ry(-direction)).T
+    if perspective:
+        px, _ = frame_camera(joints, 640, 480, elevation=elevation).project(joints)
+    else:
+        p2 = parallel_project(joints, elevation=elevation)
+        px = np.stack([320.0 + PX_PER_M * p2[..., 0], 420.0 - PX_PER_M * p2[..., 1]], axis=-1)
+    px = px + np.random.default_rng(rng).normal(0.0, noise, px.shape)
+    return Trajectories(px, np.ones(px.shape[:2], bool), fps, frame_size=(640, 480)), mo
+
+
+def rms(a, b) -> float:
+    return float(np.sqrt(np.mean((np.asarray(a) - np.asarray(b)) ** 2)))
+
+
+def circ(a: float, b: float) -> float:
+    """Circular distance of two phases (cycles)."""
+    d = (a - b) % 1.0
+    return min(d, 1.0 - d)
+
+
+# ----------------------------------------------------------------------------- steps 1-3
+
+
+def test_to_y_up_and_hip_centre(rng):
+    pts = rng.normal(size=(7, N_MARKERS, 2)) * 50 + 100
+    up = pp.to_y_up(pts)
+    np.testing.assert_array_equal(up[..., 0], pts[..., 0])
+    np.testing.assert_array_equal(up[..., 1], -pts[..., 1])
+    centred, hip = pp.hip_centre(up)
+    np.testing.assert_array_equal(centred[:, HIP], 0.0)
+    np.testing.assert_allclose(centred + hip[:, None, :], up)
+    np.testing.assert_array_equal(hip, up[:, HIP])
+
+
+def test_mirror_swaps_sides_and_negates_x(rng):
+    pts = rng.normal(size=(5, N_MARKERS, 2))
+    m = pp.mirror(pts)
+    li, ri = MARKER_INDEX["left_knee"], MARKER_INDEX["right_knee"]
+    np.testing.assert_array_equal(m[:, li, 0], -pts[:, ri, 0])
+    np.testing.assert_array_equal(m[:, li, 1], pts[:, ri, 1])
+    np.testing.assert_array_equal(m[:, HEAD], pts[:, HEAD] * [-1, 1])
+    np.testing.assert_array_equal(pp.mirror(m), pts)
+    np.testing.assert_array_equal(m[..., list(MIRROR_INDEX), :] * [-1, 1], pts)
+
+
+# ----------------------------------------------------------------------------- period
+
+
+@pytest.mark.parametrize("style", ["walk", "run", "limp"])
+@pytest.mark.parametrize("start_phase", [0.0, 0.37, 0.81])
+def test_estimate_period_any_start_frame(style, start_phase):
+    traj, mo = walker_tracks(style, start_phase=start_phase, direction=20.0, elevation=10.0)
+    est = pp.estimate_period(traj)
+    assert abs(est / mo.period_frames - 1) <= 0.005
+    coarse = pp.estimate_period(traj.points, traj.fps, refine=False)  # parabolic NSDF peak alone
+    assert abs(coarse / mo.period_frames - 1) <= 0.02
+
+
+def test_period_is_the_full_cycle_not_one_step():
+    """The ankle-to-ankle distance repeats every step; the estimate must still be left + right step."""
+    traj, mo = walker_tracks("walk", cycles=3.0, noise=0.0)
+    d = np.linalg.norm(traj.points[:, LEFT_ANKLE] - traj.points[:, RIGHT_ANKLE], axis=1)
+    d = d - d.mean()
+    half = int(round(mo.period_frames / 2))
+    r_half = np.dot(d[:-half], d[half:]) / np.sqrt(np.dot(d[:-half], d[:-half]) * np.dot(d[half:], d[half:]))
+    assert r_half > 0.8  # the trap exists: one step looks like a period of the ankle distance
+    assert abs(pp.estimate_period(traj) / mo.period_frames - 1) <= 0.005
+
+
+def test_estimate_period_from_array_equals_trajectories():
+    traj, _ = walker_tracks("run")
+    assert pp.estimate_period(traj.points, FPS) == pytest.approx(pp.estimate_period(traj), abs=1e-9)
+
+
+# ----------------------------------------------------------------------------- scale and Fourier fit
+
+
+def test_fit_scale_recovers_linear_trend_under_periodic_bob():
+    n, period = 90, 30.0
+    t = np.arange(n, dtype=float)
+    a_true, b_true = 80.0, 0.3
+    d = (a_true + b_true * (t - t.mean())) * (1 + 0.05 * np.cos(2 * np.pi * t / period) + 0.02 * np.sin(4 * np.pi * t / period))
+    pts = np.zeros((n, N_MARKERS, 2))
+    pts[:, HEAD, 1] = d
+    scale, a, b = pp.fit_scale(pts, period)
+    assert a == pytest.approx(a_true, rel=1e-3)
+    assert b == pytest.approx(b_true, rel=1e-2)
+    np.testing.assert_allclose(scale, a + b * (t - t.mean()))
+
+
+def test_scale_normalisation_walker_approaching_camera():
+    """Walking toward the camera the image grows; the pattern keeps a mean hip-head distance of 1."""
+    traj, mo = walker_tracks("walk", cycles=3.0, direction=45.0, perspective=True, noise=0.1)
+    d = np.linalg.norm(traj.points[:, HEAD] - traj.points[:, HIP], axis=1)
+    n = int(mo.period_frames)
+    assert d[-n:].mean() / d[:n].mean() > 1.1  # the subject really approaches
+    pat = pp.make_pattern(traj)
+    assert pat.meta["scale_change"] > 0.1
+    hh = np.linalg.norm(pat.points[:-1, HEAD], axis=1)
+    assert hh.mean() == pytest.approx(1.0, abs=0.01)
+    truth = walker_pattern("walk", azimuth=45.0, random_state=3)
+    assert rms(pat.points, truth.points) <= 0.02
+
+
+def test_fit_fourier_recovers_known_series(rng):
+    n, period, order = 75, 23.7, 3
+    t = np.arange(n, dtype=float)
+    coef = rng.normal(size=(2 * order + 1, N_MARKERS, 2))
+    drift = rng.normal(size=(N_MARKERS, 2)) * 0.01
+    clean = np.tensordot(pp._basis(t / period, order), coef, axes=(1, 0)) + (t - t.mean())[:, None, None] * drift
+    fit = pp.fit_fourier(clean, period, order)
+    np.testing.assert_allclose(fit.coef, coef, atol=1e-9)
+    np.testing.assert_allclose(fit.drift, drift, atol=1e-11)
+    np.testing.assert_allclose(fit.at_frames(t), clean, atol=1e-9)
+    assert fit.residual < 1e-9
+    sigma = 0.05
+    noisy = pp.fit_fourier(clean + rng.normal(0, sigma, clean.shape), period, order)
+    dof = np.sqrt((n - (2 * order + 2)) / n)
+    assert noisy.residual == pytest.approx(sigma * dof, rel=0.1)
+
+
+@pytest.mark.parametrize("order", [2, 6])
+def test_fit_fourier_matches_lstsq(order, rng):
+    x = rng.normal(size=(40, N_MARKERS, 2))
+    fit = pp.fit_fourier(x, 17.0, order, drift=False)
+    t = np.arange(40.0)
+    cols = [np.ones(40)] + [np.cos(2 * np.pi * k * t / 17) for k in range(1, order + 1)] + \
+        [np.sin(2 * np.pi * k * t / 17) for k in range(1, order + 1)]
+    coef, *_ = np.linalg.lstsq(np.stack(cols, 1), x.reshape(40, -1), rcond=None)
+    np.testing.assert_allclose(fit.coef.reshape(len(cols), -1), coef, atol=1e-10)
+    np.testing.assert_array_equal(fit.drift, 0.0)
+
+
+# ----------------------------------------------------------------------------- walking sense
+
+
+@pytest.mark.parametrize("translate", [True, False])
+@pytest.mark.parametrize("reverse", [False, True])
+@pytest.mark.parametrize("style", ["walk", "run"])
+def test_walking_sense_from_travel_or_body(style, translate, reverse):
+    traj, _ = walker_tracks(style, translate=translate, reverse=reverse, direction=25.0, elevation=10.0)
+    pat = pp.make_pattern(traj)
+    assert pat.meta["mirrored"] is reverse
+    assert pat.meta["facing_source"] == ("travel" if translate else "body")
+    assert np.sign(pat.meta["body_facing"]) == (-1 if reverse else 1)
+
+
+# ----------------------------------------------------------------------------- whole chain vs the generator
+
+
+@pytest.mark.parametrize("style,march", [("walk", 0.0), ("run", 0.0), ("limp", 0.0), ("march", 0.45), ("march", 1.0)])
+@pytest.mark.parametrize("direction,elevation", [(0.0, 0.0), (45.0, -25.0), (-45.0, 25.0)])
+def test_pattern_matches_walker_pattern(style, march, direction, elevation):
+    traj, _ = walker_tracks(style, march=march, direction=direction, elevation=elevation, start_phase=0.2)
+    pat = pp.make_pattern(traj)
+    truth = walker_pattern(style, march_degree=march, azimuth=direction, elevation=elevation, random_state=3)
+    assert pat.points.shape == (N_STEPS, N_MARKERS, 2)
+    assert rms(pat.points, truth.points) <= 0.02
+    assert circ(pat.meta["start_phase"], -0.2) <= 0.01  # phase 0 of the walker, limp and march included
+    np.testing.assert_array_equal(pat.points[-1], pat.points[0])
+    np.testing.assert_array_equal(pat.points[:, HIP], 0.0)
+
+
+def test_perspective_clip_matches_parallel_pattern():
+    traj, _ = walker_tracks("walk", direction=30.0, elevation=10.0, perspective=True, cycles=3.0)
+    pat = pp.make_pattern(traj)
+    truth = walker_pattern("walk", azimuth=30.0, elevation=10.0, random_state=3)
+    assert rms(pat.points, truth.points) <= 0.02
+
+
+@pytest.mark.parametrize("style", ["walk", "limp", "march"])
+def test_start_frame_invariance(style):
+    march = 0.7 if style == "march" else 0.0
+    pats = [pp.make_pattern(walker_tracks(style, march=march, start_phase=s, direction=15.0, rng=i)[0])
+            for i, s in enumerate((0.0, 0.37, 0.81))]
+    for p in pats[1:]:
+        assert rms(p.points, pats[0].points) <= 0.02
+    for p, s in zip(pats, (0.0, 0.37, 0.81)):
+        assert circ(p.meta["start_phase"], -s) <= 0.01
+
+
+@pytest.mark.parametrize("style", ["walk", "run", "march"])
+@pytest.mark.parametrize("direction,elevation", [(0.0, 0.0), (30.0, 15.0)])
+def test_mirror_invariance(style, direction, elevation):
+    march = 0.5 if style == "march" else 0.0
+    kw = dict(march=march, direction=direction, elevation=elevation)
+    fwd = pp.make_pattern(walker_tracks(style, **kw)[0])
+    back = pp.make_pattern(walker_tracks(style, reverse=True, rng=1, **kw)[0])
+    assert not fwd.meta["mirrored"] and back.meta["mirrored"]
+    assert rms(fwd.points, back.points) <= 0.02
+
+
+def test_metadata_and_fourier_residual():
+    traj, mo = walker_tracks("walk", cycles=3.0, noise=0.5)
+    pat = pp.make_pattern(traj)
+    m = pat.meta
+    assert m["period_s"] == pytest.approx(m["period_frames"] / FPS)
+    assert m["fps"] == FPS and m["fourier_order"] == pp.DEFAULT_ORDER
+    hh_px = PX_PER_M * np.linalg.norm(mo.joints3d[:, HEAD, :2] - mo.joints3d[:, HIP, :2], axis=1).mean()
+    # the residual is the noise of (marker - hip): sqrt(2) x 0.5 px, in hip-head units, less the fitted dof
+    dof = np.sqrt((traj.n_frames - (2 * pp.DEFAULT_ORDER + 2)) / traj.n_frames)
+    assert m["fourier_residual"] == pytest.approx(np.sqrt(2) * 0.5 / hh_px * dof, rel=0.1)
+    assert m["scale_px"] == pytest.approx(hh_px, rel=0.01)
+    assert m["frames_used"] == [0, traj.n_frames - 1] and m["cycles_used"] == 3
+    json.dumps(m)
+
+
+# ----------------------------------------------------------------------------- cycle selection
+
+
+def test_auto_cycles_skip_a_start_up_phase():
+    """Frames standing still before the walk fit no periodic motion and are left out."""
+    traj, mo = walker_tracks("walk", cycles=3.0)
+    n_still = 25
+    still = np.repeat(traj.points[:1], n_still, axis=0) + np.random.default_rng(5).normal(0, 0.2, (n_still, N_MARKERS, 2))
+    pts = np.concatenate([still, traj.points])
+    padded = Trajectories(pts, np.ones(pts.shape[:2], bool), FPS)
+    pat = pp.make_pattern(padded)
+    first, last = pat.meta["frames_used"]
+    assert first >= n_still - 2
+    assert last - first >= 2 * mo.period_frames - 1
+    assert rms(pat.points, walker_pattern("walk", random_state=3).points) <= 0.02
+
+
+def test_cycles_int_and_all():
+    traj, mo = walker_tracks("walk", cycles=2.5)
+    one = pp.make_pattern(traj, cycles=1)
+    first, last = one.meta["frames_used"]
+    assert one.meta["cycles_used"] == 1 and abs(last - first - mo.period_frames) <= 1
+    every = pp.make_pattern(traj, cycles="all")
+    assert every.meta["frames_used"] == [0, traj.n_frames - 1]
+    assert rms(one.points, every.points) <= 0.02
+
+
+def test_fourier_order_parameter_and_low_order_bias():
+    traj, _ = walker_tracks("limp", cycles=3.0, noise=0.0)
+    truth = walker_pattern("limp", random_state=3).points
+    err = {k: rms(pp.make_pattern(traj, order=k).points, truth) for k in (2, pp.DEFAULT_ORDER)}
+    assert err[pp.DEFAULT_ORDER] < err[2] / 3  # the paper's order 2 misses the limp's kink
+    assert pp.make_pattern(traj, order=3).meta["fourier_order"] == 3
+
+
+# ----------------------------------------------------------------------------- phase alignment
+
+
+def test_default_references_are_walker_patterns():
+    refs = pp.default_references()
+    n_views = len(pp.DEFAULT_REFERENCE_AZIMUTHS) * len(pp.DEFAULT_REFERENCE_ELEVATIONS)
+    assert refs.shape == ((3 + len(pp.DEFAULT_REFERENCE_MARCH)) * n_views, N_STEPS, N_MARKERS, 2)
+    i_az, i_el = pp.DEFAULT_REFERENCE_AZIMUTHS.index(30.0), pp.DEFAULT_REFERENCE_ELEVATIONS.index(-12.5)
+    view = i_el * len(pp.DEFAULT_REFERENCE_AZIMUTHS) + i_az
+    np.testing.assert_allclose(refs[2 * n_views + view], walker_pattern("limp", azimuth=30.0, elevation=-12.5).points, atol=1e-12)
+    m = pp.DEFAULT_REFERENCE_MARCH.index(0.6)
+    np.testing.assert_allclose(refs[(3 + m) * n_views + view],
+                               walker_pattern("march", march_degree=0.6, azimuth=30.0, elevation=-12.5).points, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["l2", "correspondence"])
+def test_align_phase_with_own_reference(method):
+    traj, _ = walker_tracks("walk", start_phase=0.3)
+    ref = walker_pattern("walk", random_state=3)
+    pat = pp.make_pattern(traj, reference=ref, align=method)
+    assert pat.meta["alignment"] == method and pat.meta["alignment_reference"] == 0
+    assert circ(pat.meta["start_phase"], -0.3) <= 0.01
+    assert rms(pat.points, ref.points) <= 0.02
+    several = pp.make_pattern(traj, reference=[walker_pattern("run"), ref])
+    assert several.meta["alignment_reference"] == 1
+
+
+def test_align_phase_and_resample_on_a_fit():
+    traj, _ = walker_tracks("run", noise=0.0, start_phase=0.6)
+    body, _, _ = pp._normalised_body(traj.points)
+    fit = pp.fit_fourier(body, pp.estimate_period(traj), 6)
+    res = pp.align_phase(fit, walker_pattern("run", random_state=3))
+    assert circ(res.start_phase, -0.6) <= 0.01
+    grid = pp.resample(fit, res.start_phase)
+    direct = fit.at_phase(res.start_phase + np.linspace(0.0, 1.0, N_STEPS))
+    keep = np.arange(N_MARKERS) != HIP
+    np.testing.assert_allclose(grid[:, keep], direct[:, keep], atol=1e-12)
+    np.testing.assert_array_equal(grid[-1], grid[0])
+
+
+# ----------------------------------------------------------------------------- bad input
+
+
+def test_short_clip_error():
+    traj, mo = walker_tracks("walk", cycles=1.0)
+    with pytest.raises(InputError, match=r"traj: expected a clip of at least 1\.2 gait cycles, got \d+ frames \(1\.\d\d s at 30 fps\).*Record at least 2 full gait cycles"):
+        pp.make_pattern(traj)
+    tiny = Trajectories(traj.points[:8], np.ones((8, N_MARKERS), bool), FPS)
+    with pytest.raises(InputError, match=r"got 8 frames \(0\.27 s at 30 fps\); periods of 9\.\.90 frames cannot be measured"):
+        pp.estimate_period(tiny)
+
+
+def test_nan_error_points_to_fill_gaps():
+    traj, _ = walker_tracks("walk")
+    pts = np.array(traj.points)
+    pts[10:13, MARKER_INDEX["left_knee"]] = np.nan
+    holes = traj.replace(points=pts)
+    with pytest.raises(InputError, match=r"traj\.points: expected no NaN values \(unfilled gaps\), got NaN in left_knee \(3 frames\)\. "
+                                         r"Fill the gaps first with vision_motion\.gaps\.fill_gaps\(traj\), or run 'vision-motion track' without --no-fill\."):
+        pp.make_pattern(holes)
+
+
+def test_wrong_input_errors():
+    with pytest.raises(InputError, match=r"points: expected an array of shape \(n, 12, 2\), got shape \(50, 11, 2\)"):
+        pp.estimate_period(np.zeros((50, 11, 2)), FPS)
+    with pytest.raises(InputError, match=r"traj: expected a vision_motion Trajectories, got ndarray"):
+        pp.make_pattern(np.zeros((50, N_MARKERS, 2)))
+    with pytest.raises(InputError, match=r"fps: expected the frame rate of the clip, got None"):
+        pp.estimate_period(np.zeros((50, N_MARKERS, 2)))
+    still = Trajectories(np.tile(np.arange(2 * N_MARKERS, dtype=float).reshape(1, N_MARKERS, 2), (60, 1, 1)),
+                         np.ones((60, N_MARKERS), bool), FPS)
+    with pytest.raises(InputError, match=r"traj: expected a moving subject"):
+        pp.estimate_period(still)
+
+
+def test_bad_parameters():
+    traj, _ = walker_tracks("walk", cycles=2.5)
+    with pytest.raises(InputError, match=r"cycles: expected at most 2 whole cycles in this clip"):
+        pp.make_pattern(traj, cycles=3)
+    with pytest.raises(InputError, match=r"cycles: expected 'auto', 'all' or a positive whole number, got 'some'"):
+        pp.make_pattern(traj, cycles="some")
+    with pytest.raises(InputError, match=r"order: expected a value in \[1, 32\], got 0"):
+        pp.make_pattern(traj, order=0)
+    with pytest.raises(InputError, match=r"order: expected at most 14 harmonics for 30 frames"):
+        pp.fit_fourier(np.zeros((30, N_MARKERS, 2)), 20.0, 20)
+    with pytest.raises(InputError, match=r"reference: expected an array of shape \(n, 21, 12, 2\)"):
+        pp.make_pattern(traj, reference=np.zeros((20, N_MARKERS, 2)))
+    with pytest.raises(InputError, match=r"method: expected one of 'l2', 'correspondence', got 'dtw'"):
+        pp.make_pattern(traj, align="dtw")
+
+
+# ----------------------------------------------------------------------------- CLI
+
+
+def test_cli_pattern_from_tracks(tmp_path, capsys):
+    from vision_motion import cli
+
+    traj, mo = walker_tracks("walk", cycles=3.0)
+    src, out = tmp_path / "clip.tracks.npz", tmp_path / "clip.pattern.npz"
+    save(src, traj)
+    assert cli.main(["pattern", str(src), "-o", str(out), "--json", "--quiet"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["period_frames"] == pytest.approx(mo.period_frames, rel=0.005)
+    assert info["period_s"] == pytest.approx(mo.period_frames / FPS, rel=0.005)
+    assert info["mirrored"] is False and info["frames_used"] == [0, traj.n_frames - 1]
+    assert "fourier_residual" in info
+    pat = load(out, "pattern")
+    assert isinstance(pat, Pattern)
+    assert rms(pat.points, walker_pattern("walk", random_state=3).points) <= 0.02
+
+
+def test_cli_pattern_bad_input_writes_nothing(tmp_path, capsys):
+    from vision_motion import cli
+
+    traj, _ = walker_tracks("walk", cycles=1.0)
+    src, out = tmp_path / "short.tracks.npz", tmp_path / "short.pattern.npz"
+    save(src, traj)
+    assert cli.main(["pattern", str(src), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: traj: expected a clip of at least 1.2 gait cycles") and err.count("\n") == 1
+    assert not out.exists() and list(tmp_path.iterdir()) == [src]
+    assert cli.main(["pattern", str(tmp_path / "missing.tracks.npz"), "-o", str(out)]) == 2
+    assert "expected an existing file" in capsys.readouterr().err

@@ -1,0 +1,862 @@
+"""From 2-D marker trajectories to the normalised 21-step gait cycle (paper section 5.1).
+
+The paper's "real video sequences" were normalised by a second-order Fourier
+fit, hip-centring, a scale factor linear in time fitted to the hip-head
+distance, and resampling to 21 steps per cycle. This module makes each step a
+pure function and adds what video clips also need: the gait period, the
+walking sense, a reproducible start phase and the choice of the steadiest
+cycles.
+
+Order of operations in :func:`make_pattern` (each a public function):
+
+1. image y-down pixels -> y-up (:func:`to_y_up`);
+2. hip-centring in every frame (:func:`hip_centre`) -- translation is removed
+   exactly, frame by frame, so it never enters a periodic fit;
+3. scale normalisation (:func:`fit_scale`): ``a + b t`` fitted to the hip-head
+   distance *jointly with* a Fourier series of the same period, so the
+   within-cycle variation of the projected trunk length does not bias the
+   linear trend even over a fractional number of cycles; the points are
+   divided by ``a + b t`` (hip-head distance 1 on average over a cycle, like
+   :func:`vision_motion.walker.walker_pattern`, also when the subject
+   approaches the camera);
+4. gait period over the whole clip (:func:`estimate_period`): normalised
+   autocorrelation of the whole hip-centred body (every marker, left and right
+   kept apart, so half a cycle -- one step -- is *anti*-correlated and the full
+   cycle of left + right step is found), parabolic sub-frame peak, then a
+   least-squares refinement of the period on the chosen cycles;
+5. choice of the steadiest whole cycles (:func:`select_cycles`);
+6. Fourier series of order ``order`` (:func:`fit_fourier`) fitted by least
+   squares to every normalised coordinate over the chosen frames (with a
+   linear drift term that absorbs the slow change of viewpoint of a
+   perspective camera; the pattern is the periodic part at the window centre);
+7. walking sense (:func:`walking_sense`, :func:`mirror`): a subject crossing
+   the image right to left is mirrored (x -> -x, left and right markers
+   swapped) so that every pattern walks toward +x;
+8. phase alignment (:func:`align_phase`): the cycle starts at the phase whose
+   21-step resampling has the least spatio-temporal correspondence cost
+   (:func:`vision_motion.correspondence.correspond_batch`) against a reference
+   cycle (default ``walker_pattern("walk")``);
+9. resampling to the closed 21-step grid (:func:`resample`).
+
+Why the default Fourier order is not the paper's 2: the positions of a
+walking body contain higher harmonics (knee flexion, the limp's time warp
+with its kink at phase 0, the goose-step). ``scripts/bench_patterns.py``
+measures the pattern error for orders 2-8 against the generator's truth; the
+default :data:`DEFAULT_ORDER` is the smallest order that meets the 0.02
+hip-head-unit target for every style (see that script's table).
+"""
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ._log import get_logger
+from ._validation import check_array, check_number, fail
+from .containers import N_STEPS, Pattern, Trajectories, step_phases
+from .markers import HEAD, HIP, LEFT_ANKLE, MARKER_INDEX, MARKER_NAMES, MIRROR_INDEX, N_MARKERS, RIGHT_ANKLE
+
+__all__ = [
+    "DEFAULT_ORDER",
+    "MIN_CYCLES",
+    "FourierFit",
+    "PhaseAlignment",
+    "to_y_up",
+    "hip_centre",
+    "fit_scale",
+    "estimate_period",
+    "select_cycles",
+    "fit_fourier",
+    "walking_sense",
+    "mirror",
+    "align_phase",
+    "resample",
+    "make_pattern",
+]
+
+log = get_logger(__name__)
+
+DEFAULT_ORDER: int = 6
+"""Default number of harmonics of the Fourier fit (measured, see the module docstring)."""
+
+MIN_CYCLES: float = 1.2
+"""Shortest clip, in gait cycles, from which a period can be estimated."""
+
+PERIOD_RANGE_S: tuple[float, float] = (0.3, 3.0)
+"""Gait periods searched, in seconds (fast running ... very slow walking)."""
+
+N_PHASE_CANDIDATES: int = 120
+"""Start phases tried by :func:`align_phase` before the sub-step refinement."""
+
+TRAVEL_MIN: float = 0.3
+"""Least hip travel along the image x axis (hip-head units per cycle) for the
+walking sense to be taken from the travel; below it the body cue decides."""
+
+_FILL_FIX = ("Fill the gaps first with vision_motion.gaps.fill_gaps(traj), or run 'vision-motion track' "
+             "without --no-fill.")
+
+
+# ----------------------------------------------------------------------------- small helpers
+
+
+def _points(points: Any, param: str = "points") -> np.ndarray:
+    """Points of a Trajectories or an (n, N_MARKERS, 2) array, checked, no NaN."""
+    if isinstance(points, Trajectories):
+        points = points.points
+        param = f"{param}.points" if param != "points" else "traj.points"
+    arr = check_array(points, param, (None, N_MARKERS, 2), allow_nan=True)
+    if np.isnan(arr).any():
+        bad = np.isnan(arr).any(axis=2)
+        names = [f"{MARKER_NAMES[j]} ({int(bad[:, j].sum())} frames)" for j in range(N_MARKERS) if bad[:, j].any()]
+        raise fail(param, "no NaN values (unfilled gaps)", f"NaN in {', '.join(names)}", _FILL_FIX)
+    return arr
+
+
+def _basis(phase: np.ndarray, order: int) -> np.ndarray:
+    """Real Fourier basis ``[1, cos 2pi k p, sin 2pi k p]_{k=1..order}``, shape (len(phase), 2 order + 1)."""
+    phase = np.asarray(phase, float)
+    k = np.arange(1, order + 1)
+    ang = 2.0 * np.pi * phase[:, None] * k[None, :]
+    return np.concatenate([np.ones((phase.size, 1)), np.cos(ang), np.sin(ang)], axis=1)
+
+
+# ----------------------------------------------------------------------------- steps 1-3: coordinates
+
+
+def to_y_up(points: np.ndarray) -> np.ndarray:
+    """Image coordinates (y down) -> y up: ``(x, y) -> (x, -y)``.
+
+    Parameters
+    ----------
+    points : ndarray, shape (..., 2)
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+    """
+    out = np.array(points, float, copy=True)
+    out[..., 1] *= -1.0
+    return out
+
+
+def hip_centre(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Put the hip at the origin in every frame.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, N_MARKERS, 2)
+
+    Returns
+    -------
+    centred : ndarray, shape (n, N_MARKERS, 2)
+        ``points - hip``; the hip row is exactly zero.
+    hip : ndarray, shape (n, 2)
+        The removed hip track (the subject's translation).
+    """
+    pts = np.asarray(points, float)
+    hip = pts[:, HIP, :].copy()
+    return pts - hip[:, None, :], hip
+
+
+def fit_scale(centred: np.ndarray, period: float | None = None, *, order: int = DEFAULT_ORDER,
+              frames: np.ndarray | None = None) -> tuple[np.ndarray, float, float]:
+    """Linear-in-time scale from the hip-head distance (paper: "a linear function in time").
+
+    ``d(t) = a + b (t - t_c) [+ Fourier series of period ``period``]`` is fitted
+    by least squares to the hip-head distance ``d(t)`` of the hip-centred
+    points; the periodic part (within-cycle bob and lean of the trunk) is
+    fitted jointly so that it does not leak into the trend, and then dropped.
+
+    Parameters
+    ----------
+    centred : ndarray, shape (n, N_MARKERS, 2)
+        Hip-centred points (any unit).
+    period : float, optional
+        Gait period in frames; without it only the line is fitted.
+    order : int
+        Harmonics of the jointly fitted periodic part.
+    frames : ndarray, shape (n,), optional
+        Frame index of each row (default ``0..n-1``).
+
+    Returns
+    -------
+    scale : ndarray, shape (n,)
+        ``a + b (t - t_c)`` at every row, in the unit of ``centred``.
+    a : float
+        Scale at the centre frame ``t_c`` of the rows.
+    b : float
+        Change of scale per frame.
+    """
+    d = np.linalg.norm(np.asarray(centred, float)[:, HEAD, :], axis=1)
+    t = np.arange(d.size, dtype=float) if frames is None else np.asarray(frames, float)
+    tc = 0.5 * (t[0] + t[-1])
+    cols = [np.ones_like(t), t - tc]
+    if period is not None and order > 0 and t[-1] - t[0] >= period:
+        cols.extend(_basis(t / period, order)[:, 1:].T)
+    coef, *_ = np.linalg.lstsq(np.stack(cols, axis=1), d, rcond=None)
+    a, b = float(coef[0]), float(coef[1])
+    scale = a + b * (t - tc)
+    if a <= 0 or np.any(scale <= 0.05 * a):
+        raise fail("traj", "a hip-head distance that stays positive over the clip", f"a fitted scale from {scale.min():.3g} to {scale.max():.3g} px",
+                   "Check that the head and hip markers are tracked (head and hip must not coincide).")
+    return scale, a, b
+
+
+def _normalised_body(points_px: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """y-up, hip-centred points divided by the (line-only) scale; also the hip and the scale."""
+    up = to_y_up(points_px)
+    centred, hip = hip_centre(up)
+    scale, _, _ = fit_scale(centred, None)
+    return centred / scale[:, None, None], hip, scale
+
+
+# ----------------------------------------------------------------------------- step 4: period
+
+
+def _nsdf(x: np.ndarray, max_lag: int) -> np.ndarray:
+    """Normalised square difference function r(L) = 2 sum x_t x_{t+L} / sum(|x_t|^2 + |x_{t+L}|^2), L = 0..max_lag."""
+    n = x.shape[0]
+    size = 1 << int(math.ceil(math.log2(2 * n)))
+    f = np.fft.rfft(x, size, axis=0)
+    acf = np.fft.irfft((f * f.conj()), size, axis=0)[: max_lag + 1].sum(axis=1)
+    sq = (x * x).sum(axis=1)
+    cs = np.concatenate([[0.0], np.cumsum(sq)])
+    lags = np.arange(max_lag + 1)
+    head = cs[n - lags]  # sum_{t < n-L} |x_t|^2
+    tail = cs[n] - cs[lags]  # sum_{t >= L} |x_t|^2
+    den = head + tail
+    return np.where(den > 0, 2.0 * acf / np.where(den > 0, den, 1.0), 0.0)
+
+
+def _period_signal(points_px: np.ndarray) -> np.ndarray:
+    """The body signal whose autocorrelation gives the period, shape (n, 2 (N_MARKERS - 1))."""
+    body, _, _ = _normalised_body(points_px)
+    keep = [j for j in range(N_MARKERS) if j != HIP]
+    x = body[:, keep, :].reshape(body.shape[0], -1)
+    t = np.arange(x.shape[0], dtype=float)
+    design = np.stack([np.ones_like(t), t - t.mean()], axis=1)
+    coef, *_ = np.linalg.lstsq(design, x, rcond=None)
+    return x - design @ coef
+
+
+def _too_short(n: int, fps: float, detail: str) -> Exception:
+    shortest = MIN_CYCLES * PERIOD_RANGE_S[0]
+    return fail("traj", f"a clip of at least {MIN_CYCLES:g} gait cycles", f"{n} frames ({n / fps:.2f} s at {fps:g} fps); {detail}",
+                f"Record at least 2 full gait cycles (a walking cycle lasts about 1 s; the shortest clip accepted is "
+                f"{shortest:.2f} s for the fastest gait).")
+
+
+def estimate_period(points: Any, fps: float | None = None, *, refine: bool = True) -> float:
+    """Gait period in frames (sub-frame) from the whole clip.
+
+    The normalised autocorrelation (NSDF) of the whole hip-centred,
+    scale-normalised body is computed for lags up to ``n / MIN_CYCLES``; left
+    and right markers are separate channels, so a lag of one step (half a
+    cycle, where the two legs have swapped) is anti-correlated and the first
+    high peak is the full gait cycle (left + right step) even though the
+    ankle-to-ankle distance repeats every step. The peak is refined by a
+    parabola through its three samples, then (``refine=True``) by the period
+    that minimises the residual of a least-squares Fourier fit over the clip.
+
+    Parameters
+    ----------
+    points : Trajectories or ndarray, shape (n, N_MARKERS, 2)
+        Gap-free marker tracks in pixels (image y down).
+    fps : float, optional
+        Frames per second (taken from a Trajectories when omitted); sets the
+        searched range :data:`PERIOD_RANGE_S`.
+    refine : bool
+        Polish the parabolic estimate with the Fourier-fit residual.
+
+    Returns
+    -------
+    float
+        Period in frames.
+
+    Raises
+    ------
+    InputError
+        Shape, NaN, a clip shorter than ``MIN_CYCLES`` cycles or without a
+        repeating motion.
+    """
+    if fps is None:
+        if not isinstance(points, Trajectories):
+            raise fail("fps", "the frame rate of the clip", None, "Pass fps=... or a Trajectories.")
+        fps = points.fps
+    fps = check_number(fps, "fps", low=0, low_inclusive=False)
+    pts = _points(points)
+    n = pts.shape[0]
+    lo = max(2, int(math.floor(PERIOD_RANGE_S[0] * fps)))
+    hi = min(int(math.floor(n / MIN_CYCLES)), int(math.ceil(PERIOD_RANGE_S[1] * fps)))
+    if hi < lo + 2:
+        raise _too_short(n, fps, f"periods of {lo}..{int(PERIOD_RANGE_S[1] * fps)} frames cannot be measured")
+    x = _period_signal(pts)
+    if not np.any(x.std(axis=0) > 1e-6):  # hip-head units
+        raise fail("traj", "a moving subject", "markers that do not move relative to the hip", "Check the tracks.")
+    r = _nsdf(x, hi + 1)
+    lags = np.arange(lo, hi + 1)
+    peaks = lags[(r[lags] >= r[lags - 1]) & (r[lags] > r[lags + 1])]
+    if peaks.size == 0 or r[peaks].max() < 0.3:
+        best = f"best correlation {r[lags].max():.2f}" if lags.size else "no lags"
+        raise _too_short(n, fps, f"no repeating gait cycle of {lo}..{hi} frames found ({best})")
+    top = r[peaks].max()
+    lag = int(peaks[r[peaks] >= 0.9 * top][0])
+    y0, y1, y2 = r[lag - 1], r[lag], r[lag + 1]
+    den = y0 - 2 * y1 + y2
+    period = lag + (0.5 * (y0 - y2) / den if den < 0 else 0.0)
+    log.debug("period: NSDF peak %d (r=%.3f), parabolic %.3f frames", lag, y1, period)
+    if refine:
+        body, _, _ = _normalised_body(pts)
+        period = _refine_period(body, period, np.arange(n, dtype=float))
+    if n < MIN_CYCLES * period:
+        raise _too_short(n, fps, f"the estimated period is {period:.1f} frames ({period / fps:.2f} s)")
+    return float(period)
+
+
+def _fit_residual(body: np.ndarray, frames: np.ndarray, period: float, order: int) -> float:
+    design = np.concatenate([_basis(frames / period, order), (frames - frames.mean())[:, None]], axis=1)
+    y = body.reshape(body.shape[0], -1)
+    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+    return float(np.mean((y - design @ coef) ** 2))
+
+
+def _refine_period(body: np.ndarray, period: float, frames: np.ndarray, order: int = DEFAULT_ORDER) -> float:
+    """Period (frames) minimising the Fourier-fit residual within +-1.5 % (or +-1 frame) of ``period``."""
+    from scipy.optimize import minimize_scalar
+
+    span = frames[-1] - frames[0]
+    if span < 1.5 * period:  # one cycle cannot tell its own length from its shape
+        return period
+    half = max(1.0, 0.015 * period)
+    res = minimize_scalar(lambda p: _fit_residual(body, frames, p, order), bounds=(period - half, period + half),
+                          method="bounded", options={"xatol": 1e-3})
+    return float(res.x)
+
+
+# ----------------------------------------------------------------------------- step 5: cycles
+
+
+def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *, order: int = DEFAULT_ORDER,
+                  tolerance: float = 1.25) -> tuple[int, int, int]:
+    """Choose the steadiest run of whole gait cycles.
+
+    Every window of ``k`` whole cycles (start frames every ~1/8 cycle) is
+    scored by the RMS residual of a Fourier fit with the clip's period: start-up
+    steps, turns and uneven cycles fit badly. ``cycles="auto"`` takes the
+    largest ``k`` whose best window scores within ``tolerance`` times the best
+    score of any window of at least ``min(2, K)`` cycles (``K`` whole cycles
+    fit in the clip); an int takes exactly that many cycles; ``"all"`` takes
+    every frame.
+
+    Parameters
+    ----------
+    body : ndarray, shape (n, N_MARKERS, 2)
+        Hip-centred, scale-normalised points.
+    period : float
+        Period in frames.
+    cycles : "auto", "all" or int
+
+    Returns
+    -------
+    first, last : int
+        First and last frame used (inclusive).
+    k : int
+        Number of whole cycles in the window (``0`` for ``"all"`` when the
+        clip is not a whole number of cycles; the window then spans the clip).
+    """
+    n = body.shape[0]
+    n_whole = int(math.floor(n / period + 0.02))  # a clip of exactly k cycles has k * period frames
+    if cycles == "all":
+        return 0, n - 1, n_whole
+    if n_whole < 1:
+        n_whole = 1
+    if cycles == "auto":
+        ks = list(range(n_whole, 0, -1))
+    else:
+        k = check_number(cycles, "cycles", low=1, integer=True, fix="Use 'auto', 'all' or a positive whole number of cycles.")
+        if k > n_whole:
+            raise fail("cycles", f"at most {n_whole} whole cycles in this clip ({n} frames, period {period:.1f} frames)", k,
+                       "Use cycles='auto' or fewer cycles.")
+        ks = [k]
+    step = max(1, int(round(period / 8)))
+    scores: dict[int, tuple[float, int]] = {}
+    for k in ks:
+        length = int(round(k * period))
+        length = min(length, n - 1)
+        best = (np.inf, 0)
+        for s in range(0, n - length, step) if n - length > 0 else [0]:
+            frames = np.arange(s, s + length + 1, dtype=float)
+            score = _fit_residual(body[s : s + length + 1], frames, period, order)
+            best = min(best, (score, s))
+        # also try the window flush with the end of the clip
+        s = n - 1 - length
+        score = _fit_residual(body[s:], np.arange(s, n, dtype=float), period, order)
+        scores[k] = min(best, (score, s))
+    floor_k = min(2, max(ks))
+    reference = min(v[0] for k, v in scores.items() if k >= floor_k)
+    for k in ks:  # descending
+        if scores[k][0] <= tolerance**2 * reference + 1e-12:
+            s = scores[k][1]
+            return s, s + min(int(round(k * period)), n - 1), k
+    k = min(scores, key=lambda kk: scores[kk][0])
+    s = scores[k][1]
+    return s, s + int(round(k * period)), k
+
+
+# ----------------------------------------------------------------------------- step 6: Fourier fit
+
+
+@dataclass(frozen=True, eq=False)
+class FourierFit:
+    """A least-squares Fourier series fitted to every coordinate of a clip.
+
+    ``x(t) = sum_k coef[k] * basis_k(t / period) + drift * (t - t_ref)``; the
+    pattern is the periodic part (``drift`` dropped, i.e. the posture at the
+    window centre ``t_ref``).
+
+    Attributes
+    ----------
+    coef : ndarray, shape (2 order + 1, N_MARKERS, 2)
+        Constant, cosine (k = 1..order) and sine (k = 1..order) coefficients.
+    drift : ndarray, shape (N_MARKERS, 2)
+        Linear drift per frame (zero when fitted with ``drift=False``).
+    period : float
+        Period in frames; phase ``t / period`` counts from frame 0 of the clip.
+    order : int
+    t_ref : float
+        Frame at which the drift is zero (centre of the fitted frames).
+    residual : float
+        RMS difference between the data and the fit over the fitted frames and
+        all coordinates except the hip's (units of the data).
+    """
+
+    coef: np.ndarray
+    drift: np.ndarray
+    period: float
+    order: int
+    t_ref: float
+    residual: float
+
+    def at_phase(self, phase: Any) -> np.ndarray:
+        """Periodic part at phases (cycles, counted from clip frame 0), shape (len(phase), N_MARKERS, 2)."""
+        phase = np.atleast_1d(np.asarray(phase, float))
+        return np.tensordot(_basis(phase.ravel(), self.order), self.coef, axes=(1, 0)).reshape(*phase.shape, N_MARKERS, 2)
+
+    def at_frames(self, frames: Any) -> np.ndarray:
+        """Full fit (periodic part + drift) at frame times, shape (len(frames), N_MARKERS, 2)."""
+        frames = np.atleast_1d(np.asarray(frames, float))
+        return self.at_phase(frames / self.period) + (frames - self.t_ref)[:, None, None] * self.drift
+
+    def map_points(self, func: Callable[[np.ndarray], np.ndarray]) -> FourierFit:
+        """Apply a linear map of point sets (e.g. :func:`mirror`) to the coefficients."""
+        return FourierFit(func(self.coef), func(self.drift[None])[0], self.period, self.order, self.t_ref, self.residual)
+
+
+def fit_fourier(points: np.ndarray, period: float, order: int = DEFAULT_ORDER, *, frames: np.ndarray | None = None,
+                drift: bool = True) -> FourierFit:
+    """Fit a Fourier series of ``order`` harmonics and the given period to every coordinate.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, N_MARKERS, 2)
+        Hip-centred, scale-normalised points (no NaN).
+    period : float
+        Period in frames (> 0).
+    order : int
+        Number of harmonics (>= 1); ``2 order + 1`` (+1 drift) parameters per
+        coordinate, so at least that many frames are needed.
+    frames : ndarray, shape (n,), optional
+        Frame index of each row (default ``0..n-1``); the phase is ``frames / period``.
+    drift : bool
+        Also fit a linear drift per coordinate (absorbs slow viewpoint change).
+
+    Returns
+    -------
+    FourierFit
+    """
+    pts = check_array(points, "points", (None, N_MARKERS, 2))
+    period = check_number(period, "period", low=0, low_inclusive=False)
+    order = check_number(order, "order", low=1, high=32, integer=True)
+    n = pts.shape[0]
+    t = np.arange(n, dtype=float) if frames is None else check_array(frames, "frames", (n,))
+    n_par = 2 * order + 1 + int(drift)
+    if n < n_par:
+        raise fail("order", f"at most {(n - 1 - int(drift)) // 2} harmonics for {n} frames", order, "Use a lower order or a longer clip.")
+    t_ref = 0.5 * (t[0] + t[-1])
+    design = _basis(t / period, order)
+    if drift:
+        design = np.concatenate([design, (t - t_ref)[:, None]], axis=1)
+    y = pts.reshape(n, -1)
+    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+    resid = (y - design @ coef).reshape(n, N_MARKERS, 2)
+    keep = [j for j in range(N_MARKERS) if j != HIP]
+    rms = float(np.sqrt(np.mean(resid[:, keep, :] ** 2)))
+    c = coef[: 2 * order + 1].reshape(-1, N_MARKERS, 2)
+    d = coef[2 * order + 1].reshape(N_MARKERS, 2) if drift else np.zeros((N_MARKERS, 2))
+    return FourierFit(c, d, float(period), int(order), float(t_ref), rms)
+
+
+# ----------------------------------------------------------------------------- step 7: walking sense
+
+
+def mirror(points: np.ndarray) -> np.ndarray:
+    """Mirror point sets left-right: ``x -> -x`` and left/right markers swapped (:data:`MIRROR_INDEX`).
+
+    Parameters
+    ----------
+    points : ndarray, shape (..., N_MARKERS, 2)
+
+    Returns
+    -------
+    ndarray, same shape
+    """
+    out = np.array(points, float, copy=True)[..., list(MIRROR_INDEX), :]
+    out[..., 0] *= -1.0
+    return out
+
+
+def _body_facing(cycle: np.ndarray) -> float:
+    """Signed body cue over one cycle (> 0: facing +x): knees ahead of, elbows behind their limb line."""
+    score = 0.0
+    for side in ("left", "right"):
+        for upper, mid, lower, sign in (("", "knee", "ankle", 1.0), ("shoulder", "elbow", "wrist", -1.0)):
+            a = cycle[:, HIP] if not upper else cycle[:, MARKER_INDEX[f"{side}_{upper}"]]
+            m = cycle[:, MARKER_INDEX[f"{side}_{mid}"]]
+            b = cycle[:, MARKER_INDEX[f"{side}_{lower}"]]
+            v, k = b - a, m - a
+            cross = v[:, 0] * k[:, 1] - v[:, 1] * k[:, 0]  # > 0: m lies toward +x of the downward line a -> b
+            score += sign * float(np.mean(cross))
+    return score
+
+
+def walking_sense(fit: FourierFit, hip_px: np.ndarray, scale_px: float, frames: np.ndarray) -> tuple[bool, str, float, float]:
+    """Decide whether the subject walks toward -x in the image (to be mirrored).
+
+    The hip's travel along the image x axis decides when it exceeds
+    :data:`TRAVEL_MIN` hip-head units per cycle; otherwise (walking on the
+    spot, or straight toward the camera) the body decides: knees bend forward
+    (the knee lies ahead of the hip-ankle line), elbows backward.
+
+    Parameters
+    ----------
+    fit : FourierFit
+        Fit of the y-up, hip-centred, scale-normalised points.
+    hip_px : ndarray, shape (n, 2)
+        Hip track in y-up pixels for the fitted frames.
+    scale_px : float
+        Hip-head distance in pixels.
+    frames : ndarray, shape (n,)
+        Frame indices of ``hip_px``.
+
+    Returns
+    -------
+    mirrored : bool
+    source : {"travel", "body"}
+    travel : float
+        Hip travel along x in hip-head units per cycle (signed).
+    body : float
+        The body cue (signed, > 0 means facing +x).
+    """
+    slope = np.polyfit(np.asarray(frames, float), hip_px[:, 0], 1)[0]
+    travel = float(slope * fit.period / scale_px)
+    body = _body_facing(fit.at_phase(np.linspace(0.0, 1.0, 4 * N_STEPS, endpoint=False)))
+    if abs(travel) >= TRAVEL_MIN:
+        if np.sign(travel) != np.sign(body) and body != 0:
+            log.warning("the subject travels toward %s x but the body faces the other way (walking backward?); "
+                        "using the travel", "+" if travel > 0 else "-")
+        return bool(travel < 0), "travel", travel, body
+    return bool(body < 0), "body", travel, body
+
+
+# ----------------------------------------------------------------------------- step 8: phase alignment
+
+
+@dataclass(frozen=True)
+class PhaseAlignment:
+    """Result of :func:`align_phase`.
+
+    Attributes
+    ----------
+    start_phase : float
+        Phase in [0, 1) (cycles from clip frame 0) where the pattern starts.
+    cost : float
+        Cost of the chosen start against the nearest reference (squared
+        distance in hip-head units^2, or the correspondence cost of eq. 12).
+    reference_index : int
+        Which of the references was nearest.
+    method : str
+        ``"l2"`` or ``"correspondence"``.
+    """
+
+    start_phase: float
+    cost: float
+    reference_index: int
+    method: str
+
+
+DEFAULT_REFERENCE_MARCH: tuple[float, ...] = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+"""March degrees of the default reference family (besides walk, run and limp)."""
+
+DEFAULT_REFERENCE_AZIMUTHS: tuple[float, ...] = (-45.0, -30.0, -15.0, 0.0, 15.0, 30.0, 45.0)
+"""Camera azimuths (degrees) of the default reference family."""
+
+DEFAULT_REFERENCE_ELEVATIONS: tuple[float, ...] = (-25.0, -12.5, 0.0, 12.5, 25.0)
+"""Camera elevations (degrees) of the default reference family."""
+
+
+@functools.lru_cache(maxsize=1)
+def default_references() -> np.ndarray:
+    """The default reference family of the phase alignment, shape (R, N_STEPS, N_MARKERS, 2).
+
+    ``walker_pattern(style, march_degree=m, azimuth=a, elevation=e)`` of the
+    canonical walker for ``"walk"``, ``"run"``, ``"limp"`` and ``"march"`` at
+    every degree of :data:`DEFAULT_REFERENCE_MARCH`, each seen from every
+    azimuth of :data:`DEFAULT_REFERENCE_AZIMUTHS` and elevation of
+    :data:`DEFAULT_REFERENCE_ELEVATIONS`. Every member starts at the walker's
+    phase 0 (left heel strike), so a clip of any of these styles (march
+    degrees and views in between included) is aligned to the phase
+    ``walker_pattern`` uses. Computed once (body joints projected like
+    ``walker_pattern`` does; a test checks the equality).
+    """
+    from .camera import parallel_project
+    from .walker import body_joints
+
+    styles = [("walk", 0.0), ("run", 0.0), ("limp", 0.0)] + [("march", m) for m in DEFAULT_REFERENCE_MARCH]
+    out = []
+    for style, m in styles:
+        joints = body_joints(style, step_phases(), march_degree=m)
+        for el in DEFAULT_REFERENCE_ELEVATIONS:
+            for az in DEFAULT_REFERENCE_AZIMUTHS:
+                pts = parallel_project(joints, azimuth=az, elevation=el)
+                pts = pts - pts[:, HIP : HIP + 1]
+                out.append(pts / np.linalg.norm(pts[:, HEAD], axis=-1).mean())
+    arr = np.stack(out)
+    arr.setflags(write=False)
+    return arr
+
+
+def _references(reference: Any) -> np.ndarray:
+    """Reference cycles as (R, N_STEPS, N_MARKERS, 2) from None, a Pattern, an array or a list of Patterns."""
+    if reference is None:
+        return default_references()
+    if isinstance(reference, Pattern):
+        reference = reference.points[None]
+    elif isinstance(reference, (list, tuple)):
+        reference = [getattr(r, "points", r) for r in reference]
+    arr = np.asarray(reference, float) if not isinstance(reference, np.ndarray) else reference
+    if arr.ndim == 3:
+        arr = arr[None]
+    fix = "Pass a Pattern, an array (N_STEPS, N_MARKERS, 2), or a list/array of them."
+    return check_array(arr, "reference", (None, N_STEPS, N_MARKERS, 2), fix=fix)
+
+
+def _cost_function(refs: np.ndarray, method: str, lam: float | None) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """Function candidates (B, N_STEPS, N_MARKERS, 2) -> (min cost over refs (B,), argmin ref (B,))."""
+    if method == "l2":
+        flat = refs.reshape(refs.shape[0], -1)
+        sq = (flat**2).sum(axis=1)
+
+        def l2(cands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            c = cands.reshape(cands.shape[0], -1)
+            d = (c**2).sum(axis=1)[:, None] - 2.0 * c @ flat.T + sq[None, :]
+            return d.min(axis=1), d.argmin(axis=1)
+
+        return l2
+    from .correspondence import DEFAULT_LAMBDA, correspond_batch
+
+    lam_ = DEFAULT_LAMBDA if lam is None else lam
+
+    def dtw(cands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d = np.stack([np.asarray(correspond_batch(r, cands, lam_).cost, float) for r in refs], axis=1)
+        return d.min(axis=1), d.argmin(axis=1)
+
+    return dtw
+
+
+ALIGN_METHODS: tuple[str, ...] = ("l2", "correspondence")
+"""Costs :func:`align_phase` can minimise."""
+
+
+def align_phase(fit: FourierFit, reference: Any = None, *, method: str = "l2", lam: float | None = None,
+                n_candidates: int = N_PHASE_CANDIDATES) -> PhaseAlignment:
+    """Choose where the cycle starts: the start phase nearest to a reference cycle.
+
+    Rule (deterministic): the periodic fit is resampled on the closed 21-step
+    grid from each of ``n_candidates`` equally spaced start phases; the start
+    whose pattern is nearest to any of the reference cycles wins (the smaller
+    phase on ties), then it is refined on a grid ten times finer around it and
+    by a parabola through the three best neighbours.
+
+    ``method="l2"`` (default) measures the squared distance summed over steps,
+    markers and coordinates; ``"correspondence"`` the spatio-temporal
+    correspondence cost (``correspond_batch(reference, candidates, lam).cost``,
+    eq. 12). Measured on the synthetic walker (walk, run, limp, march degrees
+    between the references, views up to 45 degrees azimuth and 25 elevation,
+    different body seeds), the L2 distance to the nearest of the default
+    family recovers phase 0 within 0.01 cycle; the correspondence cost is
+    flatter in the start phase (it absorbs part of any shift as a time warp)
+    and errs by up to 0.03-0.04 cycle; against a single walk reference the
+    limp's warp pulls either cost to about -0.1 cycle, hence the family
+    (:func:`default_references`), which contains the limp and the run.
+
+    Parameters
+    ----------
+    fit : FourierFit
+        Fit of the normalised, sense-corrected points.
+    reference : Pattern, ndarray (N_STEPS, N_MARKERS, 2) or (R, N_STEPS, N_MARKERS, 2), or list of Pattern, optional
+        Reference cycle(s) starting at phase 0; default :func:`default_references`.
+        A model passes its prototypes.
+    method : {"l2", "correspondence"}
+    lam : float, optional
+        Space-time trade-off for ``method="correspondence"`` (its default when None).
+    n_candidates : int
+        Coarse start phases tried.
+
+    Returns
+    -------
+    PhaseAlignment
+    """
+    from ._validation import check_choice
+
+    method = check_choice(method, "method", ALIGN_METHODS)
+    refs = _references(reference)
+    n_candidates = check_number(n_candidates, "n_candidates", low=4, integer=True)
+    cost = _cost_function(refs, method, lam)
+    steps = step_phases()
+    coarse = np.arange(n_candidates) / n_candidates
+    c, _ = cost(fit.at_phase(coarse[:, None] + steps[None, :]))
+    i = int(np.argmin(c))
+    d = 1.0 / n_candidates
+    fine = coarse[i] + np.linspace(-d, d, 21)
+    cf, which = cost(fit.at_phase(fine[:, None] + steps[None, :]))
+    j = int(np.argmin(cf))
+    best, best_cost, best_ref = fine[j], float(cf[j]), int(which[j])
+    if 0 < j < fine.size - 1:
+        y0, y1, y2 = cf[j - 1], cf[j], cf[j + 1]
+        den = y0 - 2 * y1 + y2
+        if den > 0:
+            cand = fine[j] + 0.5 * (y0 - y2) / den * (fine[1] - fine[0])
+            cc, wc = cost(fit.at_phase(cand + steps)[None])
+            if cc[0] <= best_cost:
+                best, best_cost, best_ref = cand, float(cc[0]), int(wc[0])
+    return PhaseAlignment(float(best % 1.0), best_cost, best_ref, method)
+
+
+# ----------------------------------------------------------------------------- step 9: resampling
+
+
+def resample(fit: FourierFit, start_phase: float) -> np.ndarray:
+    """The periodic fit on the closed 21-step grid starting at ``start_phase``.
+
+    Returns
+    -------
+    ndarray, shape (N_STEPS, N_MARKERS, 2)
+        Row ``k`` at phase ``start_phase + k / (N_STEPS - 1)``; the last row
+        equals the first. The hip row is zero.
+    """
+    out = fit.at_phase(float(start_phase) + step_phases())
+    out[:, HIP, :] = 0.0
+    out[-1] = out[0]
+    return out
+
+
+# ----------------------------------------------------------------------------- everything
+
+
+def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFAULT_ORDER, lam: float | None = None,
+                 cycles: int | str = "auto", align: str = "l2") -> Pattern:
+    """Normalise a clip's marker tracks into one 21-step gait cycle.
+
+    Parameters
+    ----------
+    traj : Trajectories
+        Gap-free tracks in pixels (image y down), e.g. from
+        ``vision-motion track`` or ``gaps.fill_gaps``.
+    reference : Pattern, ndarray or list of Pattern, optional
+        Cycle(s) that define phase 0 (default :func:`default_references`, the
+        walker's styles); a model passes its prototypes. See :func:`align_phase`.
+    order : int
+        Harmonics of the Fourier fit (default :data:`DEFAULT_ORDER`).
+    lam : float, optional
+        Space-time trade-off when ``align="correspondence"``.
+    cycles : "auto", "all" or int
+        Which frames are used, see :func:`select_cycles`.
+    align : {"l2", "correspondence"}
+        Cost of the phase alignment, see :func:`align_phase`.
+
+    Returns
+    -------
+    Pattern
+        ``label=None``, ``params={}``; ``meta`` holds ``period_frames``,
+        ``period_s``, ``fps``, ``fourier_order``, ``fourier_residual`` (RMS,
+        hip-head units), ``mirrored``, ``facing_source``, ``travel_per_cycle``,
+        ``start_phase`` (cycles from clip frame 0), ``start_frame`` (the first
+        frame inside ``frames_used`` where the cycle starts), ``frames_used``
+        ``[first, last]``, ``cycles_used``, ``scale_px``, ``scale_change``
+        (relative change of the hip-head distance over the used frames),
+        ``alignment_cost``, ``alignment_reference`` (index of the nearest
+        reference), ``alignment`` (the method).
+
+    Raises
+    ------
+    InputError
+        Not a Trajectories, NaN left in the tracks, a clip too short for a
+        period (< ``MIN_CYCLES`` cycles), bad ``order``/``cycles``.
+    """
+    if not isinstance(traj, Trajectories):
+        raise fail("traj", "a vision_motion Trajectories", type(traj).__name__,
+                   "Load tracks with vision_motion.load(path, 'trajectories') or track a video first.")
+    order = check_number(order, "order", low=1, high=32, integer=True)
+    if not (cycles in ("auto", "all") or isinstance(cycles, (int, np.integer)) and not isinstance(cycles, bool)):
+        raise fail("cycles", "'auto', 'all' or a positive whole number", repr(cycles))
+    pts = _points(traj)
+    n, fps = pts.shape[0], traj.fps
+    period0 = estimate_period(pts, fps)
+
+    up = to_y_up(pts)
+    centred, hip = hip_centre(up)
+    frames_all = np.arange(n, dtype=float)
+    scale, _, _ = fit_scale(centred, period0, order=order)
+    body = centred / scale[:, None, None]
+    first, last, k = select_cycles(body, period0, cycles, order=order)
+    sel = slice(first, last + 1)
+    frames = frames_all[sel]
+    # refit on the chosen cycles: period, then scale and Fourier series
+    period = _refine_period(body[sel], period0, frames, order)
+    scale_w, a, b = fit_scale(centred[sel], period, order=order, frames=frames)
+    body_w = centred[sel] / scale_w[:, None, None]
+    fit = fit_fourier(body_w, period, order, frames=frames)
+    mirrored, source, travel, body_cue = walking_sense(fit, hip[sel], a, frames)
+    if mirrored:
+        fit = fit.map_points(mirror)
+    alignment = align_phase(fit, reference, method=align, lam=lam)
+    points = resample(fit, alignment.start_phase)
+    start_frame = first + ((alignment.start_phase * period - first) % period)
+    meta: dict[str, Any] = {
+        "period_frames": period,
+        "period_s": period / fps,
+        "fps": fps,
+        "fourier_order": order,
+        "fourier_residual": fit.residual,
+        "mirrored": mirrored,
+        "facing_source": source,
+        "travel_per_cycle": travel,
+        "body_facing": body_cue,
+        "start_phase": alignment.start_phase,
+        "start_frame": float(start_frame),
+        "frames_used": [int(first), int(last)],
+        "cycles_used": int(k),
+        "n_frames": n,
+        "scale_px": a,
+        "scale_change": float(b * (frames[-1] - frames[0]) / a),
+        "alignment_cost": alignment.cost,
+        "alignment_reference": alignment.reference_index,
+        "alignment": alignment.method,
+    }
+    log.info("pattern: period %.2f frames (%.3f s), cycles %d (frames %d-%d), residual %.4f, mirrored %s (%s)",
+             period, period / fps, k, first, last, fit.residual, mirrored, source)
+    return Pattern(points, label=None, params={}, meta=meta)
