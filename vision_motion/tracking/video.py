@@ -137,3 +137,60 @@ def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: floa
         if count == 0:
             raise fail("frames", "at least one frame", "none")
     return count
+
+
+def iter_frames_threaded(path: str | os.PathLike, param: str = "video", *, chunk: int = 8, buffer: int = 8) -> Iterator[np.ndarray]:
+    """Like :func:`iter_frames` (BGR), but decode in a background thread.
+
+    OpenCV releases the GIL while decoding, so decoding the next frames
+    overlaps with the caller's work on the current one. Frames are handed over
+    in chunks of ``chunk`` to keep the queue overhead small; at most
+    ``buffer`` chunks are held in memory. Closing the generator early stops
+    the thread.
+    """
+    import queue
+    import threading
+
+    p = check_input_file(path, param, what="video file")
+    cap = _open(p, param)
+    q: queue.Queue = queue.Queue(maxsize=buffer)
+    stop = threading.Event()
+    done = object()
+
+    def produce() -> None:
+        try:
+            while not stop.is_set():
+                batch = []
+                for _ in range(chunk):
+                    ok, frame = cap.read()
+                    if not ok:
+                        break
+                    batch.append(frame)
+                if batch:
+                    q.put(batch)
+                if len(batch) < chunk:
+                    break
+        except BaseException as exc:  # handed to the consumer
+            q.put(exc)
+        finally:
+            q.put(done)
+
+    thread = threading.Thread(target=produce, name="vision_motion-decode", daemon=True)
+    thread.start()
+    try:
+        while True:
+            item = q.get()
+            if item is done:
+                return
+            if isinstance(item, BaseException):
+                raise item
+            yield from item
+    finally:
+        stop.set()
+        while thread.is_alive():
+            try:
+                q.get(timeout=0.05)
+            except queue.Empty:
+                pass
+        thread.join()
+        cap.release()

@@ -1,0 +1,165 @@
+"""Gap filling of marker trajectories, against scipy interpolation and known smooth signals."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline, PchipInterpolator
+
+from vision_motion.containers import Trajectories
+from vision_motion.errors import InputError
+from vision_motion.gaps import fill_gaps, gap_summary, runs
+from vision_motion.markers import MARKER_NAMES, N_MARKERS
+
+N = 90
+
+
+def _signal(n: int = N, seed: int = 0) -> np.ndarray:
+    """Smooth periodic marker tracks (n, N_MARKERS, 2) in pixels (two harmonics, 45-frame cycle)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n)[:, None, None]
+    a = rng.uniform(5, 30, (2, N_MARKERS, 2)) * [[[1.0]], [[0.3]]]
+    ph = rng.uniform(0, 2 * np.pi, (2, N_MARKERS, 2))
+    base = rng.uniform(50, 400, (N_MARKERS, 2))
+    w = 2 * np.pi / 45.0
+    return base + a[0] * np.sin(w * t + ph[0]) + a[1] * np.sin(2 * w * t + ph[1])
+
+
+def _with_gaps(truth: np.ndarray, gaps: dict[int, list[tuple[int, int]]]) -> Trajectories:
+    pts = truth.copy()
+    vis = np.ones(truth.shape[:2], bool)
+    for m, spans in gaps.items():
+        for a, b in spans:
+            pts[a:b, m] = np.nan
+            vis[a:b, m] = False
+    return Trajectories(points=pts, visible=vis, fps=30.0, frame_size=(640, 480), meta={"source": "test"})
+
+
+GAPS = {0: [(10, 14), (40, 50)], 3: [(20, 21)], 7: [(60, 68), (70, 75)], 11: [(30, 40)]}
+
+
+@pytest.mark.parametrize("method, scipy_cls", [("spline", CubicSpline), ("pchip", PchipInterpolator), ("linear", None)])
+def test_interior_gaps_match_scipy(method, scipy_cls):
+    truth = _signal()
+    traj = _with_gaps(truth, GAPS)
+    out = fill_gaps(traj, method=method)
+    for m in range(N_MARKERS):
+        known = traj.visible[:, m]
+        t = np.flatnonzero(known)
+        q = np.flatnonzero(~known)
+        if not q.size:
+            np.testing.assert_array_equal(out.points[:, m], truth[:, m])
+            continue
+        for c in range(2):
+            if scipy_cls is None:
+                expect = np.interp(q, t, truth[known, m, c])
+            else:
+                expect = scipy_cls(t, truth[known, m, c])(q)
+            np.testing.assert_allclose(out.points[q, m, c], expect, rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(out.points[known, m], truth[known, m])
+
+
+@pytest.mark.parametrize("method, bound", [("spline", 1.5), ("pchip", 5.0)])
+def test_fill_accuracy_on_smooth_signal(method, bound):
+    truth = _signal(seed=3)
+    traj = _with_gaps(truth, GAPS)
+    miss = ~traj.visible
+
+    def rms(t):
+        return np.sqrt(np.mean(np.sum((t.points - truth) ** 2, axis=-1)[miss]))
+
+    assert rms(fill_gaps(traj, method=method)) < bound
+    assert rms(fill_gaps(traj, method=method)) < rms(fill_gaps(traj, method="linear"))
+    # a short gap on a smooth signal is nearly exact for the spline
+    if method == "spline":
+        out = fill_gaps(traj)
+        assert np.linalg.norm(out.points[20, 3] - truth[20, 3]) < 0.05
+
+
+def test_flags_purity_and_meta():
+    truth = _signal()
+    traj = _with_gaps(truth, GAPS)
+    before = traj.points.copy()
+    out = fill_gaps(traj)
+    np.testing.assert_array_equal(traj.points, before)         # input untouched
+    np.testing.assert_array_equal(out.filled, ~traj.visible)
+    np.testing.assert_array_equal(out.visible, traj.visible)
+    assert not np.isnan(out.points).any()
+    assert out.fps == traj.fps and out.frame_size == traj.frame_size and out.meta["source"] == "test"
+    assert out.meta["gap_filling"]["filled_samples"] == int((~traj.visible).sum())
+
+
+def test_max_gap_leaves_long_gaps():
+    truth = _signal()
+    traj = _with_gaps(truth, GAPS)
+    out = fill_gaps(traj, max_gap=5)
+    assert np.isnan(out.points[40:50, 0]).all() and np.isnan(out.points[30:40, 11]).all()
+    assert not np.isnan(out.points[10:14, 0]).any() and not np.isnan(out.points[70:75, 7]).any()
+    assert out.filled.sum() == 4 + 1 + 5
+    assert not out.filled[40:50, 0].any()
+
+
+@pytest.mark.parametrize("edges", ["hold", "linear", "leave"])
+def test_leading_and_trailing_gaps(edges):
+    truth = _signal()
+    traj = _with_gaps(truth, {2: [(0, 6), (80, N)]})
+    out = fill_gaps(traj, edges=edges)
+    lead, trail = out.points[:6, 2], out.points[80:, 2]
+    if edges == "leave":
+        assert np.isnan(lead).all() and np.isnan(trail).all() and not out.filled.any()
+        return
+    if edges == "hold":
+        np.testing.assert_array_equal(lead, np.broadcast_to(truth[6, 2], lead.shape))
+        np.testing.assert_array_equal(trail, np.broadcast_to(truth[79, 2], trail.shape))
+    else:
+        v = (truth[10, 2] - truth[6, 2]) / 4
+        np.testing.assert_allclose(lead, truth[6, 2] + (np.arange(6) - 6)[:, None] * v)
+        v = (truth[79, 2] - truth[75, 2]) / 4
+        np.testing.assert_allclose(trail, truth[79, 2] + (np.arange(80, N) - 79)[:, None] * v)
+    assert out.filled[:6, 2].all() and out.filled[80:, 2].all()
+
+
+def test_never_seen_marker_stays_nan_and_few_samples_use_lines():
+    truth = _signal()
+    traj = _with_gaps(truth, {5: [(0, N)], 6: [(0, 40), (41, 60), (62, N)]})
+    out = fill_gaps(traj)
+    assert np.isnan(out.points[:, 5]).all() and not out.filled[:, 5].any()
+    # three known samples (40, 60, 61): straight lines between them
+    np.testing.assert_allclose(out.points[50, 6], truth[40, 6] + (truth[60, 6] - truth[40, 6]) * 0.5)
+
+
+def test_gap_summary_against_brute_force():
+    truth = _signal()
+    traj = _with_gaps(truth, GAPS)
+    s = gap_summary(fill_gaps(traj))
+    assert list(s) == list(MARKER_NAMES)
+    for m, name in enumerate(MARKER_NAMES):
+        vis = traj.visible[:, m]
+        longest = run = 0
+        n_gaps = 0
+        for k, v in enumerate(vis):
+            run = 0 if v else run + 1
+            n_gaps += (not v) and (k == 0 or vis[k - 1])
+            longest = max(longest, run)
+        assert s[name] == {"fraction_visible": vis.mean(), "longest_gap": longest, "gaps": n_gaps, "filled": int((~vis).sum())}
+
+
+def test_runs():
+    np.testing.assert_array_equal(runs(np.array([1, 1, 0, 1, 0, 0, 1], bool)), [[0, 2], [3, 4], [6, 7]])
+    assert runs(np.zeros(4, bool)).shape == (0, 2)
+
+
+@pytest.mark.parametrize("kwargs, pattern", [
+    ({"method": "cubic"}, r"method: expected one of 'spline', 'pchip', 'linear', got 'cubic'"),
+    ({"edges": "wrap"}, r"edges: expected one of 'hold', 'linear', 'leave', got 'wrap'"),
+    ({"max_gap": 0}, r"max_gap: expected a value in \[1, inf\], got 0"),
+    ({"max_gap": 2.5}, r"max_gap: expected a whole number, got 2.5"),
+])
+def test_bad_arguments(kwargs, pattern):
+    traj = _with_gaps(_signal(), GAPS)
+    with pytest.raises(InputError, match=pattern):
+        fill_gaps(traj, **kwargs)
+
+
+def test_not_trajectories():
+    with pytest.raises(InputError, match=r"traj: expected a vision_motion Trajectories, got ndarray"):
+        fill_gaps(np.zeros((3, N_MARKERS, 2)))

@@ -1,0 +1,57 @@
+"""``vision-motion track``: video -> 12 marker trajectories (.tracks.npz)."""
+from __future__ import annotations
+
+import argparse
+
+HELP = "track the 12 coloured markers of a video into a .tracks.npz"
+DESCRIPTION = (
+    "Track the 12 coloured markers of the marker protocol through a video (colour detection in small windows "
+    "around a motion prediction, Lucas-Kanade bridging, re-acquisition of lost markers). Occlusion gaps are "
+    "filled by spline interpolation (flagged in 'filled') unless --no-fill. The output is written atomically."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("video", help="input video (e.g. clip.mp4)")
+    parser.add_argument("-o", "--output", help="output .tracks.npz (default: beside the video, <name>.tracks.npz)")
+    parser.add_argument("--json", action="store_true", help="print frames, fps, frame size and per-marker visibility as JSON")
+    parser.add_argument("--no-fill", action="store_true", help="keep occlusion gaps as NaN (no interpolation)")
+    parser.add_argument("--max-gap", type=int, default=None, metavar="FRAMES", help="fill only gaps up to this many frames")
+
+
+def _default_output(video: str) -> str:
+    from pathlib import Path
+
+    p = Path(video)
+    return str(p.with_name(p.stem + ".tracks.npz"))
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    from .. import containers
+    from .._io import to_jsonable
+    from .._validation import check_output_path, fail
+    from ..gaps import fill_gaps, gap_summary
+    from ..tracking import track_video
+    from . import progress_enabled
+
+    out = args.output or _default_output(args.video)
+    if not str(out).endswith(".npz"):
+        raise fail("--output", "a file name ending in .npz", repr(str(out)), "Name it e.g. clip.tracks.npz.")
+    check_output_path(out, "--output")
+    traj = track_video(args.video, progress=progress_enabled(args))
+    summary = gap_summary(traj)
+    if not args.no_fill:
+        traj = fill_gaps(traj, max_gap=args.max_gap)
+    containers.save(out, traj)
+    if args.json:
+        doc = {
+            "frames": traj.n_frames,
+            "fps": traj.fps,
+            "frame_size": list(traj.frame_size) if traj.frame_size else None,
+            "output": str(out),
+            "markers": {name: {"fraction_visible": s["fraction_visible"], "longest_gap": s["longest_gap"]} for name, s in summary.items()},
+        }
+        print(json.dumps(to_jsonable(doc), indent=2))
+    return 0

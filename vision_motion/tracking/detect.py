@@ -1,0 +1,303 @@
+"""Colour detection of the marker blobs, with sub-pixel centres.
+
+Every marker of the protocol has its own hue (:data:`vision_motion.markers.MARKER_HUES_DEG`,
+30 degrees apart at full saturation and value). A pixel is given a *weight* for
+marker ``m`` from its chroma vector ``c = (c1, c2)`` with
+``c1 = R - (G + B) / 2`` and ``c2 = sqrt(3) / 2 (G - B)``: the angle of ``c`` is the
+HSV hue (exactly so at the marker hues, which are multiples of 30 degrees) and
+its length is the HSV chroma ``S * V``. A pixel counts for marker ``m`` when its
+hue is within ``hue_tol_deg`` of the marker's hue, and its weight is the chroma
+along the marker's hue minus a noise floor::
+
+    p = c . u_m,   weight = max(p - floor, 0)  if |angle(c) - hue_m| <= hue_tol.
+
+For an anti-aliased disc of colour ``C`` over a grey (chroma-free) background
+the pixel chroma is ``coverage * C``, so the weight is (up to the floor) linear
+in coverage and the weighted centroid is the sub-pixel centre of the disc, also
+after chroma subsampling and compression (which blur it symmetrically). The sum
+of the weights divided by the full chroma of the colour is the blob's area in
+pixels; it does not change under blur, so it tells a partly covered marker
+(area too small) from a blurred one.
+
+Two searches are offered: :func:`detect_in_windows` measures many markers at
+once in small square windows around predicted positions (vectorised, only the
+windows are read), and :func:`detect_full_frame` finds candidate blobs of the
+given markers in the whole frame (optionally subsampled) with HSV thresholds and
+connected components, to start tracking and to re-acquire a lost marker.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..markers import MARKER_COLORS_BGR, MARKER_HUES_DEG, N_MARKERS
+
+HUE_TOL_DEG: float = 12.0
+"""Default half-width of the hue band of a marker (the hues are 30 degrees apart)."""
+
+MIN_CHROMA_FLOOR: float = 15.0
+"""Smallest noise floor subtracted from the marker chroma (8-bit units)."""
+
+
+def _projection_matrix() -> np.ndarray:
+    """Per-marker (3, 2) matrices mapping BGR to (chroma along the hue, across it).
+
+    Returns
+    -------
+    ndarray, shape (N_MARKERS, 3, 2), float32
+    """
+    h = np.deg2rad(np.asarray(MARKER_HUES_DEG, float))
+    # chroma plane: c1 = R - (G + B)/2, c2 = sqrt(3)/2 (G - B); rows are B, G, R
+    to_c = np.array([[-0.5, -np.sqrt(3) / 2], [-0.5, np.sqrt(3) / 2], [1.0, 0.0]])
+    u = np.stack([np.cos(h), np.sin(h)], axis=1)          # along the hue
+    v = np.stack([-np.sin(h), np.cos(h)], axis=1)         # across the hue
+    return np.stack([to_c @ u.T, to_c @ v.T], axis=2).transpose(1, 0, 2).astype(np.float32)
+
+
+PROJECTION: np.ndarray = _projection_matrix()
+"""BGR -> (along, across) chroma of each marker hue, shape (N_MARKERS, 3, 2)."""
+
+FULL_CHROMA: np.ndarray = np.einsum("mc,mck->mk", np.asarray(MARKER_COLORS_BGR, np.float32), PROJECTION)[:, 0]
+"""Chroma along its own hue of each marker's pure colour, shape (N_MARKERS,)."""
+
+
+@dataclass(frozen=True)
+class ColorModel:
+    """Thresholds of the colour classifier.
+
+    Attributes
+    ----------
+    floor : float
+        Chroma (8-bit units) subtracted from every pixel before weighting;
+        about four standard deviations of the background chroma noise.
+    hue_tol_deg : float
+        Half-width of each marker's hue band in degrees.
+    """
+
+    floor: float = 2 * MIN_CHROMA_FLOOR
+    hue_tol_deg: float = HUE_TOL_DEG
+
+    @property
+    def tan_tol(self) -> float:
+        return float(np.tan(np.deg2rad(self.hue_tol_deg)))
+
+
+def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG, stride: int = 2) -> ColorModel:
+    """Choose the chroma noise floor from the background of one frame.
+
+    The markers cover a small part of the frame, so the median chroma length
+    over the frame is background noise; for Gaussian noise it is 1.18 sigma.
+
+    Parameters
+    ----------
+    frame : ndarray, shape (h, w, 3), uint8
+        A BGR frame.
+    """
+    sub = frame[::stride, ::stride].reshape(-1, 3).astype(np.float32)
+    b, g, r = sub[:, 0], sub[:, 1], sub[:, 2]
+    chroma = np.hypot(r - 0.5 * (g + b), 0.8660254 * (g - b))
+    sigma = float(np.median(chroma)) / 1.1774
+    return ColorModel(floor=max(MIN_CHROMA_FLOOR, 4.0 * sigma), hue_tol_deg=hue_tol_deg)
+
+
+def marker_weights(pixels: np.ndarray, markers: np.ndarray, model: ColorModel) -> np.ndarray:
+    """Weight of every pixel for its marker.
+
+    Parameters
+    ----------
+    pixels : ndarray, shape (M, N, 3)
+        BGR values (any numeric dtype) of ``N`` pixels for each of ``M`` queries.
+    markers : ndarray, shape (M,), int
+        Marker index of each query.
+
+    Returns
+    -------
+    ndarray, shape (M, N), float32
+        ``max(p - floor, 0)`` where the hue is within the band, else 0.
+    """
+    pq = np.matmul(pixels.astype(np.float32), PROJECTION[markers])
+    p = pq[..., 0]
+    w = p - np.float32(model.floor)
+    np.maximum(w, 0, out=w)
+    w[np.abs(pq[..., 1]) > np.float32(model.tan_tol) * p] = 0
+    return w
+
+
+@dataclass(frozen=True)
+class WindowResult:
+    """Measurements of markers in windows.
+
+    Attributes
+    ----------
+    centers : ndarray, shape (M, 2)
+        Weighted centroids (x, y) in pixels; NaN where the weight is zero.
+    area : ndarray, shape (M,)
+        Blob area in pixels (sum of weights / full chroma of the colour).
+    clipped : ndarray, shape (M,), bool
+        The window reached outside the frame.
+    """
+
+    centers: np.ndarray
+    area: np.ndarray
+    clipped: np.ndarray
+
+
+def _window_template(half: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flat-index offsets (K*K,) of a window in a frame of ``width``, and the moment basis (K*K, 3)."""
+    ar = np.arange(-half, half + 1)
+    dy, dx = np.meshgrid(ar, ar, indexing="ij")
+    basis = np.stack([np.ones(dx.size), dx.ravel(), dy.ravel()], axis=1).astype(np.float32)
+    return (dy * width + dx).ravel(), basis
+
+
+_TEMPLATES: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel) -> WindowResult:
+    """Measure markers inside square windows of side ``2 half + 1`` around ``centers``.
+
+    Only the windows are read from the frame (one gather for all markers).
+    Parts of a window outside the frame get zero weight.
+
+    Parameters
+    ----------
+    frame : ndarray, shape (h, w, 3), uint8, C-contiguous
+        BGR frame.
+    centers : ndarray, shape (M, 2)
+        Window centres (x, y) in pixels; a non-finite centre gives NaN and area 0.
+    markers : ndarray, shape (M,), int
+        Marker index of each window.
+    half : int
+        Half-size of the windows in pixels.
+    """
+    h, w = frame.shape[:2]
+    key = (half, w)
+    if key not in _TEMPLATES:
+        _TEMPLATES[key] = _window_template(half, w)
+    offsets, basis = _TEMPLATES[key]
+    bad = ~np.isfinite(centers).all(axis=1)
+    if bad.any():
+        centers = np.where(bad[:, None], 0.0, centers)
+    c0 = np.rint(centers).astype(np.intp)
+    clipped = (c0[:, 0] < half) | (c0[:, 0] >= w - half) | (c0[:, 1] < half) | (c0[:, 1] >= h - half)
+    flat = frame.reshape(h * w, 3)
+    if clipped.any():
+        cx = c0[:, 0:1] + basis[:, 1].astype(np.intp)
+        cy = c0[:, 1:2] + basis[:, 2].astype(np.intp)
+        valid = (cx >= 0) & (cx < w) & (cy >= 0) & (cy < h)
+        pix = flat.take(np.clip(cy, 0, h - 1) * w + np.clip(cx, 0, w - 1), axis=0)
+        wt = marker_weights(pix, markers, model) * valid
+    else:
+        pix = flat.take((c0[:, 1] * w + c0[:, 0])[:, None] + offsets, axis=0)
+        wt = marker_weights(pix, markers, model)
+    mom = wt @ basis                                  # (M, 3): total, x moment, y moment
+    tot = mom[:, 0].astype(np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cen = c0 + mom[:, 1:] / tot[:, None]
+    area = tot / (FULL_CHROMA[markers] - model.floor)
+    if bad.any():
+        cen[bad] = np.nan
+        area[bad] = 0.0
+    return WindowResult(cen, area, clipped)
+
+
+@dataclass(frozen=True)
+class Blob:
+    """A candidate blob of one marker's colour found by :func:`detect_full_frame`.
+
+    Attributes
+    ----------
+    center : tuple of float
+        Centroid (x, y) in full-frame pixels.
+    area : float
+        Pixel count in full-frame pixels.
+    """
+
+    center: tuple[float, float]
+    area: float
+
+
+def _hsv_band(hsv: np.ndarray, marker: int, model: ColorModel) -> np.ndarray:
+    """Binary mask (uint8 0/255) of the pixels of one marker's hue band."""
+    hue = MARKER_HUES_DEG[marker] / 2.0                 # OpenCV hue is degrees / 2 in [0, 180)
+    tol = model.hue_tol_deg / 2.0
+    s_min = 80
+    v_min = int(min(255, 2 * model.floor))
+    lo, hi = hue - tol, hue + tol
+    ranges = [(lo, hi)]
+    if lo < 0:
+        ranges = [(0, hi), (180 + lo, 179)]
+    elif hi > 179:
+        ranges = [(lo, 179), (0, hi - 180)]
+    mask = None
+    for a, b in ranges:
+        part = cv2.inRange(hsv, (int(np.ceil(a)), s_min, v_min), (int(np.floor(b)), 255, 255))
+        mask = part if mask is None else cv2.bitwise_or(mask, part)
+    return mask
+
+
+def detect_full_frame(frame: np.ndarray, markers: np.ndarray | list[int], model: ColorModel, *, stride: int = 1,
+                      min_area: float = 3.0, region: tuple[int, int, int, int] | None = None) -> dict[int, list[Blob]]:
+    """Find the blobs of the given markers' colours in the whole frame (or a region of it).
+
+    Parameters
+    ----------
+    frame : ndarray, shape (h, w, 3), uint8
+        BGR frame.
+    markers : sequence of int
+        Marker indices to look for.
+    model : ColorModel
+        Hue band and chroma floor; a pixel counts when its HSV hue is in the
+        band, its saturation at least 80 and its value at least twice the floor.
+    stride : int, default 1
+        Subsampling of the frame (2 reads every second row and column).
+    min_area : float
+        Smallest blob area in full-frame pixels.
+    region : (x0, y0, x1, y1), optional
+        Search only this box (half-open, pixels); default the whole frame.
+
+    Returns
+    -------
+    dict of int to list of Blob
+        For each marker, its blobs, largest first (centres are coarse; refine
+        them with :func:`detect_in_windows`).
+    """
+    x0, y0 = 0, 0
+    if region is not None:
+        x0, y0, x1, y1 = (int(v) for v in region)
+        frame = frame[y0:y1, x0:x1]
+    if stride > 1:
+        h, w = frame.shape[:2]
+        frame = cv2.resize(frame, ((w + stride - 1) // stride, (h + stride - 1) // stride), interpolation=cv2.INTER_NEAREST)
+    hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+    out: dict[int, list[Blob]] = {}
+    for mk in markers:
+        mask = _hsv_band(hsv, int(mk), model)
+        out[int(mk)] = []
+        if cv2.countNonZero(mask) * stride * stride < min_area:
+            continue
+        n, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        blobs = []
+        for j in range(1, n):
+            area = float(stats[j, cv2.CC_STAT_AREA]) * stride * stride
+            if area >= min_area:
+                cx, cy = cents[j]
+                blobs.append(Blob((x0 + float(cx) * stride, y0 + float(cy) * stride), area))
+        blobs.sort(key=lambda b: -b.area)
+        out[int(mk)] = blobs
+    return out
+
+
+__all__ = [
+    "HUE_TOL_DEG",
+    "ColorModel",
+    "estimate_color_model",
+    "marker_weights",
+    "WindowResult",
+    "detect_in_windows",
+    "Blob",
+    "detect_full_frame",
+    "N_MARKERS",
+]

@@ -1,0 +1,490 @@
+"""Automatic tracking of the 12 coloured markers in a video.
+
+:func:`track_video` follows every marker of the protocol through a clip:
+
+1. **Start.** The first frame is searched whole (HSV thresholds + connected
+   components, :func:`~vision_motion.tracking.detect.detect_full_frame`); the
+   largest blob of each marker's hue starts its track, and its size sets the
+   expected blob area.
+2. **Predict and measure.** In every following frame each tracked marker is
+   predicted with a constant-velocity model, and its colour is measured only in
+   a small window around the prediction (all markers in one vectorised pass,
+   :func:`~vision_motion.tracking.detect.detect_in_windows`); a marker found
+   near the edge of its window is measured again in a window centred on it.
+   The sub-pixel centre is the colour-weighted centroid.
+3. **Judge.** A blob whose area is close to the expected one is *visible*. A
+   blob much smaller (partly covered) or larger (merged, blurred) than expected
+   is *ambiguous*: pyramidal Lucas-Kanade (``cv2.calcOpticalFlowPyrLK`` on small
+   gray crops, forward-backward checked, gross jumps against the prediction
+   rejected) bridges up to ``lk_max_frames`` such frames. Otherwise the marker
+   is *not visible* in that frame (NaN): it is hidden, e.g. behind the body.
+4. **Re-acquire.** A marker unseen for more than ``coast_frames`` frames is
+   *lost*; the whole (subsampled) frame is searched for its colour until it
+   reappears with its expected size.
+
+Decoding runs in a background thread, so it overlaps with tracking.
+"""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import cv2
+import numpy as np
+
+from .._log import get_logger, progress as _progress
+from .._validation import check_number, fail
+from ..containers import Trajectories
+from ..markers import MARKER_NAMES, N_MARKERS
+from . import detect
+from .video import MAX_FRAME_PIXELS, iter_frames_threaded, read_video_info
+
+log = get_logger(__name__)
+
+
+@dataclass(frozen=True)
+class TrackerOptions:
+    """Settings of :func:`track_video` (pass them as keyword arguments).
+
+    Attributes
+    ----------
+    window : int or None
+        Half-size in pixels of the search window around each prediction;
+        None = ``ceil(1.5 r) + 6`` from the marker radius ``r`` of the first frame.
+    hue_tol_deg : float
+        Half-width of each marker's hue band (the hues are 30 degrees apart).
+    visible_area : tuple of float
+        Range of blob area / expected area for a visible marker.
+    min_area : float
+        Area ratio below which the marker is not there at all (no LK bridging).
+    coast_frames : int
+        Frames a missing marker is still searched at its predicted position
+        before the whole frame is searched.
+    use_lk : bool
+        Bridge ambiguous frames (blob partly covered or merged) with
+        Lucas-Kanade optical flow. Off by default: on the renderer's clips the
+        ambiguous frames are partial occlusions, where LK follows the
+        occluding edge (errors of 0.5-3 px), while the spline filling of such
+        short gaps is more accurate. Bridged samples are flagged as *filled*,
+        not visible.
+    lk_max_frames : int
+        Longest run of consecutive frames bridged by LK.
+    fb_max_px : float
+        Largest forward-backward error of an accepted LK point (pixels).
+    reacquire_stride : int or None
+        Subsampling of the full-frame search for lost markers; None = from the
+        marker radius (2 when the radius is at least 3 px).
+    area_smoothing : float
+        Weight of the newest measurement in the running expected area.
+    reacquire_every : int
+        Lost markers are searched for in every this many frames (the search
+        covers the body region, so it costs more than tracking).
+    min_fraction_visible : float
+        A marker seen in fewer than this share of the frames is an error
+        (the clip does not show it well enough to fill its gaps); 0 accepts
+        any visibility, including markers never seen (left NaN).
+    """
+
+    window: int | None = None
+    hue_tol_deg: float = detect.HUE_TOL_DEG
+    visible_area: tuple[float, float] = (0.85, 1.25)
+    min_area: float = 0.25
+    coast_frames: int = 3
+    use_lk: bool = False
+    lk_max_frames: int = 2
+    fb_max_px: float = 0.3
+    reacquire_stride: int | None = None
+    area_smoothing: float = 0.05
+    reacquire_every: int = 3
+    min_fraction_visible: float = 0.5
+
+
+def _options(options: dict[str, Any]) -> TrackerOptions:
+    names = [f.name for f in fields(TrackerOptions)]
+    for key in options:
+        if key not in names:
+            raise fail("options", f"keyword options among {', '.join(names)}", repr(key), "See help(vision_motion.tracking.tracker.TrackerOptions).")
+    opt = TrackerOptions(**options)
+    if opt.window is not None:
+        check_number(opt.window, "window", low=2, high=512, integer=True)
+    check_number(opt.hue_tol_deg, "hue_tol_deg", low=1, high=15)
+    lo, hi = (check_number(v, "visible_area", low=0, low_inclusive=False) for v in opt.visible_area)
+    if not lo < 1 < hi:
+        raise fail("visible_area", "a range (low, high) with low < 1 < high", opt.visible_area)
+    check_number(opt.min_area, "min_area", low=0, high=lo)
+    check_number(opt.coast_frames, "coast_frames", low=0, integer=True)
+    check_number(opt.lk_max_frames, "lk_max_frames", low=0, integer=True)
+    check_number(opt.fb_max_px, "fb_max_px", low=0, low_inclusive=False)
+    if opt.reacquire_stride is not None:
+        check_number(opt.reacquire_stride, "reacquire_stride", low=1, high=8, integer=True)
+    check_number(opt.area_smoothing, "area_smoothing", low=0, high=1)
+    check_number(opt.reacquire_every, "reacquire_every", low=1, integer=True)
+    check_number(opt.min_fraction_visible, "min_fraction_visible", low=0, high=1)
+    return opt
+
+
+class _LucasKanade:
+    """Forward-backward checked pyramidal LK of single points on small gray crops."""
+
+    def __init__(self, half: int, fb_max: float) -> None:
+        self.half = 2 * half
+        self.fb_max = fb_max
+        self.win = (2 * max(3, half // 2) + 1,) * 2
+
+    def __call__(self, prev: np.ndarray, cur: np.ndarray, point: np.ndarray) -> np.ndarray | None:
+        h, w = cur.shape[:2]
+        x0 = int(max(0, round(point[0]) - self.half))
+        y0 = int(max(0, round(point[1]) - self.half))
+        x1 = int(min(w, round(point[0]) + self.half + 1))
+        y1 = int(min(h, round(point[1]) + self.half + 1))
+        if x1 - x0 < 8 or y1 - y0 < 8:
+            return None
+        a = cv2.cvtColor(prev[y0:y1, x0:x1], cv2.COLOR_BGR2GRAY)
+        b = cv2.cvtColor(cur[y0:y1, x0:x1], cv2.COLOR_BGR2GRAY)
+        p0 = np.array([[[point[0] - x0, point[1] - y0]]], np.float32)
+        crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01)
+        p1, st, _ = cv2.calcOpticalFlowPyrLK(a, b, p0, None, winSize=self.win, maxLevel=2, criteria=crit)
+        if p1 is None or not st[0, 0]:
+            return None
+        pb, st2, _ = cv2.calcOpticalFlowPyrLK(b, a, p1, None, winSize=self.win, maxLevel=2, criteria=crit)
+        if pb is None or not st2[0, 0] or float(np.hypot(*(pb - p0).ravel())) > self.fb_max:
+            return None
+        return p1.reshape(2).astype(np.float64) + (x0, y0)
+
+
+@dataclass
+class _State:
+    """Mutable per-marker tracking state (arrays of length N_MARKERS)."""
+
+    pos: np.ndarray          # last estimate (x, y), predicted while coasting
+    vel: np.ndarray          # px / frame
+    area: np.ndarray         # expected blob area (px)
+    miss: np.ndarray         # consecutive frames not visible
+    lk_run: np.ndarray       # consecutive frames bridged by LK
+    lost: np.ndarray         # searched in the whole frame
+
+
+class _Tracker:
+    """Frame-by-frame marker tracker (see the module docstring)."""
+
+    def __init__(self, first: np.ndarray, opt: TrackerOptions) -> None:
+        self.opt = opt
+        self.model = detect.estimate_color_model(first, hue_tol_deg=opt.hue_tol_deg)
+        self.h, self.w = first.shape[:2]
+        self.stats = {k: np.zeros(N_MARKERS, int) for k in ("lk", "reacquired", "recentred")}
+        n = N_MARKERS
+        init_stride = 2 if first.shape[0] >= 360 else 1
+        blobs = detect.detect_full_frame(first, range(n), self.model, min_area=4.0, stride=init_stride)
+        found = np.array([m for m in range(n) if blobs[m]], int)
+        blob_r = np.sqrt(np.median([blobs[m][0].area for m in found]) / np.pi) if found.size else 4.0
+        self.radius = float(blob_r)
+        self._set_window(int(opt.window) if opt.window is not None else int(np.ceil(1.5 * blob_r)) + 6)
+        self.s = _State(pos=np.full((n, 2), np.nan), vel=np.zeros((n, 2)), area=np.full(n, np.nan),
+                        miss=np.zeros(n, int), lk_run=np.zeros(n, int), lost=np.ones(n, bool))
+        self.typical_area = np.nan
+        if found.size:
+            cen = np.array([blobs[m][0].center for m in found])
+            cen, area = self._measure(first, cen, found)
+            cen, area = self._measure(first, cen, found)
+            self.typical_area = float(np.median(area))
+            self.radius = float(np.sqrt(self.typical_area / np.pi))
+            self.s.area[:] = self.typical_area
+            ok = area >= self.opt.visible_area[0] * self.typical_area
+            self.s.pos[found[ok]] = cen[ok]
+            self.s.lost[found[ok]] = False
+        self.stride = opt.reacquire_stride or (2 if self.radius >= 3 else 1)
+        self.lk = _LucasKanade(self.half, opt.fb_max_px)
+        self.prev: np.ndarray | None = None
+        self.prev_visible = np.zeros(n, bool)
+        self.first = True
+        self.frame_index = 0
+
+    def _set_window(self, half: int) -> None:
+        self.half = half
+
+    # -- one frame -----------------------------------------------------------------
+    def step(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Track one frame; return its points (N_MARKERS, 2) (NaN = unseen) and visibility.
+
+        Points bridged by LK are returned with ``visible`` False; ``self.bridged``
+        flags them.
+        """
+        s, opt = self.s, self.opt
+        out = np.full((N_MARKERS, 2), np.nan)
+        vis = np.zeros(N_MARKERS, bool)
+        self.bridged = np.zeros(N_MARKERS, bool)
+        idx = np.flatnonzero(np.isfinite(s.pos[:, 0]))
+        if idx.size:
+            lost = s.lost[idx]
+            # tracked markers move with their own velocity, lost ones with the body's
+            body = np.median(s.vel[self.prev_visible], axis=0) if self.prev_visible.any() else np.zeros(2)
+            pred = s.pos[idx] + np.where(lost[:, None], body, s.vel[idx])
+            if self.first:
+                s.area[idx] = np.nan      # the first measurement sets each marker's own reference
+                self.first = False
+            cen, area = self._measure(frame, pred, idx)
+            ref = s.area[idx]
+            ratio = np.where(np.isfinite(ref), area / np.where(np.isfinite(ref), ref, 1.0), area / self.typical_area)
+            lo, hi = opt.visible_area
+            good = (ratio >= lo) & (ratio <= hi)
+            gi = idx[good]
+            if gi.size:
+                new = cen[good]
+                had = (s.miss[gi] == 0) & ~s.lost[gi]
+                s.vel[gi] = np.where(had[:, None], new - s.pos[gi], np.where(s.lost[gi, None], 0.0, s.vel[gi]))
+                self.stats["reacquired"][gi[s.lost[gi]]] += 1
+                s.lost[gi] = False
+                s.pos[gi] = new
+                a = opt.area_smoothing
+                s.area[gi] = np.where(np.isfinite(s.area[gi]), (1 - a) * s.area[gi] + a * area[good], area[good])
+                s.miss[gi] = 0
+                s.lk_run[gi] = 0
+                out[gi] = new
+                vis[gi] = True
+            for j in np.flatnonzero(~good):
+                m = int(idx[j])
+                if s.lost[m]:
+                    s.pos[m] = pred[j]
+                else:
+                    self._not_seen(frame, m, pred[j], ratio[j], out, vis)
+        if (s.lost & ~vis).any() and self.frame_index % opt.reacquire_every == 0:
+            self._reacquire(frame, out, vis)
+        self.frame_index += 1
+        self.prev = frame
+        self.prev_visible = vis
+        return out, vis
+
+    def _measure(self, frame: np.ndarray, pred: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Window measurement, re-centred for markers found near the window edge."""
+        res = detect.detect_in_windows(frame, pred, idx, self.half, self.model)
+        cen, area = res.centers, res.area
+        off = np.max(np.abs(cen - np.rint(pred)), axis=1)
+        again = (area > 0) & np.isfinite(off) & (off > self.half - 1.3 * self.radius - 1)
+        if again.any():
+            j = np.flatnonzero(again)
+            res2 = detect.detect_in_windows(frame, cen[j], idx[j], self.half, self.model)
+            cen = cen.copy()
+            area = area.copy()
+            cen[j], area[j] = res2.centers, res2.area
+            self.stats["recentred"][idx[j]] += 1
+        return cen, area
+
+    def _not_seen(self, frame: np.ndarray, m: int, pred: np.ndarray, ratio: float, out: np.ndarray, vis: np.ndarray) -> None:
+        """Handle a tracked marker whose blob is not the expected one in this frame."""
+        s, opt = self.s, self.opt
+        if (opt.use_lk and ratio >= opt.min_area and self.prev is not None
+                and (self.prev_visible[m] or s.lk_run[m] > 0) and s.lk_run[m] < opt.lk_max_frames):
+            p = self.lk(self.prev, frame, s.pos[m])
+            if p is not None and np.hypot(*(p - pred)) <= max(2.0, 0.5 * self.radius + 0.5 * np.hypot(*s.vel[m])):
+                s.vel[m] = p - s.pos[m]
+                s.pos[m] = p
+                s.lk_run[m] += 1
+                out[m] = p
+                self.bridged[m] = True
+                self.stats["lk"][m] += 1
+                return
+        s.pos[m] = pred
+        s.miss[m] += 1
+        s.lk_run[m] = 0
+        if s.miss[m] > opt.coast_frames:
+            s.lost[m] = True
+
+    def _search_region(self) -> tuple[int, int, int, int] | None:
+        """Box where a lost marker can be: around the tracked body, else the whole frame."""
+        tracked = ~self.s.lost
+        if tracked.sum() < 2:
+            return None
+        pts = self.s.pos[tracked]
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pad = 0.25 * (hi - lo).max() + 2 * self.half
+        x0, y0 = np.floor(lo - pad).astype(int)
+        x1, y1 = np.ceil(hi + pad).astype(int)
+        return max(0, x0), max(0, y0), min(self.w, x1), min(self.h, y1)
+
+    def _reacquire(self, frame: np.ndarray, out: np.ndarray, vis: np.ndarray) -> None:
+        """Search the body region for the lost markers; restart those found at their expected size."""
+        s, opt = self.s, self.opt
+        lost = np.flatnonzero(s.lost & ~vis)
+        ref = np.where(np.isfinite(s.area[lost]), s.area[lost], self.typical_area)
+        if not np.isfinite(ref).all():     # nothing seen yet: look at everything
+            ref = np.full(lost.size, 8.0)
+        blobs = detect.detect_full_frame(frame, lost, self.model, stride=self.stride, region=self._search_region(),
+                                         min_area=max(2.0, 0.5 * opt.visible_area[0] * float(np.min(ref))))
+        cand_m, cand_c = [], []
+        for m in lost:
+            bl = blobs[int(m)]
+            if not bl:
+                continue
+            if np.isfinite(s.pos[m, 0]) and len(bl) > 1:
+                big = [b for b in bl if b.area >= 0.5 * bl[0].area]
+                bl = sorted(big, key=lambda b: np.hypot(b.center[0] - s.pos[m, 0], b.center[1] - s.pos[m, 1]))
+            cand_m.append(int(m))
+            cand_c.append(bl[0].center)
+        if not cand_m:
+            return
+        mk = np.array(cand_m)
+        cen, area = self._measure(frame, np.array(cand_c), mk)
+        keep = np.isfinite(cen[:, 0])
+        if not keep.all():
+            mk, cen = mk[keep], cen[keep]
+            if not mk.size:
+                return
+        cen, area = self._measure(frame, cen, mk)   # centred on the blob itself
+        ref = np.where(np.isfinite(s.area[mk]), s.area[mk], self.typical_area)
+        if not np.isfinite(self.typical_area):
+            self.typical_area = float(np.median(area))
+            ref = np.full(mk.size, self.typical_area)
+        ratio = area / ref
+        lo, hi = opt.visible_area
+        ok = (ratio >= lo) & (ratio <= hi)
+        for j in np.flatnonzero(ok):
+            m = mk[j]
+            s.pos[m] = cen[j]
+            s.vel[m] = 0.0
+            s.miss[m] = 0
+            s.lk_run[m] = 0
+            s.lost[m] = False
+            out[m] = cen[j]
+            vis[m] = True
+            self.stats["reacquired"][m] += 1
+
+
+def _longest_run(mask: np.ndarray) -> int:
+    """Longest run of True in a 1-D boolean array."""
+    if not mask.any():
+        return 0
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return int(np.max(np.flatnonzero(d == -1) - np.flatnonzero(d == 1)))
+
+
+def _check_found(vis: np.ndarray, path: Any, min_fraction: float) -> None:
+    """Raise when a marker is never found, or visible in fewer than ``min_fraction`` of the frames."""
+    if min_fraction <= 0:
+        return
+    n = vis.shape[0]
+    count = vis.sum(axis=0)
+    never = [MARKER_NAMES[m] for m in range(N_MARKERS) if count[m] == 0]
+    if never:
+        raise fail("video", f"all {N_MARKERS} coloured markers of the protocol",
+                   f"{N_MARKERS - len(never)} in {path}; missing in all {n} frames: {', '.join(never)}",
+                   "Check that the subject wears every marker and that the colours match vision_motion.markers.")
+    rare = [m for m in range(N_MARKERS) if count[m] < min_fraction * n]
+    if rare:
+        listed = ", ".join(f"{MARKER_NAMES[m]} missing in {n - count[m]} of {n} frames" for m in rare)
+        raise fail("video", f"every marker visible in at least {min_fraction:.0%} of the frames", listed,
+                   "Film the subject with the markers in view, or pass min_fraction_visible=0 to accept long gaps.")
+
+
+_IMAGE_SIGNATURES: tuple[tuple[bytes, str], ...] = (
+    (b"\x89PNG\r\n\x1a\n", "PNG"),
+    (b"\xff\xd8\xff", "JPEG"),
+    (b"GIF87a", "GIF"),
+    (b"GIF89a", "GIF"),
+    (b"BM", "BMP"),
+    (b"II*\x00", "TIFF"),
+    (b"MM\x00*", "TIFF"),
+)
+
+
+def _check_not_image(path: Any) -> None:
+    """Refuse a still image (FFmpeg would decode it as a one-frame 'video')."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(16)
+    except OSError:
+        return
+    kind = next((name for sig, name in _IMAGE_SIGNATURES if head.startswith(sig)), None)
+    if kind is None and head[:4] == b"RIFF" and head[8:12] == b"WEBP":
+        kind = "WebP"
+    if kind is not None:
+        raise fail("video", "a video file", f"a {kind} image ({path})", "Pass the video clip, not a still image.")
+
+
+def track_video(path: str | os.PathLike, *, progress: bool = False, **options: Any) -> Trajectories:
+    """Track the 12 coloured markers of the protocol through a video.
+
+    Parameters
+    ----------
+    path : path-like
+        Video file (anything OpenCV/FFmpeg decodes, e.g. .mp4).
+    progress : bool, default False
+        Show a progress bar on stderr.
+    **options
+        Fields of :class:`TrackerOptions` (``window``, ``hue_tol_deg``,
+        ``use_lk`` ...).
+
+    Returns
+    -------
+    Trajectories
+        ``points (n_frames, N_MARKERS, 2)`` in pixels (x right, y down, pixel
+        centres at integer coordinates), NaN where a marker is not visible;
+        ``visible (n_frames, N_MARKERS)``; ``fps`` and ``frame_size`` from the
+        file; ``meta`` with the source, the settings and per-marker statistics
+        (fraction visible, frames bridged by LK, re-acquisitions).
+
+    Raises
+    ------
+    InputError
+        Missing, empty or undecodable file, absurd frame size, zero frames, a
+        truncated file (fewer frames decoded than its header says), a marker
+        never found, or a marker missing in more than half of the frames.
+    """
+    opt = _options(options)
+    info = read_video_info(path)
+    _check_not_image(info.path)
+    if info.width * info.height > MAX_FRAME_PIXELS:
+        raise fail("video", f"frames of at most {MAX_FRAME_PIXELS} pixels", f"{info.width}x{info.height}", "Downscale the video first.")
+    t0 = time.perf_counter()
+    frames = iter_frames_threaded(info.path)
+    pts: list[np.ndarray] = []
+    vis: list[np.ndarray] = []
+    bridged: list[np.ndarray] = []
+    tracker: _Tracker | None = None
+    try:
+        for frame in _progress(frames, enabled=progress, desc="tracking", total=info.n_frames, unit="frame"):
+            if tracker is None:
+                tracker = _Tracker(frame, opt)
+            p, v = tracker.step(frame)
+            pts.append(p)
+            vis.append(v)
+            bridged.append(tracker.bridged)
+    finally:
+        frames.close()
+    n = len(pts)
+    if n == 0:
+        raise fail("video", "a video with at least one decodable frame", f"{info.path} (0 frames)", "Record or copy the video again.")
+    if info.n_frames - n > max(1, 0.01 * info.n_frames):
+        raise fail("video", f"{info.n_frames} frames (as its header says)", f"{n} decodable frames in {info.path}",
+                   "The file is truncated or damaged; copy or export it again.")
+    points = np.stack(pts)
+    visible = np.stack(vis)
+    _check_found(visible, info.path, opt.min_fraction_visible)
+    elapsed = time.perf_counter() - t0
+    assert tracker is not None
+    per_marker = {
+        name: {
+            "fraction_visible": float(visible[:, m].mean()),
+            "longest_gap": _longest_run(~visible[:, m]),
+            "lk_frames": int(tracker.stats["lk"][m]),
+            "reacquired": int(tracker.stats["reacquired"][m]),
+        }
+        for m, name in enumerate(MARKER_NAMES)
+    }
+    meta = {
+        "source": str(info.path),
+        "tracker": {k: v for k, v in asdict(opt).items()},
+        "marker_radius_px": tracker.radius,
+        "window_half_px": tracker.half,
+        "chroma_floor": tracker.model.floor,
+        "pixel_convention": "pixel centres at integer coordinates",
+        "seconds": elapsed,
+        "markers": per_marker,
+    }
+    log.info("tracked %d frames of %s in %.2f s (%.0f frames/s)", n, info.path, elapsed, n / max(elapsed, 1e-9))
+    return Trajectories(points=points, visible=visible, fps=info.fps, frame_size=(info.width, info.height),
+                        filled=np.stack(bridged), meta=meta)
+
+
+__all__ = ["TrackerOptions", "track_video"]
