@@ -317,7 +317,27 @@ class MSRMSolver:
     def __init__(self, proto_tau: Any, proto_xi: Any, W: Any, lambda_a: float = DEFAULT_LAMBDA_A, *,
                  nonneg: bool = True, sum_to_one: bool = True, solver: str = "CLARABEL") -> None:
         self.lambda_a = check_number(lambda_a, "lambda_a", low=0.0)
-        self.F = _proto_matrix(proto_tau, proto_xi, self.lambda_a)
+        self._setup(_proto_matrix(proto_tau, proto_xi, self.lambda_a), W, nonneg, sum_to_one, solver)
+
+    @classmethod
+    def from_design(cls, F: Any, W: Any, *, nonneg: bool = True, sum_to_one: bool = True, solver: str = "CLARABEL") -> MSRMSolver:
+        """The same programme on generic feature vectors: minimise ``|f - F c|^2 + c^T W c``.
+
+        Parameters
+        ----------
+        F : array_like, shape (D, P)
+            One column of features per prototype (e.g. from :func:`field_features`).
+        W : array_like, shape (P, P)
+
+        Use :meth:`solve_features` with it.
+        """
+        self = cls.__new__(cls)
+        self.lambda_a = float("nan")
+        self._setup(check_array(F, "F", (None, None)), W, nonneg, sum_to_one, solver)
+        return self
+
+    def _setup(self, F: np.ndarray, W: Any, nonneg: bool, sum_to_one: bool, solver: str) -> None:
+        self.F = F
         P = self.F.shape[1]
         self.n_prototypes = P
         self.W = check_array(W, "W", (P, P), fix=f"W must be ({P}, {P}): one row and column per prototype.")
@@ -347,6 +367,14 @@ class MSRMSolver:
         self._Ainv_T = V / np.sqrt(lam)[None, :]  # A^{-T}
         self._n_free = P_free
         self._problem: Any = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle/copy without the compiled cvxpy problem (rebuilt on the next solve)."""
+        state = self.__dict__.copy()
+        for key in ("_problem", "_c", "_Ap", "_bp"):
+            state.pop(key, None)
+        state["_problem"] = None
+        return state
 
     def _build(self) -> None:
         import cvxpy as cp
@@ -390,7 +418,16 @@ class MSRMSolver:
         SolverError
             If cvxpy does not report an optimal solution.
         """
-        f = np.atleast_2d(field_features(tau, xi, self.lambda_a))
+        c = self.solve_features(np.atleast_2d(field_features(tau, xi, self.lambda_a)))
+        return c[0] if np.asarray(tau).ndim == 1 else c
+
+    def solve_features(self, f: Any) -> np.ndarray:
+        """MSRM weights for feature vectors ``f`` of shape (D,) or (B, D); returns (P,) or (B, P)."""
+        single = np.ndim(f) == 1
+        f = check_array(np.atleast_2d(f), "f", (None, self.F.shape[0]))
+        if self.sum_to_one and self.n_prototypes == 1:
+            out = np.ones((len(f), 1))
+            return out[0] if single else out
         if self._problem is None:
             self._build()
         import cvxpy as cp
@@ -415,7 +452,7 @@ class MSRMSolver:
                 if self.sum_to_one and c.sum() > 0:
                     c = c / c.sum()
             out[i] = c
-        return out[0] if np.asarray(tau).ndim == 1 else out
+        return out[0] if single else out
 
 
 def fit_weights_msrm(tau: Any, xi: Any, proto_tau: Any, proto_xi: Any, W: Any, lambda_a: float = DEFAULT_LAMBDA_A,
