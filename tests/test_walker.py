@@ -7,7 +7,7 @@ import pytest
 from vision_motion import InputError, limp_warp, simulate_walker, walker_pattern
 from vision_motion import walker as W
 from vision_motion.containers import N_STEPS, step_phases
-from vision_motion.markers import HEAD, HIP, MARKER_INDEX, N_MARKERS
+from vision_motion.markers import HEAD, HIP, MARKER_INDEX, N_MARKERS, SKELETON_SEGMENTS
 
 CASES = [("walk", 0.0), ("run", 0.0), ("limp", 0.0), ("march", 0.0), ("march", 0.3), ("march", 0.5), ("march", 0.8), ("march", 1.0)]
 PHASES = np.linspace(-1.3, 2.7, 57)
@@ -34,7 +34,12 @@ def test_bone_lengths_constant(style, m, seed):
     i = MARKER_INDEX
     np.testing.assert_allclose(np.linalg.norm(mot.joints3d[:, i["left_knee"]] - mot.joints3d[:, i["left_ankle"]], axis=-1), p.shank)
     np.testing.assert_allclose(np.linalg.norm(mot.joints3d[:, i["head"]] - mot.joints3d[:, i["hip"]], axis=-1), p.trunk + p.neck_head)
+    np.testing.assert_allclose(np.linalg.norm(mot.joints3d[:, i["right_elbow"]] - mot.joints3d[:, i["right_wrist"]], axis=-1), p.forearm)
     np.testing.assert_allclose(np.linalg.norm(mot.joints3d[:, i["hip"]] - mot.joints3d[:, i["left_knee"]], axis=-1), np.hypot(p.thigh, p.pelvis_half_width))
+    for a, b in SKELETON_SEGMENTS:  # every drawn segment is rigid
+        d = np.linalg.norm(mot.joints3d[:, a] - mot.joints3d[:, b], axis=-1)
+        np.testing.assert_allclose(d, d[0], atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(mot.joints3d[:, i["left_shoulder"]] - mot.joints3d[:, i["right_shoulder"]], axis=-1), 2 * p.shoulder_half_width)
 
 
 def test_limp_warp_matches_footnote_3_on_the_grid():

@@ -77,6 +77,7 @@ JOINTS: tuple[str, ...] = (
     "shoulder_flexion",  # left upper arm forward of the trunk axis (deg)
     "elbow_flexion",  # left elbow (deg, 0 = straight)
     "shoulder_abduction",  # both upper arms away from the body (deg)
+    "hip_adduction",  # both legs toward the midline, so the feet land close to it (deg)
     "trunk_lean",  # trunk forward of vertical (deg)
     "pelvis_rotation",  # about the vertical axis, + = left hip forward (deg)
     "thorax_rotation",  # about the vertical axis, + = left shoulder forward (deg)
@@ -100,6 +101,7 @@ COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
         "shoulder_flexion": (-2.0, -16.0, -3.0, 0.0, 0.0),
         "elbow_flexion": (20.0, -8.0, -2.0, 0.0, 0.0),
         "shoulder_abduction": (6.0, 0.0, 0.0, 0.0, 0.0),
+        "hip_adduction": (3.0, 0.0, 0.0, 0.0, 0.0),
         "trunk_lean": (4.0, 0.0, 0.0, 1.0, 0.0),
         "pelvis_rotation": (0.0, 5.0, 0.0, 0.0, 0.0),
         "thorax_rotation": (0.0, -4.0, 0.0, 0.0, 0.0),
@@ -111,6 +113,7 @@ COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
         "shoulder_flexion": (-5.0, -30.0, -8.0, 0.0, 0.0),
         "elbow_flexion": (85.0, -15.0, -5.0, 0.0, 0.0),
         "shoulder_abduction": (10.0, 0.0, 0.0, 0.0, 0.0),
+        "hip_adduction": (4.0, 0.0, 0.0, 0.0, 0.0),
         "trunk_lean": (10.0, 0.0, 0.0, 1.5, 0.0),
         "pelvis_rotation": (0.0, 6.0, 0.0, 0.0, 0.0),
         "thorax_rotation": (0.0, -7.0, 0.0, 0.0, 0.0),
@@ -122,6 +125,7 @@ COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
         "shoulder_flexion": (5.0, -30.4, 9.9, 0.0, 0.0),
         "elbow_flexion": (15.0, -4.8, 1.5, 0.0, 0.0),
         "shoulder_abduction": (6.0, 0.0, 0.0, 0.0, 0.0),
+        "hip_adduction": (3.0, 0.0, 0.0, 0.0, 0.0),
         "trunk_lean": (1.0, 0.0, 0.0, 0.5, 0.0),
         "pelvis_rotation": (0.0, 6.0, 0.0, 0.0, 0.0),
         "thorax_rotation": (0.0, -3.0, 0.0, 0.0, 0.0),
@@ -133,6 +137,7 @@ COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
         "shoulder_flexion": (15.0, -40.5, 29.4, 0.0, 0.0),
         "elbow_flexion": (4.0, -1.6, 1.2, 0.0, 0.0),
         "shoulder_abduction": (5.0, 0.0, 0.0, 0.0, 0.0),
+        "hip_adduction": (2.0, 0.0, 0.0, 0.0, 0.0),
         "trunk_lean": (0.0, 0.0, 0.0, 0.5, 0.0),
         "pelvis_rotation": (0.0, 8.0, 0.0, 0.0, 0.0),
         "thorax_rotation": (0.0, -2.0, 0.0, 0.0, 0.0),
@@ -446,10 +451,14 @@ def _skeleton(ang: Mapping[str, np.ndarray], params: WalkerParams) -> np.ndarray
     abd = np.radians(ang["shoulder_abduction"])
     for side, sign in (("left", -1.0), ("right", 1.0)):
         pre = "" if side == "left" else "right_"
-        hip_joint = _apply(pelvis, np.broadcast_to([0.0, 0.0, sign * params.pelvis_half_width], (n, 3)))
         hip_a = ang[pre + "hip_flexion"]
-        knee = hip_joint + _apply(pelvis, _sagittal(hip_a, params.thigh))
-        ankle = knee + _apply(pelvis, _sagittal(hip_a - ang[pre + "knee_flexion"], params.shank))
+        # the leg (hip joint, thigh, shank) swings in its sagittal plane; the whole
+        # leg is tilted toward the midline by the adduction about the pelvis
+        # centre, so the pelvis-centre-to-knee distance stays constant too
+        leg = np.einsum("nij,njk->nik", pelvis, _rot_x(sign * np.radians(ang["hip_adduction"])))
+        hip_joint = np.broadcast_to([0.0, 0.0, sign * params.pelvis_half_width], (n, 3))
+        knee = _apply(leg, hip_joint + _sagittal(hip_a, params.thigh))
+        ankle = knee + _apply(leg, _sagittal(hip_a - ang[pre + "knee_flexion"], params.shank))
         shoulder = shoulder_centre + _apply(thorax, np.broadcast_to([0.0, 0.0, sign * params.shoulder_half_width], (n, 3)))
         sh_a = ang[pre + "shoulder_flexion"]
         # upper arm: swung in the sagittal plane, then abducted outward (rigid rotation)
