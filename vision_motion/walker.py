@@ -1,26 +1,36 @@
 """Synthetic walker: a 3-D articulated stick figure (paper section 5.1).
 
-Every joint angle -- and the vertical bounce and lateral sway of the pelvis --
-is a second-order Fourier series in the gait phase ``p``::
+Every joint angle (hip flexion and adduction, knee flexion, shoulder flexion
+and abduction, elbow flexion, trunk lean, pelvis and thorax rotation about the
+vertical axis) and the lateral sway of the pelvis is a second-order Fourier
+series in the gait phase ``p``::
 
     q(p) = a0 + a1 cos(2 pi p) + b1 sin(2 pi p) + a2 cos(4 pi p) + b2 sin(4 pi p)
 
-with hand-tuned coefficients (:data:`COEFFICIENTS`). The right limbs follow
-the left limbs half a cycle later. Phase 0 is the heel strike of the left foot.
+with hand-tuned coefficients (:data:`COEFFICIENTS`, see
+``scripts/plot_walker.py`` for snapshots and gait figures). The right limbs
+follow the left limbs half a cycle later. Phase 0 is the heel strike of the
+left foot. The vertical bounce and forward surge of the pelvis are
+second-order series too, fitted to the legs so that the foot on the ground
+stays planted (:func:`pelvis_path`).
 
 Styles (:data:`STYLES`):
 
-- ``"walk"`` -- normal walking, about 0.9 cycles/s (108 steps/min).
-- ``"run"`` -- running with a flight phase, forward lean and bent elbows, about
-  1.4 cycles/s.
+- ``"walk"`` -- normal walking, 0.9 cycles/s (108 steps/min), about 1.35 m/s.
+- ``"run"`` -- jogging with a flight phase, forward lean and bent elbows,
+  1.4 cycles/s, about 2.1 m/s.
 - ``"limp"`` -- exactly ``walk`` time-warped by the paper's footnote 3
-  (:func:`limp_warp`): ``limp(p) = walk(limp_warp(p))``. The first part of the
-  cycle is slowed down, the second accelerated, the cycle time is unchanged.
-- ``"march"`` -- marching with a continuous degree ``m`` in [0, 1]: 0 is
-  walking, 0.5 a medium march (high knees, large arm swing), 1 a goose-step
-  (straight leg swung high, large straight-arm swing). The coefficients are
-  interpolated piecewise linearly through these three anchors, so every joint
-  angle at an intermediate ``m`` lies between those of the neighbouring anchors.
+  (:func:`limp_warp`): ``limp(p) = walk(limp_warp(p))``, posture and pelvis
+  path alike. The cycle time is unchanged; the limp runs through the first
+  part of the walking cycle faster (warp slope 2.26 at p = 0) and through the
+  second part slower (slope 0.29 at p = 0.58).
+- ``"march"`` -- marching, 0.85 cycles/s, with a continuous degree ``m`` in
+  [0, 1]: 0 is walking, 0.5 a medium march (high knees, large arm swing,
+  upright trunk), 1 a goose-step (straight leg swung up to ~70 deg, large
+  straight-arm swing). The coefficients are interpolated piecewise linearly
+  through these three anchors, so every joint angle at an intermediate ``m``
+  lies between those of the neighbouring anchors. A non-zero degree for
+  another style is an error (not silently ignored).
 
 Frames and units
 ----------------
@@ -34,8 +44,9 @@ frame of :func:`body_joints` has the same axes with the pelvis centre (the
 The 12 points are those of :data:`vision_motion.markers.MARKER_NAMES`: head
 (head centre), shoulders, elbows, wrists, hip (pelvis centre), knees and
 ankles. The two hip joints the thighs hang from are offset laterally from the
-pelvis centre by ``pelvis_half_width``. All segments are rigid: bone lengths
-are constant over time.
+pelvis centre by ``pelvis_half_width``. All segments are rigid: every segment
+of :data:`~vision_motion.markers.SKELETON_SEGMENTS` (and
+:func:`bone_lengths`) keeps its length over time.
 """
 from __future__ import annotations
 
@@ -66,6 +77,7 @@ __all__ = [
     "simulate_walker",
     "walker_pattern",
     "bone_lengths",
+    "RIGID_PAIRS",
 ]
 
 STYLES: tuple[str, ...] = ("walk", "run", "limp", "march")
@@ -510,23 +522,32 @@ def body_joints(style: str, phase: Any, *, march_degree: float = 0.0, params: Wa
     return _skeleton(_angles(style, _as_phase(phase), m, params), params)
 
 
-def bone_lengths(joints: np.ndarray) -> np.ndarray:
-    """Lengths of the rigid segments of a skeleton, (..., n_bones).
+RIGID_PAIRS: tuple[tuple[str, str], ...] = (
+    ("head", "left_shoulder"), ("head", "right_shoulder"), ("left_shoulder", "right_shoulder"),
+    ("hip", "head"), ("hip", "left_shoulder"), ("hip", "right_shoulder"),
+    ("left_shoulder", "left_elbow"), ("left_elbow", "left_wrist"),
+    ("right_shoulder", "right_elbow"), ("right_elbow", "right_wrist"),
+    ("hip", "left_knee"), ("left_knee", "left_ankle"), ("hip", "right_knee"), ("right_knee", "right_ankle"),
+)
+"""Point pairs whose distance the walker keeps constant: every segment of
+:data:`~vision_motion.markers.SKELETON_SEGMENTS` plus the rigid trunk pairs."""
 
-    The segments are those of :data:`vision_motion.markers.SKELETON_SEGMENTS`
-    except ``head-hip`` and the shoulder line's link to the hip, which are
-    rigid too, so all returned lengths are constant over a motion.
+
+def bone_lengths(joints: Any) -> np.ndarray:
+    """Distances of the :data:`RIGID_PAIRS` in a skeleton.
+
+    Parameters
+    ----------
+    joints : array_like, shape (..., N_MARKERS, 3)
+
+    Returns
+    -------
+    ndarray, shape (..., len(RIGID_PAIRS))
+        Constant over any motion of the walker (same units as ``joints``).
     """
-    idx = MARKER_INDEX
-    pairs = [
-        ("head", "left_shoulder"), ("head", "right_shoulder"), ("left_shoulder", "right_shoulder"),
-        ("hip", "head"), ("hip", "left_shoulder"), ("hip", "right_shoulder"),
-        ("left_shoulder", "left_elbow"), ("left_elbow", "left_wrist"),
-        ("right_shoulder", "right_elbow"), ("right_elbow", "right_wrist"),
-        ("hip", "left_knee"), ("left_knee", "left_ankle"), ("hip", "right_knee"), ("right_knee", "right_ankle"),
-    ]
     j = np.asarray(joints, dtype=float)
-    return np.stack([np.linalg.norm(j[..., idx[a], :] - j[..., idx[b], :], axis=-1) for a, b in pairs], -1)
+    idx = MARKER_INDEX
+    return np.stack([np.linalg.norm(j[..., idx[a], :] - j[..., idx[b], :], axis=-1) for a, b in RIGID_PAIRS], -1)
 
 
 # --------------------------------------------------------------------------- population
