@@ -83,6 +83,26 @@ def direct_tracks(style: str, *, march: float, direction: float, elevation: floa
     return traj, mo.period_frames
 
 
+def perspective_oracle(style: str, *, march: float, direction: float, elevation: float, seed: int,
+                       cycles: float = 3.0, size: tuple[int, int] = (640, 480)) -> np.ndarray:
+    """The cycle a perfect preprocessing would give for a perspective clip: the body at step_phases() placed at
+    the middle of the clip's path, projected by that clip's camera, hip-centred and scaled like walker_pattern.
+    Its distance to walker_pattern is the part of the error due to perspective alone."""
+    from vision_motion.containers import step_phases
+    from vision_motion.markers import HEAD, HIP
+    from vision_motion.walker import body_joints, sample_params
+
+    mo = simulate_walker(style, cycles=cycles, random_state=seed, march_degree=march)
+    heading = _ry(-direction)
+    joints = mo.joints3d @ heading.T
+    cam = frame_camera(joints, *size, elevation=elevation)
+    body = body_joints(style, step_phases(), march_degree=march, params=sample_params(style, seed)) @ heading.T
+    px, _ = cam.project(body + joints[:, HIP].mean(axis=0))
+    px[..., 1] *= -1.0
+    px = px - px[:, HIP : HIP + 1]
+    return px / np.linalg.norm(px[:, HEAD], axis=1).mean()
+
+
 def video_tracks(style: str, *, march: float, direction: float, elevation: float, seed: int, start_phase: float,
                  workdir: Path, cycles: float = 3.0) -> tuple[Trajectories, float]:
     """Render a perspective clip, track it and fill its gaps."""
@@ -137,8 +157,11 @@ def run_case(style: str, march: float, direction: float, elevation: float, seed:
         mirror_rms = rms(pat.points, pat_mirror.points)
     else:
         pat_mirror, mirror_rms = None, float("nan")
+    oracle = float("nan")
+    if args.source != "direct-parallel":
+        oracle = rms(perspective_oracle(style, march=march, direction=direction, elevation=elevation, seed=seed), truth.points)
     return {
-        "style": style, "march_degree": march, "direction": direction, "elevation": elevation, "seed": seed,
+        "style": style, "march_degree": march, "perspective_rms": oracle, "direction": direction, "elevation": elevation, "seed": seed,
         "period_true": period, "period_est": pat.meta["period_frames"],
         "period_err_pct": 100.0 * abs(pat.meta["period_frames"] / period - 1.0),
         "rms": rms(pat.points, truth.points), "start_rms": rms(pat.points, pat_start.points),
@@ -159,13 +182,18 @@ def grid(quick: bool) -> list[tuple]:
 
 
 def print_table(rows: list[dict]) -> None:
-    head = f"{'style':6} {'m':>4} {'dir':>5} {'elev':>5} {'seed':>4} {'T true':>7} {'err %':>6} {'RMS':>7} {'start':>7} {'mirror':>7} {'resid':>7}"
+    head = f"{'style':6} {'m':>4} {'dir':>5} {'elev':>5} {'seed':>4} {'T true':>7} {'err %':>6} {'RMS':>7} {'start':>7} {'mirror':>7} {'resid':>7} {'persp':>7}"
     print(head)
     print("-" * len(head))
     for r in rows:
         print(f"{r['style']:6} {r['march_degree']:4.2f} {r['direction']:5.0f} {r['elevation']:5.0f} {r['seed']:4d} "
               f"{r['period_true']:7.2f} {r['period_err_pct']:6.3f} {r['rms']:7.4f} {r['start_rms']:7.4f} "
-              f"{r['mirror_rms']:7.4f} {r['residual']:7.4f}")
+              f"{r['mirror_rms']:7.4f} {r['residual']:7.4f} {r['perspective_rms']:7.4f}")
+
+
+def _nanmax(values: list[float]) -> float:
+    arr = np.asarray(values, float)
+    return float(np.nanmax(arr)) if np.isfinite(arr).any() else float("nan")
 
 
 def summary(rows: list[dict]) -> dict:
@@ -175,16 +203,18 @@ def summary(rows: list[dict]) -> dict:
         if not sel:
             continue
         out[f"{style}{'' if style != 'march' else f'({m:g})'}"] = {
-            key: float(np.nanmax([r[key] for r in sel])) for key in ("period_err_pct", "rms", "start_rms", "mirror_rms")}
+            key: _nanmax([r[key] for r in sel]) for key in ("period_err_pct", "rms", "start_rms", "mirror_rms", "perspective_rms")}
     return out
 
 
 def print_summary(summ: dict) -> None:
-    print(f"\n{'worst case':12} {'period %':>9} {'RMS':>7} {'start':>7} {'mirror':>7}   (targets {TARGET_PERIOD_PCT} %, {TARGET_RMS})")
+    print(f"\n{'worst case':12} {'period %':>9} {'RMS':>7} {'start':>7} {'mirror':>7} {'persp':>7}   (targets {TARGET_PERIOD_PCT} %, {TARGET_RMS}; "
+          "persp = RMS of a perfect preprocessing, perspective alone)")
     for name, s in summ.items():
         flags = "".join("!" if s[k] > t else " " for k, t in (("period_err_pct", TARGET_PERIOD_PCT), ("rms", TARGET_RMS),
                                                                  ("start_rms", TARGET_RMS), ("mirror_rms", TARGET_RMS)))
-        print(f"{name:12} {s['period_err_pct']:9.3f} {s['rms']:7.4f} {s['start_rms']:7.4f} {s['mirror_rms']:7.4f}   {flags}")
+        print(f"{name:12} {s['period_err_pct']:9.3f} {s['rms']:7.4f} {s['start_rms']:7.4f} {s['mirror_rms']:7.4f} "
+              f"{s['perspective_rms']:7.4f}   {flags}")
 
 
 def order_sweep(args: argparse.Namespace, orders: tuple[int, ...]) -> dict:

@@ -92,6 +92,9 @@ PERIOD_RANGE_S: tuple[float, float] = (0.3, 3.0)
 N_PHASE_CANDIDATES: int = 120
 """Start phases tried by :func:`align_phase` before the sub-step refinement."""
 
+CYCLE_SLACK: float = 0.005
+"""Absolute slack (hip-head units, RMS residual) of the cycle choice, see :func:`select_cycles`."""
+
 TRAVEL_MIN: float = 0.3
 """Least hip travel along the image x axis (hip-head units per cycle) for the
 walking sense to be taken from the travel; below it the body cue decides."""
@@ -341,16 +344,19 @@ def _refine_period(body: np.ndarray, period: float, frames: np.ndarray, order: i
 
 
 def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *, order: int = DEFAULT_ORDER,
-                  tolerance: float = 1.25) -> tuple[int, int, int]:
+                  tolerance: float = 1.25, slack: float = CYCLE_SLACK) -> tuple[int, int, int]:
     """Choose the steadiest run of whole gait cycles.
 
     Every window of ``k`` whole cycles (start frames every ~1/8 cycle) is
     scored by the RMS residual of a Fourier fit with the clip's period: start-up
     steps, turns and uneven cycles fit badly. ``cycles="auto"`` takes the
-    largest ``k`` whose best window scores within ``tolerance`` times the best
-    score of any window of at least ``min(2, K)`` cycles (``K`` whole cycles
-    fit in the clip); an int takes exactly that many cycles; ``"all"`` takes
-    every frame.
+    largest ``k`` whose best window scores at most ``tolerance * r + slack``,
+    ``r`` being the best score of any window of at least ``min(2, K)`` cycles
+    (``K`` whole cycles fit in the clip): more cycles average more noise, and
+    the slack (hip-head units) keeps a slow drift -- a perspective camera's
+    changing view -- from costing cycles, while start-up steps (residuals
+    several times larger) are left out. An int takes exactly that many
+    cycles; ``"all"`` takes every frame.
 
     Parameters
     ----------
@@ -359,6 +365,10 @@ def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *
     period : float
         Period in frames.
     cycles : "auto", "all" or int
+    order : int
+        Harmonics of the scoring fit.
+    tolerance, slack : float
+        Acceptance of more cycles (relative, and absolute in hip-head units RMS).
 
     Returns
     -------
@@ -397,9 +407,9 @@ def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *
         score = _fit_residual(body[s:], np.arange(s, n, dtype=float), period, order)
         scores[k] = min(best, (score, s))
     floor_k = min(2, max(ks))
-    reference = min(v[0] for k, v in scores.items() if k >= floor_k)
+    best_rms = math.sqrt(min(v[0] for k, v in scores.items() if k >= floor_k))
     for k in ks:  # descending
-        if scores[k][0] <= tolerance**2 * reference + 1e-12:
+        if math.sqrt(scores[k][0]) <= tolerance * best_rms + slack:
             s = scores[k][1]
             return s, s + min(int(round(k * period)), n - 1), k
     k = min(scores, key=lambda kk: scores[kk][0])
