@@ -1,10 +1,14 @@
 """Stick-figure snapshots of the synthetic walker, to check that the gaits look natural.
 
 Writes ``<out>/walker_snapshots.png`` (one row per style / march degree: side
-view of one cycle in the world frame, left limbs blue, right limbs red, ground
-line, footprints of the ankles), ``<out>/walker_views.png`` (the normalised
-patterns at a few azimuths / elevations) and prints a table of gait figures
-(cadence, speed, flight fraction, foot slip, hip flexion range, knee peak).
+view of one cycle in the world frame, spread apart, left limbs blue, right
+limbs red, ground line, phase under each figure), ``<out>/walker_views.png``
+(the normalised patterns at a few azimuths / elevations),
+``<out>/walker_ankle_paths.png`` (world paths of the ankles and pelvis: planted
+feet are flat stretches) and ``<out>/gait_figures.json``, and prints a table of
+gait figures (cadence, speed, stride, duty factor, share of time with both
+ankles up, stance-foot slip relative to the speed, ground error, swing
+clearance, pelvis bounce, hip/knee/elbow angle ranges).
 
 Run: ``.venv/bin/python scripts/plot_walker.py [--quick] [--out reports/plot_walker] [--seed S]``
 """
@@ -123,6 +127,29 @@ def plot_views(path: Path, seed: int | None) -> None:
     plt.close(fig)
 
 
+def plot_ankle_paths(path: Path, seed: int | None) -> None:
+    """World paths (side view) of both ankles and the pelvis over two cycles: planted feet show as flat stretches."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(ROWS), 1, figsize=(12, 1.9 * len(ROWS)), squeeze=False)
+    for ax, (style, m) in zip(axes[:, 0], ROWS):
+        mot = W.simulate_walker(style, march_degree=m, cycles=2.0, fps=100.0, random_state=seed)
+        j = mot.joints3d
+        for name, color in (("left_ankle", "tab:blue"), ("right_ankle", "tab:red")):
+            ax.plot(j[:, MARKER_INDEX[name], 0], j[:, MARKER_INDEX[name], 1], color=color, lw=1.2, label=name)
+        ax.plot(j[:, MARKER_INDEX["hip"], 0], j[:, MARKER_INDEX["hip"], 1] - 0.6, color="k", lw=1, label="hip - 0.6 m")
+        ax.axhline(mot.params.ankle_height, color="0.6", lw=0.6, ls="--")
+        ax.set_title(f"{style}" + (f" degree {m:g}" if style == "march" else "") + f": ankle and pelvis paths (m), stride {mot.stride_m:.2f} m", fontsize=8)
+        ax.set_ylim(0.0, 0.6)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="reports/plot_walker")
@@ -134,6 +161,7 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     plot_snapshots(out / "walker_snapshots.png", args.seed, 8 if args.quick else 12)
     plot_views(out / "walker_views.png", args.seed)
+    plot_ankle_paths(out / "walker_ankle_paths.png", args.seed)
     if args.only:
         style, _, m = args.only.partition(":")
         plot_snapshots(out / f"walker_{style}{'_' + m if m else ''}.png", args.seed, 10, [(style, float(m or 0.0))])
@@ -143,7 +171,7 @@ def main() -> int:
     for name, row in table.items():
         print(f"{name:<11}" + "".join(f"{row[c]:>10.3f}" for c in cols))
     (out / "gait_figures.json").write_text(json.dumps(table, indent=1))
-    print(f"wrote {out / 'walker_snapshots.png'}, {out / 'walker_views.png'}, {out / 'gait_figures.json'}")
+    print(f"wrote {out / 'walker_snapshots.png'}, {out / 'walker_views.png'}, {out / 'walker_ankle_paths.png'}, {out / 'gait_figures.json'}")
     return 0
 
 

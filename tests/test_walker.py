@@ -104,7 +104,17 @@ def test_sample_params_reproducible_and_in_range(style):
         for name in ("thigh", "shank", "trunk", "neck_head", "upper_arm", "forearm", "shoulder_half_width", "pelvis_half_width"):
             assert abs(getattr(m, name) / getattr(base, name) - 1) <= W.BODY_VARIATION + 1e-12
         assert abs(m.cadence_hz / base.cadence_hz - 1) <= W.CADENCE_VARIATION + 1e-12
-        assert m.stride_m > 0
+        assert W.LEG_AMPLITUDE_RANGE[0] <= m.leg_amplitude <= W.LEG_AMPLITUDE_RANGE[1]
+        assert W.ARM_AMPLITUDE_RANGE[0] <= m.arm_amplitude <= W.ARM_AMPLITUDE_RANGE[1]
+        assert W.TRUNK_LEAN_RANGE_DEG[0] <= m.trunk_lean_offset <= W.TRUNK_LEAN_RANGE_DEG[1]
+        assert abs(m.ankle_height / base.ankle_height - 1) <= W.BODY_VARIATION
+        # the stride is the no-slip stride of this body
+        assert m.stride_m == pytest.approx(W.pelvis_path(style, march_degree=0.5 if style == "march" else 0.0, params=m).stride)
+    # the population spreads over most of the stated ranges
+    cad = np.array([m.cadence_hz / base.cadence_hz for m in members])
+    assert cad.min() < 0.96 and cad.max() > 1.04
+    thigh = np.array([m.thigh / base.thigh for m in members])
+    assert thigh.min() < 0.97 and thigh.max() > 1.03
 
 
 def test_default_cadences():
