@@ -243,6 +243,13 @@ def test_simulate_walker_bad_input(kwargs, match):
         simulate_walker("run", **kwargs)
 
 
+def test_body_joints_bad_phase():
+    with pytest.raises(InputError, match=r"phase: expected an array of shape \(n,\), got shape \(2, 2\)"):
+        W.body_joints("walk", np.zeros((2, 2)))
+    with pytest.raises(InputError, match=r"phase: expected no NaN values"):
+        W.joint_angles("walk", [0.0, float("nan")])
+
+
 def test_body_joints_bad_style():
     with pytest.raises(InputError, match=r"style: expected one of"):
         W.body_joints("hop", [0.0])

@@ -380,8 +380,8 @@ def _scaled_coefficients(style: str, march_degree: float, params: WalkerParams) 
 
 
 def _as_phase(phase: Any) -> np.ndarray:
-    p = check_array(np.atleast_1d(np.asarray(phase, dtype=float)) if np.ndim(phase) == 0 else phase, "phase", (None,))
-    return p
+    """A scalar or 1-D phase as a new 1-D float array (validated)."""
+    return check_array(phase, "phase", (None,) if np.ndim(phase) else ()).reshape(-1)
 
 
 def joint_angles(style: str, phase: Any, *, march_degree: float = 0.0, params: WalkerParams | None = None) -> dict[str, np.ndarray]:
@@ -401,7 +401,8 @@ def joint_angles(style: str, phase: Any, *, march_degree: float = 0.0, params: W
     -------
     dict of str to ndarray
         For every name in :data:`JOINTS` the left-side value, shape (n,), and for
-        the limb joints also ``"right_<name>"`` (the left curve half a cycle later).
+        the limb joints also ``"right_<name>"`` (the left curve half a cycle
+        later; for ``limp`` half a cycle later in the warped phase).
         Degrees, except ``sway`` (metres).
     """
     style = _check_style(style)
