@@ -204,3 +204,134 @@ def test_synthesize_one_hot_and_names(default):
 def test_reference_is_centroid(default):
     c = correspond(default.reference, default.prototype_points_[0], default.hyper_["lam"], upsample=default.hyper_["upsample"])
     np.testing.assert_allclose(c.tau, default.proto_tau_[0], atol=1e-9)
+
+
+# ---------------------------------------------------------------------------- CLI: train, classify, estimate, morph
+
+from vision_motion import cli  # noqa: E402
+from vision_motion.containers import save as save_container  # noqa: E402
+
+
+@pytest.fixture
+def run_pattern(tmp_path):
+    path = tmp_path / "run.pattern.npz"
+    save_container(path, walker_pattern("run", azimuth=15, elevation=-8, random_state=21))
+    return path
+
+
+def _json_out(capsys):
+    return json.loads(capsys.readouterr().out)
+
+
+def test_cli_classify_and_estimate_pattern(run_pattern, capsys):
+    assert cli.main(["classify", str(run_pattern), "--json"]) == 0
+    res = _json_out(capsys)
+    assert set(res) == {"label", "scores", "weights"} and res["label"] == "run"
+    assert np.isclose(sum(res["scores"].values()), 1.0)
+    assert cli.main(["estimate", str(run_pattern), "--json"]) == 0
+    est = _json_out(capsys)
+    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"}
+    assert abs(est["direction_deg"] - 15) < 4 and abs(est["elevation_deg"] + 8) < 4
+    assert est["azimuth_deg"] is None and est["march_degree"] is None
+    assert cli.main(["classify", str(run_pattern)]) == 0
+    assert "label: run" in capsys.readouterr().out
+
+
+def test_cli_with_saved_model_and_bad_models(tmp_path, small, run_pattern, capsys):
+    good = small.save(tmp_path / "good")
+    assert cli.main(["classify", str(run_pattern), "--model", str(good), "--json"]) == 0
+    assert _json_out(capsys)["label"] == "run"
+    cases = {"missing": ("nope", "model: expected an existing model folder")}
+    bad = small.save(tmp_path / "v99")
+    _corrupt(bad, "version")
+    cases["version"] = ("v99", "expected model schema version 1, got version 99")
+    broken = small.save(tmp_path / "broken")
+    _corrupt(broken, "json")
+    cases["corrupt"] = ("broken", "model: expected a valid JSON file")
+    for name, (folder, msg) in cases.items():
+        assert cli.main(["estimate", str(run_pattern), "--model", str(tmp_path / folder)]) == 2, name
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and msg in err and err.count("\n") == 1
+
+
+def test_cli_pattern_of_wrong_shape(tmp_path, capsys):
+    bad = tmp_path / "bad.pattern.npz"
+    header = {"kind": "pattern", "schema_version": 1, "fields": {"label": None, "params": {}, "meta": {}}}
+    np.savez(bad, points=np.zeros((N_STEPS - 1, N_MARKERS, 2)), header_json=np.array(json.dumps(header)))
+    assert cli.main(["classify", str(bad)]) == 2
+    assert "points: expected an array of shape (21, 12, 2), got shape (20, 12, 2)" in capsys.readouterr().err
+
+
+def _labelled_folder(root, styles=("walk", "run"), views=(-30.0, 0.0, 30.0, -15.0, 15.0)):
+    root.mkdir()
+    rows = ["path,label,direction_deg,prototype"]
+    for s in styles:
+        for d in views:
+            name = f"{s}_{int(d)}"
+            save_container(root / f"{name}.pattern.npz", walker_pattern(s, azimuth=d))
+            proto = d in (-30.0, 0.0, 30.0)
+            (root / f"{name}.json").write_text(json.dumps({"label": s, "direction_deg": d, "prototype": proto}))
+            rows.append(f"{name}.pattern.npz,{s},{d},{int(proto)}")
+    (root / "manifest.csv").write_text("\n".join(rows) + "\n")
+    return root
+
+
+@pytest.mark.parametrize("source", ["folder", "manifest"])
+def test_cli_train_then_estimate(tmp_path, run_pattern, capsys, source):
+    root = _labelled_folder(tmp_path / "clips")
+    arg = root if source == "folder" else root / "manifest.csv"
+    assert cli.main(["train", str(arg), "-o", str(tmp_path / "model"), "--json", "-q"]) == 0
+    summary = _json_out(capsys)
+    assert summary["n_inputs"] == 10 and summary["n_prototypes"] == 6
+    assert summary["networks"] == {"run": ["direction_deg"], "walk": ["direction_deg"]}
+    assert cli.main(["estimate", str(run_pattern), "--model", str(tmp_path / "model"), "--json"]) == 0
+    est = _json_out(capsys)
+    assert est["label"] == "run" and abs(est["direction_deg"] - 15) < 4 and est["elevation_deg"] is None
+
+
+@pytest.mark.parametrize("row,msg", [
+    ("walk_0.pattern.npz,skip", "manifest.csv:2: expected a label among walk, run, limp, march, got 'skip'"),
+    ("missing.pattern.npz,walk", "manifest.csv:2: expected an existing input file"),
+    ("../outside.pattern.npz,walk", "manifest.csv:2: expected a path inside the manifest's folder"),
+])
+def test_cli_train_bad_manifest(tmp_path, capsys, row, msg):
+    root = _labelled_folder(tmp_path / "clips", styles=("walk",), views=(0.0,))
+    save_container(tmp_path / "outside.pattern.npz", walker_pattern("run"))
+    (root / "manifest.csv").write_text("path,label\n" + row + "\n")
+    assert cli.main(["train", str(root / "manifest.csv"), "-o", str(tmp_path / "model"), "-q"]) == 2
+    assert msg in capsys.readouterr().err
+    assert not (tmp_path / "model").exists()
+
+
+def test_cli_train_folder_without_labels(tmp_path, capsys):
+    root = tmp_path / "clips"
+    root.mkdir()
+    (root / "a.tracks.npz").write_bytes(b"x")
+    assert cli.main(["train", str(root), "-o", str(tmp_path / "model"), "-q"]) == 2
+    assert "expected a label sidecar a.json" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("weights,msg", [
+    ("walk=0.5,skip=0.5", "weights: expected prototype names or styles of the model, got 'skip'"),
+    ("walk", "--weights: expected name=value pairs separated by commas, got 'walk'"),
+    ("walk=half", "--weights: expected a number after 'walk=', got 'half'"),
+])
+def test_cli_morph_bad_weights(tmp_path, capsys, weights, msg):
+    out = tmp_path / "m.mp4"
+    assert cli.main(["morph", "--weights", weights, "-o", str(out)]) == 2
+    assert msg in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_morph_writes_video_and_pattern(tmp_path, capsys):
+    from vision_motion.containers import load
+    from vision_motion.tracking.video import read_video_info
+
+    out = tmp_path / "m.mp4"
+    assert cli.main(["morph", "--weights", "walk=0.5,run=0.5", "-o", str(out), "--cycles", "0.5", "--size", "96x96", "--json", "-q"]) == 0
+    doc = _json_out(capsys)
+    assert doc["weights"] == {"walk_dir0_el0": 0.5, "run_dir0_el0": 0.5}
+    info = read_video_info(out)
+    assert (info.width, info.height) == (96, 96) and info.n_frames == doc["n_frames"]
+    pat = load(tmp_path / "m.pattern.npz", "pattern")
+    np.testing.assert_allclose(pat.points, mm.default_model().synthesize({"walk": 0.5, "run": 0.5}).points)

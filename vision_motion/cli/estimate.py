@@ -1,0 +1,37 @@
+"""``vision-motion estimate``: continuous parameters (direction, view angles, degree of marching)."""
+from __future__ import annotations
+
+import argparse
+
+HELP = "estimate walking direction, view angles and degree of marching of a clip, tracks or pattern"
+DESCRIPTION = (
+    "Classify the movement, then map the least-squares weights over the recognised style's prototypes to each "
+    "parameter with that style's RBF network. Prints label, direction_deg, azimuth_deg, elevation_deg and "
+    "march_degree (null where the model has no network for it)."
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from .classify import add_model_argument
+
+    p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
+    add_model_argument(p)
+    p.add_argument("--json", action="store_true",
+                   help='print {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"} as JSON')
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    from .._io import to_jsonable
+    from . import progress_enabled
+    from .classify import load_input_pattern, load_model_arg
+
+    model = load_model_arg(args.model)
+    pattern = load_input_pattern(args.input, model, progress_enabled(args))
+    res = model.estimate(pattern)
+    if args.json:
+        print(json.dumps(to_jsonable(res), indent=2))
+    else:
+        print("\n".join(f"{k:14s} {'-' if v is None else (f'{v:.2f}' if isinstance(v, float) else v)}" for k, v in res.items()))
+    return 0
