@@ -54,6 +54,7 @@ import dataclasses
 import functools
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -106,7 +107,7 @@ _LIMB_JOINTS = ("hip_flexion", "knee_flexion", "shoulder_flexion", "elbow_flexio
 # (a0, a1, b1, a2, b2) per degree of freedom, for each anchor style. Degrees,
 # except sway (metres). Hand-tuned against typical gait-lab curves
 # (phase 0 = left heel strike) and checked visually with scripts/plot_walker.py.
-COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
+_COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
     "walk": {
         "hip_flexion": (9.7, 19.7, -2.8, -3.5, -1.2),
         "knee_flexion": (25.5, -14.2, -23.7, -7.6, 11.3),
@@ -156,9 +157,13 @@ COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = {
         "sway": (0.0, 0.0, -0.02, 0.0, 0.0),
     },
 }
+COEFFICIENTS: Mapping[str, Mapping[str, tuple[float, float, float, float, float]]] = MappingProxyType(
+    {name: MappingProxyType(table) for name, table in _COEFFICIENTS.items()}
+)
 """Hand-tuned Fourier coefficients ``(a0, a1, b1, a2, b2)`` of every degree of
 freedom (:data:`JOINTS`) for the anchors ``walk``, ``run``, ``march_medium``
-(march degree 0.5) and ``goose`` (march degree 1); march degree 0 is ``walk``."""
+(march degree 0.5) and ``goose`` (march degree 1); march degree 0 is ``walk``.
+Read-only."""
 
 _MARCH_ANCHORS = ((0.0, "walk"), (0.5, "march_medium"), (1.0, "goose"))
 
