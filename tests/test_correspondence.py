@@ -13,6 +13,8 @@ from vision_motion.correspondence import (
     CorrespondenceBatch,
     _dp,
     _reference_at,
+    _window_buffers,
+    _window_min,
     _trig_matrix,
     centroid_reference,
     correspond,
@@ -53,11 +55,11 @@ def limp_like(p: np.ndarray) -> np.ndarray:
     return p + (4 * np.sin(np.pi * p) + 2 * np.sin(2 * np.pi * p)) / 20 / (N_STEPS - 1) * 4
 
 
-def brute_force(cost: np.ndarray) -> tuple[float, np.ndarray]:
-    """Enumerate every admissible path r[0]=0 .. r[M-1]=R-1 with increments 0, 1, 2."""
+def brute_force(cost: np.ndarray, max_step: int = 2) -> tuple[float, np.ndarray]:
+    """Enumerate every admissible path r[0]=0 .. r[M-1]=R-1 with increments 0 .. max_step."""
     m_len, r_len = cost.shape
     best, best_path = np.inf, None
-    for steps in itertools.product((0, 1, 2), repeat=m_len - 1):
+    for steps in itertools.product(range(max_step + 1), repeat=m_len - 1):
         r = np.concatenate([[0], np.cumsum(steps)])
         if r[-1] != r_len - 1:
             continue
@@ -90,6 +92,25 @@ def test_dp_rectangular_matches_brute_force(shape):
     want, want_path = brute_force(costs)
     assert total == pytest.approx(want, rel=1e-12)
     np.testing.assert_array_equal(path, want_path)
+
+
+@pytest.mark.parametrize("batch", [1, 12])  # the small- and the large-batch backtrack
+@pytest.mark.parametrize("max_step,shape", [(4, (4, 9)), (4, (5, 13)), (6, (4, 13)), (3, (5, 10))])
+def test_dp_dense_reference_slope_matches_brute_force(batch, max_step, shape):
+    costs = np.random.default_rng(max_step).random((batch,) + shape)
+    total, path = _dp(costs, max_step=max_step)
+    for b in range(batch):
+        want, want_path = brute_force(costs[b], max_step)
+        assert total[b] == pytest.approx(want, rel=1e-12)
+        np.testing.assert_array_equal(path[b], want_path)
+
+
+@pytest.mark.parametrize("width", [2, 3, 5, 8, 9, 17])
+def test_window_min_matches_naive(width):
+    prev = np.random.default_rng(width).random((3, 30 + width - 1))
+    got = _window_min(prev, width, _window_buffers(3, prev.shape[1], width))
+    want = np.stack([prev[:, j : j + width].min(axis=1) for j in range(30)], axis=1)
+    np.testing.assert_array_equal(got, want)
 
 
 @pytest.mark.parametrize("seed", [3, 4, 5])

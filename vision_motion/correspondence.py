@@ -242,33 +242,34 @@ def _trig_kernel(delta: np.ndarray, n: int) -> np.ndarray:
 
 
 def _trig_coefficients(x: np.ndarray) -> np.ndarray:
-    """Real trigonometric coefficients of closed cycles.
+    """Complex trigonometric coefficients of a closed cycle.
 
     Parameters
     ----------
-    x : ndarray, shape (..., N_STEPS, D)
+    x : ndarray, shape (N_STEPS, D)
 
     Returns
     -------
-    ndarray, shape (..., N_STEPS - 1, D)
-        ``[a0, a1..a_{h}, b1..b_{h-1}]`` with ``h = (N-1)/2`` such that
-        ``x(s) = a0 + sum_k a_k cos(2 pi k s / n) + sum_k b_k sin(2 pi k s / n)``.
+    ndarray, shape (h + 1, D), complex, ``h = (N_STEPS - 1) / 2``
+        ``c_k`` such that ``x(s) = Re sum_k c_k exp(2 pi i k s / (N_STEPS - 1))``
+        (rows ``0 .. N-2`` are the distinct samples; the Nyquist term is a cosine).
     """
     n = N_STEPS - 1
-    h = n // 2
-    spec = np.fft.rfft(x[..., :n, :], axis=-2) / n  # (..., h+1, D)
-    a = spec.real.copy()
-    a[..., 1:h, :] *= 2.0
-    b = -2.0 * spec.imag[..., 1:h, :]
-    return np.concatenate([a, b], axis=-2)
+    coef = np.fft.rfft(x[:n], axis=0) / n
+    coef[1 : n // 2] *= 2.0
+    return coef
 
 
-def _trig_basis(s: np.ndarray) -> np.ndarray:
-    """Basis ``[1, cos(k w s) (k=1..h), sin(k w s) (k=1..h-1)]`` at times ``s`` (steps), shape s.shape + (N-1,)."""
+def _trig_eval(coef: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Evaluate :func:`_trig_coefficients` at times ``s`` (steps, any shape) -> s.shape + (D,)."""
     n = N_STEPS - 1
-    h = n // 2
-    theta = (2.0 * np.pi / n) * np.asarray(s, dtype=np.float64)[..., None] * np.arange(1, h + 1)
-    return np.concatenate([np.ones(theta.shape[:-1] + (1,)), np.cos(theta), np.sin(theta[..., : h - 1])], axis=-1)
+    h = coef.shape[0] - 1
+    s = np.asarray(s, dtype=np.float64)
+    z = np.empty(s.shape + (h + 1,), complex)
+    z[..., 0] = 1.0
+    z[..., 1:] = np.exp((2j * np.pi / n) * s)[..., None]
+    np.cumprod(z[..., 1:], axis=-1, out=z[..., 1:])
+    return (z @ coef).real
 
 
 def _linear_at(x: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -285,9 +286,7 @@ def _reference_at(ref: np.ndarray, s: np.ndarray, upsample: int, coef: np.ndarra
     """The reference ``ref (N_STEPS, D)`` at continuous times ``s`` (steps): linear for upsample 1, trigonometric otherwise."""
     if upsample == 1:
         return _linear_at(ref, s)
-    if coef is None:
-        coef = _trig_coefficients(ref)
-    return _trig_basis(s) @ coef
+    return _trig_eval(_trig_coefficients(ref) if coef is None else coef, s)
 
 
 def _fields_at(field: np.ndarray, s: np.ndarray, upsample: int) -> np.ndarray:
@@ -300,137 +299,316 @@ def _fields_at(field: np.ndarray, s: np.ndarray, upsample: int) -> np.ndarray:
 # ---------------------------------------------------------------------------
 
 
-def _dp(cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _tie_order(max_step: int) -> np.ndarray:
+    """Back-pointer preference on ties: the diagonal (advance ``max_step / 2``) first, then by distance from it."""
+    return np.array(sorted(range(max_step + 1), key=lambda k: (abs(2 * k - max_step), k)))
+
+
+def _window_buffers(b: int, length: int, width: int) -> list[np.ndarray]:
+    """Scratch arrays for :func:`_window_min`."""
+    bufs, w = [], 1
+    while 2 * w <= width:
+        length -= w
+        bufs.append(np.empty((b, length)))
+        w *= 2
+    return bufs
+
+
+def _window_min(prev: np.ndarray, width: int, bufs: list[np.ndarray]) -> np.ndarray:
+    """``out[:, j] = min(prev[:, j : j + width])`` for ``prev (B, R + width - 1)``, by doubling windows.
+
+    ``bufs`` from :func:`_window_buffers` (for at least ``prev``'s length) hold the intermediate minima.
+    """
+    cur, w = prev, 1
+    for buf in bufs:
+        n = cur.shape[1] - w
+        out = buf[:, :n]
+        np.minimum(cur[:, :n], cur[:, w:], out=out)
+        cur = out
+        w *= 2
+    r_len = prev.shape[1] - width + 1
+    if w == width:
+        return cur[:, :r_len]
+    return np.minimum(cur[:, :r_len], cur[:, width - w : width - w + r_len])
+
+
+def _dp(cost: np.ndarray, max_step: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """Minimum-cost monotonic path through cost matrices (eq. 12-14).
 
     Parameters
     ----------
     cost : ndarray, shape (B, M, R) or (M, R)
         ``cost[b, m, r]`` = local error of pattern step ``m`` matched to
-        reference step ``r``. Requires ``R - 1 <= 2 (M - 1)``.
+        reference index ``r``. Requires ``R - 1 <= max_step (M - 1)``.
+    max_step : int, default 2
+        Largest advance of the reference index per pattern step: 2 is eq. 13
+        (``r[m-1] <= r[m] <= r[m-1] + 2``); ``2 U`` is the same slope bound when
+        the reference is sampled ``U`` times denser.
 
     Returns
     -------
-    total : ndarray, shape (B,) (or scalar for 2-D input)
+    total : ndarray, shape (B,) (or a float for 2-D input)
         Sum of ``cost`` along the optimal path from ``(0, 0)`` to ``(M-1, R-1)``
-        whose reference index advances by 0, 1 or 2 per pattern step.
+        whose reference index advances by 0 .. max_step per pattern step; the
+        end-point window of eq. 14 is implied.
     path : ndarray, shape (B, M) (or (M,)), int64
-        The optimal ``r[m]``. Ties prefer the diagonal step, then staying, then
-        skipping.
+        The optimal ``r[m]``. Ties prefer the diagonal step (for eq. 13: then
+        staying, then skipping).
     """
     cost = np.asarray(cost, dtype=np.float64)
     single = cost.ndim == 2
     c = cost[None] if single else cost
     b, m_len, r_len = c.shape
-    if r_len - 1 > 2 * (m_len - 1):
-        raise fail("cost", f"a cost matrix with R - 1 <= 2 (M - 1)", f"shape {cost.shape}")
-    acc = np.full((b, m_len, r_len + 2), np.inf)
-    acc[:, 0, 2] = c[:, 0, 0]
-    tmp = np.empty((b, r_len))
+    if r_len - 1 > max_step * (m_len - 1):
+        raise fail("cost", f"a cost matrix with R - 1 <= {max_step} (M - 1)", f"shape {cost.shape}")
+    total, path = _dp_mbr(c.transpose(1, 0, 2), max_step)
+    return (float(total[0]), path[0]) if single else (total, path)
+
+
+_SMALL_BATCH = 8  # below this many pairs the backtrack runs in plain Python
+
+
+def _dp_mbr(c: np.ndarray, max_step: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_dp` on costs laid out ``(M, B, R)`` (one block per pattern step); returns (B,), (B, M)."""
+    m_len, b, r_len = c.shape
+    pad = max_step
+    width = max_step + 1
+    acc = np.empty((m_len, b, r_len + 2 * pad))  # left pad: r < 0; right pad: strip of inf past the band
+    acc[:, :, :pad] = np.inf
+    acc[0, :, pad:] = np.inf
+    acc[0, :, pad] = c[0, :, 0]
+    bufs = _window_buffers(b, r_len + pad, width)
     for m in range(1, m_len):
-        prev = acc[:, m - 1]
-        np.minimum(prev[:, 2:], prev[:, 1:-1], out=tmp)
-        np.minimum(tmp, prev[:, :-2], out=tmp)
-        np.add(tmp, c[:, m], out=acc[:, m, 2:])
+        lo = max(0, r_len - 1 - max_step * (m_len - 1 - m))  # eq. 14: cells from which the end is reachable
+        hi = min(r_len - 1, max_step * m)  # cells reachable from the start
+        best = _window_min(acc[m - 1, :, lo : hi + pad + 1], width, bufs)
+        np.add(best, c[m, :, lo : hi + 1], out=acc[m, :, pad + lo : pad + hi + 1])
+        acc[m, :, pad + hi + 1 : 2 * pad + hi + 1] = np.inf
+    back = _backtrack_small if b < _SMALL_BATCH else _backtrack
+    return acc[-1, :, pad + r_len - 1].copy(), back(acc, _tie_order(max_step), r_len)
+
+
+def _backtrack(acc: np.ndarray, order: np.ndarray, r_len: int) -> np.ndarray:
+    """Optimal paths from the accumulated costs ``acc (M, B, R + 2 pad)``, vectorised over B."""
+    m_len, b, _ = acc.shape
+    pad = order.size - 1
     path = np.empty((b, m_len), np.int64)
     r = np.full(b, r_len - 1, np.int64)
     path[:, -1] = r
-    rows = np.arange(b)
-    order = np.array([1, 0, 2])  # tie preference: diagonal, stay, skip
+    rows = np.arange(b)[:, None]
     for m in range(m_len - 1, 0, -1):
-        prev = acc[:, m - 1]
-        cand = prev[rows[:, None], (r[:, None] + 2) - order[None, :]]
+        cand = acc[m - 1][rows, (r[:, None] + pad) - order]
         r = r - order[np.argmin(cand, axis=1)]
         path[:, m - 1] = r
-    total = acc[:, -1, -1]
-    return (total[0], path[0]) if single else (total, path)
+    return path
 
 
-def _refine(ref_g: np.ndarray, pat_g: np.ndarray, gram: np.ndarray, rgram: np.ndarray, spatial: np.ndarray,
-            path: np.ndarray, lam: float) -> np.ndarray:
-    """Continuous step (eq. 15-17): optimal sub-step reference times along the path.
+def _backtrack_small(acc: np.ndarray, order: np.ndarray, r_len: int) -> np.ndarray:
+    """Same as :func:`_backtrack` in plain Python on the few candidate cells (faster for a few pairs)."""
+    m_len, b, _ = acc.shape
+    pad = order.size - 1
+    ks = order.tolist()
+    path = np.empty((b, m_len), np.int64)
+    for i in range(b):
+        r = r_len - 1
+        out = [r] * m_len
+        for m in range(m_len - 1, 0, -1):
+            row = acc[m - 1, i, r : r + pad + 1].tolist()  # padded column r + pad - k holds r - k
+            best_k, best = ks[0], row[pad - ks[0]]
+            for k in ks[1:]:
+                v = row[pad - k]
+                if v < best:
+                    best_k, best = k, v
+            r -= best_k
+            out[m - 1] = r
+        path[i] = out
+    return path
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """The reference on the grid searched by the continuous step, with the products it needs.
+
+    ``rows (R, D)``: reference samples at grid times ``j / factor`` (steps);
+    ``norm (R,)``: ``|rows|^2``; ``cross (R-1,)``: ``rows[j+1] . rows[j]``;
+    ``diff2 (R-1,)``: ``|rows[j+1] - rows[j]|^2``.
+    """
+
+    rows: np.ndarray
+    norm: np.ndarray
+    cross: np.ndarray
+    diff2: np.ndarray
+    factor: int
+
+    @classmethod
+    def of(cls, rows: np.ndarray, factor: int) -> _Grid:
+        norm = np.einsum("rd,rd->r", rows, rows)
+        cross = np.einsum("rd,rd->r", rows[1:], rows[:-1])
+        return cls(rows, norm, cross, norm[1:] - 2.0 * cross + norm[:-1], factor)
+
+
+_SIDES = np.array([-1, 1])[:, None, None]  # interval [j-1, j] (d = d[j-1]) and [j, j+1] (d = d[j]), eq. 15-16
+
+
+def _continuous_step(grid: _Grid, gram: np.ndarray, pnorm: np.ndarray, center: np.ndarray,
+                     mpos: np.ndarray, lam: float) -> np.ndarray:
+    """Closed-form optimal sub-sample reference time on both intervals around ``center`` (eq. 15-17).
 
     Parameters
     ----------
-    ref_g : (M, D) reference rows; pat_g : (B, M, D) pattern rows (unused directly, kept for clarity).
-    gram : (B, M, M) ``pat_g[m] . ref_g[r]``; rgram : (M, M) ``ref_g[r] . ref_g[q]``.
-    spatial : (B, M, M) ``|pat_g[m] - ref_g[r]|^2``.
-    path : (B, M) discrete path; lam : trade-off per grid step^2.
+    grid : _Grid
+        The reference samples (spacing ``1 / grid.factor`` steps) and their products.
+    gram : ndarray, shape (B, M, R)
+        ``pattern[m] . grid.rows[j]``.
+    pnorm : ndarray, shape (B, M)
+        ``|pattern[m]|^2``.
+    center : ndarray, shape (B, M), int
+        Grid index ``j`` around which the two intervals ``[j-1, j]`` and ``[j, j+1]`` are searched.
+    mpos : ndarray, shape (M,)
+        Time of pattern row ``m`` in grid units.
+    lam : float
+        Trade-off per grid unit^2.
 
     Returns
     -------
-    s : ndarray, shape (B, M)
-        Non-decreasing reference times with ``s[:, 0] = 0`` and ``s[:, -1] = M - 1``.
+    ndarray, shape (B, M)
+        Optimal times in grid units (the better of the two intervals, eq. 17).
     """
-    b, m_len = path.shape
-    rows = np.arange(b)[:, None]
-    mm = np.arange(m_len)[None, :]
-    r = path
-    e2 = spatial[rows, mm, r]  # |e|^2, e = pat[m] - ref[r]
-    best_s = r.astype(np.float64)
-    best_err = e2 + lam * (best_s - mm) ** 2
-    for step in (-1, 1):  # interval [r-1, r] (d = d[r-1]) and [r, r+1] (d = d[r])
-        q = r + step
-        valid = (q >= 0) & (q <= m_len - 1)
-        qc = np.clip(q, 0, m_len - 1)
-        # d = step * (ref[q] - ref[r]) is the forward difference of the interval
-        # d.e = step * (pat.ref[q] - pat.ref[r] - ref[q].ref[r] + |ref[r]|^2)
-        de = step * (gram[rows, mm, qc] - gram[rows, mm, r] - rgram[qc, r] + rgram[r, r])
-        dd = rgram[qc, qc] - 2.0 * rgram[qc, r] + rgram[r, r]
-        denom = lam + dd
-        with np.errstate(invalid="ignore", divide="ignore"):
-            s_opt = np.where(denom > 0, (r * dd + lam * mm + de) / np.where(denom > 0, denom, 1.0), r)
-        lo, hi = (r - 1.0, r * 1.0) if step < 0 else (r * 1.0, r + 1.0)
-        s_opt = np.clip(s_opt, lo, hi)
-        u = s_opt - r  # offset along d
-        err = e2 - 2.0 * u * de + u * u * dd + lam * (s_opt - mm) ** 2
-        better = valid & (err < best_err)
-        best_s = np.where(better, s_opt, best_s)
-        best_err = np.where(better, err, best_err)
-    best_s[:, 0] = 0.0
-    best_s[:, -1] = m_len - 1.0
-    return np.maximum.accumulate(best_s, axis=1)
+    b, m_len, r_len = gram.shape
+    flat = gram.reshape(-1)
+    base = np.arange(0, b * m_len * r_len, r_len).reshape(b, m_len)
+    j = center
+    q = np.clip(j + _SIDES, 0, r_len - 1)  # (2, B, M); an interval past either end degenerates to [j, j]
+    lo = np.minimum(np.minimum(j, q), r_len - 2)  # left end of each interval
+    gj = flat[base + j]
+    nj = grid.norm[j]
+    e2 = np.maximum(pnorm - 2.0 * gj + nj, 0.0)  # |e|^2, e = pattern[m] - rows[j]
+    # d = side (rows[q] - rows[j]);  d.e = side (p.rows[q] - p.rows[j] - rows[q].rows[j] + |rows[j]|^2)
+    de = _SIDES * (flat[base + q] - gj - grid.cross[lo] + nj)
+    dd = grid.diff2[lo]
+    denom = lam + dd
+    s_opt = np.divide(j * dd + lam * mpos + de, denom, out=np.zeros_like(de), where=denom > 0)  # eq. 17
+    s_opt[denom <= 0] = np.broadcast_to(j, s_opt.shape)[denom <= 0]
+    s_opt = np.clip(s_opt, np.minimum(j, q), np.maximum(j, q))
+    u = s_opt - j
+    err = u * (u * dd - 2.0 * de) + lam * (s_opt - mpos) ** 2  # minus the common |e|^2
+    return np.where(err[1] < err[0], s_opt[1], s_opt[0])
 
 
-def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int) -> tuple[np.ndarray, ...]:
+def _best_sample(grid: _Grid, gram: np.ndarray, start: np.ndarray, mpos: np.ndarray, lam: float, width: int) -> np.ndarray:
+    """Index of the grid sample minimising ``|p[m] - rows[j]|^2 + lam (j - mpos)^2`` for ``|j - start| <= width``.
+
+    ``gram (B, M, R)``, ``start (B, M)`` int; returns (B, M) int64.
+    """
+    b, m_len, r_len = gram.shape
+    table = grid.norm[None, :] + lam * (np.arange(r_len)[None, :] - mpos[:, None]) ** 2  # (M, R), |p|^2 dropped
+    cand = np.clip(start[..., None] + np.arange(-width, width + 1), 0, r_len - 1)  # clipped duplicates are harmless
+    f = table.reshape(-1)[(np.arange(0, m_len * r_len, r_len)[:, None] + cand)]
+    f -= 2.0 * gram.reshape(-1)[np.arange(0, b * m_len * r_len, r_len).reshape(b, m_len, 1) + cand]
+    return np.clip(start - width + np.argmin(f, axis=-1), 0, r_len - 1)
+
+
+def _local_cost_matrix(gram: np.ndarray, pnorm: np.ndarray, rnorm: np.ndarray, lam: float,
+                       mpos: np.ndarray | None = None) -> np.ndarray:
+    """``E_d(m, r) = |ref[r] - pat[m]|^2 + lam (r - mpos[m])^2`` (eq. 11), shape (B, M, R).
+
+    ``mpos`` (default ``arange(M)``) is the time of pattern row ``m`` in reference grid units.
+    """
+    m_len, r_len = gram.shape[1:]
+    mpos = np.arange(m_len) if mpos is None else mpos
+    cost = gram * -2.0
+    cost += pnorm[:, :, None]
+    cost += rnorm[None, None, :]
+    np.maximum(cost, 0.0, out=cost)  # rounding of the expanded square
+    cost += lam * (np.arange(r_len)[None, :] - mpos[:, None]) ** 2
+    return cost
+
+
+_BLOCK_BYTES = 1_500_000
+"""Working-set target per block of pairs: large batches are processed in blocks whose
+cost matrices stay cache-sized (faster than one huge array; no loop over single pairs)."""
+
+
+def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "reference") -> tuple[np.ndarray, ...]:
+    """:func:`_solve_block` over blocks of the batch; same arguments and results."""
+    b = pats.shape[0]
+    cells = N_STEPS * ((N_STEPS - 1) * upsample + 1 + 4 * upsample) * 8
+    if method == "dense":
+        cells *= upsample
+    block = int(min(256, max(16, _BLOCK_BYTES // cells)))
+    if b <= block:
+        return _solve_block(ref, pats, lam, upsample, method)
+    parts = [_solve_block(ref, pats[i : i + block], lam, upsample, method) for i in range(0, b, block)]
+    return tuple(np.concatenate(arrs, axis=0) for arrs in zip(*parts))
+
+
+def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "reference") -> tuple[np.ndarray, ...]:
     """Correspondence of flattened cycles.
 
     Parameters
     ----------
     ref : ndarray, shape (N_STEPS, D); pats : ndarray, shape (B, N_STEPS, D)
     lam : float, per step^2; upsample : int
+    method : {"reference", "local", "dense"}
+        How the ``upsample`` times denser cycle is used (ignored for upsample 1):
+        "reference" -- the DP steps through the 21 pattern rows and matches them
+        to the dense reference samples (slope bound of eq. 13 kept: at most 2
+        steps of reference time per pattern step), then eq. 17 on the dense
+        intervals; "local" -- DP on the 21 samples, continuous step on the
+        dense reference within [r - 1, r + 1]; "dense" -- DP and continuous step
+        with both cycles dense (slowest).
 
     Returns
     -------
     tau (B, N), xi (B, N, D), cost (B,), path (B, N) int64
     """
-    if upsample == 1:
-        ref_g, pat_g, lam_g = ref, pats, lam
+    u = upsample
+    if method == "dense" and u > 1:
+        return _solve_dense(ref, pats, lam, u)
+    pnorm = np.einsum("bmd,bmd->bm", pats, pats)
+    mpos = np.arange(N_STEPS) * float(u)
+    if u == 1:
+        grid = _Grid.of(ref, 1)
+        gram = np.matmul(pats, ref.T)
     else:
-        mat = _trig_matrix(upsample)
-        ref_g = mat @ ref
-        pat_g = np.matmul(mat, pats)
-        lam_g = lam / upsample**2
-    m_len = ref_g.shape[0]
-    gram = np.matmul(pat_g, ref_g.T)  # (B, M, M)
-    rgram = ref_g @ ref_g.T
-    pn = np.einsum("bmd,bmd->bm", pat_g, pat_g)
-    spatial = pn[:, :, None] + np.diag(rgram)[None, None, :] - 2.0 * gram
-    np.maximum(spatial, 0.0, out=spatial)
-    idx = np.arange(m_len)
-    cost_mat = spatial + lam_g * (idx[None, :] - idx[:, None]) ** 2
-    total, path_g = _dp(cost_mat)
-    s_g = _refine(ref_g, pat_g, gram, rgram, spatial, path_g, lam_g)
-    step = upsample
-    s = s_g[:, ::step] / step
+        grid = _Grid.of(_trig_matrix(u) @ ref, u)
+        gram = np.matmul(pats, grid.rows.T)  # (B, N, (N-1) u + 1)
+    if u == 1 or method == "local":
+        total, path = _dp(_local_cost_matrix(gram[:, :, ::u], pnorm, grid.norm[::u], lam))
+        center = path if u == 1 else _best_sample(grid, gram, path * u, mpos, lam / u**2, u)
+    else:
+        cost = _local_cost_matrix(gram, pnorm, grid.norm, lam / u**2, mpos)
+        total, center = _dp(cost, max_step=2 * u)
+        path = np.rint(center / u).astype(np.int64)
+    s = _continuous_step(grid, gram, pnorm, center, mpos, lam / u**2) / u
+    return _finish(ref, pats, s, total, path, u)
+
+
+def _finish(ref: np.ndarray, pats: np.ndarray, s: np.ndarray, total: np.ndarray, path: np.ndarray, u: int) -> tuple[np.ndarray, ...]:
+    """Fix the ends (eq. 7), enforce monotonicity (eq. 6) and compute the spatial shifts (eq. 15)."""
     s[:, 0] = 0.0
     s[:, -1] = N_STEPS - 1.0
+    s = np.maximum.accumulate(s, axis=1)
     tau = s - np.arange(N_STEPS)[None, :]
     tau[:, 0] = 0.0
     tau[:, -1] = 0.0
-    xi = pats - _reference_at(ref, s, upsample)
-    path = np.rint(path_g[:, ::step] / step).astype(np.int64)
-    return tau, xi, total / step, path
+    xi = pats - _reference_at(ref, s, u)
+    return tau, xi, total, path
+
+
+def _solve_dense(ref: np.ndarray, pats: np.ndarray, lam: float, u: int) -> tuple[np.ndarray, ...]:
+    """Everything (DP and continuous step) on the ``u`` times denser trigonometric resampling."""
+    mat = _trig_matrix(u)
+    grid = _Grid.of(mat @ ref, u)
+    pat_g = np.matmul(mat, pats)
+    pnorm = np.einsum("bmd,bmd->bm", pat_g, pat_g)
+    gram = np.matmul(pat_g, grid.rows.T)
+    lam_g = lam / u**2
+    total, path_g = _dp(_local_cost_matrix(gram, pnorm, grid.norm, lam_g))
+    s_g = _continuous_step(grid, gram, pnorm, path_g, np.arange(grid.rows.shape[0], dtype=np.float64), lam_g)
+    s_g = np.maximum.accumulate(s_g, axis=1)
+    path = np.rint(path_g[:, ::u] / u).astype(np.int64)
+    return _finish(ref, pats, s_g[:, ::u] / u, total / u, path, u)
 
 
 # ---------------------------------------------------------------------------
