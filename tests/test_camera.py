@@ -67,15 +67,31 @@ def test_pinhole_hand_computed():
     assert np.isnan(px[3]).all()
 
 
+@pytest.mark.parametrize("az,el", [(0, 0), (20, -15), (-35, 25)])
+def test_distant_pinhole_approaches_parallel_view(az, el, rng):
+    """A pinhole camera far along the parallel view's axis sees the parallel projection (y flipped)."""
+    rot_par = C.parallel_rotation(azimuth=az, elevation=el)
+    distance, f = 1e5, 1e5
+    cam = C.PerspectiveCamera(width=101, height=81, focal_px=f, rotation=np.diag([1.0, -1.0, -1.0]) @ rot_par,
+                              position=distance * rot_par[2])
+    pts = rng.uniform(-1, 1, size=(20, 3))
+    px, depth = cam.project(pts)
+    par = C.parallel_project(pts, azimuth=az, elevation=el)
+    np.testing.assert_allclose(px[:, 0], 50.0 + par[:, 0], atol=1e-4)
+    np.testing.assert_allclose(px[:, 1], 40.0 - par[:, 1], atol=1e-4)
+    np.testing.assert_allclose(depth - distance, C.parallel_depth(pts, azimuth=az, elevation=el), atol=1e-9)
+
+
 def test_pinhole_rejects_non_rotation():
     with pytest.raises(InputError, match=r"rotation: expected a proper rotation matrix"):
         C.PerspectiveCamera(width=10, height=10, focal_px=5.0, rotation=np.diag([1.0, 1.0, -1.0]), position=np.zeros(3))
 
 
+@pytest.mark.parametrize("style", ["walk", "run"])
 @pytest.mark.parametrize("direction", [-45.0, 0.0, 45.0])
 @pytest.mark.parametrize("el", [-25.0, 0.0, 25.0])
-def test_frame_camera_keeps_the_walk_in_frame(direction, el):
-    mot = simulate_walker("walk", cycles=3.0, fps=15.0)
+def test_frame_camera_keeps_the_walk_in_frame(style, direction, el):
+    mot = simulate_walker(style, cycles=3.0, fps=15.0)
     pts = mot.joints3d @ C.heading_rotation(direction).T
     cam = C.frame_camera(pts, 640, 480, elevation=el, fill=0.6)
     px, depth = cam.project(pts)
