@@ -279,7 +279,6 @@ def test_marker_missing_in_most_frames(tmp_path):
 
 def test_absurd_frame_size(tmp_path, moving, monkeypatch):
     monkeypatch.setattr(video, "MAX_FRAME_PIXELS", 100 * 100)
-    monkeypatch.setattr(tracker, "MAX_FRAME_PIXELS", 100 * 100)
     with pytest.raises(InputError, match=r"video: expected frames of at most 10000 pixels, got 320x240"):
         track_video(moving[0])
 

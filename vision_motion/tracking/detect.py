@@ -37,7 +37,7 @@ from ..markers import MARKER_COLORS_BGR, MARKER_HUES_DEG, N_MARKERS
 HUE_TOL_DEG: float = 12.0
 """Default half-width of the hue band of a marker (the hues are 30 degrees apart)."""
 
-MIN_CHROMA_FLOOR: float = 15.0
+MIN_CHROMA_FLOOR: float = 50.0
 """Smallest noise floor subtracted from the marker chroma (8-bit units)."""
 
 
@@ -76,7 +76,7 @@ class ColorModel:
         Half-width of each marker's hue band in degrees.
     """
 
-    floor: float = 2 * MIN_CHROMA_FLOOR
+    floor: float = MIN_CHROMA_FLOOR
     hue_tol_deg: float = HUE_TOL_DEG
 
     @property
@@ -84,7 +84,7 @@ class ColorModel:
         return float(np.tan(np.deg2rad(self.hue_tol_deg)))
 
 
-def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG, stride: int = 2) -> ColorModel:
+def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG, stride: int = 4) -> ColorModel:
     """Choose the chroma noise floor from the background of one frame.
 
     The markers cover a small part of the frame, so the median chroma length
@@ -144,18 +144,19 @@ class WindowResult:
     clipped: np.ndarray
 
 
-def _window_template(half: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+def _window_template(half: int, width: int, step: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Flat-index offsets (K*K,) of a window in a frame of ``width``, and the moment basis (K*K, 3)."""
-    ar = np.arange(-half, half + 1)
+    ar = np.arange(-(half // step) * step, half + 1, step)
     dy, dx = np.meshgrid(ar, ar, indexing="ij")
     basis = np.stack([np.ones(dx.size), dx.ravel(), dy.ravel()], axis=1).astype(np.float32)
     return (dy * width + dx).ravel(), basis
 
 
-_TEMPLATES: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+_TEMPLATES: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray]] = {}
 
 
-def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel) -> WindowResult:
+def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel,
+                      step: int = 1) -> WindowResult:
     """Measure markers inside square windows of side ``2 half + 1`` around ``centers``.
 
     Only the windows are read from the frame (one gather for all markers).
@@ -171,17 +172,21 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
         Marker index of each window.
     half : int
         Half-size of the windows in pixels.
+    step : int, default 1
+        Read every ``step``-th row and column of the windows (a coarse search
+        of a large window; centres are then coarse and areas are scaled).
     """
     h, w = frame.shape[:2]
-    key = (half, w)
+    key = (half, w, step)
     if key not in _TEMPLATES:
-        _TEMPLATES[key] = _window_template(half, w)
+        _TEMPLATES[key] = _window_template(half, w, step)
     offsets, basis = _TEMPLATES[key]
     bad = ~np.isfinite(centers).all(axis=1)
     if bad.any():
         centers = np.where(bad[:, None], 0.0, centers)
     c0 = np.rint(centers).astype(np.intp)
-    clipped = (c0[:, 0] < half) | (c0[:, 0] >= w - half) | (c0[:, 1] < half) | (c0[:, 1] >= h - half)
+    reach = int(np.max(np.abs(basis[:, 1])))
+    clipped = (c0[:, 0] < reach) | (c0[:, 0] >= w - reach) | (c0[:, 1] < reach) | (c0[:, 1] >= h - reach)
     flat = frame.reshape(h * w, 3)
     if clipped.any():
         cx = c0[:, 0:1] + basis[:, 1].astype(np.intp)
@@ -196,7 +201,7 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
     tot = mom[:, 0].astype(np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         cen = c0 + mom[:, 1:] / tot[:, None]
-    area = tot / (FULL_CHROMA[markers] - model.floor)
+    area = tot * (step * step) / (FULL_CHROMA[markers] - model.floor)
     if bad.any():
         cen[bad] = np.nan
         area[bad] = 0.0
@@ -278,13 +283,15 @@ def detect_full_frame(frame: np.ndarray, markers: np.ndarray | list[int], model:
         out[int(mk)] = []
         if cv2.countNonZero(mask) * stride * stride < min_area:
             continue
-        n, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        # connected components only inside the bounding box of the lit pixels (much cheaper)
+        bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(mask))
+        n, _, stats, cents = cv2.connectedComponentsWithStats(mask[by:by + bh, bx:bx + bw], connectivity=8)
         blobs = []
         for j in range(1, n):
             area = float(stats[j, cv2.CC_STAT_AREA]) * stride * stride
             if area >= min_area:
                 cx, cy = cents[j]
-                blobs.append(Blob((x0 + float(cx) * stride, y0 + float(cy) * stride), area))
+                blobs.append(Blob((x0 + (bx + float(cx)) * stride, y0 + (by + float(cy)) * stride), area))
         blobs.sort(key=lambda b: -b.area)
         out[int(mk)] = blobs
     return out

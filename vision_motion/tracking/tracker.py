@@ -35,11 +35,11 @@ import cv2
 import numpy as np
 
 from .._log import get_logger, progress as _progress
-from .._validation import check_number, fail
+from .._validation import check_input_file, check_number, fail
 from ..containers import Trajectories
 from ..markers import MARKER_NAMES, N_MARKERS
 from . import detect
-from .video import MAX_FRAME_PIXELS, iter_frames_threaded, read_video_info
+from . import video as _video
 
 log = get_logger(__name__)
 
@@ -173,7 +173,7 @@ class _Tracker:
         self.opt = opt
         self.model = detect.estimate_color_model(first, hue_tol_deg=opt.hue_tol_deg)
         self.h, self.w = first.shape[:2]
-        self.stats = {k: np.zeros(N_MARKERS, int) for k in ("lk", "reacquired", "recentred")}
+        self.stats = {k: np.zeros(N_MARKERS, int) for k in ("lk", "reacquired", "recentred", "searched")}
         n = N_MARKERS
         init_stride = 2 if first.shape[0] >= 360 else 1
         blobs = detect.detect_full_frame(first, range(n), self.model, min_area=4.0, stride=init_stride)
@@ -226,6 +226,18 @@ class _Tracker:
                 self.first = False
             cen, area = self._measure(frame, pred, idx)
             ref = s.area[idx]
+            typical = np.where(np.isfinite(ref), ref, self.typical_area)
+            gone = ~(area >= opt.min_area * typical)
+            if gone.any():
+                # nothing in the window: look again in a window three times as large (coarse, then fine)
+                j = np.flatnonzero(gone)
+                big = detect.detect_in_windows(frame, pred[j], idx[j], 3 * self.half, self.model, step=2)
+                hit = big.area >= opt.visible_area[0] * typical[j]
+                if hit.any():
+                    c2, a2 = self._measure(frame, big.centers[hit], idx[j[hit]])
+                    cen, area = cen.copy(), area.copy()
+                    cen[j[hit]], area[j[hit]] = c2, a2
+                    self.stats["searched"][idx[j[hit]]] += 1
             ratio = np.where(np.isfinite(ref), area / np.where(np.isfinite(ref), ref, 1.0), area / self.typical_area)
             lo, hi = opt.visible_area
             good = (ratio >= lo) & (ratio <= hi)
@@ -432,12 +444,9 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
         never found, or a marker missing in more than half of the frames.
     """
     opt = _options(options)
-    info = read_video_info(path)
-    _check_not_image(info.path)
-    if info.width * info.height > MAX_FRAME_PIXELS:
-        raise fail("video", f"frames of at most {MAX_FRAME_PIXELS} pixels", f"{info.width}x{info.height}", "Downscale the video first.")
     t0 = time.perf_counter()
-    frames = iter_frames_threaded(info.path)
+    _check_not_image(check_input_file(path, "video", what="video file"))
+    info, frames = _video.open_video_threaded(path)
     pts: list[np.ndarray] = []
     vis: list[np.ndarray] = []
     bridged: list[np.ndarray] = []

@@ -55,6 +55,27 @@ def _open(path: Path, param: str) -> cv2.VideoCapture:
     return cap
 
 
+def _probe(cap: cv2.VideoCapture, p: Path, param: str) -> tuple[VideoInfo, np.ndarray]:
+    """Check the header of an open capture and decode its first frame."""
+    w = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH))
+    h = int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+    fps = float(cap.get(cv2.CAP_PROP_FPS))
+    n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+    if w * h > MAX_FRAME_PIXELS:
+        raise fail(param, f"frames of at most {MAX_FRAME_PIXELS} pixels", f"{w}x{h} in {p}", "Downscale the video first.")
+    ok, frame = cap.read()
+    if not ok or frame is None:
+        raise fail(param, "a video with at least one decodable frame", f"{p} (no frame could be decoded)",
+                   "The file is truncated or not a video; record or copy it again.")
+    h, w = frame.shape[:2]
+    if w * h > MAX_FRAME_PIXELS:
+        raise fail(param, f"frames of at most {MAX_FRAME_PIXELS} pixels", f"{w}x{h} in {p}", "Downscale the video first.")
+    if not (fps > 0 and np.isfinite(fps)):
+        raise fail(param, "a video whose header gives a positive frame rate", f"fps={fps} in {p}",
+                   "Re-encode the video with a frame rate (ffmpeg -r 30).")
+    return VideoInfo(path=p, width=w, height=h, fps=fps, n_frames=max(n, 1)), frame
+
+
 def read_video_info(path: str | os.PathLike, param: str = "video") -> VideoInfo:
     """Open a video, check its header and return its size, fps and frame count.
 
@@ -66,23 +87,10 @@ def read_video_info(path: str | os.PathLike, param: str = "video") -> VideoInfo:
     p = check_input_file(path, param, what="video file")
     cap = _open(p, param)
     try:
-        w = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH))
-        h = int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
-        fps = float(cap.get(cv2.CAP_PROP_FPS))
-        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
-        ok, frame = cap.read()
+        info, _ = _probe(cap, p, param)
     finally:
         cap.release()
-    if not ok or frame is None:
-        raise fail(param, "a video with at least one decodable frame", f"{p} (no frame could be decoded)",
-                   "The file is truncated or not a video; record or copy it again.")
-    h, w = frame.shape[:2]
-    if w * h > MAX_FRAME_PIXELS:
-        raise fail(param, f"frames of at most {MAX_FRAME_PIXELS} pixels", f"{w}x{h} in {p}", "Downscale the video first.")
-    if not (fps > 0 and np.isfinite(fps)):
-        raise fail(param, "a video whose header gives a positive frame rate", f"fps={fps} in {p}",
-                   "Re-encode the video with a frame rate (ffmpeg -r 30).")
-    return VideoInfo(path=p, width=w, height=h, fps=fps, n_frames=max(n, 1))
+    return info
 
 
 def iter_frames(path: str | os.PathLike, param: str = "video", *, gray: bool = False) -> Iterator[np.ndarray]:
@@ -139,20 +147,11 @@ def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: floa
     return count
 
 
-def iter_frames_threaded(path: str | os.PathLike, param: str = "video", *, chunk: int = 8, buffer: int = 8) -> Iterator[np.ndarray]:
-    """Like :func:`iter_frames` (BGR), but decode in a background thread.
-
-    OpenCV releases the GIL while decoding, so decoding the next frames
-    overlaps with the caller's work on the current one. Frames are handed over
-    in chunks of ``chunk`` to keep the queue overhead small; at most
-    ``buffer`` chunks are held in memory. Closing the generator early stops
-    the thread.
-    """
+def _threaded(cap: cv2.VideoCapture, first: list[np.ndarray], chunk: int, buffer: int) -> Iterator[np.ndarray]:
+    """Yield ``first`` then the frames of ``cap`` decoded in a background thread; release ``cap`` at the end."""
     import queue
     import threading
 
-    p = check_input_file(path, param, what="video file")
-    cap = _open(p, param)
     q: queue.Queue = queue.Queue(maxsize=buffer)
     stop = threading.Event()
     done = object()
@@ -178,6 +177,7 @@ def iter_frames_threaded(path: str | os.PathLike, param: str = "video", *, chunk
     thread = threading.Thread(target=produce, name="vision_motion-decode", daemon=True)
     thread.start()
     try:
+        yield from first
         while True:
             item = q.get()
             if item is done:
@@ -194,3 +194,35 @@ def iter_frames_threaded(path: str | os.PathLike, param: str = "video", *, chunk
                 pass
         thread.join()
         cap.release()
+
+
+def iter_frames_threaded(path: str | os.PathLike, param: str = "video", *, chunk: int = 4, buffer: int = 16) -> Iterator[np.ndarray]:
+    """Like :func:`iter_frames` (BGR), but decode in a background thread.
+
+    OpenCV releases the GIL while decoding, so decoding the next frames
+    overlaps with the caller's work on the current one. Frames are handed over
+    in chunks of ``chunk`` to keep the queue overhead small; at most
+    ``buffer`` chunks are held in memory. Closing the generator early stops
+    the thread.
+    """
+    p = check_input_file(path, param, what="video file")
+    return _threaded(_open(p, param), [], chunk, buffer)
+
+
+def open_video_threaded(path: str | os.PathLike, param: str = "video", *, chunk: int = 4, buffer: int = 16) -> tuple[VideoInfo, Iterator[np.ndarray]]:
+    """Open a video once: check it like :func:`read_video_info` and decode its frames in a background thread.
+
+    Returns
+    -------
+    (VideoInfo, iterator of ndarray)
+        The header information and every frame (BGR, the first one included);
+        close the iterator to stop early.
+    """
+    p = check_input_file(path, param, what="video file")
+    cap = _open(p, param)
+    try:
+        info, first = _probe(cap, p, param)
+    except BaseException:
+        cap.release()
+        raise
+    return info, _threaded(cap, [first], chunk, buffer)

@@ -1,0 +1,202 @@
+"""Benchmark of the marker tracker: speed against decoding, and accuracy against the renderer's truth.
+
+For each clip it measures, side by side in one run (best of ``--repeats``,
+interleaved so both see the same machine load):
+
+- decode-only frames/s (``cv2.VideoCapture.read`` of every frame) and
+  tracking frames/s (:func:`vision_motion.track_video`, decoding included),
+  and their ratio (target >= 0.5);
+- the error of the visible markers (tracked and truly visible, visible
+  fraction >= 0.95) against ``clip.truth.npz``: median (target <= 0.3 px) and
+  99th percentile (target <= 1.0 px);
+- identity swaps: visible tracked points nearer to another marker's true
+  centre than to their own by more than a marker radius (target 0);
+- the RMS error of the filled samples of gaps up to 10 frames
+  (:func:`vision_motion.gaps.fill_gaps`, target <= 2 px), and of all filled gaps;
+- recall (share of the truly visible samples that the tracker reports visible)
+  and the worst error of samples the tracker reports visible while the truth
+  says partly hidden.
+
+Clips: a 640x480 and a 1280x720 clip rendered into a temporary folder with
+:func:`vision_motion.render_clip` (noise on), a few styles/views, and every
+clip of ``synthetic_videos/`` that has a truth file. Markers the view never
+shows (e.g. the far shoulder in a side view) are allowed
+(``min_fraction_visible=0``) so that the accuracy of the others is measured.
+
+Usage::
+
+    .venv/bin/python scripts/bench_tracking.py [--quick] [--out reports/bench_tracking]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import cv2  # noqa: E402
+
+from vision_motion import render_clip, track_video  # noqa: E402
+from vision_motion.gaps import fill_gaps, runs  # noqa: E402
+from vision_motion.markers import N_MARKERS  # noqa: E402
+
+SHORT_GAP = 10
+"""Gaps up to this many frames form the 'filled <= 10' column."""
+
+TARGETS = {"ratio": 0.5, "median_px": 0.3, "p99_px": 1.0, "swaps": 0, "gap_rms_px": 2.0}
+
+
+def decode_seconds(path: Path) -> tuple[float, int]:
+    """Wall time to decode every frame with OpenCV, and the frame count."""
+    t = time.perf_counter()
+    cap = cv2.VideoCapture(str(path))
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    cap.release()
+    return time.perf_counter() - t, n
+
+
+def evaluate(traj, truth: dict) -> dict:
+    """Accuracy figures of one tracked clip against its truth arrays."""
+    P = np.asarray(truth["points2d"], float)
+    V = np.asarray(truth["visible"], bool)
+    radius = float(np.median(truth["marker_radius_px"]))
+    err = np.linalg.norm(traj.points - P, axis=-1)
+    both = traj.visible & V
+    d_all = np.linalg.norm(traj.points[:, :, None, :] - P[:, None, :, :], axis=-1)   # (n, tracked, true)
+    own = d_all[:, np.arange(N_MARKERS), np.arange(N_MARKERS)]
+    other = np.where(np.eye(N_MARKERS, dtype=bool)[None], np.inf, d_all).min(axis=2)
+    swaps = int(np.sum(traj.visible & (other + radius < own)))
+    extra = traj.visible & ~V
+    filled = fill_gaps(traj)
+    short_sq, all_sq = [], []
+    for m in range(N_MARKERS):
+        for a, b in runs(~traj.visible[:, m]):
+            if a == 0 or b == traj.n_frames:
+                continue                                   # edges are held, not interpolated
+            e2 = np.sum((filled.points[a:b, m] - P[a:b, m]) ** 2, axis=-1)
+            all_sq.append(e2)
+            if b - a <= SHORT_GAP:
+                short_sq.append(e2)
+
+    def rms(parts):
+        return float(np.sqrt(np.mean(np.concatenate(parts)))) if parts else float("nan")
+
+    return {
+        "median_px": float(np.median(err[both])) if both.any() else float("nan"),
+        "p99_px": float(np.percentile(err[both], 99)) if both.any() else float("nan"),
+        "max_px": float(err[both].max()) if both.any() else float("nan"),
+        "swaps": swaps,
+        "gap_rms_px": rms(short_sq),
+        "short_gap_samples": int(sum(len(s) for s in short_sq)),
+        "all_gap_rms_px": rms(all_sq),
+        "recall": float(both.sum() / max(V.sum(), 1)),
+        "extra_visible": int(extra.sum()),
+        "extra_max_px": float(err[extra].max()) if extra.any() else 0.0,
+        "truth_visible": float(V.mean()),
+    }
+
+
+def bench_clip(path: Path, repeats: int) -> dict:
+    """Time decoding and tracking of one clip (interleaved, best of ``repeats``) and evaluate it."""
+    from vision_motion.render import load_clip_truth
+
+    dec, trk = [], []
+    traj = None
+    n = 0
+    for _ in range(repeats):
+        s, n = decode_seconds(path)
+        dec.append(s)
+        t = time.perf_counter()
+        traj = track_video(path, min_fraction_visible=0)
+        trk.append(time.perf_counter() - t)
+    truth = load_clip_truth(path)
+    row = {"clip": path.name, "size": f"{traj.frame_size[0]}x{traj.frame_size[1]}", "frames": n,
+           "decode_fps": n / min(dec), "track_fps": n / min(trk)}
+    row["ratio"] = row["track_fps"] / row["decode_fps"]
+    row.update(evaluate(traj, truth))
+    return row
+
+
+RENDERED = [
+    # (file name, style, size, keyword arguments of render_clip)
+    ("walk_640x480.mp4", "walk", (640, 480), {}),
+    ("walk_1280x720.mp4", "walk", (1280, 720), {}),
+    ("run_640x480_az30.mp4", "run", (640, 480), {"azimuth": 30.0, "elevation": 10.0}),
+    ("limp_640x480_persp.mp4", "limp", (640, 480), {"projection": "perspective", "direction": 30.0}),
+]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="3-cycle clips, 2 repeats, no synthetic_videos/")
+    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "bench_tracking", help="folder for results.json")
+    ap.add_argument("--repeats", type=int, default=None, help="timing repeats (best of)")
+    ap.add_argument("--noise", type=float, default=3.0, help="sensor noise sigma of the rendered clips")
+    args = ap.parse_args(argv)
+    repeats = args.repeats or (2 if args.quick else 3)
+    cycles = 3.0 if args.quick else 10.0
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench_tracking_") as tmp:
+        for k, (name, style, size, kw) in enumerate(RENDERED):
+            path = Path(tmp) / name
+            render_clip(path, style, size=size, noise=args.noise, cycles=cycles, seed=11 + k, **kw)
+            rows.append(bench_clip(path, repeats))
+            print_row(rows[-1], header=k == 0)
+        synth = ROOT / "synthetic_videos"
+        if synth.is_dir() and not args.quick:
+            for path in sorted(synth.glob("*.mp4")):
+                if path.with_name(path.stem + ".truth.npz").exists():
+                    rows.append(bench_clip(path, 1))
+                    print_row(rows[-1], header=False)
+    summary = summarise(rows)
+    print()
+    for key, value in summary.items():
+        print(f"{key}: {value}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps({"rows": rows, "summary": summary, "targets": TARGETS}, indent=2, default=float) + "\n")
+    return 0
+
+
+COLUMNS = [("clip", "{:<28}"), ("size", "{:>9}"), ("frames", "{:>6}"), ("decode_fps", "{:>9.0f}"), ("track_fps", "{:>9.0f}"),
+           ("ratio", "{:>5.2f}"), ("median_px", "{:>6.3f}"), ("p99_px", "{:>6.3f}"), ("gap_rms_px", "{:>6.2f}"),
+           ("swaps", "{:>5d}"), ("recall", "{:>6.3f}"), ("extra_max_px", "{:>6.2f}")]
+HEADS = {"decode_fps": "dec fps", "track_fps": "trk fps", "median_px": "med", "p99_px": "p99", "gap_rms_px": "gap10",
+         "extra_max_px": "xtra"}
+
+
+def print_row(row: dict, *, header: bool) -> None:
+    if header:
+        print(" ".join(f"{HEADS.get(c, c):>{len(f.format(row[c]))}}" for c, f in COLUMNS))
+    print(" ".join(f.format(row[c]) for c, f in COLUMNS), flush=True)
+
+
+def summarise(rows: list[dict]) -> dict:
+    """Worst case over the clips of every targeted figure, with pass/fail."""
+    worst = {
+        "ratio": min(r["ratio"] for r in rows),
+        "median_px": max(r["median_px"] for r in rows),
+        "p99_px": max(r["p99_px"] for r in rows),
+        "swaps": sum(r["swaps"] for r in rows),
+        "gap_rms_px": max((r["gap_rms_px"] for r in rows if np.isfinite(r["gap_rms_px"])), default=float("nan")),
+    }
+    ok = {
+        "ratio": worst["ratio"] >= TARGETS["ratio"],
+        "median_px": worst["median_px"] <= TARGETS["median_px"],
+        "p99_px": worst["p99_px"] <= TARGETS["p99_px"],
+        "swaps": worst["swaps"] == TARGETS["swaps"],
+        "gap_rms_px": worst["gap_rms_px"] <= TARGETS["gap_rms_px"],
+    }
+    return {k: f"{worst[k]:.3f} ({'ok' if ok[k] else 'MISSED'}; target {'>=' if k == 'ratio' else '<='} {TARGETS[k]})" for k in worst}
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
