@@ -51,7 +51,7 @@ def test_default_model_classifies_and_estimates(default, style, seed):
     # scripts/bench_recognition.py measures RMS 0.6-1.0 deg, max 3.6 deg (limp)
     assert abs(est["direction_deg"] - d) < 4.0
     assert abs(est["elevation_deg"] - e) < 4.0
-    assert est["azimuth_deg"] is None
+    assert est["azimuth_deg"] == pytest.approx(est["direction_deg"])  # indistinguishable in a pattern
     if style == "march":
         assert abs(est["march_degree"] - m) < 0.15
     else:
@@ -232,7 +232,7 @@ def test_cli_classify_and_estimate_pattern(run_pattern, capsys):
     est = _json_out(capsys)
     assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"}
     assert abs(est["direction_deg"] - 15) < 4 and abs(est["elevation_deg"] + 8) < 4
-    assert est["azimuth_deg"] is None and est["march_degree"] is None
+    assert est["azimuth_deg"] == pytest.approx(est["direction_deg"]) and est["march_degree"] is None
     assert cli.main(["classify", str(run_pattern)]) == 0
     assert "label: run" in capsys.readouterr().out
 

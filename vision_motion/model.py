@@ -662,7 +662,7 @@ def default_training_set() -> tuple[list[Pattern], np.ndarray]:
     :data:`DEFAULT_MARCH_EXAMPLES`) and :data:`DEFAULT_POPULATION` seeded
     population members per style at random views. Under parallel projection a walk heading
     ``d`` degrees toward the camera is the same pattern as a camera at azimuth
-    ``d``, so the patterns carry ``direction_deg`` (not ``azimuth_deg``).
+    ``d``, so every pattern carries both ``direction_deg = azimuth_deg = d``.
     Chosen by measurement (``scripts/bench_recognition.py``): denser prototype
     sets (3 x 3 or 5 x 3 views per style) classify no better, estimate worse
     and cost 2-3 times more per pattern.
@@ -673,7 +673,7 @@ def default_training_set() -> tuple[list[Pattern], np.ndarray]:
 
     def add(style: str, d: float, e: float, m: float, is_proto: bool) -> None:
         p = walker_pattern(style, azimuth=d, elevation=e, march_degree=m)
-        params = {"direction_deg": d, "elevation_deg": e}
+        params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e}
         if style == "march":
             params["march_degree"] = m
         pats.append(p.replace(params=params))
@@ -689,7 +689,7 @@ def default_training_set() -> tuple[list[Pattern], np.ndarray]:
             d, e = (float(v) for v in rng.uniform([-45.0, -25.0], [45.0, 25.0]))
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
             p = walker_pattern(style, azimuth=d, elevation=e, march_degree=m, random_state=DEFAULT_SEED + k)
-            params = {"direction_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
+            params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
             pats.append(p.replace(params=params))
             proto.append(False)
     dirs = np.linspace(-45.0, 45.0, DEFAULT_GRID[0])
@@ -708,9 +708,12 @@ def default_model() -> MorphableModel:
 
     It recognises ``walk``, ``run``, ``limp`` and ``march`` and estimates
     ``direction_deg`` (-45..45, + = toward the camera) and ``elevation_deg``
-    (-25..25) for every style and ``march_degree`` (0..1) for marching
-    (``azimuth_deg`` is None: a pattern cannot tell the walker's heading from the
-    camera's side rotation). Cached per process.
+    (-25..25) for every style and ``march_degree`` (0..1) for marching. A
+    hip-centred, scale-normalised pattern cannot tell the walker's heading from
+    the camera's side rotation, so ``azimuth_deg`` reports the same side
+    rotation: read ``direction_deg`` for a walker heading obliquely past a fixed
+    camera, ``azimuth_deg`` for a walker crossing the view of a rotated camera.
+    Cached per process.
     """
     pats, proto = default_training_set()
     return MorphableModel().fit(pats, prototypes=proto)
