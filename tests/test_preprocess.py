@@ -326,6 +326,14 @@ def test_short_clip_error():
         pp.estimate_period(tiny)
 
 
+def test_non_periodic_clip_error():
+    traj, _ = walker_tracks("walk", cycles=5.0)
+    jitter = traj.points[:1] + np.random.default_rng(2).normal(0, 5.0, traj.points.shape)  # markers jitter, no gait
+    with pytest.raises(InputError, match=r"traj: expected a repeating gait cycle of 9\.\.90 frames \(0\.30\.\.3\.00 s\), "
+                                         r"got none in \d+ frames .*best correlation -?\d\.\d\d < 0\.3\)\. Check the tracks"):
+        pp.estimate_period(traj.replace(points=jitter))
+
+
 def test_nan_error_points_to_fill_gaps():
     traj, _ = walker_tracks("walk")
     pts = np.array(traj.points)

@@ -86,11 +86,17 @@ DEFAULT_ORDER: int = 6
 MIN_CYCLES: float = 1.2
 """Shortest clip, in gait cycles, from which a period can be estimated."""
 
+MIN_CORRELATION: float = 0.3
+"""Least normalised autocorrelation of the body at the period for a clip to count as a repeating gait."""
+
 PERIOD_RANGE_S: tuple[float, float] = (0.3, 3.0)
 """Gait periods searched, in seconds (fast running ... very slow walking)."""
 
 N_PHASE_CANDIDATES: int = 120
 """Start phases tried by :func:`align_phase` before the sub-step refinement."""
+
+FILLED_WEIGHT: float = 0.2
+"""Least-squares weight of an interpolated (not observed) sample in :func:`make_pattern`'s Fourier fit."""
 
 CYCLE_SLACK: float = 0.005
 """Absolute slack (hip-head units, RMS residual) of the cycle choice, see :func:`select_cycles`."""
@@ -303,9 +309,15 @@ def estimate_period(points: Any, fps: float | None = None, *, refine: bool = Tru
     r = _nsdf(x, hi + 1)
     lags = np.arange(lo, hi + 1)
     peaks = lags[(r[lags] >= r[lags - 1]) & (r[lags] > r[lags + 1])]
-    if peaks.size == 0 or r[peaks].max() < 0.3:
-        best = f"best correlation {r[lags].max():.2f}" if lags.size else "no lags"
-        raise _too_short(n, fps, f"no repeating gait cycle of {lo}..{hi} frames found ({best})")
+    if peaks.size == 0 or r[peaks].max() < MIN_CORRELATION:
+        best = float(r[peaks].max()) if peaks.size else float(r[lags].max())
+        if hi < int(math.ceil(PERIOD_RANGE_S[1] * fps)):  # the clip length limited the search
+            raise _too_short(n, fps, f"no repeating cycle of up to {hi} frames ({hi / fps:.2f} s) found; the gait cycle "
+                                     f"may be longer")
+        raise fail("traj", f"a repeating gait cycle of {lo}..{hi} frames ({lo / fps:.2f}..{hi / fps:.2f} s)",
+                   f"none in {n} frames ({n / fps:.2f} s at {fps:g} fps; best correlation {best:.2f} < {MIN_CORRELATION:g})",
+                   "Check the tracks for lost or swapped markers (vision-motion track --json), or record at least "
+                   "2 full gait cycles.")
     top = r[peaks].max()
     lag = int(peaks[r[peaks] >= 0.9 * top][0])
     y0, y1, y2 = r[lag - 1], r[lag], r[lag + 1]
@@ -467,7 +479,7 @@ class FourierFit:
 
 
 def fit_fourier(points: np.ndarray, period: float, order: int = DEFAULT_ORDER, *, frames: np.ndarray | None = None,
-                drift: bool = True) -> FourierFit:
+                drift: bool = True, weights: np.ndarray | None = None) -> FourierFit:
     """Fit a Fourier series of ``order`` harmonics and the given period to every coordinate.
 
     Parameters
@@ -483,10 +495,16 @@ def fit_fourier(points: np.ndarray, period: float, order: int = DEFAULT_ORDER, *
         Frame index of each row (default ``0..n-1``); the phase is ``frames / period``.
     drift : bool
         Also fit a linear drift per coordinate (absorbs slow viewpoint change).
+    weights : ndarray, shape (n, N_MARKERS), optional
+        Least-squares weight of every sample (> 0), e.g. 1 where a marker was
+        seen and :data:`FILLED_WEIGHT` where its gap was interpolated, so the
+        fit follows the observations and the interpolation only bridges
+        phases never observed. Default: all 1 (ordinary least squares).
 
     Returns
     -------
     FourierFit
+        ``residual`` is the (weighted) RMS over all markers but the hip.
     """
     pts = check_array(points, "points", (None, N_MARKERS, 2))
     period = check_number(period, "period", low=0, low_inclusive=False)
@@ -500,14 +518,23 @@ def fit_fourier(points: np.ndarray, period: float, order: int = DEFAULT_ORDER, *
     design = _basis(t / period, order)
     if drift:
         design = np.concatenate([design, (t - t_ref)[:, None]], axis=1)
-    y = pts.reshape(n, -1)
-    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
-    resid = (y - design @ coef).reshape(n, N_MARKERS, 2)
+    if weights is None:
+        w = np.ones((n, N_MARKERS))
+        coef, *_ = np.linalg.lstsq(design, pts.reshape(n, -1), rcond=None)
+        coef = coef.reshape(n_par, N_MARKERS, 2)
+    else:
+        w = check_array(weights, "weights", (n, N_MARKERS))
+        if np.any(w <= 0):
+            raise fail("weights", "positive weights", f"{int((w <= 0).sum())} weights <= 0", "Give hidden samples a small positive weight.")
+        gram = np.einsum("tk,tj,tl->jkl", design, w, design)  # (P, K, K)
+        rhs = np.einsum("tk,tj,tjd->jkd", design, w, pts)  # (P, K, 2)
+        coef = np.linalg.solve(gram, rhs).transpose(1, 0, 2)  # (K, P, 2)
+    resid = pts - np.tensordot(design, coef, axes=(1, 0))
     keep = [j for j in range(N_MARKERS) if j != HIP]
-    rms = float(np.sqrt(np.mean(resid[:, keep, :] ** 2)))
-    c = coef[: 2 * order + 1].reshape(-1, N_MARKERS, 2)
-    d = coef[2 * order + 1].reshape(N_MARKERS, 2) if drift else np.zeros((N_MARKERS, 2))
-    return FourierFit(c, d, float(period), int(order), float(t_ref), rms)
+    wk = w[:, keep, None]
+    rms = float(np.sqrt((wk * resid[:, keep, :] ** 2).sum() / (2.0 * wk.sum())))
+    d = coef[2 * order + 1] if drift else np.zeros((N_MARKERS, 2))
+    return FourierFit(coef[: 2 * order + 1], d, float(period), int(order), float(t_ref), rms)
 
 
 # ----------------------------------------------------------------------------- step 7: walking sense
@@ -839,7 +866,9 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
     period = _refine_period(body[sel], period0, frames, order)
     scale_w, a, b = fit_scale(centred[sel], period, order=order, frames=frames)
     body_w = centred[sel] / scale_w[:, None, None]
-    fit = fit_fourier(body_w, period, order, frames=frames)
+    seen = np.where(np.asarray(traj.visible), 1.0, FILLED_WEIGHT)
+    weights = np.minimum(seen, seen[:, HIP : HIP + 1])[sel]  # a hidden hip spoils the whole hip-centred frame
+    fit = fit_fourier(body_w, period, order, frames=frames, weights=weights)
     mirrored, source, travel, body_cue = walking_sense(fit, hip[sel], a, frames)
     if mirrored:
         fit = fit.map_points(mirror)
