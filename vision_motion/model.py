@@ -104,7 +104,10 @@ def _one_pattern(pattern: Any) -> np.ndarray:
 def _default_names(labels: Sequence[str], params: Sequence[Mapping[str, float]]) -> list[str]:
     names, seen = [], {}
     for lab, par in zip(labels, params):
-        parts = [lab] + [f"{_SHORT[k]}{par[k]:+g}" for k in ESTIMATED_PARAMS if k in par and (k != "march_degree" or lab == "march")]
+        keys = [k for k in ESTIMATED_PARAMS if k in par and (k != "march_degree" or lab == "march")]
+        if "azimuth_deg" in keys and par.get("direction_deg") == par["azimuth_deg"]:
+            keys.remove("azimuth_deg")  # the built-in model's side rotation, named once
+        parts = [lab] + [f"{_SHORT[k]}{par[k]:+g}" for k in keys]
         name = "_".join(parts).replace("+", "")
         seen[name] = seen.get(name, 0) + 1
         names.append(name if seen[name] == 1 else f"{name}_{seen[name]}")
