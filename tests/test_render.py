@@ -487,3 +487,78 @@ def test_demo_renders_one_clip_per_style(tmp_path, capsys):
     for v in videos:
         assert str(v) in out
         assert v.with_suffix(".json").is_file() and (v.parent / (v.stem + ".truth.npz")).is_file()
+
+
+# --------------------------------------------------------------------------- recorded motion (--from-bvh)
+
+MOCAP_WALK = sorted((ROOT.parent / "shared" / "mocap" / "walk").glob("*.bvh"))
+
+
+@pytest.mark.parametrize("direction", [None, -40.0, 0.0, 25.0])
+def test_plan_motion_clip_turns_the_recorded_path(direction):
+    from vision_motion.walker import simulate_walker
+
+    rec = simulate_walker("walk", cycles=1.5, fps=25.0)
+    # pretend the recording heads somewhere else: turn it by 70 degrees about the vertical
+    t = math.radians(70.0)
+    rot = np.array([[math.cos(t), 0, math.sin(t)], [0, 1, 0], [-math.sin(t), 0, math.cos(t)]])
+    from types import SimpleNamespace
+
+    recorded = SimpleNamespace(joints3d=rec.joints3d @ rot.T, fps=25.0)   # no phase: like motion capture
+    plan = render.plan_motion_clip(recorded, label="walk", direction=direction, size=(160, 120))
+    hip = plan.motion.joints3d[:, I["hip"]]
+    travel = hip[-1] - hip[0]
+    got = math.degrees(math.atan2(travel[2], travel[0]))
+    rec_travel = recorded.joints3d[-1, I["hip"]] - recorded.joints3d[0, I["hip"]]
+    want = math.degrees(math.atan2(rec_travel[2], rec_travel[0])) if direction is None else direction
+    assert want == pytest.approx(-70.0, abs=1.0) or direction is not None
+    assert got == pytest.approx(want, abs=1e-6)
+    # a rigid turn: bone lengths and heights unchanged
+    np.testing.assert_allclose(np.linalg.norm(np.diff(plan.motion.joints3d, axis=1), axis=-1),
+                               np.linalg.norm(np.diff(recorded.joints3d, axis=1), axis=-1), atol=1e-12)
+    np.testing.assert_allclose(plan.motion.joints3d[..., 1], recorded.joints3d[..., 1], atol=1e-12)
+    _, truth = plan.render()
+    np.testing.assert_allclose(truth.points2d, plan.camera.project(plan.motion.joints3d)[0], atol=1e-9)
+    sc = plan.sidecar("x.mp4")
+    assert sc["label"] == "walk" and sc["projection"] == "perspective" and sc["fps"] == 25.0
+    assert "phase" not in render.truth_arrays(plan, truth)
+
+
+def test_plan_motion_clip_bad_input():
+    from vision_motion.walker import simulate_walker
+
+    still = simulate_walker("walk", cycles=1.0, translate=False)
+    with pytest.raises(InputError, match=r"direction: expected a clip that travels \(at least 0.2 m\)"):
+        render.plan_motion_clip(still, direction=10.0)
+    with pytest.raises(InputError, match=r"style: expected one of 'walk', 'run', 'limp', 'march', got 'hop'"):
+        render.plan_motion_clip(still, label="hop")
+
+
+@pytest.mark.mocap
+@pytest.mark.skipif(not MOCAP_WALK, reason="../shared/mocap is absent")
+def test_cli_render_from_bvh(tmp_path, capsys):
+    out = tmp_path / "real.mp4"
+    assert cli.main(["render", "--quiet", "--from-bvh", str(MOCAP_WALK[0]), "--style", "walk", "--direction", "20",
+                     "--size", "160x120", "-o", str(out)]) == 0
+    sc = json.loads((tmp_path / "real.json").read_text())
+    assert sc["source"]["kind"] == "bvh" and sc["source"]["file"] == MOCAP_WALK[0].name and sc["label"] == "walk"
+    truth = render.load_clip_truth(out)
+    hip = truth["joints3d"][:, I["hip"]]
+    assert math.degrees(math.atan2(*(hip[-1] - hip[0])[[2, 0]])) == pytest.approx(20.0, abs=1e-6)
+    from vision_motion.tracking.video import read_video_info
+
+    assert read_video_info(out).n_frames == truth["points2d"].shape[0] == sc["n_frames"]
+
+
+@pytest.mark.parametrize("extra, pattern", [
+    (["--cycles", "2"], r"error: --cycles: expected no --cycles with --from-bvh"),
+    (["--projection", "parallel"], r"error: --projection: expected perspective with --from-bvh"),
+    (["--azimuth", "10"], r"error: --azimuth: expected 0 with --from-bvh"),
+])
+def test_cli_render_from_bvh_bad_options(tmp_path, capsys, extra, pattern):
+    bvh = tmp_path / "x.bvh"
+    bvh.write_text("HIERARCHY\n")
+    assert cli.main(["render", "--from-bvh", str(bvh), *extra, "-o", str(tmp_path / "c.mp4")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re_match(pattern, err[0])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.bvh"]

@@ -756,15 +756,20 @@ class ClipPlan:
     ----------
     params : dict
         The normalised parameters (:func:`check_clip_params`).
-    motion : WalkerMotion
-        The simulated walker (3-D joints in world metres, phase per frame).
+    motion : WalkerMotion or Motion3D
+        The simulated walker (3-D joints in world metres, phase per frame), or
+        motion capture (:func:`plan_bvh_clip`); ``motion.joints3d`` is what is
+        rendered (turned to the heading for perspective clips).
     camera : PerspectiveCamera or None
         The perspective camera (``None`` for parallel projection).
+    info : dict
+        Extra sidecar entries (motion capture: the source file and how it was turned).
     """
 
     params: dict[str, Any]
     motion: Any
     camera: Any
+    info: dict[str, Any] = field(default_factory=dict)
 
     @property
     def n_frames(self) -> int:
@@ -782,6 +787,8 @@ class ClipPlan:
         p = self.params
         files = {k: v.name for k, v in clip_paths(video_name).items()}
         mo = self.motion
+        if p.get("source") == "bvh":
+            return _stable(self._motion_sidecar(files))
         doc = {
             "format": "vision_motion.clip",
             "software": "vision_motion",
@@ -813,6 +820,19 @@ class ClipPlan:
             "files": files,
         }
         return _stable(doc)
+
+    def _motion_sidecar(self, files: dict[str, str]) -> dict[str, Any]:
+        p = self.params
+        return {
+            "format": "vision_motion.clip", "software": "vision_motion", "version": __version__,
+            "label": p["style"], "style": p["style"], "source": self.info,
+            "direction_deg": p["direction"], "azimuth_deg": 0.0, "elevation_deg": p["elevation"],
+            "projection": p["projection"], "fps": p["fps"], "width": p["size"][0], "height": p["size"][1],
+            "n_frames": self.n_frames, "noise_sigma": p["noise"], "background": p["background"], "seed": p["seed"],
+            "image_mapping": self.projection(), "marker_names": list(MARKER_NAMES),
+            "marker_colors_bgr": [list(c) for c in MARKER_COLORS_BGR], "marker_radius_px_at_480": MARKER_RADIUS_PX,
+            "visible_threshold": VISIBLE_THRESHOLD, "files": files,
+        }
 
     def render(self, *, progress: bool = False) -> tuple[Iterator[np.ndarray], RenderTruth]:
         """Render the frames (lazily) and the truth (:func:`render_motion`)."""
@@ -861,8 +881,98 @@ def _replace_joints(motion: Any, joints: np.ndarray) -> Any:
     return dataclasses.replace(motion, joints3d=joints)
 
 
+def _path_centre(joints3d: np.ndarray) -> np.ndarray:
+    flat = joints3d.reshape(-1, 3)
+    return 0.5 * (flat.min(0) + flat.max(0))
+
+
+def plan_motion_clip(motion: Any, *, label: str | None = None, direction: Any = None, elevation: Any = 0.0,
+                     size: Any = (640, 480), noise: Any = 0.0, seed: Any = 0, background: Any = True,
+                     info: Mapping[str, Any] | None = None, names: Mapping[str, str] | None = None) -> ClipPlan:
+    """Plan a perspective clip of recorded 3-D motion (e.g. motion capture), translating as recorded.
+
+    Parameters
+    ----------
+    motion : Motion3D or object with ``joints3d (n, N_MARKERS, 3)`` metres (y up) and ``fps``
+    label : str, optional
+        Locomotion style written as the clip's label (one of the walker styles), if known.
+    direction : float, optional
+        ``None`` keeps the recorded heading (camera on the +z side of the
+        recorded world). A value turns the whole clip about the vertical axis
+        so that its mean travel direction heads toward the camera by
+        ``direction`` degrees (0 = across the view); turns within the clip are kept.
+    elevation, size, noise, seed, background
+        As in :func:`render_clip`.
+    info : dict, optional
+        Provenance written to the sidecar's ``source`` entry.
+    """
+    from . import camera as cam
+    from .walker import STYLES
+
+    n = lambda k: _param_name(names, k)  # noqa: E731
+    joints = check_array(getattr(motion, "joints3d", None), "joints3d", (None, N_MARKERS, 3))
+    if joints.shape[0] < 2:
+        raise fail("joints3d", "at least 2 frames", f"{joints.shape[0]} frames")
+    fps = check_number(getattr(motion, "fps", None), "fps", low=0, low_inclusive=False)
+    if label is not None:
+        label = check_choice(label, n("style"), STYLES)
+    if direction is not None:
+        direction = check_number(direction, n("direction"), low=DIRECTION_RANGE_DEG[0], high=DIRECTION_RANGE_DEG[1])
+    elevation = check_number(elevation, n("elevation"), low=ELEVATION_RANGE_DEG[0], high=ELEVATION_RANGE_DEG[1])
+    size = _check_size(size, n("size"))
+    noise = check_number(noise, n("noise"), low=0.0, high=NOISE_MAX, fix="Give the noise sigma in 8-bit levels, e.g. 2.")
+    seed = check_number(seed, n("seed"), low=0, integer=True, fix="Use a non-negative whole number.")
+    if not isinstance(background, (bool, np.bool_)):
+        raise fail(n("background"), "True or False", repr(background))
+    meta = dict(info or {})
+    if direction is not None:
+        hip = joints[:, _I["hip"]]
+        travel = hip[-1] - hip[0]
+        if math.hypot(travel[0], travel[2]) < 0.2:
+            raise fail(n("direction"), "a clip that travels (at least 0.2 m) to turn it to a direction",
+                       f"{math.hypot(travel[0], travel[2]):.2f} m of travel", "Leave the direction out to keep the recorded view.")
+        # world yaw of the travel and of the wanted heading (heading_rotation(d) @ +x), about +y
+        have = math.atan2(-travel[2], travel[0])
+        want_vec = np.asarray(cam.heading_rotation(direction), float) @ np.array([1.0, 0.0, 0.0])
+        want = math.atan2(-want_vec[2], want_vec[0])
+        turn = want - have
+        c, s_ = math.cos(turn), math.sin(turn)
+        rot = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
+        centre = _path_centre(joints)
+        joints = (joints - centre) @ rot.T + centre
+        meta.update(recorded_travel_yaw_deg=math.degrees(have), turned_by_deg=math.degrees(turn))
+    import dataclasses
+
+    moved = dataclasses.replace(motion, joints3d=joints) if dataclasses.is_dataclass(motion) else _Motion(joints, fps)
+    w, h = size
+    camera = cam.frame_camera(joints, w, h, elevation=elevation, fill=PERSPECTIVE_FILL)
+    params = {"source": "bvh", "style": label, "direction": direction, "azimuth": 0.0, "elevation": elevation,
+              "projection": "perspective", "fps": fps, "size": size, "noise": noise, "seed": seed,
+              "background": bool(background)}
+    return ClipPlan(params=params, motion=moved, camera=camera, info=meta)
+
+
+@dataclass(frozen=True, eq=False)
+class _Motion:
+    joints3d: np.ndarray
+    fps: float
+
+
+def plan_bvh_clip(bvh_path: str | os.PathLike, *, label: str | None = None, direction: Any = None,
+                  elevation: Any = 0.0, size: Any = (640, 480), noise: Any = 0.0, seed: Any = 0,
+                  background: Any = True, names: Mapping[str, str] | None = None, **read_kwargs: Any) -> ClipPlan:
+    """Read a BVH file (:func:`vision_motion.bvh.read_bvh`) and plan its perspective clip (:func:`plan_motion_clip`)."""
+    from .bvh import read_bvh
+
+    motion = read_bvh(bvh_path, **read_kwargs)
+    info = {"kind": "bvh", "file": Path(os.fspath(bvh_path)).name, "skeleton": motion.skeleton,
+            "credit": motion.meta.get("credit", ""), "n_frames_in_file": motion.n_frames}
+    return plan_motion_clip(motion, label=label, direction=direction, elevation=elevation, size=size, noise=noise,
+                            seed=seed, background=background, info=info, names=names)
+
+
 def truth_arrays(plan: ClipPlan, truth: RenderTruth) -> dict[str, np.ndarray]:
-    """The arrays stored in ``clip.truth.npz``."""
+    """The arrays stored in ``clip.truth.npz`` (``phase`` only for the synthetic walker)."""
     mo = plan.motion
     return {
         "points2d": truth.points2d,
@@ -871,7 +981,7 @@ def truth_arrays(plan: ClipPlan, truth: RenderTruth) -> dict[str, np.ndarray]:
         "depth": truth.depth,
         "marker_radius_px": truth.marker_radius_px,
         "joints3d": np.asarray(mo.joints3d, float),
-        "phase": np.asarray(mo.phase, float),
+        **({"phase": np.asarray(mo.phase, float)} if getattr(mo, "phase", None) is not None else {}),
         "fps": np.float64(truth.fps),
         "frame_size": np.asarray(truth.frame_size, np.int64),
         "marker_names": np.asarray(MARKER_NAMES),
@@ -971,7 +1081,8 @@ def render_clip(path: str | os.PathLike, style: str, *, march_degree: float | No
 
 
 TRUTH_KEYS: tuple[str, ...] = ("points2d", "visible", "visible_fraction", "depth", "marker_radius_px", "joints3d",
-                               "phase", "fps", "frame_size")
+                               "fps", "frame_size")
+"""Arrays every ``clip.truth.npz`` has (walker clips also have ``phase``)."""
 
 
 def load_clip_truth(path: str | os.PathLike) -> dict[str, np.ndarray]:

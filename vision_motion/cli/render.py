@@ -11,7 +11,9 @@ DESCRIPTION = (
     "(every parameter, the label, the software version) and clip.truth.npz (true 2-D marker centres, "
     "visibility, 3-D joints, phase). Parallel projection (the paper's simulated data): the walker walks on "
     "the spot, seen at --azimuth/--elevation. Perspective: it walks along --direction, so its image size "
-    "changes over time."
+    "changes over time. --from-bvh FILE renders recorded motion capture instead (perspective, the subject "
+    "translating as recorded; --direction turns the whole clip so its mean travel heads toward the camera by D "
+    "degrees, default: the recorded heading; --style then only sets the label)."
 )
 
 # Library parameter -> option name, so error messages name the option the user typed.
@@ -19,7 +21,7 @@ OPTION_NAMES = {
     "style": "--style", "march_degree": "--march-degree", "direction": "--direction", "azimuth": "--azimuth",
     "elevation": "--elevation", "projection": "--projection", "cycles": "--cycles", "fps": "--fps",
     "size": "--size", "noise": "--noise", "seed": "--seed", "walker_seed": "--walker-seed",
-    "start_phase": "--start-phase", "background": "--no-background",
+    "start_phase": "--start-phase", "background": "--no-background", "from_bvh": "--from-bvh",
 }
 
 
@@ -28,47 +30,76 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--style", help="walk, run, limp or march")
     parser.add_argument("--march-degree", type=float, default=None, metavar="M",
                         help="style march only: 0 walking .. 0.5 medium marching .. 1 goose-step (default 1)")
-    parser.add_argument("--direction", type=float, default=0.0, metavar="D",
+    parser.add_argument("--direction", type=float, default=None, metavar="D",
                         help="perspective: heading in degrees, 0 = across the view, + = toward the camera (-60..60)")
     parser.add_argument("--azimuth", type=float, default=0.0, metavar="A",
                         help="parallel: camera turned to see the walker partly from the front, degrees (-45..45)")
     parser.add_argument("--elevation", type=float, default=0.0, metavar="E",
                         help="camera above (+) or below (-) the walker, degrees (-30..30)")
-    parser.add_argument("--projection", default="parallel", help="parallel (default) or perspective")
-    parser.add_argument("--cycles", type=float, default=3.0, metavar="N", help="gait cycles in the clip (default 3)")
-    parser.add_argument("--fps", type=float, default=30.0, metavar="F", help="frames per second (default 30)")
+    parser.add_argument("--projection", default=None, help="parallel (default) or perspective (always with --from-bvh)")
+    parser.add_argument("--cycles", type=float, default=None, metavar="N", help="gait cycles in the clip (default 3)")
+    parser.add_argument("--fps", type=float, default=None, metavar="F", help="frames per second (default 30)")
     parser.add_argument("--size", default="640x480", metavar="WxH", help="frame size in pixels (default 640x480)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the background texture and noise")
     parser.add_argument("--walker-seed", type=int, default=None, metavar="S",
                         help="a seeded member of the walker population (default: the canonical walker)")
-    parser.add_argument("--start-phase", type=float, default=0.0, metavar="P", help="gait phase of the first frame, [0, 1)")
+    parser.add_argument("--start-phase", type=float, default=None, metavar="P", help="gait phase of the first frame, [0, 1) (default 0)")
     parser.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
                         help="Gaussian sensor noise, standard deviation in 8-bit levels (default 0)")
     parser.add_argument("--no-background", action="store_true", help="plain grey background instead of a texture")
+    parser.add_argument("--from-bvh", default=None, metavar="FILE.bvh",
+                        help="render this motion-capture file instead of the synthetic walker")
     parser.add_argument("-o", "--output", required=True, metavar="CLIP.mp4", help="output video (must end in .mp4)")
 
 
-def run(args: argparse.Namespace) -> int:
-    """Validate everything, render, write the three files and print where they are."""
+WALKER_ONLY = ("march_degree", "cycles", "fps", "walker_seed", "start_phase")
+
+
+def _plan_bvh(args: argparse.Namespace, size):
     from .. import render
-    from . import progress_enabled
+    from .._validation import fail
+
+    for key in WALKER_ONLY:
+        if getattr(args, key) is not None:
+            raise fail(OPTION_NAMES[key], f"no {OPTION_NAMES[key]} with --from-bvh", getattr(args, key),
+                       "It applies to the synthetic walker only; the file gives the motion and its frame rate.")
+    if args.projection not in (None, "perspective"):
+        raise fail("--projection", "perspective with --from-bvh", repr(args.projection), "Drop --projection.")
+    if args.azimuth:
+        raise fail("--azimuth", "0 with --from-bvh", args.azimuth, "Use --direction to turn the clip.")
+    return render.plan_bvh_clip(args.from_bvh, label=args.style, direction=args.direction, elevation=args.elevation,
+                                size=size, noise=args.noise, seed=args.seed, background=not args.no_background,
+                                names=OPTION_NAMES)
+
+
+def _plan_walker(args: argparse.Namespace, size):
+    from .. import render
     from .._validation import fail
 
     if args.style is None:
         raise fail("--style", "one of walk, run, limp, march", "nothing", "Add e.g. --style walk.")
-    render.check_clip_path(args.output, "--output")
     if args.march_degree is not None and args.style != "march":
         from ..walker import STYLES
 
         if args.style in STYLES:
             raise fail("--march-degree", f"no march degree for style {args.style!r}", args.march_degree,
                        "The march degree applies to --style march only; drop it or use --style march.")
+    return render.plan_clip(
+        args.style, march_degree=args.march_degree, direction=0.0 if args.direction is None else args.direction,
+        azimuth=args.azimuth, elevation=args.elevation, projection=args.projection or "parallel",
+        cycles=3.0 if args.cycles is None else args.cycles, fps=30.0 if args.fps is None else args.fps, size=size,
+        noise=args.noise, seed=args.seed, background=not args.no_background, walker_seed=args.walker_seed,
+        start_phase=0.0 if args.start_phase is None else args.start_phase, names=OPTION_NAMES)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate everything, render, write the three files and print where they are."""
+    from .. import render
+    from . import progress_enabled
+
+    render.check_clip_path(args.output, "--output")
     size = render.parse_size(args.size, "--size")
-    plan = render.plan_clip(args.style, march_degree=args.march_degree, direction=args.direction,
-                            azimuth=args.azimuth, elevation=args.elevation, projection=args.projection,
-                            cycles=args.cycles, fps=args.fps, size=size, noise=args.noise, seed=args.seed,
-                            background=not args.no_background, walker_seed=args.walker_seed,
-                            start_phase=args.start_phase, names=OPTION_NAMES)
+    plan = _plan_bvh(args, size) if args.from_bvh is not None else _plan_walker(args, size)
     render.write_clip(args.output, plan, progress=progress_enabled(args))
     if not args.quiet:
         for path in render.clip_paths(args.output).values():
