@@ -327,3 +327,20 @@ def test_walker_params_validated(change, match):
 def test_limp_warp_bad_input():
     with pytest.raises(InputError, match=r"phase: expected no NaN values"):
         limp_warp([0.1, float("nan")])
+
+
+@pytest.mark.parametrize("style", W.STYLES)
+@pytest.mark.parametrize("start", [0.0, 0.3, 1.75])
+def test_start_phase(style, start):
+    m = 0.5 if style == "march" else 0.0
+    fps = W.sample_params(style).cadence_hz * 20  # 20 frames per cycle
+    mot = simulate_walker(style, march_degree=m, cycles=1.0, fps=fps, start_phase=start)
+    np.testing.assert_allclose(mot.phase[0], start % 1.0)
+    assert mot.joints3d[0, HIP, 0] == 0.0
+    assert mot.joints3d[0, HIP, 2] == pytest.approx(W.joint_angles(style, [start], march_degree=m)["sway"][0])
+    np.testing.assert_allclose(mot.joints3d - mot.joints3d[:, HIP : HIP + 1], W.body_joints(style, mot.phase, march_degree=m), atol=1e-12)
+    # the same world path as a clip from phase 0, shifted to start at x = 0
+    k = int(round(start * 20))
+    ref = simulate_walker(style, march_degree=m, cycles=3.0, fps=fps)
+    shift = np.array([1.0, 0.0, 0.0])
+    np.testing.assert_allclose(mot.joints3d - mot.joints3d[0, HIP] * shift, ref.joints3d[k : k + 20] - ref.joints3d[k, HIP] * shift, atol=1e-9)
