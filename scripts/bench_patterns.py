@@ -9,7 +9,10 @@ Clips come from the synthetic walker in one of three ways (``--source``):
   perspective of a real camera;
 - ``video``: :func:`vision_motion.render.render_clip` (perspective, 640x480,
   sensor noise) -> :func:`vision_motion.tracking.track_video` ->
-  :func:`vision_motion.gaps.fill_gaps` -- the whole chain.
+  :func:`vision_motion.gaps.fill_gaps` -- the whole chain;
+- ``synthetic-videos``: the committed clip set (``synthetic_videos/*.mp4`` with
+  their sidecars; parallel and perspective) through tracking and filling --
+  period and RMS only.
 
 For each clip: period error (% of the true cycle), RMS difference to
 ``walker_pattern(style, azimuth=direction, elevation=..., random_state=seed)``
@@ -45,7 +48,7 @@ from vision_motion.camera import frame_camera, parallel_project
 from vision_motion.containers import Trajectories
 from vision_motion.walker import simulate_walker, walker_pattern
 
-SOURCES = ("direct-parallel", "direct-perspective", "video")
+SOURCES = ("direct-parallel", "direct-perspective", "video", "synthetic-videos")
 TARGET_PERIOD_PCT = 2.0
 TARGET_RMS = 0.02
 
@@ -104,20 +107,55 @@ def perspective_oracle(style: str, *, march: float, direction: float, elevation:
 
 
 def video_tracks(style: str, *, march: float, direction: float, elevation: float, seed: int, start_phase: float,
-                 workdir: Path, cycles: float = 3.0) -> tuple[Trajectories, float]:
-    """Render a perspective clip, track it and fill its gaps."""
+                 workdir: Path, cycles: float = 3.0, min_visible: float | None = None) -> tuple[Trajectories, float]:
+    """Render a perspective clip (640x480, sensor noise 2 levels), track it and fill its gaps."""
     from vision_motion.gaps import fill_gaps
     from vision_motion.render import render_clip
     from vision_motion.tracking import track_video
 
-    path = workdir / f"{style}_{march}_{direction}_{elevation}_{seed}_{start_phase}.mp4"
+    path = workdir / f"{style}_{march:g}_{direction:g}_{elevation:g}_{seed}_{start_phase:g}.mp4"
     side = render_clip(path, style, march_degree=march if style == "march" else None, direction=direction,
                        elevation=elevation, projection="perspective", cycles=cycles, noise=2.0, seed=seed,
                        walker_seed=seed, start_phase=start_phase)
-    traj = fill_gaps(track_video(path))
-    period = side.get("period_frames") or simulate_walker(style, cycles=cycles, random_state=seed,
-                                                           march_degree=march).period_frames
-    return traj, float(period)
+    opts = {} if min_visible is None else {"min_fraction_visible": min_visible}
+    return fill_gaps(track_video(path, **opts)), float(side["period_frames"])
+
+
+def synthetic_video_rows(folder: Path, order: int, min_visible: float | None) -> list[dict]:
+    """Every clip of the committed set (``synthetic_videos/``): track, fill, pattern, compare with its truth."""
+    from vision_motion.gaps import fill_gaps
+    from vision_motion.tracking import track_video
+
+    rows = []
+    for sidecar in sorted(folder.glob("*.json")):
+        sc = json.loads(sidecar.read_text())
+        if sc.get("format") != "vision_motion.clip":
+            continue
+        persp = sc["projection"] == "perspective"
+        row = {"clip": sidecar.stem, "style": sc["style"], "march_degree": sc["march_degree"],
+               "direction": sc["direction_deg"] if persp else sc["azimuth_deg"], "elevation": sc["elevation_deg"],
+               "seed": sc["walker_seed"] if sc["walker_seed"] is not None else -1, "projection": sc["projection"],
+               "period_true": sc["period_frames"], "start_rms": float("nan"), "mirror_rms": float("nan"),
+               "perspective_rms": float("nan")}
+        try:
+            opts = {} if min_visible is None else {"min_fraction_visible": min_visible}
+            traj = fill_gaps(track_video(sidecar.with_suffix(".mp4"), **opts))
+            t0 = time.perf_counter()
+            pat = pp.make_pattern(traj, order=order)
+            row["seconds"] = time.perf_counter() - t0
+        except Exception as exc:  # noqa: BLE001 - a failing clip is a row of the report
+            row.update(error=f"{type(exc).__name__}: {exc}", period_est=float("nan"), period_err_pct=float("nan"),
+                       rms=float("nan"), residual=float("nan"), frames_used=None, seconds=float("nan"))
+            rows.append(row)
+            continue
+        truth = walker_pattern(sc["style"], march_degree=sc["march_degree"], azimuth=row["direction"],
+                               elevation=sc["elevation_deg"], random_state=sc["walker_seed"])
+        row.update(error=None, period_est=pat.meta["period_frames"],
+                   period_err_pct=100.0 * abs(pat.meta["period_frames"] / sc["period_frames"] - 1.0),
+                   rms=rms(pat.points, truth.points), residual=pat.meta["fourier_residual"],
+                   frames_used=pat.meta["frames_used"])
+        rows.append(row)
+    return rows
 
 
 def flip_x(traj: Trajectories) -> Trajectories:
@@ -138,16 +176,23 @@ def run_case(style: str, march: float, direction: float, elevation: float, seed:
     def tracks(start: float, reverse: bool = False) -> tuple[Trajectories, float]:
         if args.source == "video":
             return video_tracks(style, march=march, direction=direction, elevation=elevation, seed=seed,
-                                start_phase=start, workdir=workdir)
+                                start_phase=start, workdir=workdir, min_visible=args.min_visible)
         return direct_tracks(style, march=march, direction=direction, elevation=elevation, seed=seed, start_phase=start,
                              projection=args.source.split("-")[1], noise_px=args.noise, rng=rng, reverse=reverse)
 
-    traj, period = tracks(0.0)
+    try:
+        traj, period = tracks(0.0)
+        other, _ = tracks(0.37)
+    except Exception as exc:  # noqa: BLE001 - a clip the tracker rejects is a row of the report
+        nan = float("nan")
+        return {"style": style, "march_degree": march, "direction": direction, "elevation": elevation, "seed": seed,
+                "error": f"{type(exc).__name__}: {exc}", "period_true": nan, "period_est": nan, "period_err_pct": nan,
+                "rms": nan, "start_rms": nan, "mirror_rms": nan, "residual": nan, "perspective_rms": nan,
+                "frames_used": None, "seconds": nan}
     t0 = time.perf_counter()
     pat = pp.make_pattern(traj, order=order)
     seconds = time.perf_counter() - t0
     truth = walker_pattern(style, march_degree=march, azimuth=direction, elevation=elevation, random_state=seed)
-    other, _ = tracks(0.37)
     pat_start = pp.make_pattern(other, order=order)
     if args.source != "video":
         pat_mirror = pp.make_pattern(tracks(0.0, reverse=True)[0], order=order)
@@ -161,7 +206,7 @@ def run_case(style: str, march: float, direction: float, elevation: float, seed:
     if args.source != "direct-parallel":
         oracle = rms(perspective_oracle(style, march=march, direction=direction, elevation=elevation, seed=seed), truth.points)
     return {
-        "style": style, "march_degree": march, "perspective_rms": oracle, "direction": direction, "elevation": elevation, "seed": seed,
+        "style": style, "march_degree": march, "perspective_rms": oracle, "error": None, "direction": direction, "elevation": elevation, "seed": seed,
         "period_true": period, "period_est": pat.meta["period_frames"],
         "period_err_pct": 100.0 * abs(pat.meta["period_frames"] / period - 1.0),
         "rms": rms(pat.points, truth.points), "start_rms": rms(pat.points, pat_start.points),
@@ -171,6 +216,7 @@ def run_case(style: str, march: float, direction: float, elevation: float, seed:
     }
 
 
+STYLES_ORDER = ("walk", "run", "limp", "march")
 STYLE_CASES = (("walk", 0.0), ("run", 0.0), ("limp", 0.0), ("march", 0.5), ("march", 1.0))
 
 
@@ -186,6 +232,10 @@ def print_table(rows: list[dict]) -> None:
     print(head)
     print("-" * len(head))
     for r in rows:
+        if r.get("error"):
+            print(f"{r['style']:6} {r['march_degree']:4.2f} {r['direction']:5.0f} {r['elevation']:5.0f} {r['seed']:4d}  "
+                  f"FAILED {r['error'][:110]}")
+            continue
         print(f"{r['style']:6} {r['march_degree']:4.2f} {r['direction']:5.0f} {r['elevation']:5.0f} {r['seed']:4d} "
               f"{r['period_true']:7.2f} {r['period_err_pct']:6.3f} {r['rms']:7.4f} {r['start_rms']:7.4f} "
               f"{r['mirror_rms']:7.4f} {r['residual']:7.4f} {r['perspective_rms']:7.4f}")
@@ -198,8 +248,9 @@ def _nanmax(values: list[float]) -> float:
 
 def summary(rows: list[dict]) -> dict:
     out = {}
-    for style, m in STYLE_CASES:
-        sel = [r for r in rows if r["style"] == style and r["march_degree"] == m]
+    cases = sorted({(r["style"], float(r["march_degree"])) for r in rows}, key=lambda c: (STYLES_ORDER.index(c[0]), c[1]))
+    for style, m in cases:
+        sel = [r for r in rows if r["style"] == style and r["march_degree"] == m and not r.get("error")]
         if not sel:
             continue
         out[f"{style}{'' if style != 'march' else f'({m:g})'}"] = {
@@ -243,14 +294,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--order", type=int, default=pp.DEFAULT_ORDER, help="Fourier order")
     ap.add_argument("--orders", action="store_true", help="also sweep the Fourier order (2, 3, 4, 6, 8)")
     ap.add_argument("--out", default="reports/bench_patterns", help="folder for results.json")
+    ap.add_argument("--min-visible", type=float, default=None,
+                    help="tracker's min_fraction_visible for the video sources (default: the tracker's)")
+    ap.add_argument("--videos", default="synthetic_videos", help="folder of --source synthetic-videos")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(0)
-    with tempfile.TemporaryDirectory() as tmp:
-        rows = [run_case(*c, args, rng, Path(tmp), args.order) for c in grid(args.quick)]
-    print(f"source {args.source}, Fourier order {args.order}, {len(rows)} clips, "
-          f"{np.mean([r['seconds'] for r in rows]) * 1000:.0f} ms per make_pattern\n")
+    if args.source == "synthetic-videos":
+        rows = synthetic_video_rows(Path(args.videos), args.order, args.min_visible)
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = [run_case(*c, args, rng, Path(tmp), args.order) for c in grid(args.quick)]
+    n_failed = sum(1 for r in rows if r.get("error"))
+    print(f"source {args.source}, Fourier order {args.order}, {len(rows)} clips ({n_failed} failed before the "
+          f"pattern), {np.nanmean([r['seconds'] for r in rows]) * 1000:.0f} ms per make_pattern\n")
     print_table(rows)
     summ = summary(rows)
     print_summary(summ)
