@@ -24,3 +24,12 @@ def progress(iterable: Iterable[T], *, enabled: bool, desc: str = "", total: int
     from tqdm import tqdm
 
     yield from tqdm(iterable, desc=desc, total=total, unit=unit, file=sys.stderr, leave=False, dynamic_ncols=True, **kwargs)
+
+
+def close_progress_bars() -> None:
+    """Close every open tqdm bar (so an error message does not share its line)."""
+    tqdm_mod = sys.modules.get("tqdm")
+    if tqdm_mod is None:
+        return
+    for bar in list(getattr(tqdm_mod.tqdm, "_instances", ())):
+        bar.close()

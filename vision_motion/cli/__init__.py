@@ -22,6 +22,7 @@ import sys
 from collections.abc import Sequence
 
 from .. import __version__
+from .._log import close_progress_bars
 from ..errors import VisionMotionError
 
 EXIT_OK = 0
@@ -84,11 +85,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args._run(args) or EXIT_OK)
     except VisionMotionError as exc:
+        close_progress_bars()
         if args.debug:
             raise
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:
+        close_progress_bars()
         if args.debug:
             raise
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""

@@ -2,7 +2,12 @@
 from __future__ import annotations
 
 import importlib
+import os
 from typing import Any
+
+# FFmpeg's own log lines ("moov atom not found" ...) would otherwise appear beside
+# our one-line error messages; set OPENCV_FFMPEG_LOGLEVEL yourself to see them.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 
 _EXPORTS = {
     "read_video_info": "video",

@@ -1,0 +1,65 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import vision_motion as vm
+from vision_motion import pipeline
+from vision_motion.errors import InputError
+
+CLIPS = Path(__file__).resolve().parents[1] / "synthetic_videos"
+WALK = CLIPS / "02_walk_par_azp25_elp00.mp4"  # walk, parallel projection, azimuth 25, elevation 0, canonical walker
+
+
+@pytest.fixture(scope="module")
+def model():
+    return vm.default_model()
+
+
+def test_input_kinds(tmp_path):
+    pat = vm.save(tmp_path / "a.pattern.npz", vm.walker_pattern("walk"))
+    traj = vm.save(tmp_path / "a.tracks.npz", vm.Trajectories(points=np.zeros((3, vm.N_MARKERS, 2)), visible=np.ones((3, vm.N_MARKERS), bool), fps=25))
+    assert pipeline.input_kind(WALK) == "video"
+    assert pipeline.input_kind(pat) == "pattern"
+    assert pipeline.input_kind(traj) == "trajectories"
+
+
+@pytest.mark.parametrize("name, content, pattern", [
+    ("x.txt", b"hello", r"input: expected a video \(.mp4.*\), a .tracks.npz or a .pattern.npz, got .*x\.txt"),
+    ("x.npz", b"garbage", r"input: expected a vision_motion .tracks.npz or .pattern.npz file, got .*no vision_motion header"),
+    ("x.mp4", b"", r"input: expected a non-empty video file"),
+])
+def test_input_kind_errors(tmp_path, name, content, pattern):
+    p = tmp_path / name
+    p.write_bytes(content)
+    with pytest.raises(InputError, match=pattern):
+        pipeline.input_kind(p)
+
+
+def test_pattern_file_has_no_frames(tmp_path):
+    pat = vm.save(tmp_path / "a.pattern.npz", vm.walker_pattern("walk"))
+    with pytest.raises(InputError, match=r"input: expected a video or a .tracks.npz, got a pattern file"):
+        pipeline.load_trajectories(pat)
+
+
+def test_video_to_pattern_matches_generator():
+    pattern = pipeline.load_pattern(WALK)
+    truth = vm.walker_pattern("walk", azimuth=25.0)
+    rms = np.sqrt(((pattern.points - truth.points) ** 2).sum(-1).mean())
+    assert rms < 0.05
+    assert pattern.meta["source"] == str(WALK)
+
+
+def test_tracks_file_equals_video_path(tmp_path):
+    traj = pipeline.load_trajectories(WALK)
+    p = vm.save(tmp_path / "w.tracks.npz", traj)
+    np.testing.assert_allclose(pipeline.load_pattern(p).points, pipeline.load_pattern(WALK).points, atol=1e-9)
+
+
+def test_analyse_end_to_end(model):
+    out = pipeline.analyse(WALK, model=model)
+    assert out["label"] == "walk"
+    assert out["scores"]["walk"] > 0.5
+    assert abs(out["azimuth_deg"] - 25.0) < 3.0
+    assert set(out) >= {"file", "label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", "period_s", "seconds"}
+    assert out["period_s"] == pytest.approx(1 / vm.walker.sample_params("walk").cadence_hz, rel=0.02)

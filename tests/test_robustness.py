@@ -1,0 +1,114 @@
+"""Fuzz-style robustness of the command line (issue 6).
+
+Every bad input gives exit code 2, one ``error: ...`` line naming the problem,
+no traceback, and leaves the output folder exactly as it was.
+"""
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+import vision_motion as vm
+from vision_motion import cli
+from vision_motion.markers import MARKER_COLORS_BGR
+from vision_motion.tracking.video import write_video
+
+from pathlib import Path
+
+SYNTHETIC_VIDEOS = Path(__file__).resolve().parents[1] / "synthetic_videos"
+
+
+def _discs(n_markers, n=30, w=160, h=120):
+    yy, xx = np.mgrid[:h, :w]
+    for i in range(n):
+        f = np.full((h, w, 3), 90, np.uint8)
+        for k in range(n_markers):
+            f[(xx - 30 - 35 * k - i) ** 2 + (yy - 60) ** 2 < 16] = MARKER_COLORS_BGR[k]
+        yield f
+
+
+@pytest.fixture(scope="module")
+def bad(tmp_path_factory):
+    d = tmp_path_factory.mktemp("bad")
+    src = sorted(SYNTHETIC_VIDEOS.glob("*.mp4"))[0].read_bytes()
+    (d / "truncated.mp4").write_bytes(src[: len(src) // 2])
+    (d / "random.mp4").write_bytes(np.random.default_rng(0).bytes(5000))
+    (d / "image.mp4").write_bytes(b"\x89PNG\r\n\x1a\n" + np.random.default_rng(1).bytes(300))
+    (d / "empty.mp4").write_bytes(b"")
+    write_video(d / "nomarkers.mp4", (np.full((120, 160, 3), 90, np.uint8) for _ in range(30)), fps=25)
+    write_video(d / "three.mp4", _discs(3), fps=25)
+    vm.render_clip(d / "half.mp4", "walk", cycles=0.5, size=(320, 240), seed=1, azimuth=25)
+    write_video(d / "huge.mp4", (np.zeros((4200, 4200, 3), np.uint8) for _ in range(2)), fps=25)
+    vm.save(d / "nan.tracks.npz", vm.Trajectories(points=np.full((50, vm.N_MARKERS, 2), np.nan),
+                                                  visible=np.zeros((50, vm.N_MARKERS), bool), fps=25))
+    model = d / "model"
+    model.mkdir()
+    (model / "model.json").write_text('{"format": "vision_motion.model", "schema_')
+    (model / "model.npz").write_bytes(b"not an npz")
+    return d
+
+
+CASES = [
+    ("truncated.mp4", r"expected a video file OpenCV can decode"),
+    ("random.mp4", r"expected a video file OpenCV can decode"),
+    ("image.mp4", r"expected a video file, got a PNG image"),
+    ("empty.mp4", r"expected a non-empty video file, got .*\(0 bytes\)"),
+    ("nomarkers.mp4", r"expected all 12 coloured markers of the protocol, got 0 .*missing in all 30 frames"),
+    ("three.mp4", r"expected all 12 coloured markers of the protocol, got 3 .*missing in all 30 frames: left_elbow"),
+    ("half.mp4", r"(shorter than one gait cycle|at least .* cycle|missing)"),
+    ("huge.mp4", r"expected frames of at most \d+ pixels, got 4200x4200"),
+    ("nan.tracks.npz", r"expected no NaN values"),
+]
+
+
+def _snapshot(folder):
+    return sorted((p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in folder.iterdir())
+
+
+def _check_error(capsys, argv, pattern, out_dir):
+    before = _snapshot(out_dir)
+    rc = cli.main(argv)
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.replace("\r", "\n").splitlines() if ln.strip()]
+    assert rc == 2, err
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    assert "Traceback" not in err
+    import re
+
+    assert re.search(pattern, lines[0]), lines[0]
+    assert _snapshot(out_dir) == before
+
+
+@pytest.mark.parametrize("name, pattern", CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("command", ["track", "pattern", "classify"])
+def test_bad_input_exit_2_nothing_written(bad, tmp_path, capsys, name, pattern, command):
+    if command == "track" and name.endswith(".npz"):
+        pytest.skip("track takes videos only")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("an earlier result")
+    argv = {"track": ["track", str(bad / name), "-o", str(out / "x.tracks.npz")],
+            "pattern": ["pattern", str(bad / name), "-o", str(out / "x.pattern.npz")],
+            "classify": ["classify", str(bad / name), "--json"]}[command]
+    _check_error(capsys, argv + ["--quiet"], pattern, out)
+
+
+def test_corrupt_model(bad, tmp_path, capsys):
+    pattern = vm.walker_pattern("walk")
+    p = vm.save(tmp_path / "w.pattern.npz", pattern)
+    _check_error(capsys, ["classify", str(p), "--model", str(bad / "model"), "--quiet"], r"model", tmp_path)
+
+
+def test_existing_output_survives_a_failed_run(bad, tmp_path, capsys):
+    good = tmp_path / "x.tracks.npz"
+    good.write_bytes(b"previous good result")
+    rc = cli.main(["track", str(bad / "three.mp4"), "-o", str(good), "--quiet"])
+    assert rc == 2
+    assert good.read_bytes() == b"previous good result"
+    capsys.readouterr()
+
+
+def test_debug_shows_traceback(bad):
+    with pytest.raises(vm.InputError):
+        cli.main(["track", str(bad / "empty.mp4"), "-o", "x.npz", "--debug"])

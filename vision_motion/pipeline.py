@@ -1,0 +1,148 @@
+"""The whole chain for one input file: video or tracks or pattern -> Pattern -> recognition.
+
+Every command that accepts "a clip" (``pattern``, ``classify``, ``estimate``,
+``batch``, ``demo``) goes through :func:`load_pattern`, so a video, a
+``.tracks.npz`` (from ``vision-motion track``) and a ``.pattern.npz`` (from
+``vision-motion pattern``) are accepted everywhere in the same way.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._io import VIDEO_EXTENSIONS
+from ._log import get_logger
+from ._validation import check_input_file, fail
+from .containers import Pattern, Trajectories
+
+log = get_logger(__name__)
+
+INPUT_KINDS = ("video", "trajectories", "pattern")
+
+
+def input_kind(path: str | os.PathLike, param: str = "input") -> str:
+    """Tell what an input file is: ``"video"``, ``"trajectories"`` or ``"pattern"``.
+
+    Videos are recognised by their extension (:data:`VIDEO_EXTENSIONS`), NPZ
+    files by the kind stored in their header.
+    """
+    suffix = Path(os.fspath(path)).suffix.lower()
+    what = "video file" if suffix in VIDEO_EXTENSIONS else "NPZ file" if suffix == ".npz" else "file"
+    p = check_input_file(path, param, what=what)
+    if suffix in VIDEO_EXTENSIONS:
+        return "video"
+    if suffix == ".npz":
+        try:
+            with np.load(p, allow_pickle=False) as data:
+                header = json.loads(str(data["header_json"]))
+            kind = header["kind"]
+        except (KeyError, ValueError, OSError, EOFError, TypeError) as exc:
+            raise fail(param, "a vision_motion .tracks.npz or .pattern.npz file", f"{p} (no vision_motion header)",
+                       "Create it with 'vision-motion track' or 'vision-motion pattern'.") from exc
+        if kind in ("trajectories", "pattern"):
+            return kind
+        raise fail(param, "a trajectories or pattern file", f"a {kind} file ({p})")
+    exts = ", ".join(VIDEO_EXTENSIONS)
+    raise fail(param, f"a video ({exts}), a .tracks.npz or a .pattern.npz", str(p), "Convert the input or pass another file.")
+
+
+def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: bool = False, param: str = "input") -> Trajectories:
+    """Track a video, or load a ``.tracks.npz``; fill gaps unless ``fill=False``."""
+    from . import containers
+
+    kind = input_kind(path, param)
+    if kind == "pattern":
+        raise fail(param, "a video or a .tracks.npz", f"a pattern file ({path})", "Patterns have no frames; pass the clip or its tracks.")
+    if kind == "video":
+        from .tracking import track_video
+
+        traj = track_video(path, progress=progress)
+    else:
+        traj = containers.load(path, "trajectories")
+    if fill and np.isnan(traj.points).any():
+        from .gaps import fill_gaps
+
+        traj = fill_gaps(traj)
+    return traj
+
+
+def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, progress: bool = False, param: str = "input") -> Pattern:
+    """Turn any supported input into the normalised pattern.
+
+    Parameters
+    ----------
+    path : path-like
+        A video, a ``.tracks.npz`` or a ``.pattern.npz``.
+    reference : Pattern, optional
+        Reference cycle for the phase alignment (a model's reference); the
+        preprocessing default when omitted.
+    progress : bool
+        Show a progress bar while tracking a video.
+    """
+    from . import containers
+
+    kind = input_kind(path, param)
+    if kind == "pattern":
+        return containers.load(path, "pattern")
+    from .preprocess import make_pattern
+
+    traj = load_trajectories(path, progress=progress, param=param)
+    pattern = make_pattern(traj, reference=reference)
+    return pattern.replace(meta={**pattern.meta, "source": str(path)})
+
+
+def alignment_reference(model: Any) -> np.ndarray | None:
+    """The cycles a clip is phase-aligned to before ``model`` sees it: its prototypes.
+
+    Aligning to the whole family of prototypes (not only the centroid
+    reference) keeps time-warped styles such as limp at their true phase 0
+    (see :func:`vision_motion.preprocess.align_phase`).
+    """
+    return None if model is None else getattr(model, "prototype_points_", None)
+
+
+def recognise(pattern: Pattern, model: Any) -> dict[str, Any]:
+    """Classify a pattern and estimate its continuous parameters with ``model``.
+
+    Returns
+    -------
+    dict
+        ``label``, ``scores`` (class -> D_k), ``weights`` (prototype -> c),
+        ``direction_deg``, ``azimuth_deg``, ``elevation_deg``, ``march_degree``
+        (None where the model has no network for it).
+    """
+    return dict(model.analyse(pattern))
+
+
+def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = False) -> dict[str, Any]:
+    """Run the whole chain on one file: pattern, classification, estimation, timing.
+
+    Parameters
+    ----------
+    path : path-like
+        A video, ``.tracks.npz`` or ``.pattern.npz``.
+    model : MorphableModel, optional
+        Defaults to :func:`vision_motion.default_model`.
+
+    Returns
+    -------
+    dict
+        The fields of :func:`recognise` plus ``file``, ``period_s`` and
+        ``seconds`` (wall time of the whole chain).
+    """
+    t0 = time.perf_counter()
+    if model is None:
+        from .model import default_model
+
+        model = default_model()
+    pattern = load_pattern(path, reference=alignment_reference(model), progress=progress)
+    out = {"file": str(path), **recognise(pattern, model)}
+    out["period_s"] = pattern.meta.get("period_s")
+    out["seconds"] = time.perf_counter() - t0
+    log.info("%s: %s in %.2f s", Path(path).name, out["label"], out["seconds"])
+    return out
