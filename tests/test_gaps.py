@@ -75,11 +75,12 @@ def test_fill_accuracy_on_smooth_signal(method, bound):
         assert np.linalg.norm(out.points[20, 3] - truth[20, 3]) < 0.05
 
 
-def test_flags_purity_and_meta():
+@pytest.mark.parametrize("method", ["lowrank", "spline"])
+def test_flags_purity_and_meta(method):
     truth = _signal()
     traj = _with_gaps(truth, GAPS)
     before = traj.points.copy()
-    out = fill_gaps(traj)
+    out = fill_gaps(traj, method=method)
     np.testing.assert_array_equal(traj.points, before)         # input untouched
     np.testing.assert_array_equal(out.filled, ~traj.visible)
     np.testing.assert_array_equal(out.visible, traj.visible)
@@ -88,10 +89,11 @@ def test_flags_purity_and_meta():
     assert out.meta["gap_filling"]["filled_samples"] == int((~traj.visible).sum())
 
 
-def test_max_gap_leaves_long_gaps():
+@pytest.mark.parametrize("method", ["lowrank", "spline"])
+def test_max_gap_leaves_long_gaps(method):
     truth = _signal()
     traj = _with_gaps(truth, GAPS)
-    out = fill_gaps(traj, max_gap=5)
+    out = fill_gaps(traj, max_gap=5, method=method)
     assert np.isnan(out.points[40:50, 0]).all() and np.isnan(out.points[30:40, 11]).all()
     assert not np.isnan(out.points[10:14, 0]).any() and not np.isnan(out.points[70:75, 7]).any()
     assert out.filled.sum() == 4 + 1 + 5
@@ -102,7 +104,7 @@ def test_max_gap_leaves_long_gaps():
 def test_leading_and_trailing_gaps(edges):
     truth = _signal()
     traj = _with_gaps(truth, {2: [(0, 6), (80, N)]})
-    out = fill_gaps(traj, edges=edges)
+    out = fill_gaps(traj, edges=edges, method="spline")
     lead, trail = out.points[:6, 2], out.points[80:, 2]
     if edges == "leave":
         assert np.isnan(lead).all() and np.isnan(trail).all() and not out.filled.any()
@@ -118,10 +120,18 @@ def test_leading_and_trailing_gaps(edges):
     assert out.filled[:6, 2].all() and out.filled[80:, 2].all()
 
 
-def test_never_seen_marker_stays_nan_and_few_samples_use_lines():
+@pytest.mark.parametrize("method", ["lowrank", "spline"])
+def test_never_seen_marker_stays_nan(method):
+    traj = _with_gaps(_signal(), {5: [(0, N)], 1: [(10, 20)]})
+    out = fill_gaps(traj, method=method)
+    assert np.isnan(out.points[:, 5]).all() and not out.filled[:, 5].any()
+    assert out.filled[10:20, 1].all() and not np.isnan(out.points[:, 1]).any()
+
+
+def test_few_samples_use_lines():
     truth = _signal()
     traj = _with_gaps(truth, {5: [(0, N)], 6: [(0, 40), (41, 60), (62, N)]})
-    out = fill_gaps(traj)
+    out = fill_gaps(traj, method="spline")
     assert np.isnan(out.points[:, 5]).all() and not out.filled[:, 5].any()
     # three known samples (40, 60, 61): straight lines between them
     np.testing.assert_allclose(out.points[50, 6], truth[40, 6] + (truth[60, 6] - truth[40, 6]) * 0.5)
@@ -130,7 +140,7 @@ def test_never_seen_marker_stays_nan_and_few_samples_use_lines():
 def test_gap_summary_against_brute_force():
     truth = _signal()
     traj = _with_gaps(truth, GAPS)
-    s = gap_summary(fill_gaps(traj))
+    s = gap_summary(fill_gaps(traj, method="spline"))
     assert list(s) == list(MARKER_NAMES)
     for m, name in enumerate(MARKER_NAMES):
         vis = traj.visible[:, m]
@@ -143,13 +153,43 @@ def test_gap_summary_against_brute_force():
         assert s[name] == {"fraction_visible": vis.mean(), "longest_gap": longest, "gaps": n_gaps, "filled": int((~vis).sum())}
 
 
+def _lowrank_signal(n: int, seed: int) -> np.ndarray:
+    """Tracks sharing a few temporal patterns (like a linked body): rank 5 after centring, plus a trend."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n)
+    w = 2 * np.pi / 20.0                               # a fast gait: 20 frames per cycle
+    basis = np.stack([np.sin(w * t), np.cos(w * t), np.sin(2 * w * t), np.cos(2 * w * t), t / n], axis=1)
+    coef = rng.normal(0, 15, (basis.shape[1], 2 * N_MARKERS))
+    return (200 + basis @ coef).reshape(n, N_MARKERS, 2)
+
+
+def test_lowrank_predicts_long_gaps_from_the_other_markers():
+    truth = _lowrank_signal(N, seed=1)
+    gaps = {0: [(10, 20)], 4: [(30, 40), (60, 68)], 9: [(5, 15)], 11: [(44, 54)]}
+    traj = _with_gaps(truth, gaps)
+    miss = ~traj.visible
+
+    def rms(out):
+        return float(np.sqrt(np.mean(np.sum((out.points - truth) ** 2, axis=-1)[miss])))
+
+    lowrank = fill_gaps(traj, method="lowrank")
+    assert lowrank.meta["gap_filling"]["rank"] == 5   # found by cross-validation
+    assert rms(lowrank) < 0.01
+    assert rms(fill_gaps(traj, method="spline")) > 100 * rms(lowrank)
+    # known samples are untouched, leading gaps come from the other markers too
+    np.testing.assert_array_equal(lowrank.points[~miss], truth[~miss])
+    lead = fill_gaps(_with_gaps(truth, {3: [(0, 12)]}), method="lowrank")
+    assert np.abs(lead.points[:12, 3] - truth[:12, 3]).max() < 0.01
+
+
 def test_runs():
     np.testing.assert_array_equal(runs(np.array([1, 1, 0, 1, 0, 0, 1], bool)), [[0, 2], [3, 4], [6, 7]])
     assert runs(np.zeros(4, bool)).shape == (0, 2)
 
 
 @pytest.mark.parametrize("kwargs, pattern", [
-    ({"method": "cubic"}, r"method: expected one of 'spline', 'pchip', 'linear', got 'cubic'"),
+    ({"method": "cubic"}, r"method: expected one of 'lowrank', 'spline', 'pchip', 'linear', got 'cubic'"),
+    ({"rank": 0}, r"rank: expected a value in \[1, 23\], got 0"),
     ({"edges": "wrap"}, r"edges: expected one of 'hold', 'linear', 'leave', got 'wrap'"),
     ({"max_gap": 0}, r"max_gap: expected a value in \[1, inf\], got 0"),
     ({"max_gap": 2.5}, r"max_gap: expected a whole number, got 2.5"),

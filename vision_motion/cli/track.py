@@ -7,7 +7,7 @@ HELP = "track the 12 coloured markers of a video into a .tracks.npz"
 DESCRIPTION = (
     "Track the 12 coloured markers of the marker protocol through a video (colour detection in small windows "
     "around a motion prediction, Lucas-Kanade bridging, re-acquisition of lost markers). Occlusion gaps are "
-    "filled by spline interpolation (flagged in 'filled') unless --no-fill. The output is written atomically."
+    "filled (low-rank completion across markers, flagged in 'filled') unless --no-fill. The output is written atomically."
 )
 
 
@@ -17,6 +17,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print frames, fps, frame size and per-marker visibility as JSON")
     parser.add_argument("--no-fill", action="store_true", help="keep occlusion gaps as NaN (no interpolation)")
     parser.add_argument("--max-gap", type=int, default=None, metavar="FRAMES", help="fill only gaps up to this many frames")
+    parser.add_argument("--fill", default="lowrank", choices=("lowrank", "spline", "pchip", "linear"),
+                        help="gap filling: low-rank completion across markers (default) or per-marker interpolation")
 
 
 def _default_output(video: str) -> str:
@@ -43,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     traj = track_video(args.video, progress=progress_enabled(args))
     summary = gap_summary(traj)
     if not args.no_fill:
-        traj = fill_gaps(traj, max_gap=args.max_gap)
+        traj = fill_gaps(traj, max_gap=args.max_gap, method=args.fill)
     containers.save(out, traj)
     if args.json:
         doc = {

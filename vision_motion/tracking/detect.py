@@ -199,8 +199,9 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
         wt = marker_weights(pix, markers, model)
     mom = wt @ basis                                  # (M, 3): total, x moment, y moment
     tot = mom[:, 0].astype(np.float64)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cen = c0 + mom[:, 1:] / tot[:, None]
+    empty = tot <= 0
+    cen = c0 + mom[:, 1:] / np.where(empty, 1.0, tot)[:, None]
+    bad = bad | empty
     area = tot * (step * step) / (FULL_CHROMA[markers] - model.floor)
     if bad.any():
         cen[bad] = np.nan

@@ -43,6 +43,9 @@ from . import video as _video
 
 log = get_logger(__name__)
 
+LONG_LOST_FRAMES: int = 30
+"""A marker lost for this many frames is searched for four times less often."""
+
 
 @dataclass(frozen=True)
 class TrackerOptions:
@@ -96,7 +99,7 @@ class TrackerOptions:
     lk_max_frames: int = 2
     fb_max_px: float = 0.3
     reacquire_stride: int | None = None
-    area_smoothing: float = 0.05
+    area_smoothing: float = 0.1
     reacquire_every: int = 3
     min_fraction_visible: float = 0.5
 
@@ -200,6 +203,7 @@ class _Tracker:
         self.prev_visible = np.zeros(n, bool)
         self.first = True
         self.frame_index = 0
+        self.lost_at = np.zeros(n, int)
 
     def _set_window(self, half: int) -> None:
         self.half = half
@@ -219,7 +223,7 @@ class _Tracker:
         if idx.size:
             lost = s.lost[idx]
             # tracked markers move with their own velocity, lost ones with the body's
-            body = np.median(s.vel[self.prev_visible], axis=0) if self.prev_visible.any() else np.zeros(2)
+            body = s.vel[self.prev_visible].mean(axis=0) if self.prev_visible.any() else np.zeros(2)
             pred = s.pos[idx] + np.where(lost[:, None], body, s.vel[idx])
             if self.first:
                 s.area[idx] = np.nan      # the first measurement sets each marker's own reference
@@ -238,7 +242,12 @@ class _Tracker:
                     cen, area = cen.copy(), area.copy()
                     cen[j[hit]], area[j[hit]] = c2, a2
                     self.stats["searched"][idx[j[hit]]] += 1
-            ratio = np.where(np.isfinite(ref), area / np.where(np.isfinite(ref), ref, 1.0), area / self.typical_area)
+            ratio = area / typical
+            # all markers grow or shrink together when the subject's distance changes: judge each
+            # marker against the others (median ratio of the plausible ones), not against its past alone
+            plausible = (ratio > 0.6) & (ratio < 1.6)
+            if plausible.sum() >= 3:
+                ratio = ratio / np.median(ratio[plausible])
             lo, hi = opt.visible_area
             good = (ratio >= lo) & (ratio <= hi)
             gi = idx[good]
@@ -261,8 +270,13 @@ class _Tracker:
                     s.pos[m] = pred[j]
                 else:
                     self._not_seen(frame, m, pred[j], ratio[j], out, vis)
-        if (s.lost & ~vis).any() and self.frame_index % opt.reacquire_every == 0:
-            self._reacquire(frame, out, vis)
+        cand = s.lost & ~vis
+        if cand.any():
+            # markers lost for long (e.g. never in view) are looked for less often
+            period = np.where(self.frame_index - self.lost_at < LONG_LOST_FRAMES, opt.reacquire_every, 4 * opt.reacquire_every)
+            due = cand & (self.frame_index % period == 0)
+            if due.any():
+                self._reacquire(frame, out, vis, due)
         self.frame_index += 1
         self.prev = frame
         self.prev_visible = vis
@@ -302,6 +316,7 @@ class _Tracker:
         s.lk_run[m] = 0
         if s.miss[m] > opt.coast_frames:
             s.lost[m] = True
+            self.lost_at[m] = self.frame_index
 
     def _search_region(self) -> tuple[int, int, int, int] | None:
         """Box where a lost marker can be: around the tracked body, else the whole frame."""
@@ -315,10 +330,10 @@ class _Tracker:
         x1, y1 = np.ceil(hi + pad).astype(int)
         return max(0, x0), max(0, y0), min(self.w, x1), min(self.h, y1)
 
-    def _reacquire(self, frame: np.ndarray, out: np.ndarray, vis: np.ndarray) -> None:
-        """Search the body region for the lost markers; restart those found at their expected size."""
+    def _reacquire(self, frame: np.ndarray, out: np.ndarray, vis: np.ndarray, due: np.ndarray) -> None:
+        """Search the body region for the lost markers ``due``; restart those found at their expected size."""
         s, opt = self.s, self.opt
-        lost = np.flatnonzero(s.lost & ~vis)
+        lost = np.flatnonzero(due)
         ref = np.where(np.isfinite(s.area[lost]), s.area[lost], self.typical_area)
         if not np.isfinite(ref).all():     # nothing seen yet: look at everything
             ref = np.full(lost.size, 8.0)
