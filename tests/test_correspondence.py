@@ -192,6 +192,21 @@ def test_pure_time_warp_recovered_as_temporal_shift(seed, upsample, tol):
     assert np.abs(c.xi).max() < 0.1 * np.abs(pat).max()
 
 
+def test_smooth_time_map_is_the_sine_projection():
+    # tau_modes=K: tau is the least-squares sine projection of the raw (tau_modes=0) temporal shifts
+    ref, pat, _ = cycle_pair(2, warp_fn=limp_like)
+    raw = correspond(ref, pat, lam=1e-3, tau_modes=0)
+    m = np.arange(N_STEPS)
+    for k in (1, 3, 6):
+        smooth = correspond(ref, pat, lam=1e-3, tau_modes=k)
+        basis = np.sin(np.pi * np.outer(m, np.arange(1, k + 1)) / (N_STEPS - 1))
+        coef, *_ = np.linalg.lstsq(basis, raw.tau, rcond=None)
+        want = np.maximum.accumulate(np.clip(m + basis @ coef, 0, N_STEPS - 1)) - m
+        np.testing.assert_allclose(smooth.tau, want, atol=1e-9)
+        np.testing.assert_allclose(warp(ref, smooth).points, pat, atol=1e-12)
+        np.testing.assert_array_equal(smooth.path, raw.path)
+
+
 @pytest.mark.parametrize("upsample", UPSAMPLES)
 def test_large_lambda_prefers_spatial_shifts(upsample):
     ref, pat, _ = cycle_pair(1, warp_fn=limp_like)
@@ -224,7 +239,7 @@ def test_continuous_step_is_optimal_on_the_linear_interpolation():
     ref, pat, _ = cycle_pair(5, warp_fn=limp_like)
     pat = pat + rng.normal(scale=0.02, size=pat.shape)
     lam = 0.01
-    c = correspond(ref, pat, lam=lam, upsample=1)
+    c = correspond(ref, pat, lam=lam, upsample=1, tau_modes=0)
     rf, pf = ref.reshape(N_STEPS, -1), pat.reshape(N_STEPS, -1)
     s = np.arange(N_STEPS) + c.tau
     n_checked = 0
@@ -344,6 +359,8 @@ def test_bad_inputs_have_clear_messages():
         correspond(ref, pat, lam=-1.0)
     with pytest.raises(InputError, match=r"upsample: expected a value in \[1, 16\], got 0"):
         correspond(ref, pat, upsample=0)
+    with pytest.raises(InputError, match=r"tau_modes: expected a value in \[0, 19\], got 20. Use a whole number from 0"):
+        correspond(ref, pat, tau_modes=20)
     with pytest.raises(InputError, match=r"upsample: expected a whole number, got 2.5"):
         correspond(ref, pat, upsample=2.5)
     with pytest.raises(InputError, match=r"patterns: expected an array of shape \(n, 21, 12, 2\), got shape \(21, 12, 2, 1\)"):
@@ -370,3 +387,17 @@ def test_bad_synthesis_inputs_have_clear_messages():
         warp(ref, batch)
     with pytest.raises(InputError, match=r"reference: expected an array of shape \(21, 12, 2\), got shape \(3, 21, 12, 2\)"):
         synthesize(protos, batch, [1, 0, 0])
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+def test_warp_at_is_monotone_in_time_and_periodic(upsample):
+    ref, pat, _ = cycle_pair(12, warp_fn=limp_like)
+    c = correspond(ref, pat, lam=1e-3, upsample=upsample)
+    p = np.linspace(0.0, 1.0, 401)
+    one = warp_at(ref, c, p, upsample=upsample)
+    two = warp_at(ref, c, p + 1.0, upsample=upsample)
+    np.testing.assert_allclose(one[1:], two[1:], atol=1e-12)
+    from vision_motion.correspondence import _time_map_at
+
+    s = _time_map_at(c.tau, p * (N_STEPS - 1), upsample)
+    assert np.all(np.diff(s) >= -1e-12)

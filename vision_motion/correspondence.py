@@ -90,6 +90,12 @@ DEFAULT_UPSAMPLE: int = 4
 """Default densification factor of the cycle for the correspondence (see the
 module docstring); 1 = the paper's algorithm on the 21 samples."""
 
+DEFAULT_TAU_MODES: int = 3
+"""Default number of sine modes of the smooth time map (0 = the paper's raw
+temporal shifts). Chosen with ``scripts/fig4_correspondence.py``: with 3 modes
+every walk-reference and centroid-reference pair reproduces the prototype to
+<= 1 % RMS / <= 3 % max between the grid steps (without: up to 2 % / 8 %)."""
+
 MAX_UPSAMPLE: int = 16
 """Largest accepted ``upsample``."""
 
@@ -203,6 +209,11 @@ def _points_batch(obj: Any, name: str) -> np.ndarray:
 
 def _check_lam(lam: Any) -> float:
     return check_number(lam, "lam", low=0.0, fix="lam is the space-time trade-off in (hip-head units / step)^2; use e.g. 0.01.")
+
+
+def _check_tau_modes(tau_modes: Any) -> int:
+    return check_number(tau_modes, "tau_modes", low=0, high=N_STEPS - 2, integer=True,
+                        fix=f"Use a whole number from 0 (no smoothing) to {N_STEPS - 2}.")
 
 
 def _check_upsample(upsample: Any) -> int:
@@ -529,7 +540,8 @@ _BLOCK_BYTES = 1_500_000
 cost matrices stay cache-sized (faster than one huge array; no loop over single pairs)."""
 
 
-def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "reference") -> tuple[np.ndarray, ...]:
+def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "reference",
+           tau_modes: int = 0) -> tuple[np.ndarray, ...]:
     """:func:`_solve_block` over blocks of the batch; same arguments and results."""
     b = pats.shape[0]
     cells = N_STEPS * ((N_STEPS - 1) * upsample + 1 + 4 * upsample) * 8
@@ -537,12 +549,13 @@ def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method:
         cells *= upsample
     block = int(min(256, max(16, _BLOCK_BYTES // cells)))
     if b <= block:
-        return _solve_block(ref, pats, lam, upsample, method)
-    parts = [_solve_block(ref, pats[i : i + block], lam, upsample, method) for i in range(0, b, block)]
+        return _solve_block(ref, pats, lam, upsample, method, tau_modes)
+    parts = [_solve_block(ref, pats[i : i + block], lam, upsample, method, tau_modes) for i in range(0, b, block)]
     return tuple(np.concatenate(arrs, axis=0) for arrs in zip(*parts))
 
 
-def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "reference") -> tuple[np.ndarray, ...]:
+def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "reference",
+                 tau_modes: int = 0) -> tuple[np.ndarray, ...]:
     """Correspondence of flattened cycles.
 
     Parameters
@@ -557,6 +570,8 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
         intervals; "local" -- DP on the 21 samples, continuous step on the
         dense reference within [r - 1, r + 1]; "dense" -- DP and continuous step
         with both cycles dense (slowest).
+    tau_modes : int
+        Smooth the time map (see :func:`_finish`); 0 = off.
 
     Returns
     -------
@@ -564,7 +579,7 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
     """
     u = upsample
     if method == "dense" and u > 1:
-        return _solve_dense(ref, pats, lam, u)
+        return _solve_dense(ref, pats, lam, u, tau_modes)
     pnorm = np.einsum("bmd,bmd->bm", pats, pats)
     mpos = np.arange(N_STEPS) * float(u)
     if u == 1:
@@ -581,22 +596,44 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
         total, center = _dp(cost, max_step=2 * u)
         path = np.rint(center / u).astype(np.int64)
     s = _continuous_step(grid, gram, pnorm, center, mpos, lam / u**2) / u
-    return _finish(ref, pats, s, total, path, u)
+    return _finish(ref, pats, s, total, path, u, tau_modes)
 
 
-def _finish(ref: np.ndarray, pats: np.ndarray, s: np.ndarray, total: np.ndarray, path: np.ndarray, u: int) -> tuple[np.ndarray, ...]:
-    """Fix the ends (eq. 7), enforce monotonicity (eq. 6) and compute the spatial shifts (eq. 15)."""
+def _finish(ref: np.ndarray, pats: np.ndarray, s: np.ndarray, total: np.ndarray, path: np.ndarray, u: int,
+            tau_modes: int = 0) -> tuple[np.ndarray, ...]:
+    """Fix the ends (eq. 7), enforce monotonicity (eq. 6) and compute the spatial shifts (eq. 15).
+
+    With ``tau_modes = K > 0`` the temporal shifts are first replaced by their
+    least-squares projection onto ``sin(pi j t / (N-1))``, ``j = 1..K`` (a smooth
+    time map with fixed ends); ``xi`` is then the residual against that map, so
+    the grid identity ``pattern = reference(t + tau) + xi`` still holds exactly.
+    """
     s[:, 0] = 0.0
     s[:, -1] = N_STEPS - 1.0
     s = np.maximum.accumulate(s, axis=1)
     tau = s - np.arange(N_STEPS)[None, :]
+    if tau_modes:
+        tau = tau @ _sine_projector(tau_modes)
+        s = np.maximum.accumulate(np.clip(np.arange(N_STEPS) + tau, 0.0, N_STEPS - 1.0), axis=1)
+        tau = s - np.arange(N_STEPS)[None, :]
     tau[:, 0] = 0.0
     tau[:, -1] = 0.0
     xi = pats - _reference_at(ref, s, u)
     return tau, xi, total, path
 
 
-def _solve_dense(ref: np.ndarray, pats: np.ndarray, lam: float, u: int) -> tuple[np.ndarray, ...]:
+
+@functools.lru_cache(maxsize=None)
+def _sine_projector(k: int) -> np.ndarray:
+    """Least-squares projection (N, N) onto sin(pi j m / (N-1)), j = 1..k (zero at both ends)."""
+    m = np.arange(N_STEPS)
+    basis = np.sin(np.pi * np.outer(m, np.arange(1, k + 1)) / (N_STEPS - 1))
+    proj = basis @ np.linalg.pinv(basis)
+    proj.setflags(write=False)
+    return proj
+
+
+def _solve_dense(ref: np.ndarray, pats: np.ndarray, lam: float, u: int, tau_modes: int = 0) -> tuple[np.ndarray, ...]:
     """Everything (DP and continuous step) on the ``u`` times denser trigonometric resampling."""
     mat = _trig_matrix(u)
     grid = _Grid.of(mat @ ref, u)
@@ -608,7 +645,7 @@ def _solve_dense(ref: np.ndarray, pats: np.ndarray, lam: float, u: int) -> tuple
     s_g = _continuous_step(grid, gram, pnorm, path_g, np.arange(grid.rows.shape[0], dtype=np.float64), lam_g)
     s_g = np.maximum.accumulate(s_g, axis=1)
     path = np.rint(path_g[:, ::u] / u).astype(np.int64)
-    return _finish(ref, pats, s_g[:, ::u] / u, total / u, path, u)
+    return _finish(ref, pats, s_g[:, ::u] / u, total / u, path, u, tau_modes)
 
 
 # ---------------------------------------------------------------------------
@@ -617,7 +654,7 @@ def _solve_dense(ref: np.ndarray, pats: np.ndarray, lam: float, u: int) -> tuple
 
 
 def correspond(reference: Pattern | np.ndarray, pattern: Pattern | np.ndarray, lam: float = DEFAULT_LAMBDA, *,
-               upsample: int = DEFAULT_UPSAMPLE) -> Correspondence:
+               upsample: int = DEFAULT_UPSAMPLE, tau_modes: int = DEFAULT_TAU_MODES) -> Correspondence:
     """Spatio-temporal correspondence of ``pattern`` to ``reference`` (eq. 2-3, 11-17).
 
     Parameters
@@ -632,6 +669,12 @@ def correspond(reference: Pattern | np.ndarray, pattern: Pattern | np.ndarray, l
         Run the correspondence on the cycle resampled this many times denser
         (periodic trigonometric interpolation); 1 = the paper's algorithm on the
         21 samples. Pass the same value to :func:`warp`.
+    tau_modes : int, default DEFAULT_TAU_MODES
+        Smooth time map: the temporal shifts are projected onto this many sine
+        modes ``sin(pi j t / 20)`` (fixed ends) before the spatial shifts are
+        computed; 0 = the raw result of eq. 17 (the paper). Smooth maps make
+        the 21-step fields describe the movement between the steps far better
+        (``scripts/fig4_correspondence.py``).
 
     Returns
     -------
@@ -651,21 +694,23 @@ def correspond(reference: Pattern | np.ndarray, pattern: Pattern | np.ndarray, l
     """
     lam = _check_lam(lam)
     upsample = _check_upsample(upsample)
+    tau_modes = _check_tau_modes(tau_modes)
     ref = _points(reference, "reference").reshape(N_STEPS, _DIM)
     pat = _points(pattern, "pattern").reshape(1, N_STEPS, _DIM)
-    tau, xi, cost, path = _solve(ref, pat, lam, upsample)
+    tau, xi, cost, path = _solve(ref, pat, lam, upsample, tau_modes=tau_modes)
     return Correspondence(tau=tau[0], xi=xi[0].reshape(N_STEPS, N_MARKERS, 2), cost=float(cost[0]), path=path[0], lam=lam)
 
 
 def correspond_batch(reference: Pattern | np.ndarray, patterns: Sequence[Pattern] | np.ndarray,
-                     lam: float = DEFAULT_LAMBDA, *, upsample: int = DEFAULT_UPSAMPLE) -> CorrespondenceBatch:
+                     lam: float = DEFAULT_LAMBDA, *, upsample: int = DEFAULT_UPSAMPLE,
+                     tau_modes: int = DEFAULT_TAU_MODES) -> CorrespondenceBatch:
     """Correspondences of ``B`` patterns to one reference at once (vectorised over the batch).
 
     Parameters
     ----------
     reference : Pattern or ndarray, shape (N_STEPS, N_MARKERS, 2)
     patterns : list of Pattern or ndarray, shape (B, N_STEPS, N_MARKERS, 2)
-    lam, upsample : see :func:`correspond`.
+    lam, upsample, tau_modes : see :func:`correspond`.
 
     Returns
     -------
@@ -674,10 +719,11 @@ def correspond_batch(reference: Pattern | np.ndarray, patterns: Sequence[Pattern
     """
     lam = _check_lam(lam)
     upsample = _check_upsample(upsample)
+    tau_modes = _check_tau_modes(tau_modes)
     ref = _points(reference, "reference").reshape(N_STEPS, _DIM)
     pats = _points_batch(patterns, "patterns")
     b = pats.shape[0]
-    tau, xi, cost, path = _solve(ref, pats.reshape(b, N_STEPS, _DIM), lam, upsample)
+    tau, xi, cost, path = _solve(ref, pats.reshape(b, N_STEPS, _DIM), lam, upsample, tau_modes=tau_modes)
     return CorrespondenceBatch(tau=tau, xi=xi.reshape(b, N_STEPS, N_MARKERS, 2), cost=cost, path=path, lam=lam, upsample=upsample)
 
 
@@ -717,9 +763,12 @@ def warp_at(reference: Pattern | np.ndarray, correspondence: Correspondence, pha
             upsample: int = DEFAULT_UPSAMPLE) -> np.ndarray:
     """The warped reference at arbitrary phases of the cycle (for fine time grids and smooth video).
 
-    The fields ``tau`` and ``xi`` and the reference are interpolated with the
-    same periodic interpolation (linear for ``upsample=1``, trigonometric
-    otherwise); on the grid phases ``k / (N_STEPS - 1)`` this equals :func:`warp`.
+    Between the grid steps the fields are interpolated: for ``upsample=1``
+    everything linearly (eq. 15); otherwise the time map ``t + tau(t)`` by a
+    monotone cubic (PCHIP, so the warped time never runs backwards) and ``xi``
+    and the reference trigonometrically (periodic). On the grid phases
+    ``k / (N_STEPS - 1)`` this equals :func:`warp`. Phases outside [0, 1] wrap
+    to the periodic continuation of the cycle.
 
     Parameters
     ----------
@@ -728,20 +777,37 @@ def warp_at(reference: Pattern | np.ndarray, correspondence: Correspondence, pha
     phases : array_like, shape (n,)
         Phases in cycles (0 = first row, 1 = last row).
     upsample : int
+        As used in :func:`correspond`.
 
     Returns
     -------
     ndarray, shape (n, N_MARKERS, 2)
+        Hip-head units.
     """
     upsample = _check_upsample(upsample)
     if not isinstance(correspondence, Correspondence):
         raise fail("correspondence", "a Correspondence (from correspond)", type(correspondence).__name__)
     phases = check_array(phases, "phases", (None,))
     ref = _points(reference, "reference").reshape(N_STEPS, _DIM)
-    t = phases * (N_STEPS - 1)
-    tau = _fields_at(correspondence.tau[:, None], t, upsample)[:, 0]
+    n = N_STEPS - 1
+    cycles = np.floor(phases)
+    t = (phases - cycles) * n
+    end = (t == 0) & (phases > 0)  # whole positive phases map to the last row of the previous cycle
+    t[end] = n
+    cycles[end] -= 1
+    s = _time_map_at(correspondence.tau, t, upsample)
     xi = _fields_at(correspondence.xi.reshape(N_STEPS, _DIM), t, upsample)
-    return (_reference_at(ref, t + tau, upsample) + xi).reshape(-1, N_MARKERS, 2)
+    return (_reference_at(ref, s + cycles * n, upsample) + xi).reshape(-1, N_MARKERS, 2)
+
+
+def _time_map_at(tau: np.ndarray, t: np.ndarray, upsample: int) -> np.ndarray:
+    """``t + tau(t)`` for ``t`` in [0, N-1] steps: linear for upsample 1, else monotone cubic (PCHIP)."""
+    grid = np.arange(N_STEPS, dtype=np.float64)
+    if upsample == 1:
+        return np.interp(t, grid, grid + tau)
+    from scipy.interpolate import PchipInterpolator
+
+    return PchipInterpolator(grid, np.maximum.accumulate(grid + tau))(t)
 
 
 def _as_batch(correspondences: Any, upsample: int | None) -> CorrespondenceBatch:
@@ -820,7 +886,8 @@ def synthesize(reference: Pattern | np.ndarray, correspondences: CorrespondenceB
 
 
 def centroid_reference(patterns: Sequence[Pattern] | np.ndarray, lam: float = DEFAULT_LAMBDA, *,
-                       upsample: int = DEFAULT_UPSAMPLE, iterations: int = 1) -> tuple[Pattern, CorrespondenceBatch]:
+                       upsample: int = DEFAULT_UPSAMPLE, iterations: int = 1,
+                       tau_modes: int = DEFAULT_TAU_MODES) -> tuple[Pattern, CorrespondenceBatch]:
     """The "centroid" reference of a set of prototypes (footnote 4) and their fields against it.
 
     Correspond all prototypes to the first one, move the reference to the
@@ -831,7 +898,7 @@ def centroid_reference(patterns: Sequence[Pattern] | np.ndarray, lam: float = DE
     Parameters
     ----------
     patterns : list of P Pattern or ndarray, shape (P, N_STEPS, N_MARKERS, 2)
-    lam, upsample : see :func:`correspond`.
+    lam, upsample, tau_modes : see :func:`correspond`.
     iterations : int, default 1
 
     Returns
@@ -844,16 +911,17 @@ def centroid_reference(patterns: Sequence[Pattern] | np.ndarray, lam: float = DE
     """
     lam = _check_lam(lam)
     upsample = _check_upsample(upsample)
+    tau_modes = _check_tau_modes(tau_modes)
     iterations = check_number(iterations, "iterations", low=1, high=10, integer=True)
     pats = _points_batch(patterns, "patterns")
     b = pats.shape[0]
     flat = pats.reshape(b, N_STEPS, _DIM)
     ref = flat[0]
-    tau, xi, cost, path = _solve(ref, flat, lam, upsample)
+    tau, xi, cost, path = _solve(ref, flat, lam, upsample, tau_modes=tau_modes)
     history = []
     for _ in range(iterations):
         ref = _warp_arrays(ref, tau.mean(0), xi.mean(0), upsample)
-        tau, xi, cost, path = _solve(ref, flat, lam, upsample)
+        tau, xi, cost, path = _solve(ref, flat, lam, upsample, tau_modes=tau_modes)
         history.append({"mean_abs_tau": float(np.abs(tau.mean(0)).mean()), "mean_abs_xi": float(np.abs(xi.mean(0)).mean())})
     log.debug("centroid reference: %s", history)
     reference = Pattern(points=ref.reshape(N_STEPS, N_MARKERS, 2), label="centroid",
