@@ -404,4 +404,4 @@ def test_cli_pattern_bad_input_writes_nothing(tmp_path, capsys):
     assert err.startswith("error: traj: expected a clip of at least 1.2 gait cycles") and err.count("\n") == 1
     assert not out.exists() and list(tmp_path.iterdir()) == [src]
     assert cli.main(["pattern", str(tmp_path / "missing.tracks.npz"), "-o", str(out)]) == 2
-    assert "expected an existing file" in capsys.readouterr().err
+    assert "expected an existing NPZ file" in capsys.readouterr().err

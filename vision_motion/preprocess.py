@@ -89,6 +89,12 @@ MIN_CYCLES: float = 1.2
 MIN_CORRELATION: float = 0.3
 """Least normalised autocorrelation of the body at the period for a clip to count as a repeating gait."""
 
+MIN_WINDOW_CORRELATION: float = 0.6
+"""Least correlation of a period found in a part of a clip only (see :func:`estimate_period`)."""
+
+RESIDUAL_WARNING: float = 0.05
+"""Fourier residual (hip-head units) above which :func:`make_pattern` warns that the clip is not a steady gait."""
+
 PERIOD_RANGE_S: tuple[float, float] = (0.3, 3.0)
 """Gait periods searched, in seconds (fast running ... very slow walking)."""
 
@@ -241,15 +247,52 @@ def _nsdf(x: np.ndarray, max_lag: int) -> np.ndarray:
     return np.where(den > 0, 2.0 * acf / np.where(den > 0, den, 1.0), 0.0)
 
 
-def _period_signal(points_px: np.ndarray) -> np.ndarray:
-    """The body signal whose autocorrelation gives the period, shape (n, 2 (N_MARKERS - 1))."""
-    body, _, _ = _normalised_body(points_px)
-    keep = [j for j in range(N_MARKERS) if j != HIP]
-    x = body[:, keep, :].reshape(body.shape[0], -1)
+def _detrend(x: np.ndarray) -> np.ndarray:
     t = np.arange(x.shape[0], dtype=float)
     design = np.stack([np.ones_like(t), t - t.mean()], axis=1)
     coef, *_ = np.linalg.lstsq(design, x, rcond=None)
     return x - design @ coef
+
+
+def _period_signal(points_px: np.ndarray) -> np.ndarray:
+    """The body signal whose autocorrelation gives the period, shape (n, 2 (N_MARKERS - 1)), not detrended."""
+    body, _, _ = _normalised_body(points_px)
+    keep = [j for j in range(N_MARKERS) if j != HIP]
+    return body[:, keep, :].reshape(body.shape[0], -1)
+
+
+def _nsdf_peak(x: np.ndarray, lo: int, hi: int) -> tuple[float | None, float]:
+    """First high NSDF peak in lags lo..hi of the detrended signal: (sub-frame lag or None, its correlation)."""
+    r = _nsdf(_detrend(x), hi + 1)
+    lags = np.arange(lo, hi + 1)
+    peaks = lags[(r[lags] >= r[lags - 1]) & (r[lags] > r[lags + 1])]
+    if peaks.size == 0 or r[peaks].max() < MIN_CORRELATION:
+        return None, float(r[peaks].max()) if peaks.size else float(r[lags].max())
+    top = r[peaks].max()
+    lag = int(peaks[r[peaks] >= 0.9 * top][0])
+    y0, y1, y2 = r[lag - 1], r[lag], r[lag + 1]
+    den = y0 - 2 * y1 + y2
+    return lag + (0.5 * (y0 - y2) / den if den < 0 else 0.0), float(y1)
+
+
+def _windowed_peak(x: np.ndarray, lo: int, hi_max: int) -> tuple[float | None, float, tuple[int, int]]:
+    """Best NSDF peak over windows of 1/2, 1/3 and 1/4 of the clip (walking in part of a clip only).
+
+    A window counts only if its peak correlation reaches :data:`MIN_WINDOW_CORRELATION`
+    and the window holds at least two cycles of the period it found.
+    """
+    n = x.shape[0]
+    best: tuple[float | None, float, tuple[int, int]] = (None, -np.inf, (0, n - 1))
+    for parts in (2, 3, 4):
+        w = n // parts
+        hi = min(hi_max, int(math.floor(w / MIN_CYCLES)))
+        if hi < lo + 2:
+            break
+        for s in range(0, n - w + 1, max(1, w // 4)):
+            lag, r = _nsdf_peak(x[s : s + w], lo, hi)
+            if lag is not None and r >= MIN_WINDOW_CORRELATION and w >= 2 * lag and r > best[1]:
+                best = (lag, r, (s, s + w - 1))
+    return best
 
 
 def _too_short(n: int, fps: float, detail: str) -> Exception:
@@ -270,6 +313,9 @@ def estimate_period(points: Any, fps: float | None = None, *, refine: bool = Tru
     ankle-to-ankle distance repeats every step. The peak is refined by a
     parabola through its three samples, then (``refine=True``) by the period
     that minimises the residual of a least-squares Fourier fit over the clip.
+    When a long clip shows no cycle as a whole (start, walk, stop), the best
+    peak of windows of 1/2, 1/3 and 1/4 of the clip is used instead (it must
+    reach :data:`MIN_WINDOW_CORRELATION`).
 
     Parameters
     ----------
@@ -304,29 +350,28 @@ def estimate_period(points: Any, fps: float | None = None, *, refine: bool = Tru
     if hi < lo + 2:
         raise _too_short(n, fps, f"periods of {lo}..{int(PERIOD_RANGE_S[1] * fps)} frames cannot be measured")
     x = _period_signal(pts)
-    if not np.any(x.std(axis=0) > 1e-6):  # hip-head units
+    if not np.any(_detrend(x).std(axis=0) > 1e-6):  # hip-head units
         raise fail("traj", "a moving subject", "markers that do not move relative to the hip", "Check the tracks.")
-    r = _nsdf(x, hi + 1)
-    lags = np.arange(lo, hi + 1)
-    peaks = lags[(r[lags] >= r[lags - 1]) & (r[lags] > r[lags + 1])]
-    if peaks.size == 0 or r[peaks].max() < MIN_CORRELATION:
-        best = float(r[peaks].max()) if peaks.size else float(r[lags].max())
+    period, r_best = _nsdf_peak(x, lo, hi)
+    window = (0, n - 1)
+    full_range = hi >= int(math.ceil(PERIOD_RANGE_S[1] * fps))
+    if period is None and full_range:  # a long clip where the gait fills only a part (start, walk, stop)
+        period, r_win, window = _windowed_peak(x, lo, int(math.ceil(PERIOD_RANGE_S[1] * fps)))
+        if period is not None:
+            log.info("period: no cycle over the whole clip; found one in frames %d-%d (r=%.2f)", *window, r_win)
+    if period is None:
         if hi < int(math.ceil(PERIOD_RANGE_S[1] * fps)):  # the clip length limited the search
             raise _too_short(n, fps, f"no repeating cycle of up to {hi} frames ({hi / fps:.2f} s) found; the gait cycle "
                                      f"may be longer")
         raise fail("traj", f"a repeating gait cycle of {lo}..{hi} frames ({lo / fps:.2f}..{hi / fps:.2f} s)",
-                   f"none in {n} frames ({n / fps:.2f} s at {fps:g} fps; best correlation {best:.2f} < {MIN_CORRELATION:g})",
+                   f"none in {n} frames ({n / fps:.2f} s at {fps:g} fps; best correlation {r_best:.2f} < {MIN_CORRELATION:g})",
                    "Check the tracks for lost or swapped markers (vision-motion track --json), or record at least "
                    "2 full gait cycles.")
-    top = r[peaks].max()
-    lag = int(peaks[r[peaks] >= 0.9 * top][0])
-    y0, y1, y2 = r[lag - 1], r[lag], r[lag + 1]
-    den = y0 - 2 * y1 + y2
-    period = lag + (0.5 * (y0 - y2) / den if den < 0 else 0.0)
-    log.debug("period: NSDF peak %d (r=%.3f), parabolic %.3f frames", lag, y1, period)
+    log.debug("period: NSDF peak %.3f frames", period)
     if refine:
         body, _, _ = _normalised_body(pts)
-        period = _refine_period(body, period, np.arange(n, dtype=float))
+        sel = slice(window[0], window[1] + 1)
+        period = _refine_period(body[sel], period, np.arange(n, dtype=float)[sel])
     if n < MIN_CYCLES * period:
         raise _too_short(n, fps, f"the estimated period is {period:.1f} frames ({period / fps:.2f} s)")
     return float(period)
@@ -896,6 +941,9 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
         "alignment_reference": alignment.reference_index,
         "alignment": alignment.method,
     }
+    if fit.residual > RESIDUAL_WARNING:
+        log.warning("the clip fits a periodic gait poorly (Fourier residual %.3f hip-head units > %.2f): the pattern "
+                    "may be unreliable", fit.residual, RESIDUAL_WARNING)
     log.info("pattern: period %.2f frames (%.3f s), cycles %d (frames %d-%d), residual %.4f, mirrored %s (%s)",
              period, period / fps, k, first, last, fit.residual, mirrored, source)
     return Pattern(points, label=None, params={}, meta=meta)

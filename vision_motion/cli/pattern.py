@@ -34,26 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _trajectories(path: str, progress: bool):
-    from .._io import VIDEO_EXTENSIONS
-    from .._validation import check_input_file
-    from ..containers import load
+    """Tracks of a video (tracked, gaps filled) or of a .tracks.npz (filled if saved with --no-fill)."""
+    from ..pipeline import load_trajectories
 
-    p = check_input_file(path, "input")
-    if p.suffix.lower() in VIDEO_EXTENSIONS:
-        from ..gaps import fill_gaps
-        from ..tracking import track_video
-
-        return fill_gaps(track_video(p, progress=progress))
-    traj = load(p, "trajectories")
-    import numpy as np
-
-    if np.isnan(traj.points).any():  # tracks saved with --no-fill: fill them like 'vision-motion track' would
-        try:
-            from ..gaps import fill_gaps
-        except ImportError:  # pragma: no cover (make_pattern then names the gaps)
-            return traj
-        traj = fill_gaps(traj)
-    return traj
+    return load_trajectories(path, progress=progress)
 
 
 def run(args: argparse.Namespace) -> int:
