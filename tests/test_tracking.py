@@ -40,9 +40,20 @@ def _paths(n: int, seed: int) -> np.ndarray:
     return np.stack([c[:, 0] + amp[:, 0] * np.sin(2 * np.pi * f * t + ph), c[:, 1] + amp[:, 1] * np.cos(2 * np.pi * f * t + ph)], axis=-1)
 
 
+_NOISE: dict[int, np.ndarray] = {}
+
+
+def _noise(rng: np.random.Generator) -> np.ndarray:
+    """A (H, W, 3) slice of a fixed random field at a random offset (fresh noise per frame, cheaply)."""
+    if "field" not in _NOISE:
+        _NOISE["field"] = np.random.default_rng(99).standard_normal((H + 32, W + 32, 3), dtype=np.float32)
+    dy, dx = rng.integers(0, 32, 2)
+    return _NOISE["field"][dy:dy + H, dx:dx + W]
+
+
 def _frame(points: np.ndarray, visible: np.ndarray, rng: np.random.Generator, noise: float = 3.0) -> np.ndarray:
     """Anti-aliased discs (coverage clip(R + 0.5 - d, 0, 1)) on a noisy grey background."""
-    img = np.full((H, W, 3), 118.0)
+    img = np.full((H, W, 3), 118.0, np.float32)
     for m in np.flatnonzero(visible):
         x, y = points[m]
         x0, x1 = int(max(0, x - RADIUS - 2)), int(min(W, x + RADIUS + 3))
@@ -50,7 +61,7 @@ def _frame(points: np.ndarray, visible: np.ndarray, rng: np.random.Generator, no
         yy, xx = np.mgrid[y0:y1, x0:x1]
         cov = np.clip(RADIUS + 0.5 - np.hypot(xx - x, yy - y), 0, 1)[..., None]
         img[y0:y1, x0:x1] = img[y0:y1, x0:x1] * (1 - cov) + np.asarray(MARKER_COLORS_BGR[m], float) * cov
-    img += noise * rng.standard_normal(img.shape)
+    img += noise * _noise(rng)
     return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
 

@@ -121,12 +121,12 @@ def _linear_init(X: np.ndarray, known: np.ndarray) -> np.ndarray:
     return out
 
 
-def _complete(X: np.ndarray, known: np.ndarray, rank: int) -> np.ndarray:
+def _complete(X: np.ndarray, known: np.ndarray, rank: int, iterations: int = LOWRANK_ITERATIONS) -> np.ndarray:
     """Rank-``rank`` completion of X (n, D) at the entries not ``known`` (all columns have samples)."""
     Y = _linear_init(X, known)
     miss = ~known
     prev = None
-    for _ in range(LOWRANK_ITERATIONS):
+    for _ in range(iterations):
         mu = Y.mean(axis=0)
         C = Y - mu
         _, vecs = np.linalg.eigh(C.T @ C)              # principal axes, ascending
@@ -158,14 +158,18 @@ def _choose_rank(X: np.ndarray, known: np.ndarray, rng: np.random.Generator) -> 
     trial = known & ~hide
     ok = trial.any(axis=0)
     hide &= ok[None, :]
-    best, best_err = LOWRANK_RANKS[0], np.inf
+    best, best_err, worse = LOWRANK_RANKS[0], np.inf, 0
     for r in LOWRANK_RANKS:
         if r >= min(n, d):
             break
-        Z = _complete(np.where(trial, X, np.nan), trial | ~ok[None, :] & known, r)
+        Z = _complete(np.where(trial, X, np.nan), trial | ~ok[None, :] & known, r, LOWRANK_ITERATIONS // 3)
         err = float(np.mean((Z[hide] - X[hide]) ** 2)) if hide.any() else 0.0
         if err < best_err:
-            best, best_err = r, err
+            best, best_err, worse = r, err, 0
+        else:
+            worse += 1
+            if worse == 2:                              # past the best rank: stop early
+                break
     return best
 
 
