@@ -180,28 +180,28 @@ def run_case(style: str, march: float, direction: float, elevation: float, seed:
         return direct_tracks(style, march=march, direction=direction, elevation=elevation, seed=seed, start_phase=start,
                              projection=args.source.split("-")[1], noise_px=args.noise, rng=rng, reverse=reverse)
 
+    nan = float("nan")
+    failed = {"style": style, "march_degree": march, "direction": direction, "elevation": elevation, "seed": seed,
+              "period_true": nan, "period_est": nan, "period_err_pct": nan, "rms": nan, "start_rms": nan,
+              "mirror_rms": nan, "residual": nan, "perspective_rms": nan, "frames_used": None, "seconds": nan}
     try:
         traj, period = tracks(0.0)
         other, _ = tracks(0.37)
-    except Exception as exc:  # noqa: BLE001 - a clip the tracker rejects is a row of the report
-        nan = float("nan")
-        return {"style": style, "march_degree": march, "direction": direction, "elevation": elevation, "seed": seed,
-                "error": f"{type(exc).__name__}: {exc}", "period_true": nan, "period_est": nan, "period_err_pct": nan,
-                "rms": nan, "start_rms": nan, "mirror_rms": nan, "residual": nan, "perspective_rms": nan,
-                "frames_used": None, "seconds": nan}
-    t0 = time.perf_counter()
-    pat = pp.make_pattern(traj, order=order)
-    seconds = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        pat = pp.make_pattern(traj, order=order)
+        seconds = time.perf_counter() - t0
+        pat_start = pp.make_pattern(other, order=order)
+        if args.source != "video":
+            pat_mirror = pp.make_pattern(tracks(0.0, reverse=True)[0], order=order)
+            mirror_rms = rms(pat.points, pat_mirror.points)
+        elif direction == 0 and elevation == 0:  # the renderer cannot walk right to left; flip the tracks
+            pat_mirror = pp.make_pattern(flip_x(traj), order=order)
+            mirror_rms = rms(pat.points, pat_mirror.points)
+        else:
+            pat_mirror, mirror_rms = None, nan
+    except Exception as exc:  # noqa: BLE001 - a clip the tracker or the preprocessing rejects is a row of the report
+        return {**failed, "error": f"{type(exc).__name__}: {exc}"}
     truth = walker_pattern(style, march_degree=march, azimuth=direction, elevation=elevation, random_state=seed)
-    pat_start = pp.make_pattern(other, order=order)
-    if args.source != "video":
-        pat_mirror = pp.make_pattern(tracks(0.0, reverse=True)[0], order=order)
-        mirror_rms = rms(pat.points, pat_mirror.points)
-    elif direction == 0 and elevation == 0:  # the renderer cannot walk right to left; flip the tracks
-        pat_mirror = pp.make_pattern(flip_x(traj), order=order)
-        mirror_rms = rms(pat.points, pat_mirror.points)
-    else:
-        pat_mirror, mirror_rms = None, float("nan")
     oracle = float("nan")
     if args.source != "direct-parallel":
         oracle = rms(perspective_oracle(style, march=march, direction=direction, elevation=elevation, seed=seed), truth.points)

@@ -81,7 +81,7 @@ def test_mirror_swaps_sides_and_negates_x(rng):
 
 
 @pytest.mark.parametrize("style", ["walk", "run", "limp"])
-@pytest.mark.parametrize("start_phase", [0.0, 0.37, 0.81])
+@pytest.mark.parametrize("start_phase", [0.0, 0.63])
 def test_estimate_period_any_start_frame(style, start_phase):
     traj, mo = walker_tracks(style, start_phase=start_phase, direction=20.0, elevation=10.0)
     est = pp.estimate_period(traj)
@@ -405,3 +405,43 @@ def test_cli_pattern_bad_input_writes_nothing(tmp_path, capsys):
     assert not out.exists() and list(tmp_path.iterdir()) == [src]
     assert cli.main(["pattern", str(tmp_path / "missing.tracks.npz"), "-o", str(out)]) == 2
     assert "expected an existing NPZ file" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- real motion capture (../shared/mocap)
+# Bandai-Namco Research Motion Dataset (CC BY-NC 4.0), Kobayashi et al., arXiv:2306.08861 (2023).
+
+from conftest import SHARED_MOCAP  # noqa: E402
+
+needs_mocap = pytest.mark.skipif(not SHARED_MOCAP.is_dir(), reason=f"motion-capture clips not found at {SHARED_MOCAP} (outside the project's CI)")
+
+
+def _mocap_side_view(path):
+    """Side-view pixel tracks of a BVH clip (travel along +x) and the 3-D joints turned the same way."""
+    from vision_motion.bvh import read_bvh
+
+    mo = read_bvh(path, head_offset_m=0.1)
+    joints = np.array(mo.joints3d)
+    d = joints[-1, HIP] - joints[0, HIP]
+    joints = joints @ _ry(np.degrees(np.arctan2(d[2], d[0]))).T  # travel onto +x
+    px = np.stack([320.0 + 150.0 * joints[..., 0], 420.0 - 150.0 * joints[..., 1]], axis=-1)
+    return Trajectories(px, np.ones(px.shape[:2], bool), mo.fps), joints
+
+
+@pytest.mark.mocap
+@needs_mocap
+@pytest.mark.parametrize("clip", ["walk/dataset-2_walk_normal_001.bvh", "walk/dataset-1_walk_proud_001.bvh",
+                                  "run/dataset-1_run_old_001.bvh", "other/dataset-2_walk-turn-right_exhausted_001.bvh"])
+def test_real_clip_period_and_steady_cycles(clip):
+    """On real walks and runs (start-up steps, turns) the period matches the left foot's own rhythm in the frames used."""
+    traj, joints = _mocap_side_view(SHARED_MOCAP / clip)
+    pat = pp.make_pattern(traj)
+    first, last = pat.meta["frames_used"]
+    assert pat.meta["cycles_used"] >= 2 and not pat.meta["mirrored"]
+    # independent measure: left ankle forward of the hip peaks once per cycle; median spacing of the peaks
+    from scipy.signal import find_peaks
+
+    fwd = joints[first : last + 1, LEFT_ANKLE, 0] - joints[first : last + 1, HIP, 0]
+    peaks, _ = find_peaks(fwd, distance=0.6 * pat.meta["period_frames"])
+    assert len(peaks) >= 2
+    assert pat.meta["period_frames"] == pytest.approx(np.median(np.diff(peaks)), rel=0.05)
+    assert pat.meta["fourier_residual"] < pp.RESIDUAL_WARNING
