@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import SHARED_MOCAP
 
 from vision_motion import preprocess as pp
 from vision_motion.camera import frame_camera, parallel_project
@@ -274,6 +275,14 @@ def test_fourier_order_parameter_and_low_order_bias():
     assert pp.make_pattern(traj, order=3).meta["fourier_order"] == 3
 
 
+def test_low_frame_rate_caps_the_order():
+    traj, mo = walker_tracks("walk", cycles=4.0, fps=8.0)  # 9.2 frames per cycle carry at most 4 harmonics
+    pat = pp.make_pattern(traj)
+    assert pat.meta["fourier_order"] == int((mo.period_frames - 1) // 2) == 4
+    assert abs(pat.meta["period_frames"] / mo.period_frames - 1) <= 0.005
+    assert rms(pat.points, walker_pattern("walk", random_state=3).points) <= 0.02
+
+
 # ----------------------------------------------------------------------------- phase alignment
 
 
@@ -409,8 +418,6 @@ def test_cli_pattern_bad_input_writes_nothing(tmp_path, capsys):
 
 # ----------------------------------------------------------------------------- real motion capture (../shared/mocap)
 # Bandai-Namco Research Motion Dataset (CC BY-NC 4.0), Kobayashi et al., arXiv:2306.08861 (2023).
-
-from conftest import SHARED_MOCAP  # noqa: E402
 
 needs_mocap = pytest.mark.skipif(not SHARED_MOCAP.is_dir(), reason=f"motion-capture clips not found at {SHARED_MOCAP} (outside the project's CI)")
 

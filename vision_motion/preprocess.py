@@ -12,38 +12,60 @@ Order of operations in :func:`make_pattern` (each a public function):
 1. image y-down pixels -> y-up (:func:`to_y_up`);
 2. hip-centring in every frame (:func:`hip_centre`) -- translation is removed
    exactly, frame by frame, so it never enters a periodic fit;
-3. scale normalisation (:func:`fit_scale`): ``a + b t`` fitted to the hip-head
-   distance *jointly with* a Fourier series of the same period, so the
-   within-cycle variation of the projected trunk length does not bias the
-   linear trend even over a fractional number of cycles; the points are
-   divided by ``a + b t`` (hip-head distance 1 on average over a cycle, like
+3. gait period over the whole clip (:func:`estimate_period`): normalised
+   autocorrelation (NSDF) of the whole hip-centred body divided by a line
+   fitted to the hip-head distance; every marker is its own channel, left and
+   right kept apart, so half a cycle -- one step, after which the legs have
+   swapped -- is *anti*-correlated and the full cycle (left + right step) is
+   found although the ankle-to-ankle distance repeats every step; parabolic
+   sub-frame peak, then the period minimising a Fourier fit's residual;
+4. scale normalisation (:func:`fit_scale`): ``a + b t`` fitted to the hip-head
+   distance *jointly with* a Fourier series of that period, so the within-cycle
+   bob and lean of the projected trunk cannot bias the linear trend; the points
+   are divided by ``a + b t`` (mean hip-head distance 1 over a cycle, like
    :func:`vision_motion.walker.walker_pattern`, also when the subject
    approaches the camera);
-4. gait period over the whole clip (:func:`estimate_period`): normalised
-   autocorrelation of the whole hip-centred body (every marker, left and right
-   kept apart, so half a cycle -- one step -- is *anti*-correlated and the full
-   cycle of left + right step is found), parabolic sub-frame peak, then a
-   least-squares refinement of the period on the chosen cycles;
-5. choice of the steadiest whole cycles (:func:`select_cycles`);
-6. Fourier series of order ``order`` (:func:`fit_fourier`) fitted by least
-   squares to every normalised coordinate over the chosen frames (with a
-   linear drift term that absorbs the slow change of viewpoint of a
-   perspective camera; the pattern is the periodic part at the window centre);
+5. choice of the steadiest whole cycles (:func:`select_cycles`), then the
+   period, the scale line and (6) the Fourier series are refitted on them;
+6. Fourier series of order ``order`` (:func:`fit_fourier`) fitted by
+   (weighted) least squares to every normalised coordinate over the chosen
+   frames, with a linear drift term that absorbs the slow change of viewpoint
+   of a perspective camera (the pattern is the periodic part); interpolated
+   samples weigh :data:`FILLED_WEIGHT`;
 7. walking sense (:func:`walking_sense`, :func:`mirror`): a subject crossing
    the image right to left is mirrored (x -> -x, left and right markers
    swapped) so that every pattern walks toward +x;
 8. phase alignment (:func:`align_phase`): the cycle starts at the phase whose
-   21-step resampling has the least spatio-temporal correspondence cost
-   (:func:`vision_motion.correspondence.correspond_batch`) against a reference
-   cycle (default ``walker_pattern("walk")``);
+   21-step resampling is nearest to a family of reference cycles that start
+   at the walker's phase 0 (:func:`default_references`; a model passes its
+   prototypes);
 9. resampling to the closed 21-step grid (:func:`resample`).
+
+Translation and scale are thus removed before any periodic fit (per frame,
+and by a line in time), and never forced into the Fourier series.
 
 Why the default Fourier order is not the paper's 2: the positions of a
 walking body contain higher harmonics (knee flexion, the limp's time warp
-with its kink at phase 0, the goose-step). ``scripts/bench_patterns.py``
-measures the pattern error for orders 2-8 against the generator's truth; the
-default :data:`DEFAULT_ORDER` is the smallest order that meets the 0.02
-hip-head-unit target for every style (see that script's table).
+with its kink at phase 0, the goose-step). ``scripts/bench_patterns.py
+--source direct-parallel --quick --orders`` measures the worst pattern error
+against the generator (0.3 px tracking noise, views up to 45/25 degrees):
+
+=====  =====  =====  =====  ==========  ========
+order  walk   run    limp   march 0.5   march 1
+=====  =====  =====  =====  ==========  ========
+2      0.010  0.011  0.025  0.012       0.029
+3      0.002  0.004  0.013  0.003       0.008
+4      0.001  0.002  0.008  0.002       0.002
+6      0.001  0.002  0.004  0.001       0.001
+8      0.001  0.002  0.002  0.002       0.001
+=====  =====  =====  =====  ==========  ========
+
+(RMS, hip-head units; the noise residual is the same for every order from
+4 on). Order 2 misses the 0.02 target for the limp and the goose-step; the
+default :data:`DEFAULT_ORDER` = 6 keeps the worst style below 0.004, leaving
+the error budget to the perspective camera (about 0.018 at 25 degrees
+elevation), and needs only 14 samples per coordinate. A clip whose cycle has
+fewer than ``2 order + 1`` frames gets the highest order it can carry.
 """
 from __future__ import annotations
 
@@ -913,6 +935,10 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
     body_w = centred[sel] / scale_w[:, None, None]
     seen = np.where(np.asarray(traj.visible), 1.0, FILLED_WEIGHT)
     weights = np.minimum(seen, seen[:, HIP : HIP + 1])[sel]  # a hidden hip spoils the whole hip-centred frame
+    nyquist = max(1, int((period - 1) // 2))  # harmonics a cycle of `period` samples can carry
+    if order > nyquist:
+        log.warning("Fourier order %d lowered to %d: a cycle has only %.1f frames", order, nyquist, period)
+        order = nyquist
     fit = fit_fourier(body_w, period, order, frames=frames, weights=weights)
     mirrored, source, travel, body_cue = walking_sense(fit, hip[sel], a, frames)
     if mirrored:
