@@ -9,6 +9,7 @@ import pytest
 from vision_motion import InputError
 from vision_motion.containers import N_STEPS, Correspondence, Pattern, step_phases
 from vision_motion.correspondence import (
+    DEFAULT_TAU_MODES,
     DEFAULT_UPSAMPLE,
     CorrespondenceBatch,
     _dp,
@@ -17,8 +18,10 @@ from vision_motion.correspondence import (
     _window_min,
     _trig_matrix,
     centroid_reference,
+    combine,
     correspond,
     correspond_batch,
+    naturalness,
     synthesize,
     warp,
     warp_at,
@@ -401,3 +404,120 @@ def test_warp_at_is_monotone_in_time_and_periodic(upsample):
 
     s = _time_map_at(c.tau, p * (N_STEPS - 1), upsample)
     assert np.all(np.diff(s) >= -1e-12)
+
+
+# ---------------------------------------------------------------- with the synthetic walker
+
+
+@pytest.fixture(scope="module")
+def walker_protos():
+    from vision_motion import walker_pattern
+
+    views = ((0.0, 0.0), (25.0, 0.0), (0.0, 25.0))
+    protos = [(s, az, el) for s in ("walk", "run", "limp") for (az, el) in views]
+    pats = np.stack([walker_pattern(s, azimuth=az, elevation=el).points for s, az, el in protos])
+    ref, batch = centroid_reference(pats)
+    return protos, pats, ref, batch
+
+
+@pytest.mark.parametrize("upsample,tol", [(1, 0.1), (DEFAULT_UPSAMPLE, 0.25)])
+def test_walker_limp_warp_recovered(upsample, tol):
+    from vision_motion import limp_warp, walker_pattern
+
+    true = limp_warp(step_phases()) * (N_STEPS - 1)
+    c = correspond(walker_pattern("walk"), walker_pattern("limp"), lam=1e-4, upsample=upsample)
+    assert np.abs(np.arange(N_STEPS) + c.tau - true).max() < tol
+    assert np.abs(true - np.arange(N_STEPS)).max() > 4.0  # the warp is large
+
+
+def test_walker_smooth_time_map_describes_the_motion_between_steps():
+    # against the generator's continuous truth at 10x finer phases: the smooth time map beats the raw shifts
+    from vision_motion.camera import parallel_project
+    from vision_motion.markers import HEAD, HIP
+    from vision_motion.walker import body_joints, walker_pattern
+
+    fine = np.linspace(0.0, 1.0, 201)
+
+    def truth(style):
+        def proj(ph):
+            p = parallel_project(body_joints(style, ph))
+            return p - p[:, HIP : HIP + 1]
+        g = proj(step_phases())
+        return proj(fine) / np.linalg.norm(g[:, HEAD] - g[:, HIP], axis=-1).mean()
+
+    walk, run = walker_pattern("walk"), walker_pattern("run")
+    x = truth("run")
+    assert np.allclose(truth("walk")[::10], walk.points)
+    errs = {}
+    for k in (0, DEFAULT_TAU_MODES):
+        c = correspond(walk, run, tau_modes=k)
+        errs[k] = np.sqrt(((warp_at(walk, c, fine) - x) ** 2).sum(axis=(1, 2)).mean())
+    amp = np.sqrt(((x - x.mean(0)) ** 2).sum(axis=(1, 2)).mean())
+    assert errs[DEFAULT_TAU_MODES] < 0.5 * errs[0]
+    assert errs[DEFAULT_TAU_MODES] < 0.02 * amp
+
+
+def test_walker_walk_run_morph_is_in_between(walker_protos):
+    protos, pats, ref, batch = walker_protos
+    from vision_motion.markers import MARKER_INDEX
+
+    iw, ir = protos.index(("walk", 0.0, 0.0)), protos.index(("run", 0.0, 0.0))
+    w = np.zeros(len(protos))
+    w[iw] = w[ir] = 0.5
+    morph = synthesize(ref, batch, w).points
+    ank, knee, hip = MARKER_INDEX["right_ankle"], MARKER_INDEX["right_knee"], MARKER_INDEX["hip"]
+
+    def features(p):  # stride (ankle x range), knee lift (knee y range), knee-ankle vertical span range
+        return np.array([np.ptp(p[:, ank, 0]), np.ptp(p[:, knee, 1]), np.ptp(p[:, knee, 1] - p[:, ank, 1])])
+
+    fw, fr, fm = features(pats[iw]), features(pats[ir]), features(morph)
+    lo, hi = np.minimum(fw, fr), np.maximum(fw, fr)
+    assert np.all(hi - lo > 0.02)  # the two styles differ in every feature
+    assert np.all((fm > lo) & (fm < hi))
+
+
+def test_walker_exaggeration_extends_beyond_the_prototype(walker_protos):
+    protos, pats, ref, batch = walker_protos
+    from vision_motion.markers import MARKER_INDEX
+
+    iw, ir = protos.index(("walk", 0.0, 0.0)), protos.index(("run", 0.0, 0.0))
+    w = np.zeros(len(protos))
+    w[iw], w[ir] = -0.5, 1.5  # "very dynamic running"
+    morph = synthesize(ref, batch, w).points
+    knee = MARKER_INDEX["right_knee"]
+    assert np.ptp(morph[:, knee, 1]) > np.ptp(pats[ir][:, knee, 1]) > np.ptp(pats[iw][:, knee, 1])
+    assert np.all(np.diff(np.arange(N_STEPS) + combine(batch, w)[0]) >= -1e-12)
+
+
+def test_walker_naturalness_reproduces_table_1(walker_protos):
+    protos, pats, ref, batch = walker_protos
+    scores = {}
+    for i, j in itertools.combinations(range(len(protos)), 2):
+        w = np.zeros(len(protos))
+        w[i] = w[j] = 0.5
+        scores[(protos[i], protos[j])] = naturalness(ref, batch, w)
+    same_style = [n for (a, b), n in scores.items() if a[0] == b[0]]
+    same_view = [n for (a, b), n in scores.items() if a[0] != b[0] and a[1:] == b[1:]]
+    far = [n for (a, b), n in scores.items() if a[0] != b[0] and np.hypot(a[1] - b[1], a[2] - b[2]) > 30]
+    assert len(same_style) == 9 and len(same_view) == 9 and len(far) == 6
+    assert all(n.natural for n in same_style + same_view)
+    assert not any(n.natural for n in far)
+    assert max(n.score for n in same_style + same_view) < min(n.score for n in far)
+
+
+def test_naturalness_of_a_prototype_is_perfect(walker_protos):
+    protos, pats, ref, batch = walker_protos
+    for i in (0, 4, 8):
+        w = np.zeros(len(protos))
+        w[i] = 1.0
+        n = naturalness(ref, batch, w)
+        assert n.score == pytest.approx(0.0, abs=1e-9) and n.natural
+        assert set(n.segments) and all(v == pytest.approx(0.0, abs=1e-9) for v in n.segments.values())
+
+
+def test_naturalness_bad_input(walker_protos):
+    protos, pats, ref, batch = walker_protos
+    with pytest.raises(InputError, match=r"weights: expected 9 weights \(one per prototype\), got shape \(2,\)"):
+        naturalness(ref, batch, [0.5, 0.5])
+    with pytest.raises(InputError, match=r"threshold: expected a value in \[0, inf\], got -1.0"):
+        naturalness(ref, batch, np.eye(len(protos))[0], threshold=-1.0)

@@ -930,6 +930,116 @@ def centroid_reference(patterns: Sequence[Pattern] | np.ndarray, lam: float = DE
     return reference, batch
 
 
+# ---------------------------------------------------------------------------
+# naturalness of a combination (beyond the paper: Table I as a number)
+# ---------------------------------------------------------------------------
+
+NATURALNESS_THRESHOLD: float = 0.035
+"""Score (hip-head units) above which :func:`naturalness` flags a combination.
+Calibrated with ``scripts/table1_naturalness.py`` on walker prototypes (walk,
+run, limp x 5 views, 50/50 blends): every same-style blend across views and
+every different-style blend at one view scores <= 0.023, every different-style
+blend at views >= 35 degrees apart >= 0.042."""
+
+_TRUNK_NAMES = (("head", "hip"), ("left_shoulder", "right_shoulder"))
+
+
+def _segment_groups() -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Index pairs (S, 2) of the skeleton, a bool mask of the trunk segments, and their names."""
+    from .markers import MARKER_NAMES, SKELETON_SEGMENTS
+
+    segs = np.array(SKELETON_SEGMENTS, dtype=np.int64)
+    names = [f"{MARKER_NAMES[a]}-{MARKER_NAMES[b]}" for a, b in SKELETON_SEGMENTS]
+    trunk = np.array([(MARKER_NAMES[a], MARKER_NAMES[b]) in _TRUNK_NAMES for a, b in SKELETON_SEGMENTS])
+    return segs, trunk, names
+
+
+@dataclass(frozen=True)
+class Naturalness:
+    """How natural a linear combination of prototypes is expected to look (see :func:`naturalness`).
+
+    Attributes
+    ----------
+    score : float
+        ``sqrt(limb * trunk)`` in hip-head units; larger = less natural.
+    natural : bool
+        ``score <= threshold``.
+    limb, trunk : float
+        Largest RMS deviation over time (hip-head units) of a limb (arm and
+        leg segments) / trunk (head-hip, shoulder line) segment's projected
+        length in the morph from the weighted, time-aligned lengths of the
+        prototypes.
+    threshold : float
+    segments : dict of str to float
+        The deviation of every skeleton segment (hip-head units).
+    """
+
+    score: float
+    natural: bool
+    limb: float
+    trunk: float
+    threshold: float
+    segments: dict
+
+
+def naturalness(reference: Pattern | np.ndarray, correspondences: CorrespondenceBatch | Sequence[Correspondence],
+                weights: Any, *, upsample: int | None = None, threshold: float = NATURALNESS_THRESHOLD) -> Naturalness:
+    """Expected naturalness of ``synthesize(reference, correspondences, weights)`` (Table I, beyond the paper).
+
+    The paper finds that blends of one style across views, and of different
+    styles at one view, look natural, while different styles at very different
+    views give "geometrical distortions, like periodic contractions of
+    individual limbs" and a strange rotation of the upper body (section 5.3,
+    Table I). This indicator measures exactly those distortions on the 21-step
+    morph: every skeleton segment's projected length is compared with the
+    weighted lengths of the involved prototypes at the corresponding times
+    (each prototype's time aligned to the morph's through the temporal
+    shifts). A style blend changes limb lengths (knee and elbow bends differ)
+    but keeps the trunk; a view blend changes the trunk's projection (an
+    intermediate view) but keeps the limbs; only when both change does the
+    morph stop being the view of one body. The score is the geometric mean
+    of the worst limb and the worst trunk deviation.
+
+    Parameters
+    ----------
+    reference, correspondences, weights, upsample
+        As for :func:`synthesize`.
+    threshold : float, default NATURALNESS_THRESHOLD
+
+    Returns
+    -------
+    Naturalness
+    """
+    batch = _as_batch(correspondences, upsample)
+    ups = _check_upsample(batch.upsample if upsample is None else upsample)
+    threshold = check_number(threshold, "threshold", low=0.0)
+    ref = _points(reference, "reference").reshape(N_STEPS, _DIM)
+    w = _check_weights(weights, len(batch))
+    tau_c, xi_c = combine(batch, w)
+    morph = _warp_arrays(ref, tau_c, xi_c.reshape(N_STEPS, _DIM), ups).reshape(N_STEPS, N_MARKERS, 2)
+    protos = _warp_arrays(ref, batch.tau, batch.xi.reshape(len(batch), N_STEPS, _DIM), ups).reshape(-1, N_STEPS, N_MARKERS, 2)
+    segs, trunk, names = _segment_groups()
+
+    def lengths(x: np.ndarray) -> np.ndarray:  # (..., N, P, 2) -> (..., N, S)
+        return np.linalg.norm(x[..., segs[:, 1], :] - x[..., segs[:, 0], :], axis=-1)
+
+    m = np.arange(N_STEPS, dtype=np.float64)
+    u = m + tau_c  # reference time of each morph step
+    used = np.flatnonzero(w != 0)
+    expected = np.zeros((N_STEPS, segs.shape[0]))
+    lp_all = lengths(protos)
+    for p in used:  # loop over the few weighted prototypes, not over cells
+        t_p = np.interp(u, m + batch.tau[p], m)  # prototype time at the same reference time
+        lp = lp_all[p]
+        expected += w[p] * np.stack([np.interp(t_p, m, lp[:, k]) for k in range(segs.shape[0])], axis=1)
+    dev = np.sqrt(((lengths(morph) - expected) ** 2).mean(axis=0))  # hip-head units
+    limb = float(dev[~trunk].max()) if (~trunk).any() else 0.0
+    trunk_dev = float(dev[trunk].max()) if trunk.any() else 0.0
+    score = float(np.sqrt(limb * trunk_dev))
+    return Naturalness(score=score, natural=score <= threshold, limb=limb, trunk=trunk_dev, threshold=threshold,
+                       segments={n: float(d) for n, d in zip(names, dev)})
+
+
 def _demo_patterns() -> tuple[np.ndarray, np.ndarray]:
     """Two smooth synthetic cycles (a time warp plus a small spatial change) for examples."""
     t = np.linspace(0.0, 1.0, N_STEPS)
