@@ -10,6 +10,16 @@ directions from -45 to 45 degrees; march degrees 0, 0.25, 0.5, 0.75, 1; sensor
 noise sigma 2 and a textured background; some clips show seeded members of
 the walker population and start at another gait phase.
 
+No clip is an exact side view at eye level (azimuth 0 and elevation 0): there
+the walker's far shoulder sits exactly behind the near one for the whole
+cycle, so its marker is never seen (the truth says so) and no tracker can
+follow it. A camera 8-15 degrees above the walker, as when filming from eye
+height, separates the shoulders; every marker is then seen in most frames,
+with occlusion gaps of at most about a third of a cycle. Seen from below, the
+far arm hides behind the near one for long stretches, so the low views are
+turned partly to the front. Every marker is visible (truth) in more than half
+of the frames of every clip, the rule the tracker applies to real video.
+
 The labels (manifest rows and JSON sidecars) regenerate byte-for-byte; the
 videos may differ between OpenCV/codec versions.
 
@@ -41,26 +51,26 @@ COMMON: dict[str, Any] = {"fps": 25.0, "size": (640, 480), "noise": 2.0, "backgr
 
 # (style, march degree, projection, direction, azimuth, elevation, cycles, walker seed, start phase)
 _TABLE: tuple[tuple[Any, ...], ...] = (
-    ("walk", None, "parallel", 0, 0, 0, 2.5, None, 0.0),
+    ("walk", None, "parallel", 0, 0, 10, 2.5, None, 0.0),
     ("walk", None, "parallel", 0, 25, 0, 2.5, None, 0.25),
     ("walk", None, "parallel", 0, -25, 10, 2.5, 1, 0.0),
-    ("walk", None, "parallel", 0, 10, 25, 2.5, None, 0.6),
-    ("walk", None, "parallel", 0, -10, -25, 2.5, 2, 0.0),
-    ("run", None, "parallel", 0, 0, 0, 2.5, None, 0.0),
+    ("walk", None, "parallel", 0, -20, 25, 2.5, None, 0.6),
+    ("walk", None, "parallel", 0, 25, -10, 2.5, 2, 0.0),
+    ("run", None, "parallel", 0, 0, 8, 2.5, None, 0.0),
     ("run", None, "parallel", 0, -20, 15, 2.5, 3, 0.4),
-    ("run", None, "parallel", 0, 25, -10, 2.5, None, 0.0),
-    ("limp", None, "parallel", 0, 0, 0, 2.5, None, 0.0),
+    ("run", None, "parallel", 0, 10, -25, 2.5, None, 0.0),
+    ("limp", None, "parallel", 0, 0, 10, 2.5, None, 0.0),
     ("limp", None, "parallel", 0, 15, 20, 2.5, 4, 0.3),
-    ("march", 0.0, "parallel", 0, 0, 0, 2.5, None, 0.0),
+    ("march", 0.0, "parallel", 0, 15, 10, 2.5, None, 0.0),
     ("march", 0.25, "parallel", 0, -10, 0, 2.5, None, 0.5),
     ("march", 0.5, "parallel", 0, 20, 10, 2.5, 5, 0.0),
-    ("march", 0.75, "parallel", 0, 0, -20, 2.5, None, 0.0),
-    ("march", 1.0, "parallel", 0, 0, 0, 2.5, None, 0.0),
-    ("walk", None, "perspective", 0, 0, 0, 2.5, None, 0.0),
+    ("march", 0.75, "parallel", 0, -20, -20, 2.5, None, 0.0),
+    ("march", 1.0, "parallel", 0, 0, 12, 2.5, None, 0.0),
+    ("walk", None, "perspective", -15, 0, 15, 2.5, None, 0.0),
     ("walk", None, "perspective", 45, 0, 10, 2.5, None, 0.2),
     ("walk", None, "perspective", -45, 0, 0, 2.5, 6, 0.0),
     ("run", None, "perspective", 30, 0, -10, 2.5, 7, 0.7),
-    ("limp", None, "perspective", -20, 0, 5, 2.5, None, 0.0),
+    ("limp", None, "perspective", 20, 0, 10, 2.5, None, 0.0),
     ("march", 1.0, "perspective", -30, 0, 15, 2.5, 8, 0.1),
 )
 
@@ -146,10 +156,22 @@ def labels(specs: list[dict[str, Any]]) -> dict[str, str]:
     return out
 
 
+def longest_gap(visible) -> int:
+    """Longest run of consecutive frames in which a marker is not visible."""
+    best = run = 0
+    for v in visible:
+        run = 0 if v else run + 1
+        best = max(best, run)
+    return best
+
+
 def write_set(out_dir: Path, specs: list[dict[str, Any]], *, progress: bool = True) -> list[dict[str, Any]]:
     """Render every clip into ``out_dir`` and write the manifest; return one summary per clip."""
+    import numpy as np
+
     from vision_motion._io import atomic_path
-    from vision_motion.render import write_clip
+    from vision_motion.markers import MARKER_NAMES
+    from vision_motion.render import load_clip_truth, write_clip
 
     out_dir.mkdir(parents=True, exist_ok=True)
     results = []
@@ -160,7 +182,13 @@ def write_set(out_dir: Path, specs: list[dict[str, Any]], *, progress: bool = Tr
         write_clip(out_dir / spec["file"], cp)
         rows.append(manifest_row(spec, cp))
         size = (out_dir / spec["file"]).stat().st_size
-        results.append({"file": spec["file"], "n_frames": cp.n_frames, "kbytes": size / 1e3, "seconds": time.perf_counter() - t0})
+        vis = load_clip_truth(out_dir / spec["file"])["visible"]
+        gaps = [longest_gap(vis[:, m]) for m in range(vis.shape[1])]
+        worst = int(np.argmax(gaps))
+        # visible_pct: the least visible marker's share of frames (the tracker wants > 50 %)
+        results.append({"file": spec["file"], "n_frames": cp.n_frames, "kbytes": size / 1e3,
+                        "seconds": time.perf_counter() - t0, "visible_pct": 100.0 * float(vis.mean(axis=0).min()),
+                        "longest_gap": gaps[worst], "gap_marker": MARKER_NAMES[worst]})
         if progress:
             print(f"[{k:2d}/{len(specs)}] {spec['file']:40s} {cp.n_frames:4d} frames {size / 1e3:7.1f} kB "
                   f"{results[-1]['seconds']:5.1f} s", file=sys.stderr)
@@ -197,9 +225,10 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     results = write_set(out, specs)
     total = sum(r["kbytes"] for r in results)
-    print(f"{'file':40s} {'frames':>6s} {'kB':>8s} {'s':>6s}")
+    print(f"{'file':36s} {'frames':>6s} {'kB':>7s} {'s':>5s} {'min vis%':>8s}  longest occlusion (frames)")
     for r in results:
-        print(f"{r['file']:40s} {r['n_frames']:6d} {r['kbytes']:8.1f} {r['seconds']:6.2f}")
+        print(f"{r['file']:36s} {r['n_frames']:6d} {r['kbytes']:7.1f} {r['seconds']:5.2f} {r['visible_pct']:8.1f}  "
+              f"{r['longest_gap']:3d} {r['gap_marker']}")
     print(f"{len(results)} clips, {total / 1e3:.2f} MB of video, {time.perf_counter() - t0:.1f} s -> {out}")
     return 0
 

@@ -258,6 +258,9 @@ def test_render_motion_bad_input():
         render.render_motion(J, 25.0, camera=cam, elevation=10.0, size=(160, 120))
     with pytest.raises(InputError, match=r"size width: expected a value in \[32, 4096\]"):
         render.render_motion(J, 25.0, size=(0, 120))
+    inside = camera.PerspectiveCamera(160, 120, 200.0, np.eye(3), J[0, I["hip"]] + (0.0, 0.0, 0.0))
+    with pytest.raises(InputError, match=r"camera: expected every body point in front of the camera, got points behind it in 2 frames"):
+        render.render_motion(J, 25.0, camera=inside, size=(160, 120))
 
 
 # --------------------------------------------------------------------------- read back from the mp4

@@ -19,7 +19,7 @@ DEFAULT_OUT_DIR = Path("reports") / "demo"
 """Where ``vision-motion demo`` writes by default (relative to the working folder)."""
 
 DEMO_CLIPS: tuple[dict[str, Any], ...] = (
-    {"style": "walk", "projection": "parallel", "azimuth": 0.0, "elevation": 0.0},
+    {"style": "walk", "projection": "parallel", "azimuth": 0.0, "elevation": 10.0},
     {"style": "run", "projection": "parallel", "azimuth": 15.0, "elevation": 10.0},
     {"style": "limp", "projection": "perspective", "direction": 20.0, "elevation": 5.0},
     {"style": "march", "projection": "parallel", "march_degree": 1.0, "azimuth": -10.0, "elevation": 0.0},

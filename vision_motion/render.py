@@ -428,6 +428,10 @@ def _layout(joints3d: np.ndarray, camera: Any, azimuth: float, elevation: float,
     else:
         pixels, depth = camera.project(pts)
         pixels, depth = np.asarray(pixels, float), np.asarray(depth, float)
+        if not np.all(np.isfinite(pixels)) or np.any(depth <= 0):
+            bad = int(np.sum(np.any(~np.isfinite(pixels).all(-1) | (depth <= 0), axis=1)))
+            raise fail("camera", "every body point in front of the camera", f"points behind it in {bad} frames",
+                       "Move the camera back, e.g. build it with vision_motion.camera.frame_camera(joints3d, w, h).")
         px_per_m = float(camera.focal_px) / np.maximum(depth, 1e-6)
         ref = float(np.median(px_per_m[:, _I["hip"]]))
         rel = px_per_m[:, :N_MARKERS] / ref
