@@ -268,6 +268,35 @@ def print_summary(summ: dict) -> None:
               f"{s['perspective_rms']:7.4f}   {flags}")
 
 
+def figure(rows: list[dict], path: Path, title: str) -> None:
+    """PNG: pattern RMS of every clip by style (and the perspective-only part), with the 0.02 target."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if not r.get("error")]
+    names = list(summary(ok))
+    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    for i, name in enumerate(names):
+        sel = [r for r in ok if (r["style"] + ("" if r["style"] != "march" else f"({r['march_degree']:g})")) == name]
+        jitter = np.linspace(-0.25, 0.25, len(sel)) if len(sel) > 1 else np.zeros(1)
+        ax.scatter(i + jitter, [r["rms"] for r in sel], s=14, c="C0", label="pattern vs walker_pattern" if i == 0 else None)
+        persp = [r["perspective_rms"] for r in sel]
+        if np.isfinite(persp).any():
+            ax.scatter(i + jitter, persp, s=10, marker="x", c="C1", label="perspective alone" if i == 0 else None)
+    ax.axhline(TARGET_RMS, color="r", lw=1, ls="--", label=f"target {TARGET_RMS}")
+    ax.set_xticks(range(len(names)), names)
+    ax.set_ylabel("RMS (hip-head units)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.stem}.partial.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
 def order_sweep(args: argparse.Namespace, orders: tuple[int, ...]) -> dict:
     """Worst pattern RMS per style for each Fourier order (direct-parallel clips)."""
     sweep_args = argparse.Namespace(**{**vars(args), "source": "direct-parallel"})
@@ -316,7 +345,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.orders:
         result["order_sweep"] = order_sweep(args, (2, 3, 4, 6, 8))
     save_json(out / f"results_{args.source}.json", result)
-    print(f"\nwrote {out / f'results_{args.source}.json'}")
+    figure(rows, out / f"rms_{args.source}.png", f"bench_patterns --source {args.source}, Fourier order {args.order}")
+    print(f"\nwrote {out / f'results_{args.source}.json'} and {out / f'rms_{args.source}.png'}")
     return 0
 
 
