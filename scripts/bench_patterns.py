@@ -12,7 +12,13 @@ Clips come from the synthetic walker in one of three ways (``--source``):
   :func:`vision_motion.gaps.fill_gaps` -- the whole chain;
 - ``synthetic-videos``: the committed clip set (``synthetic_videos/*.mp4`` with
   their sidecars; parallel and perspective) through tracking and filling --
-  period and RMS only.
+  period and RMS only;
+- ``mocap``: the real motion-capture clips of ``../shared/mocap`` (BVH, issue 7),
+  side view along the mean travel, 0.3 px noise: cadence against the
+  README's rough figure, the cycles chosen, the residual, and the two
+  invariances (the clip without its first 7 frames; the clip turned by 180
+  degrees so it crosses the other way -- real bodies are not exactly
+  symmetric, so this also measures the subject's asymmetry). No truth pattern.
 
 For each clip: period error (% of the true cycle), RMS difference to
 ``walker_pattern(style, azimuth=direction, elevation=..., random_state=seed)``
@@ -48,7 +54,7 @@ from vision_motion.camera import frame_camera, parallel_project
 from vision_motion.containers import Trajectories
 from vision_motion.walker import simulate_walker, walker_pattern
 
-SOURCES = ("direct-parallel", "direct-perspective", "video", "synthetic-videos")
+SOURCES = ("direct-parallel", "direct-perspective", "video", "synthetic-videos", "mocap")
 TARGET_PERIOD_PCT = 2.0
 TARGET_RMS = 0.02
 
@@ -165,6 +171,73 @@ def flip_x(traj: Trajectories) -> Trajectories:
     pts = np.array(traj.points)
     pts[..., 0] = (width - 1) - pts[..., 0]
     return traj.replace(points=pts)
+
+
+def _readme_cadence(folder: Path) -> dict[str, float]:
+    out = {}
+    readme = folder / "README.md"
+    if readme.is_file():
+        for line in readme.read_text().splitlines():
+            cells = [c.strip(" `") for c in line.split("|")]
+            if len(cells) > 9 and cells[1].endswith(".bvh"):
+                try:
+                    out[cells[1]] = float(cells[9])
+                except ValueError:
+                    pass
+    return out
+
+
+def mocap_rows(folder: Path, order: int, noise_px: float) -> list[dict]:
+    """Real clips: side-view tracks along the mean travel; cadence, cycles used, invariances."""
+    from vision_motion.bvh import read_bvh
+    from vision_motion.markers import HIP
+
+    cadence = _readme_cadence(folder)
+    rows = []
+    rng = np.random.default_rng(0)
+    for path in sorted(folder.glob("*/*.bvh")):
+        name = str(path.relative_to(folder))
+        mo = read_bvh(path, head_offset_m=0.1)
+        joints = np.array(mo.joints3d)
+        d = joints[-1, HIP] - joints[0, HIP]
+        joints = joints @ _ry(np.degrees(np.arctan2(d[2], d[0]))).T
+
+        def tracks(j: np.ndarray) -> Trajectories:
+            px = np.stack([320.0 + 150.0 * j[..., 0], 420.0 - 150.0 * j[..., 1]], axis=-1)
+            return Trajectories(px + rng.normal(0, noise_px, px.shape), np.ones(px.shape[:2], bool), mo.fps)
+
+        row = {"clip": name, "style": path.parent.name, "march_degree": 0.0, "direction": 0.0, "elevation": 0.0, "seed": -1,
+               "n_frames": mo.n_frames, "fps": mo.fps, "readme_steps_per_min": cadence.get(name, float("nan")),
+               "period_true": float("nan"), "period_err_pct": float("nan"), "rms": float("nan"), "perspective_rms": float("nan")}
+        try:
+            t0 = time.perf_counter()
+            pat = pp.make_pattern(tracks(joints), order=order)
+            row["seconds"] = time.perf_counter() - t0
+            late = pp.make_pattern(tracks(joints[7:]), order=order)
+            back = pp.make_pattern(tracks(joints @ _ry(180.0).T), order=order)
+        except Exception as exc:  # noqa: BLE001 - a clip the preprocessing rejects is a row of the report
+            rows.append({**row, "error": f"{type(exc).__name__}: {exc}", "start_rms": float("nan"),
+                         "mirror_rms": float("nan"), "residual": float("nan"), "seconds": float("nan")})
+            continue
+        m = pat.meta
+        rows.append({**row, "error": None, "period_est": m["period_frames"], "steps_per_min": 120.0 / m["period_s"],
+                     "frames_used": m["frames_used"], "cycles_used": m["cycles_used"], "residual": m["fourier_residual"],
+                     "start_rms": rms(pat.points, late.points), "mirror_rms": rms(pat.points, back.points),
+                     "mirrored_ok": (not m["mirrored"]) and back.meta["mirrored"]})
+    return rows
+
+
+def print_mocap(rows: list[dict]) -> None:
+    head = f"{'clip':48} {'frames':>6} {'steps/min':>9} {'README':>6} {'used':>11} {'cyc':>3} {'resid':>6} {'start':>6} {'mirror':>6}"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        if r.get("error"):
+            print(f"{r['clip']:48} {r['n_frames']:6d}  FAILED {r['error'][:90]}")
+            continue
+        used = f"{r['frames_used'][0]}-{r['frames_used'][1]}"
+        print(f"{r['clip']:48} {r['n_frames']:6d} {r['steps_per_min']:9.1f} {r['readme_steps_per_min']:6.0f} {used:>11} "
+              f"{r['cycles_used']:3d} {r['residual']:6.3f} {r['start_rms']:6.3f} {r['mirror_rms']:6.3f}")
 
 
 def rms(a: np.ndarray, b: np.ndarray) -> float:
@@ -326,10 +399,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--min-visible", type=float, default=None,
                     help="tracker's min_fraction_visible for the video sources (default: the tracker's)")
     ap.add_argument("--videos", default="synthetic_videos", help="folder of --source synthetic-videos")
+    ap.add_argument("--mocap", default=str(Path(__file__).resolve().parents[2] / "shared" / "mocap"),
+                    help="folder of --source mocap (default ../shared/mocap)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(0)
+    if args.source == "mocap":
+        rows = mocap_rows(Path(args.mocap), args.order, args.noise)
+        print_mocap(rows)
+        save_json(out / "results_mocap.json", {"source": "mocap", "order": args.order, "rows": rows})
+        print(f"\nwrote {out / 'results_mocap.json'}")
+        return 0
     if args.source == "synthetic-videos":
         rows = synthetic_video_rows(Path(args.videos), args.order, args.min_visible)
     else:
