@@ -1,6 +1,7 @@
 """Tests of vision_motion.correspondence: DP vs brute force and dtw-python, fields, warp, synthesis."""
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -521,3 +522,19 @@ def test_naturalness_bad_input(walker_protos):
         naturalness(ref, batch, [0.5, 0.5])
     with pytest.raises(InputError, match=r"threshold: expected a value in \[0, inf\], got -1.0"):
         naturalness(ref, batch, np.eye(len(protos))[0], threshold=-1.0)
+
+
+def test_naturalness_is_a_json_mapping_with_a_reason(walker_protos):
+    import json
+
+    protos, pats, ref, batch = walker_protos
+    labels = ["-".join(map(str, p)) for p in protos]
+    w = np.zeros(len(protos))
+    w[0] = w[4] = 0.5
+    n = naturalness(ref, batch, w, labels=labels)
+    d = json.loads(json.dumps(dict(n)))
+    assert d["natural"] is n.natural and d["score"] == pytest.approx(n.score)
+    assert labels[0] in n.reason and labels[4] in n.reason
+    assert dataclasses.asdict(n) == dict(n)
+    with pytest.raises(InputError, match=r"labels: expected 9 names \(one per prototype\), got 2 names"):
+        naturalness(ref, batch, w, labels=["a", "b"])

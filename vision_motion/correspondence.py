@@ -955,8 +955,10 @@ def _segment_groups() -> tuple[np.ndarray, np.ndarray, list[str]]:
 
 
 @dataclass(frozen=True)
-class Naturalness:
+class Naturalness(Mapping):
     """How natural a linear combination of prototypes is expected to look (see :func:`naturalness`).
+
+    Also a read-only mapping of its fields (``dict(result)`` is JSON-serialisable).
 
     Attributes
     ----------
@@ -972,6 +974,8 @@ class Naturalness:
     threshold : float
     segments : dict of str to float
         The deviation of every skeleton segment (hip-head units).
+    reason : str
+        One line for people: the numbers behind the verdict and the involved prototypes.
     """
 
     score: float
@@ -980,10 +984,27 @@ class Naturalness:
     trunk: float
     threshold: float
     segments: dict
+    reason: str = ""
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in self._keys():
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __iter__(self):
+        return iter(self._keys())
+
+    def __len__(self) -> int:
+        return len(self._keys())
+
+    @staticmethod
+    def _keys() -> tuple[str, ...]:
+        return ("score", "natural", "limb", "trunk", "threshold", "segments", "reason")
 
 
 def naturalness(reference: Pattern | np.ndarray, correspondences: CorrespondenceBatch | Sequence[Correspondence],
-                weights: Any, *, upsample: int | None = None, threshold: float = NATURALNESS_THRESHOLD) -> Naturalness:
+                weights: Any, *, labels: Sequence[str] | None = None, upsample: int | None = None,
+                threshold: float = NATURALNESS_THRESHOLD) -> Naturalness:
     """Expected naturalness of ``synthesize(reference, correspondences, weights)`` (Table I, beyond the paper).
 
     The paper finds that blends of one style across views, and of different
@@ -1004,21 +1025,38 @@ def naturalness(reference: Pattern | np.ndarray, correspondences: Correspondence
     ----------
     reference, correspondences, weights, upsample
         As for :func:`synthesize`.
+    labels : sequence of str, optional
+        Names of the prototypes, for the ``reason`` text.
     threshold : float, default NATURALNESS_THRESHOLD
 
     Returns
     -------
     Naturalness
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from vision_motion import walker_pattern
+    >>> from vision_motion.correspondence import centroid_reference, naturalness
+    >>> protos = [walker_pattern("walk"), walker_pattern("run", azimuth=25.0, elevation=0.0),
+    ...           walker_pattern("limp", azimuth=0.0, elevation=25.0)]
+    >>> ref, batch = centroid_reference(protos)
+    >>> naturalness(ref, batch, [0.0, 0.5, 0.5]).natural
+    False
     """
     batch = _as_batch(correspondences, upsample)
     ups = _check_upsample(batch.upsample if upsample is None else upsample)
     threshold = check_number(threshold, "threshold", low=0.0)
-    ref = _points(reference, "reference").reshape(N_STEPS, _DIM)
     w = _check_weights(weights, len(batch))
+    names = [f"prototype {i}" for i in range(len(batch))] if labels is None else [str(v) for v in labels]
+    if len(names) != len(batch):
+        raise fail("labels", f"{len(batch)} names (one per prototype)", f"{len(names)} names")
+    involved = " + ".join(f"{w[i]:g} {names[i]}" for i in np.flatnonzero(w != 0))
+    ref = _points(reference, "reference").reshape(N_STEPS, _DIM)
     tau_c, xi_c = combine(batch, w)
     morph = _warp_arrays(ref, tau_c, xi_c.reshape(N_STEPS, _DIM), ups).reshape(N_STEPS, N_MARKERS, 2)
     protos = _warp_arrays(ref, batch.tau, batch.xi.reshape(len(batch), N_STEPS, _DIM), ups).reshape(-1, N_STEPS, N_MARKERS, 2)
-    segs, trunk, names = _segment_groups()
+    segs, trunk, seg_names = _segment_groups()
 
     def lengths(x: np.ndarray) -> np.ndarray:  # (..., N, P, 2) -> (..., N, S)
         return np.linalg.norm(x[..., segs[:, 1], :] - x[..., segs[:, 0], :], axis=-1)
@@ -1036,8 +1074,12 @@ def naturalness(reference: Pattern | np.ndarray, correspondences: Correspondence
     limb = float(dev[~trunk].max()) if (~trunk).any() else 0.0
     trunk_dev = float(dev[trunk].max()) if trunk.any() else 0.0
     score = float(np.sqrt(limb * trunk_dev))
-    return Naturalness(score=score, natural=score <= threshold, limb=limb, trunk=trunk_dev, threshold=threshold,
-                       segments={n: float(d) for n, d in zip(names, dev)})
+    natural = bool(score <= threshold)
+    verdict = "natural" if natural else "flagged: limbs and trunk both distorted (styles and views far apart)"
+    reason = (f"{verdict}; score {score:.3f} (limb {limb:.3f} x trunk {trunk_dev:.3f} hip-head units) "
+              f"{'<=' if natural else '>'} {threshold:g}: {involved}")
+    return Naturalness(score=score, natural=natural, limb=limb, trunk=trunk_dev, threshold=threshold,
+                       segments={n: float(d) for n, d in zip(seg_names, dev)}, reason=reason)
 
 
 def _demo_patterns() -> tuple[np.ndarray, np.ndarray]:
