@@ -335,3 +335,16 @@ def test_cli_morph_writes_video_and_pattern(tmp_path, capsys):
     assert (info.width, info.height) == (96, 96) and info.n_frames == doc["n_frames"]
     pat = load(tmp_path / "m.pattern.npz", "pattern")
     np.testing.assert_allclose(pat.points, mm.default_model().synthesize({"walk": 0.5, "run": 0.5}).points)
+
+
+def test_cli_morph_warns_when_unnatural(tmp_path, capsys):
+    """Different styles at far-apart views (Table I: '-') are flagged; same view is not."""
+    out = tmp_path / "m.mp4"
+    common = ["-o", str(out), "--cycles", "0.25", "--size", "64x64", "--json"]
+    assert cli.main(["morph", "--weights", "walk_dir-45_el0=0.5,run_dir45_el0=0.5", *common]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["naturalness"]["natural"] is False
+    assert "flagged as unnatural" in cap.err
+    assert cli.main(["morph", "--weights", "walk=0.5,run=0.5", *common]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["naturalness"]["natural"] is True and "unnatural" not in cap.err

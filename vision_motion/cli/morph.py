@@ -79,14 +79,21 @@ def pattern_to_joints(points: Any, n_frames: int, period_frames: float) -> Any:
 
 
 def _naturalness(model: Any, c: Any) -> dict[str, Any] | None:
-    """The correspondence module's naturalness indicator, if it has one."""
+    """The correspondence module's naturalness indicator (Table I) of the combination, as a dict."""
+    import dataclasses
+
     from .. import correspondence
 
     fn = getattr(correspondence, "naturalness", None)
-    if fn is None:
+    if fn is None:  # pragma: no cover - older correspondence module
         return None
-    res = fn(model.prototype_batch(), c, labels=model.labels_)
-    return dict(res) if isinstance(res, dict) else {"value": res}
+    import inspect
+
+    accepted = inspect.signature(fn).parameters
+    kwargs = {k: v for k, v in (("upsample", model.hyper_["upsample"]), ("labels", model.names_)) if k in accepted}
+    res = fn(model.reference, model.prototype_batch(), c, **kwargs)
+    doc = dataclasses.asdict(res) if dataclasses.is_dataclass(res) else dict(res)
+    return {k: doc[k] for k in ("natural", "score", "limb", "trunk", "threshold", "reason") if k in doc}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -119,8 +126,9 @@ def run(args: argparse.Namespace) -> int:
     pattern = model.synthesize(c)
     nat = _naturalness(model, c)
     if nat is not None and nat.get("natural") is False:
-        log.warning("this combination is flagged as unnatural (%s): prototypes far apart in style and view "
-                    "(paper Table I); the movement may look distorted", nat.get("reason", nat))
+        log.warning("this combination is flagged as unnatural (naturalness score %.3g > %.3g): it mixes different "
+                    "styles at very different views (paper Table I), so limbs may contract and the trunk twist%s",
+                    nat["score"], nat["threshold"], f" ({nat['reason']})" if nat.get("reason") else "")
 
     from ..render import render_motion
     from ..tracking.video import write_video
