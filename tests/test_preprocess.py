@@ -310,6 +310,17 @@ def test_align_phase_with_own_reference(method):
     assert several.meta["alignment_reference"] == 1
 
 
+def test_correspondence_alignment_with_the_default_family():
+    traj, _ = walker_tracks("limp", start_phase=0.3, direction=20.0, elevation=10.0)
+    pat = pp.make_pattern(traj, align="correspondence")
+    assert circ(pat.meta["start_phase"], -0.3) <= 0.01
+    refs = pp.default_references()
+    n_views = len(pp.DEFAULT_REFERENCE_AZIMUTHS) * len(pp.DEFAULT_REFERENCE_ELEVATIONS)
+    assert pat.meta["alignment_reference"] // n_views == 2  # a limp reference
+    assert rms(pat.points, walker_pattern("limp", azimuth=20.0, elevation=10.0, random_state=3).points) <= 0.02
+    assert refs.shape[0] > pp.MAX_CORRESPONDENCE_REFERENCES
+
+
 def test_align_phase_and_resample_on_a_fit():
     traj, _ = walker_tracks("run", noise=0.0, start_phase=0.6)
     body, _, _ = pp._normalised_body(traj.points)

@@ -782,6 +782,9 @@ def _cost_function(refs: np.ndarray, method: str, lam: float | None) -> Callable
 
 
 ALIGN_METHODS: tuple[str, ...] = ("l2", "correspondence")
+
+MAX_CORRESPONDENCE_REFERENCES: int = 3
+"""With ``method="correspondence"`` only this many references (the nearest by L2) are costed."""
 """Costs :func:`align_phase` can minimise."""
 
 
@@ -829,10 +832,23 @@ def align_phase(fit: FourierFit, reference: Any = None, *, method: str = "l2", l
     method = check_choice(method, "method", ALIGN_METHODS)
     refs = _references(reference)
     n_candidates = check_number(n_candidates, "n_candidates", low=4, integer=True)
-    cost = _cost_function(refs, method, lam)
     steps = step_phases()
     coarse = np.arange(n_candidates) / n_candidates
-    c, _ = cost(fit.at_phase(coarse[:, None] + steps[None, :]))
+    cands = fit.at_phase(coarse[:, None] + steps[None, :])
+    keep = np.arange(refs.shape[0])
+    if method == "correspondence" and refs.shape[0] > MAX_CORRESPONDENCE_REFERENCES:
+        # the correspondence costs only the references nearest by L2 (a large family would be slow)
+        flat = refs.reshape(refs.shape[0], -1)
+        c2 = cands.reshape(n_candidates, -1)
+        d2 = (c2**2).sum(1)[:, None] - 2.0 * c2 @ flat.T + (flat**2).sum(1)[None, :]
+        keep = np.argsort(d2.min(axis=0), kind="stable")[:MAX_CORRESPONDENCE_REFERENCES]
+    cost_sub = _cost_function(refs[keep], method, lam)
+
+    def cost(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        value, which = cost_sub(c)
+        return value, keep[which]
+
+    c, _ = cost(cands)
     i = int(np.argmin(c))
     d = 1.0 / n_candidates
     fine = coarse[i] + np.linspace(-d, d, 21)
