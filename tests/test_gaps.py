@@ -75,7 +75,7 @@ def test_fill_accuracy_on_smooth_signal(method, bound):
         assert np.linalg.norm(out.points[20, 3] - truth[20, 3]) < 0.05
 
 
-@pytest.mark.parametrize("method", ["lowrank", "spline"])
+@pytest.mark.parametrize("method", ["auto", "lowrank", "spline"])
 def test_flags_purity_and_meta(method):
     truth = _signal()
     traj = _with_gaps(truth, GAPS)
@@ -89,7 +89,7 @@ def test_flags_purity_and_meta(method):
     assert out.meta["gap_filling"]["filled_samples"] == int((~traj.visible).sum())
 
 
-@pytest.mark.parametrize("method", ["lowrank", "spline"])
+@pytest.mark.parametrize("method", ["auto", "lowrank", "spline"])
 def test_max_gap_leaves_long_gaps(method):
     truth = _signal()
     traj = _with_gaps(truth, GAPS)
@@ -120,7 +120,7 @@ def test_leading_and_trailing_gaps(edges):
     assert out.filled[:6, 2].all() and out.filled[80:, 2].all()
 
 
-@pytest.mark.parametrize("method", ["lowrank", "spline"])
+@pytest.mark.parametrize("method", ["auto", "lowrank", "spline"])
 def test_never_seen_marker_stays_nan(method):
     traj = _with_gaps(_signal(), {5: [(0, N)], 1: [(10, 20)]})
     out = fill_gaps(traj, method=method)
@@ -173,7 +173,9 @@ def test_lowrank_predicts_long_gaps_from_the_other_markers():
         return float(np.sqrt(np.mean(np.sum((out.points - truth) ** 2, axis=-1)[miss])))
 
     lowrank = fill_gaps(traj, method="lowrank")
-    assert lowrank.meta["gap_filling"]["rank"] == 5   # found by cross-validation
+    assert set(lowrank.meta["gap_filling"]["per_marker"].values()) == {"rank5"}   # the true rank, found by prediction
+    auto = fill_gaps(traj, method="auto")
+    assert auto.meta["gap_filling"]["method"] == "auto" and rms(auto) < 0.01
     assert rms(lowrank) < 0.01
     assert rms(fill_gaps(traj, method="spline")) > 100 * rms(lowrank)
     # known samples are untouched, leading gaps come from the other markers too
@@ -188,7 +190,7 @@ def test_runs():
 
 
 @pytest.mark.parametrize("kwargs, pattern", [
-    ({"method": "cubic"}, r"method: expected one of 'lowrank', 'spline', 'pchip', 'linear', got 'cubic'"),
+    ({"method": "cubic"}, r"method: expected one of 'spline', 'auto', 'lowrank', 'pchip', 'linear', got 'cubic'"),
     ({"rank": 0}, r"rank: expected a value in \[1, 23\], got 0"),
     ({"edges": "wrap"}, r"edges: expected one of 'hold', 'linear', 'leave', got 'wrap'"),
     ({"max_gap": 0}, r"max_gap: expected a value in \[1, inf\], got 0"),

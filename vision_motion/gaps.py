@@ -6,12 +6,12 @@ interpolation; :func:`fill_gaps` does so per marker and coordinate with a
 smooth interpolant through every known sample of the clip, or from the other
 markers:
 
-- ``"spline"``: :class:`scipy.interpolate.CubicSpline` (not-a-knot),
+- ``"spline"`` (default): :class:`scipy.interpolate.CubicSpline` (not-a-knot),
   smooth (C2) across the gap, exact on polynomials up to degree 3;
 - ``"pchip"``: :class:`scipy.interpolate.PchipInterpolator`, shape-preserving
   (never overshoots the neighbouring samples);
 - ``"linear"``: straight lines across each gap;
-- ``"lowrank"`` (default): low-rank matrix completion across all markers. The
+- ``"lowrank"``: low-rank matrix completion across all markers. The
   ``(n_frames, 2 N_MARKERS)`` matrix of a gait is close to low rank (periodic
   motion of a linked body: a few temporal patterns shared by all markers),
   so a hidden marker is predicted from the markers seen in the same frames
@@ -20,6 +20,17 @@ markers:
   gap. Much better than per-marker interpolation for gaps that are long
   against the gait cycle (fast limbs, running); also fills leading/trailing
   gaps from the other markers.
+- ``"auto"``: for each marker, whichever of ``"spline"`` and
+  ``"lowrank"`` (of each rank) best predicts the known samples just beside its
+  gaps, hidden for the test. Occlusions recur at the same phase of every
+  cycle, so these flanking samples are the honest test of a filling method;
+  random hidden samples would favour ranks that overfit.
+
+On the renderer's clips (``scripts/bench_tracking.py``) the low-rank fills
+are much better than the spline on some clips (limp, perspective: 0.6 vs 3.4
+px RMS) and much worse on others (a rank that fits the flanks extrapolates
+badly into a phase never seen), and the flank test does not tell them apart
+reliably, so the robust spline stays the default.
 
 Leading and trailing gaps (before the first or after the last sample of a
 marker) cannot be interpolated; ``edges`` chooses what happens to them:
@@ -38,7 +49,7 @@ from ._validation import check_choice, check_number, fail
 from .containers import Trajectories
 from .markers import MARKER_NAMES, N_MARKERS
 
-METHODS: tuple[str, ...] = ("lowrank", "spline", "pchip", "linear")
+METHODS: tuple[str, ...] = ("spline", "auto", "lowrank", "pchip", "linear")
 """Interpolation methods of :func:`fill_gaps`."""
 
 EDGES: tuple[str, ...] = ("hold", "linear", "leave")
@@ -47,8 +58,12 @@ EDGES: tuple[str, ...] = ("hold", "linear", "leave")
 EDGE_FIT_SAMPLES: int = 5
 """Known samples used to estimate the velocity for ``edges="linear"``."""
 
-LOWRANK_RANKS: tuple[int, ...] = (2, 3, 4, 5, 6, 7, 8, 10)
+LOWRANK_RANKS: tuple[int, ...] = (2, 3, 4, 5, 6, 8)
 """Ranks tried by ``method="lowrank"``."""
+
+AUTO_MARGIN: float = 0.5
+"""``method="auto"`` takes a low-rank fill only when it predicts the test samples
+with less than this share of the spline's squared error."""
 
 LOWRANK_ITERATIONS: int = 300
 """Largest number of SVD iterations of the low-rank completion."""
@@ -143,62 +158,83 @@ def _complete(X: np.ndarray, known: np.ndarray, rank: int, iterations: int = LOW
     return Z
 
 
-def _choose_rank(X: np.ndarray, known: np.ndarray, rng: np.random.Generator) -> int:
-    """Rank whose completion best predicts known samples hidden in runs like real gaps."""
-    n, d = X.shape
-    gaps = [b - a for c in range(d) for a, b in runs(~known[:, c])] or [5]
+def _flank_mask(known: np.ndarray) -> np.ndarray:
+    """Known samples flanking every gap (as many as the gap is long, on each side), shape (n, P)."""
     hide = np.zeros_like(known)
-    for c in range(d):
-        target = 0.15 * known[:, c].sum()
-        while hide[:, c].sum() < target:
-            length = int(min(rng.choice(gaps), max(1, n // 4)))
-            a = int(rng.integers(1, max(2, n - length - 1)))
-            hide[a:a + length, c] = True
+    for m in range(known.shape[1]):
+        for a, b in runs(~known[:, m]):
+            e = b - a
+            hide[max(0, a - e):a, m] = True
+            hide[b:b + e, m] = True
     hide &= known
-    trial = known & ~hide
-    ok = trial.any(axis=0)
-    hide &= ok[None, :]
-    best, best_err, worse = LOWRANK_RANKS[0], np.inf, 0
-    for r in LOWRANK_RANKS:
-        if r >= min(n, d):
-            break
-        Z = _complete(np.where(trial, X, np.nan), trial | ~ok[None, :] & known, r, LOWRANK_ITERATIONS // 3)
-        err = float(np.mean((Z[hide] - X[hide]) ** 2)) if hide.any() else 0.0
-        if err < best_err:
-            best, best_err, worse = r, err, 0
-        else:
-            worse += 1
-            if worse == 2:                              # past the best rank: stop early
-                break
-    return best
+    # keep at least four known samples of every marker
+    for m in range(known.shape[1]):
+        if (known[:, m] & ~hide[:, m]).sum() < 4:
+            hide[:, m] = False
+    return hide
 
 
-def _fill_lowrank(pts: np.ndarray, max_gap: int | None, rank: int | None) -> tuple[np.ndarray, int]:
-    """Low-rank completion of all markers at once; returns the points and the rank used."""
+def _candidates(pts: np.ndarray, ranks: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """Every marker filled by each candidate: ``"spline"`` and ``"rank<r>"`` (NaN where not filled)."""
     n = pts.shape[0]
+    out = {"spline": np.stack([_fill_marker(pts[:, m], None, "spline", "hold") for m in range(N_MARKERS)], axis=1)}
     X = pts.reshape(n, -1)
     known = np.isfinite(X)
     cols = known.any(axis=0)
-    if cols.sum() < 4 or n < 8 or known[:, cols].all():
-        return pts.copy(), 0
-    Xc, kc = X[:, cols], known[:, cols]
-    if rank is None:
-        rank = _choose_rank(Xc, kc, np.random.default_rng(0))
-    Z = _complete(Xc, kc, int(min(rank, Xc.shape[1] - 1, n - 1)))
-    out = X.copy()
-    out[:, cols] = Z
-    if max_gap is not None:
-        for c in np.flatnonzero(cols):
-            for a, b in runs(~known[:, c]):
-                if b - a > max_gap:
-                    out[a:b, c] = np.nan
-    out = out.reshape(pts.shape)
-    # a marker is filled as a whole point (x and y together)
-    out[np.isnan(out).any(axis=-1)] = np.nan
-    return out, int(rank)
+    for r in ranks:
+        if r >= min(n - 1, int(cols.sum()) - 1):
+            break
+        Y = X.copy()
+        Y[:, cols] = _complete(X[:, cols], known[:, cols], r)
+        Y = Y.reshape(pts.shape)
+        Y[np.isnan(Y).any(axis=-1)] = np.nan
+        out[f"rank{r}"] = Y
+    return out
 
 
-def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "lowrank", edges: str = "hold",
+def _fill_auto(pts: np.ndarray, rank: int | None, per_marker: bool) -> tuple[np.ndarray, dict[str, str]]:
+    """Low-rank (or spline) filling chosen by predicting the known samples beside every gap.
+
+    The samples flanking each real gap are hidden too (so the test gaps sit at
+    the same phases as the real occlusions, which recur every cycle) and each
+    candidate fills them; the best candidate is used for the clip, or for
+    each marker (``per_marker``). A fixed ``rank`` skips the choice.
+    """
+    known = np.isfinite(pts).all(axis=-1)
+    if rank is not None:
+        ranks = (int(rank),)
+    else:
+        ranks = LOWRANK_RANKS
+    if known.any(axis=0).sum() < 4 or pts.shape[0] < 8:
+        ranks = ()
+    if rank is not None and ranks:
+        filled = _candidates(pts, ranks)
+        name = f"rank{rank}" if f"rank{rank}" in filled else "spline"
+        return filled[name], {MARKER_NAMES[m]: name for m in range(N_MARKERS)}
+    hide = _flank_mask(known)
+    trial = np.where(hide[..., None], np.nan, pts)
+    tests = _candidates(trial, ranks)
+    err = {k: np.array([np.sum((v[hide[:, m], m] - pts[hide[:, m], m]) ** 2) for m in range(N_MARKERS)]) for k, v in tests.items()}
+    names = list(err)
+    table = np.stack([err[k] for k in names])                   # (candidates, P)
+    table = np.where(np.isfinite(table), table, np.inf)
+    if per_marker:
+        # the spline unless a rank predicts clearly better (a low-rank model can also fail badly)
+        spline = names.index("spline")
+        scaled = table.copy()
+        scaled[[i for i in range(len(names)) if i != spline]] /= AUTO_MARGIN
+        pick = [names[int(np.argmin(scaled[:, m]))] if hide[:, m].any() else "spline" for m in range(N_MARKERS)]
+    else:                                       # one rank for the whole clip
+        ranked = [i for i, k in enumerate(names) if k.startswith("rank")] or [0]
+        pick = [names[ranked[int(np.argmin(table[ranked].sum(axis=1)))]]] * N_MARKERS
+    final = _candidates(pts, tuple(int(k[4:]) for k in sorted(set(pick)) if k.startswith("rank")) if any(
+        k.startswith("rank") for k in pick) else ())
+    final.setdefault("spline", _candidates(pts, ())["spline"])
+    out = np.stack([final[pick[m]][:, m] for m in range(N_MARKERS)], axis=1)
+    return out, {MARKER_NAMES[m]: pick[m] for m in range(N_MARKERS)}
+
+
+def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "spline", edges: str = "hold",
               rank: int | None = None) -> Trajectories:
     """Interpolate the unknown (NaN) samples of every marker track.
 
@@ -208,18 +244,20 @@ def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "
         Tracks with NaN where a marker was not seen.
     max_gap : int, optional
         Longest gap (frames) to fill; longer gaps stay NaN. None = no limit.
-    method : {"lowrank", "spline", "pchip", "linear"}
-        Low-rank completion across markers (default; ``"spline"`` when fewer
-        than 2 markers or 8 frames have samples), or an interpolant through
-        all known samples of each marker (see module docs). With fewer than 4
-        known samples ``"spline"`` and ``"pchip"`` use ``"linear"``.
+    method : {"spline", "auto", "lowrank", "pchip", "linear"}
+        An interpolant through all known samples of each marker (default
+        cubic spline), low-rank completion across markers (``"spline"`` when
+        fewer than 4 markers or 8 frames have samples), or a per-marker
+        choice between them by predicting the samples beside the gaps (see
+        module docs). With fewer than 4 known samples ``"spline"`` and
+        ``"pchip"`` use ``"linear"``.
     edges : {"hold", "linear", "leave"}
         Leading/trailing gaps: repeat the nearest sample, extrapolate
         linearly, or leave NaN. ``"lowrank"`` predicts them from the other
         markers unless ``edges="leave"``.
     rank : int, optional
-        Rank of ``"lowrank"``; None = chosen by cross-validation on the
-        clip's known samples.
+        Rank of ``"lowrank"``/``"auto"``; None = chosen by predicting the
+        known samples beside the gaps.
 
     Returns
     -------
@@ -237,19 +275,21 @@ def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "
     if rank is not None:
         rank = check_number(rank, "rank", low=1, high=2 * N_MARKERS - 1, integer=True)
     pts = np.array(traj.points, copy=True)
-    used_rank = None
-    if method == "lowrank":
-        pts, used_rank = _fill_lowrank(pts, max_gap, rank)
-        if used_rank == 0:                              # too few markers or frames: per marker instead
-            method, used_rank = "spline", None
-    if method == "lowrank":
-        if edges == "leave":
+    used = None
+    if method in ("auto", "lowrank"):
+        pts, used = _fill_auto(pts, rank, per_marker=method == "auto")
+        if max_gap is not None or edges == "leave":
             for m in range(N_MARKERS):
                 known = np.isfinite(traj.points[:, m]).all(axis=1)
-                if known.any():
-                    t = np.flatnonzero(known)
-                    pts[: t[0], m] = np.nan
-                    pts[t[-1] + 1:, m] = np.nan
+                for a, b in runs(~known):
+                    edge = a == 0 or b == traj.n_frames
+                    if (max_gap is not None and b - a > max_gap) or (edge and edges == "leave"):
+                        pts[a:b, m] = np.nan
+        if edges == "linear":                            # the candidates hold the ends; extrapolate instead
+            for m in range(N_MARKERS):
+                if used[MARKER_NAMES[m]] == "spline":
+                    pts[:, m] = np.where(np.isfinite(traj.points[:, m]), traj.points[:, m], np.nan)
+                    pts[:, m] = _fill_marker(pts[:, m], max_gap, "spline", "linear")
     else:
         for m in range(N_MARKERS):
             pts[:, m] = _fill_marker(pts[:, m], max_gap, method, edges)
@@ -258,8 +298,8 @@ def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "
     filled = np.asarray(traj.filled) | (was_nan & now_ok)
     meta = dict(traj.meta)
     meta["gap_filling"] = {"method": method, "max_gap": max_gap, "edges": edges, "filled_samples": int((was_nan & now_ok).sum())}
-    if used_rank is not None:
-        meta["gap_filling"]["rank"] = used_rank
+    if used is not None:
+        meta["gap_filling"]["per_marker"] = used
     return traj.replace(points=pts, filled=filled, meta=meta)
 
 

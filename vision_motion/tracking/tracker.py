@@ -55,7 +55,7 @@ class TrackerOptions:
     ----------
     window : int or None
         Half-size in pixels of the search window around each prediction;
-        None = ``ceil(1.5 r) + 6`` from the marker radius ``r`` of the first frame.
+        None = ``ceil(1.5 r) + 5`` from the marker radius ``r`` of the first frame.
     hue_tol_deg : float
         Half-width of each marker's hue band (the hues are 30 degrees apart).
     visible_area : tuple of float
@@ -193,6 +193,8 @@ class _Tracker:
             cen, area = self._measure(first, cen, found)
             self.typical_area = float(np.median(area))
             self.radius = float(np.sqrt(self.typical_area / np.pi))
+            if opt.window is None:                     # the window from the measured (not thresholded) size
+                self._set_window(int(np.ceil(1.5 * self.radius)) + 5)
             self.s.area[:] = self.typical_area
             ok = area >= self.opt.visible_area[0] * self.typical_area
             self.s.pos[found[ok]] = cen[ok]
@@ -233,15 +235,22 @@ class _Tracker:
             typical = np.where(np.isfinite(ref), ref, self.typical_area)
             gone = ~(area >= opt.min_area * typical)
             if gone.any():
-                # nothing in the window: look again in a window three times as large (coarse, then fine)
+                # nothing in the window: look again in a larger window, coarse then fine; the window
+                # grows with the frames the marker has been missing (its prediction drifts)
                 j = np.flatnonzero(gone)
-                big = detect.detect_in_windows(frame, pred[j], idx[j], 3 * self.half, self.model, step=2)
-                hit = big.area >= opt.visible_area[0] * typical[j]
-                if hit.any():
-                    c2, a2 = self._measure(frame, big.centers[hit], idx[j[hit]])
-                    cen, area = cen.copy(), area.copy()
-                    cen[j[hit]], area[j[hit]] = c2, a2
-                    self.stats["searched"][idx[j[hit]]] += 1
+                cen, area = cen.copy(), area.copy()
+                missed = np.minimum(s.miss[idx[j]], 4)
+                for k in np.unique(missed):
+                    jj = j[missed == k]
+                    half = int(min(3 * self.half * (1 + k), max(self.w, self.h) // 4))
+                    step = int(np.clip(np.ceil(half / 16), 2, max(2, np.floor(self.radius))))
+                    big = detect.detect_in_windows(frame, pred[jj], idx[jj], half, self.model, step=step)
+                    hit = big.area >= 0.3 * typical[jj]
+                    if hit.any():
+                        c2, a2 = self._measure(frame, big.centers[hit], idx[jj[hit]])
+                        c2, a2 = self._measure(frame, c2, idx[jj[hit]])
+                        cen[jj[hit]], area[jj[hit]] = c2, a2
+                        self.stats["searched"][idx[jj[hit]]] += 1
             ratio = area / typical
             # all markers grow or shrink together when the subject's distance changes: judge each
             # marker against the others (median ratio of the plausible ones), not against its past alone
