@@ -565,3 +565,27 @@ def test_cli_render_from_bvh_bad_options(tmp_path, capsys, extra, pattern):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re_match(pattern, err[0])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.bvh"]
+
+
+def test_eye_level_side_view_warns_about_the_hidden_shoulder(tmp_path, caplog):
+    with caplog.at_level("WARNING", logger="vision_motion"):
+        render.render_clip(tmp_path / "side.mp4", "walk", cycles=1.0, size=(160, 120))
+    assert "left_shoulder (0 %)" in caplog.text
+    truth = render.load_clip_truth(tmp_path / "side.mp4")
+    assert not truth["visible"][:, I["left_shoulder"]].any()
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="vision_motion"):
+        render.render_clip(tmp_path / "raised.mp4", "walk", cycles=1.0, size=(320, 240), elevation=10.0)
+    assert caplog.text == ""
+    truth = render.load_clip_truth(tmp_path / "raised.mp4")
+    assert truth["visible"].mean(axis=0).min() > render.TRACKABLE_FRACTION
+
+
+def test_failure_after_the_video_leaves_nothing(tmp_path, monkeypatch):
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(render, "save_npz", broken)
+    with pytest.raises(OSError, match="No space left"):
+        render.render_clip(tmp_path / "c.mp4", "run", cycles=0.3, size=(96, 72))
+    assert list(tmp_path.iterdir()) == []

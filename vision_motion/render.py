@@ -34,6 +34,12 @@ exact by symmetry.
 Visibility: ``visible_fraction`` of a marker is the share of its disc (coverage
 weighted, the part outside the frame counting as hidden) not covered by
 anything drawn after it; ``visible = visible_fraction >= VISIBLE_THRESHOLD``.
+Limbs and nearer markers hide markers; the trunk, neck and head never do
+(:data:`SEE_THROUGH_PARTS`: seen from the side a real torso would hide the far
+shoulder and elbow for the whole cycle). Seen exactly from the side at eye
+level (azimuth 0, elevation 0) the far shoulder is still behind the near one
+all the time, which :func:`write_clip` warns about; a camera about 10 degrees
+above separates them.
 """
 from __future__ import annotations
 
@@ -992,6 +998,19 @@ def truth_arrays(plan: ClipPlan, truth: RenderTruth) -> dict[str, np.ndarray]:
     }
 
 
+TRACKABLE_FRACTION: float = 0.5
+"""A marker seen in fewer frames than this share cannot be tracked reliably (a warning is logged)."""
+
+
+def _warn_hidden(truth: RenderTruth) -> None:
+    seen = truth.visible.mean(axis=0)
+    low = [f"{MARKER_NAMES[m]} ({100 * seen[m]:.0f} %)" for m in range(N_MARKERS) if seen[m] < TRACKABLE_FRACTION]
+    if low:
+        log.warning("markers visible in fewer than %d %% of the frames: %s; a tracker cannot follow them. Seen exactly "
+                    "from the side at eye level the far shoulder stays behind the near one: raise the camera "
+                    "(elevation 10) or turn it (azimuth 15).", int(100 * TRACKABLE_FRACTION), ", ".join(low))
+
+
 def write_clip(path: str | os.PathLike, plan: ClipPlan, *, progress: bool = False) -> dict[str, Any]:
     """Render ``plan`` and write the video, truth and sidecar; return the sidecar.
 
@@ -1001,6 +1020,7 @@ def write_clip(path: str | os.PathLike, plan: ClipPlan, *, progress: bool = Fals
     paths = clip_paths(check_clip_path(path))
     sidecar = plan.sidecar(paths["video"].name)
     frames, truth = plan.render(progress=progress)
+    _warn_hidden(truth)
     from .tracking.video import write_video
 
     done: list[Path] = []
