@@ -365,8 +365,8 @@ def test_nan_error_points_to_fill_gaps():
 
 
 def test_wrong_input_errors():
-    with pytest.raises(InputError, match=r"points: expected an array of shape \(n, 12, 2\), got shape \(50, 11, 2\)"):
-        pp.estimate_period(np.zeros((50, 11, 2)), FPS)
+    with pytest.raises(InputError, match=rf"points: expected an array of shape \(n, {N_MARKERS}, 2\), got shape \(50, {N_MARKERS - 1}, 2\)"):
+        pp.estimate_period(np.zeros((50, N_MARKERS - 1, 2)), FPS)
     with pytest.raises(InputError, match=r"traj: expected a vision_motion Trajectories, got ndarray"):
         pp.make_pattern(np.zeros((50, N_MARKERS, 2)))
     with pytest.raises(InputError, match=r"fps: expected the frame rate of the clip, got None"):
@@ -387,7 +387,7 @@ def test_bad_parameters():
         pp.make_pattern(traj, order=0)
     with pytest.raises(InputError, match=r"order: expected at most 14 harmonics for 30 frames"):
         pp.fit_fourier(np.zeros((30, N_MARKERS, 2)), 20.0, 20)
-    with pytest.raises(InputError, match=r"reference: expected an array of shape \(n, 21, 12, 2\)"):
+    with pytest.raises(InputError, match=rf"reference: expected an array of shape \(n, {N_STEPS}, {N_MARKERS}, 2\)"):
         pp.make_pattern(traj, reference=np.zeros((20, N_MARKERS, 2)))
     with pytest.raises(InputError, match=r"method: expected one of 'l2', 'correspondence', got 'dtw'"):
         pp.make_pattern(traj, align="dtw")

@@ -80,13 +80,14 @@ import numpy as np
 from ._log import get_logger
 from ._validation import check_array, check_number, fail
 from .containers import N_STEPS, Pattern, Trajectories, step_phases
-from .markers import HEAD, HIP, LEFT_ANKLE, MARKER_INDEX, MARKER_NAMES, MIRROR_INDEX, N_MARKERS, RIGHT_ANKLE
+from .markers import HEAD, HIP, MARKER_INDEX, MARKER_NAMES, MIRROR_INDEX, N_MARKERS
 
 __all__ = [
     "DEFAULT_ORDER",
     "MIN_CYCLES",
     "FourierFit",
     "PhaseAlignment",
+    "default_references",
     "to_y_up",
     "hip_centre",
     "fit_scale",
@@ -161,6 +162,14 @@ def _basis(phase: np.ndarray, order: int) -> np.ndarray:
     return np.concatenate([np.ones((phase.size, 1)), np.cos(ang), np.sin(ang)], axis=1)
 
 
+def _cap_order(order: int, period: float, n_samples: int | None = None, extra: int = 2) -> int:
+    """Highest usable order: what a cycle of ``period`` frames carries, and what ``n_samples`` can determine."""
+    cap = max(1, int((period - 1) // 2))
+    if n_samples is not None:
+        cap = min(cap, max(1, (n_samples - extra - 1) // 2))
+    return min(order, cap)
+
+
 # ----------------------------------------------------------------------------- steps 1-3: coordinates
 
 
@@ -233,7 +242,7 @@ def fit_scale(centred: np.ndarray, period: float | None = None, *, order: int = 
     tc = 0.5 * (t[0] + t[-1])
     cols = [np.ones_like(t), t - tc]
     if period is not None and order > 0 and t[-1] - t[0] >= period:
-        cols.extend(_basis(t / period, order)[:, 1:].T)
+        cols.extend(_basis(t / period, _cap_order(order, period, t.size))[:, 1:].T)
     coef, *_ = np.linalg.lstsq(np.stack(cols, axis=1), d, rcond=None)
     a, b = float(coef[0]), float(coef[1])
     scale = a + b * (t - tc)
@@ -413,6 +422,7 @@ def _refine_period(body: np.ndarray, period: float, frames: np.ndarray, order: i
     span = frames[-1] - frames[0]
     if span < 1.5 * period:  # one cycle cannot tell its own length from its shape
         return period
+    order = _cap_order(order, period, frames.size)
     half = max(1.0, 0.015 * period)
     res = minimize_scalar(lambda p: _fit_residual(body, frames, p, order), bounds=(period - half, period + half),
                           method="bounded", options={"xatol": 1e-3})
@@ -783,6 +793,9 @@ def _cost_function(refs: np.ndarray, method: str, lam: float | None) -> Callable
 
 ALIGN_METHODS: tuple[str, ...] = ("l2", "correspondence")
 
+FINE_STEPS: int = 10
+"""Sub-steps per coarse candidate spacing on each side in :func:`align_phase`'s refinement."""
+
 MAX_CORRESPONDENCE_REFERENCES: int = 3
 """With ``method="correspondence"`` only this many references (the nearest by L2) are costed."""
 """Costs :func:`align_phase` can minimise."""
@@ -851,7 +864,7 @@ def align_phase(fit: FourierFit, reference: Any = None, *, method: str = "l2", l
     c, _ = cost(cands)
     i = int(np.argmin(c))
     d = 1.0 / n_candidates
-    fine = coarse[i] + np.linspace(-d, d, 21)
+    fine = coarse[i] + np.linspace(-d, d, 2 * FINE_STEPS + 1)
     cf, which = cost(fit.at_phase(fine[:, None] + steps[None, :]))
     j = int(np.argmin(cf))
     best, best_cost, best_ref = fine[j], float(cf[j]), int(which[j])
@@ -936,6 +949,9 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
     pts = _points(traj)
     n, fps = pts.shape[0], traj.fps
     period0 = estimate_period(pts, fps)
+    if _cap_order(order, period0) < order:
+        log.warning("Fourier order %d lowered to %d: a cycle has only %.1f frames", order, _cap_order(order, period0), period0)
+        order = _cap_order(order, period0)
 
     up = to_y_up(pts)
     centred, hip = hip_centre(up)
@@ -951,10 +967,7 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
     body_w = centred[sel] / scale_w[:, None, None]
     seen = np.where(np.asarray(traj.visible), 1.0, FILLED_WEIGHT)
     weights = np.minimum(seen, seen[:, HIP : HIP + 1])[sel]  # a hidden hip spoils the whole hip-centred frame
-    nyquist = max(1, int((period - 1) // 2))  # harmonics a cycle of `period` samples can carry
-    if order > nyquist:
-        log.warning("Fourier order %d lowered to %d: a cycle has only %.1f frames", order, nyquist, period)
-        order = nyquist
+    order = _cap_order(order, period, frames.size)
     fit = fit_fourier(body_w, period, order, frames=frames, weights=weights)
     mirrored, source, travel, body_cue = walking_sense(fit, hip[sel], a, frames)
     if mirrored:
