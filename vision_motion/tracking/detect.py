@@ -121,7 +121,7 @@ def marker_weights(pixels: np.ndarray, markers: np.ndarray, model: ColorModel) -
     p = pq[..., 0]
     w = p - np.float32(model.floor)
     np.maximum(w, 0, out=w)
-    w[np.abs(pq[..., 1]) > np.float32(model.tan_tol) * p] = 0
+    w *= np.abs(pq[..., 1]) <= np.float32(model.tan_tol) * p
     return w
 
 
@@ -207,6 +207,53 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
         cen[bad] = np.nan
         area[bad] = 0.0
     return WindowResult(cen, area, clipped)
+
+
+def coarse_peaks(frame: np.ndarray, markers: np.ndarray, model: ColorModel, *, step: int,
+                 region: tuple[int, int, int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Where each marker's colour is strongest on a coarse grid of the frame (or a region).
+
+    The weights (:func:`marker_weights`) are read every ``step`` pixels and
+    summed over 3 x 3 grid neighbourhoods, so a blob of the size of a marker
+    wins over single specks; refine the peaks with :func:`detect_in_windows`.
+
+    Parameters
+    ----------
+    frame : ndarray, shape (h, w, 3), uint8
+    markers : ndarray, shape (M,), int
+    step : int
+        Grid spacing in pixels (at most the marker radius, so a marker covers
+        several grid points).
+    region : (x0, y0, x1, y1), optional
+        Box to search (half-open, pixels); default the whole frame.
+
+    Returns
+    -------
+    centers : ndarray, shape (M, 2)
+        Grid point (x, y) of the strongest neighbourhood; NaN where there is none.
+    strength : ndarray, shape (M,)
+        Its summed weight divided by the full chroma of the colour (about the
+        blob area / step**2).
+    """
+    h, w = frame.shape[:2]
+    x0, y0, x1, y1 = region if region is not None else (0, 0, w, h)
+    xs = np.arange(x0, x1, step)
+    ys = np.arange(y0, y1, step)
+    markers = np.asarray(markers, np.intp)
+    if xs.size < 3 or ys.size < 3:
+        return np.full((markers.size, 2), np.nan), np.zeros(markers.size)
+    pix = frame.reshape(h * w, 3).take((ys[:, None] * w + xs[None, :]).ravel(), axis=0)
+    wt = marker_weights(np.broadcast_to(pix, (markers.size,) + pix.shape), markers, model)
+    wt = wt.reshape(markers.size, ys.size, xs.size)
+    rows = wt[:, :-2] + wt[:, 1:-1] + wt[:, 2:]
+    box = rows[:, :, :-2] + rows[:, :, 1:-1] + rows[:, :, 2:]
+    flat = box.reshape(markers.size, -1)
+    k = flat.argmax(axis=1)
+    best = flat[np.arange(markers.size), k]
+    nx = xs.size - 2
+    centers = np.stack([xs[1 + k % nx], ys[1 + k // nx]], axis=1).astype(float)
+    centers[best <= 0] = np.nan
+    return centers, best / (FULL_CHROMA[markers] - model.floor)
 
 
 @dataclass(frozen=True)
@@ -307,5 +354,5 @@ __all__ = [
     "detect_in_windows",
     "Blob",
     "detect_full_frame",
-    "N_MARKERS",
+    "coarse_peaks",
 ]

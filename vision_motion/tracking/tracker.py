@@ -245,10 +245,9 @@ class _Tracker:
                     half = int(min(3 * self.half * (1 + k), max(self.w, self.h) // 4))
                     step = int(np.clip(np.ceil(half / 16), 2, max(2, np.floor(self.radius))))
                     big = detect.detect_in_windows(frame, pred[jj], idx[jj], half, self.model, step=step)
-                    hit = big.area >= 0.3 * typical[jj]
+                    hit = big.area >= 0.5 * opt.visible_area[0] * typical[jj]
                     if hit.any():
                         c2, a2 = self._measure(frame, big.centers[hit], idx[jj[hit]])
-                        c2, a2 = self._measure(frame, c2, idx[jj[hit]])
                         cen[jj[hit]], area[jj[hit]] = c2, a2
                         self.stats["searched"][idx[jj[hit]]] += 1
             ratio = area / typical
@@ -346,22 +345,21 @@ class _Tracker:
         ref = np.where(np.isfinite(s.area[lost]), s.area[lost], self.typical_area)
         if not np.isfinite(ref).all():     # nothing seen yet: look at everything
             ref = np.full(lost.size, 8.0)
-        blobs = detect.detect_full_frame(frame, lost, self.model, stride=self.stride, region=self._search_region(),
-                                         min_area=max(2.0, 0.5 * opt.visible_area[0] * float(np.min(ref))))
-        cand_m, cand_c = [], []
-        for m in lost:
-            bl = blobs[int(m)]
-            if not bl:
-                continue
-            if np.isfinite(s.pos[m, 0]) and len(bl) > 1:
-                big = [b for b in bl if b.area >= 0.5 * bl[0].area]
-                bl = sorted(big, key=lambda b: np.hypot(b.center[0] - s.pos[m, 0], b.center[1] - s.pos[m, 1]))
-            cand_m.append(int(m))
-            cand_c.append(bl[0].center)
-        if not cand_m:
+        if np.isfinite(self.typical_area):
+            # coarse grid of colour weights over the body region, strongest marker-sized spot
+            step = int(max(1, np.floor(self.radius)))
+            peaks, strength = detect.coarse_peaks(frame, lost, self.model, step=step, region=self._search_region())
+            hit = strength * step * step >= 0.5 * opt.visible_area[0] * ref
+            mk, cand = lost[hit], peaks[hit]
+        else:
+            # nothing seen yet: HSV thresholds and connected components over the whole frame
+            blobs = detect.detect_full_frame(frame, lost, self.model, stride=self.stride,
+                                             min_area=max(2.0, 0.5 * opt.visible_area[0] * float(np.min(ref))))
+            mk = np.array([m for m in lost if blobs[int(m)]], int)
+            cand = np.array([blobs[int(m)][0].center for m in mk]).reshape(-1, 2)
+        if not mk.size:
             return
-        mk = np.array(cand_m)
-        cen, area = self._measure(frame, np.array(cand_c), mk)
+        cen, area = self._measure(frame, cand, mk)
         keep = np.isfinite(cen[:, 0])
         if not keep.all():
             mk, cen = mk[keep], cen[keep]
