@@ -19,9 +19,11 @@ other style at the same view), "same-view" (every ordered pair of styles at the
 same view), "centroid" (every prototype against the centroid reference of all,
 the setting of the morphable model) and "cross-view" (pairs at different views).
 Configurations: "paper" (the Appendix on the 21 samples: upsample=1, raw
-shifts), "upsampled" (DP against the DEFAULT_UPSAMPLE times denser reference,
-raw shifts), "default" (that plus the smooth time map, tau_modes =
-DEFAULT_TAU_MODES) and "dense" (DP with both cycles dense, slower).
+shifts), "upsampled" (the continuous step on the DEFAULT_UPSAMPLE times denser
+trigonometric reference, raw shifts), "default" (that plus the smooth time
+map, tau_modes = DEFAULT_TAU_MODES), and two slower variants with the smooth
+map: "dense-ref" (DP against the dense reference) and "dense" (DP with both
+cycles dense).
 
     .venv/bin/python scripts/fig4_correspondence.py [--quick] [--lam L] [--out reports/fig4_correspondence]
 """
@@ -72,10 +74,11 @@ def errors(approx: np.ndarray, x: np.ndarray) -> tuple[float, float]:
 
 
 CONFIGS = {
-    "paper": (1, "reference", 0),  # the Appendix on the 21 samples
-    "upsampled": (DEFAULT_UPSAMPLE, "reference", 0),  # DP against the denser reference, raw eq. 17 shifts
-    "default": (DEFAULT_UPSAMPLE, "reference", DEFAULT_TAU_MODES),  # ... plus the smooth time map
-    "dense": (DEFAULT_UPSAMPLE, "dense", DEFAULT_TAU_MODES),  # both cycles dense (slower)
+    "paper": (1, "local", 0),  # the Appendix on the 21 samples
+    "upsampled": (DEFAULT_UPSAMPLE, "local", 0),  # continuous step on the denser reference, raw eq. 17 shifts
+    "default": (DEFAULT_UPSAMPLE, "local", DEFAULT_TAU_MODES),  # ... plus the smooth time map
+    "dense-ref": (DEFAULT_UPSAMPLE, "reference", DEFAULT_TAU_MODES),  # DP against the denser reference
+    "dense": (DEFAULT_UPSAMPLE, "dense", DEFAULT_TAU_MODES),  # both cycles dense (slowest)
 }
 
 
@@ -228,11 +231,11 @@ def plot(path: Path, payload: dict, views: tuple) -> None:
 
     c = axes[2]
     sets = ("walk-ref", "same-view", "centroid", "cross-view")
-    width = 0.2
+    width = 0.16
     for k, config in enumerate(CONFIGS):
         vals = [payload["summary"][config][s].get("rms_max", np.nan) for s in sets]
         means = [payload["summary"][config][s].get("rms_mean", np.nan) for s in sets]
-        x = np.arange(len(sets)) + (k - 1.5) * width
+        x = np.arange(len(sets)) + (k - 2) * width
         c.bar(x, vals, width, alpha=0.5, color=f"C{k}", label=f"{config}: max over pairs")
         c.plot(x, means, "o", color=f"C{k}", label=f"{config}: mean")
     c.axhline(GOAL_RMS, color="r", lw=0.8, ls=":", label="goal 1 %")
@@ -240,7 +243,7 @@ def plot(path: Path, payload: dict, views: tuple) -> None:
     c.set_ylabel("RMS error (% of amplitude)")
     c.set_yscale("log")
     c.set_title("accuracy between the grid steps")
-    c.legend(fontsize=7)
+    c.legend(fontsize=6, ncol=2, loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -384,6 +384,16 @@ def _dp_mbr(c: np.ndarray, max_step: int) -> tuple[np.ndarray, np.ndarray]:
     m_len, b, r_len = c.shape
     pad = max_step
     width = max_step + 1
+    if max_step == 2 and b < _SMALL_BATCH:  # eq. 13 for a few pairs: fewest numpy calls per step
+        acc = np.full((m_len, b, r_len + 2), np.inf)
+        acc[0, :, 2] = c[0, :, 0]
+        tmp = np.empty((b, r_len))
+        for m in range(1, m_len):
+            prev = acc[m - 1]
+            np.minimum(prev[:, 2:], prev[:, 1:-1], out=tmp)
+            np.minimum(tmp, prev[:, :-2], out=tmp)
+            np.add(tmp, c[m], out=acc[m, :, 2:])
+        return acc[-1, :, -1].copy(), _backtrack_small(acc, _tie_order(max_step), r_len)
     acc = np.empty((m_len, b, r_len + 2 * pad))  # left pad: r < 0; right pad: strip of inf past the band
     acc[:, :, :pad] = np.inf
     acc[0, :, pad:] = np.inf
@@ -540,7 +550,7 @@ _BLOCK_BYTES = 1_500_000
 cost matrices stay cache-sized (faster than one huge array; no loop over single pairs)."""
 
 
-def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "reference",
+def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "local",
            tau_modes: int = 0) -> tuple[np.ndarray, ...]:
     """:func:`_solve_block` over blocks of the batch; same arguments and results."""
     b = pats.shape[0]
@@ -554,7 +564,7 @@ def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method:
     return tuple(np.concatenate(arrs, axis=0) for arrs in zip(*parts))
 
 
-def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "reference",
+def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "local",
                  tau_modes: int = 0) -> tuple[np.ndarray, ...]:
     """Correspondence of flattened cycles.
 
@@ -562,14 +572,17 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
     ----------
     ref : ndarray, shape (N_STEPS, D); pats : ndarray, shape (B, N_STEPS, D)
     lam : float, per step^2; upsample : int
-    method : {"reference", "local", "dense"}
+    method : {"local", "reference", "dense"}
         How the ``upsample`` times denser cycle is used (ignored for upsample 1):
-        "reference" -- the DP steps through the 21 pattern rows and matches them
-        to the dense reference samples (slope bound of eq. 13 kept: at most 2
-        steps of reference time per pattern step), then eq. 17 on the dense
-        intervals; "local" -- DP on the 21 samples, continuous step on the
-        dense reference within [r - 1, r + 1]; "dense" -- DP and continuous step
-        with both cycles dense (slowest).
+        "local" (default) -- the DP of eq. 11-14 on the 21 samples, then the
+        continuous step on the dense reference within the paper's two intervals
+        [r - 1, r + 1]: the best dense sample, then eq. 17 on its two dense
+        intervals; "reference" -- the DP steps through the 21 pattern rows and
+        matches them to the dense reference samples (slope bound of eq. 13 at
+        1/U-step resolution), then eq. 17 on the dense intervals; "dense" -- DP
+        and continuous step with both cycles dense (slowest). With the smooth
+        time map all three are equally accurate (scripts/fig4_correspondence.py);
+        "local" is the fastest and recovers the footnote-3 warp best.
     tau_modes : int
         Smooth the time map (see :func:`_finish`); 0 = off.
 

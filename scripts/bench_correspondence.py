@@ -1,0 +1,143 @@
+"""Speed of the spatio-temporal correspondence: microseconds per pair, next to tslearn and dtaidistance.
+
+Inputs: walker_pattern cycles of a natural population (walk/run/limp/march,
+seeded walkers, several views), flattened to (21, 24) sequences, all against
+one reference. vision_motion computes the DP path, the continuous step, both
+fields (tau, xi) and (by default) the smooth time map; tslearn's dtw_path
+(numpy backend) computes a symmetric DTW path + distance; dtaidistance's
+dtw_ndim.distance_fast (C) only the DTW distance. All on the same inputs, in
+the same run; best of several repeats, wall clock (perf_counter).
+Targets: <= 150 us for a single pair, <= 20 us per pair in a batch of 1000.
+
+    .venv/bin/python scripts/bench_correspondence.py [--quick] [--out reports/bench_correspondence]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vision_motion import correspond, correspond_batch, walker_pattern
+from vision_motion.correspondence import DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE
+
+BATCHES = (1, 15, 100, 1000)
+TARGETS = {1: 150.0, 1000: 20.0}
+
+
+def patterns(n: int) -> np.ndarray:
+    styles = (("walk", 0.0), ("run", 0.0), ("limp", 0.0), ("march", 0.5), ("march", 1.0))
+    views = ((0.0, 0.0), (25.0, 0.0), (-25.0, 10.0), (0.0, 25.0))
+    base = [walker_pattern(s, march_degree=m, azimuth=az, elevation=el, random_state=seed).points
+            for seed in range(3) for s, m in styles for az, el in views]
+    base = np.stack(base)
+    reps = int(np.ceil(n / len(base)))
+    rng = np.random.default_rng(0)
+    out = np.concatenate([base] * reps)[:n]
+    return out + rng.normal(scale=0.005, size=out.shape)  # distinct inputs
+
+
+def best_time(fn, repeats: int) -> float:
+    fn()
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    ap.add_argument("--out", default="reports/bench_correspondence")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    ref = walker_pattern("walk").points
+    pats = patterns(max(BATCHES))
+    flat_ref = np.array(ref.reshape(ref.shape[0], -1), dtype=np.float64, order="C")  # writeable (dtaidistance)
+    flat = np.array(pats.reshape(len(pats), ref.shape[0], -1), dtype=np.float64, order="C")
+    repeats = 3 if args.quick else 7
+
+    methods = {
+        f"vision_motion default (upsample {DEFAULT_UPSAMPLE}, tau_modes {DEFAULT_TAU_MODES})": {},
+        "vision_motion paper (upsample 1, tau_modes 0)": {"upsample": 1, "tau_modes": 0},
+    }
+    rows = []
+    for name, kw in methods.items():
+        for b in BATCHES:
+            if b == 1:
+                n_calls = 200 if not args.quick else 50
+                t = best_time(lambda: [correspond(ref, pats[i % 50], **kw) for i in range(n_calls)], repeats) / n_calls
+            else:
+                t = best_time(lambda: correspond_batch(ref, pats[:b], **kw), repeats) / b
+            rows.append({"method": name, "batch": b, "us_per_pair": t * 1e6})
+
+    try:
+        from tslearn.metrics import dtw_path
+
+        for b in BATCHES:
+            n = max(b, 20)
+            t = best_time(lambda: [dtw_path(flat_ref, flat[i], be="numpy") for i in range(n)], repeats) / n
+            rows.append({"method": "tslearn dtw_path (numpy backend)", "batch": b, "us_per_pair": t * 1e6})
+    except ImportError:  # pragma: no cover - test-only dependency
+        pass
+    try:
+        from dtaidistance import dtw_ndim
+
+        for b in BATCHES:
+            n = max(b, 200)
+            t = best_time(lambda: [dtw_ndim.distance_fast(flat_ref, flat[i]) for i in range(n)], repeats) / n
+            rows.append({"method": "dtaidistance dtw_ndim.distance_fast (C)", "batch": b, "us_per_pair": t * 1e6})
+    except ImportError:  # pragma: no cover
+        pass
+
+    load = os.getloadavg()
+    print(f"correspondence speed, microseconds per pair (best of {repeats}; load average {load[0]:.2f} on {os.cpu_count()} cores)")
+    names = list(dict.fromkeys(r["method"] for r in rows))
+    print(f"{'method':>58} " + " ".join(f"{'B=' + str(b):>9}" for b in BATCHES))
+    for name in names:
+        cells = [next(r["us_per_pair"] for r in rows if r["method"] == name and r["batch"] == b) for b in BATCHES]
+        print(f"{name:>58} " + " ".join(f"{c:9.1f}" for c in cells))
+    print("targets: " + ", ".join(f"B={b}: <= {t:g} us" for b, t in TARGETS.items()))
+    for name in list(methods):
+        for b, target in TARGETS.items():
+            v = next(r["us_per_pair"] for r in rows if r["method"] == name and r["batch"] == b)
+            print(f"  {name}, B={b}: {v:.1f} us  [{'PASS' if v <= target else 'MISS'}]")
+
+    payload = {"bench": "bench_correspondence", "load_average": load, "cpu_count": os.cpu_count(), "repeats": repeats,
+               "targets_us": TARGETS, "rows": rows}
+    (out / "bench_correspondence.json").write_text(json.dumps(payload, indent=1))
+    plot(out / "bench_correspondence.png", rows, names)
+    print(f"wrote {out / 'bench_correspondence.png'} and {out / 'bench_correspondence.json'}")
+    return 0
+
+
+def plot(path: Path, rows: list[dict], names: list[str]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for name in names:
+        sel = [r for r in rows if r["method"] == name]
+        ax.loglog([r["batch"] for r in sel], [r["us_per_pair"] for r in sel], "o-", label=name)
+    for b, t in TARGETS.items():
+        ax.plot([b], [t], "r*", ms=12)
+    ax.set_xlabel("pairs per call (batch)")
+    ax.set_ylabel("microseconds per pair")
+    ax.set_title("correspondence speed (red stars: targets)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
