@@ -258,6 +258,8 @@ def test_render_motion_bad_input():
         render.render_motion(J, 25.0, camera=cam, elevation=10.0, size=(160, 120))
     with pytest.raises(InputError, match=r"size width: expected a value in \[32, 4096\]"):
         render.render_motion(J, 25.0, size=(0, 120))
+    with pytest.raises(InputError, match=r"size: expected the camera's image size 160x120, got 320x240"):
+        render.render_motion(J, 25.0, camera=cam, size=(320, 240))
     inside = camera.PerspectiveCamera(160, 120, 200.0, np.eye(3), J[0, I["hip"]] + (0.0, 0.0, 0.0))
     with pytest.raises(InputError, match=r"camera: expected every body point in front of the camera, got points behind it in 2 frames"):
         render.render_motion(J, 25.0, camera=inside, size=(160, 120))
@@ -545,6 +547,7 @@ def test_cli_render_from_bvh(tmp_path, capsys):
                      "--size", "160x120", "-o", str(out)]) == 0
     sc = json.loads((tmp_path / "real.json").read_text())
     assert sc["source"]["kind"] == "bvh" and sc["source"]["file"] == MOCAP_WALK[0].name and sc["label"] == "walk"
+    assert sc["source"]["head_offset_m"] == 0.1
     truth = render.load_clip_truth(out)
     hip = truth["joints3d"][:, I["hip"]]
     assert math.degrees(math.atan2(*(hip[-1] - hip[0])[[2, 0]])) == pytest.approx(20.0, abs=1e-6)

@@ -643,6 +643,9 @@ def render_motion(joints3d: Any, fps: float, *, camera: Any = None, azimuth: flo
     elif azimuth != 0 or elevation != 0:
         raise fail("azimuth/elevation", "0 with a perspective camera", f"{azimuth}/{elevation}",
                    "The camera's rotation sets the view; build it with vision_motion.camera.frame_camera(..., elevation=E).")
+    elif (int(camera.width), int(camera.height)) != (width, height):
+        raise fail("size", f"the camera's image size {camera.width}x{camera.height}", f"{width}x{height}",
+                   "Build the camera for the frame size, e.g. frame_camera(joints3d, width, height).")
     lay = _layout(joints3d, camera, azimuth, elevation, width, height, scale)
     n = joints3d.shape[0]
     frac = np.empty((n, N_MARKERS))
@@ -994,7 +997,8 @@ def plan_bvh_clip(bvh_path: str | os.PathLike, *, label: str | None = None, dire
 
     motion = read_bvh(bvh_path, **read_kwargs)
     info = {"kind": "bvh", "file": Path(os.fspath(bvh_path)).name, "skeleton": motion.skeleton,
-            "credit": motion.meta.get("credit", ""), "n_frames_in_file": motion.n_frames}
+            "credit": motion.meta.get("credit", ""), "n_frames_in_file": motion.n_frames,
+            "head_offset_m": float(read_kwargs.get("head_offset_m", 0.0))}
     return plan_motion_clip(motion, label=label, direction=direction, elevation=elevation, size=size, noise=noise,
                             seed=seed, background=background, info=info, names=names)
 

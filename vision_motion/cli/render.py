@@ -27,7 +27,7 @@ OPTION_NAMES = {
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``vision-motion render`` (argparse only)."""
-    parser.add_argument("--style", help="walk, run, limp or march")
+    parser.add_argument("--style", help="walk, run, limp or march (with --from-bvh: only the label written to the sidecar)")
     parser.add_argument("--march-degree", type=float, default=None, metavar="M",
                         help="style march only: 0 walking .. 0.5 medium marching .. 1 goose-step (default 1)")
     parser.add_argument("--direction", type=float, default=None, metavar="D",
@@ -49,6 +49,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-background", action="store_true", help="plain grey background instead of a texture")
     parser.add_argument("--from-bvh", default=None, metavar="FILE.bvh",
                         help="render this motion-capture file instead of the synthetic walker")
+    parser.add_argument("--head-offset", type=float, default=0.1, metavar="M",
+                        help="with --from-bvh: head marker M metres beyond the file's Head joint (skull base) along "
+                             "the neck-head bone, 0.1 reaches about the head centre like the walker's (default 0.1)")
     parser.add_argument("-o", "--output", required=True, metavar="CLIP.mp4", help="output video (must end in .mp4)")
 
 
@@ -69,7 +72,7 @@ def _plan_bvh(args: argparse.Namespace, size):
         raise fail("--azimuth", "0 with --from-bvh", args.azimuth, "Use --direction to turn the clip.")
     return render.plan_bvh_clip(args.from_bvh, label=args.style, direction=args.direction, elevation=args.elevation,
                                 size=size, noise=args.noise, seed=args.seed, background=not args.no_background,
-                                names=OPTION_NAMES)
+                                names=OPTION_NAMES, head_offset_m=args.head_offset)
 
 
 def _plan_walker(args: argparse.Namespace, size):
