@@ -1,10 +1,14 @@
-"""Spatio-temporal correspondence between gait cycles and motion morphing.
+"""Spatio-temporal correspondence between gait cycles, and motion morphing.
 
-Giese & Poggio (2000), sections 3-4 and the Appendix (eq. 11-17). A *pattern*
-``x2`` is expressed against a *reference* ``x1`` by temporal shifts ``tau`` and
-spatial shifts ``xi`` (eq. 2-3)::
+Giese & Poggio (2000), sections 3-4, 5.2-5.3 and the Appendix (eq. 11-17). A
+*pattern* ``x2`` is expressed against a *reference* ``x1`` by temporal shifts
+``tau`` and spatial shifts ``xi`` (eq. 2-3)::
 
     pattern(t) = reference(t + tau(t)) + xi(t)
+
+and prototypes expressed against one reference combine linearly (eq. 4):
+:func:`synthesize` warps the reference by ``sum_p c_p tau_p`` and adds
+``sum_p c_p xi_p``.
 
 Orientation of the fields
 -------------------------
@@ -18,36 +22,56 @@ matched reference index ``r[m]`` with
 - ``2m - (N-1) <= r[m] <= 2m``       (eq. 14 -- exactly the cells from which
   the end point can be reached; implied by the two rules above).
 
-The local error is ``E_d(m, r) = |ref[r] - pat[m]|^2 + lam (r - m)^2``
-(eq. 11, ``T = 1`` step) and the path cost is its sum over ``m`` (eq. 12).
-The continuous step (eq. 15-17) then finds, for every ``m``, the optimal
-sub-step reference time ``s[m] = m + tau[m]`` on the two interpolation intervals
+This is dtw-python's ``asymmetric`` step pattern with the pattern as the query.
+The local error is ``E_d(m, r) = |ref[r] - pat[m]|^2 + lam (r - m)^2`` (eq. 11,
+``T = 1`` step) and the path cost is its sum over ``m`` (eq. 12). The
+continuous step (eq. 15-17) then finds, for every ``m``, the optimal sub-step
+reference time ``s[m] = m + tau[m]`` on the two interpolation intervals
 ``[r-1, r]`` and ``[r, r+1]`` in closed form and keeps the better one;
 ``xi[m] = pat[m] - ref(s[m])``. ``tau[0] = tau[N-1] = 0`` and ``t + tau(t)`` is
-non-decreasing (eq. 6-7) in every result.
+non-decreasing (eq. 6-7) in every result, and ``warp(reference,
+correspond(reference, p))`` reproduces ``p`` exactly on the grid.
 
-Units
------
+Units and lambda
+----------------
 Time in steps of the closed 21-step grid (row ``k`` = phase ``k / 20``), space in
 hip-head units (the units of :class:`~vision_motion.containers.Pattern`).
 ``lam`` therefore has units of (hip-head units / step)^2: a temporal shift of
 one step costs as much as a spatial displacement of ``sqrt(lam)`` hip-head
-units summed in quadrature over the 12 points x 2 coordinates.
+units summed in quadrature over the 12 points x 2 coordinates. For walker
+cycles one step of time moves the posture by about 0.2 hip-head units, so
+``lam << 0.04`` explains differences by time where possible and ``lam >> 0.04``
+by space (``scripts/fig5_limp_warp.py``): ``lam = 1e-4`` recovers the
+footnote-3 limp warp to 0.02 steps; the default 0.01 gives substantial temporal
+(walk vs. limp: 75 % of the true warp) and spatial shifts. The paper's values
+(1e-4, 0.5e-5) are in unstated units and not comparable. The weight estimation
+of the recognition stage weighs temporal against spatial field errors the same
+way; ``lambda_a = lam`` keeps its units consistent.
 
-Accuracy option ``upsample``
-----------------------------
-With ``upsample=1`` the algorithm is exactly the paper's: dynamic programming on
-the 21 samples, continuous step on their linear interpolation (eq. 15-16), and
-:func:`warp` evaluates the reference by the same linear interpolation. With
-``upsample=U > 1`` both cycles are first resampled ``U`` times denser by
-periodic trigonometric (band-limited Fourier) interpolation of the closed
-cycle (rows ``0 .. N-2``; the last row repeats the first), the same algorithm
-runs on the dense grid with ``lam / U**2`` (so ``lam`` keeps its units), and
-the fields are read back on the 21-step grid. :func:`warp` and
-:func:`synthesize` then evaluate the reference with the trigonometric
-interpolant, so ``warp(reference, correspond(reference, p))`` reproduces ``p``
-exactly on the grid for every ``upsample``; pass the same ``upsample`` to
-both (the defaults agree).
+Accuracy options (beyond the Appendix)
+--------------------------------------
+``upsample=U`` (default 4): the reference is evaluated by periodic
+trigonometric (band-limited) interpolation of the closed cycle (rows
+``0 .. N-2``; the last repeats the first) instead of the linear interpolation
+of eq. 15, and the continuous step searches the paper's two intervals
+``[r-1, r+1]`` on the ``U`` times denser resampling (the best dense sample,
+then eq. 17 on its two dense intervals). :func:`warp`, :func:`warp_at` and
+:func:`synthesize` use the same interpolant -- pass the same ``upsample`` (the
+defaults agree). ``upsample=1`` is exactly the paper's algorithm.
+
+``tau_modes=K`` (default 3): the temporal shifts are replaced by their
+least-squares projection on ``sin(pi j t / 20)``, ``j = 1..K`` (a smooth time
+map with fixed ends) before ``xi`` is computed as the residual; the grid
+identity still holds exactly, and the 21-step fields then describe the motion
+*between* the steps to <= 1 % RMS / <= 3 % max for every walk- and
+centroid-reference pair of the walker prototypes (``scripts/fig4_correspondence.py``;
+raw shifts: up to 3 % / 9 %). ``tau_modes=0`` keeps the raw eq. 17 result.
+
+Speed
+-----
+:func:`correspond_batch` is vectorised over the batch (blocks of up to 256
+pairs; the DP loops over the 21 pattern steps only); see
+``scripts/bench_correspondence.py``.
 
 Examples
 --------
@@ -58,7 +82,7 @@ Examples
 >>> c = correspond(ref, pat)
 >>> bool(np.allclose(warp(ref, c).points, pat))
 True
->>> c.tau[0], c.tau[-1]
+>>> float(c.tau[0]), float(c.tau[-1])
 (0.0, 0.0)
 """
 from __future__ import annotations
@@ -81,20 +105,22 @@ log = get_logger(__name__)
 DEFAULT_LAMBDA: float = 0.01
 """Default space-time trade-off ``lam`` of eq. 11, in (hip-head units / step)^2.
 
-Calibrated on the synthetic walker (``scripts/fig4_correspondence.py``,
-``scripts/fig5_limp_warp.py``): substantial temporal *and* spatial shifts for
-different styles, accurate re-warping of every prototype pair, and a pure time
-warp (walk vs. limp) recovered almost entirely as temporal shift."""
+Calibrated on the synthetic walker: substantial temporal *and* spatial shifts
+between styles (walk vs. run: mean |tau| about 1 step; walk vs. limp: 75 % of
+the footnote-3 warp recovered as temporal shift, ``scripts/fig5_limp_warp.py``)
+and accurate re-warping of the prototypes between the grid steps
+(``scripts/fig4_correspondence.py``). Use about 1e-4 to explain a pure time
+warp entirely by temporal shifts."""
 
 DEFAULT_UPSAMPLE: int = 4
-"""Default densification factor of the cycle for the correspondence (see the
-module docstring); 1 = the paper's algorithm on the 21 samples."""
+"""Default densification of the reference for the continuous step (trigonometric
+interpolation; see the module docstring); 1 = the paper's linear interpolation."""
 
 DEFAULT_TAU_MODES: int = 3
 """Default number of sine modes of the smooth time map (0 = the paper's raw
 temporal shifts). Chosen with ``scripts/fig4_correspondence.py``: with 3 modes
 every walk-reference and centroid-reference pair reproduces the prototype to
-<= 1 % RMS / <= 3 % max between the grid steps (without: up to 2 % / 8 %)."""
+<= 1 % RMS / <= 3 % max between the grid steps (raw shifts: up to 3 % / 9 %)."""
 
 MAX_UPSAMPLE: int = 16
 """Largest accepted ``upsample``."""
