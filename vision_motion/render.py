@@ -756,7 +756,7 @@ def check_clip_params(style: Any, *, march_degree: Any = None, direction: Any = 
                    f"Use {n('direction')} to turn the walk toward the camera.")
     cycles = check_number(cycles, n("cycles"), low=CYCLES_RANGE[0], high=CYCLES_RANGE[1])
     fps = check_number(fps, n("fps"), low=FPS_RANGE[0], high=FPS_RANGE[1], fix="Use a frame rate such as 25 or 30.")
-    size = _check_size(size, n("size"))
+    size = _check_even_size(_check_size(size, n("size")), n("size"))
     noise = check_number(noise, n("noise"), low=0.0, high=NOISE_MAX, fix="Give the noise sigma in 8-bit levels, e.g. 2.")
     seed = check_number(seed, n("seed"), low=0, integer=True, fix="Use a non-negative whole number.")
     if walker_seed is not None:
@@ -769,6 +769,14 @@ def check_clip_params(style: Any, *, march_degree: Any = None, direction: Any = 
             "elevation": elevation, "projection": projection, "cycles": cycles, "fps": fps, "size": size,
             "noise": noise, "seed": seed, "background": bool(background), "walker_seed": walker_seed,
             "start_phase": start_phase}
+
+
+def _check_even_size(size: tuple[int, int], param: str) -> tuple[int, int]:
+    """MPEG-4 video needs an even width and height (the codec would crop a pixel silently)."""
+    w, h = size
+    if w % 2 or h % 2:
+        raise fail(param, "an even width and height for mp4 video", f"{w}x{h}", f"Use e.g. {w + w % 2}x{h + h % 2}.")
+    return size
 
 
 def check_clip_path(path: Any, param: str = "output") -> Path:
@@ -950,7 +958,7 @@ def plan_motion_clip(motion: Any, *, label: str | None = None, direction: Any = 
     if direction is not None:
         direction = check_number(direction, n("direction"), low=DIRECTION_RANGE_DEG[0], high=DIRECTION_RANGE_DEG[1])
     elevation = check_number(elevation, n("elevation"), low=ELEVATION_RANGE_DEG[0], high=ELEVATION_RANGE_DEG[1])
-    size = _check_size(size, n("size"))
+    size = _check_even_size(_check_size(size, n("size")), n("size"))
     noise = check_number(noise, n("noise"), low=0.0, high=NOISE_MAX, fix="Give the noise sigma in 8-bit levels, e.g. 2.")
     seed = check_number(seed, n("seed"), low=0, integer=True, fix="Use a non-negative whole number.")
     if not isinstance(background, (bool, np.bool_)):
