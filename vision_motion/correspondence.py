@@ -218,7 +218,14 @@ def _points(obj: Any, name: str) -> np.ndarray:
     """(N_STEPS, N_MARKERS, 2) float array of a Pattern or array."""
     if isinstance(obj, Pattern):
         return np.asarray(obj.points, dtype=np.float64)
+    if _clean(obj, (N_STEPS, N_MARKERS, 2)):
+        return obj  # read only, never modified
     return check_array(obj, name, (N_STEPS, N_MARKERS, 2))
+
+
+def _clean(obj: Any, shape: tuple[int, ...]) -> bool:
+    """Fast path of the input check: a finite float64 array of exactly this shape."""
+    return isinstance(obj, np.ndarray) and obj.dtype == np.float64 and obj.shape == shape and bool(np.isfinite(obj).all())
 
 
 def _points_batch(obj: Any, name: str) -> np.ndarray:
@@ -227,6 +234,8 @@ def _points_batch(obj: Any, name: str) -> np.ndarray:
         return np.asarray(obj.points, dtype=np.float64)[None]
     if isinstance(obj, (list, tuple)) and obj and all(isinstance(p, Pattern) for p in obj):
         return np.stack([p.points for p in obj]).astype(np.float64)
+    if isinstance(obj, np.ndarray) and obj.ndim == 4 and obj.shape[0] > 0 and _clean(obj, (obj.shape[0], N_STEPS, N_MARKERS, 2)):
+        return obj  # read only, never modified
     arr = check_array(obj, name, (None, N_STEPS, N_MARKERS, 2))
     if arr.shape[0] == 0:
         raise fail(name, "at least one pattern", "an empty batch")
@@ -525,7 +534,7 @@ def _continuous_step(grid: _Grid, gram: np.ndarray, pnorm: np.ndarray, center: n
     flat = gram.reshape(-1)
     base = np.arange(0, b * m_len * r_len, r_len).reshape(b, m_len)
     j = center
-    q = np.clip(j + _SIDES, 0, r_len - 1)  # (2, B, M); an interval past either end degenerates to [j, j]
+    q = np.minimum(np.maximum(j + _SIDES, 0), r_len - 1)  # (2, B, M); an interval past either end degenerates to [j, j]
     lo = np.minimum(np.minimum(j, q), r_len - 2)  # left end of each interval
     gj = flat[base + j]
     nj = grid.norm[j]
@@ -536,7 +545,7 @@ def _continuous_step(grid: _Grid, gram: np.ndarray, pnorm: np.ndarray, center: n
     denom = lam + dd
     s_opt = np.divide(j * dd + lam * mpos + de, denom, out=np.zeros_like(de), where=denom > 0)  # eq. 17
     s_opt[denom <= 0] = np.broadcast_to(j, s_opt.shape)[denom <= 0]
-    s_opt = np.clip(s_opt, np.minimum(j, q), np.maximum(j, q))
+    s_opt = np.minimum(np.maximum(s_opt, np.minimum(j, q)), np.maximum(j, q))
     u = s_opt - j
     err = u * (u * dd - 2.0 * de) + lam * (s_opt - mpos) ** 2  # minus the common |e|^2
     return np.where(err[1] < err[0], s_opt[1], s_opt[0])
@@ -549,10 +558,10 @@ def _best_sample(grid: _Grid, gram: np.ndarray, start: np.ndarray, mpos: np.ndar
     """
     b, m_len, r_len = gram.shape
     table = grid.norm[None, :] + lam * (np.arange(r_len)[None, :] - mpos[:, None]) ** 2  # (M, R), |p|^2 dropped
-    cand = np.clip(start[..., None] + np.arange(-width, width + 1), 0, r_len - 1)  # clipped duplicates are harmless
+    cand = np.minimum(np.maximum(start[..., None] + np.arange(-width, width + 1), 0), r_len - 1)  # clipped duplicates are harmless
     f = table.reshape(-1)[(np.arange(0, m_len * r_len, r_len)[:, None] + cand)]
     f -= 2.0 * gram.reshape(-1)[np.arange(0, b * m_len * r_len, r_len).reshape(b, m_len, 1) + cand]
-    return np.clip(start - width + np.argmin(f, axis=-1), 0, r_len - 1)
+    return np.minimum(np.maximum(start - width + np.argmin(f, axis=-1), 0), r_len - 1)
 
 
 def _local_cost_matrix(gram: np.ndarray, pnorm: np.ndarray, rnorm: np.ndarray, lam: float,
@@ -563,11 +572,10 @@ def _local_cost_matrix(gram: np.ndarray, pnorm: np.ndarray, rnorm: np.ndarray, l
     """
     m_len, r_len = gram.shape[1:]
     mpos = np.arange(m_len) if mpos is None else mpos
+    table = rnorm[None, :] + lam * (np.arange(r_len)[None, :] - mpos[:, None]) ** 2  # (M, R)
     cost = gram * -2.0
     cost += pnorm[:, :, None]
-    cost += rnorm[None, None, :]
-    np.maximum(cost, 0.0, out=cost)  # rounding of the expanded square
-    cost += lam * (np.arange(r_len)[None, :] - mpos[:, None]) ** 2
+    cost += table  # the expanded square may round a few ulp below zero; harmless for the DP
     return cost
 
 
@@ -621,12 +629,8 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
         return _solve_dense(ref, pats, lam, u, tau_modes)
     pnorm = np.einsum("bmd,bmd->bm", pats, pats)
     mpos = np.arange(N_STEPS) * float(u)
-    if u == 1:
-        grid = _Grid.of(ref, 1)
-        gram = np.matmul(pats, ref.T)
-    else:
-        grid = _Grid.of(_trig_matrix(u) @ ref, u)
-        gram = np.matmul(pats, grid.rows.T)  # (B, N, (N-1) u + 1)
+    grid, coef = _reference_grid(np.ascontiguousarray(ref, dtype=np.float64).tobytes(), u)
+    gram = np.matmul(pats, grid.rows.T)  # (B, N, (N-1) u + 1)
     if u == 1 or method == "local":
         total, path = _dp(_local_cost_matrix(gram[:, :, ::u], pnorm, grid.norm[::u], lam))
         center = path if u == 1 else _best_sample(grid, gram, path * u, mpos, lam / u**2, u)
@@ -635,11 +639,25 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
         total, center = _dp(cost, max_step=2 * u)
         path = np.rint(center / u).astype(np.int64)
     s = _continuous_step(grid, gram, pnorm, center, mpos, lam / u**2) / u
-    return _finish(ref, pats, s, total, path, u, tau_modes)
+    return _finish(ref, pats, s, total, path, u, tau_modes, coef)
+
+
+@functools.lru_cache(maxsize=32)
+def _reference_grid(key: bytes, u: int) -> tuple[_Grid, np.ndarray | None]:
+    """The reference's dense grid and trigonometric coefficients (cached: a model corresponds many
+    patterns to one reference). ``key`` is the reference's (N_STEPS, D) float64 bytes."""
+    ref = np.frombuffer(key, dtype=np.float64).reshape(N_STEPS, -1)
+    grid = _Grid.of(ref.copy() if u == 1 else _trig_matrix(u) @ ref, u)
+    for arr in (grid.rows, grid.norm, grid.cross, grid.diff2):
+        arr.setflags(write=False)
+    coef = None if u == 1 else _trig_coefficients(ref)
+    if coef is not None:
+        coef.setflags(write=False)
+    return grid, coef
 
 
 def _finish(ref: np.ndarray, pats: np.ndarray, s: np.ndarray, total: np.ndarray, path: np.ndarray, u: int,
-            tau_modes: int = 0) -> tuple[np.ndarray, ...]:
+            tau_modes: int = 0, coef: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """Fix the ends (eq. 7), enforce monotonicity (eq. 6) and compute the spatial shifts (eq. 15).
 
     With ``tau_modes = K > 0`` the temporal shifts are first replaced by their
@@ -657,7 +675,7 @@ def _finish(ref: np.ndarray, pats: np.ndarray, s: np.ndarray, total: np.ndarray,
         tau = s - np.arange(N_STEPS)[None, :]
     tau[:, 0] = 0.0
     tau[:, -1] = 0.0
-    xi = pats - _reference_at(ref, s, u)
+    xi = pats - _reference_at(ref, s, u, coef)
     return tau, xi, total, path
 
 
