@@ -75,7 +75,7 @@ def test_fill_accuracy_on_smooth_signal(method, bound):
         assert np.linalg.norm(out.points[20, 3] - truth[20, 3]) < 0.05
 
 
-@pytest.mark.parametrize("method", ["auto", "lowrank", "spline"])
+@pytest.mark.parametrize("method", ["kinematic", "auto", "lowrank", "spline"])
 def test_flags_purity_and_meta(method):
     truth = _signal()
     traj = _with_gaps(truth, GAPS)
@@ -89,7 +89,7 @@ def test_flags_purity_and_meta(method):
     assert out.meta["gap_filling"]["filled_samples"] == int((~traj.visible).sum())
 
 
-@pytest.mark.parametrize("method", ["auto", "lowrank", "spline"])
+@pytest.mark.parametrize("method", ["kinematic", "auto", "lowrank", "spline"])
 def test_max_gap_leaves_long_gaps(method):
     truth = _signal()
     traj = _with_gaps(truth, GAPS)
@@ -120,7 +120,7 @@ def test_leading_and_trailing_gaps(edges):
     assert out.filled[:6, 2].all() and out.filled[80:, 2].all()
 
 
-@pytest.mark.parametrize("method", ["auto", "lowrank", "spline"])
+@pytest.mark.parametrize("method", ["kinematic", "auto", "lowrank", "spline"])
 def test_never_seen_marker_stays_nan(method):
     traj = _with_gaps(_signal(), {5: [(0, N)], 1: [(10, 20)]})
     out = fill_gaps(traj, method=method)
@@ -184,13 +184,48 @@ def test_lowrank_predicts_long_gaps_from_the_other_markers():
     assert np.abs(lead.points[:12, 3] - truth[:12, 3]).max() < 0.01
 
 
+def _swinging_body(n: int) -> np.ndarray:
+    """Each marker on a rigid segment of fixed length turning smoothly about its parent (kinematic tree)."""
+    from vision_motion.gaps import KINEMATIC_ORDER, KINEMATIC_PARENT
+
+    t = np.arange(n)
+    pts = np.zeros((n, N_MARKERS, 2))
+    rng = np.random.default_rng(4)
+    for m in KINEMATIC_ORDER:
+        if m not in KINEMATIC_PARENT:
+            pts[:, m] = np.stack([100 + 3.0 * t, 200 + 4 * np.sin(2 * np.pi * t / 25)], axis=1)
+            continue
+        length = rng.uniform(30, 60)
+        angle = rng.uniform(0, 2 * np.pi) + rng.uniform(0.6, 1.2) * np.sin(2 * np.pi * t / 25 + rng.uniform(0, 6))
+        pts[:, m] = pts[:, KINEMATIC_PARENT[m]] + length * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    return pts
+
+
+def test_kinematic_follows_swinging_segments():
+    truth = _swinging_body(N)
+    ankle, wrist = MARKER_NAMES.index("left_ankle"), MARKER_NAMES.index("right_wrist")
+    traj = _with_gaps(truth, {ankle: [(20, 28), (60, 66)], wrist: [(40, 48)], MARKER_NAMES.index("left_knee"): [(70, 74)]})
+    miss = ~traj.visible
+
+    def rms(out):
+        return float(np.sqrt(np.mean(np.sum((out.points - truth) ** 2, axis=-1)[miss])))
+
+    kin, spl = fill_gaps(traj), fill_gaps(traj, method="spline")
+    assert kin.meta["gap_filling"]["method"] == "kinematic"
+    assert rms(kin) < 1.5 and rms(kin) < 0.1 * rms(spl)
+    # the segment length is kept through the gap
+    seg = np.linalg.norm(kin.points[20:28, ankle] - kin.points[20:28, MARKER_NAMES.index("left_knee")], axis=-1)
+    true_len = np.linalg.norm(truth[0, ankle] - truth[0, MARKER_NAMES.index("left_knee")])
+    np.testing.assert_allclose(seg, true_len, rtol=1e-3)
+
+
 def test_runs():
     np.testing.assert_array_equal(runs(np.array([1, 1, 0, 1, 0, 0, 1], bool)), [[0, 2], [3, 4], [6, 7]])
     assert runs(np.zeros(4, bool)).shape == (0, 2)
 
 
 @pytest.mark.parametrize("kwargs, pattern", [
-    ({"method": "cubic"}, r"method: expected one of 'spline', 'auto', 'lowrank', 'pchip', 'linear', got 'cubic'"),
+    ({"method": "cubic"}, r"method: expected one of 'kinematic', 'spline', 'auto', 'lowrank', 'pchip', 'linear', got 'cubic'"),
     ({"rank": 0}, r"rank: expected a value in \[1, 23\], got 0"),
     ({"edges": "wrap"}, r"edges: expected one of 'hold', 'linear', 'leave', got 'wrap'"),
     ({"max_gap": 0}, r"max_gap: expected a value in \[1, inf\], got 0"),

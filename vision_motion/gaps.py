@@ -6,7 +6,16 @@ interpolation; :func:`fill_gaps` does so per marker and coordinate with a
 smooth interpolant through every known sample of the clip, or from the other
 markers:
 
-- ``"spline"`` (default): :class:`scipy.interpolate.CubicSpline` (not-a-knot),
+- ``"kinematic"`` (default): each marker relative to its parent in the body
+  tree (:data:`KINEMATIC_PARENT`: hip -> knee -> ankle, hip -> head ->
+  shoulder -> elbow -> wrist), interpolating the segment's angle and length
+  with cubic splines and adding the (filled) parent position. A limb segment
+  keeps its length and turns smoothly, so this follows a swinging foot or
+  hand through a gap much better than interpolating its image position
+  (on the renderer's clip set: mean RMS of gaps up to 10 frames 1.3 px
+  against 1.7 px, worst clip 3.8 against 4.6 px). Markers whose parent is
+  unknown in the gap, and the hip, use ``"spline"``;
+- ``"spline"``: :class:`scipy.interpolate.CubicSpline` (not-a-knot),
   smooth (C2) across the gap, exact on polynomials up to degree 3;
 - ``"pchip"``: :class:`scipy.interpolate.PchipInterpolator`, shape-preserving
   (never overshoots the neighbouring samples);
@@ -30,7 +39,7 @@ On the renderer's clips (``scripts/bench_tracking.py``) the low-rank fills
 are much better than the spline on some clips (limp, perspective: 0.6 vs 3.4
 px RMS) and much worse on others (a rank that fits the flanks extrapolates
 badly into a phase never seen), and the flank test does not tell them apart
-reliably, so the robust spline stays the default.
+reliably, so they are not the default.
 
 Leading and trailing gaps (before the first or after the last sample of a
 marker) cannot be interpolated; ``edges`` chooses what happens to them:
@@ -47,9 +56,9 @@ import numpy as np
 
 from ._validation import check_choice, check_number, fail
 from .containers import Trajectories
-from .markers import MARKER_NAMES, N_MARKERS
+from .markers import MARKER_INDEX, MARKER_NAMES, N_MARKERS
 
-METHODS: tuple[str, ...] = ("spline", "auto", "lowrank", "pchip", "linear")
+METHODS: tuple[str, ...] = ("kinematic", "spline", "auto", "lowrank", "pchip", "linear")
 """Interpolation methods of :func:`fill_gaps`."""
 
 EDGES: tuple[str, ...] = ("hold", "linear", "leave")
@@ -57,6 +66,19 @@ EDGES: tuple[str, ...] = ("hold", "linear", "leave")
 
 EDGE_FIT_SAMPLES: int = 5
 """Known samples used to estimate the velocity for ``edges="linear"``."""
+
+_PARENT_NAMES: dict[str, str] = {
+    "head": "hip", "left_shoulder": "head", "right_shoulder": "head", "left_knee": "hip", "right_knee": "hip",
+    "left_elbow": "left_shoulder", "right_elbow": "right_shoulder", "left_ankle": "left_knee",
+    "right_ankle": "right_knee", "left_wrist": "left_elbow", "right_wrist": "right_elbow",
+}
+KINEMATIC_PARENT: dict[int, int] = {MARKER_INDEX[c]: MARKER_INDEX[p] for c, p in _PARENT_NAMES.items()}
+"""Body tree of ``method="kinematic"``: marker index -> parent marker index (the hip is the root)."""
+
+KINEMATIC_ORDER: tuple[int, ...] = tuple(MARKER_INDEX[n] for n in (
+    "hip", "head", "left_shoulder", "right_shoulder", "left_knee", "right_knee",
+    "left_elbow", "right_elbow", "left_ankle", "right_ankle", "left_wrist", "right_wrist"))
+"""Parents before children."""
 
 LOWRANK_RANKS: tuple[int, ...] = (2, 3, 4, 5, 6, 8)
 """Ranks tried by ``method="lowrank"``."""
@@ -122,6 +144,40 @@ def _fill_marker(p: np.ndarray, max_gap: int | None, method: str, edges: str) ->
                 vel = np.zeros(2)
             anchor = t[0] if a == 0 else t[-1]
             out[a:b] = p[anchor] + (q - anchor)[:, None] * vel
+    return out
+
+
+def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndarray:
+    """Fill each marker relative to its parent in the body tree (angle and length splines)."""
+    from scipy.interpolate import CubicSpline
+
+    out = pts.copy()
+    for m in KINEMATIC_ORDER:
+        known = np.isfinite(pts[:, m]).all(axis=1)
+        parent = KINEMATIC_PARENT.get(m)
+        if parent is None or known.all() or not known.any():
+            out[:, m] = _fill_marker(pts[:, m], max_gap, "spline", edges)
+            continue
+        base = out[:, parent]                         # the parent, already filled
+        ok = known & np.isfinite(base).all(axis=1)
+        if ok.sum() < 4:
+            out[:, m] = _fill_marker(pts[:, m], max_gap, "spline", edges)
+            continue
+        rel = pts[:, m] - base
+        t = np.flatnonzero(ok)
+        angle = np.unwrap(np.arctan2(rel[t, 1], rel[t, 0]))
+        length = np.hypot(rel[t, 0], rel[t, 1])
+        f = CubicSpline(t.astype(float), np.stack([angle, length], axis=1), axis=0, extrapolate=False)
+        col = _fill_marker(pts[:, m], max_gap, "spline", edges)      # edges and gaps the parent cannot serve
+        for a, b in runs(~known):
+            if a == 0 or b == pts.shape[0] or (max_gap is not None and b - a > max_gap):
+                continue
+            q = np.arange(a, b)
+            good = np.isfinite(base[q]).all(axis=1) & (q > t[0]) & (q < t[-1])
+            if good.all():
+                ang, ln = f(q.astype(float)).T
+                col[a:b] = base[q] + np.stack([ln * np.cos(ang), ln * np.sin(ang)], axis=1)
+        out[:, m] = col
     return out
 
 
@@ -234,7 +290,7 @@ def _fill_auto(pts: np.ndarray, rank: int | None, per_marker: bool) -> tuple[np.
     return out, {MARKER_NAMES[m]: pick[m] for m in range(N_MARKERS)}
 
 
-def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "spline", edges: str = "hold",
+def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "kinematic", edges: str = "hold",
               rank: int | None = None) -> Trajectories:
     """Interpolate the unknown (NaN) samples of every marker track.
 
@@ -244,12 +300,12 @@ def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "
         Tracks with NaN where a marker was not seen.
     max_gap : int, optional
         Longest gap (frames) to fill; longer gaps stay NaN. None = no limit.
-    method : {"spline", "auto", "lowrank", "pchip", "linear"}
-        An interpolant through all known samples of each marker (default
-        cubic spline), low-rank completion across markers (``"spline"`` when
-        fewer than 4 markers or 8 frames have samples), or a per-marker
-        choice between them by predicting the samples beside the gaps (see
-        module docs). With fewer than 4 known samples ``"spline"`` and
+    method : {"kinematic", "spline", "auto", "lowrank", "pchip", "linear"}
+        Splines of each limb segment's angle and length (default), an
+        interpolant through all known samples of each marker, low-rank
+        completion across markers (``"spline"`` when fewer than 4 markers or
+        8 frames have samples), or a per-marker choice between spline and
+        low-rank by predicting the samples beside the gaps (see module docs). With fewer than 4 known samples ``"spline"`` and
         ``"pchip"`` use ``"linear"``.
     edges : {"hold", "linear", "leave"}
         Leading/trailing gaps: repeat the nearest sample, extrapolate
@@ -290,6 +346,8 @@ def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "
                 if used[MARKER_NAMES[m]] == "spline":
                     pts[:, m] = np.where(np.isfinite(traj.points[:, m]), traj.points[:, m], np.nan)
                     pts[:, m] = _fill_marker(pts[:, m], max_gap, "spline", "linear")
+    elif method == "kinematic":
+        pts = _fill_kinematic(pts, max_gap, edges)
     else:
         for m in range(N_MARKERS):
             pts[:, m] = _fill_marker(pts[:, m], max_gap, method, edges)

@@ -181,14 +181,18 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
     if key not in _TEMPLATES:
         _TEMPLATES[key] = _window_template(half, w, step)
     offsets, basis = _TEMPLATES[key]
-    bad = ~np.isfinite(centers).all(axis=1)
-    if bad.any():
+    bad = np.isnan(centers).any(axis=1)
+    any_bad = bad.any()
+    if any_bad:
         centers = np.where(bad[:, None], 0.0, centers)
     c0 = np.rint(centers).astype(np.intp)
-    reach = int(np.max(np.abs(basis[:, 1])))
-    clipped = (c0[:, 0] < reach) | (c0[:, 0] >= w - reach) | (c0[:, 1] < reach) | (c0[:, 1] >= h - reach)
+    reach = int(basis[-1, 1])
+    lo, hi = c0.min(axis=0), c0.max(axis=0)
+    near_edge = lo[0] < reach or lo[1] < reach or hi[0] >= w - reach or hi[1] >= h - reach
+    clipped = ((c0[:, 0] < reach) | (c0[:, 0] >= w - reach) | (c0[:, 1] < reach) | (c0[:, 1] >= h - reach)
+               if near_edge else np.zeros(len(c0), bool))
     flat = frame.reshape(h * w, 3)
-    if clipped.any():
+    if near_edge:
         cx = c0[:, 0:1] + basis[:, 1].astype(np.intp)
         cy = c0[:, 1:2] + basis[:, 2].astype(np.intp)
         valid = (cx >= 0) & (cx < w) & (cy >= 0) & (cy < h)
@@ -200,10 +204,12 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
     mom = wt @ basis                                  # (M, 3): total, x moment, y moment
     tot = mom[:, 0].astype(np.float64)
     empty = tot <= 0
-    cen = c0 + mom[:, 1:] / np.where(empty, 1.0, tot)[:, None]
-    bad = bad | empty
+    if empty.any():
+        any_bad, bad = True, bad | empty
+        tot = np.where(empty, 1.0, tot)
+    cen = c0 + mom[:, 1:] / tot[:, None]
     area = tot * (step * step) / (FULL_CHROMA[markers] - model.floor)
-    if bad.any():
+    if any_bad:
         cen[bad] = np.nan
         area[bad] = 0.0
     return WindowResult(cen, area, clipped)

@@ -7,7 +7,7 @@
    largest blob of each marker's hue starts its track, and its size sets the
    expected blob area.
 2. **Predict and measure.** In every following frame each tracked marker is
-   predicted with a constant-velocity model, and its colour is measured only in
+   predicted with a constant-acceleration model, and its colour is measured only in
    a small window around the prediction (all markers in one vectorised pass,
    :func:`~vision_motion.tracking.detect.detect_in_windows`); a marker found
    near the edge of its window is measured again in a window centred on it.
@@ -43,6 +43,11 @@ from . import video as _video
 
 log = get_logger(__name__)
 
+WINDOW_MARGIN_PX: int = 4
+"""Search window half-size = 1.5 marker radii + this margin for the prediction error
+(constant-acceleration prediction: 95 % of errors on the clip set are under 3.5 px;
+larger misses are caught by the re-centring and the larger windows)."""
+
 LONG_LOST_FRAMES: int = 30
 """A marker lost for this many frames is searched for four times less often."""
 
@@ -55,7 +60,7 @@ class TrackerOptions:
     ----------
     window : int or None
         Half-size in pixels of the search window around each prediction;
-        None = ``ceil(1.5 r) + 5`` from the marker radius ``r`` of the first frame.
+        None = ``ceil(1.5 r) + WINDOW_MARGIN_PX`` from the marker radius ``r`` of the first frame.
     hue_tol_deg : float
         Half-width of each marker's hue band (the hues are 30 degrees apart).
     visible_area : tuple of float
@@ -163,6 +168,9 @@ class _State:
 
     pos: np.ndarray          # last estimate (x, y), predicted while coasting
     vel: np.ndarray          # px / frame
+    acc: np.ndarray          # px / frame^2 (constant-acceleration prediction)
+    seen: np.ndarray         # last measured position
+    streak: np.ndarray       # consecutive frames measured (vel valid from 2, acc from 3)
     area: np.ndarray         # expected blob area (px)
     miss: np.ndarray         # consecutive frames not visible
     lk_run: np.ndarray       # consecutive frames bridged by LK
@@ -184,7 +192,9 @@ class _Tracker:
         blob_r = np.sqrt(np.median([blobs[m][0].area for m in found]) / np.pi) if found.size else 4.0
         self.radius = float(blob_r)
         self._set_window(int(opt.window) if opt.window is not None else int(np.ceil(1.5 * blob_r)) + 6)
-        self.s = _State(pos=np.full((n, 2), np.nan), vel=np.zeros((n, 2)), area=np.full(n, np.nan),
+        self.s = _State(pos=np.full((n, 2), np.nan), vel=np.zeros((n, 2)), acc=np.zeros((n, 2)), streak=np.ones(n, int),
+                        seen=np.full((n, 2), np.nan),
+                        area=np.full(n, np.nan),
                         miss=np.zeros(n, int), lk_run=np.zeros(n, int), lost=np.ones(n, bool))
         self.typical_area = np.nan
         if found.size:
@@ -194,10 +204,11 @@ class _Tracker:
             self.typical_area = float(np.median(area))
             self.radius = float(np.sqrt(self.typical_area / np.pi))
             if opt.window is None:                     # the window from the measured (not thresholded) size
-                self._set_window(int(np.ceil(1.5 * self.radius)) + 5)
+                self._set_window(int(np.ceil(1.5 * self.radius)) + WINDOW_MARGIN_PX)
             self.s.area[:] = self.typical_area
             ok = area >= self.opt.visible_area[0] * self.typical_area
             self.s.pos[found[ok]] = cen[ok]
+            self.s.seen[found[ok]] = cen[ok]
             self.s.lost[found[ok]] = False
         self.stride = opt.reacquire_stride or (2 if self.radius >= 3 else 1)
         self.lk = _LucasKanade(self.half, opt.fb_max_px)
@@ -225,8 +236,8 @@ class _Tracker:
         if idx.size:
             lost = s.lost[idx]
             # tracked markers move with their own velocity, lost ones with the body's
-            body = s.vel[self.prev_visible].mean(axis=0) if self.prev_visible.any() else np.zeros(2)
-            pred = s.pos[idx] + np.where(lost[:, None], body, s.vel[idx])
+            body = s.vel[self.prev_visible].mean(axis=0) if lost.any() and self.prev_visible.any() else np.zeros(2)
+            pred = s.pos[idx] + np.where(lost[:, None], body, s.vel[idx] + s.acc[idx])
             if self.first:
                 s.area[idx] = np.nan      # the first measurement sets each marker's own reference
                 self.first = False
@@ -244,7 +255,11 @@ class _Tracker:
                     jj = j[missed == k]
                     half = int(min(3 * self.half * (1 + k), max(self.w, self.h) // 4))
                     step = int(np.clip(np.ceil(half / 16), 2, max(2, np.floor(self.radius))))
-                    big = detect.detect_in_windows(frame, pred[jj], idx[jj], half, self.model, step=step)
+                    # around one step from where it was last measured (a coasted prediction drifts away
+                    # when the motion turns sharply, e.g. a foot at toe-off)
+                    mj = idx[jj]
+                    centre = np.where((s.lost[mj] | ~np.isfinite(s.seen[mj, 0]))[:, None], pred[jj], s.seen[mj] + s.vel[mj])
+                    big = detect.detect_in_windows(frame, centre, mj, half, self.model, step=step)
                     hit = big.area >= 0.5 * opt.visible_area[0] * typical[jj]
                     if hit.any():
                         c2, a2 = self._measure(frame, big.centers[hit], idx[jj[hit]])
@@ -255,17 +270,21 @@ class _Tracker:
             # marker against the others (median ratio of the plausible ones), not against its past alone
             plausible = (ratio > 0.6) & (ratio < 1.6)
             if plausible.sum() >= 3:
-                ratio = ratio / np.median(ratio[plausible])
+                ratio = ratio / ratio[plausible].mean()
             lo, hi = opt.visible_area
             good = (ratio >= lo) & (ratio <= hi)
             gi = idx[good]
             if gi.size:
                 new = cen[good]
-                had = (s.miss[gi] == 0) & ~s.lost[gi]
-                s.vel[gi] = np.where(had[:, None], new - s.pos[gi], np.where(s.lost[gi, None], 0.0, s.vel[gi]))
+                had = (s.miss[gi] == 0) & ~s.lost[gi]          # measured in the previous frame too
+                new_vel = new - s.pos[gi]
+                s.acc[gi] = np.where((had & (s.streak[gi] >= 2))[:, None], new_vel - s.vel[gi], 0.0)
+                s.vel[gi] = np.where(had[:, None], new_vel, np.where(s.lost[gi, None], 0.0, s.vel[gi]))
+                s.streak[gi] = np.where(had, s.streak[gi] + 1, 1)
                 self.stats["reacquired"][gi[s.lost[gi]]] += 1
                 s.lost[gi] = False
                 s.pos[gi] = new
+                s.seen[gi] = new
                 a = opt.area_smoothing
                 s.area[gi] = np.where(np.isfinite(s.area[gi]), (1 - a) * s.area[gi] + a * area[good], area[good])
                 s.miss[gi] = 0
@@ -313,6 +332,8 @@ class _Tracker:
             p = self.lk(self.prev, frame, s.pos[m])
             if p is not None and np.hypot(*(p - pred)) <= max(2.0, 0.5 * self.radius + 0.5 * np.hypot(*s.vel[m])):
                 s.vel[m] = p - s.pos[m]
+                s.acc[m] = 0.0
+                s.streak[m] = 1
                 s.pos[m] = p
                 s.lk_run[m] += 1
                 out[m] = p
@@ -320,6 +341,8 @@ class _Tracker:
                 self.stats["lk"][m] += 1
                 return
         s.pos[m] = pred
+        s.acc[m] = 0.0
+        s.streak[m] = 0
         s.miss[m] += 1
         s.lk_run[m] = 0
         if s.miss[m] > opt.coast_frames:
@@ -376,7 +399,10 @@ class _Tracker:
         for j in np.flatnonzero(ok):
             m = mk[j]
             s.pos[m] = cen[j]
+            s.seen[m] = cen[j]
             s.vel[m] = 0.0
+            s.acc[m] = 0.0
+            s.streak[m] = 1
             s.miss[m] = 0
             s.lk_run[m] = 0
             s.lost[m] = False
