@@ -193,7 +193,7 @@ def _swinging_body(n: int) -> np.ndarray:
     rng = np.random.default_rng(4)
     for m in KINEMATIC_ORDER:
         if m not in KINEMATIC_PARENT:
-            pts[:, m] = np.stack([100 + 3.0 * t, 200 + 4 * np.sin(2 * np.pi * t / 25)], axis=1)
+            pts[:, m] = np.stack([100 + 3.0 * t, 100 + 4 * np.sin(2 * np.pi * t / 25)], axis=1)
             continue
         length = rng.uniform(30, 60)
         angle = rng.uniform(0, 2 * np.pi) + rng.uniform(0.6, 1.2) * np.sin(2 * np.pi * t / 25 + rng.uniform(0, 6))

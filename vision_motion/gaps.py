@@ -7,14 +7,14 @@ smooth interpolant through every known sample of the clip, or from the other
 markers:
 
 - ``"kinematic"`` (default): each marker relative to its parent in the body
-  tree (:data:`KINEMATIC_PARENT`: hip -> knee -> ankle, hip -> head ->
+  tree (:data:`KINEMATIC_PARENT`: head -> hip -> knee -> ankle, head ->
   shoulder -> elbow -> wrist), interpolating the segment's angle and length
   with cubic splines and adding the (filled) parent position. A limb segment
   keeps its length and turns smoothly, so this follows a swinging foot or
   hand through a gap much better than interpolating its image position
   (on the renderer's clip set: mean RMS of gaps up to 10 frames 1.3 px
   against 1.7 px, worst clip 3.8 against 4.6 px). Markers whose parent is
-  unknown in the gap, and the hip, use ``"spline"``;
+  unknown in the gap, and the head (the root), use ``"spline"``;
 - ``"spline"``: :class:`scipy.interpolate.CubicSpline` (not-a-knot),
   smooth (C2) across the gap, exact on polynomials up to degree 3;
 - ``"pchip"``: :class:`scipy.interpolate.PchipInterpolator`, shape-preserving
@@ -68,15 +68,17 @@ EDGE_FIT_SAMPLES: int = 5
 """Known samples used to estimate the velocity for ``edges="linear"``."""
 
 _PARENT_NAMES: dict[str, str] = {
-    "head": "hip", "left_shoulder": "head", "right_shoulder": "head", "left_knee": "hip", "right_knee": "hip",
+    "hip": "head", "left_shoulder": "head", "right_shoulder": "head", "left_knee": "hip", "right_knee": "hip",
     "left_elbow": "left_shoulder", "right_elbow": "right_shoulder", "left_ankle": "left_knee",
     "right_ankle": "right_knee", "left_wrist": "left_elbow", "right_wrist": "right_elbow",
 }
 KINEMATIC_PARENT: dict[int, int] = {MARKER_INDEX[c]: MARKER_INDEX[p] for c, p in _PARENT_NAMES.items()}
-"""Body tree of ``method="kinematic"``: marker index -> parent marker index (the hip is the root)."""
+"""Body tree of ``method="kinematic"``: marker index -> parent marker index. The head is the root: it is
+the marker seen most (it is never behind the body in a side view), and the trunk vector head -> hip
+changes little, so a hidden hip (behind a swinging arm) is placed well."""
 
 KINEMATIC_ORDER: tuple[int, ...] = tuple(MARKER_INDEX[n] for n in (
-    "hip", "head", "left_shoulder", "right_shoulder", "left_knee", "right_knee",
+    "head", "hip", "left_shoulder", "right_shoulder", "left_knee", "right_knee",
     "left_elbow", "right_elbow", "left_ankle", "right_ankle", "left_wrist", "right_wrist"))
 """Parents before children."""
 
