@@ -6,7 +6,8 @@ one reference. vision_motion computes the DP path, the continuous step, both
 fields (tau, xi) and (by default) the smooth time map; tslearn's dtw_path
 (numpy backend) computes a symmetric DTW path + distance; dtaidistance's
 dtw_ndim.distance_fast (C) only the DTW distance. All on the same inputs, in
-the same run; best of several repeats, wall clock (perf_counter).
+the same run; best of several repeats, CPU time of the process (robust when
+other jobs share the cores; wall clock in parentheses).
 Targets: <= 150 us for a single pair, <= 20 us per pair in a batch of 1000.
 
     .venv/bin/python scripts/bench_correspondence.py [--quick] [--out reports/bench_correspondence]
@@ -40,14 +41,20 @@ def patterns(n: int) -> np.ndarray:
     return out + rng.normal(scale=0.005, size=out.shape)  # distinct inputs
 
 
-def best_time(fn, repeats: int) -> float:
+def best_time(fn, repeats: int) -> tuple[float, float]:
+    """Best (CPU seconds, wall seconds) of ``repeats`` runs after one warm-up."""
     fn()
-    best = np.inf
+    cpu = wall = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        c0, w0 = time.process_time(), time.perf_counter()
         fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        cpu = min(cpu, time.process_time() - c0)
+        wall = min(wall, time.perf_counter() - w0)
+    return cpu, wall
+
+
+def add(rows: list[dict], method: str, batch: int, times: tuple[float, float], n: int) -> None:
+    rows.append({"method": method, "batch": batch, "us_per_pair": times[0] / n * 1e6, "wall_us_per_pair": times[1] / n * 1e6})
 
 
 def main() -> int:
@@ -73,18 +80,16 @@ def main() -> int:
         for b in BATCHES:
             if b == 1:
                 n_calls = 200 if not args.quick else 50
-                t = best_time(lambda: [correspond(ref, pats[i % 50], **kw) for i in range(n_calls)], repeats) / n_calls
+                add(rows, name, b, best_time(lambda: [correspond(ref, pats[i % 50], **kw) for i in range(n_calls)], repeats), n_calls)
             else:
-                t = best_time(lambda: correspond_batch(ref, pats[:b], **kw), repeats) / b
-            rows.append({"method": name, "batch": b, "us_per_pair": t * 1e6})
+                add(rows, name, b, best_time(lambda: correspond_batch(ref, pats[:b], **kw), repeats), b)
 
     try:
         from tslearn.metrics import dtw_path
 
         for b in BATCHES:
             n = max(b, 20)
-            t = best_time(lambda: [dtw_path(flat_ref, flat[i], be="numpy") for i in range(n)], repeats) / n
-            rows.append({"method": "tslearn dtw_path (numpy backend)", "batch": b, "us_per_pair": t * 1e6})
+            add(rows, "tslearn dtw_path (numpy backend)", b, best_time(lambda: [dtw_path(flat_ref, flat[i], be="numpy") for i in range(n)], repeats), n)
     except ImportError:  # pragma: no cover - test-only dependency
         pass
     try:
@@ -92,18 +97,18 @@ def main() -> int:
 
         for b in BATCHES:
             n = max(b, 200)
-            t = best_time(lambda: [dtw_ndim.distance_fast(flat_ref, flat[i]) for i in range(n)], repeats) / n
-            rows.append({"method": "dtaidistance dtw_ndim.distance_fast (C)", "batch": b, "us_per_pair": t * 1e6})
+            add(rows, "dtaidistance dtw_ndim.distance_fast (C)", b, best_time(lambda: [dtw_ndim.distance_fast(flat_ref, flat[i]) for i in range(n)], repeats), n)
     except ImportError:  # pragma: no cover
         pass
 
     load = os.getloadavg()
-    print(f"correspondence speed, microseconds per pair (best of {repeats}; load average {load[0]:.2f} on {os.cpu_count()} cores)")
+    print(f"correspondence speed, microseconds per pair: CPU time (wall clock), best of {repeats}; "
+          f"load average {load[0]:.2f} on {os.cpu_count()} cores")
     names = list(dict.fromkeys(r["method"] for r in rows))
-    print(f"{'method':>58} " + " ".join(f"{'B=' + str(b):>9}" for b in BATCHES))
+    print(f"{'method':>58} " + " ".join(f"{'B=' + str(b):>17}" for b in BATCHES))
     for name in names:
-        cells = [next(r["us_per_pair"] for r in rows if r["method"] == name and r["batch"] == b) for b in BATCHES]
-        print(f"{name:>58} " + " ".join(f"{c:9.1f}" for c in cells))
+        cells = [next(r for r in rows if r["method"] == name and r["batch"] == b) for b in BATCHES]
+        print(f"{name:>58} " + " ".join(f"{c['us_per_pair']:8.1f} ({c['wall_us_per_pair']:6.1f})" for c in cells))
     print("targets: " + ", ".join(f"B={b}: <= {t:g} us" for b, t in TARGETS.items()))
     for name in list(methods):
         for b, target in TARGETS.items():

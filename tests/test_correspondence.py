@@ -538,3 +538,14 @@ def test_naturalness_is_a_json_mapping_with_a_reason(walker_protos):
     assert dataclasses.asdict(n) == dict(n)
     with pytest.raises(InputError, match=r"labels: expected 9 names \(one per prototype\), got 2 names"):
         naturalness(ref, batch, w, labels=["a", "b"])
+
+
+def test_zero_lambda_is_pure_dtw_and_still_exact():
+    # lam = 0 (no temporal penalty): flat reference intervals must not divide by zero
+    ref, pat, _ = cycle_pair(8, warp_fn=limp_like)
+    ref = ref.copy()
+    ref[5:8] = ref[5]  # a pause in the reference: zero-length interpolation intervals
+    for upsample in UPSAMPLES:
+        c = correspond(ref, pat, lam=0.0, upsample=upsample)
+        assert np.isfinite(c.tau).all() and np.isfinite(c.xi).all()
+        np.testing.assert_allclose(warp(ref, c, upsample=upsample).points, pat, atol=1e-12)
