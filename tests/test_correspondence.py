@@ -487,7 +487,11 @@ def test_walker_exaggeration_extends_beyond_the_prototype(walker_protos):
     morph = synthesize(ref, batch, w).points
     knee = MARKER_INDEX["right_knee"]
     assert np.ptp(morph[:, knee, 1]) > np.ptp(pats[ir][:, knee, 1]) > np.ptp(pats[iw][:, knee, 1])
-    assert np.all(np.diff(np.arange(N_STEPS) + combine(batch, w)[0]) >= -1e-12)
+    tau = combine(batch, w)[0]
+    assert np.all(np.diff(np.arange(N_STEPS) + tau) >= -1e-12) and tau[0] == 0 and tau[-1] == 0
+    for extreme in (np.eye(len(protos))[iw] * 6 - np.eye(len(protos))[ir] * 5, np.eye(len(protos))[ir] * 6 - np.eye(len(protos))[iw] * 5):
+        s = np.arange(N_STEPS) + combine(batch, extreme)[0]
+        assert np.all(np.diff(s) >= -1e-12) and s[0] == 0 and s[-1] == N_STEPS - 1 and s.min() >= 0 and s.max() <= N_STEPS - 1
 
 
 def test_walker_naturalness_reproduces_table_1(walker_protos):

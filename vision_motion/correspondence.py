@@ -411,7 +411,7 @@ def _dp(cost: np.ndarray, max_step: int = 2) -> tuple[np.ndarray, np.ndarray]:
     return (float(total[0]), path[0]) if single else (total, path)
 
 
-_SMALL_BATCH = 8  # below this many pairs the backtrack runs in plain Python
+_SMALL_BATCH = 2  # a single pair: the DP with the fewest numpy calls, backtrack in plain Python
 
 
 def _dp_mbr(c: np.ndarray, max_step: int) -> tuple[np.ndarray, np.ndarray]:
@@ -900,15 +900,20 @@ def combine(correspondences: CorrespondenceBatch | Sequence[Correspondence], wei
     Returns
     -------
     tau : ndarray, shape (N_STEPS,); xi : ndarray, shape (N_STEPS, N_MARKERS, 2)
-        ``t + tau`` is made non-decreasing (running maximum) where extrapolating
-        weights would fold time back (eq. 6).
+        Where extrapolating weights (outside [0, 1]) would fold time back or
+        run past the cycle, ``t + tau`` is kept in [0, N-1] and made
+        non-decreasing (running maximum), so eq. 6-7 still hold; convex
+        weights of valid fields never need this.
     """
     batch = _as_batch(correspondences, upsample)
     w = _check_weights(weights, len(batch))
     tau = w @ batch.tau
     xi = np.tensordot(w, batch.xi, axes=1)
-    s = np.maximum.accumulate(np.arange(N_STEPS) + tau)
-    return s - np.arange(N_STEPS), xi
+    m = np.arange(N_STEPS)
+    s = np.maximum.accumulate(np.minimum(np.maximum(m + tau, 0.0), N_STEPS - 1.0))
+    tau = s - m
+    tau[0] = tau[-1] = 0.0
+    return tau, xi
 
 
 def synthesize(reference: Pattern | np.ndarray, correspondences: CorrespondenceBatch | Sequence[Correspondence],
