@@ -89,6 +89,17 @@ def test_rbf_on_affine_inputs_and_round_trip(rng):
     np.testing.assert_array_equal(again.predict(Ct), net.predict(Ct))
 
 
+def test_rbf_clips_far_extrapolation():
+    X = np.linspace(0, 1, 8)[:, None]
+    y = 10 * X[:, 0] ** 2
+    net = rec.RBFNetwork().fit(X, y)
+    far = net.predict(np.array([[5.0], [-5.0]]))
+    np.testing.assert_allclose(far, [12.5, -2.5])  # range [0, 10] widened by 25 %
+    free = rec.RBFNetwork(extrapolate=float("inf")).fit(X, y)
+    assert free.predict(np.array([[5.0]]))[0] > 12.5
+    assert rec.RBFNetwork.from_arrays(free.to_arrays()).predict(np.array([[5.0]]))[0] == free.predict(np.array([[5.0]]))[0]
+
+
 def test_rbf_errors():
     with pytest.raises(InputError, match="kernel: expected one of"):
         rec.RBFNetwork(kernel="sinc")

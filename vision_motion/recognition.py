@@ -111,13 +111,19 @@ class RBFNetwork:
         Shape parameter (used by the scale-dependent kernels, e.g. gaussian).
     degree : int, default 1
         Degree of the polynomial tail (-1 for none).
+    extrapolate : float, default 0.25
+        Outputs are clipped to the training targets' range widened by this
+        share of it on each side (an RBF network far outside its training
+        inputs extrapolates wildly); ``inf`` disables the clipping.
     """
 
-    def __init__(self, *, kernel: str = "thin_plate_spline", smoothing: float = 1e-6, epsilon: float = 1.0, degree: int = 1) -> None:
+    def __init__(self, *, kernel: str = "thin_plate_spline", smoothing: float = 1e-6, epsilon: float = 1.0, degree: int = 1,
+                 extrapolate: float = 0.25) -> None:
         self.kernel = check_choice(kernel, "kernel", RBF_KERNELS)
         self.smoothing = check_number(smoothing, "smoothing", low=0.0)
         self.epsilon = check_number(epsilon, "epsilon", low=0.0, low_inclusive=False)
         self.degree = check_number(degree, "degree", low=-1, integer=True)
+        self.extrapolate = float(extrapolate) if extrapolate == float("inf") else check_number(extrapolate, "extrapolate", low=0.0)
         self.X_: np.ndarray | None = None
         self.y_: np.ndarray | None = None
         self._interp: Any = None
@@ -160,18 +166,23 @@ class RBFNetwork:
         single = X.ndim == 1
         X = check_array(X[None] if single else X, "X", (None, self.X_.shape[1]))
         out = self._interp((X - self.mean_) @ self.basis_)
+        if np.isfinite(self.extrapolate):
+            lo, hi = float(self.y_.min()), float(self.y_.max())
+            pad = self.extrapolate * (hi - lo)
+            out = np.clip(out, lo - pad, hi + pad)
         return out[0] if single else out
 
     def to_arrays(self) -> dict[str, Any]:
         """Training data and hyper-parameters as arrays / scalars (for JSON + NPZ)."""
         return {"X": self.X_, "y": self.y_, "kernel": self.kernel, "smoothing": self.smoothing,
-                "epsilon": self.epsilon, "degree": self.degree}
+                "epsilon": self.epsilon, "degree": self.degree, "extrapolate": None if not np.isfinite(self.extrapolate) else self.extrapolate}
 
     @classmethod
     def from_arrays(cls, data: Mapping[str, Any]) -> RBFNetwork:
         """Rebuild a network written by :meth:`to_arrays` (identical predictions)."""
         net = cls(kernel=str(data["kernel"]), smoothing=float(data["smoothing"]), epsilon=float(data["epsilon"]),
-                  degree=int(data["degree"]))
+                  degree=int(data["degree"]),
+                  extrapolate=float("inf") if data.get("extrapolate", 0.25) is None else float(data.get("extrapolate", 0.25)))
         return net.fit(data["X"], data["y"])
 
 
