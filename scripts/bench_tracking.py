@@ -138,6 +138,7 @@ RENDERED = [
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="3-cycle clips, 2 repeats, no synthetic_videos/")
+    ap.add_argument("--synthetic", type=Path, default=ROOT / "synthetic_videos", help="folder of clips with truth files")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "bench_tracking", help="folder for results.json")
     ap.add_argument("--repeats", type=int, default=None, help="timing repeats (best of)")
     ap.add_argument("--noise", type=float, default=3.0, help="sensor noise sigma of the rendered clips")
@@ -151,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
             render_clip(path, style, size=size, noise=args.noise, cycles=cycles, seed=11 + k, **kw)
             rows.append(bench_clip(path, repeats))
             print_row(rows[-1], header=k == 0)
-        synth = ROOT / "synthetic_videos"
+        synth = args.synthetic
         if synth.is_dir() and not args.quick:
             for path in sorted(synth.glob("*.mp4")):
                 if path.with_name(path.stem + ".truth.npz").exists():
@@ -180,7 +181,7 @@ def print_row(row: dict, *, header: bool) -> None:
 
 
 def summarise(rows: list[dict]) -> dict:
-    """Worst case over the clips of every targeted figure, with pass/fail."""
+    """Worst case over the clips of every targeted figure, with pass/fail (and the pooled gap RMS)."""
     worst = {
         "ratio": min(r["ratio"] for r in rows),
         "median_px": max(r["median_px"] for r in rows),
@@ -195,7 +196,12 @@ def summarise(rows: list[dict]) -> dict:
         "swaps": worst["swaps"] == TARGETS["swaps"],
         "gap_rms_px": worst["gap_rms_px"] <= TARGETS["gap_rms_px"],
     }
-    return {k: f"{worst[k]:.3f} ({'ok' if ok[k] else 'MISSED'}; target {'>=' if k == 'ratio' else '<='} {TARGETS[k]})" for k in worst}
+    out = {k: f"{worst[k]:.3f} ({'ok' if ok[k] else 'MISSED'}; target {'>=' if k == 'ratio' else '<='} {TARGETS[k]})" for k in worst}
+    n = sum(r["short_gap_samples"] for r in rows if np.isfinite(r["gap_rms_px"]))
+    pooled = np.sqrt(sum(r["gap_rms_px"] ** 2 * r["short_gap_samples"] for r in rows if np.isfinite(r["gap_rms_px"])) / max(n, 1))
+    out["gap_rms_px pooled over clips"] = f"{pooled:.3f} ({n} filled samples)"
+    out["clips with gap_rms_px <= 2"] = f"{sum(r['gap_rms_px'] <= 2 for r in rows if np.isfinite(r['gap_rms_px']))} of {len(rows)}"
+    return out
 
 
 if __name__ == "__main__":

@@ -4,25 +4,33 @@
 
 1. **Start.** The first frame is searched whole (HSV thresholds + connected
    components, :func:`~vision_motion.tracking.detect.detect_full_frame`); the
-   largest blob of each marker's hue starts its track, and its size sets the
-   expected blob area.
+   largest blob of each marker's hue starts its track, measured again in a
+   window, and the median blob area sets the expected size.
 2. **Predict and measure.** In every following frame each tracked marker is
-   predicted with a constant-acceleration model, and its colour is measured only in
-   a small window around the prediction (all markers in one vectorised pass,
-   :func:`~vision_motion.tracking.detect.detect_in_windows`); a marker found
-   near the edge of its window is measured again in a window centred on it.
-   The sub-pixel centre is the colour-weighted centroid.
-3. **Judge.** A blob whose area is close to the expected one is *visible*. A
-   blob much smaller (partly covered) or larger (merged, blurred) than expected
-   is *ambiguous*: pyramidal Lucas-Kanade (``cv2.calcOpticalFlowPyrLK`` on small
+   predicted with a constant-acceleration model, and its colour is measured
+   only in a small window around the prediction (all markers in one
+   vectorised gather, :func:`~vision_motion.tracking.detect.detect_in_windows`);
+   a marker found near the edge of its window is measured again in a window
+   centred on it. The sub-pixel centre is the colour-weighted centroid.
+3. **Judge.** A blob whose area is close to the expected one (relative to the
+   other markers, which all grow or shrink together with the subject's
+   distance) is *visible*. A marker not found in its window is looked for in a
+   coarse window three times as large around one step from its last
+   measurement, growing while it stays missing. A blob much smaller (partly
+   covered) or larger (merged) than expected is not visible (NaN); with
+   ``use_lk`` pyramidal Lucas-Kanade (``cv2.calcOpticalFlowPyrLK`` on small
    gray crops, forward-backward checked, gross jumps against the prediction
-   rejected) bridges up to ``lk_max_frames`` such frames. Otherwise the marker
-   is *not visible* in that frame (NaN): it is hidden, e.g. behind the body.
+   rejected) bridges up to ``lk_max_frames`` such frames, flagged as filled.
 4. **Re-acquire.** A marker unseen for more than ``coast_frames`` frames is
-   *lost*; the whole (subsampled) frame is searched for its colour until it
-   reappears with its expected size.
+   *lost*: it coasts with the body's mean velocity, and every
+   ``reacquire_every`` frames a coarse grid of colour weights over the body
+   region (:func:`~vision_motion.tracking.detect.coarse_peaks`) proposes where
+   it reappeared; it restarts when a window there shows its expected size.
 
-Decoding runs in a background thread, so it overlaps with tracking.
+Identity comes from the colour alone (one hue per marker), so two markers
+cannot swap. Decoding runs in a background thread
+(:func:`~vision_motion.tracking.video.open_video_threaded`), overlapping with
+tracking.
 """
 from __future__ import annotations
 
@@ -66,29 +74,31 @@ class TrackerOptions:
     visible_area : tuple of float
         Range of blob area / expected area for a visible marker.
     min_area : float
-        Area ratio below which the marker is not there at all (no LK bridging).
+        Area ratio below which the marker is not in its window at all (the
+        larger window is searched; no LK bridging).
     coast_frames : int
-        Frames a missing marker is still searched at its predicted position
-        before the whole frame is searched.
+        Frames a missing marker is still searched around its prediction
+        before it counts as lost.
     use_lk : bool
         Bridge ambiguous frames (blob partly covered or merged) with
         Lucas-Kanade optical flow. Off by default: on the renderer's clips the
         ambiguous frames are partial occlusions, where LK follows the
-        occluding edge (errors of 0.5-3 px), while the spline filling of such
-        short gaps is more accurate. Bridged samples are flagged as *filled*,
+        occluding edge (errors of 0.5-3 px), while gap filling of such short
+        gaps is more accurate. Bridged samples are flagged as *filled*,
         not visible.
     lk_max_frames : int
         Longest run of consecutive frames bridged by LK.
     fb_max_px : float
         Largest forward-backward error of an accepted LK point (pixels).
     reacquire_stride : int or None
-        Subsampling of the full-frame search for lost markers; None = from the
-        marker radius (2 when the radius is at least 3 px).
+        Subsampling of the full-frame HSV search used while no marker has
+        been seen yet; None = 2 when the marker radius is at least 3 px.
     area_smoothing : float
         Weight of the newest measurement in the running expected area.
     reacquire_every : int
         Lost markers are searched for in every this many frames (the search
-        covers the body region, so it costs more than tracking).
+        covers the body region, so it costs more than tracking); markers lost
+        for more than ``LONG_LOST_FRAMES`` frames four times less often.
     min_fraction_visible : float
         A marker seen in fewer than this share of the frames is an error
         (the clip does not show it well enough to fill its gaps); 0 accepts
@@ -209,14 +219,16 @@ class _Tracker:
             ok = area >= self.opt.visible_area[0] * self.typical_area
             self.s.pos[found[ok]] = cen[ok]
             self.s.seen[found[ok]] = cen[ok]
+            self.s.area[found[ok]] = area[ok]          # each marker's own size is its reference
             self.s.lost[found[ok]] = False
         self.stride = opt.reacquire_stride or (2 if self.radius >= 3 else 1)
         self.lk = _LucasKanade(self.half, opt.fb_max_px)
         self.prev: np.ndarray | None = None
         self.prev_visible = np.zeros(n, bool)
-        self.first = True
         self.frame_index = 0
         self.lost_at = np.zeros(n, int)
+        self.active = np.flatnonzero(np.isfinite(self.s.pos[:, 0]))   # markers with a position to search at
+        self.n_lost = int(self.s.lost.sum())
 
     def _set_window(self, half: int) -> None:
         self.half = half
@@ -226,88 +238,106 @@ class _Tracker:
         """Track one frame; return its points (N_MARKERS, 2) (NaN = unseen) and visibility.
 
         Points bridged by LK are returned with ``visible`` False; ``self.bridged``
-        flags them.
+        flags them. The common path (every marker found where predicted) is a
+        few vectorised operations on the N_MARKERS rows.
         """
         s, opt = self.s, self.opt
         out = np.full((N_MARKERS, 2), np.nan)
         vis = np.zeros(N_MARKERS, bool)
         self.bridged = np.zeros(N_MARKERS, bool)
-        idx = np.flatnonzero(np.isfinite(s.pos[:, 0]))
+        idx = self.active
         if idx.size:
+            pred = s.pos[idx] + s.vel[idx] + s.acc[idx]
             lost = s.lost[idx]
-            # tracked markers move with their own velocity, lost ones with the body's
-            body = s.vel[self.prev_visible].mean(axis=0) if lost.any() and self.prev_visible.any() else np.zeros(2)
-            pred = s.pos[idx] + np.where(lost[:, None], body, s.vel[idx] + s.acc[idx])
-            if self.first:
-                s.area[idx] = np.nan      # the first measurement sets each marker's own reference
-                self.first = False
+            any_lost = self.n_lost > 0 and lost.any()
+            if any_lost:
+                # tracked markers move with their own velocity and acceleration, lost ones with the body's
+                body = s.vel[self.prev_visible].mean(axis=0) if self.prev_visible.any() else np.zeros(2)
+                pred[lost] = s.pos[idx[lost]] + body
             cen, area = self._measure(frame, pred, idx)
-            ref = s.area[idx]
-            typical = np.where(np.isfinite(ref), ref, self.typical_area)
+            typical = s.area[idx]
             gone = ~(area >= opt.min_area * typical)
             if gone.any():
-                # nothing in the window: look again in a larger window, coarse then fine; the window
-                # grows with the frames the marker has been missing (its prediction drifts)
-                j = np.flatnonzero(gone)
-                cen, area = cen.copy(), area.copy()
-                missed = np.minimum(s.miss[idx[j]], 4)
-                for k in np.unique(missed):
-                    jj = j[missed == k]
-                    half = int(min(3 * self.half * (1 + k), max(self.w, self.h) // 4))
-                    step = int(np.clip(np.ceil(half / 16), 2, max(2, np.floor(self.radius))))
-                    # around one step from where it was last measured (a coasted prediction drifts away
-                    # when the motion turns sharply, e.g. a foot at toe-off)
-                    mj = idx[jj]
-                    centre = np.where((s.lost[mj] | ~np.isfinite(s.seen[mj, 0]))[:, None], pred[jj], s.seen[mj] + s.vel[mj])
-                    big = detect.detect_in_windows(frame, centre, mj, half, self.model, step=step)
-                    hit = big.area >= 0.5 * opt.visible_area[0] * typical[jj]
-                    if hit.any():
-                        c2, a2 = self._measure(frame, big.centers[hit], idx[jj[hit]])
-                        cen[jj[hit]], area[jj[hit]] = c2, a2
-                        self.stats["searched"][idx[jj[hit]]] += 1
+                cen, area = self._search_larger(frame, idx, pred, typical, gone, cen, area)
             ratio = area / typical
             # all markers grow or shrink together when the subject's distance changes: judge each
-            # marker against the others (median ratio of the plausible ones), not against its past alone
-            plausible = (ratio > 0.6) & (ratio < 1.6)
-            if plausible.sum() >= 3:
-                ratio = ratio / ratio[plausible].mean()
+            # marker against the others (mean ratio of the plausible ones), not against its past alone
+            plausible = ratio[(ratio > 0.6) & (ratio < 1.6)]
+            if plausible.size >= 3:
+                ratio /= plausible.mean()
             lo, hi = opt.visible_area
             good = (ratio >= lo) & (ratio <= hi)
-            gi = idx[good]
+            all_good = good.all()
+            gi = idx if all_good else idx[good]
             if gi.size:
-                new = cen[good]
-                had = (s.miss[gi] == 0) & ~s.lost[gi]          # measured in the previous frame too
-                new_vel = new - s.pos[gi]
-                s.acc[gi] = np.where((had & (s.streak[gi] >= 2))[:, None], new_vel - s.vel[gi], 0.0)
-                s.vel[gi] = np.where(had[:, None], new_vel, np.where(s.lost[gi, None], 0.0, s.vel[gi]))
-                s.streak[gi] = np.where(had, s.streak[gi] + 1, 1)
-                self.stats["reacquired"][gi[s.lost[gi]]] += 1
-                s.lost[gi] = False
+                new = cen if all_good else cen[good]
+                miss = s.miss[gi]
+                measured_before = miss == 0
+                # velocity over the frames since the last measurement; acceleration from two measured steps
+                new_vel = (new - s.seen[gi]) / (miss + 1)[:, None]
+                s.acc[gi] = (new_vel - s.vel[gi]) * (measured_before & (s.streak[gi] >= 2))[:, None]
+                s.vel[gi] = new_vel
+                s.streak[gi] = np.where(measured_before, s.streak[gi] + 1, 1)
+                if any_lost:
+                    back = gi[s.lost[gi]]
+                    if back.size:
+                        self.stats["reacquired"][back] += 1
+                        s.lost[back] = False
+                        s.vel[back] = 0.0
+                        s.acc[back] = 0.0
+                        self.n_lost = int(s.lost.sum())
                 s.pos[gi] = new
                 s.seen[gi] = new
-                a = opt.area_smoothing
-                s.area[gi] = np.where(np.isfinite(s.area[gi]), (1 - a) * s.area[gi] + a * area[good], area[good])
+                s.area[gi] += opt.area_smoothing * ((area if all_good else area[good]) - s.area[gi])
                 s.miss[gi] = 0
                 s.lk_run[gi] = 0
                 out[gi] = new
                 vis[gi] = True
-            for j in np.flatnonzero(~good):
-                m = int(idx[j])
-                if s.lost[m]:
-                    s.pos[m] = pred[j]
-                else:
-                    self._not_seen(frame, m, pred[j], ratio[j], out, vis)
-        cand = s.lost & ~vis
-        if cand.any():
-            # markers lost for long (e.g. never in view) are looked for less often
-            period = np.where(self.frame_index - self.lost_at < LONG_LOST_FRAMES, opt.reacquire_every, 4 * opt.reacquire_every)
-            due = cand & (self.frame_index % period == 0)
-            if due.any():
-                self._reacquire(frame, out, vis, due)
+            if not all_good:
+                for j in np.flatnonzero(~good):
+                    m = int(idx[j])
+                    if s.lost[m]:
+                        s.pos[m] = pred[j]
+                    else:
+                        self._not_seen(frame, m, pred[j], ratio[j], out, vis)
+        if self.n_lost:
+            cand = s.lost & ~vis
+            if cand.any():
+                # markers lost for long (e.g. never in view) are looked for less often
+                period = np.where(self.frame_index - self.lost_at < LONG_LOST_FRAMES, opt.reacquire_every, 4 * opt.reacquire_every)
+                due = cand & (self.frame_index % period == 0)
+                if due.any():
+                    self._reacquire(frame, out, vis, due)
         self.frame_index += 1
         self.prev = frame
         self.prev_visible = vis
         return out, vis
+
+    def _search_larger(self, frame: np.ndarray, idx: np.ndarray, pred: np.ndarray, typical: np.ndarray,
+                       gone: np.ndarray, cen: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Markers absent from their window: look again in a larger window, coarse then fine.
+
+        The window grows with the frames the marker has been missing, and sits
+        one step from where it was last measured (a coasted prediction drifts
+        away when the motion turns sharply, e.g. a foot at toe-off).
+        """
+        s, opt = self.s, self.opt
+        j = np.flatnonzero(gone)
+        cen, area = cen.copy(), area.copy()
+        missed = np.minimum(s.miss[idx[j]], 4)
+        for k in np.unique(missed):
+            jj = j[missed == k]
+            half = int(min(3 * self.half * (1 + k), max(self.w, self.h) // 4))
+            step = int(np.clip(np.ceil(half / 16), 2, max(2, np.floor(self.radius))))
+            mj = idx[jj]
+            centre = np.where(s.lost[mj][:, None], pred[jj], s.seen[mj] + s.vel[mj])
+            big = detect.detect_in_windows(frame, centre, mj, half, self.model, step=step)
+            hit = big.area >= 0.5 * opt.visible_area[0] * typical[jj]
+            if hit.any():
+                c2, a2 = self._measure(frame, big.centers[hit], idx[jj[hit]])
+                cen[jj[hit]], area[jj[hit]] = c2, a2
+                self.stats["searched"][idx[jj[hit]]] += 1
+        return cen, area
 
     def _measure(self, frame: np.ndarray, pred: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Window measurement, re-centred for markers found near the window edge."""
@@ -348,6 +378,7 @@ class _Tracker:
         if s.miss[m] > opt.coast_frames:
             s.lost[m] = True
             self.lost_at[m] = self.frame_index
+            self.n_lost = int(s.lost.sum())
 
     def _search_region(self) -> tuple[int, int, int, int] | None:
         """Box where a lost marker can be: around the tracked body, else the whole frame."""
@@ -392,6 +423,7 @@ class _Tracker:
         ref = np.where(np.isfinite(s.area[mk]), s.area[mk], self.typical_area)
         if not np.isfinite(self.typical_area):
             self.typical_area = float(np.median(area))
+            s.area[~np.isfinite(s.area)] = self.typical_area
             ref = np.full(mk.size, self.typical_area)
         ratio = area / ref
         lo, hi = opt.visible_area
@@ -409,6 +441,9 @@ class _Tracker:
             out[m] = cen[j]
             vis[m] = True
             self.stats["reacquired"][m] += 1
+        if ok.any():
+            self.active = np.flatnonzero(np.isfinite(s.pos[:, 0]))
+            self.n_lost = int(s.lost.sum())
 
 
 def _longest_run(mask: np.ndarray) -> int:
