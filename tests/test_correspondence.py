@@ -553,3 +553,17 @@ def test_zero_lambda_is_pure_dtw_and_still_exact():
         c = correspond(ref, pat, lam=0.0, upsample=upsample)
         assert np.isfinite(c.tau).all() and np.isfinite(c.xi).all()
         np.testing.assert_allclose(warp(ref, c, upsample=upsample).points, pat, atol=1e-12)
+
+
+def test_batch_container_copies_and_freezes_its_arrays():
+    tau = np.zeros((2, N_STEPS))
+    batch = CorrespondenceBatch(tau=tau, xi=np.zeros((2, N_STEPS, N_MARKERS, 2)), cost=np.zeros(2),
+                                path=np.tile(np.arange(N_STEPS), (2, 1)), lam=0.01, upsample=4)
+    tau[0, 3] = 5.0
+    assert batch.tau[0, 3] == 0.0
+    with pytest.raises(ValueError):
+        batch.xi[0, 0, 0, 0] = 1.0
+    with pytest.raises(IndexError, match="correspondence index 2 out of range for a batch of 2"):
+        batch[2]
+    with pytest.raises(InputError, match=r"xi: expected an array of shape \(2, 21, 12, 2\), got shape \(3, 21, 12, 2\)"):
+        CorrespondenceBatch(tau=tau, xi=np.zeros((3, N_STEPS, N_MARKERS, 2)), cost=np.zeros(2), path=np.zeros((2, N_STEPS), int))

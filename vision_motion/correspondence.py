@@ -134,7 +134,7 @@ _DIM = N_MARKERS * 2  # flattened spatial dimension of one posture
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
-    arr = np.array(arr, copy=True)
+    """Make a fresh array (from check_array, which always copies) read-only and return it."""
     arr.setflags(write=False)
     return arr
 
