@@ -81,3 +81,17 @@ def test_load_foreign_npz(tmp_path):
     np.savez(p, x=np.zeros(3))
     with pytest.raises(InputError, match=r"expected an NPZ with arrays header_json"):
         containers.load(p)
+
+
+def test_cycle_at_exact_on_grid_and_periodic(rng):
+    from vision_motion.containers import cycle_at, step_phases
+
+    t = step_phases()[:, None, None]
+    pts = 0.3 * np.sin(2 * np.pi * t + rng.normal(size=(1, P, 2))) + 0.1 * np.cos(6 * np.pi * t)
+    np.testing.assert_allclose(cycle_at(pts, step_phases()), pts, atol=1e-12)
+    ph = rng.random(7)
+    np.testing.assert_allclose(cycle_at(pts, ph), cycle_at(pts, ph + 3.0), atol=1e-12)
+    # a band-limited signal is reproduced between the grid points too
+    sig = lambda p: np.sin(2 * np.pi * p) + 0.5 * np.cos(4 * np.pi * p)  # noqa: E731
+    grid = sig(step_phases())
+    np.testing.assert_allclose(cycle_at(grid, ph), sig(ph), atol=1e-12)

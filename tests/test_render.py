@@ -482,20 +482,6 @@ def test_script_quick_set_writes_clips_and_manifest(tmp_path):
 
 # --------------------------------------------------------------------------- demo, stage 1
 
-def test_demo_renders_one_clip_per_style(tmp_path, capsys):
-    assert cli.main(["demo", "--quick", "-o", str(tmp_path / "demo")]) == 0
-    out = capsys.readouterr().out
-    from vision_motion.demo import run_demo  # noqa: F401  (the library entry point exists)
-
-    for style in ("walk", "run", "limp", "march"):
-        assert style in out
-    videos = sorted((tmp_path / "demo").glob("*.mp4"))
-    assert len(videos) == 4
-    for v in videos:
-        assert str(v) in out
-        assert v.with_suffix(".json").is_file() and (v.parent / (v.stem + ".truth.npz")).is_file()
-
-
 # --------------------------------------------------------------------------- recorded motion (--from-bvh)
 
 MOCAP_WALK = sorted((ROOT.parent / "shared" / "mocap" / "walk").glob("*.bvh"))

@@ -44,6 +44,32 @@ def step_phases() -> np.ndarray:
     """Phase in [0, 1] of each of the ``N_STEPS`` rows of a pattern, shape (N_STEPS,)."""
     return np.linspace(0.0, 1.0, N_STEPS)
 
+
+def cycle_at(points: Any, phases: Any) -> np.ndarray:
+    """Evaluate a closed cycle at any phases by trigonometric interpolation.
+
+    Parameters
+    ----------
+    points : array_like, shape (N_STEPS, ...)
+        A closed cycle (row ``N_STEPS - 1`` repeats row 0), e.g. ``Pattern.points``.
+    phases : array_like, shape (n,)
+        Phases in cycles; values outside [0, 1) wrap around.
+
+    Returns
+    -------
+    ndarray, shape (n, ...)
+        The band-limited periodic interpolant through the ``N_STEPS - 1``
+        distinct rows; exact at ``step_phases()``.
+    """
+    x = np.asarray(points, float)[: N_STEPS - 1]
+    n = x.shape[0]
+    coef = np.fft.rfft(x, axis=0) / n
+    k = np.arange(coef.shape[0])
+    w = np.where((k == 0) | ((n % 2 == 0) & (k == n // 2)), 1.0, 2.0)
+    ph = np.asarray(phases, float).reshape(-1)
+    basis = np.exp(2j * np.pi * ph[:, None] * k[None, :]) * w[None, :]
+    return np.real(np.tensordot(basis, coef, axes=(1, 0)))
+
 SCHEMA_VERSION: int = 1
 """Version of the NPZ layout written by :func:`save` (bumped on change)."""
 

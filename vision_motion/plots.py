@@ -56,10 +56,13 @@ def tracks_on_frame(frame_bgr: np.ndarray, traj: Trajectories, index: int, path:
         ax.plot(xy[:, 0], xy[:, 1], "-", color=_rgb(i), lw=1, alpha=0.7)
         x, y = traj.points[index, i]
         filled = bool(traj.filled[index, i])
-        ax.plot(x, y, "o", ms=9, mfc="none" if filled else _rgb(i), mec="white", mew=1.2, label=name)
+        ax.plot(x, y, "o", ms=9, mfc="none" if filled else _rgb(i), mec=_rgb(i) if filled else "white", mew=1.6)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], ls="", marker="o", ms=7, mfc=_rgb(i), mec="white", label=n) for i, n in enumerate(MARKER_NAMES)]
     ax.set_title(f"tracked markers, frame {index} (hollow = filled gap)")
     ax.axis("off")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False)
     return _save(fig, path)
 
 
@@ -71,7 +74,7 @@ def pattern_figure(pattern: Pattern, path: str | os.PathLike, *, title: str = ""
     n = pts.shape[0]
     span = 1.2 * (np.ptp(pts[..., 0]) + 0.5)
     for k in range(0, n - 1, 2):
-        off = np.array([k / 2 * span / 3, 0.0])
+        off = np.array([k / 2 * span / 2, 0.0])
         for a, b in SKELETON_SEGMENTS:
             seg = pts[k, [a, b]] + off
             ax0.plot(seg[:, 0], seg[:, 1], "-", color="0.3", lw=1.5)

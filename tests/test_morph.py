@@ -1,0 +1,67 @@
+import numpy as np
+import pytest
+
+import vision_motion as vm
+from vision_motion import morph
+from vision_motion.errors import InputError
+from vision_motion.markers import MARKER_INDEX
+
+
+@pytest.fixture(scope="module")
+def model():
+    return vm.default_model()
+
+
+def _knee_range(points):
+    """Peak-to-peak of the knee angle proxy: hip-ankle distance of the left leg over the cycle."""
+    d = np.linalg.norm(points[:, MARKER_INDEX["left_ankle"]] - points[:, MARKER_INDEX["hip"]], axis=-1)
+    return np.ptp(d)
+
+
+def test_one_hot_returns_the_prototype(model):
+    name = model.names_[0]
+    m = morph.morph(model, {name: 1.0})
+    np.testing.assert_allclose(m.pattern.points, model.prototype_points_[0], atol=1e-6)
+    assert m.weights == {name: 1.0}
+
+
+def test_walk_run_blend_lies_between(model):
+    walk = morph.morph(model, {"walk": 1.0}).pattern.points
+    run = morph.morph(model, {"run": 1.0}).pattern.points
+    mix = morph.morph(model, {"walk": 0.5, "run": 0.5})
+    lo, hi = sorted([_knee_range(walk), _knee_range(run)])
+    assert lo < _knee_range(mix.pattern.points) < hi
+    assert mix.naturalness["natural"] is True
+
+
+def test_pattern_to_joints_reproduces_the_cycle(model):
+    pts = model.prototype_points_[0]
+    j = morph.pattern_to_joints(pts, n_frames=vm.N_STEPS, period_frames=vm.N_STEPS - 1)
+    np.testing.assert_allclose(j[:, :, :2] / morph.HIP_HEAD_M - [0, 1 / morph.HIP_HEAD_M], pts, atol=1e-9)
+    left = [i for i, n in enumerate(vm.MARKER_NAMES) if n.startswith("left")]
+    assert (j[:, left, 2] < 0).all()
+
+
+def test_write_morph_files(tmp_path, model):
+    doc = morph.write_morph(tmp_path / "m.mp4", model, {"walk": 0.5, "run": 0.5}, cycles=0.5, size=(160, 160), fps=20)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.mp4", "m.pattern.npz"]
+    back = vm.load(doc["pattern"], "pattern")
+    assert back.meta["weights_by_name"] == doc["weights"]
+    from vision_motion.tracking.video import read_video_info
+
+    assert read_video_info(doc["video"]).n_frames == doc["n_frames"] == 11
+
+
+@pytest.mark.parametrize("weights, pattern", [
+    ({"swim": 1.0}, r"weights: expected prototype names or styles of the model, got 'swim'"),
+    ({"walk": float("nan")}, r"weights\['walk'\]: expected a finite number"),
+])
+def test_bad_weights(model, weights, pattern):
+    with pytest.raises(InputError, match=pattern):
+        morph.morph(model, weights)
+
+
+def test_bad_output_writes_nothing(tmp_path, model):
+    with pytest.raises(InputError, match=r"--output: expected a video file name ending in \.mp4"):
+        morph.write_morph(tmp_path / "m.avi", model, {"walk": 1.0})
+    assert list(tmp_path.iterdir()) == []
