@@ -5,7 +5,10 @@ interleaved so both see the same machine load):
 
 - decode-only frames/s (``cv2.VideoCapture.read`` of every frame) and
   tracking frames/s (:func:`vision_motion.track_video`, decoding included),
-  and their ratio (target >= 0.5);
+  and their ratio (target >= 0.5); also the CPU-time ratio (process CPU
+  seconds of decoding / of tracking), which does not depend on how busy the
+  machine is: with two idle cores the wall-clock ratio is at least this,
+  since decoding overlaps with tracking;
 - the error of the visible markers (tracked and truly visible, visible
   fraction >= 0.95) against ``clip.truth.npz``: median (target <= 0.3 px) and
   99th percentile (target <= 1.0 px);
@@ -53,15 +56,15 @@ SHORT_GAP = 10
 TARGETS = {"ratio": 0.5, "median_px": 0.3, "p99_px": 1.0, "swaps": 0, "gap_rms_px": 2.0}
 
 
-def decode_seconds(path: Path) -> tuple[float, int]:
-    """Wall time to decode every frame with OpenCV, and the frame count."""
-    t = time.perf_counter()
+def decode_seconds(path: Path) -> tuple[float, float, int]:
+    """Wall and CPU time (all threads of the process) to decode every frame with OpenCV, and the frame count."""
+    t, c = time.perf_counter(), time.process_time()
     cap = cv2.VideoCapture(str(path))
     n = 0
     while cap.read()[0]:
         n += 1
     cap.release()
-    return time.perf_counter() - t, n
+    return time.perf_counter() - t, time.process_time() - c, n
 
 
 def evaluate(traj, truth: dict) -> dict:
@@ -109,27 +112,31 @@ def bench_clip(path: Path, repeats: int) -> dict:
     """Time decoding and tracking of one clip (interleaved, best of ``repeats``) and evaluate it."""
     from vision_motion.render import load_clip_truth
 
-    dec, trk = [], []
+    dec, trk, dec_cpu, trk_cpu = [], [], [], []
     traj = None
     n = 0
     for _ in range(repeats):
-        s, n = decode_seconds(path)
+        s, c, n = decode_seconds(path)
         dec.append(s)
-        t = time.perf_counter()
+        dec_cpu.append(c)
+        t, c = time.perf_counter(), time.process_time()
         traj = track_video(path, min_fraction_visible=0)
         trk.append(time.perf_counter() - t)
+        trk_cpu.append(time.process_time() - c)
     truth = load_clip_truth(path)
     row = {"clip": path.name, "size": f"{traj.frame_size[0]}x{traj.frame_size[1]}", "frames": n,
-           "decode_fps": n / min(dec), "track_fps": n / min(trk)}
+           "decode_fps": n / min(dec), "track_fps": n / min(trk),
+           "decode_cpu_ms": 1e3 * min(dec_cpu) / n, "track_cpu_ms": 1e3 * min(trk_cpu) / n}
     row["ratio"] = row["track_fps"] / row["decode_fps"]
+    row["cpu_ratio"] = row["decode_cpu_ms"] / row["track_cpu_ms"]
     row.update(evaluate(traj, truth))
     return row
 
 
 RENDERED = [
     # (file name, style, size, keyword arguments of render_clip)
-    ("walk_640x480.mp4", "walk", (640, 480), {}),
-    ("walk_1280x720.mp4", "walk", (1280, 720), {}),
+    ("walk_640x480.mp4", "walk", (640, 480), {"elevation": 10.0}),
+    ("walk_1280x720.mp4", "walk", (1280, 720), {"elevation": 10.0}),
     ("run_640x480_az30.mp4", "run", (640, 480), {"azimuth": 30.0, "elevation": 10.0}),
     ("limp_640x480_persp.mp4", "limp", (640, 480), {"projection": "perspective", "direction": 30.0}),
 ]
@@ -143,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=None, help="timing repeats (best of)")
     ap.add_argument("--noise", type=float, default=3.0, help="sensor noise sigma of the rendered clips")
     args = ap.parse_args(argv)
-    repeats = args.repeats or (2 if args.quick else 3)
+    repeats = args.repeats or (2 if args.quick else 5)
     cycles = 3.0 if args.quick else 10.0
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench_tracking_") as tmp:
@@ -156,9 +163,9 @@ def main(argv: list[str] | None = None) -> int:
         if synth.is_dir() and not args.quick:
             for path in sorted(synth.glob("*.mp4")):
                 if path.with_name(path.stem + ".truth.npz").exists():
-                    rows.append(bench_clip(path, 1))
+                    rows.append(bench_clip(path, 2))
                     print_row(rows[-1], header=False)
-    summary = summarise(rows)
+    summary = summarise(rows, rows[:len(RENDERED)])
     print()
     for key, value in summary.items():
         print(f"{key}: {value}")
@@ -167,10 +174,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-COLUMNS = [("clip", "{:<28}"), ("size", "{:>9}"), ("frames", "{:>6}"), ("decode_fps", "{:>9.0f}"), ("track_fps", "{:>9.0f}"),
-           ("ratio", "{:>5.2f}"), ("median_px", "{:>6.3f}"), ("p99_px", "{:>6.3f}"), ("gap_rms_px", "{:>6.2f}"),
+COLUMNS = [("clip", "{:<32}"), ("size", "{:>9}"), ("frames", "{:>6}"), ("decode_fps", "{:>9.0f}"), ("track_fps", "{:>9.0f}"),
+           ("ratio", "{:>5.2f}"), ("cpu_ratio", "{:>5.2f}"), ("median_px", "{:>6.3f}"), ("p99_px", "{:>6.3f}"), ("gap_rms_px", "{:>6.2f}"),
            ("swaps", "{:>5d}"), ("recall", "{:>6.3f}"), ("extra_max_px", "{:>6.2f}")]
-HEADS = {"decode_fps": "dec fps", "track_fps": "trk fps", "median_px": "med", "p99_px": "p99", "gap_rms_px": "gap10",
+HEADS = {"decode_fps": "dec fps", "track_fps": "trk fps", "cpu_ratio": "cpu r", "median_px": "med", "p99_px": "p99", "gap_rms_px": "gap10",
          "extra_max_px": "xtra"}
 
 
@@ -180,27 +187,31 @@ def print_row(row: dict, *, header: bool) -> None:
     print(" ".join(f.format(row[c]) for c, f in COLUMNS), flush=True)
 
 
-def summarise(rows: list[dict]) -> dict:
-    """Worst case over the clips of every targeted figure, with pass/fail (and the pooled gap RMS)."""
+def summarise(rows: list[dict], timed: list[dict]) -> dict:
+    """Worst case over the clips of every targeted figure, with pass/fail (and the pooled gap RMS).
+
+    Speed is judged on the ``timed`` rows (the long rendered clips); a clip of
+    a few dozen frames decodes in milliseconds, too short to time.
+    """
+    finite = [r for r in rows if np.isfinite(r["gap_rms_px"])]
     worst = {
-        "ratio": min(r["ratio"] for r in rows),
+        "ratio": min(r["ratio"] for r in timed),
+        "cpu_ratio": min(r["cpu_ratio"] for r in timed),
         "median_px": max(r["median_px"] for r in rows),
         "p99_px": max(r["p99_px"] for r in rows),
         "swaps": sum(r["swaps"] for r in rows),
-        "gap_rms_px": max((r["gap_rms_px"] for r in rows if np.isfinite(r["gap_rms_px"])), default=float("nan")),
+        "gap_rms_px": max((r["gap_rms_px"] for r in finite), default=float("nan")),
     }
-    ok = {
-        "ratio": worst["ratio"] >= TARGETS["ratio"],
-        "median_px": worst["median_px"] <= TARGETS["median_px"],
-        "p99_px": worst["p99_px"] <= TARGETS["p99_px"],
-        "swaps": worst["swaps"] == TARGETS["swaps"],
-        "gap_rms_px": worst["gap_rms_px"] <= TARGETS["gap_rms_px"],
-    }
-    out = {k: f"{worst[k]:.3f} ({'ok' if ok[k] else 'MISSED'}; target {'>=' if k == 'ratio' else '<='} {TARGETS[k]})" for k in worst}
-    n = sum(r["short_gap_samples"] for r in rows if np.isfinite(r["gap_rms_px"]))
-    pooled = np.sqrt(sum(r["gap_rms_px"] ** 2 * r["short_gap_samples"] for r in rows if np.isfinite(r["gap_rms_px"])) / max(n, 1))
+    target = dict(TARGETS, cpu_ratio=TARGETS["ratio"])
+    out = {}
+    for k, v in worst.items():
+        higher = k in ("ratio", "cpu_ratio")
+        ok = v >= target[k] if higher else v <= target[k]
+        out[k] = f"{v:.3f} ({'ok' if ok else 'MISSED'}; target {'>=' if higher else '<='} {target[k]})"
+    n = sum(r["short_gap_samples"] for r in finite)
+    pooled = np.sqrt(sum(r["gap_rms_px"] ** 2 * r["short_gap_samples"] for r in finite) / max(n, 1))
     out["gap_rms_px pooled over clips"] = f"{pooled:.3f} ({n} filled samples)"
-    out["clips with gap_rms_px <= 2"] = f"{sum(r['gap_rms_px'] <= 2 for r in rows if np.isfinite(r['gap_rms_px']))} of {len(rows)}"
+    out["clips with gap_rms_px <= 2"] = f"{sum(r['gap_rms_px'] <= 2 for r in finite)} of {len(finite)}"
     return out
 
 

@@ -27,7 +27,7 @@ connected components, to start tracking and to re-acquire a lost marker.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -78,10 +78,10 @@ class ColorModel:
 
     floor: float = MIN_CHROMA_FLOOR
     hue_tol_deg: float = HUE_TOL_DEG
+    tan_tol: float = field(init=False, repr=False)
 
-    @property
-    def tan_tol(self) -> float:
-        return float(np.tan(np.deg2rad(self.hue_tol_deg)))
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "tan_tol", float(np.tan(np.deg2rad(self.hue_tol_deg))))
 
 
 def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG, stride: int = 4) -> ColorModel:
@@ -117,7 +117,8 @@ def marker_weights(pixels: np.ndarray, markers: np.ndarray, model: ColorModel) -
     ndarray, shape (M, N), float32
         ``max(p - floor, 0)`` where the hue is within the band, else 0.
     """
-    pq = np.matmul(pixels.astype(np.float32), PROJECTION[markers])
+    proj = PROJECTION if len(markers) == N_MARKERS and markers[0] == 0 and markers[-1] == N_MARKERS - 1 else PROJECTION[markers]
+    pq = np.matmul(pixels.astype(np.float32), proj)
     p = pq[..., 0]
     w = p - np.float32(model.floor)
     np.maximum(w, 0, out=w)

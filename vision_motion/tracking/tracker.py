@@ -252,7 +252,8 @@ class _Tracker:
             any_lost = self.n_lost > 0 and lost.any()
             if any_lost:
                 # tracked markers move with their own velocity and acceleration, lost ones with the body's
-                body = s.vel[self.prev_visible].mean(axis=0) if self.prev_visible.any() else np.zeros(2)
+                seen = s.vel[self.prev_visible]
+                body = seen.sum(axis=0) / len(seen) if len(seen) else np.zeros(2)
                 pred[lost] = s.pos[idx[lost]] + body
             cen, area = self._measure(frame, pred, idx)
             typical = s.area[idx]
@@ -264,7 +265,7 @@ class _Tracker:
             # marker against the others (mean ratio of the plausible ones), not against its past alone
             plausible = ratio[(ratio > 0.6) & (ratio < 1.6)]
             if plausible.size >= 3:
-                ratio /= plausible.mean()
+                ratio /= plausible.sum() / plausible.size
             lo, hi = opt.visible_area
             good = (ratio >= lo) & (ratio <= hi)
             all_good = good.all()
