@@ -329,6 +329,24 @@ def test_cli_track_round_trip(moving, tmp_path, capsys):
     assert np.isnan(raw.points[15:23, MARKER_NAMES.index("right_wrist")]).all() and not raw.filled.any()
 
 
+def test_cli_default_output_and_bad_output_name(moving, tmp_path, capsys):
+    import shutil
+
+    clip = shutil.copy(moving[0], tmp_path / "walk.mp4")
+    assert main(["track", str(clip), "--quiet"]) == 0
+    assert (tmp_path / "walk.tracks.npz").is_file()
+    assert main(["track", str(clip), "-o", str(tmp_path / "walk.txt")]) == 2
+    assert "error: --output: expected a file name ending in .npz, got '" in capsys.readouterr().err
+    assert not (tmp_path / "walk.txt").exists()
+
+
+def test_lazy_top_level_export(moving):
+    import vision_motion
+
+    traj = vision_motion.track_video(moving[0])
+    np.testing.assert_array_equal(traj.visible, moving[3].visible)
+
+
 def test_cli_bad_input_exit_2_and_no_output(tmp_path, capsys):
     bad = _write(tmp_path / "bad.mp4", b"not a video at all" * 50)
     out = tmp_path / "bad.tracks.npz"

@@ -15,6 +15,9 @@ _EXPORTS = {
     "VideoInfo": "video",
     "write_video": "video",
     "track_video": "tracker",
+    "TrackerOptions": "tracker",
+    "iter_frames_threaded": "video",
+    "open_video_threaded": "video",
 }
 
 
