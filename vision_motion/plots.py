@@ -96,9 +96,10 @@ def weight_bars(weights: Mapping[str, float], path: str | os.PathLike, *, scores
     """Bar chart of the linear-combination weights (and the class scores D_k beside them)."""
     plt = _plt()
     ncols = 2 if scores else 1
-    fig, axes = plt.subplots(1, ncols, figsize=(5 * ncols + 2, 3.5), squeeze=False)
     names = list(weights)
+    fig, axes = plt.subplots(1, ncols, figsize=(5 * ncols + 2, max(3.5, 0.2 * len(names) + 1.0)), squeeze=False)
     axes[0, 0].barh(names, [weights[k] for k in names], color="tab:blue")
+    axes[0, 0].tick_params(axis="y", labelsize=7)
     axes[0, 0].invert_yaxis()
     axes[0, 0].set_xlabel("weight c_p")
     axes[0, 0].set_title(title or "weights of the prototypes")
