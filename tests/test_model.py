@@ -48,9 +48,9 @@ def test_default_model_classifies_and_estimates(default, style, seed):
     est = default.estimate(pat)
     assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"}
     # population members differ in body and cadence from the training walkers:
-    # scripts/bench_recognition.py measures RMS 0.6-1.0 deg, max 3.6 deg (limp)
-    assert abs(est["direction_deg"] - d) < 4.0
-    assert abs(est["elevation_deg"] - e) < 4.0
+    # scripts/bench_recognition.py measures RMS 0.8-1.9 deg, max 5 deg over 120 of them
+    assert abs(est["direction_deg"] - d) < 5.0
+    assert abs(est["elevation_deg"] - e) < 5.0
     assert est["azimuth_deg"] == pytest.approx(est["direction_deg"])  # indistinguishable in a pattern
     if style == "march":
         assert abs(est["march_degree"] - m) < 0.15

@@ -649,7 +649,8 @@ DEFAULT_MARCH_EXAMPLES: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)
 DEFAULT_POPULATION: int = 40
 """Seeded members of the walker population per style, at random views, added to
 the network examples so that the networks see body and cadence variation
-(direction RMS on new population members drops from 0.6-1.6 to 0.6-1.0 deg)."""
+(it lowers the direction error on new population members by about a third;
+``scripts/bench_recognition.py`` prints the built-in model's accuracy)."""
 
 DEFAULT_SEED: int = 20000
 """Seed of the built-in model's population examples."""
