@@ -581,7 +581,8 @@ def _local_cost_matrix(gram: np.ndarray, pnorm: np.ndarray, rnorm: np.ndarray, l
     return cost
 
 
-_BLOCK_BYTES = 1_500_000
+_BLOCK_BYTES = 6_000_000
+_MAX_BLOCK = 256
 """Working-set target per block of pairs: large batches are processed in blocks whose
 cost matrices stay cache-sized (faster than one huge array; no loop over single pairs)."""
 
@@ -593,7 +594,7 @@ def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method:
     cells = N_STEPS * ((N_STEPS - 1) * upsample + 1 + 4 * upsample) * 8
     if method == "dense":
         cells *= upsample
-    block = int(min(256, max(16, _BLOCK_BYTES // cells)))
+    block = int(min(_MAX_BLOCK, max(16, _BLOCK_BYTES // cells)))
     if b <= block:
         return _solve_block(ref, pats, lam, upsample, method, tau_modes)
     parts = [_solve_block(ref, pats[i : i + block], lam, upsample, method, tau_modes) for i in range(0, b, block)]
