@@ -582,9 +582,10 @@ def _local_cost_matrix(gram: np.ndarray, pnorm: np.ndarray, rnorm: np.ndarray, l
 
 
 _BLOCK_BYTES = 6_000_000
-_MAX_BLOCK = 256
 """Working-set target per block of pairs: large batches are processed in blocks whose
 cost matrices stay cache-sized (faster than one huge array; no loop over single pairs)."""
+_MAX_BLOCK = 256
+"""Largest block of pairs."""
 
 
 def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "local",
