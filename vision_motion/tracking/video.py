@@ -46,8 +46,16 @@ class VideoInfo:
     n_frames: int
 
 
-def _open(path: Path, param: str) -> cv2.VideoCapture:
-    cap = cv2.VideoCapture(str(path))
+def _open(path: Path, param: str, threads: int | None = None) -> cv2.VideoCapture:
+    cap = None
+    if threads is not None:
+        # FFmpeg with a fixed number of decoding threads (falls back to the default backend)
+        cap = cv2.VideoCapture(str(path), cv2.CAP_FFMPEG, [cv2.CAP_PROP_N_THREADS, int(threads)])
+        if not cap.isOpened():
+            cap.release()
+            cap = None
+    if cap is None:
+        cap = cv2.VideoCapture(str(path))
     if not cap.isOpened():
         cap.release()
         raise fail(param, "a video file OpenCV can decode (e.g. H.264 or MPEG-4 in .mp4/.avi)", str(path),
@@ -209,8 +217,13 @@ def iter_frames_threaded(path: str | os.PathLike, param: str = "video", *, chunk
     return _threaded(_open(p, param), [], chunk, buffer)
 
 
-def open_video_threaded(path: str | os.PathLike, param: str = "video", *, chunk: int = 4, buffer: int = 16) -> tuple[VideoInfo, Iterator[np.ndarray]]:
+def open_video_threaded(path: str | os.PathLike, param: str = "video", *, chunk: int = 4, buffer: int = 16,
+                        decoder_threads: int | None = 1) -> tuple[VideoInfo, Iterator[np.ndarray]]:
     """Open a video once: check it like :func:`read_video_info` and decode its frames in a background thread.
+
+    ``decoder_threads`` limits FFmpeg's own decoding threads (None = its
+    default, one per core): with the caller working on the other core, one
+    decoding thread wastes no CPU on synchronisation.
 
     Returns
     -------
@@ -219,7 +232,7 @@ def open_video_threaded(path: str | os.PathLike, param: str = "video", *, chunk:
         close the iterator to stop early.
     """
     p = check_input_file(path, param, what="video file")
-    cap = _open(p, param)
+    cap = _open(p, param, decoder_threads)
     try:
         info, first = _probe(cap, p, param)
     except BaseException:
