@@ -348,3 +348,22 @@ def test_cli_morph_warns_when_unnatural(tmp_path, capsys):
     assert cli.main(["morph", "--weights", "walk=0.5,run=0.5", *common]) == 0
     cap = capsys.readouterr()
     assert json.loads(cap.out)["naturalness"]["natural"] is True and "unnatural" not in cap.err
+
+
+@pytest.mark.slow
+def test_cli_train_and_classify_rendered_clips(tmp_path, capsys):
+    """End to end on video: render -> train from the clips' sidecars -> classify a new clip."""
+    from vision_motion.render import render_clip
+
+    clips = tmp_path / "clips"
+    clips.mkdir()
+    for style in ("walk", "run"):
+        for az in (-20.0, 20.0):
+            render_clip(clips / f"{style}_{az:+.0f}.mp4", style, azimuth=az, elevation=10.0, cycles=2.0, fps=25.0)
+    test = tmp_path / "test.mp4"
+    render_clip(test, "run", azimuth=12.0, elevation=8.0, cycles=2.0, fps=25.0, walker_seed=5)
+    assert cli.main(["train", str(clips), "-o", str(tmp_path / "model"), "--json", "-q"]) == 0
+    summary = _json_out(capsys)
+    assert summary["n_prototypes"] == 4 and summary["classes"] == ["run", "walk"]
+    assert cli.main(["classify", str(test), "--model", str(tmp_path / "model"), "--json", "-q"]) == 0
+    assert _json_out(capsys)["label"] == "run"
