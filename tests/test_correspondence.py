@@ -567,3 +567,17 @@ def test_batch_container_copies_and_freezes_its_arrays():
         batch[2]
     with pytest.raises(InputError, match=r"xi: expected an array of shape \(2, 21, 12, 2\), got shape \(3, 21, 12, 2\)"):
         CorrespondenceBatch(tau=tau, xi=np.zeros((3, N_STEPS, N_MARKERS, 2)), cost=np.zeros(2), path=np.zeros((2, N_STEPS), int))
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+def test_open_cycles_still_warp_exactly(upsample):
+    # real data may not close exactly (last row != first row): the grid identity must still hold
+    rng = np.random.default_rng(13)
+    ref, pat, _ = cycle_pair(13, warp_fn=limp_like)
+    ref = ref + rng.normal(scale=0.02, size=ref.shape)
+    pat = pat + rng.normal(scale=0.02, size=pat.shape)
+    assert np.abs(ref[-1] - ref[0]).max() > 0.01
+    c = correspond(ref, pat, upsample=upsample)
+    np.testing.assert_allclose(warp(ref, c, upsample=upsample).points, pat, atol=1e-12)
+    # warp_at treats the cycle as periodic: phase 1 is phase 0 again, so only the open rows are compared
+    np.testing.assert_allclose(warp_at(ref, c, step_phases()[:-1], upsample=upsample), pat[:-1], atol=1e-12)
