@@ -553,13 +553,16 @@ def _continuous_step(grid: _Grid, gram: np.ndarray, pnorm: np.ndarray, center: n
     return np.where(err[1] < err[0], s_opt[1], s_opt[0])
 
 
-def _best_sample(grid: _Grid, gram: np.ndarray, start: np.ndarray, mpos: np.ndarray, lam: float, width: int) -> np.ndarray:
+def _best_sample(grid: _Grid, gram: np.ndarray, start: np.ndarray, mpos: np.ndarray, lam: float, width: int,
+                 table: np.ndarray | None = None) -> np.ndarray:
     """Index of the grid sample minimising ``|p[m] - rows[j]|^2 + lam (j - mpos)^2`` for ``|j - start| <= width``.
 
-    ``gram (B, M, R)``, ``start (B, M)`` int; returns (B, M) int64.
+    ``gram (B, M, R)``, ``start (B, M)`` int; ``table`` the precomputed
+    ``|rows[j]|^2 + lam (j - mpos[m])^2`` (M, R), if at hand; returns (B, M) int64.
     """
     b, m_len, r_len = gram.shape
-    table = grid.norm[None, :] + lam * (np.arange(r_len)[None, :] - mpos[:, None]) ** 2  # (M, R), |p|^2 dropped
+    if table is None:
+        table = grid.norm[None, :] + lam * (np.arange(r_len)[None, :] - mpos[:, None]) ** 2  # (M, R), |p|^2 dropped
     cand = np.minimum(np.maximum(start[..., None] + np.arange(-width, width + 1), 0), r_len - 1)  # clipped duplicates are harmless
     f = table.reshape(-1)[(np.arange(0, m_len * r_len, r_len)[:, None] + cand)]
     f -= 2.0 * gram.reshape(-1)[np.arange(0, b * m_len * r_len, r_len).reshape(b, m_len, 1) + cand]
@@ -633,17 +636,36 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
         return _solve_dense(ref, pats, lam, u, tau_modes)
     pnorm = np.einsum("bmd,bmd->bm", pats, pats)
     mpos = np.arange(N_STEPS) * float(u)
-    grid, coef = _reference_grid(np.ascontiguousarray(ref, dtype=np.float64).tobytes(), u)
+    key = np.ascontiguousarray(ref, dtype=np.float64).tobytes()
+    grid, coef = _reference_grid(key, u)
     gram = np.matmul(pats, grid.rows.T)  # (B, N, (N-1) u + 1)
     if u == 1 or method == "local":
-        total, path = _dp(_local_cost_matrix(gram[:, :, ::u], pnorm, grid.norm[::u], lam))
-        center = path if u == 1 else _best_sample(grid, gram, path * u, mpos, lam / u**2, u)
+        cost = gram[:, :, ::u] * -2.0
+        cost += pnorm[:, :, None]
+        cost += _tables(key, u, lam)[0]  # eq. 11; the expanded square may round a few ulp below zero
+        total, path = _dp(cost)
+        center = path if u == 1 else _best_sample(grid, gram, path * u, mpos, lam / u**2, u, _tables(key, u, lam)[1])
     else:
         cost = _local_cost_matrix(gram, pnorm, grid.norm, lam / u**2, mpos)
         total, center = _dp(cost, max_step=2 * u)
         path = np.rint(center / u).astype(np.int64)
     s = _continuous_step(grid, gram, pnorm, center, mpos, lam / u**2) / u
     return _finish(ref, pats, s, total, path, u, tau_modes, coef)
+
+
+@functools.lru_cache(maxsize=64)
+def _tables(key: bytes, u: int, lam: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pattern-independent parts of the errors (cached with the reference grid):
+    ``|ref[r]|^2 + lam (r - m)^2`` on the 21 samples (N, N), and the same on the
+    dense grid with ``lam / u^2`` (N, (N-1) u + 1) for the dense-sample search."""
+    grid, _ = _reference_grid(key, u)
+    m = np.arange(N_STEPS)
+    coarse = grid.norm[::u][None, :] + lam * (m[None, :] - m[:, None]) ** 2.0
+    r = np.arange(grid.rows.shape[0])
+    dense = grid.norm[None, :] + (lam / u**2) * (r[None, :] - u * m[:, None]) ** 2.0
+    coarse.setflags(write=False)
+    dense.setflags(write=False)
+    return coarse, dense
 
 
 @functools.lru_cache(maxsize=32)
