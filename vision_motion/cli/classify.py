@@ -31,36 +31,10 @@ def load_model_arg(model_dir: str | None) -> Any:
 
 
 def load_input_pattern(path: str, model: Any, progress: bool) -> Any:
-    """Any supported input -> Pattern (video: track, fill gaps, normalise), phase-aligned to the model's reference."""
-    try:
-        from ..pipeline import load_pattern
-    except ImportError:  # pragma: no cover - the shared loader is not installed yet: patterns and tracks only
-        return _load_pattern_fallback(path, model, progress)
-    return load_pattern(path, reference=None if model is None else model.reference, progress=progress)
+    """Any supported input -> Pattern (video: track, fill gaps, normalise), phase-aligned to the model's prototypes."""
+    from ..pipeline import alignment_reference, load_pattern
 
-
-def _load_pattern_fallback(path: str, model: Any, progress: bool) -> Any:  # pragma: no cover
-    import numpy as np
-
-    from .._io import VIDEO_EXTENSIONS
-    from .._validation import check_input_file
-    from ..containers import load
-
-    p = check_input_file(path, "input")
-    if p.name.endswith(".pattern.npz"):
-        return load(p, "pattern")
-    from ..gaps import fill_gaps
-    from ..preprocess import make_pattern
-
-    if p.suffix.lower() in VIDEO_EXTENSIONS:
-        from ..tracking import track_video
-
-        traj = track_video(p, progress=progress)
-    else:
-        traj = load(p, "trajectories")
-    if np.isnan(traj.points).any():
-        traj = fill_gaps(traj)
-    return make_pattern(traj, reference=None if model is None else model.reference)
+    return load_pattern(path, reference=alignment_reference(model), progress=progress)
 
 
 def format_scores(res: dict[str, Any], top: int = 5) -> str:

@@ -12,10 +12,6 @@ DESCRIPTION = (
     "prototype at the frontal-most view). Warns when the combination is flagged as unnatural."
 )
 
-HIP_HEAD_M: float = 0.62
-"""Hip-head distance (metres) of the rendered figure (the pattern is in hip-head units)."""
-
-
 def parse_weights(text: str) -> dict[str, float]:
     """Parse ``name=value,name=value`` into a dict (InputError on bad syntax)."""
     from .._validation import fail
@@ -50,102 +46,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the weights used, output files and naturalness as JSON")
 
 
-def cycle_at(points: Any, phases: Any) -> Any:
-    """Evaluate a closed 21-step cycle (N_STEPS, N_MARKERS, 2) at phases in [0, 1) by trigonometric interpolation."""
-    import numpy as np
-
-    from ..containers import N_STEPS
-
-    x = np.asarray(points, float)[: N_STEPS - 1]  # the last row repeats the first
-    n = len(x)
-    coef = np.fft.rfft(x, axis=0) / n
-    k = np.arange(coef.shape[0])
-    w = np.where((k == 0) | ((n % 2 == 0) & (k == n // 2)), 1.0, 2.0)
-    ph = np.asarray(phases, float)[:, None]
-    e = np.exp(2j * np.pi * ph * k[None, :]) * w[None, :]
-    return np.real(np.tensordot(e, coef, axes=(1, 0)))
-
-
-def pattern_to_joints(points: Any, n_frames: int, period_frames: float) -> Any:
-    """3-D joints (n_frames, N_MARKERS, 3) in metres for the renderer: x, y from the pattern, z = side."""
-    import numpy as np
-
-    from ..markers import MARKER_NAMES
-
-    xy = cycle_at(points, (np.arange(n_frames) / period_frames) % 1.0) * HIP_HEAD_M
-    side = np.array([-0.12 if m.startswith("left") else 0.12 if m.startswith("right") else 0.0 for m in MARKER_NAMES])
-    z = np.broadcast_to(side, xy.shape[:2])
-    return np.concatenate([xy[..., :1], xy[..., 1:2] + 1.0, z[..., None]], axis=-1)
-
-
-def _naturalness(model: Any, c: Any) -> dict[str, Any] | None:
-    """The correspondence module's naturalness indicator (Table I) of the combination, as a dict."""
-    import dataclasses
-
-    from .. import correspondence
-
-    fn = getattr(correspondence, "naturalness", None)
-    if fn is None:  # pragma: no cover - older correspondence module
-        return None
-    import inspect
-
-    accepted = inspect.signature(fn).parameters
-    kwargs = {k: v for k, v in (("upsample", model.hyper_["upsample"]), ("labels", model.names_)) if k in accepted}
-    res = fn(model.reference, model.prototype_batch(), c, **kwargs)
-    doc = dataclasses.asdict(res) if dataclasses.is_dataclass(res) else dict(res)
-    return {k: doc[k] for k in ("natural", "score", "limb", "trunk", "threshold", "reason") if k in doc}
-
-
 def run(args: argparse.Namespace) -> int:
     import json
-    from pathlib import Path
-
-    import numpy as np
 
     from .._io import to_jsonable
-    from .._log import get_logger
-    from .._validation import check_number, check_output_path, fail
-    from ..containers import save
+    from ..morph import write_morph
+    from ..render import parse_size
     from . import progress_enabled
     from .classify import load_model_arg
 
-    log = get_logger("cli.morph")
-    out = check_output_path(args.output)
-    if out.suffix.lower() != ".mp4":
-        raise fail("--output", "a video file name ending in .mp4", str(out), "E.g. -o morph.mp4.")
-    cycles = check_number(args.cycles, "--cycles", low=0.25, high=30)
-    period = check_number(args.period, "--period", low=0.2, high=5.0)
-    fps = check_number(args.fps, "--fps", low=1, high=240)
-    try:
-        w, h = (int(v) for v in args.size.lower().split("x"))
-    except ValueError:
-        raise fail("--size", "WIDTHxHEIGHT, e.g. 480x480", repr(args.size)) from None
     weights = parse_weights(args.weights)
+    size = parse_size(args.size)
     model = load_model_arg(args.model)
-    c = model.resolve_weights(weights)
-    pattern = model.synthesize(c)
-    nat = _naturalness(model, c)
-    if nat is not None and nat.get("natural") is False:
-        log.warning("this combination is flagged as unnatural (naturalness score %.3g > %.3g): it mixes different "
-                    "styles at very different views (paper Table I), so limbs may contract and the trunk twist%s",
-                    nat["score"], nat["threshold"], f" ({nat['reason']})" if nat.get("reason") else "")
-
-    from ..render import render_motion
-    from ..tracking.video import write_video
-
-    period_frames = period * fps
-    n_frames = max(2, int(round(cycles * period_frames)))
-    frames, _ = render_motion(pattern_to_joints(pattern.points, n_frames, period_frames), fps, size=(w, h), background=False,
-                              progress=progress_enabled(args))
-    pattern_path = out.with_name(out.stem + ".pattern.npz")
-    used = {n: float(v) for n, v in zip(model.names_, c) if v != 0}
-    pattern = pattern.replace(label=None, meta={**pattern.meta, "weights_by_name": used, "naturalness": nat})
-    write_video(out, frames, fps)
-    save(pattern_path, pattern)
-    doc = {"video": str(out), "pattern": str(pattern_path), "weights": used, "n_frames": n_frames, "naturalness": nat}
+    doc = write_morph(args.output, model, weights, cycles=args.cycles, period_s=args.period, fps=args.fps, size=size,
+                      progress=progress_enabled(args))
     if args.json:
         print(json.dumps(to_jsonable(doc), indent=2))
     elif not args.quiet:
-        print(f"wrote {out} ({n_frames} frames) and {pattern_path.name}; weights: "
-              + ", ".join(f"{k}={v:g}" for k, v in used.items()))
+        print(f"wrote {doc['video']} ({doc['n_frames']} frames) and {doc['pattern']}; weights: "
+              + ", ".join(f"{k}={v:g}" for k, v in doc["weights"].items()))
     return 0
