@@ -6,8 +6,9 @@ one reference. vision_motion computes the DP path, the continuous step, both
 fields (tau, xi) and (by default) the smooth time map; tslearn's dtw_path
 (numpy backend) computes a symmetric DTW path + distance; dtaidistance's
 dtw_ndim.distance_fast (C) only the DTW distance. All on the same inputs, in
-the same run; best of several repeats, CPU time of the process (robust when
-other jobs share the cores; wall clock in parentheses).
+the same run; best of several repeats, wall clock (the process CPU time in
+parentheses: it exceeds the wall clock when BLAS uses both cores, and it is the
+better guide when other jobs share the machine -- the load average is printed).
 Targets: <= 150 us for a single pair, <= 20 us per pair in a batch of 1000.
 
     .venv/bin/python scripts/bench_correspondence.py [--quick] [--out reports/bench_correspondence]
@@ -54,7 +55,7 @@ def best_time(fn, repeats: int) -> tuple[float, float]:
 
 
 def add(rows: list[dict], method: str, batch: int, times: tuple[float, float], n: int) -> None:
-    rows.append({"method": method, "batch": batch, "us_per_pair": times[0] / n * 1e6, "wall_us_per_pair": times[1] / n * 1e6})
+    rows.append({"method": method, "batch": batch, "us_per_pair": times[1] / n * 1e6, "cpu_us_per_pair": times[0] / n * 1e6})
 
 
 def main() -> int:
@@ -102,13 +103,13 @@ def main() -> int:
         pass
 
     load = os.getloadavg()
-    print(f"correspondence speed, microseconds per pair: CPU time (wall clock), best of {repeats}; "
+    print(f"correspondence speed, microseconds per pair: wall clock (process CPU time), best of {repeats}; "
           f"load average {load[0]:.2f} on {os.cpu_count()} cores")
     names = list(dict.fromkeys(r["method"] for r in rows))
     print(f"{'method':>58} " + " ".join(f"{'B=' + str(b):>17}" for b in BATCHES))
     for name in names:
         cells = [next(r for r in rows if r["method"] == name and r["batch"] == b) for b in BATCHES]
-        print(f"{name:>58} " + " ".join(f"{c['us_per_pair']:8.1f} ({c['wall_us_per_pair']:6.1f})" for c in cells))
+        print(f"{name:>58} " + " ".join(f"{c['us_per_pair']:8.1f} ({c['cpu_us_per_pair']:6.1f})" for c in cells))
     print("targets: " + ", ".join(f"B={b}: <= {t:g} us" for b, t in TARGETS.items()))
     for name in list(methods):
         for b, target in TARGETS.items():

@@ -315,7 +315,7 @@ def _trig_eval(coef: np.ndarray, s: np.ndarray) -> np.ndarray:
     z[..., 0] = 1.0
     z[..., 1:] = np.exp((2j * np.pi / n) * s)[..., None]
     np.cumprod(z[..., 1:], axis=-1, out=z[..., 1:])
-    return (z @ coef).real
+    return (z.reshape(-1, h + 1) @ coef).real.reshape(s.shape + (coef.shape[1],))  # one GEMM
 
 
 def _linear_at(x: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -638,7 +638,7 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
     mpos = np.arange(N_STEPS) * float(u)
     key = np.ascontiguousarray(ref, dtype=np.float64).tobytes()
     grid, coef = _reference_grid(key, u)
-    gram = np.matmul(pats, grid.rows.T)  # (B, N, (N-1) u + 1)
+    gram = _rows_dot(pats, grid.rows)  # (B, N, (N-1) u + 1)
     if u == 1 or method == "local":
         cost = gram[:, :, ::u] * -2.0
         cost += pnorm[:, :, None]
@@ -651,6 +651,12 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
         path = np.rint(center / u).astype(np.int64)
     s = _continuous_step(grid, gram, pnorm, center, mpos, lam / u**2) / u
     return _finish(ref, pats, s, total, path, u, tau_modes, coef)
+
+
+def _rows_dot(x: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``x (B, M, D) . rows (R, D)`` -> (B, M, R) as one matrix product (not B small ones)."""
+    b, m_len, d = x.shape
+    return (x.reshape(b * m_len, d) @ rows.T).reshape(b, m_len, rows.shape[0])
 
 
 @functools.lru_cache(maxsize=64)
@@ -722,7 +728,7 @@ def _solve_dense(ref: np.ndarray, pats: np.ndarray, lam: float, u: int, tau_mode
     grid = _Grid.of(mat @ ref, u)
     pat_g = np.matmul(mat, pats)
     pnorm = np.einsum("bmd,bmd->bm", pat_g, pat_g)
-    gram = np.matmul(pat_g, grid.rows.T)
+    gram = _rows_dot(pat_g, grid.rows)
     lam_g = lam / u**2
     total, path_g = _dp(_local_cost_matrix(gram, pnorm, grid.norm, lam_g))
     s_g = _continuous_step(grid, gram, pnorm, path_g, np.arange(grid.rows.shape[0], dtype=np.float64), lam_g)
