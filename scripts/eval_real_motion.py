@@ -227,7 +227,8 @@ def plot(result: dict, png: Path) -> None:
     for ax in axes:
         ax.legend(fontsize=8)
     s = result["summary"]
-    fig.suptitle(f"{result['settings']['classes']} model (synthetic prototypes) on {s['n']} renderings of real clips: walk-vs-run accuracy "
+    fig.suptitle(f"{result['settings']['classes']} model (synthetic prototypes), {result['settings']['source']}: {s['n'] - s['n_errors']} of {s['n']} "
+                 f"renderings of real clips gave a pattern; walk-vs-run accuracy "
                  f"{100 * s.get('walk_vs_run_accuracy', float('nan')):.0f} %, 4-class {100 * s.get('four_class_accuracy', float('nan')):.0f} %", fontsize=10)
     fig.text(0.01, 0.01, "Data: Bandai-Namco Research Motion Dataset (CC BY-NC 4.0, arXiv:2306.08861)", fontsize=7)
     fig.tight_layout(rect=(0, 0.03, 1, 0.95))
