@@ -69,7 +69,7 @@ raw shifts: up to 3 % / 9 %). ``tau_modes=0`` keeps the raw eq. 17 result.
 
 Speed
 -----
-:func:`correspond_batch` is vectorised over the batch (blocks of up to 256
+:func:`correspond_batch` is vectorised over the batch (blocks of up to 128
 pairs; the DP loops over the 21 pattern steps only); see
 ``scripts/bench_correspondence.py``.
 
@@ -587,8 +587,9 @@ def _local_cost_matrix(gram: np.ndarray, pnorm: np.ndarray, rnorm: np.ndarray, l
 _BLOCK_BYTES = 6_000_000
 """Working-set target per block of pairs: large batches are processed in blocks whose
 cost matrices stay cache-sized (faster than one huge array; no loop over single pairs)."""
-_MAX_BLOCK = 256
-"""Largest block of pairs."""
+_MAX_BLOCK = 128
+"""Largest block of pairs (larger blocks make OpenBLAS split the products over threads, which
+was slower than single-threaded blocks in scripts/bench_correspondence.py)."""
 
 
 def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "local",
