@@ -367,3 +367,44 @@ def test_cli_train_and_classify_rendered_clips(tmp_path, capsys):
     assert summary["n_prototypes"] == 4 and summary["classes"] == ["run", "walk"]
     assert cli.main(["classify", str(test), "--model", str(tmp_path / "model"), "--json", "-q"]) == 0
     assert _json_out(capsys)["label"] == "run"
+
+
+def _same_results(a, b):
+    assert [r["label"] for r in a] == [r["label"] for r in b]
+    for ra, rb in zip(a, b):
+        for key in ("scores", "weights"):
+            assert ra[key] == pytest.approx(rb[key], abs=1e-6)
+        for key in ("direction_deg", "elevation_deg", "march_degree"):
+            assert (ra[key] is None and rb[key] is None) or ra[key] == pytest.approx(rb[key], abs=1e-4)
+
+
+def test_default_model_disk_cache(tmp_path, monkeypatch):
+    from vision_motion import model as M
+
+    monkeypatch.setenv(M.CACHE_ENV, str(tmp_path / "cache"))
+    probe = np.stack([walker_pattern(s, azimuth=12.0, elevation=-7.0).points for s in ("walk", "run", "limp")])
+    M.default_model.cache_clear()
+    try:
+        built = M.default_model()
+        folder = tmp_path / "cache" / M._default_model_key()
+        assert (folder / M.JSON_NAME).is_file()
+        M.default_model.cache_clear()
+        loaded = M.default_model()
+        assert loaded is not built
+        _same_results(loaded.analyse_batch(probe), built.analyse_batch(probe))
+        (folder / M.JSON_NAME).write_text("{broken")  # a damaged entry is rebuilt, not fatal
+        M.default_model.cache_clear()
+        rebuilt = M.default_model()
+        _same_results(rebuilt.analyse_batch(probe), built.analyse_batch(probe))
+        assert M.load_model(folder).names_ == built.names_
+    finally:
+        M.default_model.cache_clear()
+
+
+@pytest.mark.parametrize("value, expected", [("off", None), ("", None), ("/x/y", "/x/y")])
+def test_cache_dir_setting(monkeypatch, value, expected):
+    from vision_motion import model as M
+
+    monkeypatch.setenv(M.CACHE_ENV, value)
+    got = M.default_model_cache_dir()
+    assert (None if got is None else str(got)) == expected

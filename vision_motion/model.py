@@ -706,6 +706,48 @@ def default_training_set() -> tuple[list[Pattern], np.ndarray]:
     return pats, np.array(proto)
 
 
+CACHE_ENV: str = "VISION_MOTION_CACHE_DIR"
+"""Environment variable naming the cache folder; ``off`` (or empty) disables the disk cache."""
+
+_MODEL_SOURCES: tuple[str, ...] = ("walker", "camera", "containers", "markers", "correspondence", "weights", "recognition", "model")
+"""Modules whose code shapes the built-in model: their source is part of the cache key."""
+
+
+def default_model_cache_dir() -> Path | None:
+    """Folder of the built-in model's disk cache, or None when disabled.
+
+    ``$VISION_MOTION_CACHE_DIR`` if set (``off`` disables), else
+    ``$XDG_CACHE_HOME/vision_motion`` or ``~/.cache/vision_motion``. The entry
+    is named by the package version and a hash of the source of every module
+    that shapes the model, so a code change never loads a stale model.
+    """
+    env = os.environ.get(CACHE_ENV)
+    if env is not None:
+        return None if env.strip().lower() in ("", "off", "0", "none") else Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "vision_motion"
+
+
+def _default_model_key() -> str:
+    import importlib
+
+    h = hashlib.sha1(__version__.encode())
+    for name in _MODEL_SOURCES:
+        mod = importlib.import_module(f"vision_motion.{name}")
+        h.update(Path(mod.__file__).read_bytes())
+    return f"default-model-{__version__}-{h.hexdigest()[:16]}"
+
+
+def _cached_default_model(folder: Path) -> MorphableModel | None:
+    if not (folder / JSON_NAME).is_file():
+        return None
+    try:
+        return load_model(folder)
+    except InputError as exc:
+        log.warning("ignoring a damaged cached model in %s (%s); rebuilding it", folder, exc)
+        return None
+
+
 @functools.lru_cache(maxsize=1)
 def default_model() -> MorphableModel:
     """The built-in model, built deterministically from the synthetic walker on first use.
@@ -717,7 +759,22 @@ def default_model() -> MorphableModel:
     the camera's side rotation, so ``azimuth_deg`` reports the same side
     rotation: read ``direction_deg`` for a walker heading obliquely past a fixed
     camera, ``azimuth_deg`` for a walker crossing the view of a rotated camera.
-    Cached per process.
+    Cached per process and on disk (see :func:`default_model_cache_dir`), so
+    a command after the first one loads it in well under a second instead of
+    building it.
     """
+    cache = default_model_cache_dir()
+    folder = None if cache is None else cache / _default_model_key()
+    if folder is not None:
+        model = _cached_default_model(folder)
+        if model is not None:
+            return model
     pats, proto = default_training_set()
-    return MorphableModel().fit(pats, prototypes=proto)
+    model = MorphableModel().fit(pats, prototypes=proto)
+    if folder is not None:
+        try:
+            folder.parent.mkdir(parents=True, exist_ok=True)
+            model.save(folder)
+        except OSError as exc:  # a read-only home must not stop recognition
+            log.warning("could not cache the built-in model in %s: %s", folder, exc)
+    return model
