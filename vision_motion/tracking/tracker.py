@@ -325,9 +325,9 @@ class _Tracker:
         s, opt = self.s, self.opt
         j = np.flatnonzero(gone)
         cen, area = cen.copy(), area.copy()
-        # tracked markers: the window grows over the first misses; lost ones (coasting with the body,
-        # also found by the periodic region search) keep the smallest large window
-        missed = np.where(s.lost[idx[j]], 0, np.minimum(s.miss[idx[j]], 3))
+        # tracked markers: the window grows over the first misses (3, 6, 9, 12 window sizes); lost ones
+        # (coasting with the body, also found by the periodic region search) a fixed 9 window sizes
+        missed = np.where(s.lost[idx[j]], 2, np.minimum(s.miss[idx[j]], 3))
         for k in np.unique(missed):
             jj = j[missed == k]
             half = int(min(3 * self.half * (1 + k), max(self.w, self.h) // 4))
