@@ -422,6 +422,15 @@ def main(argv: list[str] | None = None) -> int:
     print_table(rows)
     summ = summary(rows)
     print_summary(summ)
+    by_elev = {}
+    for e in sorted({r["elevation"] for r in rows}):
+        vals = [r["rms"] for r in rows if r["elevation"] == e and not r.get("error")]
+        persp = [r["perspective_rms"] for r in rows if r["elevation"] == e and not r.get("error")]
+        if vals:
+            by_elev[str(e)] = {"rms": _nanmax(vals), "perspective_rms": _nanmax(persp)}
+    print("\nworst RMS by elevation: " + ", ".join(f"{e} deg: {v['rms']:.4f} (perspective alone {v['perspective_rms']:.4f})"
+                                                for e, v in by_elev.items()))
+    summ = {**summ, "by_elevation": by_elev}
     result = {"source": args.source, "order": args.order, "noise_px": args.noise, "rows": rows, "summary": summ}
     if args.orders:
         result["order_sweep"] = order_sweep(args, (2, 3, 4, 6, 8))

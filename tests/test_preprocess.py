@@ -237,6 +237,9 @@ def test_metadata_and_fourier_residual():
     assert m["fourier_residual"] == pytest.approx(np.sqrt(2) * 0.5 / hh_px * dof, rel=0.1)
     assert m["scale_px"] == pytest.approx(hh_px, rel=0.01)
     assert m["frames_used"] == [0, traj.n_frames - 1] and m["cycles_used"] == 3
+    assert m["frames_used"][0] <= m["start_frame"] < m["frames_used"][0] + m["period_frames"]
+    cycles_before = m["start_frame"] / m["period_frames"] - m["start_phase"]
+    assert cycles_before == pytest.approx(round(cycles_before), abs=1e-9)
     json.dumps(m)
 
 
