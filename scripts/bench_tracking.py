@@ -26,6 +26,10 @@ clip of ``synthetic_videos/`` that has a truth file. Markers the view never
 shows (e.g. the far shoulder in a side view) are allowed
 (``min_fraction_visible=0``) so that the accuracy of the others is measured.
 
+Writes ``results.json``, ``accuracy.png`` (per-clip p99 error and gap RMS
+against the targets) and ``tracks_walk_640x480.png`` (filled tracks over a
+frame) into ``--out``.
+
 Usage::
 
     .venv/bin/python scripts/bench_tracking.py [--quick] [--out reports/bench_tracking]
@@ -108,8 +112,11 @@ def evaluate(traj, truth: dict) -> dict:
     }
 
 
-def bench_clip(path: Path, repeats: int) -> dict:
-    """Time decoding and tracking of one clip (interleaved, best of ``repeats``) and evaluate it."""
+def bench_clip(path: Path, repeats: int, png: Path | None = None) -> dict:
+    """Time decoding and tracking of one clip (interleaved, best of ``repeats``) and evaluate it.
+
+    With ``png``, also draw the filled tracks over the frame with the most filled markers.
+    """
     from vision_motion.render import load_clip_truth
 
     dec, trk, dec_cpu, trk_cpu = [], [], [], []
@@ -130,7 +137,37 @@ def bench_clip(path: Path, repeats: int) -> dict:
     row["ratio"] = row["track_fps"] / row["decode_fps"]
     row["cpu_ratio"] = row["decode_cpu_ms"] / row["track_cpu_ms"]
     row.update(evaluate(traj, truth))
+    if png is not None:
+        from vision_motion.plots import tracks_on_frame
+        from vision_motion.tracking import iter_frames
+
+        filled = fill_gaps(traj)
+        index = int(np.argmax(filled.filled.sum(axis=1)))
+        frame = next(f for i, f in enumerate(iter_frames(path)) if i == index)
+        tracks_on_frame(frame, filled, index, png)
     return row
+
+
+def accuracy_png(rows: list[dict], path: Path) -> None:
+    """Bars of the per-clip p99 error of visible markers and RMS of filled gaps, with the targets."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [r["clip"].replace(".mp4", "") for r in rows]
+    fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
+    for ax, key, target, label in ((axes[0], "p99_px", TARGETS["p99_px"], "p99 error of visible markers (px)"),
+                                   (axes[1], "gap_rms_px", TARGETS["gap_rms_px"], "RMS of filled gaps <= 10 frames (px)")):
+        ax.bar(range(len(rows)), [r[key] for r in rows], color="tab:blue")
+        ax.axhline(target, color="tab:red", lw=1, ls="--", label=f"target {target}")
+        ax.set_ylabel(label, fontsize=8)
+        ax.legend(fontsize=8, loc="upper left")
+    axes[1].set_xticks(range(len(rows)))
+    axes[1].set_xticklabels(names, rotation=70, ha="right", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 RENDERED = [
@@ -157,7 +194,8 @@ def main(argv: list[str] | None = None) -> int:
         for k, (name, style, size, kw) in enumerate(RENDERED):
             path = Path(tmp) / name
             render_clip(path, style, size=size, noise=args.noise, cycles=cycles, seed=11 + k, **kw)
-            rows.append(bench_clip(path, repeats))
+            args.out.mkdir(parents=True, exist_ok=True)
+            rows.append(bench_clip(path, repeats, png=args.out / f"tracks_{path.stem}.png" if k == 0 else None))
             print_row(rows[-1], header=k == 0)
         synth = args.synthetic
         if synth.is_dir() and not args.quick:
@@ -171,6 +209,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{key}: {value}")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps({"rows": rows, "summary": summary, "targets": TARGETS}, indent=2, default=float) + "\n")
+    accuracy_png(rows, args.out / "accuracy.png")
+    print(f"\nwrote {args.out / 'results.json'}, {args.out / 'accuracy.png'} and the tracks PNG")
     return 0
 
 
