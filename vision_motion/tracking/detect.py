@@ -182,8 +182,8 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
     if key not in _TEMPLATES:
         _TEMPLATES[key] = _window_template(half, w, step)
     offsets, basis = _TEMPLATES[key]
-    bad = np.isnan(centers).any(axis=1)
-    any_bad = bad.any()
+    any_bad = bool(np.isnan(centers.sum()))
+    bad = np.isnan(centers).any(axis=1) if any_bad else None
     if any_bad:
         centers = np.where(bad[:, None], 0.0, centers)
     c0 = np.rint(centers).astype(np.intp)
@@ -204,9 +204,10 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
         wt = marker_weights(pix, markers, model)
     mom = wt @ basis                                  # (M, 3): total, x moment, y moment
     tot = mom[:, 0].astype(np.float64)
-    empty = tot <= 0
-    if empty.any():
-        any_bad, bad = True, bad | empty
+    if tot.min() <= 0:
+        empty = tot <= 0
+        bad = empty if bad is None else bad | empty
+        any_bad = True
         tot = np.where(empty, 1.0, tot)
     cen = c0 + mom[:, 1:] / tot[:, None]
     area = tot * (step * step) / (FULL_CHROMA[markers] - model.floor)

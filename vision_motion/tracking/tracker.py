@@ -213,8 +213,8 @@ class _Tracker:
             cen, area = self._measure(first, cen, found)
             self.typical_area = float(np.median(area))
             self.radius = float(np.sqrt(self.typical_area / np.pi))
-            if opt.window is None:                     # the window from the measured (not thresholded) size
-                self._set_window(int(np.ceil(1.5 * self.radius)) + WINDOW_MARGIN_PX)
+            # the window from the measured (not thresholded) size
+            self._set_window(int(np.ceil(1.5 * self.radius)) + WINDOW_MARGIN_PX if opt.window is None else self.half)
             self.s.area[:] = self.typical_area
             ok = area >= self.opt.visible_area[0] * self.typical_area
             self.s.pos[found[ok]] = cen[ok]
@@ -232,6 +232,8 @@ class _Tracker:
 
     def _set_window(self, half: int) -> None:
         self.half = half
+        # a centroid farther than this from the window centre may have part of its disc outside
+        self.recentre_px = half - 1.3 * self.radius - 1
 
     # -- one frame -----------------------------------------------------------------
     def step(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -346,8 +348,8 @@ class _Tracker:
         """Window measurement, re-centred for markers found near the window edge."""
         res = detect.detect_in_windows(frame, pred, idx, self.half, self.model)
         cen, area = res.centers, res.area
-        off = np.max(np.abs(cen - np.rint(pred)), axis=1)
-        again = (area > 0) & np.isfinite(off) & (off > self.half - 1.3 * self.radius - 1)
+        # NaN offsets (empty windows) compare False
+        again = np.abs(cen - np.rint(pred)).max(axis=1) > self.recentre_px
         if again.any():
             j = np.flatnonzero(again)
             res2 = detect.detect_in_windows(frame, cen[j], idx[j], self.half, self.model)
