@@ -408,11 +408,19 @@ def estimate_period(points: Any, fps: float | None = None, *, refine: bool = Tru
     return float(period)
 
 
-def _fit_residual(body: np.ndarray, frames: np.ndarray, period: float, order: int) -> float:
+def _fit_residual(body: np.ndarray, frames: np.ndarray, period: float, order: int,
+                  weights: np.ndarray | None = None) -> float:
+    """Mean squared residual of a Fourier (+ drift) fit; with ``weights`` (n, N_MARKERS) weighted fit and mean."""
     design = np.concatenate([_basis(frames / period, order), (frames - frames.mean())[:, None]], axis=1)
-    y = body.reshape(body.shape[0], -1)
-    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
-    return float(np.mean((y - design @ coef) ** 2))
+    if weights is None:
+        y = body.reshape(body.shape[0], -1)
+        coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+        return float(np.mean((y - design @ coef) ** 2))
+    gram = np.einsum("tk,tj,tl->jkl", design, weights, design)
+    rhs = np.einsum("tk,tj,tjd->jkd", design, weights, body)
+    coef = np.linalg.solve(gram + 1e-9 * np.eye(design.shape[1]), rhs)  # (P, K, 2)
+    resid = body - np.einsum("tk,jkd->tjd", design, coef)
+    return float((weights[:, :, None] * resid**2).sum() / (2.0 * weights.sum()))
 
 
 def _refine_period(body: np.ndarray, period: float, frames: np.ndarray, order: int = DEFAULT_ORDER) -> float:
@@ -433,7 +441,8 @@ def _refine_period(body: np.ndarray, period: float, frames: np.ndarray, order: i
 
 
 def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *, order: int = DEFAULT_ORDER,
-                  tolerance: float = 1.25, slack: float = CYCLE_SLACK) -> tuple[int, int, int]:
+                  tolerance: float = 1.25, slack: float = CYCLE_SLACK,
+                  weights: np.ndarray | None = None) -> tuple[int, int, int]:
     """Choose the steadiest run of whole gait cycles.
 
     Every window of ``k`` whole cycles (start frames every ~1/8 cycle) is
@@ -458,6 +467,9 @@ def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *
         Harmonics of the scoring fit.
     tolerance, slack : float
         Acceptance of more cycles (relative, and absolute in hip-head units RMS).
+    weights : ndarray, shape (n, N_MARKERS), optional
+        Sample weights of the scoring fits (interpolated samples count less,
+        so a badly filled gap at the clip's edge does not cost a cycle).
 
     Returns
     -------
@@ -489,11 +501,12 @@ def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *
         best = (np.inf, 0)
         for s in range(0, n - length, step) if n - length > 0 else [0]:
             frames = np.arange(s, s + length + 1, dtype=float)
-            score = _fit_residual(body[s : s + length + 1], frames, period, order)
+            w = None if weights is None else weights[s : s + length + 1]
+            score = _fit_residual(body[s : s + length + 1], frames, period, order, w)
             best = min(best, (score, s))
         # also try the window flush with the end of the clip
         s = n - 1 - length
-        score = _fit_residual(body[s:], np.arange(s, n, dtype=float), period, order)
+        score = _fit_residual(body[s:], np.arange(s, n, dtype=float), period, order, None if weights is None else weights[s:])
         scores[k] = min(best, (score, s))
     floor_k = min(2, max(ks))
     best_rms = math.sqrt(min(v[0] for k, v in scores.items() if k >= floor_k))
@@ -958,15 +971,17 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
     frames_all = np.arange(n, dtype=float)
     scale, _, _ = fit_scale(centred, period0, order=order)
     body = centred / scale[:, None, None]
-    first, last, k = select_cycles(body, period0, cycles, order=order)
+    seen = np.where(np.asarray(traj.visible), 1.0, FILLED_WEIGHT)
+    weights_all = np.minimum(seen, seen[:, HIP : HIP + 1])  # a hidden hip spoils the whole hip-centred frame
+    uniform = bool(np.all(weights_all == weights_all.flat[0]))
+    first, last, k = select_cycles(body, period0, cycles, order=order, weights=None if uniform else weights_all)
     sel = slice(first, last + 1)
     frames = frames_all[sel]
     # refit on the chosen cycles: period, then scale and Fourier series
     period = _refine_period(body[sel], period0, frames, order)
     scale_w, a, b = fit_scale(centred[sel], period, order=order, frames=frames)
     body_w = centred[sel] / scale_w[:, None, None]
-    seen = np.where(np.asarray(traj.visible), 1.0, FILLED_WEIGHT)
-    weights = np.minimum(seen, seen[:, HIP : HIP + 1])[sel]  # a hidden hip spoils the whole hip-centred frame
+    weights = weights_all[sel]
     order = _cap_order(order, period, frames.size)
     fit = fit_fourier(body_w, period, order, frames=frames, weights=weights)
     mirrored, source, travel, body_cue = walking_sense(fit, hip[sel], a, frames)
