@@ -154,6 +154,23 @@ def test_fit_fourier_recovers_known_series(rng):
     assert noisy.residual == pytest.approx(sigma * dof, rel=0.1)
 
 
+def test_fit_fourier_weights_discount_bad_samples(rng):
+    n, period, order = 80, 26.0, 3
+    t = np.arange(n, dtype=float)
+    coef = rng.normal(size=(2 * order + 1, N_MARKERS, 2))
+    clean = np.tensordot(pp._basis(t / period, order), coef, axes=(1, 0))
+    bad = clean.copy()
+    bad[30:40, 3] += 5.0  # a badly interpolated gap of one marker
+    w = np.ones((n, N_MARKERS))
+    w[30:40, 3] = 1e-6
+    np.testing.assert_allclose(pp.fit_fourier(bad, period, order, weights=w, drift=False).coef, coef, atol=1e-4)
+    assert np.abs(pp.fit_fourier(bad, period, order, drift=False).coef[:, 3] - coef[:, 3]).max() > 0.1
+    np.testing.assert_allclose(pp.fit_fourier(clean, period, order, weights=w).coef,
+                               pp.fit_fourier(clean, period, order).coef, atol=1e-9)
+    with pytest.raises(InputError, match=rf"weights: expected positive weights, got {N_MARKERS} weights <= 0\. Give hidden samples a small positive weight\."):
+        pp.fit_fourier(clean, period, order, weights=np.where(np.arange(n)[:, None] == 0, 0.0, w))
+
+
 @pytest.mark.parametrize("order", [2, 6])
 def test_fit_fourier_matches_lstsq(order, rng):
     x = rng.normal(size=(40, N_MARKERS, 2))
