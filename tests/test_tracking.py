@@ -51,15 +51,16 @@ def _noise(rng: np.random.Generator) -> np.ndarray:
     return _NOISE["field"][dy:dy + H, dx:dx + W]
 
 
-def _frame(points: np.ndarray, visible: np.ndarray, rng: np.random.Generator, noise: float = 3.0) -> np.ndarray:
+def _frame(points: np.ndarray, visible: np.ndarray, rng: np.random.Generator, noise: float = 3.0,
+           radius: float = RADIUS) -> np.ndarray:
     """Anti-aliased discs (coverage clip(R + 0.5 - d, 0, 1)) on a noisy grey background."""
     img = np.full((H, W, 3), 118.0, np.float32)
     for m in np.flatnonzero(visible):
         x, y = points[m]
-        x0, x1 = int(max(0, x - RADIUS - 2)), int(min(W, x + RADIUS + 3))
-        y0, y1 = int(max(0, y - RADIUS - 2)), int(min(H, y + RADIUS + 3))
+        x0, x1 = int(max(0, x - radius - 2)), int(min(W, x + radius + 3))
+        y0, y1 = int(max(0, y - radius - 2)), int(min(H, y + radius + 3))
         yy, xx = np.mgrid[y0:y1, x0:x1]
-        cov = np.clip(RADIUS + 0.5 - np.hypot(xx - x, yy - y), 0, 1)[..., None]
+        cov = np.clip(radius + 0.5 - np.hypot(xx - x, yy - y), 0, 1)[..., None]
         img[y0:y1, x0:x1] = img[y0:y1, x0:x1] * (1 - cov) + np.asarray(MARKER_COLORS_BGR[m], float) * cov
     img += noise * _noise(rng)
     return np.clip(np.rint(img), 0, 255).astype(np.uint8)
@@ -201,6 +202,19 @@ def test_lucas_kanade_bridges_a_partly_covered_marker(tmp_path):
     assert with_lk.meta["markers"][MARKER_NAMES[m]]["lk_frames"] == 1
     assert np.hypot(*(with_lk.points[14, m] - pts[14, m])) < 2.0
     np.testing.assert_array_equal(with_lk.visible, without.visible)
+
+
+def test_small_markers_are_tracked(tmp_path):
+    # 2-pixel markers: their measured area is noisy after chroma subsampling, the size test widens
+    n = 25
+    pts = _paths(n, seed=8)
+    rng = np.random.default_rng(2)
+    path = tmp_path / "small.mp4"
+    video.write_video(path, (_frame(p, np.ones(N_MARKERS, bool), rng, radius=2.0) for p in pts), 30)
+    traj = track_video(path)
+    assert traj.visible.mean() > 0.97
+    err = np.hypot(*(traj.points - pts).transpose(2, 0, 1))[traj.visible]
+    assert np.median(err) < 0.3 and err.max() < 1.0
 
 
 def test_threaded_reader_matches_plain_reader(moving):

@@ -56,6 +56,9 @@ WINDOW_MARGIN_PX: int = 4
 (constant-acceleration prediction: 95 % of errors on the clip set are under 3.5 px;
 larger misses are caught by the re-centring and the larger windows)."""
 
+SMALL_MARKER_PX: float = 3.5
+"""Markers of a smaller radius (pixels) get a proportionally wider ``visible_area`` range."""
+
 LONG_LOST_FRAMES: int = 30
 """A marker lost for this many frames is searched for four times less often."""
 
@@ -72,7 +75,9 @@ class TrackerOptions:
     hue_tol_deg : float
         Half-width of each marker's hue band (the hues are 30 degrees apart).
     visible_area : tuple of float
-        Range of blob area / expected area for a visible marker.
+        Range of blob area / expected area for a visible marker, for markers
+        of at least ``SMALL_MARKER_PX`` radius; widened in proportion for
+        smaller ones, whose measured area is noisier (chroma subsampling).
     min_area : float
         Area ratio below which the marker is not in its window at all (the
         larger window is searched; no LK bridging).
@@ -207,6 +212,8 @@ class _Tracker:
                         area=np.full(n, np.nan),
                         miss=np.zeros(n, int), lk_run=np.zeros(n, int), lost=np.ones(n, bool))
         self.typical_area = np.nan
+        self.radius_measured = np.nan
+        self.lo, self.hi = opt.visible_area
         if found.size:
             cen = np.array([blobs[m][0].center for m in found])
             cen, area = self._measure(first, cen, found)
@@ -216,7 +223,8 @@ class _Tracker:
             # the window from the measured (not thresholded) size
             self._set_window(int(np.ceil(1.5 * self.radius)) + WINDOW_MARGIN_PX if opt.window is None else self.half)
             self.s.area[:] = self.typical_area
-            ok = area >= self.opt.visible_area[0] * self.typical_area
+            self._set_area_range()
+            ok = area >= self.lo * self.typical_area
             self.s.pos[found[ok]] = cen[ok]
             self.s.seen[found[ok]] = cen[ok]
             self.s.area[found[ok]] = area[ok]          # each marker's own size is its reference
@@ -229,6 +237,14 @@ class _Tracker:
         self.lost_at = np.zeros(n, int)
         self.active = np.flatnonzero(np.isfinite(self.s.pos[:, 0]))   # markers with a position to search at
         self.n_lost = int(self.s.lost.sum())
+
+    def _set_area_range(self) -> None:
+        """Visible-area range for the measured marker radius (wider for small markers)."""
+        self.radius_measured = self.radius
+        widen = max(1.0, SMALL_MARKER_PX / max(self.radius, 1.0))
+        lo, hi = self.opt.visible_area
+        self.lo = max(0.3, 1 - (1 - lo) * widen)
+        self.hi = 1 + (hi - 1) * widen
 
     def _set_window(self, half: int) -> None:
         self.half = half
@@ -268,8 +284,7 @@ class _Tracker:
             plausible = ratio[(ratio > 0.6) & (ratio < 1.6)]
             if plausible.size >= 3:
                 ratio /= plausible.sum() / plausible.size
-            lo, hi = opt.visible_area
-            good = (ratio >= lo) & (ratio <= hi)
+            good = (ratio >= self.lo) & (ratio <= self.hi)
             all_good = good.all()
             gi = idx if all_good else idx[good]
             if gi.size:
@@ -337,7 +352,7 @@ class _Tracker:
             mj = idx[jj]
             centre = np.where(s.lost[mj][:, None], pred[jj], s.seen[mj] + s.vel[mj])
             big = detect.detect_in_windows(frame, centre, mj, half, self.model, step=step)
-            hit = big.area >= 0.5 * opt.visible_area[0] * typical[jj]
+            hit = big.area >= 0.5 * self.lo * typical[jj]
             if hit.any():
                 c2, a2 = self._measure(frame, big.centers[hit], idx[jj[hit]])
                 cen[jj[hit]], area[jj[hit]] = c2, a2
@@ -408,12 +423,12 @@ class _Tracker:
             # coarse grid of colour weights over the body region, strongest marker-sized spot
             step = int(max(1, np.floor(self.radius)))
             peaks, strength = detect.coarse_peaks(frame, lost, self.model, step=step, region=self._search_region())
-            hit = strength * step * step >= 0.5 * opt.visible_area[0] * ref
+            hit = strength * step * step >= 0.5 * self.lo * ref
             mk, cand = lost[hit], peaks[hit]
         else:
             # nothing seen yet: HSV thresholds and connected components over the whole frame
             blobs = detect.detect_full_frame(frame, lost, self.model, stride=self.stride,
-                                             min_area=max(2.0, 0.5 * opt.visible_area[0] * float(np.min(ref))))
+                                             min_area=max(2.0, 0.5 * self.lo * float(np.min(ref))))
             mk = np.array([m for m in lost if blobs[int(m)]], int)
             cand = np.array([blobs[int(m)][0].center for m in mk]).reshape(-1, 2)
         if not mk.size:
@@ -431,8 +446,10 @@ class _Tracker:
             s.area[~np.isfinite(s.area)] = self.typical_area
             ref = np.full(mk.size, self.typical_area)
         ratio = area / ref
-        lo, hi = opt.visible_area
-        ok = (ratio >= lo) & (ratio <= hi)
+        if not np.isfinite(self.radius_measured):
+            self.radius = float(np.sqrt(self.typical_area / np.pi))
+            self._set_area_range()
+        ok = (ratio >= self.lo) & (ratio <= self.hi)
         for j in np.flatnonzero(ok):
             m = mk[j]
             s.pos[m] = cen[j]
