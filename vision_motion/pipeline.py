@@ -52,21 +52,36 @@ def input_kind(path: str | os.PathLike, param: str = "input") -> str:
 
 
 def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: bool = False, param: str = "input") -> Trajectories:
-    """Track a video, or load a ``.tracks.npz``; fill gaps unless ``fill=False``."""
+    """Track a video, or load a ``.tracks.npz``; fill gaps unless ``fill=False``.
+
+    A video is tracked accepting markers seen rarely or never
+    (``min_fraction_visible=0``), then refused by
+    :func:`vision_motion.symmetry.check_recoverable` unless every marker is
+    seen in half of the frames or, for a left/right marker, its partner is
+    (the tracker's messages). With ``fill``, markers hidden for long stretches
+    (the far side in a side view) are reconstructed from their partner half a
+    gait cycle away (:func:`vision_motion.symmetry.fill_from_partner`), then the
+    remaining gaps interpolated (:func:`vision_motion.gaps.fill_gaps`).
+    """
     from . import containers
 
     kind = input_kind(path, param)
     if kind == "pattern":
         raise fail(param, "a video or a .tracks.npz", f"a pattern file ({path})", "Patterns have no frames; pass the clip or its tracks.")
+    from . import symmetry
+
     if kind == "video":
         from .tracking import track_video
 
-        traj = track_video(path, progress=progress)
+        traj = track_video(path, progress=progress, min_fraction_visible=0)
+        symmetry.check_recoverable(traj, source=traj.meta.get("source", path))
     else:
         traj = containers.load(path, "trajectories")
     if fill and np.isnan(traj.points).any():
         from .gaps import fill_gaps
 
+        if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
+            traj = symmetry.fill_from_partner(traj)
         traj = fill_gaps(traj)
     return traj
 

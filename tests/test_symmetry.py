@@ -1,0 +1,198 @@
+import numpy as np
+import pytest
+
+import vision_motion as vm
+from vision_motion import symmetry
+from vision_motion.errors import InputError
+from vision_motion.markers import HEAD, HIP, MARKER_INDEX, MARKER_NAMES, MIRROR_INDEX, N_MARKERS
+
+PERIOD = 24.0  # frames; half a cycle is a whole number of frames, so the partner relation holds exactly
+
+
+def _gait(n=96, period=PERIOD, scale_growth=0.0, offsets=None, seed=0):
+    """Synthetic tracks where left(t) - hip = (right(t - T/2) - hip) * s(t)/s(t - T/2) + offset * s(t) exactly.
+
+    Each right marker: a random 2-harmonic cycle in hip-head units; its left partner the same half a cycle later.
+    The hip translates, the hip-head distance s(t) changes linearly (perspective) by ``scale_growth`` over the clip.
+    """
+    rng = np.random.default_rng(seed)
+    t = np.arange(n, dtype=float)
+    s = 80.0 * (1.0 + scale_growth * t / n)                       # px per hip-head unit
+    hip = np.stack([100.0 + 3.0 * t, 200.0 + 2.0 * np.sin(2 * np.pi * t / period)], axis=1)
+    rel = np.zeros((n, N_MARKERS, 2))
+    rel[:, HEAD] = [0.0, -1.0]
+    offsets = offsets or {}
+    for m in range(N_MARKERS):
+        name = MARKER_NAMES[m]
+        if not name.startswith("right"):
+            continue
+        c = rng.normal(size=(2, 2, 2)) * 0.2
+        base = rng.normal(size=2) * 0.5
+
+        def cyc(tt, c=c, base=base):
+            ph = 2 * np.pi * tt / period
+            return base + sum(c[k, 0] * np.cos((k + 1) * ph)[:, None] + c[k, 1] * np.sin((k + 1) * ph)[:, None]
+                              for k in range(2))
+        rel[:, m] = cyc(t)
+        rel[:, MIRROR_INDEX[m]] = cyc(t - period / 2) + np.asarray(offsets.get(MIRROR_INDEX[m], (0.0, 0.0)))
+    pts = hip[:, None, :] + s[:, None, None] * rel
+    return vm.Trajectories(points=pts, visible=np.ones((n, N_MARKERS), bool), fps=25.0, frame_size=(640, 480))
+
+
+def _hide(traj, marker, frames):
+    pts = np.array(traj.points, copy=True)
+    vis = np.array(traj.visible, copy=True)
+    pts[frames, marker] = np.nan
+    vis[frames, marker] = False
+    return traj.replace(points=pts, visible=vis)
+
+
+@pytest.mark.parametrize("growth", [0.0, 0.6])
+@pytest.mark.parametrize("name", ["left_shoulder", "right_knee", "left_wrist"])
+def test_never_seen_marker_reconstructed_exactly(growth, name):
+    truth = _gait(scale_growth=growth)
+    m = MARKER_INDEX[name]
+    traj = _hide(truth, m, slice(None))
+    out = symmetry.fill_from_partner(traj, PERIOD)
+    np.testing.assert_allclose(out.points[:, m], truth.points[:, m], atol=1e-9)
+    assert out.filled[:, m].all() and not out.visible[:, m].any()
+    others = [k for k in range(N_MARKERS) if k != m]
+    np.testing.assert_array_equal(out.points[:, others], truth.points[:, others])
+    info = out.meta["symmetry"]["markers"][name]
+    assert info["frames"] == truth.n_frames and info["partner"] == MARKER_NAMES[MIRROR_INDEX[m]]
+
+
+def test_perspective_scaling_matters():
+    """Without the hip-head scaling the prediction would be off by the size change over half a cycle."""
+    truth = _gait(scale_growth=0.6)
+    m = MARKER_INDEX["left_ankle"]
+    out = symmetry.fill_from_partner(_hide(truth, m, slice(None)), PERIOD)
+    np.testing.assert_allclose(out.points[:, m], truth.points[:, m], atol=1e-9)
+    # the unscaled hip-relative copy of the partner (what a plain shift would give) is clearly worse
+    p, h, half = MIRROR_INDEX[m], HIP, int(PERIOD / 2)
+    plain = truth.points[half:, h] + truth.points[:-half, p] - truth.points[:-half, h]
+    assert np.abs(plain - truth.points[half:, m]).max() > 1.0
+
+
+def test_partial_visibility_uses_measured_offset():
+    off = (0.07, -0.03)
+    m = MARKER_INDEX["left_elbow"]
+    truth = _gait(offsets={m: off})
+    hidden = np.ones(truth.n_frames, bool)
+    hidden[10:30] = False                         # seen in 20 of 96 frames
+    out = symmetry.fill_from_partner(_hide(truth, m, hidden), PERIOD)
+    np.testing.assert_allclose(out.points[:, m], truth.points[:, m], atol=1e-9)
+    info = out.meta["symmetry"]["markers"]["left_elbow"]
+    assert info["offset_source"] == "measured"
+    np.testing.assert_allclose(info["offset"], off, atol=1e-12)
+
+
+def test_never_seen_offset_from_the_other_pairs_geometry():
+    """Offsets of a turned view: sign * 2 * half-width * u on every pair; the hidden shoulder gets its own."""
+    widths = symmetry.lateral_half_widths()
+    u = np.array([0.3, 0.05])
+    offs = {m: (-2 * widths[m] * u) for m in symmetry.LATERAL if MARKER_NAMES[m].startswith("left")}
+    m = MARKER_INDEX["left_shoulder"]
+    truth = _gait(offsets=offs)
+    out = symmetry.fill_from_partner(_hide(truth, m, slice(None)), PERIOD)
+    assert out.meta["symmetry"]["markers"]["left_shoulder"]["offset_source"] == "geometry"
+    np.testing.assert_allclose(out.points[:, m], truth.points[:, m], atol=1e-6)
+    # with offset 0 instead, the error would be the full projected shoulder width
+    assert 2 * widths[m] * np.hypot(*u) * 80.0 > 5.0
+
+
+def test_long_gap_filled_short_gap_left_to_interpolation():
+    truth = _gait()
+    m = MARKER_INDEX["right_knee"]
+    traj = _hide(_hide(truth, m, slice(5, 8)), m, slice(40, 60))     # 3 and 20 frames; a quarter cycle is 6
+    out = symmetry.fill_from_partner(traj, PERIOD)
+    assert np.isnan(out.points[5:8, m]).all()
+    np.testing.assert_allclose(out.points[40:60, m], truth.points[40:60, m], atol=1e-9)
+
+
+def test_everything_visible_is_unchanged():
+    truth = _gait()
+    out = symmetry.fill_from_partner(truth, PERIOD)
+    np.testing.assert_array_equal(out.points, truth.points)
+    assert not out.filled.any() and out.meta["symmetry"]["markers"] == {}
+
+
+def test_period_estimated_when_not_given():
+    truth = _gait(n=120)
+    m = MARKER_INDEX["left_knee"]
+    out = symmetry.fill_from_partner(_hide(truth, m, slice(None)))
+    assert out.meta["symmetry"]["period_frames"] == pytest.approx(PERIOD, rel=0.02)
+    scale = 80.0
+    assert np.sqrt(np.mean(np.sum((out.points[:, m] - truth.points[:, m]) ** 2, axis=-1))) < 0.02 * scale
+
+
+def _vis_traj(n=30, hidden=(), rare=(), rare_seen=12):
+    vis = np.ones((n, N_MARKERS), bool)
+    for name in hidden:
+        vis[:, MARKER_INDEX[name]] = False
+    for name in rare:
+        vis[rare_seen:, MARKER_INDEX[name]] = False
+    pts = np.where(vis[..., None], 1.0, np.nan) * np.ones((n, N_MARKERS, 2))
+    return vm.Trajectories(points=pts, visible=vis, fps=25.0, meta={"source": "clip.mp4"})
+
+
+THREE = [n for n in MARKER_NAMES if n not in ("head", "left_shoulder", "right_shoulder")]
+
+
+@pytest.mark.parametrize("hidden, rare, pattern", [
+    (THREE, (), r"video: expected all 12 coloured markers of the protocol, got 3 in clip\.mp4; missing in all 30 frames: "
+                r"left_elbow, right_elbow, left_wrist, right_wrist, hip, left_knee, right_knee, left_ankle, right_ankle\. Check"),
+    (("hip",), (), r"video: expected all 12 coloured markers of the protocol, got 11 in clip\.mp4; missing in all 30 frames: hip\. "),
+    (("left_knee", "right_knee"), (), r"got 10 in clip\.mp4; missing in all 30 frames: left_knee, right_knee\. "),
+    (("hip", "left_shoulder"), (), r"got 10 in clip\.mp4; missing in all 30 frames: hip \(never seen but reconstructed from "
+                                   r"the partner: left_shoulder\)"),
+    ((), ("head",), r"video: expected every marker visible in at least 50% of the frames, got head missing in 18 of 30 frames\. "),
+    ((), ("left_wrist", "right_wrist"), r"at least 50% of the frames, got left_wrist missing in 18 of 30 frames, "
+                                        r"right_wrist missing in 18 of 30 frames\. "),
+])
+def test_check_recoverable_messages(hidden, rare, pattern):
+    with pytest.raises(InputError, match=pattern):
+        symmetry.check_recoverable(_vis_traj(hidden=hidden, rare=rare))
+
+
+@pytest.mark.parametrize("hidden, rare", [(("left_shoulder",), ()), ((), ("right_elbow",)),
+                                          (("left_shoulder",), ("right_knee",)), ((), ())])
+def test_check_recoverable_accepts_one_side_missing(hidden, rare):
+    traj = _vis_traj(hidden=hidden, rare=rare)
+    symmetry.check_recoverable(traj)
+    assert symmetry.recoverable(traj).all()
+    symmetry.check_recoverable(_vis_traj(hidden=THREE), min_fraction=0)   # 0 disables the check, as in the tracker
+
+
+def test_needs_partner_lists_rare_markers():
+    assert symmetry.needs_partner(_vis_traj(hidden=("left_shoulder",), rare=("right_knee",))) == ["left_shoulder", "right_knee"]
+    assert symmetry.needs_partner(_vis_traj()) == []
+
+
+def test_fill_from_partner_needs_head_and_hip():
+    with pytest.raises(InputError, match=r"traj: expected tracks where the head and hip markers are seen"):
+        symmetry.fill_from_partner(_hide(_gait(), HIP, slice(None)), PERIOD)
+
+
+@pytest.fixture(scope="module")
+def side_clip(tmp_path_factory):
+    path = tmp_path_factory.mktemp("side") / "side.mp4"
+    vm.render_clip(path, "walk", azimuth=0.0, elevation=0.0, size=(320, 240), cycles=2.0, seed=3)
+    return path
+
+
+def test_eye_level_side_view_gives_a_pattern(side_clip):
+    from vision_motion import pipeline
+    from vision_motion.render import load_clip_truth
+    from vision_motion.tracking import track_video
+
+    with pytest.raises(InputError, match=r"missing in all \d+ frames: left_shoulder"):
+        track_video(side_clip)                                        # the tracker alone refuses the clip
+    traj = pipeline.load_trajectories(side_clip)
+    assert "left_shoulder" in traj.meta["symmetry"]["markers"]
+    truth = load_clip_truth(side_clip)["points2d"]
+    m = MARKER_INDEX["left_shoulder"]
+    assert np.sqrt(np.mean(np.sum((traj.points[:, m] - truth[:, m]) ** 2, axis=-1))) < 1.0   # px
+    pattern = pipeline.load_pattern(side_clip)
+    ref = vm.walker_pattern("walk")
+    assert np.sqrt(((pattern.points - ref.points) ** 2).sum(-1).mean()) < 0.02

@@ -1,0 +1,380 @@
+"""Reconstructing markers hidden for long stretches from gait symmetry.
+
+Seen from the side, the markers on the far side of the body hide behind the
+trunk and the near limbs for long stretches: at an eye-level side view the far
+shoulder projects onto the near one in every frame, and on real motion capture
+the far elbow, wrist or knee is hidden for more than half of the frames at some
+views. Interpolation (:mod:`vision_motion.gaps`) cannot bridge gaps that long,
+and a marker never seen cannot be interpolated at all.
+
+A symmetric gait repeats each limb's motion on the other side half a cycle
+later, so a hidden left marker ``m`` is predicted from its right partner ``p``
+(:data:`~vision_motion.markers.MIRROR_INDEX`) half a period ``T`` away, in
+hip-relative coordinates divided by the (smoothed) hip-head distance ``s`` so
+that translation and the perspective change of size cancel::
+
+    (m(t) - hip(t)) / s(t) = (p(t -+ T/2) - hip(t -+ T/2)) / s(t -+ T/2) + offset
+
+Both ``t - T/2`` and ``t + T/2`` are used where they lie inside the clip (the
+partner interpolated linearly between frames) and averaged. ``offset`` is the
+projected lateral distance between the two sides (constant for a rigid
+lateral offset under a fixed view): the median residual over the frames where
+``m`` is seen; for a marker never seen (enough), the projected lateral
+direction is fitted to the measured offsets of the other pairs and scaled by
+each marker's lateral distance from the midline in the walker's body
+(:func:`lateral_half_widths`); with no measured pair at all the offset is 0
+(exact for a parallel eye-level side view).
+
+:func:`check_recoverable` is the visibility check of the tracker
+(``tracking.tracker._check_found``) with the same messages, except that a
+left/right marker whose partner is seen in enough frames counts as
+recoverable; :func:`fill_from_partner` does the reconstruction. The chain
+used by :func:`vision_motion.pipeline.load_trajectories` is::
+
+    traj = track_video(path, min_fraction_visible=0)
+    check_recoverable(traj, source=path)
+    traj = fill_gaps(fill_from_partner(traj))
+
+The relation assumes a symmetric gait; a limp (one leg slower) breaks it, so
+the reconstruction is only as good as the gait is symmetric.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from ._log import get_logger
+from ._validation import check_number, fail
+from .containers import Trajectories
+from .markers import HEAD, HIP, MARKER_NAMES, MIRROR_INDEX, N_MARKERS
+
+log = get_logger(__name__)
+
+LATERAL: tuple[int, ...] = tuple(m for m in range(N_MARKERS) if MIRROR_INDEX[m] != m)
+"""Indices of the left/right markers (those with a partner)."""
+
+MIN_FRACTION: float = 0.5
+"""Default share of the frames a marker (or, for a left/right marker, its partner) must be seen in."""
+
+MAX_GAP_CYCLES: float = 0.25
+"""Gaps longer than this share of the gait cycle are filled from the partner (shorter ones are left to
+:func:`vision_motion.gaps.fill_gaps`)."""
+
+MIN_OFFSET_FRAMES: int = 3
+"""Fewest frames with both the marker and its shifted partner known for a measured offset."""
+
+SCALE_DEGREE: int = 2
+"""Degree of the polynomial in time fitted to the hip-head distance (the perspective change of size)."""
+
+
+def _counts(traj: Trajectories) -> np.ndarray:
+    return np.asarray(traj.visible, bool).sum(axis=0)
+
+
+def recoverable(traj: Trajectories, *, min_fraction: float = MIN_FRACTION) -> np.ndarray:
+    """Which markers are seen well enough, or can be reconstructed from their partner.
+
+    Parameters
+    ----------
+    traj : Trajectories
+    min_fraction : float in [0, 1]
+        Share of the frames a marker, or for a left/right marker its partner,
+        must be visible in.
+
+    Returns
+    -------
+    ndarray, shape (N_MARKERS,), bool
+    """
+    n = traj.n_frames
+    count = _counts(traj)
+    own = (count >= min_fraction * n) & (count > 0)
+    partner = np.array([MIRROR_INDEX[m] != m and count[MIRROR_INDEX[m]] >= min_fraction * n and count[MIRROR_INDEX[m]] > 0
+                        for m in range(N_MARKERS)])
+    return own | partner
+
+
+def check_recoverable(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, source: Any = None,
+                      param: str = "video") -> None:
+    """Refuse a clip whose markers cannot all be tracked or reconstructed from their partners.
+
+    The messages are those of the tracker's own check: a marker never seen
+    (``"expected all 12 coloured markers of the protocol, got K in SOURCE;
+    missing in all N frames: ..."``) or seen in too few frames (``"expected
+    every marker visible in at least 50% of the frames, got ... missing in A of
+    N frames"``), except that a left/right marker whose partner is visible in
+    at least ``min_fraction`` of the frames is accepted (it is reconstructed
+    by :func:`fill_from_partner`). The head, the hip and pairs missing on both
+    sides still fail.
+
+    Parameters
+    ----------
+    traj : Trajectories
+        Tracks, e.g. from ``track_video(path, min_fraction_visible=0)``.
+    min_fraction : float in [0, 1]
+        As the tracker's ``min_fraction_visible``; 0 disables the check.
+    source : str or path, optional
+        The clip named in the message (default ``traj.meta["source"]``).
+    param : str
+        Parameter named in the message.
+
+    Raises
+    ------
+    InputError
+    """
+    if not isinstance(traj, Trajectories):
+        raise fail("traj", "a vision_motion Trajectories", type(traj).__name__)
+    min_fraction = check_number(min_fraction, "min_fraction", low=0.0, high=1.0)
+    if min_fraction <= 0:
+        return
+    if source is None:
+        source = traj.meta.get("source", "the clip")
+    n = traj.n_frames
+    count = _counts(traj)
+    ok = recoverable(traj, min_fraction=min_fraction)
+    never = [m for m in range(N_MARKERS) if count[m] == 0]
+    lost = [m for m in never if not ok[m]]
+    if lost:
+        saved = [m for m in never if ok[m]]
+        note = "" if not saved else " (never seen but reconstructed from the partner: " + ", ".join(MARKER_NAMES[m] for m in saved) + ")"
+        raise fail(param, f"all {N_MARKERS} coloured markers of the protocol",
+                   f"{N_MARKERS - len(never)} in {source}; missing in all {n} frames: {', '.join(MARKER_NAMES[m] for m in lost)}{note}",
+                   "Check that the subject wears every marker and that the colours match vision_motion.markers.")
+    rare = [m for m in range(N_MARKERS) if count[m] < min_fraction * n and not ok[m]]
+    if rare:
+        listed = ", ".join(f"{MARKER_NAMES[m]} missing in {n - count[m]} of {n} frames" for m in rare)
+        raise fail(param, f"every marker visible in at least {min_fraction:.0%} of the frames", listed,
+                   "Film the subject with the markers in view, or pass min_fraction_visible=0 to accept long gaps.")
+
+
+@lru_cache(maxsize=1)
+def lateral_half_widths() -> tuple[float, ...]:
+    """Distance of every marker from the body's midline (metres), from the canonical walker.
+
+    Used to scale the projected lateral offset measured on one pair to
+    another pair. Midline markers have 0.
+    """
+    from .walker import body_joints
+
+    z = body_joints("walk", np.linspace(0.0, 1.0, 40, endpoint=False))[..., 2]
+    return tuple(float(abs(v)) for v in z.mean(axis=0))
+
+
+def _targets(traj: Trajectories, period: float | None, min_fraction: float, max_gap_cycles: float) -> dict[int, np.ndarray]:
+    """Frames (bool mask) of every left/right marker to fill from its partner."""
+    from .gaps import runs
+
+    n = traj.n_frames
+    known = np.isfinite(traj.points).all(axis=2)
+    count = _counts(traj)
+    out: dict[int, np.ndarray] = {}
+    for m in LATERAL:
+        p = MIRROR_INDEX[m]
+        if count[p] < min_fraction * n or count[p] == 0:
+            continue
+        if count[m] < min_fraction * n:
+            mask = ~known[:, m]
+        else:
+            mask = np.zeros(n, bool)
+            if period is not None:
+                for a, b in runs(~known[:, m]):
+                    if b - a > max_gap_cycles * period:
+                        mask[a:b] = True
+        if mask.any():
+            out[m] = mask
+    return out
+
+
+def needs_partner(traj: Trajectories, *, min_fraction: float = MIN_FRACTION) -> list[str]:
+    """Names of the markers :func:`fill_from_partner` would reconstruct because they are seen too rarely.
+
+    (Long gaps of markers seen often enough need the period and are not listed.)
+    """
+    return [MARKER_NAMES[m] for m in _targets(traj, None, min_fraction, MAX_GAP_CYCLES)]
+
+
+def estimate_period(traj: Trajectories, *, min_fraction: float = MIN_FRACTION) -> float:
+    """Gait period (frames) of a clip with markers missing for long stretches.
+
+    :func:`vision_motion.preprocess.estimate_period` needs gap-free tracks: the
+    markers seen in fewer than ``min_fraction`` of the frames are put on the
+    hip (a channel without motion, which does not disturb the autocorrelation),
+    the other gaps filled by :func:`vision_motion.gaps.fill_gaps`.
+    """
+    from .gaps import fill_gaps
+    from .preprocess import estimate_period as _estimate
+
+    pts = np.array(traj.points, copy=True)
+    rare = _counts(traj) < min_fraction * traj.n_frames
+    rare[[HIP, HEAD]] = False
+    pts[:, rare] = np.nan
+    filled = fill_gaps(traj.replace(points=pts)).points
+    hip = filled[:, HIP]
+    filled = np.where(np.isfinite(filled), filled, hip[:, None, :])
+    return _estimate(filled, traj.fps)
+
+
+def _smooth_scale(head: np.ndarray, hip: np.ndarray) -> np.ndarray:
+    """Hip-head distance (px) per frame, a low-degree polynomial in time."""
+    d = np.hypot(*(head - hip).T)
+    t = np.arange(d.size, dtype=float)
+    ok = np.isfinite(d)
+    deg = min(SCALE_DEGREE, max(0, int(ok.sum()) - 1))
+    centre, span = t.mean(), max(1.0, float(np.ptp(t)) / 2)
+    coef = np.polyfit((t[ok] - centre) / span, d[ok], deg)
+    return np.polyval(coef, (t - centre) / span)
+
+
+def _shifted(track: np.ndarray, shift: float) -> np.ndarray:
+    """``track`` (n, 2) linearly interpolated at frames ``t + shift``; NaN outside or next to unknown samples."""
+    n = track.shape[0]
+    q = np.arange(n, dtype=float) + shift
+    i0 = np.floor(q).astype(int)
+    w = (q - i0)[:, None]
+    ok = (i0 >= 0) & (i0 + 1 <= n - 1) | ((i0 == n - 1) & (w[:, 0] == 0))
+    i0c = np.clip(i0, 0, n - 1)
+    i1c = np.clip(i0 + 1, 0, n - 1)
+    out = (1 - w) * track[i0c] + w * track[i1c]
+    out[~ok] = np.nan
+    return out
+
+
+def partner_prediction(rel: np.ndarray, partner: int, period: float) -> np.ndarray:
+    """Mean of the partner's normalised track half a cycle before and after each frame.
+
+    Parameters
+    ----------
+    rel : ndarray, shape (n, N_MARKERS, 2)
+        Hip-relative points divided by the hip-head distance (NaN unknown).
+    partner : int
+        Marker index of the partner.
+    period : float
+        Gait period in frames.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        NaN where neither shifted sample is known.
+    """
+    a = _shifted(rel[:, partner], -period / 2)
+    b = _shifted(rel[:, partner], period / 2)
+    with np.errstate(invalid="ignore"):
+        both = np.stack([a, b])
+        cnt = np.isfinite(both).all(axis=2).sum(axis=0)
+        total = np.nansum(np.where(np.isfinite(both), both, 0.0), axis=0)
+    out = total / np.maximum(cnt, 1)[:, None]
+    out[cnt == 0] = np.nan
+    return out
+
+
+def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *, min_fraction: float = MIN_FRACTION,
+                      max_gap_cycles: float = MAX_GAP_CYCLES) -> Trajectories:
+    """Fill the long gaps of left/right markers from their partner half a gait cycle away.
+
+    Parameters
+    ----------
+    traj : Trajectories
+        Tracks in pixels (y down), NaN where unknown; head and hip seen.
+    period_frames : float, optional
+        Gait period in frames; None = :func:`estimate_period`.
+    min_fraction : float in [0, 1]
+        A marker seen in fewer than this share of the frames has all its
+        missing frames filled; the partner must be seen in at least this share.
+    max_gap_cycles : float
+        Otherwise only its gaps longer than this share of the period are filled.
+
+    Returns
+    -------
+    Trajectories
+        ``points`` filled there (other gaps still NaN, for
+        :func:`vision_motion.gaps.fill_gaps`), ``filled`` set for the new
+        samples, ``visible`` unchanged; ``meta["symmetry"]`` holds the period
+        and, per reconstructed marker, the partner, the frames filled, the
+        offset (hip-head units) and how it was found (``"measured"``,
+        ``"geometry"`` or ``"zero"``). Unchanged (apart from meta) when no
+        marker needs it.
+    """
+    if not isinstance(traj, Trajectories):
+        raise fail("traj", "a vision_motion Trajectories", type(traj).__name__, "Track a video with vision_motion.track_video first.")
+    min_fraction = check_number(min_fraction, "min_fraction", low=0.0, high=1.0)
+    max_gap_cycles = check_number(max_gap_cycles, "max_gap_cycles", low=0.0, low_inclusive=False)
+    if not (_counts(traj)[[HIP, HEAD]] > 0).all():
+        raise fail("traj", "tracks where the head and hip markers are seen", "a clip without them",
+                   "The partner relation is hip-relative and scaled by the hip-head distance.")
+    if not _targets(traj, None, min_fraction, max_gap_cycles) and period_frames is None:
+        # only long gaps could need the partner: estimate the period only if there is any gap at all
+        if np.isfinite(traj.points).all():
+            return traj
+    if period_frames is not None:
+        period = check_number(period_frames, "period_frames", low=2.0)
+    elif _targets(traj, None, min_fraction, max_gap_cycles):
+        period = estimate_period(traj, min_fraction=min_fraction)
+    else:
+        from .errors import InputError
+
+        try:  # only long gaps could need the partner; a clip without a period is refused later by make_pattern
+            period = estimate_period(traj, min_fraction=min_fraction)
+        except InputError:
+            return traj
+    targets = _targets(traj, period, min_fraction, max_gap_cycles)
+    meta = dict(traj.meta)
+    info: dict[str, Any] = {"period_frames": float(period), "min_fraction": min_fraction,
+                            "max_gap_cycles": max_gap_cycles, "markers": {}}
+    if not targets:
+        meta["symmetry"] = info
+        return traj.replace(meta=meta)
+    from .gaps import fill_gaps
+
+    short = max(1, int(math.floor(max_gap_cycles * period)))
+    base = fill_gaps(traj, method="spline", edges="hold").points
+    hip, head = base[:, HIP], base[:, HEAD]
+    scale = _smooth_scale(head, hip)
+    rel = (np.asarray(traj.points) - hip[:, None, :]) / scale[:, None, None]
+    # partners: their own short gaps interpolated, long ones and the clip ends left unknown
+    rel_p = (fill_gaps(traj, method="spline", edges="leave", max_gap=short).points - hip[:, None, :]) / scale[:, None, None]
+    pred = {m: partner_prediction(rel_p, MIRROR_INDEX[m], period) for m in LATERAL}
+    offsets, sources = _offsets(rel, pred)
+    pts = np.array(traj.points, copy=True)
+    filled = np.array(traj.filled, copy=True)
+    for m, mask in targets.items():
+        new = hip + scale[:, None] * (pred[m] + offsets[m])
+        use = mask & np.isfinite(new).all(axis=1)
+        pts[use, m] = new[use]
+        filled[use, m] = True
+        info["markers"][MARKER_NAMES[m]] = {"partner": MARKER_NAMES[MIRROR_INDEX[m]], "frames": int(use.sum()),
+                                            "offset": [float(v) for v in offsets[m]], "offset_source": sources[m]}
+        log.info("symmetry: %s filled in %d frames from %s (offset %s)", MARKER_NAMES[m], int(use.sum()),
+                 MARKER_NAMES[MIRROR_INDEX[m]], sources[m])
+    meta["symmetry"] = info
+    return traj.replace(points=pts, filled=filled, meta=meta)
+
+
+def _offsets(rel: np.ndarray, pred: dict[int, np.ndarray]) -> tuple[dict[int, np.ndarray], dict[int, str]]:
+    """Offset (hip-head units) of every left/right marker from its shifted partner, and its source."""
+    measured: dict[int, np.ndarray] = {}
+    for m in LATERAL:
+        res = rel[:, m] - pred[m]
+        ok = np.isfinite(res).all(axis=1)
+        if ok.sum() >= MIN_OFFSET_FRAMES:
+            measured[m] = np.median(res[ok], axis=0)
+    widths = lateral_half_widths()
+    # measured offset of marker k = sign_k * 2 w_k * u (u: projected lateral unit vector, +z = the right side)
+    sign = {m: (1.0 if MARKER_NAMES[m].startswith("right") else -1.0) for m in LATERAL}
+    num = sum((sign[k] * 2 * widths[k] * measured[k] for k in measured), np.zeros(2))
+    den = sum(4 * widths[k] ** 2 for k in measured)
+    offsets: dict[int, np.ndarray] = {}
+    sources: dict[int, str] = {}
+    for m in LATERAL:
+        if m in measured:
+            offsets[m], sources[m] = measured[m], "measured"
+        elif den > 0:
+            offsets[m], sources[m] = sign[m] * 2 * widths[m] * num / den, "geometry"
+        else:
+            offsets[m], sources[m] = np.zeros(2), "zero"
+    return offsets, sources
+
+
+__all__ = ["LATERAL", "MIN_FRACTION", "MAX_GAP_CYCLES", "recoverable", "check_recoverable", "needs_partner",
+           "estimate_period", "partner_prediction", "fill_from_partner", "lateral_half_widths"]
