@@ -66,6 +66,10 @@ MAX_GAP_CYCLES: float = 0.25
 MIN_OFFSET_FRAMES: int = 3
 """Fewest frames with both the marker and its shifted partner known for a measured offset."""
 
+PARALLAX_RIDGE: float = 1e-3
+"""Small ridge on the parallax parameter (it is 0 for a parallel projection and poorly determined
+when the subject stays near the image centre)."""
+
 SCALE_DEGREE: int = 2
 """Degree of the polynomial in time fitted to the hip-head distance (the perspective change of size)."""
 
@@ -269,6 +273,28 @@ def partner_prediction(rel: np.ndarray, partner: int, period: float) -> np.ndarr
     return out
 
 
+def _parallax(rel_p: np.ndarray, partner: int, period: float, hc: np.ndarray, pred: np.ndarray) -> np.ndarray:
+    """Regressor of the perspective parallax between the two sides, shape (n, 2).
+
+    Under a pinhole camera a point ``eps`` (relative depth) farther than its
+    partner appears shrunk toward the principal point ``c``: to first order
+    ``rel_m(t) = pred(t) + eps * D(t)`` with
+    ``D(t) = -(hc(t) + hc(t')) - 2 pred(t)``, ``hc = (hip - c) / s`` and ``t'``
+    the partner's frames (averaged like :func:`partner_prediction`).
+    """
+    shifts = []
+    for sh in (-period / 2, period / 2):
+        ok = np.isfinite(_shifted(rel_p[:, partner], sh)).all(axis=1)
+        v = _shifted(hc, sh)
+        v[~ok] = np.nan
+        shifts.append(v)
+    both = np.stack(shifts)
+    cnt = np.isfinite(both).all(axis=2).sum(axis=0)
+    mean = np.where(np.isfinite(both), both, 0.0).sum(axis=0) / np.maximum(cnt, 1)[:, None]
+    mean[cnt == 0] = np.nan
+    return -(hc + mean) - 2 * pred
+
+
 def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *, min_fraction: float = MIN_FRACTION,
                       max_gap_cycles: float = MAX_GAP_CYCLES) -> Trajectories:
     """Fill the long gaps of left/right markers from their partner half a gait cycle away.
@@ -335,30 +361,76 @@ def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *,
     # partners: their own short gaps interpolated, long ones and the clip ends left unknown
     rel_p = (fill_gaps(traj, method="spline", edges="leave", max_gap=short).points - hip[:, None, :]) / scale[:, None, None]
     pred = {m: partner_prediction(rel_p, MIRROR_INDEX[m], period) for m in LATERAL}
-    offsets, sources = _offsets(rel, pred)
+    hc = (hip - _centre(traj, hip)) / scale[:, None]
+    parallax = {m: _parallax(rel_p, MIRROR_INDEX[m], period, hc, pred[m]) for m in LATERAL}
+    # the view is fitted on measured samples only (no interpolated partner samples)
+    pred_seen = {m: partner_prediction(rel, MIRROR_INDEX[m], period) for m in LATERAL}
+    lam, measured = _fit_view(rel, pred_seen, {m: _parallax(rel, MIRROR_INDEX[m], period, hc, pred_seen[m]) for m in LATERAL})
+    offsets, sources = _offsets(measured)
+    widths = lateral_half_widths()
+    info["parallax"] = lam
     pts = np.array(traj.points, copy=True)
     filled = np.array(traj.filled, copy=True)
     for m, mask in targets.items():
-        new = hip + scale[:, None] * (pred[m] + offsets[m])
+        sgn = 1.0 if MARKER_NAMES[m].startswith("right") else -1.0
+        new = hip + scale[:, None] * (pred[m] + sgn * widths[m] * lam * parallax[m] + offsets[m])
         use = mask & np.isfinite(new).all(axis=1)
         pts[use, m] = new[use]
         filled[use, m] = True
         info["markers"][MARKER_NAMES[m]] = {"partner": MARKER_NAMES[MIRROR_INDEX[m]], "frames": int(use.sum()),
-                                            "offset": [float(v) for v in offsets[m]], "offset_source": sources[m]}
+                                            "offset": [float(v) for v in offsets[m]], "offset_source": sources[m],
+                                            "parallax": float(sgn * widths[m] * lam)}
         log.info("symmetry: %s filled in %d frames from %s (offset %s)", MARKER_NAMES[m], int(use.sum()),
                  MARKER_NAMES[MIRROR_INDEX[m]], sources[m])
     meta["symmetry"] = info
     return traj.replace(points=pts, filled=filled, meta=meta)
 
 
-def _offsets(rel: np.ndarray, pred: dict[int, np.ndarray]) -> tuple[dict[int, np.ndarray], dict[int, str]]:
-    """Offset (hip-head units) of every left/right marker from its shifted partner, and its source."""
-    measured: dict[int, np.ndarray] = {}
+def _centre(traj: Trajectories, hip: np.ndarray) -> np.ndarray:
+    """Assumed principal point (px): the frame centre, else the mean hip position."""
+    if traj.frame_size is not None:
+        w, h = traj.frame_size
+        return np.array([(w - 1) / 2.0, (h - 1) / 2.0])
+    return np.nanmean(hip, axis=0)
+
+
+def _fit_view(rel: np.ndarray, pred: dict[int, np.ndarray], parallax: dict[int, np.ndarray]) -> tuple[float, dict[int, np.ndarray]]:
+    """Least-squares depth parallax ``lam`` (shared) and offset per measured marker.
+
+    Model of the residual of marker ``k`` from its shifted partner (hip-head units):
+    ``rel_k(t) - pred_k(t) = sign_k w_k lam D_k(t) + o_k``, where ``w_k`` is its
+    lateral half-width, ``sign_k`` +1 on the right, and ``D_k`` the parallax
+    regressor of :func:`_parallax`.
+    """
+    widths = lateral_half_widths()
+    rows, rhs, cols = [], [], []
     for m in LATERAL:
         res = rel[:, m] - pred[m]
-        ok = np.isfinite(res).all(axis=1)
+        ok = np.isfinite(res).all(axis=1) & np.isfinite(parallax[m]).all(axis=1)
         if ok.sum() >= MIN_OFFSET_FRAMES:
-            measured[m] = np.median(res[ok], axis=0)
+            cols.append((m, ok))
+    if not cols:
+        return 0.0, {}
+    n_unk = 1 + 2 * len(cols)
+    for j, (m, ok) in enumerate(cols):
+        sgn = 1.0 if MARKER_NAMES[m].startswith("right") else -1.0
+        k = int(ok.sum())
+        for c in range(2):
+            a = np.zeros((k, n_unk))
+            a[:, 0] = sgn * widths[m] * parallax[m][ok, c]
+            a[:, 1 + 2 * j + c] = 1.0
+            rows.append(a)
+            rhs.append((rel[:, m] - pred[m])[ok, c])
+    ridge = np.zeros((1, n_unk))
+    ridge[0, 0] = PARALLAX_RIDGE
+    A = np.concatenate(rows + [ridge])
+    b = np.concatenate(rhs + [np.zeros(1)])
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    return float(sol[0]), {m: sol[1 + 2 * j: 3 + 2 * j] for j, (m, _) in enumerate(cols)}
+
+
+def _offsets(measured: dict[int, np.ndarray]) -> tuple[dict[int, np.ndarray], dict[int, str]]:
+    """Offset (hip-head units) of every left/right marker from its shifted partner, and its source."""
     widths = lateral_half_widths()
     # measured offset of marker k = sign_k * 2 w_k * u (u: projected lateral unit vector, +z = the right side)
     sign = {m: (1.0 if MARKER_NAMES[m].startswith("right") else -1.0) for m in LATERAL}
@@ -368,7 +440,7 @@ def _offsets(rel: np.ndarray, pred: dict[int, np.ndarray]) -> tuple[dict[int, np
     sources: dict[int, str] = {}
     for m in LATERAL:
         if m in measured:
-            offsets[m], sources[m] = measured[m], "measured"
+            offsets[m], sources[m] = np.asarray(measured[m]), "measured"
         elif den > 0:
             offsets[m], sources[m] = sign[m] * 2 * widths[m] * num / den, "geometry"
         else:
