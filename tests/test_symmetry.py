@@ -196,3 +196,38 @@ def test_eye_level_side_view_gives_a_pattern(side_clip):
     pattern = pipeline.load_pattern(side_clip)
     ref = vm.walker_pattern("walk")
     assert np.sqrt(((pattern.points - ref.points) ** 2).sum(-1).mean()) < 0.02
+
+
+def test_time_warped_gait_delay_fitted():
+    """A limp-like gait: left(t) = right(t + delay(t)) with a delay varying over the cycle."""
+    from vision_motion.symmetry import _delay
+
+    n, period = 120, PERIOD
+    coef = np.array([1.5, -1.0, 0.0, 0.6, 0.0, 0.0])
+    delay = _delay(coef, period, n)
+    base = _gait(n=n)
+    rel = (base.points - base.points[:, HIP : HIP + 1]) / 80.0
+    t = np.arange(n, dtype=float)
+    pts = np.array(base.points, copy=True)
+    for m in symmetry.LATERAL:
+        if MARKER_NAMES[m].startswith("left"):
+            p = MIRROR_INDEX[m]
+            # the right marker is periodic: evaluate it exactly at t + delay through its own formula (a 2-harmonic cycle)
+            ph = 2 * np.pi * t / period
+            A = np.stack([np.ones(n), np.cos(ph), np.sin(ph), np.cos(2 * ph), np.sin(2 * ph)], axis=1)
+            c, *_ = np.linalg.lstsq(A, rel[:, p], rcond=None)
+            ph2 = 2 * np.pi * (t + delay) / period
+            A2 = np.stack([np.ones(n), np.cos(ph2), np.sin(ph2), np.cos(2 * ph2), np.sin(2 * ph2)], axis=1)
+            pts[:, m] = base.points[:, HIP] + 80.0 * (A2 @ c)
+    truth = base.replace(points=pts)
+    fitted, gain = symmetry.fit_delay((pts - pts[:, HIP : HIP + 1]) / 80.0, period, "left")
+    assert gain > 0.9
+    np.testing.assert_allclose(fitted, delay, atol=0.05)
+    m = MARKER_INDEX["left_elbow"]
+    hidden = np.ones(n, bool)
+    hidden[:30] = False
+    errs = {}
+    for warp in (True, False):
+        out = symmetry.fill_from_partner(_hide(truth, m, hidden), period, time_warp=warp)
+        errs[warp] = np.sqrt(np.mean(np.sum((out.points[hidden, m] - truth.points[hidden, m]) ** 2, axis=-1)))
+    assert errs[True] < 0.05 * errs[False]          # the residual error follows from the delay error (<= 0.05 frames)

@@ -70,6 +70,12 @@ PARALLAX_RIDGE: float = 1e-3
 """Small ridge on the parallax parameter (it is 0 for a parallel projection and poorly determined
 when the subject stays near the image centre)."""
 
+DELAY_ORDER: int = 3
+"""Harmonics of the phase-dependent left/right delay (:func:`fit_delay`)."""
+
+DELAY_GAIN: float = 0.3
+"""The varying delay is used only when it removes at least this share of the squared residual."""
+
 SCALE_DEGREE: int = 2
 """Degree of the polynomial in time fitted to the hip-head distance (the perspective change of size)."""
 
@@ -231,13 +237,13 @@ def _smooth_scale(head: np.ndarray, hip: np.ndarray) -> np.ndarray:
     return np.polyval(coef, (t - centre) / span)
 
 
-def _shifted(track: np.ndarray, shift: float) -> np.ndarray:
+def _shifted(track: np.ndarray, shift: float | np.ndarray) -> np.ndarray:
     """``track`` (n, 2) linearly interpolated at frames ``t + shift``; NaN outside or next to unknown samples."""
     n = track.shape[0]
     q = np.arange(n, dtype=float) + shift
     i0 = np.floor(q).astype(int)
     w = (q - i0)[:, None]
-    ok = (i0 >= 0) & (i0 + 1 <= n - 1) | ((i0 == n - 1) & (w[:, 0] == 0))
+    ok = ((i0 >= 0) & (i0 + 1 <= n - 1)) | ((i0 == n - 1) & (w[:, 0] == 0))
     i0c = np.clip(i0, 0, n - 1)
     i1c = np.clip(i0 + 1, 0, n - 1)
     out = (1 - w) * track[i0c] + w * track[i1c]
@@ -245,7 +251,7 @@ def _shifted(track: np.ndarray, shift: float) -> np.ndarray:
     return out
 
 
-def partner_prediction(rel: np.ndarray, partner: int, period: float) -> np.ndarray:
+def partner_prediction(rel: np.ndarray, partner: int, period: float, delay: np.ndarray | None = None) -> np.ndarray:
     """Mean of the partner's normalised track half a cycle before and after each frame.
 
     Parameters
@@ -256,14 +262,19 @@ def partner_prediction(rel: np.ndarray, partner: int, period: float) -> np.ndarr
         Marker index of the partner.
     period : float
         Gait period in frames.
+    delay : ndarray, shape (n,), optional
+        Frames from each frame to the partner's matching posture ahead
+        (default ``period / 2``, a symmetric gait); the one behind is
+        ``delay - period``.
 
     Returns
     -------
     ndarray, shape (n, 2)
         NaN where neither shifted sample is known.
     """
-    a = _shifted(rel[:, partner], -period / 2)
-    b = _shifted(rel[:, partner], period / 2)
+    d = np.full(rel.shape[0], period / 2) if delay is None else delay
+    a = _shifted(rel[:, partner], d - period)
+    b = _shifted(rel[:, partner], d)
     with np.errstate(invalid="ignore"):
         both = np.stack([a, b])
         cnt = np.isfinite(both).all(axis=2).sum(axis=0)
@@ -273,7 +284,73 @@ def partner_prediction(rel: np.ndarray, partner: int, period: float) -> np.ndarr
     return out
 
 
-def _parallax(rel_p: np.ndarray, partner: int, period: float, hc: np.ndarray, pred: np.ndarray) -> np.ndarray:
+def _delay(coef: np.ndarray, period: float, n: int) -> np.ndarray:
+    """Delay (frames) at every frame: ``period/2`` plus a Fourier series in the gait phase ``t / period``."""
+    ph = 2 * np.pi * np.arange(n) / period
+    out = np.full(n, period / 2)
+    for k in range(coef.size // 2):
+        out += coef[2 * k] * np.cos((k + 1) * ph) + coef[2 * k + 1] * np.sin((k + 1) * ph)
+    return out
+
+
+def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, float]:
+    """Phase-dependent delay from the ``side`` markers to their partners, fitted on the frames where both are seen.
+
+    A symmetric gait has a constant delay of half a cycle; a time-warped one
+    (a limp) does not. The delay is ``period/2`` plus a Fourier series of
+    order :data:`DELAY_ORDER` in the phase, fitted by least squares to the
+    markers of ``side`` that are seen together with their partner (each
+    marker's constant offset removed); it is kept only when it explains the
+    measured samples clearly better (:data:`DELAY_GAIN`) than a constant.
+
+    Parameters
+    ----------
+    rel : ndarray, shape (n, N_MARKERS, 2)
+        Hip-relative points divided by the hip-head distance, NaN unknown.
+    period : float
+        Frames per cycle.
+    side : {"left", "right"}
+
+    Returns
+    -------
+    delay : ndarray, shape (n,)
+        Frames ahead to the partner's matching posture.
+    gain : float
+        Share of the squared residual removed by the fit (0 when kept constant).
+    """
+    from scipy.optimize import least_squares
+
+    n = rel.shape[0]
+    ms = [m for m in LATERAL if MARKER_NAMES[m].startswith(side)]
+    own = np.isfinite(rel[:, ms]).all(axis=-1)
+
+    def resid(coef: np.ndarray) -> np.ndarray:
+        d = _delay(coef, period, n)
+        out = []
+        for j, m in enumerate(ms):
+            r = rel[:, m] - partner_prediction(rel, MIRROR_INDEX[m], period, d)
+            ok = own[:, j] & np.isfinite(r).all(axis=1)
+            if ok.sum() < MIN_OFFSET_FRAMES:
+                out.append(np.zeros((own.shape[0], 2)))
+                continue
+            r = np.where(ok[:, None], r - r[ok].mean(axis=0), 0.0)
+            out.append(r)
+        return np.concatenate(out).ravel()
+
+    x0 = np.zeros(2 * DELAY_ORDER)
+    c0 = float(np.sum(resid(x0) ** 2))
+    if c0 <= 0 or own.sum() < period:
+        return _delay(x0, period, n), 0.0
+    sol = least_squares(resid, x0, bounds=(-period / 4, period / 4), diff_step=0.5 / period)
+    c1 = float(np.sum(resid(sol.x) ** 2))
+    gain = 1.0 - c1 / c0
+    if gain < DELAY_GAIN:
+        return _delay(x0, period, n), 0.0
+    return _delay(sol.x, period, n), gain
+
+
+def _parallax(rel_p: np.ndarray, partner: int, period: float, hc: np.ndarray, pred: np.ndarray,
+              delay: np.ndarray | None = None) -> np.ndarray:
     """Regressor of the perspective parallax between the two sides, shape (n, 2).
 
     Under a pinhole camera a point ``eps`` (relative depth) farther than its
@@ -283,7 +360,8 @@ def _parallax(rel_p: np.ndarray, partner: int, period: float, hc: np.ndarray, pr
     the partner's frames (averaged like :func:`partner_prediction`).
     """
     shifts = []
-    for sh in (-period / 2, period / 2):
+    d = np.full(rel_p.shape[0], period / 2) if delay is None else delay
+    for sh in (d - period, d):
         ok = np.isfinite(_shifted(rel_p[:, partner], sh)).all(axis=1)
         v = _shifted(hc, sh)
         v[~ok] = np.nan
@@ -296,7 +374,7 @@ def _parallax(rel_p: np.ndarray, partner: int, period: float, hc: np.ndarray, pr
 
 
 def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *, min_fraction: float = MIN_FRACTION,
-                      max_gap_cycles: float = MAX_GAP_CYCLES) -> Trajectories:
+                      max_gap_cycles: float = MAX_GAP_CYCLES, time_warp: bool = True) -> Trajectories:
     """Fill the long gaps of left/right markers from their partner half a gait cycle away.
 
     Parameters
@@ -310,6 +388,9 @@ def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *,
         missing frames filled; the partner must be seen in at least this share.
     max_gap_cycles : float
         Otherwise only its gaps longer than this share of the period are filled.
+    time_warp : bool
+        Fit a phase-dependent delay between the sides (:func:`fit_delay`,
+        for asymmetric gaits such as a limp) instead of half a cycle.
 
     Returns
     -------
@@ -360,12 +441,18 @@ def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *,
     rel = (np.asarray(traj.points) - hip[:, None, :]) / scale[:, None, None]
     # partners: their own short gaps interpolated, long ones and the clip ends left unknown
     rel_p = (fill_gaps(traj, method="spline", edges="leave", max_gap=short).points - hip[:, None, :]) / scale[:, None, None]
-    pred = {m: partner_prediction(rel_p, MIRROR_INDEX[m], period) for m in LATERAL}
+    delays, gains = {}, {}
+    for side in ("left", "right"):
+        delays[side], gains[side] = fit_delay(rel, period, side) if time_warp else (np.full(traj.n_frames, period / 2), 0.0)
+    dl = {m: delays["left" if MARKER_NAMES[m].startswith("left") else "right"] for m in LATERAL}
+    info["delay_gain"] = gains
+    pred = {m: partner_prediction(rel_p, MIRROR_INDEX[m], period, dl[m]) for m in LATERAL}
     hc = (hip - _centre(traj, hip)) / scale[:, None]
-    parallax = {m: _parallax(rel_p, MIRROR_INDEX[m], period, hc, pred[m]) for m in LATERAL}
+    parallax = {m: _parallax(rel_p, MIRROR_INDEX[m], period, hc, pred[m], dl[m]) for m in LATERAL}
     # the view is fitted on measured samples only (no interpolated partner samples)
-    pred_seen = {m: partner_prediction(rel, MIRROR_INDEX[m], period) for m in LATERAL}
-    lam, measured = _fit_view(rel, pred_seen, {m: _parallax(rel, MIRROR_INDEX[m], period, hc, pred_seen[m]) for m in LATERAL})
+    pred_seen = {m: partner_prediction(rel, MIRROR_INDEX[m], period, dl[m]) for m in LATERAL}
+    lam, measured = _fit_view(rel, pred_seen, {m: _parallax(rel, MIRROR_INDEX[m], period, hc, pred_seen[m], dl[m])
+                                               for m in LATERAL})
     offsets, sources = _offsets(measured)
     widths = lateral_half_widths()
     info["parallax"] = lam
