@@ -66,6 +66,11 @@ MAX_GAP_CYCLES: float = 0.25
 MIN_OFFSET_FRAMES: int = 3
 """Fewest frames with both the marker and its shifted partner known for a measured offset."""
 
+OWN_OFFSET_CYCLES: float = 0.5
+"""A marker seen (with its shifted partner) in at least this share of a cycle keeps its own measured
+offset; fewer samples, taken beside its occlusions where partly covered blobs bias the centre, give
+the offset of the body geometry instead."""
+
 PARALLAX_RIDGE: float = 1e-3
 """Small ridge on the parallax parameter (it is 0 for a parallel projection and poorly determined
 when the subject stays near the image centre)."""
@@ -75,6 +80,17 @@ DELAY_ORDER: int = 3
 
 DELAY_GAIN: float = 0.3
 """The varying delay is used only when it removes at least this share of the squared residual."""
+
+PARALLAX_MIN_TRAVEL: float = 1.0
+"""The parallax is fitted only when the hip travels at least this far (hip-head units) across the image:
+its signature is an offset that changes with the position in the frame; without travel it would be
+confused with an asymmetric gait."""
+
+PARALLAX_MAX: float = 0.5
+"""Largest parallax (1 / camera distance in metres, i.e. the camera at least 2 m away)."""
+
+PERIOD_MIN_VISIBLE: float = 0.9
+"""Markers seen in fewer than this share of the frames are left out of the period estimate."""
 
 SCALE_DEGREE: int = 2
 """Degree of the polynomial in time fitted to the hip-head distance (the perspective change of size)."""
@@ -209,15 +225,17 @@ def estimate_period(traj: Trajectories, *, min_fraction: float = MIN_FRACTION) -
     """Gait period (frames) of a clip with markers missing for long stretches.
 
     :func:`vision_motion.preprocess.estimate_period` needs gap-free tracks: the
-    markers seen in fewer than ``min_fraction`` of the frames are put on the
-    hip (a channel without motion, which does not disturb the autocorrelation),
-    the other gaps filled by :func:`vision_motion.gaps.fill_gaps`.
+    markers seen in fewer than :data:`PERIOD_MIN_VISIBLE` (or ``min_fraction``)
+    of the frames are put on the hip (a channel without motion, which does not
+    disturb the autocorrelation), the other gaps filled by
+    :func:`vision_motion.gaps.fill_gaps`. Long badly interpolated gaps would
+    break the half-cycle antisymmetry of the two sides and double the period.
     """
     from .gaps import fill_gaps
     from .preprocess import estimate_period as _estimate
 
     pts = np.array(traj.points, copy=True)
-    rare = _counts(traj) < min_fraction * traj.n_frames
+    rare = _counts(traj) < max(min_fraction, PERIOD_MIN_VISIBLE) * traj.n_frames
     rare[[HIP, HEAD]] = False
     pts[:, rare] = np.nan
     filled = fill_gaps(traj.replace(points=pts)).points
@@ -435,7 +453,7 @@ def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *,
     from .gaps import fill_gaps
 
     short = max(1, int(math.floor(max_gap_cycles * period)))
-    base = fill_gaps(traj, method="spline", edges="hold").points
+    base = fill_gaps(traj).points                  # the hip behind a swinging arm: kinematic filling from the head
     hip, head = base[:, HIP], base[:, HEAD]
     scale = _smooth_scale(head, hip)
     rel = (np.asarray(traj.points) - hip[:, None, :]) / scale[:, None, None]
@@ -451,9 +469,10 @@ def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *,
     parallax = {m: _parallax(rel_p, MIRROR_INDEX[m], period, hc, pred[m], dl[m]) for m in LATERAL}
     # the view is fitted on measured samples only (no interpolated partner samples)
     pred_seen = {m: partner_prediction(rel, MIRROR_INDEX[m], period, dl[m]) for m in LATERAL}
+    travel = float(np.max(np.ptp(hc, axis=0)))
     lam, measured = _fit_view(rel, pred_seen, {m: _parallax(rel, MIRROR_INDEX[m], period, hc, pred_seen[m], dl[m])
-                                               for m in LATERAL})
-    offsets, sources = _offsets(measured)
+                                               for m in LATERAL}, fit_parallax=travel >= PARALLAX_MIN_TRAVEL)
+    offsets, sources = _offsets(measured, OWN_OFFSET_CYCLES * period)
     widths = lateral_half_widths()
     info["parallax"] = lam
     pts = np.array(traj.points, copy=True)
@@ -481,13 +500,14 @@ def _centre(traj: Trajectories, hip: np.ndarray) -> np.ndarray:
     return np.nanmean(hip, axis=0)
 
 
-def _fit_view(rel: np.ndarray, pred: dict[int, np.ndarray], parallax: dict[int, np.ndarray]) -> tuple[float, dict[int, np.ndarray]]:
+def _fit_view(rel: np.ndarray, pred: dict[int, np.ndarray], parallax: dict[int, np.ndarray], *,
+              fit_parallax: bool = True) -> tuple[float, dict[int, tuple[np.ndarray, int]]]:
     """Least-squares depth parallax ``lam`` (shared) and offset per measured marker.
 
     Model of the residual of marker ``k`` from its shifted partner (hip-head units):
     ``rel_k(t) - pred_k(t) = sign_k w_k lam D_k(t) + o_k``, where ``w_k`` is its
     lateral half-width, ``sign_k`` +1 on the right, and ``D_k`` the parallax
-    regressor of :func:`_parallax`.
+    regressor of :func:`_parallax`. Returns ``lam`` and ``{marker: (offset, frames used)}``.
     """
     widths = lateral_half_widths()
     rows, rhs, cols = [], [], []
@@ -504,7 +524,7 @@ def _fit_view(rel: np.ndarray, pred: dict[int, np.ndarray], parallax: dict[int, 
         k = int(ok.sum())
         for c in range(2):
             a = np.zeros((k, n_unk))
-            a[:, 0] = sgn * widths[m] * parallax[m][ok, c]
+            a[:, 0] = sgn * widths[m] * parallax[m][ok, c] if fit_parallax else 0.0
             a[:, 1 + 2 * j + c] = 1.0
             rows.append(a)
             rhs.append((rel[:, m] - pred[m])[ok, c])
@@ -513,21 +533,31 @@ def _fit_view(rel: np.ndarray, pred: dict[int, np.ndarray], parallax: dict[int, 
     A = np.concatenate(rows + [ridge])
     b = np.concatenate(rhs + [np.zeros(1)])
     sol, *_ = np.linalg.lstsq(A, b, rcond=None)
-    return float(sol[0]), {m: sol[1 + 2 * j: 3 + 2 * j] for j, (m, _) in enumerate(cols)}
+    lam = float(np.clip(sol[0], -PARALLAX_MAX, PARALLAX_MAX))
+    if lam != sol[0]:  # implausibly near camera: refit the offsets with the bound
+        b = b - A[:, 0] * lam
+        A[:, 0] = 0.0
+        sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    return lam, {m: (sol[1 + 2 * j: 3 + 2 * j], int(ok.sum())) for j, (m, ok) in enumerate(cols)}
 
 
-def _offsets(measured: dict[int, np.ndarray]) -> tuple[dict[int, np.ndarray], dict[int, str]]:
-    """Offset (hip-head units) of every left/right marker from its shifted partner, and its source."""
+def _offsets(measured: dict[int, tuple[np.ndarray, int]], min_own: float) -> tuple[dict[int, np.ndarray], dict[int, str]]:
+    """Offset (hip-head units) of every left/right marker from its shifted partner, and its source.
+
+    A marker measured in at least ``min_own`` frames keeps its own offset; the
+    others get ``sign * 2 w * u``, the projected lateral direction ``u``
+    fitted to all measured offsets (weighted by their frames).
+    """
     widths = lateral_half_widths()
     # measured offset of marker k = sign_k * 2 w_k * u (u: projected lateral unit vector, +z = the right side)
     sign = {m: (1.0 if MARKER_NAMES[m].startswith("right") else -1.0) for m in LATERAL}
-    num = sum((sign[k] * 2 * widths[k] * measured[k] for k in measured), np.zeros(2))
-    den = sum(4 * widths[k] ** 2 for k in measured)
+    num = sum((k_n * sign[k] * 2 * widths[k] * o for k, (o, k_n) in measured.items()), np.zeros(2))
+    den = sum(k_n * 4 * widths[k] ** 2 for k, (_, k_n) in measured.items())
     offsets: dict[int, np.ndarray] = {}
     sources: dict[int, str] = {}
     for m in LATERAL:
-        if m in measured:
-            offsets[m], sources[m] = np.asarray(measured[m]), "measured"
+        if m in measured and measured[m][1] >= min_own:
+            offsets[m], sources[m] = np.asarray(measured[m][0]), "measured"
         elif den > 0:
             offsets[m], sources[m] = sign[m] * 2 * widths[m] * num / den, "geometry"
         else:
