@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -359,17 +360,20 @@ def test_align_phase_and_resample_on_a_fit():
 
 def test_short_clip_error():
     traj, mo = walker_tracks("walk", cycles=1.0)
-    with pytest.raises(InputError, match=r"traj: expected a clip of at least 1\.2 gait cycles, got \d+ frames \(1\.\d\d s at 30 fps\).*Record at least 2 full gait cycles"):
+    cycles = re.escape(f"{pp.MIN_CYCLES:g}")
+    lo, hi = int(pp.PERIOD_RANGE_S[0] * FPS), int(pp.PERIOD_RANGE_S[1] * FPS)
+    with pytest.raises(InputError, match=rf"traj: expected a clip of at least {cycles} gait cycles, got \d+ frames \(1\.\d\d s at 30 fps\).*Record at least 2 full gait cycles"):
         pp.make_pattern(traj)
     tiny = Trajectories(traj.points[:8], np.ones((8, N_MARKERS), bool), FPS)
-    with pytest.raises(InputError, match=r"got 8 frames \(0\.27 s at 30 fps\); periods of 9\.\.90 frames cannot be measured"):
+    with pytest.raises(InputError, match=rf"got 8 frames \(0\.27 s at 30 fps\); periods of {lo}\.\.{hi} frames cannot be measured"):
         pp.estimate_period(tiny)
 
 
 def test_non_periodic_clip_error():
     traj, _ = walker_tracks("walk", cycles=5.0)
     jitter = traj.points[:1] + np.random.default_rng(2).normal(0, 5.0, traj.points.shape)  # markers jitter, no gait
-    with pytest.raises(InputError, match=r"traj: expected a repeating gait cycle of 9\.\.90 frames \(0\.30\.\.3\.00 s\), "
+    lo, hi = int(pp.PERIOD_RANGE_S[0] * FPS), int(pp.PERIOD_RANGE_S[1] * FPS)
+    with pytest.raises(InputError, match=rf"traj: expected a repeating gait cycle of {lo}\.\.{hi} frames \({pp.PERIOD_RANGE_S[0]:.2f}\.\.{pp.PERIOD_RANGE_S[1]:.2f} s\), "
                                          r"got none in \d+ frames .*best correlation -?\d\.\d\d < 0\.3\)\. Check the tracks"):
         pp.estimate_period(traj.replace(points=jitter))
 
@@ -441,7 +445,7 @@ def test_cli_pattern_bad_input_writes_nothing(tmp_path, capsys):
     save(src, traj)
     assert cli.main(["pattern", str(src), "-o", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: traj: expected a clip of at least 1.2 gait cycles") and err.count("\n") == 1
+    assert err.startswith(f"error: traj: expected a clip of at least {pp.MIN_CYCLES:g} gait cycles") and err.count("\n") == 1
     assert not out.exists() and list(tmp_path.iterdir()) == [src]
     assert cli.main(["pattern", str(tmp_path / "missing.tracks.npz"), "-o", str(out)]) == 2
     assert "expected an existing NPZ file" in capsys.readouterr().err

@@ -56,7 +56,7 @@ CASES = [
     ("empty.mp4", r"expected a non-empty video file, got .*\(0 bytes\)"),
     ("nomarkers.mp4", r"expected all 12 coloured markers of the protocol, got 0 .*missing in all 30 frames"),
     ("three.mp4", r"expected all 12 coloured markers of the protocol, got 3 .*missing in all 30 frames: left_elbow"),
-    ("half.mp4", r"(shorter than one gait cycle|at least .* cycle|missing)"),
+    ("half.mp4", r"expected a clip of at least [\d.]+ gait cycles"),
     ("huge.mp4", r"expected frames of at most \d+ pixels, got 4200x4200"),
     ("nan.tracks.npz", r"expected no NaN values"),
 ]
@@ -85,6 +85,8 @@ def _check_error(capsys, argv, pattern, out_dir):
 def test_bad_input_exit_2_nothing_written(bad, tmp_path, capsys, name, pattern, command):
     if command == "track" and name.endswith(".npz"):
         pytest.skip("track takes videos only")
+    if command == "track" and name == "half.mp4":
+        pytest.skip("tracking half a cycle is fine; the gait cycle is checked when the pattern is made")
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("an earlier result")

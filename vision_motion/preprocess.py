@@ -106,8 +106,10 @@ log = get_logger(__name__)
 DEFAULT_ORDER: int = 6
 """Default number of harmonics of the Fourier fit (measured, see the module docstring)."""
 
-MIN_CYCLES: float = 1.2
-"""Shortest clip, in gait cycles, from which a period can be estimated."""
+MIN_CYCLES: float = 1.5
+"""Shortest clip, in gait cycles, from which a period can be estimated. Below this the
+autocorrelation at the period rests on a fraction of a cycle and smooth motion
+correlates by chance (a half-cycle clip "found" a 0.43 s period at 1.2)."""
 
 MIN_CORRELATION: float = 0.3
 """Least normalised autocorrelation of the body at the period for a clip to count as a repeating gait."""
@@ -118,8 +120,9 @@ MIN_WINDOW_CORRELATION: float = 0.6
 RESIDUAL_WARNING: float = 0.05
 """Fourier residual (hip-head units) above which :func:`make_pattern` warns that the clip is not a steady gait."""
 
-PERIOD_RANGE_S: tuple[float, float] = (0.3, 3.0)
-"""Gait periods searched, in seconds (fast running ... very slow walking)."""
+PERIOD_RANGE_S: tuple[float, float] = (0.4, 3.0)
+"""Gait periods searched, in seconds: a sprinter's stride (left + right step) lasts about
+0.4-0.45 s, very slow walking about 3 s."""
 
 N_PHASE_CANDIDATES: int = 120
 """Start phases tried by :func:`align_phase` before the sub-step refinement."""
