@@ -118,3 +118,22 @@ def test_dask_local_cluster_same_rows(clips, tmp_path):
     assert (s.succeeded, s.failed) == (6, 1)
     strip = lambda rows: sorted((r["file"], r["label"], r["direction_deg"], r["error"]) for r in rows)  # noqa: E731
     assert strip(_rows(ref)) == strip(_rows(out))
+
+
+def test_real_pipeline_rows(tmp_path):
+    """The default per-clip analysis on two bundled clips and a broken file: two labelled rows, one error row."""
+    import shutil
+
+    src = Path(__file__).resolve().parents[1] / "synthetic_videos"
+    d = tmp_path / "clips"
+    d.mkdir()
+    for name in ("02_walk_par_azp25_elp00.mp4", "07_run_par_azm20_elp15.mp4"):
+        shutil.copyfile(src / name, d / name)
+    (d / "broken.mp4").write_bytes(b"\x00" * 100)
+    s = batch.run_batch(d, tmp_path / "r.csv")
+    assert (s.succeeded, s.failed) == (2, 1)
+    rows = {r["file"]: r for r in _rows(tmp_path / "r.csv")}
+    assert rows["02_walk_par_azp25_elp00.mp4"]["label"] == "walk"
+    assert rows["07_run_par_azm20_elp15.mp4"]["label"] == "run"
+    assert abs(float(rows["07_run_par_azm20_elp15.mp4"]["azimuth_deg"]) + 20) < 3
+    assert "expected a video file OpenCV can decode" in rows["broken.mp4"]["error"]

@@ -140,11 +140,15 @@ def _model(model_dir: str | None) -> Any:
 
 def analyse_one(path: str, rel: str, model_dir: str | None) -> dict[str, Any]:
     """Analyse one clip in a worker; never raises (errors become the ``error`` field)."""
+    from threadpoolctl import threadpool_limits
+
     from .pipeline import analyse
 
     t0 = time.perf_counter()
     try:
-        result = analyse(path, model=_model(model_dir))
+        # parallelism is over clips: one BLAS thread per worker avoids oversubscribing the cores
+        with threadpool_limits(limits=1):
+            result = analyse(path, model=_model(model_dir))
     except VisionMotionError as exc:
         result = {"error": str(exc)}
     except OSError as exc:
