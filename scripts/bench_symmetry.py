@@ -14,7 +14,8 @@ Two parts, each printing a table and written to <out>/bench_symmetry.json:
 2. Real motion capture (../shared/mocap walk/ and run/): every clip rendered (``render.plan_motion_clip``,
    perspective, the subject translating as recorded) at directions -45..45, tracked, and run through the old
    chain and the new one; how many give a pattern, walk/run accuracy with ``default_model()`` on each, and
-   the reconstruction error against the rendered truth.
+   the reconstruction error against the rendered truth. "old" = tracker default (every marker in >= 50 % of the
+   frames); "old0" = tracked with min_fraction_visible=0 and gaps.fill_gaps only (as scripts/eval_real_motion.py).
 
 Data credits (keep them with any output): Bandai-Namco Research Motion Dataset, CC BY-NC 4.0, Kobayashi et al.,
 arXiv:2306.08861 (2023); CMU Graphics Lab Motion Capture Database: "The data used in this project was obtained
@@ -177,7 +178,10 @@ def mocap(args, tmp: Path) -> list[dict]:
                 np.savez(tnpz, points2d=truth_pts)
             old, new, sym = chains(traj)
             row = {"clip": path.relative_to(args.mocap).as_posix(), "true": label, "direction_deg": d}
-            for name, tr in (("old", old), ("new", None if isinstance(new, str) else new)):
+            from vision_motion.gaps import fill_gaps
+
+            gaps_only = fill_gaps(traj)      # the old chain with min_fraction_visible=0 (as eval_real_motion.py)
+            for name, tr in (("old", old), ("old0", gaps_only), ("new", None if isinstance(new, str) else new)):
                 if tr is None:
                     row[f"{name}_label"] = None
                     continue
@@ -217,11 +221,14 @@ def summary(syn: list[dict], mo: list[dict]) -> dict:
     if mo:
         n = len(mo)
         old = [r for r in mo if r["old_label"] is not None]
+        old0 = [r for r in mo if r.get("old0_label") is not None]
         new = [r for r in mo if r["new_label"] is not None]
         rec = [r for r in mo if r.get("recon_rms_px") is not None]
         w = np.array([r["recon_samples"] for r in rec], float)
         out["mocap"] = {
-            "renderings": n, "old_gives_pattern": len(old), "new_gives_pattern": len(new),
+            "renderings": n, "old_gives_pattern": len(old), "old_min_visible0_gives_pattern": len(old0),
+            "new_gives_pattern": len(new),
+            "old_min_visible0_walk_run_accuracy": float(np.mean([r["old0_label"] == r["true"] for r in old0])) if old0 else None,
             "old_walk_run_accuracy": float(np.mean([r["old_label"] == r["true"] for r in old])) if old else None,
             "new_walk_run_accuracy": float(np.mean([r["new_label"] == r["true"] for r in new])) if new else None,
             "recon_rms_px_pooled": float(np.sqrt(np.sum(w * np.array([r["recon_rms_px"] ** 2 for r in rec])) / w.sum())) if rec else None,
