@@ -1,27 +1,43 @@
-"""Walk vs run on real motion capture: render BVH clips from several directions, track, classify.
-
-For every straight walk and run of ../shared/mocap (folders walk/ and run/):
-
-1. read the BVH (vision_motion.read_bvh; the head point moved --head-offset metres beyond the skull-base
-   ``Head`` joint, so that it sits near the head centre like the synthetic walker's head marker);
-2. turn the recorded walk so that its mean travel is +x, then head it ``D`` degrees toward the camera
-   (vision_motion.camera.heading_rotation) for every direction ``D`` of --directions;
-3. ``--source video`` (default): render a marker video with the renderer's generic ``render_motion`` (perspective
-   camera from ``frame_camera``, the subject translating as recorded, occlusion by the body), write it as mp4,
-   track it (``track_video``) and fill the gaps; ``--source truth``: the projected 3-D points themselves (no video,
-   no tracking: isolates the recognition from the tracker);
-4. make the 21-step pattern (``make_pattern``, cycles chosen automatically; the frames used are reported) and
-   classify it with ``vision_motion.default_model()`` (trained on the synthetic walker only).
-
-Reported: the 4-class label (walk/run/limp/march), the walk-vs-run decision (the larger of D_walk and D_run),
-accuracy, confusion matrices, the smallest D_k margin of the walk-vs-run decision (D_true - D_other), and the
-direction estimate's error. Writes reports/eval_real_motion/eval_real_motion.json and a PNG.
+"""Real human motion (BVH motion capture) through the whole pipeline: issue 7 "What it must show".
 
 Data credits (keep them with any output): Bandai-Namco Research Motion Dataset, CC BY-NC 4.0, Kobayashi et al.,
-arXiv:2306.08861 (2023); CMU Graphics Lab Motion Capture Database: "The data used in this project was obtained
-from mocap.cs.cmu.edu. The database was created with funding from NSF EIA-0196217."
+"Motion Capture Dataset for Practical Use of AI-based Motion Editing and Stylization", arXiv:2306.08861 (2023);
+CMU Graphics Lab Motion Capture Database: "The data used in this project was obtained from mocap.cs.cmu.edu. The
+database was created with funding from NSF EIA-0196217."
 
-Usage: .venv/bin/python scripts/eval_real_motion.py [--quick] [--source video|truth] [--directions -45 0 45]
+Renderings (``vision_motion.render.plan_motion_clip``, perspective camera, the subject translating as recorded,
+occlusion by the body): every straight walk and run of ../shared/mocap (walk/, run/) turned to each direction of
+--directions (-45..45, + = toward the camera); the real walks time-warped into limps (below) at --limp-directions;
+the diagonal and turning clips of other/ at their recorded heading (``direction=None``) and turned so that their
+mean travel is at 0 and 30 degrees. ``--source video`` (default): each is rendered to mp4, tracked
+(``track_video(min_fraction_visible=0)``, raw tracks cached under ``<out>/tracks_*``) and filled by
+``vision_motion.pipeline.load_trajectories`` (the tracker's recoverability check, markers hidden for long stretches
+rebuilt from gait symmetry, remaining gaps interpolated); ``--source truth``: the projected 3-D points (no
+tracking). Patterns: ``make_pattern`` aligned to the built-in model's prototypes (``pipeline.alignment_reference``).
+
+Sections (tables printed, JSON + PNG in <out>):
+
+a. walk vs run: (i) synthetic prototypes only: ``default_model()`` (4 styles; walk-vs-run = larger of D_walk,
+   D_run) and its synthetic training set restricted to walk and run; (ii) real prototypes, leave-one-clip-out
+   (``MorphableModel.fit(patterns, labels, params, prototypes=mask)`` on the OTHER clips). Prototype choices
+   compared (fixed in advance, nothing tuned on the held-out clip): all directions as prototypes, or only the
+   directions in --proto-directions as prototypes (the other directions train the direction network); sigma
+   from --sigmas. Accuracy, confusion, smallest D_k margin (D_true - D_other).
+b. heading: the direction estimate of the straight walks (RMS, bias; target <= 5 deg) with the built-in model and
+   the real-prototype LOO model; the other/ clips: the estimate against the truth from
+   ``vision_motion.bvh.estimate_heading`` on the rendered 3-D motion (travel and body facing, converted to
+   "degrees toward the camera"; target: within 10 deg).
+c. limp: cycles of each real walk found by ``make_pattern`` on its projected truth at direction 0 (phase
+   p(t) = (t - start_frame) / period_frames, start_frame = phase 0 of the walker reference = the warp's fixed
+   point); the 3-D joints resampled in time, joints_limp(t) = joints(start + period * limp_warp(p(t))) (linear
+   interpolation; frames outside the clip clamped). Classified by the built-in model (limp vs walk), and by a real
+   model (real walks + warped walks as prototypes, leave-one-clip-out over the source walk).
+d. morph: a MorphableModel with the real walk and the real run (dataset-2 normal, direction 0) as its only two
+   prototypes, ``vision_motion.morph.write_morph`` at 50/50 -> <out>/morph_real_walk_run.mp4.
+e. baselines on the same real data and the same leave-one-clip-out folds: scikit-learn SVC on flattened patterns,
+   tslearn DTW 1-NN, least-squares weights + D_k (as scripts/compare_baselines.py), beside the MSRM model.
+
+Usage: .venv/bin/python scripts/eval_real_motion.py [--quick] [--source video|truth] [--jobs 2]
 """
 from __future__ import annotations
 
@@ -29,209 +45,492 @@ import argparse
 import sys
 import tempfile
 import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 CLASSES = ("walk", "run")
+CREDITS = ("Data: Bandai-Namco Research Motion Dataset (CC BY-NC 4.0; Kobayashi et al., arXiv:2306.08861, 2023). "
+           "CMU Graphics Lab Motion Capture Database: \"The data used in this project was obtained from mocap.cs.cmu.edu. "
+           "The database was created with funding from NSF EIA-0196217.\"")
+MORPH_CLIPS = ("walk/dataset-2_walk_normal_001.bvh", "run/dataset-2_run_normal_001.bvh")
+OTHER_SKIP = ("walk-back",)  # walking backwards is not a heading test
 
 
-def plan(motion, label: str, direction_deg: float, args: argparse.Namespace):
-    """The renderer's perspective clip plan (as ``vision-motion render --from-bvh``): the recorded motion
-    turned about the vertical so that it heads ``direction_deg`` toward the camera, translating as recorded."""
-    from vision_motion.render import plan_motion_clip
-
-    return plan_motion_clip(motion, label=label, direction=direction_deg, elevation=args.elevation, size=args.size,
-                            noise=args.noise, seed=args.seed)
+# --------------------------------------------------------------------------- renderings
 
 
-def trajectories(clip, args: argparse.Namespace, workdir: Path, tag: str):
-    """2-D tracks of a planned clip: from the rendered and tracked video, or the projected truth."""
-    from vision_motion.containers import Trajectories
-
-    w, h = args.size
-    fps = float(clip.motion.fps)
-    if args.source == "truth":
-        px, _ = clip.camera.project(np.asarray(clip.motion.joints3d))
-        return Trajectories(points=px, visible=np.ones(px.shape[:2], bool), fps=fps, frame_size=(w, h)), {}
-    from vision_motion.gaps import fill_gaps
-    from vision_motion.render import clip_paths, load_clip_truth, write_clip
-    from vision_motion.tracking import track_video
-
-    video = clip_paths(workdir / f"{tag}.mp4")["video"]
-    t0 = time.perf_counter()
-    write_clip(video, clip)
-    t_render = time.perf_counter() - t0
-    truth = load_clip_truth(video)
-    t0 = time.perf_counter()
-    traj = track_video(video, min_fraction_visible=args.min_visible)
-    t_track = time.perf_counter() - t0
-    seen = traj.visible & truth["visible"]
-    err = np.linalg.norm(traj.points - truth["points2d"], axis=2)[seen]
-    filled = fill_gaps(traj)
-    info = {
-        "render_s": t_render, "track_s": t_track,
-        "track_median_px": float(np.median(err)) if err.size else None,
-        "track_p99_px": float(np.percentile(err, 99)) if err.size else None,
-        "truth_visible_fraction": float(truth["visible"].mean()),
-        "tracked_visible_fraction": float(traj.visible.mean()),
-        "filled_rms_px": float(np.sqrt(np.nanmean(np.sum((filled.points - truth["points2d"]) ** 2, axis=2)))),
-    }
-    return filled, info
-
-
-def cached_trajectories(motion, label: str, d: float, args: argparse.Namespace, workdir: Path, tag: str):
-    """:func:`trajectories`, kept under ``<out>/tracks_<source>/`` so that a second model reuses the tracking."""
-    from vision_motion import containers
-    from vision_motion._io import load_json, save_json
-
-    cache = args.out / f"tracks_{args.source}_h{args.head_offset:g}_n{args.noise:g}"
-    npz, js = cache / f"{tag}.tracks.npz", cache / f"{tag}.json"
-    if not args.no_cache and npz.is_file() and js.is_file():
-        return containers.load(npz, "trajectories"), load_json(js)
-    traj, info = trajectories(plan(motion, label, d, args), args, workdir, tag)
-    cache.mkdir(parents=True, exist_ok=True)
-    containers.save(npz, traj)
-    save_json(js, info)
-    return traj, info
-
-
-def build_model(classes: str):
-    """``default_model()`` (4 styles), or the same synthetic training set restricted to walk and run."""
-    from vision_motion import default_model
-
-    if classes == "all":
-        return default_model()
-    from vision_motion.model import MorphableModel, default_training_set
-
-    pats, proto = default_training_set()
-    keep = [i for i, p in enumerate(pats) if p.label in CLASSES]
-    return MorphableModel().fit([pats[i] for i in keep], prototypes=np.asarray(proto)[keep])
-
-
-def evaluate(args: argparse.Namespace) -> dict:
-    from vision_motion import read_bvh
-    from vision_motion.errors import VisionMotionError
-    from vision_motion.preprocess import make_pattern
-
-    model = build_model(args.classes)
-    files = [(f, "walk") for f in sorted((args.mocap / "walk").glob("*.bvh"))] + [(f, "run") for f in sorted((args.mocap / "run").glob("*.bvh"))]
+def items(args: argparse.Namespace) -> list[dict]:
+    """Every rendering: clip (relative path), kind (straight / limp / other), true label, direction (None = recorded)."""
+    walks = sorted((args.mocap / "walk").glob("*.bvh"))
+    runs = sorted((args.mocap / "run").glob("*.bvh"))
+    others = [p for p in sorted((args.mocap / "other").glob("*.bvh")) if not any(s in p.name for s in OTHER_SKIP)]
     if args.quick:
-        files = files[:2] + [x for x in files if x[1] == "run"][:2]
-    rows: list[dict] = []
-    patterns: dict[int, object] = {}
-    with tempfile.TemporaryDirectory(prefix="eval_real_motion_") as tmp:
-        for path, truth_label in files:
-            motion = read_bvh(path, head_offset_m=args.head_offset)
-            for d in args.directions:
-                rel = path.relative_to(args.mocap).as_posix()
-                row = {"clip": rel, "true": truth_label, "direction_deg": d, "elevation_deg": args.elevation}
-                t0 = time.perf_counter()
-                try:
-                    traj, info = cached_trajectories(motion, truth_label, d, args, Path(tmp), f"{path.stem}_{d:+.0f}_e{args.elevation:+.0f}")
-                    pat = make_pattern(traj, reference=model.reference)
-                    res = model.analyse(pat)
-                except VisionMotionError as exc:
-                    row.update(error=str(exc))
-                    rows.append(row)
-                    print(f"{rel:45s} {d:+4.0f}  ERROR {exc}", flush=True)
-                    continue
-                scores = {k: float(v) for k, v in res["scores"].items()}
-                wr = max(CLASSES, key=lambda c: scores.get(c, 0.0))
-                other = "run" if truth_label == "walk" else "walk"
-                row.update(info)
-                row.update(
-                    label=res["label"], walk_vs_run=wr, scores=scores,
-                    margin=scores.get(truth_label, 0.0) - scores.get(other, 0.0),
-                    direction_est_deg=res.get("direction_deg"), frames_used=pat.meta.get("frames_used"),
-                    period_frames=pat.meta.get("period_frames"), mirrored=pat.meta.get("mirrored"),
-                    seconds=time.perf_counter() - t0,
-                )
-                rows.append(row)
-                patterns[len(rows) - 1] = pat.replace(label=truth_label, params={"direction_deg": float(d), "elevation_deg": float(args.elevation)})
-                de = row["direction_est_deg"]
-                print(f"{rel:45s} {d:+4.0f}  {res['label']:6s} w/r={wr:4s} margin={row['margin']:+.2f} "
-                      f"dir={'-' if de is None else f'{de:+5.1f}'} frames={row['frames_used']} {row['seconds']:.1f}s", flush=True)
-    result = {"rows": rows, "summary": summarise(rows), "settings": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}}
-    if args.real_loo:
-        result["real_loo"] = leave_one_clip_out(rows, patterns)
-    return result
-
-
-def leave_one_clip_out(rows: list[dict], patterns: dict[int, object]) -> dict:
-    """Real prototypes: for every clip, a model fitted on the patterns of all OTHER clips (every direction),
-    classifying the held-out clip's patterns. Returns rows (clip, direction, label, scores, margin) and a summary."""
-    from vision_motion.model import MorphableModel
-
-    clips = sorted({rows[i]["clip"] for i in patterns})
-    out_rows = []
-    for clip in clips:
-        train = [i for i in patterns if rows[i]["clip"] != clip]
-        test = [i for i in patterns if rows[i]["clip"] == clip]
-        if len({rows[i]["true"] for i in train}) < 2:
-            continue
-        t0 = time.perf_counter()
-        model = MorphableModel().fit([patterns[i] for i in train])
-        for i in test:
-            res = model.analyse(patterns[i])
-            scores = {k: float(v) for k, v in res["scores"].items()}
-            truth = rows[i]["true"]
-            other = "run" if truth == "walk" else "walk"
-            wr = max(CLASSES, key=lambda c: scores.get(c, 0.0))
-            out_rows.append({"clip": clip, "true": truth, "direction_deg": rows[i]["direction_deg"], "label": res["label"],
-                             "walk_vs_run": wr, "scores": scores, "margin": scores.get(truth, 0.0) - scores.get(other, 0.0),
-                             "direction_est_deg": res.get("direction_deg")})
-        print(f"LOO {clip:45s} {sum(r['walk_vs_run'] == r['true'] for r in out_rows if r['clip'] == clip)}/{len(test)} correct "
-              f"({len(train)} training patterns, {time.perf_counter() - t0:.1f}s)", flush=True)
-    return {"rows": out_rows, "summary": summarise(out_rows)}
-
-
-def summarise(rows: list[dict]) -> dict:
-    ok = [r for r in rows if "error" not in r]
-    out: dict = {"n": len(rows), "n_errors": len(rows) - len(ok)}
-    if not ok:
-        return out
-    out["walk_vs_run_accuracy"] = float(np.mean([r["walk_vs_run"] == r["true"] for r in ok]))
-    out["four_class_accuracy"] = float(np.mean([r["label"] == r["true"] for r in ok]))
-    out["smallest_margin"] = float(min(r["margin"] for r in ok))
-    out["confusion_walk_vs_run"] = {t: {p: sum(1 for r in ok if r["true"] == t and r["walk_vs_run"] == p) for p in CLASSES} for t in CLASSES}
-    labels = sorted({r["label"] for r in ok} | set(CLASSES))
-    out["confusion_four_class"] = {t: {p: sum(1 for r in ok if r["true"] == t and r["label"] == p) for p in labels} for t in CLASSES}
-    est = [(r["direction_est_deg"], r["direction_deg"]) for r in ok if r.get("direction_est_deg") is not None]
-    if est:
-        e = np.array([a - b for a, b in est])
-        out["direction_rms_deg"] = float(np.sqrt(np.mean(e**2)))
-        out["direction_bias_deg"] = float(e.mean())
+        keep = lambda ps, k: [p for p in ps if p.relative_to(args.mocap).as_posix() in MORPH_CLIPS] + [p for p in ps if p.relative_to(args.mocap).as_posix() not in MORPH_CLIPS][:k]  # noqa: E731
+        walks, runs, others = keep(walks, 2), keep(runs, 2), [p for p in others if "walk-left" in p.name]
+    rel = lambda p: p.relative_to(args.mocap).as_posix()  # noqa: E731
+    out = [{"clip": rel(p), "kind": "straight", "true": lab, "direction": float(d)}
+           for lab, ps in (("walk", walks), ("run", runs)) for p in ps for d in args.directions]
+    out += [{"clip": rel(p), "kind": "limp", "true": "limp", "direction": float(d)} for p in walks for d in args.limp_directions]
+    out += [{"clip": rel(p), "kind": "other", "true": "walk", "direction": d} for p in others for d in (None, 0.0, 30.0)]
     return out
 
 
-def plot(result: dict, png: Path) -> None:
+def tag(it: dict, args: argparse.Namespace) -> str:
+    d = "rec" if it["direction"] is None else f"{it['direction']:+.0f}"
+    return f"{Path(it['clip']).stem}_{it['kind']}_{d}_e{args.elevation:+.0f}"
+
+
+def limp_motion(motion, args: argparse.Namespace):
+    """The real walk time-warped by the footnote-3 function within each of its gait cycles (see module doc)."""
+    from vision_motion.containers import Trajectories
+    from vision_motion.preprocess import make_pattern
+    from vision_motion.walker import limp_warp
+
+    clip = plan(motion, "walk", 0.0, args)
+    px, _ = clip.camera.project(np.asarray(clip.motion.joints3d))
+    pat = make_pattern(Trajectories(points=px, visible=np.ones(px.shape[:2], bool), fps=float(motion.fps), frame_size=tuple(args.size)))
+    period, start = float(pat.meta["period_frames"]), float(pat.meta["start_frame"])
+    n = motion.n_frames
+    t = np.arange(n, dtype=float)
+    src = np.clip(start + period * limp_warp((t - start) / period), 0, n - 1)
+    lo = np.floor(src).astype(int)
+    hi = np.minimum(lo + 1, n - 1)
+    f = (src - lo)[:, None, None]
+    j = np.asarray(motion.joints3d)
+    warped = (1 - f) * j[lo] + f * j[hi]
+    info = {"limp_period_frames": period, "limp_start_frame": start, "limp_cycles_from": "make_pattern on the projected truth at direction 0"}
+    return motion.replace(joints3d=warped), info
+
+
+def plan(motion, label, direction, args: argparse.Namespace):
+    from vision_motion.render import plan_motion_clip
+
+    return plan_motion_clip(motion, label=label, direction=direction, elevation=args.elevation, size=tuple(args.size),
+                            noise=args.noise, seed=args.seed)
+
+
+def heading_truth(clip) -> dict:
+    """Travel and facing of the rendered 3-D motion in degrees toward the camera (middle half of the clip)."""
+    from vision_motion.bvh import estimate_heading
+
+    h = estimate_heading(np.asarray(clip.motion.joints3d), float(clip.motion.fps))
+    n = len(h.facing_deg)
+    mid = slice(n // 4, max(3 * n // 4, n // 4 + 1))
+    trav = h.travel_deg[mid]
+    trav = trav[np.isfinite(trav)]
+    # yaw (+ = counter-clockwise from above, 0 = +x) -> direction toward the camera (+z): -yaw
+    return {"travel_toward_camera_deg": float(-np.mean(trav)) if trav.size else None,
+            "facing_toward_camera_deg": float(-np.mean(h.facing_deg[mid])),
+            "travel_vs_facing_deg": h.travel_vs_facing_deg(), "heading_change_deg": h.heading_change_deg}
+
+
+def make_tracks(job: tuple[dict, dict]) -> tuple[str, dict]:
+    """Render + track one item (worker). Writes the raw tracks and a JSON beside them in the cache."""
+    it, a = job
+    args = argparse.Namespace(**a)
+    from vision_motion import containers, read_bvh
+    from vision_motion._io import save_json
+    from vision_motion.containers import Trajectories
+    from vision_motion.errors import VisionMotionError
+
+    cache = Path(args.cache)
+    npz, js = cache / f"{it['tag']}.tracks.npz", cache / f"{it['tag']}.json"
+    if npz.is_file() and js.is_file() and not args.no_cache:
+        return it["tag"], {}
+    info: dict = {}
+    try:
+        motion = read_bvh(Path(args.mocap) / it["clip"], head_offset_m=args.head_offset)
+        if it["kind"] == "limp":
+            motion, li = limp_motion(motion, args)
+            info.update(li)
+        label = it["true"] if it["true"] in ("walk", "run", "limp") else None
+        clip = plan(motion, label, it["direction"], args)
+        info.update(heading_truth(clip))
+        w, h = args.size
+        if args.source == "truth":
+            px, _ = clip.camera.project(np.asarray(clip.motion.joints3d))
+            traj = Trajectories(points=px, visible=np.ones(px.shape[:2], bool), fps=float(motion.fps), frame_size=(w, h))
+        else:
+            from vision_motion.render import clip_paths, load_clip_truth, write_clip
+            from vision_motion.tracking import track_video
+
+            with tempfile.TemporaryDirectory(prefix="eval_real_motion_") as tmp:
+                video = clip_paths(Path(tmp) / f"{it['tag']}.mp4")["video"]
+                t0 = time.perf_counter()
+                write_clip(video, clip)
+                info["render_s"] = time.perf_counter() - t0
+                truth = load_clip_truth(video)
+                t0 = time.perf_counter()
+                traj = track_video(video, min_fraction_visible=0)
+                info["track_s"] = time.perf_counter() - t0
+            seen = traj.visible & truth["visible"]
+            err = np.linalg.norm(traj.points - truth["points2d"], axis=2)[seen]
+            info.update(track_median_px=float(np.median(err)) if err.size else None,
+                        truth_visible_fraction=float(truth["visible"].mean()), tracked_visible_fraction=float(traj.visible.mean()),
+                        never_seen=[int(m) for m in np.flatnonzero(~traj.visible.any(axis=0))])
+        cache.mkdir(parents=True, exist_ok=True)
+        containers.save(npz, traj)
+    except VisionMotionError as exc:
+        info["error"] = f"render/track: {exc}"
+    save_json(js, info)
+    return it["tag"], info
+
+
+def collect_tracks(its: list[dict], args: argparse.Namespace) -> None:
+    a = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
+    jobs = [(it, a) for it in its]
+    t0 = time.perf_counter()
+    if args.jobs > 1:
+        with ProcessPoolExecutor(args.jobs) as ex:
+            for k, (tg, _) in enumerate(ex.map(make_tracks, jobs), 1):
+                print(f"[{k}/{len(jobs)} {time.perf_counter() - t0:6.0f}s] {tg}", flush=True)
+    else:
+        for k, job in enumerate(jobs, 1):
+            tg, _ = make_tracks(job)
+            print(f"[{k}/{len(jobs)} {time.perf_counter() - t0:6.0f}s] {tg}", flush=True)
+
+
+# --------------------------------------------------------------------------- patterns
+
+
+def load_patterns(its: list[dict], args: argparse.Namespace, reference) -> None:
+    """Fill ``it["pattern"]`` (or ``it["error"]``) from the cached tracks, through pipeline.load_trajectories."""
+    from vision_motion import containers, symmetry
+    from vision_motion._io import load_json
+    from vision_motion.errors import VisionMotionError
+    from vision_motion.pipeline import load_trajectories
+    from vision_motion.preprocess import make_pattern
+
+    for it in its:
+        npz, js = args.cache / f"{it['tag']}.tracks.npz", args.cache / f"{it['tag']}.json"
+        info = load_json(js) if js.is_file() else {"error": "not rendered"}
+        it.update(info)
+        if "error" in info:
+            continue
+        try:
+            raw = containers.load(npz, "trajectories")
+            if args.source == "video":
+                symmetry.check_recoverable(raw, source=it["tag"])
+            traj = load_trajectories(npz)
+            pat = make_pattern(traj, reference=reference)
+        except VisionMotionError as exc:
+            it["error"] = f"pattern: {exc}"
+            continue
+        d = it["direction"] if it["direction"] is not None else (it.get("facing_toward_camera_deg") or 0.0)
+        it["pattern"] = pat.replace(label=it["true"], params={"direction_deg": float(d), "azimuth_deg": float(d), "elevation_deg": float(args.elevation)})
+        it.update(frames_used=pat.meta.get("frames_used"), period_frames=pat.meta.get("period_frames"), mirrored=pat.meta.get("mirrored"))
+
+
+# --------------------------------------------------------------------------- scoring
+
+
+def score_rows(its: list[dict], results: list[dict], classes=CLASSES) -> list[dict]:
+    rows = []
+    for it, res in zip(its, results):
+        s = {k: float(v) for k, v in res["scores"].items()}
+        pred = max(classes, key=lambda c: s.get(c, 0.0))
+        other = max((c for c in classes if c != it["true"]), key=lambda c: s.get(c, 0.0))
+        rows.append({"clip": it["clip"], "kind": it["kind"], "true": it["true"], "direction_deg": it["direction"],
+                     "label": res["label"], "pred": pred, "scores": s, "margin": s.get(it["true"], 0.0) - s.get(other, 0.0),
+                     "direction_est_deg": res.get("direction_deg")})
+    return rows
+
+
+def summarise(rows: list[dict], classes=CLASSES, n_failed: int = 0) -> dict:
+    out: dict = {"n": len(rows), "n_no_pattern": n_failed}
+    if not rows:
+        return out
+    out["accuracy"] = float(np.mean([r["pred"] == r["true"] for r in rows]))
+    out["smallest_margin"] = float(min(r["margin"] for r in rows))
+    out["confusion"] = {t: {p: sum(1 for r in rows if r["true"] == t and r["pred"] == p) for p in classes} for t in classes}
+    out["errors"] = [f"{r['clip']}@{r['direction_deg']:+.0f}->{r['pred']}" for r in rows if r["pred"] != r["true"]]
+    return out
+
+
+def loo(its: list[dict], fit_predict, key=lambda it: it["clip"]) -> list[dict]:
+    """Leave-one-clip-out: ``fit_predict(train_items, test_items) -> list of result dicts`` per held-out clip."""
+    results: dict[int, dict] = {}
+    for clip in sorted({key(it) for it in its}):
+        test = [i for i, it in enumerate(its) if key(it) == clip]
+        train = [i for i, it in enumerate(its) if key(it) != clip]
+        for i, r in zip(test, fit_predict([its[j] for j in train], [its[j] for j in test])):
+            results[i] = r
+    return [results[i] for i in range(len(its))]
+
+
+def msrm_fit_predict(sigma: float, proto_dirs):
+    def run(train, test):
+        from vision_motion.model import MorphableModel
+
+        mask = [proto_dirs is None or it["direction"] in proto_dirs for it in train]
+        m = MorphableModel(sigma=sigma).fit([it["pattern"] for it in train], prototypes=mask)
+        return m.analyse_batch([it["pattern"] for it in test])
+    return run
+
+
+def table(title: str, named: dict[str, dict], classes=CLASSES) -> None:
+    print(f"\n{title}")
+    head = " ".join(f"{t}->{p}" for t in classes for p in classes)
+    print(f"{'model':58s} {'n':>4s} {'fail':>4s} {'acc %':>6s} {'min margin':>10s}  confusion ({head})")
+    for name, s in named.items():
+        conf = " ".join(f"{s['confusion'][t][p]:d}" for t in classes for p in classes) if "confusion" in s else "-"
+        print(f"{name:58s} {s['n']:4d} {s['n_no_pattern']:4d} {100 * s.get('accuracy', float('nan')):6.1f} "
+              f"{s.get('smallest_margin', float('nan')):10.3f}  {conf}")
+
+
+def dstr(d) -> str:
+    return "rec" if d is None else f"{d:+.0f}"
+
+
+def direction_stats(rows: list[dict]) -> dict:
+    e = np.array([r["direction_est_deg"] - r["direction_deg"] for r in rows if r.get("direction_est_deg") is not None], float)
+    if not e.size:
+        return {"n": 0}
+    return {"n": int(e.size), "rms_deg": float(np.sqrt(np.mean(e**2))), "bias_deg": float(e.mean()),
+            "rms_debiased_deg": float(np.std(e)), "max_abs_deg": float(np.abs(e).max()),
+            "within_5_deg": float(np.mean(np.abs(e) <= 5))}
+
+
+def real_fit_predict(sigma: float, proto_dirs, classes=CLASSES):
+    """MSRM model on the training items (prototypes: directions in ``proto_dirs``, all if None) and, with the same
+    fit, least-squares weights + D_k (compare_baselines' "LS weights" row)."""
+    def run(train, test):
+        from vision_motion.model import MorphableModel
+        from vision_motion.recognition import decide, discrimination
+
+        mask = [proto_dirs is None or it["direction"] in proto_dirs for it in train]
+        m = MorphableModel(sigma=sigma).fit([it["pattern"] for it in train], prototypes=mask)
+        pats = [it["pattern"] for it in test]
+        res = m.analyse_batch(pats)
+        C = m.weights(pats, "ls")
+        Cr = m.weights(m.prototype_points_, "ls")
+        D, cl = discrimination(C, Cr, m.labels_, sigma, m.classes_)
+        lab = decide(D, cl)
+        for r, d, lb in zip(res, D, lab):
+            r["ls"] = {"label": lb, "scores": {k: float(v) for k, v in zip(cl, d)}}
+        return res
+    return run
+
+
+def baseline_fit_predict(train, test):
+    """scikit-learn SVC (RBF, standardised) on flattened patterns and tslearn DTW 1-NN, as compare_baselines."""
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    from vision_motion.containers import N_STEPS
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from tslearn.neighbors import KNeighborsTimeSeriesClassifier
+    Xtr = np.array([it["pattern"].points for it in train])
+    ytr = np.array([it["true"] for it in train])
+    Xte = np.array([it["pattern"].points for it in test])
+    svc = make_pipeline(StandardScaler(), SVC()).fit(Xtr.reshape(len(Xtr), -1), ytr).predict(Xte.reshape(len(Xte), -1))
+    dtw = KNeighborsTimeSeriesClassifier(n_neighbors=1, metric="dtw").fit(Xtr.reshape(len(Xtr), N_STEPS, -1), ytr)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pd = dtw.predict(Xte.reshape(len(Xte), N_STEPS, -1))
+    return [{"svc": str(a), "dtw": str(b)} for a, b in zip(svc, pd)]
+
+
+def label_rows(its, labels, classes=CLASSES):
+    return [{"clip": it["clip"], "kind": it["kind"], "true": it["true"], "direction_deg": it["direction"], "pred": str(lb),
+             "label": str(lb), "margin": float("nan")} for it, lb in zip(its, labels)]
+
+
+def summarise_labels(rows, classes=CLASSES, n_failed=0):
+    s = summarise(rows, classes, n_failed)
+    s.pop("smallest_margin", None)
+    return s
+
+
+def evaluate(args: argparse.Namespace) -> dict:
+    from vision_motion import default_model
+    from vision_motion.model import MorphableModel, default_training_set
+    from vision_motion.pipeline import alignment_reference
+
+    t_start = time.perf_counter()
+    its = items(args)
+    for it in its:
+        it["tag"] = tag(it, args)
+    collect_tracks(its, args)
+    base = default_model()
+    load_patterns(its, args, alignment_reference(base))
+    ok = [it for it in its if "pattern" in it]
+    print(f"\n{len(ok)} of {len(its)} renderings gave a pattern ({time.perf_counter() - t_start:.0f} s)")
+    for it in its:
+        if "pattern" not in it:
+            print(f"  no pattern: {it['tag']}: {it['error'][:160]}")
+    failed = lambda kind, true=None: sum(1 for it in its if it["kind"] == kind and "pattern" not in it and (true is None or it["true"] == true))  # noqa: E731
+    out: dict = {"n_renderings": len(its), "n_patterns": len(ok),
+                 "no_pattern": [{"item": it["tag"], "error": it["error"]} for it in its if "pattern" not in it]}
+
+    # ---- a. walk vs run
+    wr = [it for it in ok if it["kind"] == "straight"]
+    nf = failed("straight")
+    res_base = base.analyse_batch([it["pattern"] for it in wr])
+    rows = {"built-in model (synthetic; 4 styles, walk vs run = max D)": score_rows(wr, res_base)}
+    four = [r["label"] == it["true"] for r, it in zip(res_base, wr)]
+    pats, proto = default_training_set()
+    keep = [i for i, p in enumerate(pats) if p.label in CLASSES]
+    syn_wr = MorphableModel().fit([pats[i] for i in keep], prototypes=np.asarray(proto)[keep])
+    rows["synthetic walk+run prototypes only"] = score_rows(wr, syn_wr.analyse_batch([it["pattern"] for it in wr]))
+    variants = [(s, pd) for s in args.sigmas for pd in (None, tuple(args.proto_directions))]
+    real_res = {}
+    for sigma, pd in variants:
+        name = f"real LOO: prototypes {'all directions' if pd is None else 'dirs ' + ','.join(f'{d:g}' for d in pd)}, sigma {sigma:g}"
+        t0 = time.perf_counter()
+        real_res[name] = loo(wr, real_fit_predict(sigma, pd))
+        rows[name] = score_rows(wr, real_res[name])
+        print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
+    a = {k: summarise(v, CLASSES, nf) for k, v in rows.items()}
+    a["built-in model (synthetic; 4 styles, walk vs run = max D)"]["four_class_accuracy"] = float(np.mean(four))
+    table("a. walk vs run on real clips (straight walks/runs, directions " + ",".join(f"{d:g}" for d in args.directions) + ")", a)
+    for k, s in a.items():
+        if s.get("errors"):
+            print(f"  {k}: wrong: {', '.join(s['errors'])}")
+    out["walk_vs_run"] = {"summary": a, "rows": rows}
+
+    # ---- e. baselines (same folds as the real LOO)
+    main_real = f"real LOO: prototypes dirs {','.join(f'{d:g}' for d in args.proto_directions)}, sigma {args.sigmas[0]:g}"
+    bl = loo(wr, baseline_fit_predict)
+    e = {"morphable model (MSRM + D_k), " + main_real[10:]: a[main_real],
+         "least-squares weights (eq. 8) + D_k, same prototypes": summarise(score_rows(wr, [r["ls"] for r in real_res[main_real]]), CLASSES, nf),
+         "scikit-learn SVC (RBF, standardised) on flattened patterns": summarise_labels(label_rows(wr, [r["svc"] for r in bl]), CLASSES, nf),
+         "tslearn DTW 1-NN": summarise_labels(label_rows(wr, [r["dtw"] for r in bl]), CLASSES, nf),
+         "built-in model (synthetic prototypes only)": a["built-in model (synthetic; 4 styles, walk vs run = max D)"]}
+    table("e. baselines on the same real data (walk vs run, leave-one-clip-out)", e)
+    out["baselines"] = e
+
+    # ---- b. heading
+    walks = [it for it in wr if it["true"] == "walk"]
+    b = {"built-in model": direction_stats(score_rows(walks, [r for r, it in zip(res_base, wr) if it["true"] == "walk"])),
+         main_real: direction_stats(score_rows(walks, [r for r, it in zip(real_res[main_real], wr) if it["true"] == "walk"]))}
+    per_dir = {}
+    for d in args.directions:
+        ee = [r["direction_deg"] - d for r, it in zip(res_base, wr) if it["true"] == "walk" and it["direction"] == d and r.get("direction_deg") is not None]
+        per_dir[f"{d:+.0f}"] = {"n": len(ee), "mean_est_deg": float(np.mean(ee) + d) if ee else None}
+    b["built-in model"]["per_direction"] = per_dir
+    print("\nb. heading of the straight real walks from video (target RMS <= 5 deg)")
+    print(f"{'model':58s} {'n':>4s} {'RMS':>6s} {'bias':>6s} {'RMS-bias':>8s} {'max':>6s} {'<=5deg':>6s}")
+    for k, s in b.items():
+        if s.get("n"):
+            print(f"{k:58s} {s['n']:4d} {s['rms_deg']:6.1f} {s['bias_deg']:+6.1f} {s['rms_debiased_deg']:8.1f} {s['max_abs_deg']:6.1f} {100 * s['within_5_deg']:5.0f}%")
+    print("  built-in model, mean estimate per rendered direction:", {k: None if v["mean_est_deg"] is None else round(v["mean_est_deg"], 1) for k, v in per_dir.items()})
+    oth = [it for it in ok if it["kind"] == "other"]
+    res_o = base.analyse_batch([it["pattern"] for it in oth]) if oth else []
+    diag = []
+    print("\n   other/ clips: estimated direction vs truth (estimate_heading on the rendered 3-D motion; target within 10 deg)")
+    print(f"   {'clip':48s} {'render':>6s} {'est':>6s} {'facing':>6s} {'travel':>6s} {'err(f)':>6s} {'err(t)':>6s} label")
+    for it, r in zip(oth, res_o):
+        est, fa, tr = r.get("direction_deg"), it.get("facing_toward_camera_deg"), it.get("travel_toward_camera_deg")
+        row = {"clip": it["clip"], "render_direction": it["direction"], "est_deg": est, "facing_deg": fa, "travel_deg": tr,
+               "travel_vs_facing_deg": it.get("travel_vs_facing_deg"), "heading_change_deg": it.get("heading_change_deg"), "label": r["label"],
+               "err_facing": None if est is None or fa is None else est - fa, "err_travel": None if est is None or tr is None else est - tr}
+        diag.append(row)
+        f = lambda v: "   -  " if v is None else f"{v:+6.1f}"  # noqa: E731
+        print(f"   {it['clip']:48s} {dstr(it['direction']):>6s} {f(est)} {f(fa)} {f(tr)} {f(row['err_facing'])} {f(row['err_travel'])} {r['label']}")
+    for it in its:
+        if it["kind"] == "other" and "pattern" not in it:
+            print(f"   {it['clip']:48s} {dstr(it['direction']):>6s}  no pattern")
+    ef = [abs(r["err_facing"]) for r in diag if r["err_facing"] is not None]
+    et = [abs(r["err_travel"]) for r in diag if r["err_travel"] is not None]
+    b["other_clips"] = {"rows": diag, "within_10_facing": int(sum(x <= 10 for x in ef)), "within_10_travel": int(sum(x <= 10 for x in et)),
+                        "n": len(diag), "n_no_pattern": failed("other")}
+    print(f"   within 10 deg: {b['other_clips']['within_10_facing']}/{len(ef)} of body facing, {b['other_clips']['within_10_travel']}/{len(et)} of travel; "
+          f"{failed('other')} renderings without pattern")
+    out["heading"] = b
+
+    # ---- c. limp
+    lc = ("walk", "limp")
+    limps = [it for it in ok if it["kind"] == "limp"]
+    wl = [it for it in wr if it["true"] == "walk" and it["direction"] in args.limp_directions] + limps
+    res_l = base.analyse_batch([it["pattern"] for it in wl])
+    c = {"built-in model (walk vs limp = max D)": summarise(score_rows(wl, res_l, lc), lc, failed("limp"))}
+    c["built-in model (walk vs limp = max D)"]["four_class_labels"] = {t: {k: sum(1 for r, it in zip(res_l, wl) if it["true"] == t and r["label"] == k) for k in ("walk", "run", "limp", "march", "unknown")} for t in lc}
+    if len({it["true"] for it in wl}) == 2:
+        rl = loo(wl, real_fit_predict(args.sigmas[0], None, lc))
+        c["real walks + warped walks as prototypes, LOO over the source walk"] = summarise(score_rows(wl, rl, lc), lc, failed("limp"))
+    table("c. limp: real walks time-warped by footnote 3 (limp) vs unwarped (walk), directions " + ",".join(f"{d:g}" for d in args.limp_directions), c, lc)
+    print("   built-in model 4-style labels:", c["built-in model (walk vs limp = max D)"]["four_class_labels"])
+    out["limp"] = c
+
+    # ---- d. morph
+    out["morph"] = morph_real(ok, args)
+    out["seconds"] = time.perf_counter() - t_start
+    return out
+
+
+def morph_real(ok: list[dict], args: argparse.Namespace) -> dict:
+    from vision_motion.model import MorphableModel
+    from vision_motion.morph import write_morph
+
+    pick = {}
+    for clip in MORPH_CLIPS:
+        cands = [it for it in ok if it["clip"] == clip and it["kind"] == "straight"]
+        cands.sort(key=lambda it: abs(it["direction"]))
+        if cands:
+            pick[clip] = cands[0]
+    if len(pick) < 2:
+        print("\nd. morph: the two clips gave no pattern")
+        return {"error": "no patterns"}
+    w, r = pick[MORPH_CLIPS[0]], pick[MORPH_CLIPS[1]]
+    m = MorphableModel().fit([w["pattern"], r["pattern"]], names=["real_walk", "real_run"])
+    path = args.out / "morph_real_walk_run.mp4"
+    period_s = 0.5 * (w["pattern"].meta["period_s"] + r["pattern"].meta["period_s"])
+    info = write_morph(path, m, {"real_walk": 0.5, "real_run": 0.5}, period_s=period_s)
+    info.update(walk=f"{w['clip']} @ {w['direction']:+.0f}", run=f"{r['clip']} @ {r['direction']:+.0f}", period_s=period_s)
+    print(f"\nd. morph: 50/50 {info['walk']} + {info['run']} -> {info['video']} ({info['n_frames']} frames, period {period_s:.2f} s, "
+          f"naturalness {info.get('naturalness')})")
+    return info
+
+
+# --------------------------------------------------------------------------- figure and entry point
+
+
+def plot(out: dict, png: Path, args: argparse.Namespace) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ok = [r for r in result["rows"] if "error" not in r]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    for t, c in zip(CLASSES, ("tab:blue", "tab:red")):
-        rr = [r for r in ok if r["true"] == t]
-        axes[0].scatter([r["direction_deg"] for r in rr], [r["margin"] for r in rr], c=c, label=f"true {t}", s=18)
-        rr = [r for r in rr if r.get("direction_est_deg") is not None]
-        axes[1].scatter([r["direction_deg"] for r in rr], [r["direction_est_deg"] for r in rr], c=c, label=f"true {t}", s=18)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    rows = out["walk_vs_run"]["rows"]
+    names = list(rows)
+    for k, name in enumerate(names[:4]):
+        rr = rows[name]
+        for t, c in zip(CLASSES, ("tab:blue", "tab:red")):
+            sel = [r for r in rr if r["true"] == t]
+            axes[0].scatter(np.array([r["direction_deg"] for r in sel]) + 2.0 * (k - 1.5), [r["margin"] for r in sel], c=c,
+                            marker="os^v"[k], s=14, alpha=0.7, label=f"{name[:34]} / {t}" if t == "walk" or k == 0 else None)
     axes[0].axhline(0, color="k", lw=0.8)
-    axes[0].set(xlabel="rendered direction (deg, + = toward camera)", ylabel="D_true - D_other (walk vs run)", title="walk vs run margin, real clips")
-    lim = [min(r["direction_deg"] for r in ok) - 10, max(r["direction_deg"] for r in ok) + 10] if ok else [-50, 50]
-    axes[1].plot(lim, lim, "k--", lw=0.8)
-    axes[1].set(xlabel="rendered direction (deg)", ylabel="estimated direction (deg)", title="direction estimate")
-    for ax in axes:
-        ax.legend(fontsize=8)
-    s = result["summary"]
-    fig.suptitle(f"{result['settings']['classes']} model (synthetic prototypes), {result['settings']['source']}: {s['n'] - s['n_errors']} of {s['n']} "
-                 f"renderings of real clips gave a pattern; walk-vs-run accuracy "
-                 f"{100 * s.get('walk_vs_run_accuracy', float('nan')):.0f} %, 4-class {100 * s.get('four_class_accuracy', float('nan')):.0f} %", fontsize=10)
-    fig.text(0.01, 0.01, "Data: Bandai-Namco Research Motion Dataset (CC BY-NC 4.0, arXiv:2306.08861)", fontsize=7)
-    fig.tight_layout(rect=(0, 0.03, 1, 0.95))
+    axes[0].set(xlabel="rendered direction (deg)", ylabel="D_true - D_other", title="a. walk vs run margin (blue walk, red run)")
+    axes[0].legend(fontsize=6)
+    walks = [r for r in rows[names[0]] if r["true"] == "walk" and r.get("direction_est_deg") is not None]
+    axes[1].scatter([r["direction_deg"] for r in walks], [r["direction_est_deg"] for r in walks], s=14, label="built-in model")
+    axes[1].plot([-50, 50], [-50, 50], "k--", lw=0.8)
+    for r in out["heading"]["other_clips"]["rows"]:
+        if r["est_deg"] is not None and r["facing_deg"] is not None:
+            axes[1].scatter(r["facing_deg"], r["est_deg"], marker="x", c="tab:green", s=24)
+    h = out["heading"]["built-in model"]
+    axes[1].set(xlabel="true direction (deg; x: other/ clips, body facing)", ylabel="estimated (deg)",
+                title=f"b. heading, straight walks RMS {h.get('rms_deg', float('nan')):.1f} deg")
+    c = out["limp"]
+    labels = list(c)
+    axes[2].bar(range(len(labels)), [100 * c[k].get("accuracy", 0) for k in labels], color="0.6")
+    axes[2].set_xticks(range(len(labels)), [k[:30] for k in labels], fontsize=7)
+    axes[2].set(ylim=(0, 100), ylabel="walk vs limp accuracy %", title="c. limp (footnote-3 warp of real walks)")
+    a = out["walk_vs_run"]["summary"]
+    fig.suptitle(f"{args.source}: {out['n_patterns']} of {out['n_renderings']} renderings gave a pattern; walk vs run accuracy: "
+                 + "; ".join(f"{k[:40]} {100 * v.get('accuracy', float('nan')):.0f}%" for k, v in list(a.items())[:4]), fontsize=8)
+    fig.text(0.01, 0.01, CREDITS, fontsize=6)
+    fig.tight_layout(rect=(0, 0.04, 1, 0.94))
     fig.savefig(png, dpi=110)
     plt.close(fig)
 
@@ -241,47 +540,49 @@ def _size(text: str) -> tuple[int, int]:
     return int(w), int(h)
 
 
-def main(argv: list[str] | None = None) -> int:
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mocap", type=Path, default=ROOT.parent / "shared" / "mocap")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "eval_real_motion")
-    ap.add_argument("--quick", action="store_true", help="2 walks, 2 runs, directions 0 and 30")
-    ap.add_argument("--source", choices=("video", "truth"), default="video")
+    ap.add_argument("--quick", action="store_true", help="3 walks, 3 runs, the diagonal walk, directions -30 and 30, truth source")
+    ap.add_argument("--source", choices=("video", "truth"), default=None, help="default video (truth with --quick)")
     ap.add_argument("--directions", type=float, nargs="+", default=[-45, -30, -15, 0, 15, 30, 45])
+    ap.add_argument("--limp-directions", type=float, nargs="+", default=[0.0, 30.0])
+    ap.add_argument("--proto-directions", type=float, nargs="+", default=[-45.0, 0.0, 45.0],
+                    help="directions whose real patterns are prototypes in the main real-prototype variant")
+    ap.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.3], help="discrimination widths compared (first = main)")
     ap.add_argument("--elevation", type=float, default=0.0)
-    ap.add_argument("--classes", choices=("all", "walk-run"), default="all",
-                    help="all = default_model() (walk, run, limp, march); walk-run = its synthetic training set restricted to walk and run")
     ap.add_argument("--head-offset", type=float, default=0.1, help="metres beyond the Head joint (default 0.1)")
     ap.add_argument("--size", type=_size, default=(640, 480))
     ap.add_argument("--noise", type=float, default=2.0)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--real-loo", action="store_true", help="also classify with real prototypes, leave-one-clip-out")
-    ap.add_argument("--no-cache", action="store_true", help="track again even if the tracks are in <out>/tracks_*/")
-    ap.add_argument("--min-visible", type=float, default=0.0,
-                    help="tracker's min_fraction_visible (default 0: accept long gaps; a marker never seen still fails)")
+    ap.add_argument("--jobs", type=int, default=2, help="parallel render+track workers")
+    ap.add_argument("--no-cache", action="store_true", help="render and track again even if the tracks are cached")
     args = ap.parse_args(argv)
     if args.quick:
-        args.directions = [0.0, 30.0]
+        args.directions, args.limp_directions, args.proto_directions, args.sigmas = [-30.0, 30.0], [30.0], [-30.0, 30.0], args.sigmas[:1]
+        args.source = args.source or "truth"
+    args.source = args.source or "video"
+    args.cache = args.out / f"tracks_{args.source}_h{args.head_offset:g}_n{args.noise:g}_v2"
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
     if not args.mocap.is_dir():
         print(f"error: mocap folder not found: {args.mocap}", file=sys.stderr)
         return 2
     from vision_motion._io import save_json
 
     args.out.mkdir(parents=True, exist_ok=True)
-    result = evaluate(args)
-    s = result["summary"]
-    print("\nsummary:", {k: v for k, v in s.items() if not k.startswith("confusion")})
-    print("walk vs run confusion (rows true, columns predicted):", s.get("confusion_walk_vs_run"))
-    print("4-class confusion:", s.get("confusion_four_class"))
-    if "real_loo" in result:
-        s2 = result["real_loo"]["summary"]
-        print("real prototypes, leave-one-clip-out:", {k: v for k, v in s2.items() if not k.startswith("confusion")})
-        print("  walk vs run confusion:", s2.get("confusion_walk_vs_run"))
-    name = f"eval_real_motion_{args.source}_{args.classes}"
-    print("wrote", save_json(args.out / f"{name}.json", result))
-    png = args.out / f"{name}.png"
-    plot(result, png)
-    print("wrote", png)
+    out = evaluate(args)
+    out["credits"] = CREDITS
+    out["settings"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
+    name = f"eval_real_motion_{args.source}{'_quick' if args.quick else ''}"
+    print("\nwrote", save_json(args.out / f"{name}.json", out))
+    plot(out, args.out / f"{name}.png", args)
+    print("wrote", args.out / f"{name}.png")
+    print(CREDITS)
     return 0
 
 
