@@ -368,3 +368,21 @@ def test_cli_bad_input_exit_2_and_no_output(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("error: video: expected a video file OpenCV can decode") and err.count("\n") == 1
     assert sorted(os.listdir(tmp_path)) == ["bad.mp4"]
+
+
+def test_track_cli_eye_level_side_view_reconstructs_far_shoulder(tmp_path):
+    """At azimuth 0, elevation 0 the far (left) shoulder is never seen; track rebuilds it from its partner."""
+    import vision_motion as vm
+    from vision_motion import cli
+    from vision_motion.markers import MARKER_INDEX
+
+    clip = tmp_path / "side.mp4"
+    vm.render_clip(clip, "walk", azimuth=0.0, elevation=0.0, cycles=2.5, size=(320, 240), seed=3)
+    out = tmp_path / "side.tracks.npz"
+    assert cli.main(["track", str(clip), "-o", str(out), "--quiet"]) == 0
+    traj = vm.load(out, "trajectories")
+    ls = MARKER_INDEX["left_shoulder"]
+    assert not traj.visible[:, ls].any() and traj.filled[:, ls].all()
+    truth = np.load(tmp_path / "side.truth.npz")["points2d"]
+    err = np.linalg.norm(traj.points[:, ls] - truth[:, ls], axis=-1)
+    assert np.sqrt((err**2).mean()) < 3.0  # px, at 320x240

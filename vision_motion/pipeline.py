@@ -51,8 +51,12 @@ def input_kind(path: str | os.PathLike, param: str = "input") -> str:
     raise fail(param, f"a video ({exts}), a .tracks.npz or a .pattern.npz", str(p), "Convert the input or pass another file.")
 
 
-def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: bool = False, param: str = "input") -> Trajectories:
+def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: bool = False, param: str = "input",
+                      max_gap: int | None = None, method: str | None = None) -> Trajectories:
     """Track a video, or load a ``.tracks.npz``; fill gaps unless ``fill=False``.
+
+    ``max_gap`` and ``method`` are passed to :func:`vision_motion.gaps.fill_gaps`
+    (its defaults when None).
 
     A video is tracked accepting markers seen rarely or never
     (``min_fraction_visible=0``), then refused by
@@ -82,7 +86,8 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
 
         if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
             traj = symmetry.fill_from_partner(traj)
-        traj = fill_gaps(traj)
+        options = {k: v for k, v in (("max_gap", max_gap), ("method", method)) if v is not None}
+        traj = fill_gaps(traj, **options)
     return traj
 
 

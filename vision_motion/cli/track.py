@@ -35,18 +35,21 @@ def run(args: argparse.Namespace) -> int:
     from .. import containers
     from .._io import to_jsonable
     from .._validation import check_output_path, fail
-    from ..gaps import fill_gaps, gap_summary
-    from ..tracking import track_video
+    from ..gaps import gap_summary
+    from ..pipeline import input_kind, load_trajectories
     from . import progress_enabled
 
     out = args.output or _default_output(args.video)
     if not str(out).endswith(".npz"):
         raise fail("--output", "a file name ending in .npz", repr(str(out)), "Name it e.g. clip.tracks.npz.")
     check_output_path(out, "--output")
-    traj = track_video(args.video, progress=progress_enabled(args))
+    if input_kind(args.video, "video") != "video":
+        raise fail("video", "a video file", str(args.video), "Pass the clip; 'vision-motion pattern' takes tracks files.")
+    # tracking, the marker check with gait symmetry, far-side reconstruction and gap filling: the same chain as
+    # 'pattern', 'classify' and 'batch' (vision_motion.pipeline.load_trajectories)
+    traj = load_trajectories(args.video, fill=not args.no_fill, progress=progress_enabled(args), param="video",
+                             max_gap=args.max_gap, method=args.fill)
     summary = gap_summary(traj)
-    if not args.no_fill:
-        traj = fill_gaps(traj, max_gap=args.max_gap, method=args.fill)
     containers.save(out, traj)
     if args.json:
         doc = {
