@@ -114,13 +114,14 @@ def plan(motion, label, direction, args: argparse.Namespace):
                             noise=args.noise, seed=args.seed)
 
 
-def heading_truth(clip) -> dict:
-    """Travel and facing of the rendered 3-D motion in degrees toward the camera (middle half of the clip)."""
+def heading_truth(clip, frames: tuple[int, int] | None = None) -> dict:
+    """Travel and facing of the rendered 3-D motion in degrees toward the camera, averaged over ``frames``
+    ``[first, last]`` (the frames the pattern used) or, if None, the middle half of the clip."""
     from vision_motion.bvh import estimate_heading
 
     h = estimate_heading(np.asarray(clip.motion.joints3d), float(clip.motion.fps))
     n = len(h.facing_deg)
-    mid = slice(n // 4, max(3 * n // 4, n // 4 + 1))
+    mid = slice(n // 4, max(3 * n // 4, n // 4 + 1)) if frames is None else slice(int(frames[0]), int(frames[1]) + 1)
     trav = h.travel_deg[mid]
     trav = trav[np.isfinite(trav)]
     # yaw (+ = counter-clockwise from above, 0 = +x) -> direction toward the camera (+z): -yaw
@@ -223,7 +224,13 @@ def load_patterns(its: list[dict], args: argparse.Namespace, reference) -> None:
             continue
         d = it["direction"] if it["direction"] is not None else (it.get("facing_toward_camera_deg") or 0.0)
         it["pattern"] = pat.replace(label=it["true"], params={"direction_deg": float(d), "azimuth_deg": float(d), "elevation_deg": float(args.elevation)})
-        it.update(frames_used=pat.meta.get("frames_used"), period_frames=pat.meta.get("period_frames"), mirrored=pat.meta.get("mirrored"))
+        it.update(frames_used=pat.meta.get("frames_used"), period_frames=pat.meta.get("period_frames"), period_s=pat.meta.get("period_s"),
+                  mirrored=pat.meta.get("mirrored"))
+        if it["kind"] == "other":  # truth over the frames the pattern used (turns: the heading changes along the clip)
+            from vision_motion import read_bvh
+
+            clip = plan(read_bvh(args.mocap / it["clip"], head_offset_m=args.head_offset), None, it["direction"], args)
+            it.update(heading_truth(clip, tuple(pat.meta["frames_used"])))
 
 
 # --------------------------------------------------------------------------- scoring
@@ -317,6 +324,24 @@ def real_fit_predict(sigma: float, proto_dirs, classes=CLASSES):
     return run
 
 
+def mixed_fit_predict(sigma: float, proto_dirs, syn_pats, syn_proto):
+    """The synthetic walk/run training set (its prototypes) plus the real training clips (prototypes at ``proto_dirs``)."""
+    def run(train, test):
+        from vision_motion.model import MorphableModel
+
+        mask = list(syn_proto) + [it["direction"] in proto_dirs for it in train]
+        m = MorphableModel(sigma=sigma).fit(list(syn_pats) + [it["pattern"] for it in train], prototypes=mask)
+        return m.analyse_batch([it["pattern"] for it in test])
+    return run
+
+
+def period_fit_predict(train, test):
+    """Diagnostic: the label of the training pattern with the nearest gait period (seconds) -- the cadence that
+    the normalisation to one 21-step cycle removes."""
+    tp = np.array([it["pattern"].meta["period_s"] for it in train])
+    return [train[int(np.argmin(np.abs(tp - it["pattern"].meta["period_s"])))]["true"] for it in test]
+
+
 def baseline_fit_predict(train, test):
     """scikit-learn SVC (RBF, standardised) on flattened patterns and tslearn DTW 1-NN, as compare_baselines."""
     from sklearn.pipeline import make_pipeline
@@ -389,6 +414,11 @@ def evaluate(args: argparse.Namespace) -> dict:
         real_res[name] = loo(wr, real_fit_predict(sigma, pd))
         rows[name] = score_rows(wr, real_res[name])
         print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
+    name = f"synthetic walk+run prototypes + real LOO (dirs {','.join(f'{d:g}' for d in args.proto_directions)}), sigma {args.sigmas[0]:g}"
+    t0 = time.perf_counter()
+    real_res[name] = loo(wr, mixed_fit_predict(args.sigmas[0], tuple(args.proto_directions), [pats[i] for i in keep], np.asarray(proto)[keep]))
+    rows[name] = score_rows(wr, real_res[name])
+    print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
     a = {k: summarise(v, CLASSES, nf) for k, v in rows.items()}
     a["built-in model (synthetic; 4 styles, walk vs run = max D)"]["four_class_accuracy"] = float(np.mean(four))
     table("a. walk vs run on real clips (straight walks/runs, directions " + ",".join(f"{d:g}" for d in args.directions) + ")", a)
@@ -404,14 +434,16 @@ def evaluate(args: argparse.Namespace) -> dict:
          "least-squares weights (eq. 8) + D_k, same prototypes": summarise(score_rows(wr, [r["ls"] for r in real_res[main_real]]), CLASSES, nf),
          "scikit-learn SVC (RBF, standardised) on flattened patterns": summarise_labels(label_rows(wr, [r["svc"] for r in bl]), CLASSES, nf),
          "tslearn DTW 1-NN": summarise_labels(label_rows(wr, [r["dtw"] for r in bl]), CLASSES, nf),
+         "cadence only: 1-NN on the pattern's period_s (NOT the paper's method)": summarise_labels(label_rows(wr, loo(wr, period_fit_predict)), CLASSES, nf),
          "built-in model (synthetic prototypes only)": a["built-in model (synthetic; 4 styles, walk vs run = max D)"]}
     table("e. baselines on the same real data (walk vs run, leave-one-clip-out)", e)
     out["baselines"] = e
 
     # ---- b. heading
     walks = [it for it in wr if it["true"] == "walk"]
-    b = {"built-in model": direction_stats(score_rows(walks, [r for r, it in zip(res_base, wr) if it["true"] == "walk"])),
-         main_real: direction_stats(score_rows(walks, [r for r, it in zip(real_res[main_real], wr) if it["true"] == "walk"]))}
+    b = {"built-in model": direction_stats(score_rows(walks, [r for r, it in zip(res_base, wr) if it["true"] == "walk"]))}
+    for k, v in real_res.items():
+        b[k] = direction_stats(score_rows(walks, [r for r, it in zip(v, wr) if it["true"] == "walk"]))
     per_dir = {}
     for d in args.directions:
         ee = [r["direction_deg"] - d for r, it in zip(res_base, wr) if it["true"] == "walk" and it["direction"] == d and r.get("direction_deg") is not None]
@@ -550,7 +582,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--limp-directions", type=float, nargs="+", default=[0.0, 30.0])
     ap.add_argument("--proto-directions", type=float, nargs="+", default=[-45.0, 0.0, 45.0],
                     help="directions whose real patterns are prototypes in the main real-prototype variant")
-    ap.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.3], help="discrimination widths compared (first = main)")
+    ap.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.05],
+                    help="discrimination widths compared (first = main; 0.3 was tried: D_k nearly flat, every run read as walk)")
     ap.add_argument("--elevation", type=float, default=0.0)
     ap.add_argument("--head-offset", type=float, default=0.1, help="metres beyond the Head joint (default 0.1)")
     ap.add_argument("--size", type=_size, default=(640, 480))
