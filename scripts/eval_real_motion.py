@@ -473,10 +473,13 @@ def evaluate(args: argparse.Namespace) -> dict:
             print(f"   {it['clip']:48s} {dstr(it['direction']):>6s}  no pattern")
     ef = [abs(r["err_facing"]) for r in diag if r["err_facing"] is not None]
     et = [abs(r["err_travel"]) for r in diag if r["err_travel"] is not None]
+    rng_ = [abs(r["err_facing"]) for r in diag if r["err_facing"] is not None and abs(r["facing_deg"]) <= max(abs(d) for d in args.directions)]
     b["other_clips"] = {"rows": diag, "within_10_facing": int(sum(x <= 10 for x in ef)), "within_10_travel": int(sum(x <= 10 for x in et)),
-                        "n": len(diag), "n_no_pattern": failed("other")}
+                        "n": len(diag), "n_no_pattern": failed("other"), "n_facing_in_range": len(rng_),
+                        "within_10_facing_in_range": int(sum(x <= 10 for x in rng_))}
     print(f"   within 10 deg: {b['other_clips']['within_10_facing']}/{len(ef)} of body facing, {b['other_clips']['within_10_travel']}/{len(et)} of travel; "
-          f"{failed('other')} renderings without pattern")
+          f"{failed('other')} renderings without pattern; facing inside the trained range (|facing| <= {max(abs(d) for d in args.directions):g}): "
+          f"{b['other_clips']['within_10_facing_in_range']}/{len(rng_)} within 10 deg")
     out["heading"] = b
 
     # ---- c. limp
