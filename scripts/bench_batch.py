@@ -13,6 +13,7 @@ import json
 import shutil
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from vision_motion.batch import run_batch
@@ -30,6 +31,27 @@ def prepare_clips(dest: Path, n: int) -> list[Path]:
         shutil.copyfile(src[i % len(src)], p)
         out.append(p)
     return out
+
+
+def _spin(n: int) -> int:
+    s = 0
+    for i in range(n):
+        s += i * i
+    return s
+
+
+def machine_parallelism(n: int = 10_000_000) -> float:
+    """Speed-up of two pure-Python busy loops on 2 processes over one: the parallelism this machine gives now.
+
+    Other jobs on the machine lower it; read the batch speed-ups against it.
+    """
+    t0 = time.perf_counter()
+    _spin(n)
+    one = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(2) as ex:
+        list(ex.map(_spin, [n, n]))
+    return 2 * one / (time.perf_counter() - t0)
 
 
 def run(label: str, clips: Path, csv: Path, **kw) -> dict:
@@ -63,14 +85,16 @@ def main() -> int:
             with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
                 client.run(lambda: __import__("vision_motion.batch").batch._model(None))  # warm the workers' model cache
                 rows.append(run("Dask LocalCluster, 2 workers", clips, tmp / "dask.csv", scheduler=client))
+    ref = machine_parallelism()
     base = rows[0]["clips_per_s"]
     print(f"{'setup':32s} {'clips':>5s} {'failed':>6s} {'seconds':>8s} {'clips/s':>8s} {'speed-up':>8s}")
     for r in rows:
         r["speedup"] = r["clips_per_s"] / base
         print(f"{r['setup']:32s} {r['clips']:5d} {r['failed']:6d} {r['seconds']:8.2f} {r['clips_per_s']:8.2f} {r['speedup']:8.2f}")
+    print(f"reference: two busy loops on 2 processes run {ref:.2f}x faster than one (2.00 = two free cores)")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_batch.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / "bench_batch.json").write_text(json.dumps({"rows": rows, "machine_parallelism": ref}, indent=2) + "\n")
     return 0
 
 
