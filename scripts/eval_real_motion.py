@@ -22,7 +22,9 @@ a. walk vs run: (i) synthetic prototypes only: ``default_model()`` (4 styles; wa
    (``MorphableModel.fit(patterns, labels, params, prototypes=mask)`` on the OTHER clips). Prototype choices
    compared (fixed in advance, nothing tuned on the held-out clip): all directions as prototypes, or only the
    directions in --proto-directions as prototypes (the other directions train the direction network); sigma
-   from --sigmas. Accuracy, confusion, smallest D_k margin (D_true - D_other).
+   from --sigmas. Accuracy, confusion, smallest D_k margin (D_true - D_other). Every variant twice: with the
+   model's cadence prior (default; D_k combined with a per-class Gaussian on log meta["period_s"], see
+   ``MorphableModel``) and, from the same fit, "[no cadence prior]" (periods unknown: D_k of eq. 10 alone).
 b. heading: the direction estimate of the straight walks (RMS, bias; target <= 5 deg) with the built-in model and
    the real-prototype LOO model; the other/ clips: the estimate against the truth from
    ``vision_motion.bvh.estimate_heading`` on the rendered 3-D motion (travel and body facing, converted to
@@ -270,6 +272,16 @@ def loo(its: list[dict], fit_predict, key=lambda it: it["clip"]) -> list[dict]:
     return [results[i] for i in range(len(its))]
 
 
+NOCAD = " [no cadence prior]"
+
+
+def with_nocad(m, pats, res):
+    """Also analyse ``pats`` without the cadence prior (periods unknown), into ``r["nocad"]``; returns ``res``."""
+    for r, r0 in zip(res, m.analyse_batch(pats, periods=[None] * len(pats))):
+        r["nocad"] = r0
+    return res
+
+
 def msrm_fit_predict(sigma: float, proto_dirs):
     def run(train, test):
         from vision_motion.model import MorphableModel
@@ -313,7 +325,7 @@ def real_fit_predict(sigma: float, proto_dirs, classes=CLASSES):
         mask = [proto_dirs is None or it["direction"] in proto_dirs for it in train]
         m = MorphableModel(sigma=sigma).fit([it["pattern"] for it in train], prototypes=mask)
         pats = [it["pattern"] for it in test]
-        res = m.analyse_batch(pats)
+        res = with_nocad(m, pats, m.analyse_batch(pats))
         C = m.weights(pats, "ls")
         Cr = m.weights(m.prototype_points_, "ls")
         D, cl = discrimination(C, Cr, m.labels_, sigma, m.classes_)
@@ -331,7 +343,8 @@ def mixed_fit_predict(sigma: float, proto_dirs, syn_pats, syn_proto):
 
         mask = list(syn_proto) + [it["direction"] in proto_dirs for it in train]
         m = MorphableModel(sigma=sigma).fit(list(syn_pats) + [it["pattern"] for it in train], prototypes=mask)
-        return m.analyse_batch([it["pattern"] for it in test])
+        pats = [it["pattern"] for it in test]
+        return with_nocad(m, pats, m.analyse_batch(pats))
     return run
 
 
@@ -399,13 +412,14 @@ def evaluate(args: argparse.Namespace) -> dict:
     # ---- a. walk vs run
     wr = [it for it in ok if it["kind"] == "straight"]
     nf = failed("straight")
-    res_base = base.analyse_batch([it["pattern"] for it in wr])
+    res_base = with_nocad(base, [it["pattern"] for it in wr], base.analyse_batch([it["pattern"] for it in wr]))
     rows = {"built-in model (synthetic; 4 styles, walk vs run = max D)": score_rows(wr, res_base)}
     four = [r["label"] == it["true"] for r, it in zip(res_base, wr)]
     pats, proto = default_training_set()
     keep = [i for i, p in enumerate(pats) if p.label in CLASSES]
     syn_wr = MorphableModel().fit([pats[i] for i in keep], prototypes=np.asarray(proto)[keep])
-    rows["synthetic walk+run prototypes only"] = score_rows(wr, syn_wr.analyse_batch([it["pattern"] for it in wr]))
+    res_syn = with_nocad(syn_wr, [it["pattern"] for it in wr], syn_wr.analyse_batch([it["pattern"] for it in wr]))
+    rows["synthetic walk+run prototypes only"] = score_rows(wr, res_syn)
     variants = [(s, pd) for s in args.sigmas for pd in (None, tuple(args.proto_directions))]
     real_res = {}
     for sigma, pd in variants:
@@ -419,8 +433,16 @@ def evaluate(args: argparse.Namespace) -> dict:
     real_res[name] = loo(wr, mixed_fit_predict(args.sigmas[0], tuple(args.proto_directions), [pats[i] for i in keep], np.asarray(proto)[keep]))
     rows[name] = score_rows(wr, real_res[name])
     print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
+    nocad = {"built-in model (synthetic; 4 styles, walk vs run = max D)": res_base, "synthetic walk+run prototypes only": res_syn, **real_res}
+    for k, v in nocad.items():
+        rows[k + NOCAD] = score_rows(wr, [r["nocad"] for r in v])
     a = {k: summarise(v, CLASSES, nf) for k, v in rows.items()}
     a["built-in model (synthetic; 4 styles, walk vs run = max D)"]["four_class_accuracy"] = float(np.mean(four))
+    a["built-in model (synthetic; 4 styles, walk vs run = max D)" + NOCAD]["four_class_accuracy"] = float(np.mean(
+        [r["nocad"]["label"] == it["true"] for r, it in zip(res_base, wr)]))
+    print("  four-class accuracy of the built-in model on these clips: "
+          f"{100 * np.mean(four):.1f} % with the cadence prior, "
+          f"{100 * a['built-in model (synthetic; 4 styles, walk vs run = max D)' + NOCAD]['four_class_accuracy']:.1f} % without")
     table("a. walk vs run on real clips (straight walks/runs, directions " + ",".join(f"{d:g}" for d in args.directions) + ")", a)
     for k, s in a.items():
         if s.get("errors"):
@@ -431,6 +453,7 @@ def evaluate(args: argparse.Namespace) -> dict:
     main_real = f"real LOO: prototypes dirs {','.join(f'{d:g}' for d in args.proto_directions)}, sigma {args.sigmas[0]:g}"
     bl = loo(wr, baseline_fit_predict)
     e = {"morphable model (MSRM + D_k), " + main_real[10:]: a[main_real],
+         "morphable model (MSRM + D_k), " + main_real[10:] + NOCAD: a[main_real + NOCAD],
          "least-squares weights (eq. 8) + D_k, same prototypes": summarise(score_rows(wr, [r["ls"] for r in real_res[main_real]]), CLASSES, nf),
          "scikit-learn SVC (RBF, standardised) on flattened patterns": summarise_labels(label_rows(wr, [r["svc"] for r in bl]), CLASSES, nf),
          "tslearn DTW 1-NN": summarise_labels(label_rows(wr, [r["dtw"] for r in bl]), CLASSES, nf),

@@ -85,6 +85,7 @@ def test_unknown_when_no_class_passes(small):
     vague.__dict__.update({k: v for k, v in small.__dict__.items() if k.endswith("_") or k.startswith("_")})
     vague.hyper_ = {**small.hyper_, "sigma": 50.0, "threshold": 0.6}
     vague._cache = None
+    vague.cadence_ = None  # the sigma alone: the walker's period would decide (cadence prior tests below)
     res = vague.classify(walker_pattern("walk"))
     assert res["label"] == "unknown"
     assert max(res["scores"].values()) <= 0.6
@@ -408,3 +409,138 @@ def test_cache_dir_setting(monkeypatch, value, expected):
     monkeypatch.setenv(M.CACHE_ENV, value)
     got = M.default_model_cache_dir()
     assert (None if got is None else str(got)) == expected
+
+
+# ---------------------------------------------------------------------- cadence prior
+
+
+def _no_period(p):
+    return p.replace(meta={k: v for k, v in p.meta.items() if k != "period_s"})
+
+
+def test_walker_patterns_carry_their_period():
+    for s, seed in (("walk", None), ("run", 3)):
+        p = walker_pattern(s, random_state=seed)
+        assert p.meta["period_s"] == pytest.approx(1.0 / p.meta["cadence_hz"])
+
+
+def test_cadence_prior_fitted_from_training_periods(small):
+    from vision_motion.walker import sample_params
+
+    for s in ("walk", "run"):
+        lp = np.log(1.0 / sample_params(s).cadence_hz)  # the fixture's canonical walkers: one period per class
+        mu, sd = small.cadence_[s]
+        assert mu == pytest.approx(lp)
+        assert sd == mm.DEFAULT_CADENCE_SD_FLOOR  # identical periods: the floor
+
+
+@pytest.mark.parametrize("style", ["walk", "run"])
+def test_cadence_prior_changes_nothing_without_period(small, style):
+    p = walker_pattern(style, azimuth=12.0, elevation=5.0, random_state=7)
+    args, kw = _small_training()
+    off = mm.MorphableModel(cadence_prior=False).fit(*args, **kw)
+    a = small.analyse_batch([_no_period(p)])[0]
+    b = small.analyse_batch(p.points[None])[0]  # arrays carry no period
+    c = off.analyse_batch([p])[0]
+    for r in (b, c):
+        assert r["scores"] == a["scores"] and r["label"] == a["label"] and r["weights"] == a["weights"]
+    assert off.cadence_ is None
+
+
+def _small_training():
+    pats, proto = [], []
+    for s in ("walk", "run"):
+        for d in (-30.0, 0.0, 30.0):
+            pats.append(walker_pattern(s, azimuth=d).replace(params={"direction_deg": d}))
+            proto.append(True)
+        for d in (-30.0, -15.0, 0.0, 15.0, 30.0):
+            for e in (-10.0, 0.0, 10.0):
+                pats.append(walker_pattern(s, azimuth=d, elevation=e).replace(params={"direction_deg": d, "elevation_deg": e}))
+                proto.append(False)
+    return (pats,), {"prototypes": np.array(proto)}
+
+
+def test_cadence_prior_formula_and_direction(small):
+    """A run-shaped pattern given a walk period (and vice versa): D'_k = D_k L_k / sum_j D_j L_j, checked numerically."""
+    # a 50/50 morph is ambiguous in shape, so the period decides
+    amb = small.synthesize({"walk": 0.5, "run": 0.5})
+    cls = small.classes_
+    for style in ("walk", "run", None):
+        pats = [amb] if style is None else [walker_pattern(style, azimuth=10.0, random_state=5)]
+        D0 = np.array([small.analyse_batch(pats, periods=[None])[0]["scores"][k] for k in cls])
+        for T in (0.5, 0.71, 0.9, 1.11, 1.6):
+            got = np.array([small.analyse_batch(pats, periods=[T])[0]["scores"][k] for k in cls])
+            mu = np.array([small.cadence_[k][0] for k in cls])
+            sd = np.array([small.cadence_[k][1] for k in cls])
+            L = np.exp(-((np.log(T) - mu) ** 2) / (2 * sd**2)) / sd
+            want = D0 * L / (D0 * L).sum()
+            if np.isfinite(want).all() and (D0 * L).sum() > 1e-300:
+                np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+            assert np.isclose(got.sum(), 1.0)
+    ia, ib = cls.index("walk"), cls.index("run")
+    sw = small.analyse_batch([amb], periods=[1.0 / 0.9])[0]["scores"]
+    sr = small.analyse_batch([amb], periods=[1.0 / 1.4])[0]["scores"]
+    assert sw["walk"] > 0.9 and sr["run"] > 0.9, (sw, sr, ia, ib)
+    # the period is read from Pattern meta by default, and by analyse / classify
+    assert small.analyse(amb.replace(meta={"period_s": 1.0 / 1.4}))["label"] == "run"
+    assert small.classify(amb.replace(meta={"period_s": 1.0 / 0.9}))["label"] == "walk"
+
+
+@pytest.mark.parametrize("T", [1e-6, 1e-3, 1e3, 1e9])
+def test_cadence_prior_extreme_periods_no_nan(small, T):
+    p = walker_pattern("run", azimuth=0.0)
+    s = small.analyse_batch([p], periods=[T])[0]["scores"]
+    v = np.array(list(s.values()))
+    assert np.isfinite(v).all() and np.isclose(v.sum(), 1.0) and (v >= 0).all()
+
+
+@pytest.mark.parametrize("periods, match", [
+    ([0.0], "periods: expected positive finite gait periods"),
+    ([-1.0], "periods: expected positive finite gait periods"),
+    ([np.inf], "periods: expected positive finite gait periods"),
+    ([1.0, 1.0], "periods: expected 1 periods"),
+    (["x"], "periods: expected gait periods in seconds"),
+])
+def test_cadence_prior_bad_periods(small, periods, match):
+    with pytest.raises(InputError, match=match):
+        small.analyse_batch([walker_pattern("walk")], periods=periods)
+
+
+def test_cadence_prior_off_when_a_class_has_no_period():
+    pats = [walker_pattern("walk", azimuth=d) for d in (-20.0, 20.0)] + [_no_period(walker_pattern("run", azimuth=d)) for d in (-20.0, 20.0)]
+    m = mm.MorphableModel().fit(pats)
+    assert m.cadence_ is None
+    p = walker_pattern("run", azimuth=5.0)
+    assert m.analyse_batch([p], periods=[1.11])[0]["scores"] == m.analyse_batch([p])[0]["scores"] == m.analyse_batch(p.points[None])[0]["scores"]
+
+
+def test_cadence_prior_save_load_round_trip(tmp_path, small):
+    loaded = mm.load_model(small.save(tmp_path / "m"))
+    assert loaded.cadence_ == small.cadence_
+    amb = small.synthesize({"walk": 0.5, "run": 0.5})
+    for T in (None, 0.7, 1.1):
+        assert loaded.analyse_batch([amb], periods=[T])[0]["scores"] == pytest.approx(small.analyse_batch([amb], periods=[T])[0]["scores"], abs=1e-9)
+    # a folder written before the prior (no "cadence", no cadence hyper-parameters) loads without it
+    path = tmp_path / "m" / "model.json"
+    h = json.loads(path.read_text())
+    del h["cadence"]
+    for k in ("cadence_prior", "cadence_sd_floor", "cadence_weight"):
+        del h["hyper_parameters"][k]
+    path.write_text(json.dumps(h))
+    old = mm.load_model(tmp_path / "m")
+    assert old.cadence_ is None
+    assert old.analyse_batch([amb], periods=[0.7])[0]["scores"] == pytest.approx(small.analyse_batch([amb], periods=[None])[0]["scores"], abs=1e-9)
+    h["cadence"] = {"walk": {"mu_log_period_s": 0.1, "sd_log_period_s": 0.0}}
+    path.write_text(json.dumps(h))
+    with pytest.raises(InputError, match="model: expected a consistent model folder"):
+        mm.load_model(tmp_path / "m")
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"cadence_prior": "yes"}, "cadence_prior: expected True or False"),
+    ({"cadence_sd_floor": 0.0}, "cadence_sd_floor"),
+    ({"cadence_weight": -1.0}, "cadence_weight"),
+])
+def test_cadence_prior_bad_hyper_parameters(kw, match):
+    with pytest.raises(InputError, match=match):
+        mm.MorphableModel(**kw).fit([walker_pattern("walk"), walker_pattern("run")])

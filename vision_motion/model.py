@@ -55,7 +55,10 @@ from .weights import DEFAULT_LAMBDA_A
 log = get_logger(__name__)
 
 MODEL_SCHEMA_VERSION: int = 1
-"""Version of the model folder layout written by :meth:`MorphableModel.save`."""
+"""Version of the model folder layout written by :meth:`MorphableModel.save`.
+The cadence prior was added compatibly: ``"cadence"`` in model.json (per class
+``mu_log_period_s``, ``sd_log_period_s``, or null) and its hyper-parameters; a
+folder written before it loads with no prior (``D_k`` exactly as in eq. 10)."""
 
 MODEL_FORMAT = "vision_motion.model"
 JSON_NAME = "model.json"
@@ -74,6 +77,16 @@ MSRM weights lie on the simplex, ``|c - c^r| <= sqrt(2)``; since
 with the weight on class-``k`` prototypes. At 0.1 test patterns between the
 prototypes' views keep true-class ``D_k`` near 1; at 0.5 the scores drift toward
 the class shares of the prototypes (``scripts/fig9_classification.py``)."""
+
+DEFAULT_CADENCE_SD_FLOOR: float = 0.08
+"""Smallest standard deviation of a class's cadence prior, on ``log(period_s)``
+(0.08 = about 8 % of the period: the spread of the synthetic walker's
+population cadence, +-7 % uniform times its body-size scaling). It keeps a class
+trained on one period, or on identical periods, from vetoing every other one."""
+
+DEFAULT_CADENCE_WEIGHT: float = 1.0
+"""Exponent ``w`` of the cadence likelihood in the combined discrimination
+functions (1 = Bayes' rule with D_k as the shape posterior; 0 = no prior)."""
 
 _SHORT = {"direction_deg": "dir", "azimuth_deg": "az", "elevation_deg": "el", "march_degree": "m"}
 
@@ -94,6 +107,30 @@ def _as_points(patterns: Any, param: str = "patterns") -> np.ndarray:
         return check_array(arr, param, (None, N_STEPS, N_MARKERS, 2))
     return check_array(patterns, param, (None, N_STEPS, N_MARKERS, 2),
                        fix="Make patterns with vision_motion.make_pattern or walker_pattern.")
+
+
+def _check_periods(periods: Any, n: int | None) -> np.ndarray:
+    """Periods (n,) in seconds as floats, None -> NaN (unknown); finite values must be > 0."""
+    vals = [np.nan if v is None else v for v in (periods if isinstance(periods, (list, tuple)) else np.atleast_1d(np.asarray(periods, dtype=object)))]
+    try:
+        arr = np.asarray(vals, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise fail("periods", "gait periods in seconds (float or None)", repr(periods)[:80]) from None
+    if n is not None and len(arr) != n:
+        raise fail("periods", f"{n} periods (one per pattern)", len(arr))
+    bad = ~np.isnan(arr) & ~(np.isfinite(arr) & (arr > 0))
+    if bad.any():
+        raise fail("periods", "positive finite gait periods in seconds (or None = unknown)", f"{arr[bad][0]!r}",
+                   "Pass the cycle duration, e.g. pattern.meta['period_s'].")
+    return arr
+
+
+def _pattern_periods(pats: list | None, n: int) -> np.ndarray:
+    """``meta["period_s"]`` of each Pattern (NaN where missing, for arrays, or when ``pats`` is None)."""
+    if pats is None:
+        return np.full(n, np.nan)
+    vals = [p.meta.get("period_s") if isinstance(p, Pattern) else None for p in pats]
+    return _check_periods(vals, n)
 
 
 def _one_pattern(pattern: Any) -> np.ndarray:
@@ -139,12 +176,32 @@ class MorphableModel:
         The parameter networks (:class:`vision_motion.recognition.RBFNetwork`).
     solver : str
         cvxpy solver of the MSRM programme.
+    cadence_prior : bool
+        Combine ``D_k`` with the gait period (beyond the paper, which
+        normalises every cycle to one period and so discards cadence). At
+        :meth:`fit`, per class ``k``, a Gaussian on ``log(period_s)`` of the
+        training patterns (prototypes and examples) that carry
+        ``meta["period_s"]``: mean ``mu_k``, standard deviation
+        ``s_k = max(std, cadence_sd_floor)``. At analysis, for an input with
+        period ``T``::
+
+            L_k = exp(-(log T - mu_k)^2 / (2 s_k^2)) / s_k
+            D'_k = D_k L_k^w / sum_j D_j L_j^w        (w = cadence_weight)
+
+        computed in log space (no overflow or NaN for any finite ``T > 0``).
+        Off (``D_k`` exactly as in eq. 10) when the input has no period, or
+        when some class has no training period (then the prior is not fitted).
+    cadence_sd_floor : float
+        Floor of ``s_k`` (:data:`DEFAULT_CADENCE_SD_FLOOR`, log units).
+    cadence_weight : float
+        The exponent ``w`` (:data:`DEFAULT_CADENCE_WEIGHT`).
     """
 
     def __init__(self, *, lam: float | None = None, upsample: int | None = None, lambda_a: float = DEFAULT_LAMBDA_A,
                  sigma: float = DEFAULT_SIGMA, threshold: float = DEFAULT_THRESHOLD, incompat: float = 0.1,
                  same_view: float = 0.25, view_scale_deg: float = 25.0, rbf_kernel: str = "thin_plate_spline",
-                 rbf_smoothing: float = 1e-3, rbf_epsilon: float = 1.0, solver: str = "CLARABEL") -> None:
+                 rbf_smoothing: float = 1e-3, rbf_epsilon: float = 1.0, solver: str = "CLARABEL", cadence_prior: bool = True,
+                 cadence_sd_floor: float = DEFAULT_CADENCE_SD_FLOOR, cadence_weight: float = DEFAULT_CADENCE_WEIGHT) -> None:
         self.lam = lam
         self.upsample = upsample
         self.lambda_a = lambda_a
@@ -157,6 +214,9 @@ class MorphableModel:
         self.rbf_smoothing = rbf_smoothing
         self.rbf_epsilon = rbf_epsilon
         self.solver = solver
+        self.cadence_prior = cadence_prior
+        self.cadence_sd_floor = cadence_sd_floor
+        self.cadence_weight = cadence_weight
         self._cache: tuple[bytes, dict[str, Any]] | None = None
 
     # ------------------------------------------------------------------ hyper-parameters
@@ -164,7 +224,8 @@ class MorphableModel:
     def get_params(self) -> dict[str, Any]:
         """The hyper-parameters (constructor arguments)."""
         return {k: getattr(self, k) for k in ("lam", "upsample", "lambda_a", "sigma", "threshold", "incompat", "same_view",
-                                               "view_scale_deg", "rbf_kernel", "rbf_smoothing", "rbf_epsilon", "solver")}
+                                               "view_scale_deg", "rbf_kernel", "rbf_smoothing", "rbf_epsilon", "solver",
+                                               "cadence_prior", "cadence_sd_floor", "cadence_weight")}
 
     def _resolved(self) -> dict[str, Any]:
         from .correspondence import DEFAULT_LAMBDA, DEFAULT_UPSAMPLE
@@ -176,6 +237,11 @@ class MorphableModel:
         hp["sigma"] = check_number(hp["sigma"], "sigma", low=0.0, low_inclusive=False)
         hp["threshold"] = check_number(hp["threshold"], "threshold", low=0.5, high=1.0, high_inclusive=False)
         hp["incompat"] = check_number(hp["incompat"], "incompat", low=0.0)
+        if not isinstance(hp["cadence_prior"], (bool, np.bool_)):
+            raise fail("cadence_prior", "True or False", repr(hp["cadence_prior"]))
+        hp["cadence_prior"] = bool(hp["cadence_prior"])
+        hp["cadence_sd_floor"] = check_number(hp["cadence_sd_floor"], "cadence_sd_floor", low=0.0, low_inclusive=False)
+        hp["cadence_weight"] = check_number(hp["cadence_weight"], "cadence_weight", low=0.0)
         return hp
 
     # ------------------------------------------------------------------ fitting
@@ -256,8 +322,67 @@ class MorphableModel:
         self.proto_weights_ = self._solver.solve(self.proto_tau_, self.proto_xi_)
         self._build_ls()
         self.networks_ = self._train_networks(tau, xi, labels, params)
+        self.cadence_ = self._fit_cadence(labels, _pattern_periods(pats, n)) if hp["cadence_prior"] else None
         self._cache = None
         return self
+
+    def _fit_cadence(self, labels: list[str], periods: np.ndarray) -> dict[str, tuple[float, float]] | None:
+        """Per-class ``(mu_k, s_k)`` of ``log(period_s)``, or None when some class has no training period."""
+        labels_a = np.asarray(labels)
+        out = {}
+        for k in self.classes_:
+            lp = np.log(periods[(labels_a == k) & np.isfinite(periods)])
+            if not lp.size:
+                log.info("cadence prior off: no training pattern of style %s has meta['period_s']", k)
+                return None
+            sd = float(lp.std(ddof=1)) if lp.size > 1 else 0.0
+            out[k] = (float(lp.mean()), max(sd, self.hyper_["cadence_sd_floor"]))
+        return out
+
+    def _cadence_log_likelihood(self, periods: np.ndarray, classes: Sequence[str]) -> np.ndarray | None:
+        """``w log L_k`` (B, K) for inputs with a period; rows of zeros (no change) where the period is unknown."""
+        cad = getattr(self, "cadence_", None)
+        if not cad or not np.isfinite(periods).any():
+            return None
+        mu = np.array([cad[k][0] for k in classes])
+        sd = np.array([cad[k][1] for k in classes])
+        with np.errstate(invalid="ignore"):
+            lt = np.log(periods)[:, None]
+        ll = -((lt - mu) ** 2) / (2.0 * sd**2) - np.log(sd)
+        ll = self.hyper_["cadence_weight"] * ll
+        return np.where(np.isfinite(periods)[:, None], ll, 0.0)
+
+    def combine_cadence(self, D: np.ndarray, periods: Any, classes: Sequence[str] | None = None) -> np.ndarray:
+        """Discrimination functions combined with the cadence prior (see the class doc).
+
+        Parameters
+        ----------
+        D : ndarray, shape (B, K)
+            ``D_k`` of eq. 10 (rows sum to 1), classes in the order ``classes``
+            (default :attr:`classes_`).
+        periods : array_like, shape (B,)
+            Gait period in seconds of each input; NaN (or None) = unknown.
+
+        Returns
+        -------
+        ndarray, shape (B, K)
+            ``D_k L_k^w / sum_j D_j L_j^w`` per row with a known period (and a
+            fitted prior); the row of ``D`` unchanged otherwise.
+        """
+        self._check_fitted()
+        classes = self.classes_ if classes is None else list(classes)
+        D = np.asarray(D, float)
+        periods = _check_periods(periods, len(D))
+        ll = self._cadence_log_likelihood(periods, classes)
+        if ll is None:
+            return D
+        with np.errstate(divide="ignore"):
+            logp = np.log(D) + ll
+        logp -= logp.max(axis=1, keepdims=True)
+        p = np.exp(logp)
+        out = p / p.sum(axis=1, keepdims=True)
+        known = np.isfinite(periods)
+        return np.where(known[:, None], out, D)
 
     @staticmethod
     def _labels(pats: list | None, labels: Sequence[str] | None, n: int) -> list[str]:
@@ -376,12 +501,25 @@ class MorphableModel:
         self._check_fitted()
         return correspond_batch(self.reference_, _as_points(patterns), self.hyper_["lam"], upsample=self.hyper_["upsample"])
 
-    def analyse_batch(self, patterns: Any) -> list[dict[str, Any]]:
-        """Classification and estimation of many patterns in one go (see :meth:`classify`, :meth:`estimate`)."""
+    def analyse_batch(self, patterns: Any, periods: Any = None) -> list[dict[str, Any]]:
+        """Classification and estimation of many patterns in one go (see :meth:`classify`, :meth:`estimate`).
+
+        Parameters
+        ----------
+        patterns : list of Pattern or ndarray, shape (B, N_STEPS, N_MARKERS, 2)
+        periods : array_like of float or None, shape (B,), optional
+            Gait period (s) of each pattern for the cadence prior (NaN / None
+            = unknown). Default: ``meta["period_s"]`` of Pattern inputs,
+            unknown for arrays.
+        """
         self._check_fitted()
+        per = _check_periods(periods, None) if periods is not None else None
+        pats = [patterns] if isinstance(patterns, Pattern) else list(patterns) if isinstance(patterns, (list, tuple)) else None
         cb = self.correspond(patterns)
+        per = _pattern_periods(pats, len(cb)) if per is None else _check_periods(per, len(cb))
         C = self._solver.solve(cb.tau, cb.xi)
         D, classes = discrimination(C, self.proto_weights_, self.labels_, self.hyper_["sigma"], self.classes_)
+        D = self.combine_cadence(D, per, classes)
         labels = decide(D, classes, self.hyper_["threshold"])
         f = self._features(cb.tau, cb.xi)
         out = []
@@ -406,12 +544,16 @@ class MorphableModel:
         return res
 
     def analyse(self, pattern: Any) -> dict[str, Any]:
-        """Everything about one pattern: ``label``, ``scores``, ``weights`` and the estimated parameters."""
+        """Everything about one pattern: ``label``, ``scores``, ``weights`` and the estimated parameters.
+
+        A Pattern's ``meta["period_s"]`` feeds the cadence prior (see the class doc).
+        """
         pts = _one_pattern(pattern)
-        key = hashlib.sha1(pts.tobytes()).digest()
+        period = _pattern_periods([pattern], 1)
+        key = hashlib.sha1(pts.tobytes() + period.tobytes()).digest()
         if self._cache is not None and self._cache[0] == key:
             return self._cache[1]
-        res = self.analyse_batch(pts[None])[0]
+        res = self.analyse_batch(pts[None], periods=period)[0]
         self._cache = (key, res)
         return res
 
@@ -541,6 +683,7 @@ class MorphableModel:
             "hyper_parameters": self.hyper_, "names": self.names_, "labels": self.labels_, "params": self.proto_params_,
             "classes": self.classes_, "networks": nets, "reference_meta": dict(self.reference_.meta),
             "n_steps": N_STEPS, "n_markers": N_MARKERS,
+            "cadence": None if self.cadence_ is None else {k: {"mu_log_period_s": m, "sd_log_period_s": sd} for k, (m, sd) in self.cadence_.items()},
         }
         tmp = parent / f".{target.name}.partial-{uuid.uuid4().hex[:8]}"
         tmp.mkdir()
@@ -564,8 +707,10 @@ class MorphableModel:
     def _from_saved(cls, header: Mapping[str, Any], arrays: Mapping[str, np.ndarray], where: str) -> MorphableModel:
         from .weights import MSRMSolver
 
-        hp = dict(header["hyper_parameters"])
+        hp = {**cls().get_params(), **dict(header["hyper_parameters"])}  # files from before the cadence prior lack its keys
         model = cls(**{k: hp[k] for k in cls().get_params()})
+        cad = header.get("cadence")
+        model.cadence_ = None if cad is None else {str(k): (float(v["mu_log_period_s"]), float(v["sd_log_period_s"])) for k, v in cad.items()}
         model.hyper_ = hp
         names, labels = [str(s) for s in header["names"]], [str(s) for s in header["labels"]]
         P = len(names)
@@ -582,6 +727,9 @@ class MorphableModel:
         model.classes_ = [str(s) for s in header["classes"]]
         if sorted(set(labels)) != model.classes_:
             raise ValueError("classes do not match the labels")
+        if model.cadence_ is not None and (sorted(model.cadence_) != model.classes_
+                                           or not all(np.isfinite(m) and s > 0 for m, s in model.cadence_.values())):
+            raise ValueError("cadence prior does not match the classes")
         model._solver = MSRMSolver(model.proto_tau_, model.proto_xi_, model.W_, hp["lambda_a"], solver=hp["solver"])
         model._build_ls()
         model.networks_ = {}

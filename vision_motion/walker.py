@@ -834,7 +834,8 @@ def walker_pattern(
     -------
     Pattern
         ``points (N_STEPS, N_MARKERS, 2)`` (x = walking direction at azimuth 0,
-        y up), ``label=style``, ``params={"azimuth_deg", "elevation_deg", "march_degree"}``.
+        y up), ``label=style``, ``params={"azimuth_deg", "elevation_deg", "march_degree"}``,
+        ``meta["period_s"] = 1 / cadence_hz`` (the gait period, as patterns made from clips carry it).
     """
     from .camera import parallel_project
 
@@ -852,5 +853,5 @@ def walker_pattern(
         label=style,
         params={"azimuth_deg": azimuth, "elevation_deg": elevation, "march_degree": m},
         meta={"source": "vision_motion.walker", "seed": int(random_state) if isinstance(random_state, (int, np.integer)) else None,
-              "cadence_hz": params.cadence_hz, "stride_m": params.stride_m},
+              "cadence_hz": params.cadence_hz, "stride_m": params.stride_m, "period_s": 1.0 / params.cadence_hz},
     )
