@@ -25,6 +25,8 @@ a. walk vs run: (i) synthetic prototypes only: ``default_model()`` (4 styles; wa
    from --sigmas. Accuracy, confusion, smallest D_k margin (D_true - D_other). Every variant twice: with the
    model's cadence prior (default; D_k combined with a per-class Gaussian on log meta["period_s"], see
    ``MorphableModel``) and, from the same fit, "[no cadence prior]" (periods unknown: D_k of eq. 10 alone).
+a2. diagnostic: the synthetic-prototype models at other exponents w of the cadence likelihood (--cadence-weights;
+   measured on these same clips, so not a held-out choice of w).
 b. heading: the direction estimate of the straight walks (RMS, bias; target <= 5 deg) with the built-in model and
    the real-prototype LOO model; the other/ clips: the estimate against the truth from
    ``vision_motion.bvh.estimate_heading`` on the rendered 3-D motion (travel and body facing, converted to
@@ -348,6 +350,27 @@ def mixed_fit_predict(sigma: float, proto_dirs, syn_pats, syn_proto):
     return run
 
 
+def cadence_sweep(wr: list[dict], models: dict, weights, nf: int) -> dict:
+    """Diagnostic: walk vs run of the synthetic-prototype models at other exponents ``w`` of the cadence likelihood
+    (``D_k L_k^w``; the models' default is ``MorphableModel.cadence_weight``). Measured on the evaluation clips
+    themselves -- a w picked from this table would be tuned on the test set, so it is printed, not used."""
+    import copy
+
+    out: dict = {}
+    print("\na2. cadence weight w (D_k L_k^w) -- diagnostic on the same clips, not a held-out choice")
+    print(f"{'model':40s} " + " ".join(f"{'w=' + format(w, 'g'):>14s}" for w in weights) + "   (acc % / min margin)")
+    for name, m in models.items():
+        cells = []
+        for w in weights:
+            mw = copy.copy(m)
+            mw.hyper_ = {**m.hyper_, "cadence_weight": float(w)}
+            sm = summarise(score_rows(wr, mw.analyse_batch([it["pattern"] for it in wr])), CLASSES, nf)
+            out.setdefault(name, {})[f"{w:g}"] = {"accuracy": sm["accuracy"], "smallest_margin": sm["smallest_margin"]}
+            cells.append(f"{100 * sm['accuracy']:6.1f}/{sm['smallest_margin']:+6.2f}")
+        print(f"{name:40s} " + " ".join(f"{c:>14s}" for c in cells))
+    return out
+
+
 def period_fit_predict(train, test):
     """Diagnostic: the label of the training pattern with the nearest gait period (seconds) -- the cadence that
     the normalisation to one 21-step cycle removes."""
@@ -448,6 +471,8 @@ def evaluate(args: argparse.Namespace) -> dict:
         if s.get("errors"):
             print(f"  {k}: wrong: {', '.join(s['errors'])}")
     out["walk_vs_run"] = {"summary": a, "rows": rows}
+    out["cadence_weight_sweep"] = cadence_sweep(wr, {"built-in model": base, "synthetic walk+run prototypes only": syn_wr},
+                                                args.cadence_weights, nf)
 
     # ---- e. baselines (same folds as the real LOO)
     main_real = f"real LOO: prototypes dirs {','.join(f'{d:g}' for d in args.proto_directions)}, sigma {args.sigmas[0]:g}"
@@ -610,6 +635,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                     help="directions whose real patterns are prototypes in the main real-prototype variant")
     ap.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.05],
                     help="discrimination widths compared (first = main; 0.3 was tried: D_k nearly flat, every run read as walk)")
+    ap.add_argument("--cadence-weights", type=float, nargs="+", default=[0.0, 1.0, 2.0, 4.0, 8.0],
+                    help="exponents of the cadence likelihood in the diagnostic sweep a2 (0 = no prior)")
     ap.add_argument("--elevation", type=float, default=0.0)
     ap.add_argument("--head-offset", type=float, default=0.1, help="metres beyond the Head joint (default 0.1)")
     ap.add_argument("--size", type=_size, default=(640, 480))
