@@ -16,9 +16,8 @@ def default():
     return mm.default_model()
 
 
-@pytest.fixture(scope="module")
-def small():
-    """Walk and run at three views; networks on a 3 x 3 grid of directions x elevations."""
+def _small_training():
+    """Walk and run at three views (prototypes) plus a 5 x 3 grid of directions x elevations (network examples)."""
     pats, proto = [], []
     for s in ("walk", "run"):
         for d in (-30.0, 0.0, 30.0):
@@ -28,7 +27,13 @@ def small():
             for e in (-10.0, 0.0, 10.0):
                 pats.append(walker_pattern(s, azimuth=d, elevation=e).replace(params={"direction_deg": d, "elevation_deg": e}))
                 proto.append(False)
-    return mm.MorphableModel().fit(pats, prototypes=np.array(proto))
+    return (pats,), {"prototypes": np.array(proto)}
+
+
+@pytest.fixture(scope="module")
+def small():
+    args, kw = _small_training()
+    return mm.MorphableModel().fit(*args, **kw)
 
 
 @pytest.mark.parametrize("style", ["walk", "run", "limp", "march"])
@@ -446,18 +451,6 @@ def test_cadence_prior_changes_nothing_without_period(small, style):
         assert r["scores"] == a["scores"] and r["label"] == a["label"] and r["weights"] == a["weights"]
     assert off.cadence_ is None
 
-
-def _small_training():
-    pats, proto = [], []
-    for s in ("walk", "run"):
-        for d in (-30.0, 0.0, 30.0):
-            pats.append(walker_pattern(s, azimuth=d).replace(params={"direction_deg": d}))
-            proto.append(True)
-        for d in (-30.0, -15.0, 0.0, 15.0, 30.0):
-            for e in (-10.0, 0.0, 10.0):
-                pats.append(walker_pattern(s, azimuth=d, elevation=e).replace(params={"direction_deg": d, "elevation_deg": e}))
-                proto.append(False)
-    return (pats,), {"prototypes": np.array(proto)}
 
 
 def test_cadence_prior_formula_and_direction(small):
