@@ -52,17 +52,12 @@ from vision_motion import preprocess as pp
 from vision_motion._io import save_json
 from vision_motion.camera import frame_camera, parallel_project
 from vision_motion.containers import Trajectories
+from vision_motion.bvh import rotate_yaw
 from vision_motion.walker import simulate_walker, walker_pattern
 
 SOURCES = ("direct-parallel", "direct-perspective", "video", "synthetic-videos", "mocap")
 TARGET_PERIOD_PCT = 2.0
 TARGET_RMS = 0.02
-
-
-def _ry(deg: float) -> np.ndarray:
-    t = np.radians(deg)
-    c, s = np.cos(t), np.sin(t)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def direct_tracks(style: str, *, march: float, direction: float, elevation: float, seed: int, start_phase: float,
@@ -76,8 +71,7 @@ def direct_tracks(style: str, *, march: float, direction: float, elevation: floa
     """
     mo = simulate_walker(style, cycles=cycles, fps=fps, start_phase=start_phase, random_state=seed,
                          march_degree=march, translate=projection == "perspective")
-    heading = _ry(direction - 180.0) if reverse else _ry(-direction)  # _ry(-d) = camera.heading_rotation(d)
-    joints = mo.joints3d @ heading.T
+    joints = rotate_yaw(mo.joints3d, direction - 180.0 if reverse else -direction)  # -d: camera.heading_rotation(d)
     if projection == "parallel":
         p2 = parallel_project(joints, elevation=elevation)  # = parallel_project(joints3d, azimuth=direction, ...)
         px_per_m = 0.8 * size[1] / 1.75
@@ -102,10 +96,10 @@ def perspective_oracle(style: str, *, march: float, direction: float, elevation:
     from vision_motion.walker import body_joints, sample_params
 
     mo = simulate_walker(style, cycles=cycles, random_state=seed, march_degree=march)
-    heading = _ry(-direction)
-    joints = mo.joints3d @ heading.T
+    joints = rotate_yaw(mo.joints3d, -direction)
     cam = frame_camera(joints, *size, elevation=elevation)
-    body = body_joints(style, step_phases(), march_degree=march, params=sample_params(style, seed)) @ heading.T
+    body = body_joints(style, step_phases(), march_degree=march, params=sample_params(style, seed))
+    body = rotate_yaw(body, -direction)
     px, _ = cam.project(body + joints[:, HIP].mean(axis=0))
     px[..., 1] *= -1.0
     px = px - px[:, HIP : HIP + 1]
@@ -200,7 +194,7 @@ def mocap_rows(folder: Path, order: int, noise_px: float) -> list[dict]:
         mo = read_bvh(path, head_offset_m=0.1)
         joints = np.array(mo.joints3d)
         d = joints[-1, HIP] - joints[0, HIP]
-        joints = joints @ _ry(np.degrees(np.arctan2(d[2], d[0]))).T
+        joints = rotate_yaw(joints, np.degrees(np.arctan2(d[2], d[0])))
 
         def tracks(j: np.ndarray) -> Trajectories:
             px = np.stack([320.0 + 150.0 * j[..., 0], 420.0 - 150.0 * j[..., 1]], axis=-1)
@@ -214,7 +208,7 @@ def mocap_rows(folder: Path, order: int, noise_px: float) -> list[dict]:
             pat = pp.make_pattern(tracks(joints), order=order)
             row["seconds"] = time.perf_counter() - t0
             late = pp.make_pattern(tracks(joints[7:]), order=order)
-            back = pp.make_pattern(tracks(joints @ _ry(180.0).T), order=order)
+            back = pp.make_pattern(tracks(rotate_yaw(joints, 180.0)), order=order)
         except Exception as exc:  # noqa: BLE001 - a clip the preprocessing rejects is a row of the report
             rows.append({**row, "error": f"{type(exc).__name__}: {exc}", "start_rms": float("nan"),
                          "mirror_rms": float("nan"), "residual": float("nan"), "seconds": float("nan")})

@@ -13,16 +13,11 @@ from vision_motion.camera import frame_camera, parallel_project
 from vision_motion.containers import N_STEPS, Pattern, Trajectories, load, save
 from vision_motion.errors import InputError
 from vision_motion.markers import HEAD, HIP, LEFT_ANKLE, MARKER_INDEX, MIRROR_INDEX, N_MARKERS, RIGHT_ANKLE
+from vision_motion.bvh import rotate_yaw
 from vision_motion.walker import simulate_walker, walker_pattern
 
 FPS = 30.0
 PX_PER_M = 200.0
-
-
-def _ry(deg: float) -> np.ndarray:
-    t = np.radians(deg)
-    c, s = np.cos(t), np.sin(t)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def walker_tracks(style="walk", *, cycles=2.5, start_phase=0.0, seed=3, direction=0.0, elevation=0.0, reverse=False,
@@ -34,7 +29,7 @@ def walker_tracks(style="walk", *, cycles=2.5, start_phase=0.0, seed=3, directio
     """
     mo = simulate_walker(style, cycles=cycles, fps=fps, start_phase=start_phase, random_state=seed,
                          march_degree=march, translate=translate)
-    joints = mo.joints3d @ (_ry(direction - 180.0) if reverse else _ry(-direction)).T
+    joints = rotate_yaw(mo.joints3d, direction - 180.0 if reverse else -direction)
     if perspective:
         px, _ = frame_camera(joints, 640, 480, elevation=elevation).project(joints)
     else:
@@ -464,7 +459,7 @@ def _mocap_side_view(path):
     mo = read_bvh(path, head_offset_m=0.1)
     joints = np.array(mo.joints3d)
     d = joints[-1, HIP] - joints[0, HIP]
-    joints = joints @ _ry(np.degrees(np.arctan2(d[2], d[0]))).T  # travel onto +x
+    joints = rotate_yaw(joints, np.degrees(np.arctan2(d[2], d[0])))  # travel onto +x
     px = np.stack([320.0 + 150.0 * joints[..., 0], 420.0 - 150.0 * joints[..., 1]], axis=-1)
     return Trajectories(px, np.ones(px.shape[:2], bool), mo.fps), joints
 
