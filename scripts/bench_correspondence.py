@@ -6,7 +6,9 @@ one reference. vision_motion computes the DP path, the continuous step, both
 fields (tau, xi) and (by default) the smooth time map; tslearn's dtw_path
 (numpy backend) computes a symmetric DTW path + distance; dtaidistance's
 dtw_ndim.distance_fast (C) only the DTW distance. All on the same inputs, in
-the same run; best of several repeats, wall clock (the process CPU time in
+the same run; the default path is compiled with numba (the vectorised numpy
+implementation, the readable reference and the fallback without numba, is
+timed too); best of several repeats, wall clock (the process CPU time in
 parentheses: it exceeds the wall clock when BLAS uses both cores, and it is the
 better guide when other jobs share the machine -- the load average is printed).
 Targets: <= 150 us for a single pair, <= 20 us per pair in a batch of 1000.
@@ -24,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from vision_motion import correspond, correspond_batch, walker_pattern
+from vision_motion import correspondence as corr
 from vision_motion.correspondence import DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE
 
 BATCHES = (1, 15, 100, 1000)
@@ -77,13 +80,18 @@ def main() -> int:
         "vision_motion paper (upsample 1, tau_modes 0)": {"upsample": 1, "tau_modes": 0},
     }
     rows = []
-    for name, kw in methods.items():
-        for b in BATCHES:
-            if b == 1:
-                n_calls = 200 if not args.quick else 50
-                add(rows, name, b, best_time(lambda: [correspond(ref, pats[i % 50], **kw) for i in range(n_calls)], repeats), n_calls)
-            else:
-                add(rows, name, b, best_time(lambda: correspond_batch(ref, pats[:b], **kw), repeats), b)
+    correspond(ref, pats[0])  # load (or compile) the numba kernel before timing
+    for engine in ("numba", "numpy"):
+        corr._ENGINE = engine
+        for name, kw in methods.items():
+            label = name if engine == "numba" else f"{name} [numpy reference]"
+            for b in BATCHES:
+                if b == 1:
+                    n_calls = 200 if not args.quick else 50
+                    add(rows, label, b, best_time(lambda: [correspond(ref, pats[i % 50], **kw) for i in range(n_calls)], repeats), n_calls)
+                else:
+                    add(rows, label, b, best_time(lambda: correspond_batch(ref, pats[:b], **kw), repeats), b)
+    corr._ENGINE = "numba"
 
     try:
         from tslearn.metrics import dtw_path
@@ -106,10 +114,10 @@ def main() -> int:
     print(f"correspondence speed, microseconds per pair: wall clock (process CPU time), best of {repeats}; "
           f"load average {load[0]:.2f} on {os.cpu_count()} cores")
     names = list(dict.fromkeys(r["method"] for r in rows))
-    print(f"{'method':>58} " + " ".join(f"{'B=' + str(b):>17}" for b in BATCHES))
+    print(f"{'method':>78} " + " ".join(f"{'B=' + str(b):>17}" for b in BATCHES))
     for name in names:
         cells = [next(r for r in rows if r["method"] == name and r["batch"] == b) for b in BATCHES]
-        print(f"{name:>58} " + " ".join(f"{c['us_per_pair']:8.1f} ({c['cpu_us_per_pair']:6.1f})" for c in cells))
+        print(f"{name:>78} " + " ".join(f"{c['us_per_pair']:8.1f} ({c['cpu_us_per_pair']:6.1f})" for c in cells))
     print("targets: " + ", ".join(f"B={b}: <= {t:g} us" for b, t in TARGETS.items()))
     for name in list(methods):
         for b, target in TARGETS.items():

@@ -14,6 +14,7 @@ from vision_motion.correspondence import (
     DEFAULT_UPSAMPLE,
     CorrespondenceBatch,
     _dp,
+    _read_only,
     _reference_at,
     _window_buffers,
     _window_min,
@@ -284,6 +285,72 @@ def test_cost_matches_path_sum_paper_mode():
     m = np.arange(N_STEPS)
     want = ((pf - rf[c.path]) ** 2).sum(-1) + lam * (c.path - m) ** 2
     assert c.cost == pytest.approx(want.sum(), rel=1e-10)
+
+
+# ---------------------------------------------------------------- compiled kernel vs the numpy reference
+
+
+def kernel_inputs(ref: np.ndarray, lam: float):
+    """Arguments of the compiled kernel for a paper-mode (u = 1) reference of any length ``(n, D)``."""
+    n = ref.shape[0]
+    norm = (ref * ref).sum(1)
+    cross = (ref[1:] * ref[:-1]).sum(1)
+    m = np.arange(n)
+    coarse = norm[None, :] + lam * (m[None, :] - m[:, None]) ** 2.0
+    unused = np.zeros((1, ref.shape[1]))
+    arrays = (ref, ref, norm, cross, norm[1:] - 2 * cross + norm[:-1], coarse, np.zeros((n, n)), unused, unused, np.zeros((n, n)))
+    return (*map(_read_only, arrays), lam, 1, False)
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 7])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_compiled_dp_matches_brute_force(n, seed):
+    from vision_motion._correspondence_kernel import solve_local
+
+    rng = np.random.default_rng(seed)
+    ref, pats, lam = rng.normal(size=(n, 3)), rng.normal(size=(4, n, 3)), 0.3
+    _, _, total, path = solve_local(_read_only(pats), *kernel_inputs(ref, lam))
+    m = np.arange(n)
+    for b in range(len(pats)):
+        cost = ((pats[b][:, None, :] - ref[None, :, :]) ** 2).sum(-1) + lam * (m[None, :] - m[:, None]) ** 2
+        want, want_path = brute_force(cost)
+        assert total[b] == pytest.approx(want, rel=1e-12)
+        np.testing.assert_array_equal(path[b], want_path)
+
+
+@pytest.fixture
+def numpy_engine(monkeypatch):
+    """Run vision_motion.correspondence on its vectorised numpy implementation."""
+    import vision_motion.correspondence as corr
+
+    monkeypatch.setattr(corr, "_ENGINE", "numpy")
+
+
+@pytest.mark.parametrize("upsample,tau_modes", [(1, 0), (1, 3), (2, 2), (DEFAULT_UPSAMPLE, 0), (DEFAULT_UPSAMPLE, DEFAULT_TAU_MODES)])
+@pytest.mark.parametrize("lam", [0.0, 1e-4, 0.01, 0.5])
+def test_compiled_kernel_matches_numpy_reference(upsample, tau_modes, lam, monkeypatch):
+    import vision_motion.correspondence as corr
+
+    assert corr._kernel() is not None  # numba is a dependency: the default path is compiled
+    rng = np.random.default_rng(7)
+    ref = smooth_cycle(rng, step_phases())
+    pats = np.stack([smooth_cycle(rng, limp_like(step_phases())) for _ in range(3)] + [ref, smooth_cycle(rng, step_phases())])
+    got = correspond_batch(ref, pats, lam=lam, upsample=upsample, tau_modes=tau_modes)
+    monkeypatch.setattr(corr, "_ENGINE", "numpy")
+    assert corr._kernel() is None
+    want = correspond_batch(ref, pats, lam=lam, upsample=upsample, tau_modes=tau_modes)
+    np.testing.assert_array_equal(got.path, want.path)
+    np.testing.assert_allclose(got.tau, want.tau, atol=1e-10)
+    np.testing.assert_allclose(got.xi, want.xi, atol=1e-10)
+    np.testing.assert_allclose(got.cost, want.cost, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("upsample", UPSAMPLES)
+def test_numpy_reference_is_exact_on_the_grid(upsample, numpy_engine):
+    ref, pat, _ = cycle_pair(4, warp_fn=limp_like)
+    c = correspond(ref, pat, upsample=upsample)
+    np.testing.assert_allclose(warp(ref, c, upsample=upsample).points, pat, atol=1e-12)
+    assert c.tau[0] == c.tau[-1] == 0.0 and np.all(np.diff(np.arange(N_STEPS) + c.tau) >= 0)
 
 
 # ---------------------------------------------------------------- warp, synthesis, centroid

@@ -108,20 +108,24 @@ def check_array(
     ndarray
         A C-contiguous copy with the requested dtype.
     """
-    want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + (",)" if len(shape) == 1 else ")")
     try:
         out = np.array(arr, dtype=dtype, copy=True)
     except (TypeError, ValueError) as exc:
-        raise fail(param, f"a numeric array of shape {want}", type(arr).__name__, fix) from exc
+        raise fail(param, f"a numeric array of shape {_shape_text(shape)}", type(arr).__name__, fix) from exc
     if out.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, out.shape)):
-        raise fail(param, f"an array of shape {want}", f"shape {out.shape}", fix)
-    if np.issubdtype(out.dtype, np.floating):
+        raise fail(param, f"an array of shape {_shape_text(shape)}", f"shape {out.shape}", fix)
+    if out.dtype.kind == "f" and not np.isfinite(out).all():  # one pass for the common, clean case
         if np.isinf(out).any():
             raise fail(param, "finite values", "infinite values", fix or "Remove or interpolate the infinite entries.")
         if not allow_nan and np.isnan(out).any():
             n_bad = int(np.isnan(out).sum())
             raise fail(param, "no NaN values", f"{n_bad} NaN entries", fix or "Fill the gaps first (e.g. vision_motion.preprocess.fill_gaps).")
     return np.ascontiguousarray(out)
+
+
+def _shape_text(shape: Sequence[int | None]) -> str:
+    """``(n, 12, 2)``-style text of an expected shape (``None`` = any length)."""
+    return "(" + ", ".join("n" if s is None else str(s) for s in shape) + (",)" if len(shape) == 1 else ")")
 
 
 def as_rng(random_state: Any) -> np.random.Generator:

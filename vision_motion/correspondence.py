@@ -69,9 +69,13 @@ raw shifts: up to 3 % / 9 %). ``tau_modes=0`` keeps the raw eq. 17 result.
 
 Speed
 -----
-:func:`correspond_batch` is vectorised over the batch (blocks of up to 128
-pairs; the DP loops over the 21 pattern steps only); see
-``scripts/bench_correspondence.py``.
+The default path (``upsample=1`` or the default ``"local"`` use of the dense
+reference) runs in one compiled loop over the batch
+(:mod:`vision_motion._correspondence_kernel`, numba, loaded on the first call
+and cached on disk): only the dot products the path can use are formed. The
+vectorised numpy implementation below (blocks of up to 128 pairs; the DP loops
+over the 21 pattern steps only) is the readable reference it is tested against
+and the fallback without numba. ``scripts/bench_correspondence.py`` times both.
 
 Examples
 --------
@@ -592,9 +596,30 @@ _MAX_BLOCK = 128
 was slower than single-threaded blocks in scripts/bench_correspondence.py)."""
 
 
+def _kernel() -> Any:
+    """The compiled :func:`vision_motion._correspondence_kernel.solve_local`, or None (numba missing or disabled)."""
+    global _KERNEL
+    if _KERNEL is None:
+        try:
+            from ._correspondence_kernel import solve_local
+        except ImportError as exc:  # pragma: no cover - numba is a dependency
+            log.info("numba unavailable (%s): correspondence runs on the numpy implementation", exc)
+            solve_local = False
+        _KERNEL = solve_local
+    return _KERNEL if _ENGINE == "numba" else None
+
+
+_KERNEL: Any = None
+_ENGINE = "numba"
+"""Implementation of the default path: "numba" (compiled, :mod:`vision_motion._correspondence_kernel`)
+or "numpy" (vectorised over the batch; the readable reference, and the fallback without numba)."""
+
+
 def _solve(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, method: str = "local",
            tau_modes: int = 0) -> tuple[np.ndarray, ...]:
     """:func:`_solve_block` over blocks of the batch; same arguments and results."""
+    if (upsample == 1 or method == "local") and _kernel():
+        return _solve_compiled(ref, pats, lam, upsample, tau_modes)
     b = pats.shape[0]
     cells = N_STEPS * ((N_STEPS - 1) * upsample + 1 + 4 * upsample) * 8
     if method == "dense":
@@ -652,6 +677,28 @@ def _solve_block(ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, m
         path = np.rint(center / u).astype(np.int64)
     s = _continuous_step(grid, gram, pnorm, center, mpos, lam / u**2) / u
     return _finish(ref, pats, s, total, path, u, tau_modes, coef)
+
+
+def _solve_compiled(ref: np.ndarray, pats: np.ndarray, lam: float, u: int, tau_modes: int) -> tuple[np.ndarray, ...]:
+    """:func:`_solve_block` (``method="local"``) by the compiled kernel; same arguments and results."""
+    ref = np.ascontiguousarray(ref, dtype=np.float64)
+    key = ref.tobytes()
+    grid, coef = _reference_grid(key, u)
+    coarse, dense = _tables(key, u, lam)
+    if coef is None:
+        coef_re = coef_im = np.zeros((1, ref.shape[1]))
+    else:
+        coef_re, coef_im = np.ascontiguousarray(coef.real), np.ascontiguousarray(coef.imag)
+    proj = _sine_projector(tau_modes) if tau_modes else np.zeros((N_STEPS, N_STEPS))
+    arrays = (pats, ref, grid.rows, grid.norm, grid.cross, grid.diff2, coarse, dense, coef_re, coef_im, proj)
+    return _kernel()(*map(_read_only, arrays), float(lam), int(u), bool(tau_modes))
+
+
+def _read_only(x: np.ndarray) -> np.ndarray:
+    """A C-contiguous float64 read-only view (one compiled signature for every call; inputs never modified)."""
+    out = np.ascontiguousarray(x, dtype=np.float64).view()
+    out.flags.writeable = False
+    return out
 
 
 def _rows_dot(x: np.ndarray, rows: np.ndarray) -> np.ndarray:

@@ -1,0 +1,217 @@
+"""Compiled inner loop of :mod:`vision_motion.correspondence` (numba).
+
+One function, :func:`solve_local`, computes for every pattern of a batch what
+the vectorised numpy code of :mod:`vision_motion.correspondence` computes with
+``method="local"`` (and ``upsample=1``, the paper's algorithm): the dynamic
+programming of eq. 11-14 on the 21 steps, the best sample of the denser
+reference around the path, the closed-form continuous step of eq. 15-17 on both
+intervals, the fixed ends and monotonicity (eq. 6-7), the optional smooth time
+map, and the spatial shifts (eq. 15). The two implementations agree to rounding
+(``tests/test_correspondence.py`` compares them); the numpy one stays as the
+readable reference and the fallback where numba is not installed.
+
+Only dot products that the path can use are formed (the DP band of eq. 14 and
+the few dense samples around the path), so a pair costs a few microseconds; the
+loop over the batch is plain compiled code (no BLAS threads, ``nogil``).
+This module imports numba at import time; :mod:`vision_motion.correspondence`
+imports it lazily, on the first correspondence, so that importing the package
+and ``vision-motion --help`` stay fast. Compiled code is cached on disk
+(``cache=True``; numba's own cache directory rules, ``NUMBA_CACHE_DIR``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True, inline="always", fastmath={"reassoc", "contract"})
+def _dot(a, i, b, j):  # pragma: no cover - compiled
+    """``a[i] . b[j]`` for 2-D float arrays."""
+    acc = 0.0
+    for d in range(a.shape[1]):
+        acc += a[i, d] * b[j, d]
+    return acc
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _dp_path(p, pn, rows, u, coarse, acc, path):  # pragma: no cover - compiled
+    """Eq. 11-14 on the 21 steps for one pattern; fills ``path`` and returns the path cost.
+
+    ``acc (N, N)`` is scratch. Ties prefer the diagonal, then staying, then
+    skipping (as :func:`vision_motion.correspondence._tie_order`).
+    """
+    n = p.shape[0]
+    inf = np.inf
+    for m in range(n):
+        for r in range(n):
+            acc[m, r] = inf
+    acc[0, 0] = (_dot(p, 0, rows, 0) * -2.0 + pn[0]) + coarse[0, 0]
+    for m in range(1, n):
+        lo = max(0, n - 1 - 2 * (n - 1 - m))  # eq. 14: the end is reachable
+        hi = min(n - 1, 2 * m)  # reachable from the start
+        for r in range(lo, hi + 1):
+            best = acc[m - 1, r]
+            if r >= 1 and acc[m - 1, r - 1] < best:
+                best = acc[m - 1, r - 1]
+            if r >= 2 and acc[m - 1, r - 2] < best:
+                best = acc[m - 1, r - 2]
+            acc[m, r] = best + ((_dot(p, m, rows, r * u) * -2.0 + pn[m]) + coarse[m, r])
+    r = n - 1
+    path[n - 1] = r
+    for m in range(n - 1, 0, -1):
+        best_k = 1
+        best = acc[m - 1, r - 1] if r >= 1 else inf
+        if acc[m - 1, r] < best:
+            best_k = 0
+            best = acc[m - 1, r]
+        if r >= 2 and acc[m - 1, r - 2] < best:
+            best_k = 2
+        r -= best_k
+        path[m - 1] = r
+    return acc[n - 1, n - 1]
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _best_dense(p, m, start, rows, u, dense):  # pragma: no cover - compiled
+    """Dense sample ``j``, ``|j - start| <= u``, minimising ``|p[m] - rows[j]|^2 + lam_g (j - u m)^2``."""
+    r_len = rows.shape[0]
+    best_j = max(0, start - u)
+    best = dense[m, best_j] - 2.0 * _dot(p, m, rows, best_j)
+    for j in range(best_j + 1, min(r_len - 1, start + u) + 1):
+        f = dense[m, j] - 2.0 * _dot(p, m, rows, j)
+        if f < best:
+            best_j = j
+            best = f
+    return best_j
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _continuous(p, m, j, rows, norm, cross, diff2, lam_g, mpos):  # pragma: no cover - compiled
+    """Eq. 15-17 on the two intervals around grid index ``j``; the better time, in grid units."""
+    r_len = rows.shape[0]
+    gj = _dot(p, m, rows, j)
+    best_s = 0.0
+    best_err = 0.0
+    for side in (-1, 1):
+        q = min(max(j + side, 0), r_len - 1)
+        lo = min(min(j, q), r_len - 2)
+        de = side * (((_dot(p, m, rows, q) - gj) - cross[lo]) + norm[j])
+        dd = diff2[lo]
+        num = (j * dd + lam_g * mpos) + de
+        den = lam_g + dd
+        if lam_g > 0.0 or den > 0.0:
+            s_opt = num / den
+        else:
+            s_opt = float(j)
+        s_opt = min(max(s_opt, float(min(j, q))), float(max(j, q)))
+        v = s_opt - j
+        err = v * (v * dd - 2.0 * de) + lam_g * (s_opt - mpos) ** 2
+        if side == -1 or err < best_err:
+            best_s = s_opt
+            best_err = err
+    return best_s
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _reference_at(ref, coef_re, coef_im, s, u, out):  # pragma: no cover - compiled
+    """Reference at time ``s`` (steps) into ``out (D,)``: linear (u = 1) or trigonometric."""
+    n = ref.shape[0]
+    dim = ref.shape[1]
+    if u == 1:
+        i0 = min(int(math.floor(s)), n - 2)
+        f = s - i0
+        for d in range(dim):
+            out[d] = ref[i0, d] * (1.0 - f) + ref[i0 + 1, d] * f
+        return
+    theta = 2.0 * math.pi * s / (n - 1)
+    zr = math.cos(theta)
+    zi = math.sin(theta)
+    for d in range(dim):
+        out[d] = coef_re[0, d]
+    pr, pi = 1.0, 0.0
+    for k in range(1, coef_re.shape[0]):
+        pr, pi = pr * zr - pi * zi, pr * zi + pi * zr
+        for d in range(dim):
+            out[d] += coef_re[k, d] * pr - coef_im[k, d] * pi
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def solve_local(pats, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coef_im, proj, lam, u,
+                smooth):  # pragma: no cover - compiled
+    """Correspondence of every pattern of a batch to one reference.
+
+    Parameters
+    ----------
+    pats : ndarray, shape (B, N, D)
+        Flattened patterns.
+    ref : ndarray, shape (N, D)
+        Flattened reference (its 21 samples).
+    rows : ndarray, shape (R, D)
+        The reference on the grid of the continuous step, ``R = (N - 1) u + 1``
+        (``rows[r u] = ref[r]``); ``norm (R,)``, ``cross (R-1,)``, ``diff2 (R-1,)``
+        as :class:`vision_motion.correspondence._Grid`.
+    coarse : ndarray, shape (N, N)
+        ``|ref[r]|^2 + lam (r - m)^2``.
+    dense : ndarray, shape (N, R)
+        ``norm[j] + lam / u^2 (j - u m)^2`` (unused for ``u = 1``).
+    coef_re, coef_im : ndarray, shape (h + 1, D)
+        Trigonometric coefficients of the reference (unused for ``u = 1``).
+    proj : ndarray, shape (N, N)
+        Projection of the time map onto its sine modes (used if ``smooth``).
+    lam : float
+        Space-time trade-off per step^2.
+    u : int
+        Upsampling factor (1 = the paper's algorithm).
+    smooth : bool
+        Replace the temporal shifts by their projection ``tau @ proj``.
+
+    Returns
+    -------
+    tau (B, N), xi (B, N, D), total (B,), path (B, N) int64
+    """
+    b_len, n, dim = pats.shape
+    tau = np.empty((b_len, n))
+    xi = np.empty((b_len, n, dim))
+    total = np.empty(b_len)
+    path = np.empty((b_len, n), np.int64)
+    acc = np.empty((n, n))
+    pn = np.empty(n)
+    s = np.empty(n)
+    t = np.empty(n)
+    at = np.empty(dim)
+    lam_g = lam / (u * u)
+    for b in range(b_len):
+        p = pats[b]
+        for m in range(n):
+            pn[m] = _dot(p, m, p, m)
+        total[b] = _dp_path(p, pn, rows, u, coarse, acc, path[b])
+        for m in range(n):
+            j = path[b, m] if u == 1 else _best_dense(p, m, path[b, m] * u, rows, u, dense)
+            s[m] = _continuous(p, m, j, rows, norm, cross, diff2, lam_g, float(m * u)) / u
+        # eq. 6-7: fixed ends, non-decreasing t + tau
+        s[0] = 0.0
+        s[n - 1] = n - 1.0
+        for m in range(1, n):
+            s[m] = max(s[m], s[m - 1])
+        for m in range(n):
+            t[m] = s[m] - m
+        if smooth:
+            for k in range(n):
+                acc_k = 0.0
+                for m in range(n):
+                    acc_k += t[m] * proj[m, k]
+                s[k] = min(max(k + acc_k, 0.0), n - 1.0)
+                if k > 0:
+                    s[k] = max(s[k], s[k - 1])
+            for m in range(n):
+                t[m] = s[m] - m
+        t[0] = 0.0
+        t[n - 1] = 0.0
+        for m in range(n):
+            tau[b, m] = t[m]
+            _reference_at(ref, coef_re, coef_im, s[m], u, at)
+            for d in range(dim):
+                xi[b, m, d] = p[m, d] - at[d]
+    return tau, xi, total, path
