@@ -102,6 +102,24 @@ def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG,
     return ColorModel(floor=max(MIN_CHROMA_FLOOR, 4.0 * sigma), hue_tol_deg=hue_tol_deg)
 
 
+_FOLDED: dict[float, np.ndarray] = {}
+
+
+def _folded(tan_tol: float) -> np.ndarray:
+    """Per-marker (3, 3) matrices BGR -> (p, tan_tol p - q, tan_tol p + q), shape (N_MARKERS, 3, 3), float32.
+
+    ``p`` is the chroma along the marker's hue and ``q`` across it; the hue
+    test ``|q| <= tan_tol p`` is then ``min(column 1, column 2) >= 0``: one
+    matrix product gives the weight and the test.
+    """
+    m = _FOLDED.get(tan_tol)
+    if m is None:
+        p, q = PROJECTION[..., 0], PROJECTION[..., 1]
+        t = np.float32(tan_tol)
+        m = _FOLDED[tan_tol] = np.ascontiguousarray(np.stack([p, t * p - q, t * p + q], axis=2), np.float32)
+    return m
+
+
 def marker_weights(pixels: np.ndarray, markers: np.ndarray, model: ColorModel) -> np.ndarray:
     """Weight of every pixel for its marker.
 
@@ -117,12 +135,13 @@ def marker_weights(pixels: np.ndarray, markers: np.ndarray, model: ColorModel) -
     ndarray, shape (M, N), float32
         ``max(p - floor, 0)`` where the hue is within the band, else 0.
     """
-    proj = PROJECTION if len(markers) == N_MARKERS and markers[0] == 0 and markers[-1] == N_MARKERS - 1 else PROJECTION[markers]
-    pq = np.matmul(pixels.astype(np.float32), proj)
-    p = pq[..., 0]
-    w = p - np.float32(model.floor)
+    folded = _folded(model.tan_tol)
+    if not (len(markers) == N_MARKERS and markers[0] == 0 and markers[-1] == N_MARKERS - 1):
+        folded = folded[markers]
+    r = np.matmul(pixels.astype(np.float32), folded)
+    w = r[..., 0] - np.float32(model.floor)
     np.maximum(w, 0, out=w)
-    w *= np.abs(pq[..., 1]) <= np.float32(model.tan_tol) * p
+    w *= np.minimum(r[..., 1], r[..., 2]) >= 0
     return w
 
 
@@ -156,6 +175,16 @@ def _window_template(half: int, width: int, step: int = 1) -> tuple[np.ndarray, 
 _TEMPLATES: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray]] = {}
 
 
+def _window_view(frame: np.ndarray, reach: int, step: int) -> np.ndarray:
+    """Strided view (h', w', K, K, 3) of every window of the frame: ``view[y, x]`` is the window
+    whose top-left pixel is (x, y), reading every ``step``-th row and column over ``2 reach + 1`` pixels
+    (no copy; fancy-indexing it gathers whole windows, much faster than a flat ``take``)."""
+    h, w = frame.shape[:2]
+    k = 2 * (reach // step) + 1
+    s0, s1 = frame.strides[:2]
+    return np.ndarray((h - 2 * reach, w - 2 * reach, k, k, 3), np.uint8, frame, 0, (s0, s1, step * s0, step * s1, 1))
+
+
 def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel,
                       step: int = 1) -> WindowResult:
     """Measure markers inside square windows of side ``2 half + 1`` around ``centers``.
@@ -179,9 +208,10 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
     """
     h, w = frame.shape[:2]
     key = (half, w, step)
-    if key not in _TEMPLATES:
-        _TEMPLATES[key] = _window_template(half, w, step)
-    offsets, basis = _TEMPLATES[key]
+    tpl = _TEMPLATES.get(key)
+    if tpl is None:
+        tpl = _TEMPLATES[key] = _window_template(half, w, step)
+    offsets, basis = tpl
     any_bad = bool(np.isnan(centers.sum()))
     bad = np.isnan(centers).any(axis=1) if any_bad else None
     if any_bad:
@@ -190,17 +220,20 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
     reach = int(basis[-1, 1])
     lo, hi = c0.min(axis=0), c0.max(axis=0)
     near_edge = lo[0] < reach or lo[1] < reach or hi[0] >= w - reach or hi[1] >= h - reach
-    clipped = ((c0[:, 0] < reach) | (c0[:, 0] >= w - reach) | (c0[:, 1] < reach) | (c0[:, 1] >= h - reach)
-               if near_edge else np.zeros(len(c0), bool))
-    flat = frame.reshape(h * w, 3)
     if near_edge:
+        clipped = (c0[:, 0] < reach) | (c0[:, 0] >= w - reach) | (c0[:, 1] < reach) | (c0[:, 1] >= h - reach)
+        flat = frame.reshape(h * w, 3)
         cx = c0[:, 0:1] + basis[:, 1].astype(np.intp)
         cy = c0[:, 1:2] + basis[:, 2].astype(np.intp)
         valid = (cx >= 0) & (cx < w) & (cy >= 0) & (cy < h)
         pix = flat.take(np.clip(cy, 0, h - 1) * w + np.clip(cx, 0, w - 1), axis=0)
         wt = marker_weights(pix, markers, model) * valid
     else:
-        pix = flat.take((c0[:, 1] * w + c0[:, 0])[:, None] + offsets, axis=0)
+        clipped = np.zeros(len(c0), bool)
+        if frame.flags.c_contiguous:
+            pix = _window_view(frame, reach, step)[c0[:, 1] - reach, c0[:, 0] - reach].reshape(len(c0), -1, 3)
+        else:
+            pix = frame.reshape(h * w, 3).take((c0[:, 1] * w + c0[:, 0])[:, None] + offsets, axis=0)
         wt = marker_weights(pix, markers, model)
     mom = wt @ basis                                  # (M, 3): total, x moment, y moment
     tot = mom[:, 0].astype(np.float64)

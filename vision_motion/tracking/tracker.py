@@ -321,15 +321,23 @@ class _Tracker:
         if self.n_lost:
             cand = s.lost & ~vis
             if cand.any():
-                # markers lost for long (e.g. never in view) are looked for less often
-                period = np.where(self.frame_index - self.lost_at < LONG_LOST_FRAMES, opt.reacquire_every, 4 * opt.reacquire_every)
-                due = cand & (self.frame_index % period == 0)
+                due = cand & self._due()
                 if due.any():
                     self._reacquire(frame, out, vis, due)
         self.frame_index += 1
         self.prev = frame
         self.prev_visible = vis
         return out, vis
+
+    def _due(self) -> np.ndarray:
+        """Markers whose search is due in this frame if they are lost, shape (N_MARKERS,), bool.
+
+        Every ``reacquire_every`` frames; markers lost for long (e.g. never in
+        view) four times less often.
+        """
+        every = self.opt.reacquire_every
+        period = np.where(self.frame_index - self.lost_at < LONG_LOST_FRAMES, every, 4 * every)
+        return self.frame_index % period == 0
 
     def _search_larger(self, frame: np.ndarray, idx: np.ndarray, pred: np.ndarray, typical: np.ndarray,
                        gone: np.ndarray, cen: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -351,6 +359,8 @@ class _Tracker:
             step = int(np.clip(np.ceil(half / 16), 2, max(2, np.floor(self.radius))))
             mj = idx[jj]
             centre = np.where(s.lost[mj][:, None], pred[jj], s.seen[mj] + s.vel[mj])
+            if k == 2:
+                centre, half = self._within_body(centre, half)
             big = detect.detect_in_windows(frame, centre, mj, half, self.model, step=step)
             hit = big.area >= 0.5 * self.lo * typical[jj]
             if hit.any():
@@ -358,6 +368,24 @@ class _Tracker:
                 cen[jj[hit]], area[jj[hit]] = c2, a2
                 self.stats["searched"][idx[jj[hit]]] += 1
         return cen, area
+
+    def _within_body(self, centre: np.ndarray, half: int) -> tuple[np.ndarray, int]:
+        """Shrink square search windows (centres (M, 2), half-size) to their part inside the body region.
+
+        A marker is on the body, so the pixels of a large window outside the
+        region around the tracked markers (:meth:`_search_region`) cannot hold
+        it; for a small figure in a large window this skips most of them.
+        Returns new centres and one half-size covering every intersection.
+        """
+        region = self._search_region()
+        if region is None:
+            return centre, half
+        lo = np.maximum(centre - half, region[:2])
+        hi = np.minimum(centre + half, np.array(region[2:]) - 1)
+        if np.any(hi < lo):
+            return centre, half
+        new_half = int(np.ceil(np.max(hi - lo) / 2))
+        return (lo + hi) / 2, min(half, new_half)
 
     def _measure(self, frame: np.ndarray, pred: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Window measurement, re-centred for markers found near the window edge."""
