@@ -135,3 +135,35 @@ def test_frame_camera_fill_on_the_spot():
 def test_camera_bad_input(call, match):
     with pytest.raises(InputError, match=match):
         call()
+
+
+@pytest.mark.parametrize("direction", [-45.0, 0.0, 45.0])
+@pytest.mark.parametrize("el", [-25.0, 25.0])
+def test_frame_camera_sees_the_path_through_a_long_lens(direction, el):
+    # every point within asin(1 / (2 k)) of the direction to the box centre, k = DISTANCE_PER_EXTENT
+    mot = simulate_walker("walk", cycles=3.0, fps=15.0)
+    pts = mot.joints3d @ C.heading_rotation(direction).T
+    cam = C.frame_camera(pts, 640, 480, elevation=el)
+    flat = pts.reshape(-1, 3)
+    centre = (flat.min(0) + flat.max(0)) / 2
+    rays = flat - cam.position
+    axis = centre - cam.position
+    cos = rays @ axis / (np.linalg.norm(rays, axis=1) * np.linalg.norm(axis))
+    worst = np.degrees(np.arccos(np.clip(cos, -1, 1))).max()
+    assert worst <= np.degrees(np.arcsin(1 / (2 * C.DISTANCE_PER_EXTENT))) + 1e-9
+    assert worst > 0.5 * np.degrees(np.arcsin(1 / (2 * C.DISTANCE_PER_EXTENT)))   # the walk does cross the view
+
+
+def test_frame_camera_image_size_does_not_depend_on_the_distance(monkeypatch):
+    mot = simulate_walker("run", cycles=3.0, fps=15.0)
+    pts = mot.joints3d @ C.heading_rotation(30.0).T
+    px = {}
+    for k in (2.5, C.DISTANCE_PER_EXTENT):
+        monkeypatch.setattr(C, "DISTANCE_PER_EXTENT", k)
+        px[k] = C.frame_camera(pts, 640, 480, elevation=10.0).project(pts)[0]
+    near, far = px[2.5], px[C.DISTANCE_PER_EXTENT]
+    h_near, h_far = (np.median(p[..., 1].max(1) - p[..., 1].min(1)) for p in (near, far))
+    assert h_far == pytest.approx(h_near, rel=0.1)
+    # farther away, the figure changes its size less along the walk toward the camera
+    spread = [np.ptp(p[..., 1].max(1) - p[..., 1].min(1)) / np.median(p[..., 1].max(1) - p[..., 1].min(1)) for p in (near, far)]
+    assert spread[1] < spread[0]

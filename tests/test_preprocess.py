@@ -119,8 +119,11 @@ def test_fit_scale_recovers_linear_trend_under_periodic_bob():
     np.testing.assert_allclose(scale, a + b * (t - t.mean()))
 
 
-def test_scale_normalisation_walker_approaching_camera():
+def test_scale_normalisation_walker_approaching_camera(monkeypatch):
     """Walking toward the camera the image grows; the pattern keeps a mean hip-head distance of 1."""
+    from vision_motion import camera
+
+    monkeypatch.setattr(camera, "DISTANCE_PER_EXTENT", 2.5)   # a near camera: the figure grows by > 10 %
     traj, mo = walker_tracks("walk", cycles=3.0, direction=45.0, perspective=True, noise=0.1)
     d = np.linalg.norm(traj.points[:, HEAD] - traj.points[:, HIP], axis=1)
     n = int(mo.period_frames)

@@ -42,6 +42,7 @@ from ._validation import check_array, check_number, fail
 __all__ = [
     "MAX_VIEW_ANGLE",
     "MIN_DISTANCE_M",
+    "DISTANCE_PER_EXTENT",
     "parallel_rotation",
     "parallel_project",
     "parallel_depth",
@@ -56,6 +57,15 @@ MAX_VIEW_ANGLE: float = 90.0
 MIN_DISTANCE_M: float = 8.0
 """Smallest camera distance (m) chosen by :func:`frame_camera` (a long lens keeps
 perspective distortion modest)."""
+
+DISTANCE_PER_EXTENT: float = 6.0
+"""Camera distance chosen by :func:`frame_camera`, in diagonals of the bounding box of the clip's
+points: every point is seen within ``asin(1 / (2 * 6))`` = 4.8 degrees of the direction to the box centre
+(a long lens, as gait labs use). The figure's size in the image does not depend on it (the focal length
+scales with the distance); the perspective error of the patterns does: the pattern of a perfect
+preprocessing (``perspective_oracle`` of ``scripts/bench_patterns.py``) differs from the
+parallel-projection pattern by at most 0.021 hip-head units at 2.5 diagonals, 0.010 at 5 and 0.0085
+at 6 (150 clips: directions -45..45, elevations -25..25, every style)."""
 
 
 def _angle(value: Any, name: str, limit: float = MAX_VIEW_ANGLE) -> float:
@@ -226,8 +236,9 @@ def frame_camera(
 ) -> PerspectiveCamera:
     """A camera on the +z side aimed at the centre of a clip's path.
 
-    The camera stands at ``max(MIN_DISTANCE_M, 2.5 * path extent)`` metres from
-    the centre of the bounding box of all points, on the +z side, raised by
+    The camera stands at ``max(MIN_DISTANCE_M, DISTANCE_PER_EXTENT * path extent)``
+    metres (the extent is the diagonal of the bounding box of all points) from
+    the centre of that box, on the +z side, raised by
     ``elevation`` degrees (looking down), with a level horizon (no roll), and
     is turned so that the image of the whole clip is centred. The focal length
     makes a figure as tall as the median per-frame extent about ``fill`` of
@@ -264,7 +275,7 @@ def frame_camera(
     lo, hi = flat.min(0), flat.max(0)
     target = (lo + hi) / 2.0
     extent = float(np.linalg.norm(hi - lo))
-    distance = max(MIN_DISTANCE_M, 2.5 * extent)
+    distance = max(MIN_DISTANCE_M, DISTANCE_PER_EXTENT * extent)
     position = target + distance * np.array([0.0, np.sin(e), np.cos(e)])
     rot = _look_at(position, target)
     for _ in range(4):  # turn the camera so that the image bounding box is centred
@@ -273,7 +284,7 @@ def frame_camera(
         dx, dy = (xn.max() + xn.min()) / 2.0, (yn.max() + yn.min()) / 2.0
         rot = _look_at(position, position + rot[2] + dx * rot[0] + dy * rot[1])
     cam = (flat - position) @ rot.T
-    if np.any(cam[:, 2] <= 0.1):  # pragma: no cover (distance >= 2.5 extents)
+    if np.any(cam[:, 2] <= 0.1):  # pragma: no cover (distance >= DISTANCE_PER_EXTENT extents)
         raise fail("points3d_world", "points in front of the camera", "points behind it")
     figure_h = float(np.median(pts[..., 1].max(1) - pts[..., 1].min(1)))
     f_fill = fill * h * distance / max(figure_h, 1e-6)
