@@ -15,7 +15,8 @@ interleaved so both see the same machine load):
 - identity swaps: visible tracked points nearer to another marker's true
   centre than to their own by more than a marker radius (target 0);
 - the RMS error of the filled samples of gaps up to 10 frames
-  (:func:`vision_motion.gaps.fill_gaps`, target <= 2 px), and of all filled gaps;
+  (:func:`vision_motion.gaps.fill_gaps` with ``method=GAP_METHOD``, target <= 2 px),
+  and of all filled gaps; also of the default ``"kinematic"`` filling, for comparison;
 - recall (share of the truly visible samples that the tracker reports visible)
   and the worst error of samples the tracker reports visible while the truth
   says partly hidden.
@@ -57,6 +58,9 @@ from vision_motion.markers import N_MARKERS  # noqa: E402
 SHORT_GAP = 10
 """Gaps up to this many frames form the 'filled <= 10' column."""
 
+GAP_METHOD = "periodic"
+"""Gap filling measured against the target (``"kinematic"`` is reported beside it)."""
+
 TARGETS = {"ratio": 0.5, "median_px": 0.3, "p99_px": 1.0, "swaps": 0, "gap_rms_px": 2.0}
 
 
@@ -83,19 +87,25 @@ def evaluate(traj, truth: dict) -> dict:
     other = np.where(np.eye(N_MARKERS, dtype=bool)[None], np.inf, d_all).min(axis=2)
     swaps = int(np.sum(traj.visible & (other + radius < own)))
     extra = traj.visible & ~V
-    filled = fill_gaps(traj)
-    short_sq, all_sq = [], []
-    for m in range(N_MARKERS):
-        for a, b in runs(~traj.visible[:, m]):
-            if a == 0 or b == traj.n_frames:
-                continue                                   # edges are held, not interpolated
-            e2 = np.sum((filled.points[a:b, m] - P[a:b, m]) ** 2, axis=-1)
-            all_sq.append(e2)
-            if b - a <= SHORT_GAP:
-                short_sq.append(e2)
 
     def rms(parts):
         return float(np.sqrt(np.mean(np.concatenate(parts)))) if parts else float("nan")
+
+    def gap_errors(method: str) -> tuple[list, list]:
+        filled = fill_gaps(traj, method=method)
+        short_sq, all_sq = [], []
+        for m in range(N_MARKERS):
+            for a, b in runs(~traj.visible[:, m]):
+                if a == 0 or b == traj.n_frames:
+                    continue                                   # edges are held, not interpolated
+                e2 = np.sum((filled.points[a:b, m] - P[a:b, m]) ** 2, axis=-1)
+                all_sq.append(e2)
+                if b - a <= SHORT_GAP:
+                    short_sq.append(e2)
+        return short_sq, all_sq
+
+    short_sq, all_sq = gap_errors(GAP_METHOD)
+    kin_short, _ = gap_errors("kinematic")
 
     return {
         "median_px": float(np.median(err[both])) if both.any() else float("nan"),
@@ -103,6 +113,7 @@ def evaluate(traj, truth: dict) -> dict:
         "max_px": float(err[both].max()) if both.any() else float("nan"),
         "swaps": swaps,
         "gap_rms_px": rms(short_sq),
+        "gap_rms_kinematic_px": rms(kin_short),
         "short_gap_samples": int(sum(len(s) for s in short_sq)),
         "all_gap_rms_px": rms(all_sq),
         "recall": float(both.sum() / max(V.sum(), 1)),
@@ -141,7 +152,7 @@ def bench_clip(path: Path, repeats: int, png: Path | None = None) -> dict:
         from vision_motion.plots import tracks_on_frame
         from vision_motion.tracking import iter_frames
 
-        filled = fill_gaps(traj)
+        filled = fill_gaps(traj, method=GAP_METHOD)
         index = int(np.argmax(filled.filled.sum(axis=1)))
         frame = next(f for i, f in enumerate(iter_frames(path)) if i == index)
         tracks_on_frame(frame, filled, index, png)
@@ -215,9 +226,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 COLUMNS = [("clip", "{:<32}"), ("size", "{:>9}"), ("frames", "{:>6}"), ("decode_fps", "{:>9.0f}"), ("track_fps", "{:>9.0f}"),
-           ("ratio", "{:>5.2f}"), ("cpu_ratio", "{:>5.2f}"), ("median_px", "{:>6.3f}"), ("p99_px", "{:>6.3f}"), ("gap_rms_px", "{:>6.2f}"),
+           ("ratio", "{:>5.2f}"), ("cpu_ratio", "{:>5.2f}"), ("median_px", "{:>6.3f}"), ("p99_px", "{:>6.3f}"), ("gap_rms_px", "{:>6.2f}"), ("gap_rms_kinematic_px", "{:>6.2f}"),
            ("swaps", "{:>5d}"), ("recall", "{:>6.3f}"), ("extra_max_px", "{:>6.2f}")]
-HEADS = {"decode_fps": "dec fps", "track_fps": "trk fps", "cpu_ratio": "cpu r", "median_px": "med", "p99_px": "p99", "gap_rms_px": "gap10",
+HEADS = {"decode_fps": "dec fps", "track_fps": "trk fps", "cpu_ratio": "cpu r", "median_px": "med", "p99_px": "p99", "gap_rms_px": "gap10", "gap_rms_kinematic_px": "kin10",
          "extra_max_px": "xtra"}
 
 

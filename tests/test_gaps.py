@@ -75,7 +75,7 @@ def test_fill_accuracy_on_smooth_signal(method, bound):
         assert np.linalg.norm(out.points[20, 3] - truth[20, 3]) < 0.05
 
 
-@pytest.mark.parametrize("method", ["kinematic", "auto", "lowrank", "spline"])
+@pytest.mark.parametrize("method", ["kinematic", "periodic", "auto", "lowrank", "spline"])
 def test_flags_purity_and_meta(method):
     truth = _signal()
     traj = _with_gaps(truth, GAPS)
@@ -89,7 +89,7 @@ def test_flags_purity_and_meta(method):
     assert out.meta["gap_filling"]["filled_samples"] == int((~traj.visible).sum())
 
 
-@pytest.mark.parametrize("method", ["kinematic", "auto", "lowrank", "spline"])
+@pytest.mark.parametrize("method", ["kinematic", "periodic", "auto", "lowrank", "spline"])
 def test_max_gap_leaves_long_gaps(method):
     truth = _signal()
     traj = _with_gaps(truth, GAPS)
@@ -120,7 +120,7 @@ def test_leading_and_trailing_gaps(edges):
     assert out.filled[:6, 2].all() and out.filled[80:, 2].all()
 
 
-@pytest.mark.parametrize("method", ["kinematic", "auto", "lowrank", "spline"])
+@pytest.mark.parametrize("method", ["kinematic", "periodic", "auto", "lowrank", "spline"])
 def test_never_seen_marker_stays_nan(method):
     traj = _with_gaps(_signal(), {5: [(0, N)], 1: [(10, 20)]})
     out = fill_gaps(traj, method=method)
@@ -219,13 +219,108 @@ def test_kinematic_follows_swinging_segments():
     np.testing.assert_allclose(seg, true_len, rtol=1e-3)
 
 
+def _periodic_body(n: int, period: float, *, sharp: int | None = None, seed: int = 5) -> np.ndarray:
+    """A kinematic tree in periodic motion: segments of fixed length turning by a 3-harmonic angle of the
+    given period about their parent; the root walks across the image. ``sharp``: that marker's angle also
+    has a brief hitch (a narrow Gaussian dip every cycle) that three harmonics cannot follow."""
+    from vision_motion.gaps import KINEMATIC_ORDER, KINEMATIC_PARENT
+
+    t = np.arange(n, dtype=float)
+    pts = np.zeros((n, N_MARKERS, 2))
+    rng = np.random.default_rng(seed)
+    w = 2 * np.pi * t / period
+    for m in KINEMATIC_ORDER:
+        if m not in KINEMATIC_PARENT:
+            pts[:, m] = np.stack([100 + 2.5 * t, 80 + 3 * np.sin(2 * w)], axis=1)
+            continue
+        length = rng.uniform(30, 60)
+        amp = rng.uniform(0.1, 0.6, 3) * [1.0, 0.4, 0.15]
+        angle = rng.uniform(0, 2 * np.pi) + sum(a * np.sin(k * w + rng.uniform(0, 6)) for k, a in enumerate(amp, 1))
+        if m == sharp:
+            d = np.mod(t / period + 0.5, 1.0) - 0.5          # phase distance to the hitch
+            angle = angle - 0.2 * np.exp(-0.5 * (d / 0.03) ** 2)
+        pts[:, m] = pts[:, KINEMATIC_PARENT[m]] + length * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    return pts
+
+
+def _same_phase_gaps(m: int, n: int, period: float, start: float, length: int) -> dict[int, list[tuple[int, int]]]:
+    """Gaps of ``length`` frames at the same phase of every cycle (as occlusions recur), interior only."""
+    spans = []
+    c = start
+    while c + length < n - 1:
+        spans.append((int(round(c)), int(round(c)) + length))
+        c += period
+    return {m: spans}
+
+
+@pytest.mark.parametrize("period, gap", [(27.3, 8), (19.6, 6), (33.0, 10)])
+def test_periodic_fills_recurring_gaps_from_the_cycle(period, gap):
+    n = 100
+    truth = _periodic_body(n, period)
+    wrist = MARKER_NAMES.index("left_wrist")
+    traj = _with_gaps(truth, _same_phase_gaps(wrist, n, period, 9.0, gap))
+    miss = ~traj.visible
+
+    def rms(out):
+        return float(np.sqrt(np.mean(np.sum((out.points - truth) ** 2, axis=-1)[miss])))
+
+    # the model is exact for this motion: with the true period the fill is the truth
+    given = fill_gaps(traj, method="periodic", period=period)
+    assert rms(given) < 1e-6
+    assert given.meta["gap_filling"]["per_marker"]["left_wrist"] == "periodic"
+    # the period estimated from the clip is within a fraction of a percent, the fill within a tenth of a pixel,
+    # and many times better than the local interpolation of the same angle and length
+    est = fill_gaps(traj, method="periodic")
+    assert est.meta["gap_filling"]["period_frames"] == pytest.approx(period, rel=5e-3)
+    kin = fill_gaps(traj)
+    assert rms(est) < 0.1 and rms(est) < 0.05 * rms(kin)
+    np.testing.assert_array_equal(est.points[~miss], truth[~miss])
+    np.testing.assert_array_equal(est.filled, miss)
+
+
+def test_periodic_keeps_kinematic_fill_where_the_series_does_not_fit():
+    n, period = 100, 27.3
+    wrist = MARKER_NAMES.index("left_wrist")
+    truth = _periodic_body(n, period, sharp=wrist)
+    elbow = MARKER_NAMES.index("right_elbow")
+    gaps = {**_same_phase_gaps(wrist, n, period, 9.0, 8), **_same_phase_gaps(elbow, n, period, 15.0, 6)}
+    traj = _with_gaps(truth, gaps)
+    out, kin = fill_gaps(traj, method="periodic", period=period), fill_gaps(traj)
+    used = out.meta["gap_filling"]["per_marker"]
+    assert used["left_wrist"] == "kinematic" and used["right_elbow"] == "periodic"
+    np.testing.assert_array_equal(out.points[:, wrist], kin.points[:, wrist])
+    assert np.abs(out.points[:, elbow] - truth[:, elbow]).max() < 1e-6
+
+
+def test_periodic_without_a_cycle_is_kinematic():
+    # smooth but not periodic: every segment turns once, slowly, and the root drifts
+    n = 90
+    t = np.linspace(0, 1, n)
+    from vision_motion.gaps import KINEMATIC_ORDER, KINEMATIC_PARENT
+
+    rng = np.random.default_rng(2)
+    truth = np.zeros((n, N_MARKERS, 2))
+    for m in KINEMATIC_ORDER:
+        if m not in KINEMATIC_PARENT:
+            truth[:, m] = np.stack([100 + 50 * t, 100 + 20 * t ** 2], axis=1)
+            continue
+        angle = rng.uniform(0, 6) + rng.uniform(0.5, 1.5) * t ** 2
+        truth[:, m] = truth[:, KINEMATIC_PARENT[m]] + rng.uniform(30, 60) * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    traj = _with_gaps(truth, GAPS)
+    out = fill_gaps(traj, method="periodic")
+    assert out.meta["gap_filling"]["period_frames"] is None
+    assert set(out.meta["gap_filling"]["per_marker"].values()) == {"kinematic"}
+    np.testing.assert_array_equal(out.points, fill_gaps(traj).points)
+
+
 def test_runs():
     np.testing.assert_array_equal(runs(np.array([1, 1, 0, 1, 0, 0, 1], bool)), [[0, 2], [3, 4], [6, 7]])
     assert runs(np.zeros(4, bool)).shape == (0, 2)
 
 
 @pytest.mark.parametrize("kwargs, pattern", [
-    ({"method": "cubic"}, r"method: expected one of 'kinematic', 'spline', 'auto', 'lowrank', 'pchip', 'linear', got 'cubic'"),
+    ({"method": "cubic"}, r"method: expected one of 'kinematic', 'periodic', 'spline', 'auto', 'lowrank', 'pchip', 'linear', got 'cubic'"),
+    ({"method": "periodic", "period": 1.5}, r"period: expected a value in \[2, inf\], got 1.5"),
     ({"rank": 0}, r"rank: expected a value in \[1, 23\], got 0"),
     ({"edges": "wrap"}, r"edges: expected one of 'hold', 'linear', 'leave', got 'wrap'"),
     ({"max_gap": 0}, r"max_gap: expected a value in \[1, inf\], got 0"),
