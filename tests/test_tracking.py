@@ -105,6 +105,29 @@ def test_window_detection_is_subpixel_through_mp4(tmp_path, noise_seed):
     assert np.median(err) < 0.15 and err.max() < 0.5
 
 
+@pytest.mark.parametrize("half, step", [(12, 1), (90, 3), (7, 3), (40, 6)])
+def test_compiled_window_measurement_matches_numpy(tmp_path, monkeypatch, half, step):
+    # the numba kernel and the vectorised numpy reference, on real mp4 frames, windows partly outside the frame
+    # and empty (NaN centres, windows away from every marker)
+    rng = np.random.default_rng(half)
+    pts = np.stack([_layout(rng) for _ in range(3)])
+    frames = list(video.iter_frames(_clip(tmp_path / "still.mp4", pts, seed=half)))
+    model = detect.estimate_color_model(frames[0])
+    for f, p in zip(frames, pts):
+        centres = np.concatenate([p + rng.uniform(-3, 3, p.shape), rng.uniform(-15, [W + 15, H + 15], (6, 2)), [[np.nan, 5.0]]])
+        markers = np.concatenate([np.arange(N_MARKERS), rng.integers(0, N_MARKERS, 7)])
+        res = {}
+        for engine in ("numba", "numpy"):
+            monkeypatch.setattr(detect, "_ENGINE", engine)
+            res[engine] = detect.detect_in_windows(f, centres, markers, half, model, step=step)
+        a, b = res["numba"], res["numpy"]
+        np.testing.assert_array_equal(np.isnan(a.centers), np.isnan(b.centers))
+        np.testing.assert_array_equal(a.clipped, b.clipped)
+        np.testing.assert_allclose(a.centers, b.centers, rtol=0, atol=1e-4)
+        np.testing.assert_allclose(a.area, b.area, rtol=1e-5, atol=1e-6)
+        assert np.isfinite(a.centers[:N_MARKERS]).all() and np.isnan(a.centers[-1]).all()
+
+
 def test_full_frame_search_finds_every_marker_by_colour(tmp_path, rng):
     pts = _layout(rng)[None]
     f = list(video.iter_frames(_clip(tmp_path / "one.mp4", pts)))[0]

@@ -20,8 +20,9 @@ pixels; it does not change under blur, so it tells a partly covered marker
 (area too small) from a blurred one.
 
 Two searches are offered: :func:`detect_in_windows` measures many markers at
-once in small square windows around predicted positions (vectorised, only the
-windows are read), and :func:`detect_full_frame` finds candidate blobs of the
+once in small square windows around predicted positions (only the windows are
+read; a compiled loop, :mod:`vision_motion.tracking._kernel`, with this
+module's vectorised numpy code as the reference and fallback), and :func:`detect_full_frame` finds candidate blobs of the
 given markers in the whole frame (optionally subsampled) with HSV thresholds and
 connected components, to start tracking and to re-acquire a lost marker.
 """
@@ -185,6 +186,43 @@ def _window_view(frame: np.ndarray, reach: int, step: int) -> np.ndarray:
     return np.ndarray((h - 2 * reach, w - 2 * reach, k, k, 3), np.uint8, frame, 0, (s0, s1, step * s0, step * s1, 1))
 
 
+_ENGINE = "numba"
+"""Implementation of :func:`detect_in_windows`: "numba" (compiled, :mod:`vision_motion.tracking._kernel`)
+or "numpy" (vectorised; the readable reference, and the fallback without numba)."""
+
+_KERNEL: object = None
+
+
+def _kernel():
+    """The compiled :func:`vision_motion.tracking._kernel.measure_windows`, or None (numba missing or disabled)."""
+    global _KERNEL
+    if _KERNEL is None:
+        try:
+            from ._kernel import measure_windows
+        except ImportError:  # pragma: no cover - numba is a dependency
+            measure_windows = False
+        _KERNEL = measure_windows
+    return _KERNEL if _ENGINE == "numba" and _KERNEL is not False else None
+
+
+_DENOM: dict[float, np.ndarray] = {}
+
+
+def _windows_compiled(kernel, frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel,
+                      step: int) -> WindowResult:
+    """:func:`detect_in_windows` through the compiled kernel (same results up to float rounding)."""
+    denom = _DENOM.get(model.floor)
+    if denom is None:
+        denom = _DENOM[model.floor] = (FULL_CHROMA - model.floor).astype(np.float64)
+    m = len(markers)
+    cen = np.empty((m, 2))
+    area = np.empty(m)
+    clipped = np.empty(m, bool)
+    kernel(frame, np.ascontiguousarray(centers, dtype=np.float64), np.ascontiguousarray(markers, dtype=np.int64),
+           int(half), int(step), _folded(model.tan_tol), float(model.floor), denom, cen, area, clipped)
+    return WindowResult(cen, area, clipped)
+
+
 def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel,
                       step: int = 1) -> WindowResult:
     """Measure markers inside square windows of side ``2 half + 1`` around ``centers``.
@@ -206,6 +244,9 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
         Read every ``step``-th row and column of the windows (a coarse search
         of a large window; centres are then coarse and areas are scaled).
     """
+    kernel = _kernel()
+    if kernel is not None:
+        return _windows_compiled(kernel, frame, centers, markers, half, model, step)
     h, w = frame.shape[:2]
     key = (half, w, step)
     tpl = _TEMPLATES.get(key)

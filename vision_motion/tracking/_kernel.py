@@ -1,0 +1,94 @@
+"""Compiled window measurement of :mod:`vision_motion.tracking.detect` (numba).
+
+:func:`measure_windows` computes for every window what the vectorised numpy
+code of :func:`vision_motion.tracking.detect.detect_in_windows` computes: the
+colour weight of every pixel read (chroma along the marker's hue minus the
+noise floor, where the hue is within the band; see
+:func:`vision_motion.tracking.detect.marker_weights`), their sum and first
+moments, with pixels outside the frame weighing nothing. It reads the frame in
+place (no gather of the windows into a new array) and skips the weight test of
+pixels whose chroma is below the floor, so a window costs a few microseconds;
+the numpy implementation stays as the readable reference and the fallback
+(``tests/test_tracking.py`` compares the two). ``nogil``: the decoding thread
+runs meanwhile. Compiled code is cached on disk (``cache=True``).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True)
+def measure_windows(frame, centers, markers, half, step, folded, floor, denom, out_centers, area, clipped):  # pragma: no cover - compiled
+    """Weighted centroids and areas of square windows.
+
+    Parameters
+    ----------
+    frame : ndarray, shape (h, w, 3), uint8
+    centers : ndarray, shape (M, 2), float64
+        Window centres (x, y); rounded to the nearest pixel (``np.rint``).
+        Non-finite centres give zero moments (and count as clipped).
+    markers : ndarray, shape (M,), int64
+    half, step : int
+        Window half-size; every ``step``-th row and column is read, at offsets
+        ``-(half // step) * step .. half`` (as ``detect._window_template``).
+    folded : ndarray, shape (N_MARKERS, 3, 3), float32
+        BGR -> (p, t p - q, t p + q) per marker (``detect._folded``).
+    floor : float
+        Chroma noise floor.
+    denom : ndarray, shape (N_MARKERS,), float64
+        Weight of a fully covered pixel of each marker (``FULL_CHROMA - floor``).
+    out_centers : ndarray, shape (M, 2), float64, output
+        Weighted centroids (x, y); NaN where the weight is zero.
+    area : ndarray, shape (M,), float64, output
+        Sum of weights * step**2 / denom (0 where empty).
+    clipped : ndarray, shape (M,), bool, output
+        The window reached outside the frame.
+    """
+    h, w = frame.shape[0], frame.shape[1]
+    reach = (half // step) * step
+    fl = np.float32(floor)
+    for i in range(markers.shape[0]):
+        out_centers[i, 0] = np.nan
+        out_centers[i, 1] = np.nan
+        area[i] = 0.0
+        clipped[i] = False
+        cxf, cyf = centers[i, 0], centers[i, 1]
+        if not (np.isfinite(cxf) and np.isfinite(cyf)):
+            clipped[i] = reach > 0          # as the numpy code, which puts such a window at (0, 0)
+            continue
+        x0 = int(np.rint(cxf))
+        y0 = int(np.rint(cyf))
+        if x0 - reach < 0 or y0 - reach < 0 or x0 + reach >= w or y0 + reach >= h:
+            clipped[i] = True
+        m = markers[i]
+        a0, a1, a2 = folded[m, 0, 0], folded[m, 1, 0], folded[m, 2, 0]
+        b0, b1, b2 = folded[m, 0, 1], folded[m, 1, 1], folded[m, 2, 1]
+        c0, c1, c2 = folded[m, 0, 2], folded[m, 1, 2], folded[m, 2, 2]
+        tot = 0.0
+        sx = 0.0
+        sy = 0.0
+        for dy in range(-reach, reach + 1, step):
+            y = y0 + dy
+            if y < 0 or y >= h:
+                continue
+            for dx in range(-reach, reach + 1, step):
+                x = x0 + dx
+                if x < 0 or x >= w:
+                    continue
+                bb = np.float32(frame[y, x, 0])
+                gg = np.float32(frame[y, x, 1])
+                rr = np.float32(frame[y, x, 2])
+                p = bb * a0 + gg * a1 + rr * a2
+                if p <= fl:
+                    continue
+                if bb * b0 + gg * b1 + rr * b2 < 0 or bb * c0 + gg * c1 + rr * c2 < 0:
+                    continue
+                wt = np.float64(p - fl)
+                tot += wt
+                sx += wt * dx
+                sy += wt * dy
+        if tot > 0:
+            out_centers[i, 0] = x0 + sx / tot
+            out_centers[i, 1] = y0 + sy / tot
+            area[i] = tot * (step * step) / denom[m]
