@@ -128,6 +128,26 @@ def test_compiled_window_measurement_matches_numpy(tmp_path, monkeypatch, half, 
         assert np.isfinite(a.centers[:N_MARKERS]).all() and np.isnan(a.centers[-1]).all()
 
 
+@pytest.mark.parametrize("step", [1, 3])
+def test_compiled_coarse_peaks_match_numpy(tmp_path, monkeypatch, step):
+    rng = np.random.default_rng(step)
+    pts = np.stack([_layout(rng) for _ in range(2)])
+    frames = list(video.iter_frames(_clip(tmp_path / "still.mp4", pts, seed=step)))
+    model = detect.estimate_color_model(frames[0])
+    for f, p in zip(frames, pts):
+        for region in (None, (40, 30, 200, 180)):
+            res = {}
+            for engine in ("numba", "numpy"):
+                monkeypatch.setattr(detect, "_ENGINE", engine)
+                res[engine] = detect.coarse_peaks(f, np.arange(N_MARKERS), model, step=step, region=region)
+            (ca, sa), (cb, sb) = res["numba"], res["numpy"]
+            np.testing.assert_array_equal(ca, cb)
+            np.testing.assert_allclose(sa, sb, rtol=1e-5)
+            # whole frame: every marker's peak lies on its disc
+            if region is None:
+                assert np.all(np.hypot(*(ca - p).T) <= RADIUS + step)
+
+
 def test_full_frame_search_finds_every_marker_by_colour(tmp_path, rng):
     pts = _layout(rng)[None]
     f = list(video.iter_frames(_clip(tmp_path / "one.mp4", pts)))[0]

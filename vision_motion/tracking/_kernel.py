@@ -92,3 +92,55 @@ def measure_windows(frame, centers, markers, half, step, folded, floor, denom, o
             out_centers[i, 0] = x0 + sx / tot
             out_centers[i, 1] = y0 + sy / tot
             area[i] = tot * (step * step) / denom[m]
+
+
+@njit(cache=True, nogil=True)
+def coarse_peaks(frame, markers, xs, ys, folded, floor, centers, best):  # pragma: no cover - compiled
+    """Strongest 3 x 3 neighbourhood of colour weights on a coarse grid, per marker.
+
+    What :func:`vision_motion.tracking.detect.coarse_peaks` computes with numpy:
+    the weight of each marker at the grid points ``(xs[i], ys[j])``, summed over
+    3 x 3 grid neighbourhoods; ``centers[k]`` gets the grid point (x, y) at the
+    centre of the strongest one (the first in row-major order on ties), NaN when
+    every sum is 0, and ``best[k]`` that sum.
+    """
+    ny, nx = ys.shape[0], xs.shape[0]
+    fl = np.float32(floor)
+    wt = np.empty((ny, nx), np.float32)
+    for k in range(markers.shape[0]):
+        m = markers[k]
+        a0, a1, a2 = folded[m, 0, 0], folded[m, 1, 0], folded[m, 2, 0]
+        b0, b1, b2 = folded[m, 0, 1], folded[m, 1, 1], folded[m, 2, 1]
+        c0, c1, c2 = folded[m, 0, 2], folded[m, 1, 2], folded[m, 2, 2]
+        for j in range(ny):
+            y = ys[j]
+            for i in range(nx):
+                x = xs[i]
+                bb = np.float32(frame[y, x, 0])
+                gg = np.float32(frame[y, x, 1])
+                rr = np.float32(frame[y, x, 2])
+                p = bb * a0 + gg * a1 + rr * a2
+                v = np.float32(0.0)
+                if p > fl and bb * b0 + gg * b1 + rr * b2 >= 0 and bb * c0 + gg * c1 + rr * c2 >= 0:
+                    v = p - fl
+                wt[j, i] = v
+        top = np.float32(0.0)
+        bj = -1
+        bi = -1
+        for j in range(1, ny - 1):
+            for i in range(1, nx - 1):
+                acc = np.float32(0.0)
+                for dj in range(-1, 2):
+                    for di in range(-1, 2):
+                        acc += wt[j + dj, i + di]
+                if acc > top:
+                    top = acc
+                    bj = j
+                    bi = i
+        best[k] = top
+        if bj < 0:
+            centers[k, 0] = np.nan
+            centers[k, 1] = np.nan
+        else:
+            centers[k, 0] = xs[bi]
+            centers[k, 1] = ys[bj]

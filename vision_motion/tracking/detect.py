@@ -324,6 +324,15 @@ def coarse_peaks(frame: np.ndarray, markers: np.ndarray, model: ColorModel, *, s
     markers = np.asarray(markers, np.intp)
     if xs.size < 3 or ys.size < 3:
         return np.full((markers.size, 2), np.nan), np.zeros(markers.size)
+    kernel = _kernel()
+    if kernel is not None:
+        from ._kernel import coarse_peaks as compiled
+
+        centers = np.empty((markers.size, 2))
+        best = np.empty(markers.size)
+        compiled(frame, markers.astype(np.int64), xs.astype(np.int64), ys.astype(np.int64), _folded(model.tan_tol),
+                 float(model.floor), centers, best)
+        return centers, best / (FULL_CHROMA[markers] - model.floor)
     pix = frame.reshape(h * w, 3).take((ys[:, None] * w + xs[None, :]).ravel(), axis=0)
     wt = marker_weights(np.broadcast_to(pix, (markers.size,) + pix.shape), markers, model)
     wt = wt.reshape(markers.size, ys.size, xs.size)

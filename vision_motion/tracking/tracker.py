@@ -265,8 +265,10 @@ class _Tracker:
         self.bridged = np.zeros(N_MARKERS, bool)
         idx = self.active
         if idx.size:
-            pred = s.pos[idx] + s.vel[idx] + s.acc[idx]
-            lost = s.lost[idx]
+            # all markers active (the common case): slices instead of fancy indexing (ten times cheaper)
+            sel = slice(None) if idx.size == N_MARKERS else idx
+            pred = s.pos[sel] + s.vel[sel] + s.acc[sel]
+            lost = s.lost[sel]
             any_lost = self.n_lost > 0 and lost.any()
             if any_lost:
                 # tracked markers move with their own velocity and acceleration, lost ones with the body's
@@ -274,7 +276,7 @@ class _Tracker:
                 body = seen.sum(axis=0) / len(seen) if len(seen) else np.zeros(2)
                 pred[lost] = s.pos[idx[lost]] + body
             cen, area = self._measure(frame, pred, idx)
-            typical = s.area[idx]
+            typical = s.area[sel]
             gone = ~(area >= opt.min_area * typical)
             if gone.any():
                 cen, area = self._search_larger(frame, idx, pred, typical, gone, cen, area)
@@ -286,8 +288,8 @@ class _Tracker:
                 ratio /= plausible.sum() / plausible.size
             good = (ratio >= self.lo) & (ratio <= self.hi)
             all_good = good.all()
-            gi = idx if all_good else idx[good]
-            if gi.size:
+            gi = sel if all_good else idx[good]
+            if all_good or gi.size:
                 new = cen if all_good else cen[good]
                 miss = s.miss[gi]
                 measured_before = miss == 0
@@ -297,7 +299,7 @@ class _Tracker:
                 s.vel[gi] = new_vel
                 s.streak[gi] = np.where(measured_before, s.streak[gi] + 1, 1)
                 if any_lost:
-                    back = gi[s.lost[gi]]
+                    back = (idx if all_good else gi)[s.lost[gi]]
                     if back.size:
                         self.stats["reacquired"][back] += 1
                         s.lost[back] = False
@@ -353,8 +355,8 @@ class _Tracker:
         # tracked markers: the window grows over the first misses (3, 6, 9, 12 window sizes); lost ones
         # (coasting with the body, also found by the periodic region search) a fixed 9 window sizes
         missed = np.where(s.lost[idx[j]], 2, np.minimum(s.miss[idx[j]], 3))
-        for k in np.unique(missed):
-            jj = j[missed == k]
+        for k in sorted(set(missed.tolist())):
+            jj = j[missed == k] if len(j) > 1 else j
             half = int(min(3 * self.half * (1 + k), max(self.w, self.h) // 4))
             step = int(np.clip(np.ceil(half / 16), 2, max(2, np.floor(self.radius))))
             mj = idx[jj]
