@@ -270,6 +270,19 @@ def test_threaded_reader_matches_plain_reader(moving):
     gen.close()                                    # stopping early ends the thread
 
 
+@pytest.mark.parametrize("threads", [None, 1])
+def test_open_video_matches_plain_reader(moving, threads):
+    path = moving[0]
+    a = list(video.iter_frames(path))
+    info, frames = video.open_video(path, decoder_threads=threads)
+    b = list(frames)
+    assert len(a) == len(b) == info.n_frames and all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert (info.width, info.height) == (W, H) and info.fps == pytest.approx(30)
+    _, gen = video.open_video(path)
+    next(gen)
+    gen.close()                                    # stopping early releases the capture
+
+
 # ----------------------------------------------------------------------------- bad input
 
 

@@ -18,6 +18,7 @@ _EXPORTS = {
     "TrackerOptions": "tracker",
     "iter_frames_threaded": "video",
     "open_video_threaded": "video",
+    "open_video": "video",
 }
 
 

@@ -144,3 +144,61 @@ def coarse_peaks(frame, markers, xs, ys, folded, floor, centers, best):  # pragm
         else:
             centers[k, 0] = xs[bi]
             centers[k, 1] = ys[bj]
+
+
+@njit(cache=True, nogil=True)
+def judge_and_update(idx, cen, area, typical, lo, hi, smoothing, pos, vel, acc, seen, streak, s_area, miss, lk_run,
+                     lost, reacquired, out, vis, ratio, good):  # pragma: no cover - compiled
+    """The judging and state update of :meth:`vision_motion.tracking.tracker._Tracker.step` for measured markers.
+
+    ``ratio`` (M,) gets area / typical, divided by the mean ratio of the
+    plausible markers (0.6-1.6) when there are at least three; ``good`` (M,)
+    marks ratios within [lo, hi]. Every good marker ``m = idx[j]`` takes the
+    measurement ``cen[j]``: velocity over the frames since its last measurement,
+    acceleration from two measured steps, streak, expected area (running mean
+    with weight ``smoothing``), miss and LK counters reset, and a lost marker
+    is back (velocity and acceleration 0, ``reacquired[m] += 1``); ``out`` and
+    ``vis`` get the point. Returns the number of markers back from lost.
+    """
+    n = idx.shape[0]
+    total = 0.0
+    count = 0
+    for j in range(n):
+        ratio[j] = area[j] / typical[j]
+        if ratio[j] > 0.6 and ratio[j] < 1.6:
+            total += ratio[j]
+            count += 1
+    if count >= 3:
+        mean = total / count
+        for j in range(n):
+            ratio[j] = ratio[j] / mean
+    back = 0
+    for j in range(n):
+        good[j] = ratio[j] >= lo and ratio[j] <= hi
+        if not good[j]:
+            continue
+        m = idx[j]
+        before = miss[m] == 0
+        use_acc = before and streak[m] >= 2
+        for d in range(2):
+            nv = (cen[j, d] - seen[m, d]) / (miss[m] + 1)
+            acc[m, d] = (nv - vel[m, d]) if use_acc else 0.0
+            vel[m, d] = nv
+        streak[m] = streak[m] + 1 if before else 1
+        if lost[m]:
+            reacquired[m] += 1
+            lost[m] = False
+            vel[m, 0] = 0.0
+            vel[m, 1] = 0.0
+            acc[m, 0] = 0.0
+            acc[m, 1] = 0.0
+            back += 1
+        for d in range(2):
+            pos[m, d] = cen[j, d]
+            seen[m, d] = cen[j, d]
+            out[m, d] = cen[j, d]
+        s_area[m] += smoothing * (area[j] - s_area[m])
+        miss[m] = 0
+        lk_run[m] = 0
+        vis[m] = True
+    return back

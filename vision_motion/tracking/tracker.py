@@ -28,9 +28,11 @@
    it reappeared; it restarts when a window there shows its expected size.
 
 Identity comes from the colour alone (one hue per marker), so two markers
-cannot swap. Decoding runs in a background thread
-(:func:`~vision_motion.tracking.video.open_video_threaded`), overlapping with
-tracking.
+cannot swap. Frames are decoded in the calling thread
+(:func:`~vision_motion.tracking.video.open_video`), FFmpeg decoding ahead in
+its own threads; the window measurement, the region search and the per-frame
+judging and update are compiled (:mod:`vision_motion.tracking._kernel`), the
+rarer paths (searching, re-acquiring) stay numpy.
 """
 from __future__ import annotations
 
@@ -61,6 +63,15 @@ SMALL_MARKER_PX: float = 3.5
 
 LONG_LOST_FRAMES: int = 30
 """A marker lost for this many frames is searched for four times less often."""
+
+
+def _update_kernel() -> Any:
+    """The compiled ``_kernel.judge_and_update``, or None when window detection runs on numpy (numba missing or disabled)."""
+    if detect._kernel() is None:
+        return None
+    from ._kernel import judge_and_update
+
+    return judge_and_update
 
 
 @dataclass(frozen=True)
@@ -280,39 +291,18 @@ class _Tracker:
             gone = ~(area >= opt.min_area * typical)
             if gone.any():
                 cen, area = self._search_larger(frame, idx, pred, typical, gone, cen, area)
-            ratio = area / typical
-            # all markers grow or shrink together when the subject's distance changes: judge each
-            # marker against the others (mean ratio of the plausible ones), not against its past alone
-            plausible = ratio[(ratio > 0.6) & (ratio < 1.6)]
-            if plausible.size >= 3:
-                ratio /= plausible.sum() / plausible.size
-            good = (ratio >= self.lo) & (ratio <= self.hi)
-            all_good = good.all()
-            gi = sel if all_good else idx[good]
-            if all_good or gi.size:
-                new = cen if all_good else cen[good]
-                miss = s.miss[gi]
-                measured_before = miss == 0
-                # velocity over the frames since the last measurement; acceleration from two measured steps
-                new_vel = (new - s.seen[gi]) / (miss + 1)[:, None]
-                s.acc[gi] = (new_vel - s.vel[gi]) * (measured_before & (s.streak[gi] >= 2))[:, None]
-                s.vel[gi] = new_vel
-                s.streak[gi] = np.where(measured_before, s.streak[gi] + 1, 1)
-                if any_lost:
-                    back = (idx if all_good else gi)[s.lost[gi]]
-                    if back.size:
-                        self.stats["reacquired"][back] += 1
-                        s.lost[back] = False
-                        s.vel[back] = 0.0
-                        s.acc[back] = 0.0
-                        self.n_lost = int(s.lost.sum())
-                s.pos[gi] = new
-                s.seen[gi] = new
-                s.area[gi] += opt.area_smoothing * ((area if all_good else area[good]) - s.area[gi])
-                s.miss[gi] = 0
-                s.lk_run[gi] = 0
-                out[gi] = new
-                vis[gi] = True
+            kernel = _update_kernel()
+            if kernel is not None:
+                ratio = np.empty(idx.size)
+                good = np.empty(idx.size, bool)
+                back = kernel(idx.astype(np.int64), cen, area, typical, self.lo, self.hi, opt.area_smoothing, s.pos, s.vel,
+                              s.acc, s.seen, s.streak, s.area, s.miss, s.lk_run, s.lost, self.stats["reacquired"], out, vis,
+                              ratio, good)
+                if back:
+                    self.n_lost = int(s.lost.sum())
+                all_good = bool(good.all())
+            else:
+                ratio, good, all_good = self._judge_and_update(idx, sel, cen, area, typical, any_lost, out, vis)
             if not all_good:
                 for j in np.flatnonzero(~good):
                     m = int(idx[j])
@@ -330,6 +320,45 @@ class _Tracker:
         self.prev = frame
         self.prev_visible = vis
         return out, vis
+
+    def _judge_and_update(self, idx: np.ndarray, sel: Any, cen: np.ndarray, area: np.ndarray, typical: np.ndarray,
+                          any_lost: bool, out: np.ndarray, vis: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Judge the measured markers and update the good ones (numpy reference of ``_kernel.judge_and_update``)."""
+        s, opt = self.s, self.opt
+        ratio = area / typical
+        # all markers grow or shrink together when the subject's distance changes: judge each
+        # marker against the others (mean ratio of the plausible ones), not against its past alone
+        plausible = ratio[(ratio > 0.6) & (ratio < 1.6)]
+        if plausible.size >= 3:
+            ratio /= plausible.sum() / plausible.size
+        good = (ratio >= self.lo) & (ratio <= self.hi)
+        all_good = good.all()
+        gi = sel if all_good else idx[good]
+        if all_good or gi.size:
+            new = cen if all_good else cen[good]
+            miss = s.miss[gi]
+            measured_before = miss == 0
+            # velocity over the frames since the last measurement; acceleration from two measured steps
+            new_vel = (new - s.seen[gi]) / (miss + 1)[:, None]
+            s.acc[gi] = (new_vel - s.vel[gi]) * (measured_before & (s.streak[gi] >= 2))[:, None]
+            s.vel[gi] = new_vel
+            s.streak[gi] = np.where(measured_before, s.streak[gi] + 1, 1)
+            if any_lost:
+                back = (idx if all_good else gi)[s.lost[gi]]
+                if back.size:
+                    self.stats["reacquired"][back] += 1
+                    s.lost[back] = False
+                    s.vel[back] = 0.0
+                    s.acc[back] = 0.0
+                    self.n_lost = int(s.lost.sum())
+            s.pos[gi] = new
+            s.seen[gi] = new
+            s.area[gi] += opt.area_smoothing * ((area if all_good else area[good]) - s.area[gi])
+            s.miss[gi] = 0
+            s.lk_run[gi] = 0
+            out[gi] = new
+            vis[gi] = True
+        return ratio, good, all_good
 
     def _due(self) -> np.ndarray:
         """Markers whose search is due in this frame if they are lost, shape (N_MARKERS,), bool.
@@ -581,7 +610,7 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
     opt = _options(options)
     t0 = time.perf_counter()
     _check_not_image(check_input_file(path, "video", what="video file"))
-    info, frames = _video.open_video_threaded(path)
+    info, frames = _video.open_video(path)
     pts: list[np.ndarray] = []
     vis: list[np.ndarray] = []
     bridged: list[np.ndarray] = []

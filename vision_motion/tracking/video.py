@@ -15,7 +15,7 @@ import numpy as np
 from .._io import VIDEO_EXTENSIONS, atomic_path
 from .._validation import check_input_file, check_number, fail
 
-__all__ = ["VIDEO_EXTENSIONS", "VideoInfo", "read_video_info", "iter_frames", "write_video"]
+__all__ = ["VIDEO_EXTENSIONS", "VideoInfo", "read_video_info", "iter_frames", "write_video", "open_video"]
 
 MAX_FRAME_PIXELS: int = 4096 * 4096
 """Largest frame (width x height) accepted, to refuse absurd headers early."""
@@ -215,6 +215,46 @@ def iter_frames_threaded(path: str | os.PathLike, param: str = "video", *, chunk
     """
     p = check_input_file(path, param, what="video file")
     return _threaded(_open(p, param), [], chunk, buffer)
+
+
+def _sequential(cap: cv2.VideoCapture, first: np.ndarray) -> Iterator[np.ndarray]:
+    """Yield ``first`` then the frames of ``cap``; release ``cap`` at the end (or when closed early)."""
+    try:
+        yield first
+        while True:
+            ok, frame = cap.read()
+            if not ok:
+                return
+            yield frame
+    finally:
+        cap.release()
+
+
+def open_video(path: str | os.PathLike, param: str = "video", *,
+               decoder_threads: int | None = None) -> tuple[VideoInfo, Iterator[np.ndarray]]:
+    """Open a video once: check it like :func:`read_video_info` and decode its frames in the calling thread.
+
+    FFmpeg decodes ahead in its own threads (``decoder_threads``; None = its
+    default, one per core), which overlaps decoding with the caller's work
+    without a Python thread: no hand-over of frames, no contention for the
+    interpreter lock. :func:`vision_motion.tracking.track_video` reads this way
+    (on this machine, with the tracker at about half the decoding time, 10-40 %
+    faster than :func:`open_video_threaded`; ``scripts/bench_tracking.py``).
+
+    Returns
+    -------
+    (VideoInfo, iterator of ndarray)
+        The header information and every frame (BGR, the first one included);
+        close the iterator to stop early.
+    """
+    p = check_input_file(path, param, what="video file")
+    cap = _open(p, param, decoder_threads)
+    try:
+        info, first = _probe(cap, p, param)
+    except BaseException:
+        cap.release()
+        raise
+    return info, _sequential(cap, first)
 
 
 def open_video_threaded(path: str | os.PathLike, param: str = "video", *, chunk: int = 4, buffer: int = 16,
