@@ -270,6 +270,18 @@ def test_threaded_reader_matches_plain_reader(moving):
     gen.close()                                    # stopping early ends the thread
 
 
+def test_compiled_tracker_matches_numpy_reference(moving, monkeypatch):
+    # the compiled window measurement, region search and per-frame update against the numpy code, on a clip
+    # with a hidden marker (search, loss and re-acquisition)
+    path, _, _, compiled = moving
+    monkeypatch.setattr(detect, "_ENGINE", "numpy")
+    assert tracker._update_kernel() is None
+    reference = track_video(path)
+    np.testing.assert_array_equal(compiled.visible, reference.visible)
+    np.testing.assert_allclose(compiled.points, reference.points, rtol=0, atol=1e-4)
+    assert compiled.meta["markers"] == reference.meta["markers"]
+
+
 @pytest.mark.parametrize("threads", [None, 1])
 def test_open_video_matches_plain_reader(moving, threads):
     path = moving[0]
