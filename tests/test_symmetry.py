@@ -231,3 +231,71 @@ def test_time_warped_gait_delay_fitted():
         out = symmetry.fill_from_partner(_hide(truth, m, hidden), period, time_warp=warp)
         errs[warp] = np.sqrt(np.mean(np.sum((out.points[hidden, m] - truth.points[hidden, m]) ** 2, axis=-1)))
     assert errs[True] < 0.05 * errs[False]          # the residual error follows from the delay error (<= 0.05 frames)
+
+
+def _affine_hip(truth, w):
+    """``truth`` with the hip replaced by the affine combination ``w`` of the hip predictors (exact model)."""
+    pts = np.array(truth.points, copy=True)
+    pts[:, HIP] = np.einsum("j,njc->nc", np.asarray(w), pts[:, list(symmetry.HIP_PREDICTORS)])
+    return truth.replace(points=pts)
+
+
+@pytest.mark.parametrize("seen_every", [3, 10])
+@pytest.mark.parametrize("w", [symmetry.HIP_PRIOR, (0.1, 0.3, 0.2, 0.15, 0.25)])
+def test_fill_hip_recovers_an_affine_hip(seen_every, w):
+    truth = _affine_hip(_gait(n=120, scale_growth=0.5), w)
+    hidden = np.ones(truth.n_frames, bool)
+    hidden[::seen_every] = False                      # the hip seen in 1 of 3 or 1 of 10 frames (12 frames)
+    out = symmetry.fill_hip(_hide(truth, HIP, hidden))
+    # brute force: the exact affine weights solve the regression; the ridge toward HIP_PRIOR only shrinks them
+    err = np.linalg.norm(out.points[hidden, HIP] - truth.points[hidden, HIP], axis=-1)
+    atol = 1e-8 if tuple(w) == tuple(symmetry.HIP_PRIOR) else 1e-2 * 80.0
+    assert err.max() < atol
+    assert out.filled[hidden, HIP].all() and not out.filled[~hidden, HIP].any() and not out.visible[hidden, HIP].any()
+    info = out.meta["hip_fill"]
+    assert info["frames"] == hidden.sum() and info["fit_frames"] == (~hidden).sum()
+    np.testing.assert_allclose(info["weights"], w, atol=1e-8 if atol == 1e-8 else 0.05)
+    others = [k for k in range(N_MARKERS) if k != HIP]
+    np.testing.assert_array_equal(out.points[:, others], truth.points[:, others])
+
+
+def test_fill_hip_beats_interpolation_on_a_hidden_stretch():
+    truth = _affine_hip(_gait(n=120), (0.1, 0.3, 0.2, 0.15, 0.25))
+    hidden = np.zeros(truth.n_frames, bool)
+    hidden[30:90] = True                              # 2.5 cycles, the hip seen at both ends (half the clip)
+    traj = _hide(truth, HIP, hidden)
+    mine = symmetry.fill_hip(traj).points[hidden, HIP]
+    from vision_motion.gaps import fill_gaps
+
+    interp = fill_gaps(traj).points[hidden, HIP]
+    rms = lambda p: float(np.sqrt(np.mean(np.sum((p - truth.points[hidden, HIP]) ** 2, axis=-1))))  # noqa: E731
+    assert rms(mine) < 0.05 * rms(interp)
+
+
+def test_fill_hip_leaves_short_gaps_and_seen_hips_alone():
+    truth = _affine_hip(_gait(n=120), symmetry.HIP_PRIOR)
+    assert symmetry.fill_hip(truth) is truth
+    short = _hide(truth, HIP, slice(40, 43))          # 3 frames < MAX_GAP_CYCLES * 24
+    assert symmetry.fill_hip(short) is short
+
+
+@pytest.mark.parametrize("seen", [0, symmetry.MIN_HIP_FRAMES - 1])
+def test_fill_hip_needs_some_hip_frames(seen):
+    truth = _gait(n=120)
+    hidden = np.ones(truth.n_frames, bool)
+    hidden[:seen] = False
+    with pytest.raises(InputError, match=rf"traj: expected tracks where the head is seen and the hip in at least "
+                                         rf"{symmetry.MIN_HIP_FRAMES} frames, got hip seen in {seen}, head in 120 of 120 frames"):
+        symmetry.fill_hip(_hide(truth, HIP, hidden))
+
+
+def test_check_recoverable_rare_hip():
+    n = 30
+    symmetry.check_recoverable(_vis_traj(n=n, rare=("hip",), rare_seen=symmetry.MIN_HIP_FRAMES))   # regressed on the others
+    assert symmetry.recoverable(_vis_traj(n=n, rare=("hip",), rare_seen=symmetry.MIN_HIP_FRAMES))[HIP]
+    few = symmetry.MIN_HIP_FRAMES - 1
+    with pytest.raises(InputError, match=rf"at least 50% of the frames, got hip missing in {n - few} of {n} frames\. "):
+        symmetry.check_recoverable(_vis_traj(n=n, rare=("hip",), rare_seen=few))
+    with pytest.raises(InputError, match=r"got hip missing in 18 of 30 frames, left_knee missing in 18 of 30 frames, "
+                                         r"right_knee missing in 18 of 30 frames\. "):   # its predictors lost too
+        symmetry.check_recoverable(_vis_traj(n=n, rare=("hip", "left_knee", "right_knee")))

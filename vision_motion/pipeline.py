@@ -62,7 +62,9 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
     (``min_fraction_visible=0``), then refused by
     :func:`vision_motion.symmetry.check_recoverable` unless every marker is
     seen in half of the frames or, for a left/right marker, its partner is
-    (the tracker's messages). With ``fill``, markers hidden for long stretches
+    (the tracker's messages). With ``fill``, a hip hidden for long stretches
+    (behind the swinging hand) is regressed on the head, shoulders and knees
+    (:func:`vision_motion.symmetry.fill_hip`), markers hidden for long stretches
     (the far side in a side view) are reconstructed from their partner half a
     gait cycle away (:func:`vision_motion.symmetry.fill_from_partner`), then the
     remaining gaps interpolated (:func:`vision_motion.gaps.fill_gaps`).
@@ -85,7 +87,7 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
         from .gaps import fill_gaps
 
         if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
-            traj = symmetry.fill_from_partner(traj)
+            traj = symmetry.fill_from_partner(symmetry.fill_hip(traj))
         options = {k: v for k, v in (("max_gap", max_gap), ("method", method)) if v is not None}
         traj = fill_gaps(traj, **options)
     return traj

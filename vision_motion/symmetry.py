@@ -28,12 +28,14 @@ each marker's lateral distance from the midline in the walker's body
 :func:`check_recoverable` is the visibility check of the tracker
 (``tracking.tracker._check_found``) with the same messages, except that a
 left/right marker whose partner is seen in enough frames counts as
-recoverable; :func:`fill_from_partner` does the reconstruction. The chain
-used by :func:`vision_motion.pipeline.load_trajectories` is::
+recoverable; :func:`fill_from_partner` does the reconstruction. The hip
+has no partner: :func:`fill_hip` regresses it on the head, shoulders and
+knees where the swinging hand covers it. The chain used by
+:func:`vision_motion.pipeline.load_trajectories` is::
 
     traj = track_video(path, min_fraction_visible=0)
     check_recoverable(traj, source=path)
-    traj = fill_gaps(fill_from_partner(traj))
+    traj = fill_gaps(fill_from_partner(fill_hip(traj)))
 
 The relation assumes a symmetric gait; a limp (one leg slower) breaks it, so
 the reconstruction is only as good as the gait is symmetric.
@@ -49,7 +51,7 @@ import numpy as np
 from ._log import get_logger
 from ._validation import check_number, fail
 from .containers import Trajectories
-from .markers import HEAD, HIP, MARKER_NAMES, MIRROR_INDEX, N_MARKERS
+from .markers import HEAD, HIP, MARKER_INDEX, MARKER_NAMES, MIRROR_INDEX, N_MARKERS
 
 log = get_logger(__name__)
 
@@ -92,6 +94,23 @@ PARALLAX_MAX: float = 0.5
 PERIOD_MIN_VISIBLE: float = 0.9
 """Markers seen in fewer than this share of the frames are left out of the period estimate."""
 
+HIP_PREDICTORS: tuple[int, ...] = (HEAD,) + tuple(MARKER_INDEX[n] for n in ("left_shoulder", "right_shoulder", "left_knee", "right_knee"))
+"""Markers the hip is regressed on where it is hidden (:func:`fill_hip`): the head and shoulders above it, the
+knees below it (their mean does not swing with the legs)."""
+
+HIP_PRIOR: tuple[float, ...] = (0.0, 0.25, 0.25, 0.25, 0.25)
+"""Weights of :data:`HIP_PREDICTORS` the hip regression is shrunk toward: halfway between the shoulders' and the
+knees' midpoints."""
+
+HIP_RIDGE: float = 1e-3
+"""Strength of that shrinkage, relative to the mean diagonal of the regression's normal matrix."""
+
+HIP_WINDOW_CYCLES: float = 2.0
+"""Standard deviation (gait cycles) of the time window of each gap's hip regression (:func:`fill_hip`)."""
+
+MIN_HIP_FRAMES: int = 8
+"""Fewest frames with the hip (and its predictors) seen to fit :func:`fill_hip`; a hip seen less is refused."""
+
 SCALE_DEGREE: int = 2
 """Degree of the polynomial in time fitted to the hip-head distance (the perspective change of size)."""
 
@@ -113,13 +132,19 @@ def recoverable(traj: Trajectories, *, min_fraction: float = MIN_FRACTION) -> np
     Returns
     -------
     ndarray, shape (N_MARKERS,), bool
+        The hip (which has no partner) counts as recoverable when it is seen
+        in at least :data:`MIN_HIP_FRAMES` frames and the head, shoulders and
+        knees are recoverable (:func:`fill_hip` regresses it on them).
     """
     n = traj.n_frames
     count = _counts(traj)
     own = (count >= min_fraction * n) & (count > 0)
     partner = np.array([MIRROR_INDEX[m] != m and count[MIRROR_INDEX[m]] >= min_fraction * n and count[MIRROR_INDEX[m]] > 0
                         for m in range(N_MARKERS)])
-    return own | partner
+    out = own | partner
+    # the hip: regressed on the head, shoulders and knees (fill_hip) when those are recoverable and it is seen a little
+    out[HIP] = bool(own[HIP] or (count[HIP] >= MIN_HIP_FRAMES and out[list(HIP_PREDICTORS)].all()))
+    return out
 
 
 def check_recoverable(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, source: Any = None,
@@ -132,8 +157,10 @@ def check_recoverable(traj: Trajectories, *, min_fraction: float = MIN_FRACTION,
     every marker visible in at least 50% of the frames, got ... missing in A of
     N frames"``), except that a left/right marker whose partner is visible in
     at least ``min_fraction`` of the frames is accepted (it is reconstructed
-    by :func:`fill_from_partner`). The head, the hip and pairs missing on both
-    sides still fail.
+    by :func:`fill_from_partner`), and so is a hip seen in at least
+    :data:`MIN_HIP_FRAMES` frames whose predictors are recoverable (it is
+    reconstructed by :func:`fill_hip`). The head, a hip seen less, and pairs
+    missing on both sides still fail.
 
     Parameters
     ----------
@@ -492,6 +519,159 @@ def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *,
     return traj.replace(points=pts, filled=filled, meta=meta)
 
 
+def _hip_targets(traj: Trajectories, min_fraction: float, max_gap_cycles: float) -> tuple[np.ndarray, float | None]:
+    """Frames where :func:`fill_hip` replaces the hip, and the period used (None when not needed)."""
+    from .errors import InputError
+    from .gaps import runs
+
+    n = traj.n_frames
+    known = np.isfinite(traj.points[:, HIP]).all(axis=1)
+    if known.all():
+        return np.zeros(n, bool), None
+    if known.sum() < min_fraction * n:
+        return ~known, None
+    try:
+        period = estimate_period(traj, min_fraction=min_fraction)
+    except InputError:            # no period: the short-gap interpolation is left to fill_gaps
+        return np.zeros(n, bool), None
+    mask = np.zeros(n, bool)
+    for a, b in runs(~known):
+        if b - a > max_gap_cycles * period:
+            mask[a:b] = True
+    return mask, period
+
+
+def _affine_fit(X: np.ndarray, y: np.ndarray, prior: np.ndarray, weight: np.ndarray | None) -> np.ndarray:
+    """Weights ``w`` (J,), ``sum(w) = 1``, of ``y (k, 2) ~ sum_j w_j X[:, j] (k, J, 2)``, ridge toward ``prior``."""
+    A = (X[:, 1:] - X[:, :1]).transpose(0, 2, 1).reshape(-1, X.shape[1] - 1)      # (2k, J-1)
+    b = (y - X[:, 0]).reshape(-1)
+    sw = np.ones(len(b)) if weight is None else np.repeat(weight, 2)
+    G = A.T @ (A * sw[:, None])
+    lam = HIP_RIDGE * max(float(np.trace(G)) / G.shape[0], 1e-12)
+    v = np.linalg.solve(G + lam * np.eye(G.shape[0]), A.T @ (b * sw) + lam * prior[1:])
+    return np.concatenate([[1.0 - v.sum()], v])
+
+
+def _hip_regression(X: np.ndarray, hip: np.ndarray, prior: np.ndarray, mask: np.ndarray | None,
+                    width: float | None) -> tuple[np.ndarray, np.ndarray, float]:
+    """Hip predicted from ``X (n, J, 2)``: one fit on every seen frame (returned weights and RMS residual, px) and,
+    with ``mask`` and ``width``, a fit per gap of ``mask`` weighted by a Gaussian in time (sd ``width`` frames)
+    around the gap (a turning subject changes the view, and with it the weights)."""
+    seen = np.isfinite(hip).all(axis=1) & np.isfinite(X).all(axis=(1, 2))
+    w = _affine_fit(X[seen], hip[seen], prior, None)
+    pred = np.einsum("j,njc->nc", w, X)
+    resid = float(np.sqrt(np.mean(np.sum((pred[seen] - hip[seen]) ** 2, axis=1))))
+    if mask is None or width is None:
+        return pred, w, resid
+    from .gaps import runs
+
+    t = np.flatnonzero(seen).astype(float)
+    for a, b in runs(mask):
+        centre = 0.5 * (a + b - 1)
+        dist = np.maximum(np.abs(t - centre) - 0.5 * (b - a), 0.0)
+        wl = _affine_fit(X[seen], hip[seen], prior, np.exp(-0.5 * (dist / width) ** 2))
+        pred[a:b] = np.einsum("j,njc->nc", wl, X[a:b])
+    return pred, w, resid
+
+
+def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_cycles: float = MAX_GAP_CYCLES) -> Trajectories:
+    """Reconstruct a hip hidden for long stretches from the head, shoulders and knees.
+
+    The hip has no left/right partner, so :func:`fill_from_partner` cannot
+    rebuild it; seen from the side it is covered by the swinging hand for most
+    of the cycle. Its image position is close to a fixed affine combination of
+    the markers around it::
+
+        hip(t) = sum_j w_j x_j(t),   sum_j w_j = 1,   j in HIP_PREDICTORS
+
+    (invariant to the translation and the perspective change of size), with
+    ``w`` fitted by least squares on the frames where the hip is seen, for
+    each gap weighted by a Gaussian window in time around it (sd
+    :data:`HIP_WINDOW_CYCLES` gait cycles: the weights follow a turning
+    subject's view), shrunk slightly (:data:`HIP_RIDGE`) toward
+    :data:`HIP_PRIOR` (halfway between the shoulders' and the knees'
+    midpoints). The predictors are first completed as in
+    :func:`vision_motion.pipeline.load_trajectories` (far side from the
+    partner, short gaps interpolated), with a first hip regressed on the
+    predictors seen in nearly every frame.
+
+    Parameters
+    ----------
+    traj : Trajectories
+        Tracks in pixels, NaN where unknown.
+    min_fraction : float in [0, 1]
+        A hip seen in fewer than this share of the frames is replaced in every
+        frame it is missing; otherwise only in its gaps longer than
+        ``max_gap_cycles`` of the gait period (shorter ones are left to
+        :func:`vision_motion.gaps.fill_gaps`).
+    max_gap_cycles : float
+
+    Returns
+    -------
+    Trajectories
+        The hip filled there (``filled`` set, ``visible`` unchanged);
+        ``meta["hip_fill"]``: the weights, the frames filled and the fit's RMS
+        residual (px) on the frames where the hip is seen. Unchanged when the
+        hip needs no filling.
+
+    Raises
+    ------
+    InputError
+        If the hip is seen in fewer than :data:`MIN_HIP_FRAMES` frames (with
+        its predictors), or the head is never seen.
+    """
+    from .gaps import fill_gaps
+
+    if not isinstance(traj, Trajectories):
+        raise fail("traj", "a vision_motion Trajectories", type(traj).__name__, "Track a video with vision_motion.track_video first.")
+    min_fraction = check_number(min_fraction, "min_fraction", low=0.0, high=1.0)
+    max_gap_cycles = check_number(max_gap_cycles, "max_gap_cycles", low=0.0, low_inclusive=False)
+    count = _counts(traj)
+    if count[HIP] < MIN_HIP_FRAMES or count[HEAD] == 0:
+        raise fail("traj", f"tracks where the head is seen and the hip in at least {MIN_HIP_FRAMES} frames",
+                   f"hip seen in {int(count[HIP])}, head in {int(count[HEAD])} of {traj.n_frames} frames",
+                   "The hip is regressed on the other markers over the frames where it is seen.")
+    mask, _ = _hip_targets(traj, min_fraction, max_gap_cycles)
+    if not mask.any():
+        return traj
+    hip = np.asarray(traj.points[:, HIP], float)
+    n = traj.n_frames
+    # 1. a first hip from the predictors seen in nearly every frame (the near side), so that the period and the
+    #    partner reconstruction below do not depend on interpolating a hip seen in a few frames only
+    well = [m for m in HIP_PREDICTORS if count[m] >= max(min_fraction, PERIOD_MIN_VISIBLE) * n]
+    first = traj
+    if len(well) >= 2 and sum(HIP_PRIOR[HIP_PREDICTORS.index(m)] for m in well) > 0:
+        Xw = fill_gaps(traj, method="spline").points[:, well]
+        pw = np.array([HIP_PRIOR[HIP_PREDICTORS.index(m)] for m in well])
+        pred1, _, _ = _hip_regression(Xw, hip, pw / pw.sum(), None, None)
+        pts1 = np.array(traj.points, copy=True)
+        miss = ~np.isfinite(hip).all(axis=1) & np.isfinite(pred1).all(axis=1)
+        pts1[miss, HIP] = pred1[miss]
+        first = traj.replace(points=pts1)
+    # 2. every predictor completed (far side from the partner), the regression local in time around each gap
+    sym = fill_from_partner(first, min_fraction=min_fraction, max_gap_cycles=max_gap_cycles)
+    period = sym.meta.get("symmetry", {}).get("period_frames")
+    X = fill_gaps(sym).points[:, list(HIP_PREDICTORS)]                 # (n, J, 2)
+    seen = np.isfinite(hip).all(axis=1) & np.isfinite(X).all(axis=(1, 2))
+    if seen.sum() < MIN_HIP_FRAMES:
+        raise fail("traj", f"the hip and its predictors seen together in at least {MIN_HIP_FRAMES} frames",
+                   f"{int(seen.sum())} frames", "The hip is regressed on the head, shoulders and knees.")
+    width = HIP_WINDOW_CYCLES * (period if period else n)
+    pred, w, resid = _hip_regression(X, hip, np.asarray(HIP_PRIOR), mask, width)
+    use = mask & np.isfinite(pred).all(axis=1)
+    pts = np.array(traj.points, copy=True)
+    filled = np.array(traj.filled, copy=True)
+    pts[use, HIP] = pred[use]
+    filled[use, HIP] = True
+    meta = dict(traj.meta)
+    meta["hip_fill"] = {"predictors": [MARKER_NAMES[m] for m in HIP_PREDICTORS], "weights": [float(x) for x in w],
+                        "frames": int(use.sum()), "fit_frames": int(seen.sum()), "fit_rms_px": resid,
+                        "window_frames": float(width)}
+    log.info("hip filled in %d frames from %s (fit on %d frames, RMS %.2f px)", int(use.sum()),
+             ", ".join(MARKER_NAMES[m] for m in HIP_PREDICTORS), int(seen.sum()), resid)
+    return traj.replace(points=pts, filled=filled, meta=meta)
+
+
 def _centre(traj: Trajectories, hip: np.ndarray) -> np.ndarray:
     """Assumed principal point (px): the frame centre, else the mean hip position."""
     if traj.frame_size is not None:
@@ -565,5 +745,5 @@ def _offsets(measured: dict[int, tuple[np.ndarray, int]], min_own: float) -> tup
     return offsets, sources
 
 
-__all__ = ["LATERAL", "MIN_FRACTION", "MAX_GAP_CYCLES", "recoverable", "check_recoverable", "needs_partner",
-           "estimate_period", "partner_prediction", "fill_from_partner", "lateral_half_widths"]
+__all__ = ["LATERAL", "MIN_FRACTION", "MAX_GAP_CYCLES", "HIP_PREDICTORS", "MIN_HIP_FRAMES", "recoverable", "check_recoverable",
+           "needs_partner", "estimate_period", "partner_prediction", "fill_from_partner", "fill_hip", "lateral_half_widths"]
