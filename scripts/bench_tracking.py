@@ -16,7 +16,9 @@ interleaved so both see the same machine load):
   centre than to their own by more than a marker radius (target 0);
 - the RMS error of the filled samples of gaps up to 10 frames
   (:func:`vision_motion.gaps.fill_gaps` with ``method=GAP_METHOD``, target <= 2 px),
-  and of all filled gaps; also of the default ``"kinematic"`` filling, for comparison;
+  and of all filled gaps; also of the default ``"kinematic"`` filling and of the
+  product's chain (``pipeline.load_trajectories``: hip and far-side markers
+  rebuilt first, then ``fill_gaps``' default), for comparison;
 - recall (share of the truly visible samples that the tracker reports visible)
   and the worst error of samples the tracker reports visible while the truth
   says partly hidden.
@@ -75,6 +77,15 @@ def decode_seconds(path: Path) -> tuple[float, float, int]:
     return time.perf_counter() - t, time.process_time() - c, n
 
 
+def _pipeline_fill(traj):
+    """The filling chain of :func:`vision_motion.pipeline.load_trajectories` (hip, partner, then fill_gaps' default)."""
+    from vision_motion import symmetry
+
+    if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
+        traj = symmetry.fill_from_partner(symmetry.fill_hip(traj))
+    return fill_gaps(traj)
+
+
 def evaluate(traj, truth: dict) -> dict:
     """Accuracy figures of one tracked clip against its truth arrays."""
     P = np.asarray(truth["points2d"], float)
@@ -92,7 +103,7 @@ def evaluate(traj, truth: dict) -> dict:
         return float(np.sqrt(np.mean(np.concatenate(parts)))) if parts else float("nan")
 
     def gap_errors(method: str) -> tuple[list, list]:
-        filled = fill_gaps(traj, method=method)
+        filled = _pipeline_fill(traj) if method == "pipeline" else fill_gaps(traj, method=method)
         short_sq, all_sq = [], []
         for m in range(N_MARKERS):
             for a, b in runs(~traj.visible[:, m]):
@@ -106,6 +117,7 @@ def evaluate(traj, truth: dict) -> dict:
 
     short_sq, all_sq = gap_errors(GAP_METHOD)
     kin_short, _ = gap_errors("kinematic")
+    pipe_short, _ = gap_errors("pipeline")
 
     return {
         "median_px": float(np.median(err[both])) if both.any() else float("nan"),
@@ -114,6 +126,7 @@ def evaluate(traj, truth: dict) -> dict:
         "swaps": swaps,
         "gap_rms_px": rms(short_sq),
         "gap_rms_kinematic_px": rms(kin_short),
+        "gap_rms_pipeline_px": rms(pipe_short),
         "short_gap_samples": int(sum(len(s) for s in short_sq)),
         "all_gap_rms_px": rms(all_sq),
         "recall": float(both.sum() / max(V.sum(), 1)),
@@ -227,8 +240,9 @@ def main(argv: list[str] | None = None) -> int:
 
 COLUMNS = [("clip", "{:<32}"), ("size", "{:>9}"), ("frames", "{:>6}"), ("decode_fps", "{:>9.0f}"), ("track_fps", "{:>9.0f}"),
            ("ratio", "{:>5.2f}"), ("cpu_ratio", "{:>5.2f}"), ("median_px", "{:>6.3f}"), ("p99_px", "{:>6.3f}"), ("gap_rms_px", "{:>6.2f}"), ("gap_rms_kinematic_px", "{:>6.2f}"),
-           ("swaps", "{:>5d}"), ("recall", "{:>6.3f}"), ("extra_max_px", "{:>6.2f}")]
+           ("gap_rms_pipeline_px", "{:>6.2f}"), ("swaps", "{:>5d}"), ("recall", "{:>6.3f}"), ("extra_max_px", "{:>6.2f}")]
 HEADS = {"decode_fps": "dec fps", "track_fps": "trk fps", "cpu_ratio": "cpu r", "median_px": "med", "p99_px": "p99", "gap_rms_px": "gap10", "gap_rms_kinematic_px": "kin10",
+         "gap_rms_pipeline_px": "pipe10",
          "extra_max_px": "xtra"}
 
 
@@ -263,6 +277,9 @@ def summarise(rows: list[dict], timed: list[dict]) -> dict:
     pooled = np.sqrt(sum(r["gap_rms_px"] ** 2 * r["short_gap_samples"] for r in finite) / max(n, 1))
     out["gap_rms_px pooled over clips"] = f"{pooled:.3f} ({n} filled samples)"
     out["clips with gap_rms_px <= 2"] = f"{sum(r['gap_rms_px'] <= 2 for r in finite)} of {len(finite)}"
+    for key, name in (("gap_rms_kinematic_px", "kinematic"), ("gap_rms_pipeline_px", "pipeline chain")):
+        vals = [r[key] for r in rows if np.isfinite(r[key])]
+        out[f"{name}: worst gap RMS, clips <= 2 px"] = f"{max(vals, default=float('nan')):.3f}, {sum(v <= 2 for v in vals)} of {len(vals)}"
     return out
 
 
