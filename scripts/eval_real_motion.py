@@ -27,10 +27,13 @@ a. walk vs run: (i) synthetic prototypes only: ``default_model()`` (4 styles; wa
    ``MorphableModel``) and, from the same fit, "[no cadence prior]" (periods unknown: D_k of eq. 10 alone).
 a2. diagnostic: the synthetic-prototype models at other exponents w of the cadence likelihood (--cadence-weights;
    measured on these same clips, so not a held-out choice of w).
+a3. the same models with w chosen by nested leave-one-clip-out: for each held-out clip, w from --nested-weights
+   maximising the mean log-probability of the true class on the other clips (the held-out clip never chooses its w).
 b. heading: the direction estimate of the straight walks (RMS, bias; target <= 5 deg) with the built-in model and
    the real-prototype LOO model; the other/ clips: the estimate against the truth from
    ``vision_motion.bvh.estimate_heading`` on the rendered 3-D motion (travel and body facing, converted to
-   "degrees toward the camera"; target: within 10 deg).
+   "degrees toward the camera"; target: within 10 deg). Diagnostic: the built-in training set refitted with its
+   network examples (not its prototypes) spanning +-D deg (--example-directions), against the shrinkage at +-45.
 c. limp: cycles of each real walk found by ``make_pattern`` on its projected truth at direction 0 (phase
    p(t) = (t - start_frame) / period_frames, start_frame = phase 0 of the walker reference = the warp's fixed
    point); the 3-D joints resampled in time, joints_limp(t) = joints(start + period * limp_warp(p(t))) (linear
@@ -371,6 +374,57 @@ def cadence_sweep(wr: list[dict], models: dict, weights, nf: int) -> dict:
     return out
 
 
+def _with_weight(m, w: float):
+    import copy
+
+    mw = copy.copy(m)
+    mw.hyper_ = {**m.hyper_, "cadence_weight": float(w)}
+    return mw
+
+
+def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
+    """Held-out choice of the cadence exponent ``w`` for the synthetic-prototype models: nested leave-one-clip-out.
+
+    The models are fitted on synthetic patterns only; ``w`` is the one scalar chosen on real data. For each
+    held-out clip, ``w`` is picked from the fixed ``grid`` by the mean log-probability of the true class
+    (walk vs run, ``D'_true / (D'_walk + D'_run)``) on the OTHER clips, and the held-out clip is scored with it:
+    no clip is scored with a ``w`` that saw it."""
+    pats = [it["pattern"] for it in wr]
+    periods = [it["pattern"].meta.get("period_s") for it in wr]
+    clips = np.array([it["clip"] for it in wr])
+    y = np.array([CLASSES.index(it["true"]) for it in wr])
+    out: dict = {}
+    print("\na3. cadence weight w chosen by nested leave-one-clip-out (w from " + ",".join(f"{w:g}" for w in grid)
+          + " maximising the mean log-probability of the true class on the other clips)")
+    for name, m in models.items():
+        D0 = np.array([[r["scores"][k] for k in m.classes_] for r in m.analyse_batch(pats, periods=[None] * len(pats))])
+        jw = [m.classes_.index(k) for k in CLASSES]
+        logp = {}
+        for w in grid:
+            Dw = _with_weight(m, w).combine_cadence(D0, periods)[:, jw]
+            with np.errstate(divide="ignore"):
+                logp[w] = np.log(np.maximum(Dw[np.arange(len(y)), y], 1e-300)) - np.log(Dw.sum(axis=1))
+        res: list[dict | None] = [None] * len(wr)
+        chosen = {}
+        for c in sorted(set(clips)):
+            te = np.flatnonzero(clips == c)
+            best = max(grid, key=lambda w: float(np.mean(logp[w][clips != c])))
+            chosen[c] = float(best)
+            Dw = _with_weight(m, best).combine_cadence(D0[te], [periods[i] for i in te])
+            for i, d in zip(te, Dw):
+                res[i] = {"scores": {k: float(v) for k, v in zip(m.classes_, d)}, "label": m.classes_[int(np.argmax(d))]}
+        sm = summarise(score_rows(wr, res), CLASSES, nf)
+        sm["chosen_w"] = chosen
+        counts = {f"{w:g}": sum(1 for v in chosen.values() if v == w) for w in grid if any(v == w for v in chosen.values())}
+        sm["chosen_w_counts"] = counts
+        out[name] = sm
+        print(f"  {name:38s} acc {100 * sm['accuracy']:5.1f} %  min margin {sm['smallest_margin']:+.3f}  confusion "
+              + " ".join(f"{sm['confusion'][t][p]:d}" for t in CLASSES for p in CLASSES) + f"  w chosen (folds): {counts}")
+        if sm["errors"]:
+            print(f"    wrong: {', '.join(sm['errors'])}")
+    return out
+
+
 def period_fit_predict(train, test):
     """Diagnostic: the label of the training pattern with the nearest gait period (seconds) -- the cadence that
     the normalisation to one 21-step cycle removes."""
@@ -473,6 +527,8 @@ def evaluate(args: argparse.Namespace) -> dict:
     out["walk_vs_run"] = {"summary": a, "rows": rows}
     out["cadence_weight_sweep"] = cadence_sweep(wr, {"built-in model": base, "synthetic walk+run prototypes only": syn_wr},
                                                 args.cadence_weights, nf)
+    out["cadence_weight_nested"] = nested_cadence_weight(wr, {"built-in model": base, "synthetic walk+run prototypes only": syn_wr},
+                                                         args.nested_weights, nf)
 
     # ---- e. baselines (same folds as the real LOO)
     main_real = f"real LOO: prototypes dirs {','.join(f'{d:g}' for d in args.proto_directions)}, sigma {args.sigmas[0]:g}"
@@ -497,12 +553,23 @@ def evaluate(args: argparse.Namespace) -> dict:
         ee = [r["direction_deg"] - d for r, it in zip(res_base, wr) if it["true"] == "walk" and it["direction"] == d and r.get("direction_deg") is not None]
         per_dir[f"{d:+.0f}"] = {"n": len(ee), "mean_est_deg": float(np.mean(ee) + d) if ee else None}
     b["built-in model"]["per_direction"] = per_dir
+    for dmax in args.example_directions:       # diagnostic: the built-in training set with network examples to +-dmax
+        pw, prw = default_training_set(dmax)
+        wide = MorphableModel().fit(pw, prototypes=prw)
+        rw = wide.analyse_batch([it["pattern"] for it in walks])
+        key = f"built-in training set, network examples to +-{dmax:g} deg (diagnostic)"
+        b[key] = direction_stats(score_rows(walks, rw))
+        b[key]["per_direction"] = {f"{d:+.0f}": float(np.mean([r["direction_deg"] for r, it in zip(rw, walks) if it["direction"] == d
+                                                                and r.get("direction_deg") is not None] or [np.nan])) for d in args.directions}
     print("\nb. heading of the straight real walks from video (target RMS <= 5 deg)")
     print(f"{'model':58s} {'n':>4s} {'RMS':>6s} {'bias':>6s} {'RMS-bias':>8s} {'max':>6s} {'<=5deg':>6s}")
     for k, s in b.items():
         if s.get("n"):
             print(f"{k:58s} {s['n']:4d} {s['rms_deg']:6.1f} {s['bias_deg']:+6.1f} {s['rms_debiased_deg']:8.1f} {s['max_abs_deg']:6.1f} {100 * s['within_5_deg']:5.0f}%")
     print("  built-in model, mean estimate per rendered direction:", {k: None if v["mean_est_deg"] is None else round(v["mean_est_deg"], 1) for k, v in per_dir.items()})
+    for k, s_ in b.items():
+        if k.startswith("built-in training set, network examples"):
+            print(f"  {k}, mean estimate per rendered direction:", {d: round(v, 1) for d, v in s_["per_direction"].items()})
     oth = [it for it in ok if it["kind"] == "other"]
     res_o = base.analyse_batch([it["pattern"] for it in oth]) if oth else []
     diag = []
@@ -637,6 +704,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                     help="discrimination widths compared (first = main; 0.3 was tried: D_k nearly flat, every run read as walk)")
     ap.add_argument("--cadence-weights", type=float, nargs="+", default=[0.0, 1.0, 2.0, 4.0, 8.0],
                     help="exponents of the cadence likelihood in the diagnostic sweep a2 (0 = no prior)")
+    ap.add_argument("--nested-weights", type=float, nargs="+", default=[0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0],
+                    help="grid of w for the nested leave-one-clip-out choice a3")
+    ap.add_argument("--example-directions", type=float, nargs="*", default=[60.0],
+                    help="heading diagnostic: the built-in training set refitted with its network examples spanning +-D deg")
     ap.add_argument("--elevation", type=float, default=0.0)
     ap.add_argument("--head-offset", type=float, default=0.1, help="metres beyond the Head joint (default 0.1)")
     ap.add_argument("--size", type=_size, default=(640, 480))

@@ -453,8 +453,18 @@ def test_cadence_prior_changes_nothing_without_period(small, style):
 
 
 
-def test_cadence_prior_formula_and_direction(small):
-    """A run-shaped pattern given a walk period (and vice versa): D'_k = D_k L_k / sum_j D_j L_j, checked numerically."""
+@pytest.mark.parametrize("w", [None, 1.0, 0.0])
+def test_cadence_prior_formula_and_direction(small, w):
+    """A run-shaped pattern given a walk period (and vice versa): D'_k = D_k L_k^w / sum_j D_j L_j^w, checked numerically
+    (w = the default, plain Bayes, no prior)."""
+    import copy
+
+    if w is None:
+        assert small.hyper_["cadence_weight"] == mm.DEFAULT_CADENCE_WEIGHT
+    else:
+        small = copy.copy(small)
+        small.hyper_ = {**small.hyper_, "cadence_weight": w}
+    w = small.hyper_["cadence_weight"]
     # a 50/50 morph is ambiguous in shape, so the period decides
     amb = small.synthesize({"walk": 0.5, "run": 0.5})
     cls = small.classes_
@@ -465,11 +475,13 @@ def test_cadence_prior_formula_and_direction(small):
             got = np.array([small.analyse_batch(pats, periods=[T])[0]["scores"][k] for k in cls])
             mu = np.array([small.cadence_[k][0] for k in cls])
             sd = np.array([small.cadence_[k][1] for k in cls])
-            L = np.exp(-((np.log(T) - mu) ** 2) / (2 * sd**2)) / sd
+            L = (np.exp(-((np.log(T) - mu) ** 2) / (2 * sd**2)) / sd) ** w
             want = D0 * L / (D0 * L).sum()
             if np.isfinite(want).all() and (D0 * L).sum() > 1e-300:
                 np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
             assert np.isclose(got.sum(), 1.0)
+    if w == 0:
+        return
     ia, ib = cls.index("walk"), cls.index("run")
     sw = small.analyse_batch([amb], periods=[1.0 / 0.9])[0]["scores"]
     sr = small.analyse_batch([amb], periods=[1.0 / 1.4])[0]["scores"]
@@ -537,3 +549,32 @@ def test_cadence_prior_save_load_round_trip(tmp_path, small):
 def test_cadence_prior_bad_hyper_parameters(kw, match):
     with pytest.raises(InputError, match=match):
         mm.MorphableModel(**kw).fit([walker_pattern("walk"), walker_pattern("run")])
+
+
+@pytest.mark.parametrize("style, d, e, m, seed", [("walk", 30.0, 10.0, 0.0, None), ("march", -20.0, 5.0, 0.5, 3),
+                                                  ("run", 60.0, -25.0, 0.0, 7), ("limp", -60.0, 10.0, 0.0, 2)])
+def test_view_pattern_is_walker_pattern_at_any_direction(style, d, e, m, seed):
+    """Brute force: the parallel projection of the walker's joints, hip-centred, mean hip-head distance 1."""
+    from vision_motion.camera import parallel_project
+    from vision_motion.containers import step_phases
+    from vision_motion.markers import HEAD, HIP
+    from vision_motion.walker import body_joints, sample_params
+
+    p = mm._view_pattern(style, d, e, m, seed)
+    pts = parallel_project(body_joints(style, step_phases(), march_degree=m, params=sample_params(style, seed)), azimuth=d, elevation=e)
+    pts = pts - pts[:, HIP:HIP + 1]
+    np.testing.assert_allclose(p.points, pts / np.linalg.norm(pts[:, HEAD] - pts[:, HIP], axis=-1).mean(), atol=1e-12)
+    assert p.params["azimuth_deg"] == d and p.label == style
+    assert p.meta["period_s"] == walker_pattern(style, march_degree=m, random_state=seed).meta["period_s"]
+    if abs(d) <= 45:
+        np.testing.assert_array_equal(p.points, walker_pattern(style, azimuth=d, elevation=e, march_degree=m, random_state=seed).points)
+
+
+def test_default_training_examples_span_the_example_directions():
+    pats, proto = mm.default_training_set()
+    dirs = np.array([p.params["direction_deg"] for p, q in zip(pats, proto) if not q])
+    assert dirs.min() == -mm.DEFAULT_EXAMPLE_DIRECTION_DEG and dirs.max() == mm.DEFAULT_EXAMPLE_DIRECTION_DEG
+    pdirs = {p.params["direction_deg"] for p, q in zip(pats, proto) if q}
+    assert pdirs == {d for d, _ in mm.DEFAULT_PROTOTYPE_VIEWS}
+    narrow, _ = mm.default_training_set(45.0)
+    assert max(abs(p.params["direction_deg"]) for p in narrow) == 45.0

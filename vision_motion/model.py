@@ -84,9 +84,21 @@ DEFAULT_CADENCE_SD_FLOOR: float = 0.08
 population cadence, +-7 % uniform times its body-size scaling). It keeps a class
 trained on one period, or on identical periods, from vetoing every other one."""
 
-DEFAULT_CADENCE_WEIGHT: float = 1.0
+DEFAULT_CADENCE_WEIGHT: float = 3.0
 """Exponent ``w`` of the cadence likelihood in the combined discrimination
-functions (1 = Bayes' rule with D_k as the shape posterior; 0 = no prior)."""
+functions (1 = Bayes' rule with D_k as the shape posterior; 0 = no prior).
+
+Chosen on real motion capture, not on the synthetic training set: there shape
+and cadence each separate the styles perfectly, so the held-out likelihood of
+synthetic examples only grows with ``w`` and cannot choose it. On real people
+the synthetic shape evidence is overconfident (a brisk walk or a shuffling jog
+gets a confidently wrong D_k) while the class cadences transfer. Selected by
+leave-one-clip-out over the 19 straight real walks and runs
+(``scripts/eval_real_motion.py`` section a3: w from 0..8 maximising the mean
+log-probability of the true class on the other clips): 3 in 18 of 19 folds.
+The held-out (nested) walk-vs-run accuracy of the built-in model with that
+procedure is the figure to quote, not its accuracy on the clips that chose
+it."""
 
 _SHORT = {"direction_deg": "dir", "azimuth_deg": "az", "elevation_deg": "el", "march_degree": "m"}
 
@@ -194,7 +206,7 @@ class MorphableModel:
     cadence_sd_floor : float
         Floor of ``s_k`` (:data:`DEFAULT_CADENCE_SD_FLOOR`, log units).
     cadence_weight : float
-        The exponent ``w`` (:data:`DEFAULT_CADENCE_WEIGHT`).
+        The exponent ``w`` (:data:`DEFAULT_CADENCE_WEIGHT`; 1 is plain Bayes).
     """
 
     def __init__(self, *, lam: float | None = None, upsample: int | None = None, lambda_a: float = DEFAULT_LAMBDA_A,
@@ -784,6 +796,9 @@ DEFAULT_PROTOTYPE_VIEWS: tuple[tuple[float, float], ...] = ((0.0, 0.0), (-45.0, 
 """(direction_deg, elevation_deg) of the built-in model's prototypes: a cross
 spanning the directions -45..45 (+ = toward the camera) and elevations -25..25."""
 
+DEFAULT_EXAMPLE_DIRECTION_DEG: float = 45.0
+"""Directions of the network examples span -this..this degrees."""
+
 DEFAULT_GRID: tuple[int, int] = (5, 5)
 """Directions x elevations of the regular grid of examples that train the built-in networks."""
 
@@ -804,7 +819,29 @@ DEFAULT_SEED: int = 20000
 """Seed of the built-in model's population examples."""
 
 
-def default_training_set() -> tuple[list[Pattern], np.ndarray]:
+def _view_pattern(style: str, direction: float, elevation: float, march_degree: float, random_state: Any = None) -> Pattern:
+    """:func:`vision_motion.walker.walker_pattern` at any direction in [-90, 90] (it accepts -45..45).
+
+    Same construction (parallel projection of the body joints at the step
+    phases, hip at the origin, mean hip-head distance 1); identical to
+    ``walker_pattern`` inside its range.
+    """
+    from .camera import parallel_project
+    from .containers import step_phases
+    from .markers import HEAD, HIP
+    from .walker import body_joints, sample_params, walker_pattern
+
+    if abs(direction) <= 45.0:
+        return walker_pattern(style, azimuth=direction, elevation=elevation, march_degree=march_degree, random_state=random_state)
+    base = walker_pattern(style, azimuth=0.0, elevation=elevation, march_degree=march_degree, random_state=random_state)
+    joints = body_joints(style, step_phases(), march_degree=march_degree, params=sample_params(style, random_state))
+    pts = parallel_project(joints, azimuth=direction, elevation=elevation)
+    pts = pts - pts[:, HIP: HIP + 1]
+    pts = pts / float(np.linalg.norm(pts[:, HEAD] - pts[:, HIP], axis=-1).mean())
+    return base.replace(points=pts, params={**base.params, "azimuth_deg": float(direction)})
+
+
+def default_training_set(example_direction_deg: float | None = None) -> tuple[list[Pattern], np.ndarray]:
     """The synthetic training set of :func:`default_model` and its prototype mask.
 
     Prototypes: every style at the views of :data:`DEFAULT_PROTOTYPE_VIEWS`
@@ -819,12 +856,13 @@ def default_training_set() -> tuple[list[Pattern], np.ndarray]:
     sets (3 x 3 or 5 x 3 views per style) classify no better, estimate worse
     and cost 2-3 times more per pattern.
     """
-    from .walker import STYLES, walker_pattern
+    from .walker import STYLES
 
+    dmax = DEFAULT_EXAMPLE_DIRECTION_DEG if example_direction_deg is None else float(example_direction_deg)
     pats, proto = [], []
 
     def add(style: str, d: float, e: float, m: float, is_proto: bool) -> None:
-        p = walker_pattern(style, azimuth=d, elevation=e, march_degree=m)
+        p = _view_pattern(style, d, e, m)
         params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e}
         if style == "march":
             params["march_degree"] = m
@@ -838,13 +876,13 @@ def default_training_set() -> tuple[list[Pattern], np.ndarray]:
     rng = np.random.default_rng(DEFAULT_SEED)
     for style in STYLES:
         for k in range(DEFAULT_POPULATION):
-            d, e = (float(v) for v in rng.uniform([-45.0, -25.0], [45.0, 25.0]))
+            d, e = (float(v) for v in rng.uniform([-dmax, -25.0], [dmax, 25.0]))
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
-            p = walker_pattern(style, azimuth=d, elevation=e, march_degree=m, random_state=DEFAULT_SEED + k)
+            p = _view_pattern(style, d, e, m, DEFAULT_SEED + k)
             params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
             pats.append(p.replace(params=params))
             proto.append(False)
-    dirs = np.linspace(-45.0, 45.0, DEFAULT_GRID[0])
+    dirs = np.linspace(-dmax, dmax, DEFAULT_GRID[0])
     elevs = np.linspace(-25.0, 25.0, DEFAULT_GRID[1])
     for style in STYLES:
         for m in (DEFAULT_MARCH_EXAMPLES if style == "march" else (0.0,)):
