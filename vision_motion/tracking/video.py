@@ -8,6 +8,7 @@ import os
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -247,13 +248,7 @@ def open_video(path: str | os.PathLike, param: str = "video", *,
         The header information and every frame (BGR, the first one included);
         close the iterator to stop early.
     """
-    p = check_input_file(path, param, what="video file")
-    cap = _open(p, param, decoder_threads)
-    try:
-        info, first = _probe(cap, p, param)
-    except BaseException:
-        cap.release()
-        raise
+    cap, info, first = _open_probed(path, param, decoder_threads)
     return info, _sequential(cap, first)
 
 
@@ -271,6 +266,12 @@ def open_video_threaded(path: str | os.PathLike, param: str = "video", *, chunk:
         The header information and every frame (BGR, the first one included);
         close the iterator to stop early.
     """
+    cap, info, first = _open_probed(path, param, decoder_threads)
+    return info, _threaded(cap, [first], chunk, buffer)
+
+
+def _open_probed(path: str | os.PathLike, param: str, decoder_threads: int | None) -> tuple[Any, VideoInfo, np.ndarray]:
+    """Checked file -> (open capture, header information, first frame); the capture is released on failure."""
     p = check_input_file(path, param, what="video file")
     cap = _open(p, param, decoder_threads)
     try:
@@ -278,4 +279,4 @@ def open_video_threaded(path: str | os.PathLike, param: str = "video", *, chunk:
     except BaseException:
         cap.release()
         raise
-    return info, _threaded(cap, [first], chunk, buffer)
+    return cap, info, first
