@@ -28,7 +28,8 @@ a. walk vs run: (i) synthetic prototypes only: ``default_model()`` (4 styles; wa
 a2. diagnostic: the synthetic-prototype models at other exponents w of the cadence likelihood (--cadence-weights;
    measured on these same clips, so not a held-out choice of w).
 a3. the same models with w chosen by nested leave-one-clip-out: for each held-out clip, w from --nested-weights
-   maximising the mean log-probability of the true class on the other clips (the held-out clip never chooses its w).
+   maximising the mean log-probability of the true class on the other clips (the held-out clip never chooses its w);
+   also by the one-standard-error rule (smallest w within one SE of the best).
 b. heading: the direction estimate of the straight walks (RMS, bias; target <= 5 deg) with the built-in model and
    the real-prototype LOO model; the other/ clips: the estimate against the truth from
    ``vision_motion.bvh.estimate_heading`` on the rendered 3-D motion (travel and body facing, converted to
@@ -388,7 +389,8 @@ def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
     The models are fitted on synthetic patterns only; ``w`` is the one scalar chosen on real data. For each
     held-out clip, ``w`` is picked from the fixed ``grid`` by the mean log-probability of the true class
     (walk vs run, ``D'_true / (D'_walk + D'_run)``) on the OTHER clips, and the held-out clip is scored with it:
-    no clip is scored with a ``w`` that saw it."""
+    no clip is scored with a ``w`` that saw it. Also with the one-standard-error rule (the smallest w whose mean over
+    the other clips is within one standard error, over clips, of the best; added after the plain rule's result)."""
     pats = [it["pattern"] for it in wr]
     periods = [it["pattern"].meta.get("period_s") for it in wr]
     clips = np.array([it["clip"] for it in wr])
@@ -404,24 +406,32 @@ def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
             Dw = _with_weight(m, w).combine_cadence(D0, periods)[:, jw]
             with np.errstate(divide="ignore"):
                 logp[w] = np.log(np.maximum(Dw[np.arange(len(y)), y], 1e-300)) - np.log(Dw.sum(axis=1))
-        res: list[dict | None] = [None] * len(wr)
-        chosen = {}
-        for c in sorted(set(clips)):
-            te = np.flatnonzero(clips == c)
-            best = max(grid, key=lambda w: float(np.mean(logp[w][clips != c])))
-            chosen[c] = float(best)
-            Dw = _with_weight(m, best).combine_cadence(D0[te], [periods[i] for i in te])
-            for i, d in zip(te, Dw):
-                res[i] = {"scores": {k: float(v) for k, v in zip(m.classes_, d)}, "label": m.classes_[int(np.argmax(d))]}
-        sm = summarise(score_rows(wr, res), CLASSES, nf)
-        sm["chosen_w"] = chosen
-        counts = {f"{w:g}": sum(1 for v in chosen.values() if v == w) for w in grid if any(v == w for v in chosen.values())}
-        sm["chosen_w_counts"] = counts
-        out[name] = sm
-        print(f"  {name:38s} acc {100 * sm['accuracy']:5.1f} %  min margin {sm['smallest_margin']:+.3f}  confusion "
-              + " ".join(f"{sm['confusion'][t][p]:d}" for t in CLASSES for p in CLASSES) + f"  w chosen (folds): {counts}")
-        if sm["errors"]:
-            print(f"    wrong: {', '.join(sm['errors'])}")
+        for rule in ("max", "1se"):
+            res: list[dict | None] = [None] * len(wr)
+            chosen = {}
+            for c in sorted(set(clips)):
+                te = np.flatnonzero(clips == c)
+                others = sorted(set(clips) - {c})
+                per_clip = {w: np.array([np.mean(logp[w][clips == u]) for u in others]) for w in grid}
+                best = max(grid, key=lambda w: float(np.mean(logp[w][clips != c])))
+                if rule == "1se":   # the smallest w within one standard error (over clips) of the best mean over clips
+                    best = max(grid, key=lambda w: float(per_clip[w].mean()))
+                    se = float(per_clip[best].std(ddof=1) / np.sqrt(len(others)))
+                    best = min(w for w in grid if per_clip[w].mean() >= per_clip[best].mean() - se)
+                chosen[c] = float(best)
+                Dw = _with_weight(m, best).combine_cadence(D0[te], [periods[i] for i in te])
+                for i, d in zip(te, Dw):
+                    res[i] = {"scores": {k: float(v) for k, v in zip(m.classes_, d)}, "label": m.classes_[int(np.argmax(d))]}
+            sm = summarise(score_rows(wr, res), CLASSES, nf)
+            sm["chosen_w"] = chosen
+            counts = {f"{w:g}": sum(1 for v in chosen.values() if v == w) for w in grid if any(v == w for v in chosen.values())}
+            sm["chosen_w_counts"] = counts
+            label = name if rule == "max" else name + ", one-SE rule"
+            out[label] = sm
+            print(f"  {label:38s} acc {100 * sm['accuracy']:5.1f} %  min margin {sm['smallest_margin']:+.3f}  confusion "
+                  + " ".join(f"{sm['confusion'][t][p]:d}" for t in CLASSES for p in CLASSES) + f"  w chosen (folds): {counts}")
+            if sm["errors"]:
+                print(f"    wrong: {', '.join(sm['errors'])}")
     return out
 
 
