@@ -18,7 +18,7 @@ interleaved so both see the same machine load):
   (:func:`vision_motion.gaps.fill_gaps` with ``method=GAP_METHOD``, target <= 2 px),
   and of all filled gaps; also of the default ``"kinematic"`` filling and of the
   product's chain (``pipeline.load_trajectories``: hip and far-side markers
-  rebuilt first, then ``fill_gaps``' default), for comparison;
+  rebuilt first, then ``fill_gaps`` with ``pipeline.FILL_METHOD``), for comparison;
 - recall (share of the truly visible samples that the tracker reports visible)
   and the worst error of samples the tracker reports visible while the truth
   says partly hidden.
@@ -78,12 +78,13 @@ def decode_seconds(path: Path) -> tuple[float, float, int]:
 
 
 def _pipeline_fill(traj):
-    """The filling chain of :func:`vision_motion.pipeline.load_trajectories` (hip, partner, then fill_gaps' default)."""
+    """The filling chain of :func:`vision_motion.pipeline.load_trajectories` (hip, partner, then the pipeline's fill)."""
     from vision_motion import symmetry
+    from vision_motion.pipeline import FILL_METHOD
 
     if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
         traj = symmetry.fill_from_partner(symmetry.fill_hip(traj))
-    return fill_gaps(traj)
+    return fill_gaps(traj, method=FILL_METHOD)
 
 
 def evaluate(traj, truth: dict) -> dict:

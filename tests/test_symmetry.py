@@ -110,6 +110,21 @@ def test_long_gap_filled_short_gap_left_to_interpolation():
     np.testing.assert_allclose(out.points[40:60, m], truth.points[40:60, m], atol=1e-9)
 
 
+@pytest.mark.parametrize("length", [symmetry.INTERPOLATE_MAX_FRAMES, symmetry.INTERPOLATE_MAX_FRAMES + 1])
+def test_gaps_up_to_interpolate_max_frames_are_left_to_interpolation(length):
+    """Longer than a quarter cycle (6 frames) is not enough: gaps of <= INTERPOLATE_MAX_FRAMES are interpolated."""
+    truth = _gait()
+    m, h = MARKER_INDEX["right_knee"], slice(40, 40 + length)
+    assert length > symmetry.MAX_GAP_CYCLES * PERIOD
+    out = symmetry.fill_from_partner(_hide(truth, m, h), PERIOD)
+    if length <= symmetry.INTERPOLATE_MAX_FRAMES:
+        assert np.isnan(out.points[h, m]).all()
+    else:
+        np.testing.assert_allclose(out.points[h, m], truth.points[h, m], atol=1e-9)
+    hip = symmetry.fill_hip(_hide(_affine_hip(_gait(n=120), symmetry.HIP_PRIOR), HIP, h))
+    assert np.isnan(hip.points[h, HIP]).all() == (length <= symmetry.INTERPOLATE_MAX_FRAMES)
+
+
 def test_everything_visible_is_unchanged():
     truth = _gait()
     out = symmetry.fill_from_partner(truth, PERIOD)

@@ -51,12 +51,19 @@ def input_kind(path: str | os.PathLike, param: str = "input") -> str:
     raise fail(param, f"a video ({exts}), a .tracks.npz or a .pattern.npz", str(p), "Convert the input or pass another file.")
 
 
+FILL_METHOD: str = "periodic"
+"""Gap filling of the product chain (:func:`load_trajectories`, the CLI, batch, demo): the kinematic
+splines, replaced by the gait-periodic series where that describes the marker. After the symmetry
+stage, gaps of <= 10 frames over the 21 clips of ``synthetic_videos/``: pooled 0.76 px RMS, worst
+clip 2.12 px (``"kinematic"``: 1.21 px, 2.28 px; ``scripts/bench_tracking.py``, column pipe10)."""
+
+
 def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: bool = False, param: str = "input",
                       max_gap: int | None = None, method: str | None = None) -> Trajectories:
     """Track a video, or load a ``.tracks.npz``; fill gaps unless ``fill=False``.
 
     ``max_gap`` and ``method`` are passed to :func:`vision_motion.gaps.fill_gaps`
-    (its defaults when None).
+    (``method`` None = :data:`FILL_METHOD`; ``max_gap`` None = no limit).
 
     A video is tracked accepting markers seen rarely or never
     (``min_fraction_visible=0``), then refused by
@@ -88,8 +95,8 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
 
         if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
             traj = symmetry.fill_from_partner(symmetry.fill_hip(traj))
-        options = {k: v for k, v in (("max_gap", max_gap), ("method", method)) if v is not None}
-        traj = fill_gaps(traj, **options)
+        options = {} if max_gap is None else {"max_gap": max_gap}
+        traj = fill_gaps(traj, method=FILL_METHOD if method is None else method, **options)
     return traj
 
 

@@ -65,6 +65,18 @@ MAX_GAP_CYCLES: float = 0.25
 """Gaps longer than this share of the gait cycle are filled from the partner (shorter ones are left to
 :func:`vision_motion.gaps.fill_gaps`)."""
 
+INTERPOLATE_MAX_FRAMES: int = 10
+"""Gaps of up to this many frames are always left to :func:`vision_motion.gaps.fill_gaps`, whatever the
+period: on the gaps of <= 10 frames of ``synthetic_videos/`` interpolation is 0.2-1.7 px RMS, the
+partner and the hip regression were up to 6-7 px (a limp's sides differ; ``scripts/bench_tracking.py``,
+column pipe10)."""
+
+
+def _is_long(length: int, period: float, max_gap_cycles: float) -> bool:
+    """Whether a gap of ``length`` frames is filled here rather than interpolated."""
+    return length > max(max_gap_cycles * period, INTERPOLATE_MAX_FRAMES)
+
+
 MIN_OFFSET_FRAMES: int = 3
 """Fewest frames with both the marker and its shifted partner known for a measured offset."""
 
@@ -233,7 +245,7 @@ def _targets(traj: Trajectories, period: float | None, min_fraction: float, max_
             mask = np.zeros(n, bool)
             if period is not None:
                 for a, b in runs(~known[:, m]):
-                    if b - a > max_gap_cycles * period:
+                    if _is_long(b - a, period, max_gap_cycles):
                         mask[a:b] = True
         if mask.any():
             out[m] = mask
@@ -432,7 +444,8 @@ def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *,
         A marker seen in fewer than this share of the frames has all its
         missing frames filled; the partner must be seen in at least this share.
     max_gap_cycles : float
-        Otherwise only its gaps longer than this share of the period are filled.
+        Otherwise only its gaps longer than this share of the period (and than
+        :data:`INTERPOLATE_MAX_FRAMES`) are filled.
     time_warp : bool
         Fit a phase-dependent delay between the sides (:func:`fit_delay`,
         for asymmetric gaits such as a limp) instead of half a cycle.
@@ -536,7 +549,7 @@ def _hip_targets(traj: Trajectories, min_fraction: float, max_gap_cycles: float)
         return np.zeros(n, bool), None
     mask = np.zeros(n, bool)
     for a, b in runs(~known):
-        if b - a > max_gap_cycles * period:
+        if _is_long(b - a, period, max_gap_cycles):
             mask[a:b] = True
     return mask, period
 
@@ -602,7 +615,8 @@ def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_
     min_fraction : float in [0, 1]
         A hip seen in fewer than this share of the frames is replaced in every
         frame it is missing; otherwise only in its gaps longer than
-        ``max_gap_cycles`` of the gait period (shorter ones are left to
+        ``max_gap_cycles`` of the gait period and than
+        :data:`INTERPOLATE_MAX_FRAMES` (shorter ones are left to
         :func:`vision_motion.gaps.fill_gaps`).
     max_gap_cycles : float
 

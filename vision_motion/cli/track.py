@@ -7,7 +7,8 @@ HELP = "track the 12 coloured markers of a video into a .tracks.npz"
 DESCRIPTION = (
     "Track the 12 coloured markers of the marker protocol through a video (colour detection in small windows "
     "around a motion prediction, Lucas-Kanade bridging, re-acquisition of lost markers). Occlusion gaps are "
-    "filled by interpolating each limb segment's angle and length (flagged in 'filled') unless --no-fill. The output is written atomically."
+    "filled (markers hidden for long rebuilt from gait symmetry, then each limb segment's angle and length "
+    "interpolated along its gait-periodic course; flagged in 'filled') unless --no-fill. The output is written atomically."
 )
 
 
@@ -17,9 +18,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print frames, fps, frame size and per-marker visibility as JSON")
     parser.add_argument("--no-fill", action="store_true", help="keep occlusion gaps as NaN (no interpolation)")
     parser.add_argument("--max-gap", type=int, default=None, metavar="FRAMES", help="fill only gaps up to this many frames")
-    parser.add_argument("--fill", default="kinematic", choices=("kinematic", "spline", "auto", "lowrank", "pchip", "linear"),
-                        help="gap filling: splines of each limb segment's angle and length (default), of each marker's "
-                             "position, or low-rank completion across markers (see vision_motion.gaps)")
+    parser.add_argument("--fill", default="periodic", choices=("periodic", "kinematic", "spline", "auto", "lowrank", "pchip", "linear"),
+                        help="gap filling: splines of each limb segment's angle and length, replaced by their Fourier series "
+                             "over the gait cycle where that fits (periodic, the default), the splines alone (kinematic), "
+                             "of each marker's position, or low-rank completion across markers (see vision_motion.gaps)")
 
 
 def _default_output(video: str) -> str:
