@@ -4,8 +4,9 @@ Two parts, each printing a table and written to <out>/bench_symmetry.json:
 
 1. Synthetic walker (truth known): every style rendered as a parallel eye-level side view (azimuth 0,
    elevation 0) and as perspective walks at directions -15, 0, +15 and elevations 0 and 5 degrees. Each clip is
-   tracked with ``min_fraction_visible=0``, checked (``check_recoverable``), the long gaps filled from the
-   partner (``fill_from_partner``), the rest by ``gaps.fill_gaps``, and made into a pattern. Reported: which
+   tracked with ``min_fraction_visible=0``, checked (``check_recoverable``), the long gaps filled as the
+   product does (``pipeline.rebuild_hidden``: the hip regression, then the partner), the rest by
+   ``gaps.fill_gaps`` (``pipeline.FILL_METHOD``), and made into a pattern. Reported: which
    markers were reconstructed, their RMS error (px) against ``clip.truth.npz`` ``points2d`` beside what
    ``fill_gaps`` alone gives on the same samples, the pattern RMS (hip-head units) against
    ``walker_pattern(style, azimuth=direction, elevation=...)`` and, for comparison, the pattern the same
@@ -49,13 +50,14 @@ def chains(traj):
     """(old filled tracks or None, new filled tracks or error string, symmetry-only tracks)."""
     from vision_motion.errors import VisionMotionError
     from vision_motion.gaps import fill_gaps
-    from vision_motion.symmetry import check_recoverable, fill_from_partner
+    from vision_motion.pipeline import FILL_METHOD, rebuild_hidden
+    from vision_motion.symmetry import check_recoverable
 
     old = fill_gaps(traj) if old_ok(traj) else None
     try:
         check_recoverable(traj)
-        sym = fill_from_partner(traj)
-        new = fill_gaps(sym)
+        sym = rebuild_hidden(traj)
+        new = fill_gaps(sym, method=FILL_METHOD)
     except VisionMotionError as exc:
         return old, str(exc), None
     return old, new, sym

@@ -56,6 +56,7 @@ import cv2  # noqa: E402
 from vision_motion import render_clip, track_video  # noqa: E402
 from vision_motion.gaps import fill_gaps, runs  # noqa: E402
 from vision_motion.markers import N_MARKERS  # noqa: E402
+from vision_motion.pipeline import fill_trajectories  # noqa: E402
 
 SHORT_GAP = 10
 """Gaps up to this many frames form the 'filled <= 10' column."""
@@ -77,16 +78,6 @@ def decode_seconds(path: Path) -> tuple[float, float, int]:
     return time.perf_counter() - t, time.process_time() - c, n
 
 
-def _pipeline_fill(traj):
-    """The filling chain of :func:`vision_motion.pipeline.load_trajectories` (hip, partner, then the pipeline's fill)."""
-    from vision_motion import symmetry
-    from vision_motion.pipeline import FILL_METHOD
-
-    if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
-        traj = symmetry.fill_from_partner(symmetry.fill_hip(traj))
-    return fill_gaps(traj, method=FILL_METHOD)
-
-
 def evaluate(traj, truth: dict) -> dict:
     """Accuracy figures of one tracked clip against its truth arrays."""
     P = np.asarray(truth["points2d"], float)
@@ -104,7 +95,7 @@ def evaluate(traj, truth: dict) -> dict:
         return float(np.sqrt(np.mean(np.concatenate(parts)))) if parts else float("nan")
 
     def gap_errors(method: str) -> tuple[list, list]:
-        filled = _pipeline_fill(traj) if method == "pipeline" else fill_gaps(traj, method=method)
+        filled = fill_trajectories(traj) if method == "pipeline" else fill_gaps(traj, method=method)
         short_sq, all_sq = [], []
         for m in range(N_MARKERS):
             for a, b in runs(~traj.visible[:, m]):

@@ -63,3 +63,28 @@ def test_analyse_end_to_end(model):
     assert abs(out["azimuth_deg"] - 25.0) < 3.0
     assert set(out) >= {"file", "label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", "period_s", "seconds"}
     assert out["period_s"] == pytest.approx(1 / vm.walker.sample_params("walk").cadence_hz, rel=0.02)
+
+
+def test_fill_trajectories_is_the_chain_of_load_trajectories(tmp_path):
+    """load_trajectories on saved tracks equals fill_trajectories on them; rebuild_hidden leaves short gaps."""
+    from vision_motion import containers, symmetry
+    from vision_motion.gaps import fill_gaps
+    from vision_motion.pipeline import FILL_METHOD, fill_trajectories, rebuild_hidden
+
+    from vision_motion.markers import MARKER_INDEX
+
+    raw = pipeline.load_trajectories(WALK, fill=False)
+    pts, vis = np.array(raw.points), np.array(raw.visible)
+    for name, frames in (("left_knee", slice(10, 10 + symmetry.INTERPOLATE_MAX_FRAMES + 20)), ("right_wrist", slice(50, 53))):
+        pts[frames, MARKER_INDEX[name]] = np.nan
+        vis[frames, MARKER_INDEX[name]] = False
+    traj = raw.replace(points=pts, visible=vis)
+    path = containers.save(tmp_path / "clip.tracks.npz", traj)
+    np.testing.assert_array_equal(pipeline.load_trajectories(path).points, fill_trajectories(traj).points)
+    rebuilt = rebuild_hidden(traj)
+    short = np.isnan(traj.points).any(-1) & ~rebuilt.filled
+    assert short.any() and np.isnan(rebuilt.points[short]).all()
+    assert rebuilt.filled[10:40, MARKER_INDEX["left_knee"]].all()   # the long gap, from the partner
+    assert np.isnan(rebuilt.points[50:53, MARKER_INDEX["right_wrist"]]).all()   # the short one, left to fill_gaps
+    np.testing.assert_array_equal(fill_trajectories(traj).points, fill_gaps(rebuilt, method=FILL_METHOD).points)
+    assert symmetry.INTERPOLATE_MAX_FRAMES >= 1

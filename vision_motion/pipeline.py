@@ -91,13 +91,32 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
     else:
         traj = containers.load(path, "trajectories")
     if fill and np.isnan(traj.points).any():
-        from .gaps import fill_gaps
-
-        if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
-            traj = symmetry.fill_from_partner(symmetry.fill_hip(traj))
-        options = {} if max_gap is None else {"max_gap": max_gap}
-        traj = fill_gaps(traj, method=FILL_METHOD if method is None else method, **options)
+        traj = fill_trajectories(traj, max_gap=max_gap, method=method)
     return traj
+
+
+def rebuild_hidden(traj: Trajectories) -> Trajectories:
+    """The symmetry stage of the filling chain: a hip hidden for long stretches, then long far-side gaps.
+
+    :func:`vision_motion.symmetry.fill_hip`, then
+    :func:`vision_motion.symmetry.fill_from_partner` (both only when the head and
+    the hip can be recovered); gaps they leave are for
+    :func:`vision_motion.gaps.fill_gaps`. Pure: a new container (or ``traj``).
+    """
+    from . import symmetry
+
+    if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
+        traj = symmetry.fill_from_partner(symmetry.fill_hip(traj))
+    return traj
+
+
+def fill_trajectories(traj: Trajectories, *, max_gap: int | None = None, method: str | None = None) -> Trajectories:
+    """The whole filling chain of :func:`load_trajectories`: :func:`rebuild_hidden`, then
+    :func:`vision_motion.gaps.fill_gaps` (``method`` None = :data:`FILL_METHOD`, ``max_gap`` None = no limit)."""
+    from .gaps import fill_gaps
+
+    options = {} if max_gap is None else {"max_gap": max_gap}
+    return fill_gaps(rebuild_hidden(traj), method=FILL_METHOD if method is None else method, **options)
 
 
 def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, progress: bool = False, param: str = "input") -> Pattern:
