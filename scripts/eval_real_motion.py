@@ -33,8 +33,10 @@ a3. the same models with w chosen by nested leave-one-clip-out: for each held-ou
 b. heading: the direction estimate of the straight walks (RMS, bias; target <= 5 deg) with the built-in model and
    the real-prototype LOO model; the other/ clips: the estimate against the truth from
    ``vision_motion.bvh.estimate_heading`` on the rendered 3-D motion (travel and body facing, converted to
-   "degrees toward the camera"; target: within 10 deg). Diagnostic: the built-in training set refitted with its
-   network examples (not its prototypes) spanning +-D deg (--example-directions), against the shrinkage at +-45.
+   "degrees toward the camera"; target: within 10 deg). The built-in model averages each estimate with the one of
+   the mirror-image body (``model.mirror_body``; ``DEFAULT_MIRROR_STYLES``); diagnostics: the same model without that
+   average (before), the built-in training set refitted with its network examples (not its prototypes) spanning
+   +-D deg (--example-directions, against the shrinkage at +-45) or with --diag-population members per style.
 c. limp: cycles of each real walk found by ``make_pattern`` on its projected truth at direction 0 (phase
    p(t) = (t - start_frame) / period_frames, start_frame = phase 0 of the walker reference = the warp's fixed
    point); the 3-D joints resampled in time, joints_limp(t) = joints(start + period * limp_warp(p(t))) (linear
@@ -50,6 +52,7 @@ Usage: .venv/bin/python scripts/eval_real_motion.py [--quick] [--source video|tr
 from __future__ import annotations
 
 import argparse
+import copy
 import sys
 import tempfile
 import time
@@ -477,7 +480,7 @@ def summarise_labels(rows, classes=CLASSES, n_failed=0):
 
 def evaluate(args: argparse.Namespace) -> dict:
     from vision_motion import default_model
-    from vision_motion.model import MorphableModel, default_training_set
+    from vision_motion.model import DEFAULT_MIRROR_STYLES, MorphableModel, default_training_set
     from vision_motion.pipeline import alignment_reference
 
     t_start = time.perf_counter()
@@ -563,11 +566,20 @@ def evaluate(args: argparse.Namespace) -> dict:
         ee = [r["direction_deg"] - d for r, it in zip(res_base, wr) if it["true"] == "walk" and it["direction"] == d and r.get("direction_deg") is not None]
         per_dir[f"{d:+.0f}"] = {"n": len(ee), "mean_est_deg": float(np.mean(ee) + d) if ee else None}
     b["built-in model"]["per_direction"] = per_dir
+    diag_models = {}
+    nomirror = copy.copy(base)             # before: the networks on the input alone (no mirror-image average)
+    nomirror.hyper_ = {**base.hyper_, "mirror_styles": []}
+    diag_models["built-in model without the mirror-image average (before)"] = nomirror
     for dmax in args.example_directions:       # diagnostic: the built-in training set with network examples to +-dmax
         pw, prw = default_training_set(dmax)
-        wide = MorphableModel().fit(pw, prototypes=prw)
+        diag_models[f"built-in training set, network examples to +-{dmax:g} deg (diagnostic)"] = \
+            MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pw, prototypes=prw)
+    for pop in args.diag_population:           # diagnostic: more population members in the network examples
+        pw, prw = default_training_set(population=pop)
+        diag_models[f"built-in training set, {pop} population members per style (diagnostic)"] = \
+            MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pw, prototypes=prw)
+    for key, wide in diag_models.items():
         rw = wide.analyse_batch([it["pattern"] for it in walks])
-        key = f"built-in training set, network examples to +-{dmax:g} deg (diagnostic)"
         b[key] = direction_stats(score_rows(walks, rw))
         b[key]["per_direction"] = {f"{d:+.0f}": float(np.mean([r["direction_deg"] for r, it in zip(rw, walks) if it["direction"] == d
                                                                 and r.get("direction_deg") is not None] or [np.nan])) for d in args.directions}
@@ -578,7 +590,7 @@ def evaluate(args: argparse.Namespace) -> dict:
             print(f"{k:58s} {s['n']:4d} {s['rms_deg']:6.1f} {s['bias_deg']:+6.1f} {s['rms_debiased_deg']:8.1f} {s['max_abs_deg']:6.1f} {100 * s['within_5_deg']:5.0f}%")
     print("  built-in model, mean estimate per rendered direction:", {k: None if v["mean_est_deg"] is None else round(v["mean_est_deg"], 1) for k, v in per_dir.items()})
     for k, s_ in b.items():
-        if k.startswith("built-in training set, network examples"):
+        if k in diag_models:
             print(f"  {k}, mean estimate per rendered direction:", {d: round(v, 1) for d, v in s_["per_direction"].items()})
     oth = [it for it in ok if it["kind"] == "other"]
     res_o = base.analyse_batch([it["pattern"] for it in oth]) if oth else []
@@ -718,6 +730,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                     help="grid of w for the nested leave-one-clip-out choice a3")
     ap.add_argument("--example-directions", type=float, nargs="*", default=[60.0],
                     help="heading diagnostic: the built-in training set refitted with its network examples spanning +-D deg")
+    ap.add_argument("--diag-population", type=int, nargs="*", default=[140],
+                    help="heading diagnostic: the built-in training set refitted with this many population members per style")
     ap.add_argument("--elevation", type=float, default=0.0)
     ap.add_argument("--head-offset", type=float, default=0.1, help="metres beyond the Head joint (default 0.1)")
     ap.add_argument("--size", type=_size, default=(640, 480))

@@ -578,3 +578,62 @@ def test_default_training_examples_span_the_example_directions():
     assert pdirs == {d for d, _ in mm.DEFAULT_PROTOTYPE_VIEWS}
     narrow, _ = mm.default_training_set(45.0)
     assert max(abs(p.params["direction_deg"]) for p in narrow) == 45.0
+
+
+@pytest.mark.parametrize("style, m", [("walk", 0.0), ("run", 0.0), ("march", 0.5)])
+@pytest.mark.parametrize("d, e, seed", [(20.0, 10.0, None), (-35.0, -20.0, 4)])
+def test_mirror_body_is_the_walker_at_the_opposite_view(style, m, d, e, seed):
+    a = walker_pattern(style, azimuth=d, elevation=e, march_degree=m, random_state=seed).points
+    b = walker_pattern(style, azimuth=-d, elevation=-e, march_degree=m, random_state=seed).points
+    np.testing.assert_allclose(mm.mirror_body(a), b, atol=3e-3)  # the walker's gaits are left/right symmetric to 1e-4 (walk) .. 1.3e-3 (run)
+    np.testing.assert_array_equal(mm.mirror_body(mm.mirror_body(a)), a)
+    np.testing.assert_array_equal(mm.mirror_body(np.stack([a, b])), np.stack([mm.mirror_body(a), mm.mirror_body(b)]))
+
+
+def test_mirror_body_of_a_limp_is_not_a_limp():
+    a = walker_pattern("limp", azimuth=20.0, elevation=10.0).points
+    b = walker_pattern("limp", azimuth=-20.0, elevation=-10.0).points
+    assert np.abs(mm.mirror_body(a) - b).max() > 0.1
+
+
+def test_mirror_body_rejects_other_shapes():
+    with pytest.raises(InputError, match=r"points: expected patterns of shape \(\.\.\., "):
+        mm.mirror_body(np.zeros((N_STEPS, N_MARKERS, 3)))
+
+
+def test_mirror_styles_average_each_estimate_with_the_mirror_image(tmp_path):
+    args, kw = _small_training()
+    plain = mm.MorphableModel().fit(*args, **kw)
+    mir = mm.MorphableModel(mirror_styles=["walk"]).fit(*args, **kw)
+    pats = [walker_pattern("walk", azimuth=17.0, elevation=4.0, random_state=5), walker_pattern("run", azimuth=-12.0, random_state=6)]
+    res, ref = mir.analyse_batch(pats), plain.analyse_batch(pats)
+    mirrored = plain.analyse_batch([p.replace(points=mm.mirror_body(p.points)) for p in pats])
+    assert [r["label"] for r in res] == ["walk", "run"]
+    for r, q in zip(res, ref):  # classification is untouched
+        assert r["scores"] == pytest.approx(q["scores"], abs=1e-12)
+    assert res[0]["direction_deg"] == pytest.approx(0.5 * (ref[0]["direction_deg"] - mirrored[0]["direction_deg"]), abs=1e-9)
+    assert res[0]["elevation_deg"] == pytest.approx(0.5 * (ref[0]["elevation_deg"] - mirrored[0]["elevation_deg"]), abs=1e-9)
+    assert res[1]["direction_deg"] == pytest.approx(ref[1]["direction_deg"], abs=1e-12)  # run is not in mirror_styles
+    assert abs(res[0]["direction_deg"] - 17.0) < 3.0
+    loaded = mm.load_model(mir.save(tmp_path / "m"))
+    assert loaded.hyper_["mirror_styles"] == ["walk"]
+    assert loaded.analyse_batch(pats)[0]["direction_deg"] == pytest.approx(res[0]["direction_deg"], abs=1e-9)
+    h = json.loads((tmp_path / "m" / "model.json").read_text())  # a folder written before mirror_styles: off
+    del h["hyper_parameters"]["mirror_styles"]
+    (tmp_path / "m" / "model.json").write_text(json.dumps(h))
+    assert mm.load_model(tmp_path / "m").analyse_batch(pats)[0]["direction_deg"] == pytest.approx(ref[0]["direction_deg"], abs=1e-9)
+
+
+def test_default_model_mirror_styles(default):
+    assert default.hyper_["mirror_styles"] == sorted(mm.DEFAULT_MIRROR_STYLES)
+    assert "limp" not in mm.DEFAULT_MIRROR_STYLES
+
+
+@pytest.mark.parametrize("ms, match", [
+    ("walk", "mirror_styles: expected a list of style names"),
+    ([1], "mirror_styles: expected a list of style names"),
+    (["jump"], r"mirror_styles: expected styles of the prototypes \(run, walk\)"),
+])
+def test_mirror_styles_bad_values(ms, match):
+    with pytest.raises(InputError, match=match):
+        mm.MorphableModel(mirror_styles=ms).fit([walker_pattern("walk"), walker_pattern("run")])

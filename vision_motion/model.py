@@ -100,6 +100,9 @@ The held-out (nested) walk-vs-run accuracy of the built-in model with that
 procedure is the figure to quote, not its accuracy on the clips that chose
 it."""
 
+MIRROR_SIGNS: dict[str, float] = {"direction_deg": -1.0, "azimuth_deg": -1.0, "elevation_deg": -1.0, "march_degree": 1.0}
+"""How each estimated parameter maps under :func:`mirror_body` (see ``mirror_styles`` of :class:`MorphableModel`)."""
+
 _SHORT = {"direction_deg": "dir", "azimuth_deg": "az", "elevation_deg": "el", "march_degree": "m"}
 
 
@@ -119,6 +122,37 @@ def _as_points(patterns: Any, param: str = "patterns") -> np.ndarray:
         return check_array(arr, param, (None, N_STEPS, N_MARKERS, 2))
     return check_array(patterns, param, (None, N_STEPS, N_MARKERS, 2),
                        fix="Make patterns with vision_motion.make_pattern or walker_pattern.")
+
+
+def mirror_body(points: Any) -> np.ndarray:
+    """The pattern of the left/right mirror-image body: partners swapped, shifted by half a cycle.
+
+    Under parallel projection a body at direction ``d`` and elevation ``e``
+    projects exactly like its mirror image (reflected through its sagittal
+    plane) at ``-d`` and ``-e``: the reflection only flips the depth
+    axis, which the projection drops. For a left/right symmetric gait the
+    mirror image is the same gait half a cycle later with left and right
+    exchanged, so ``mirror_body(pattern(d, e)) = pattern(-d, -e)``; a limp
+    (asymmetric in time) does not map to a limp.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., N_STEPS, N_MARKERS, 2)
+        Closed cycles (the last step repeats the first posture).
+
+    Returns
+    -------
+    ndarray, same shape
+        Markers permuted by :data:`vision_motion.markers.MIRROR_INDEX`, steps
+        rotated by ``(N_STEPS - 1) // 2``, the last step again equal to the first.
+    """
+    from .markers import MIRROR_INDEX
+
+    pts = np.asarray(points, float)
+    if pts.ndim < 3 or pts.shape[-3:] != (N_STEPS, N_MARKERS, 2):
+        raise fail("points", f"patterns of shape (..., {N_STEPS}, {N_MARKERS}, 2)", f"shape {pts.shape}")
+    core = np.roll(pts[..., : N_STEPS - 1, list(MIRROR_INDEX), :], -((N_STEPS - 1) // 2), axis=-3)
+    return np.concatenate([core, core[..., :1, :, :]], axis=-3)
 
 
 def _check_periods(periods: Any, n: int | None) -> np.ndarray:
@@ -207,13 +241,24 @@ class MorphableModel:
         Floor of ``s_k`` (:data:`DEFAULT_CADENCE_SD_FLOOR`, log units).
     cadence_weight : float
         The exponent ``w`` (:data:`DEFAULT_CADENCE_WEIGHT`; 1 is plain Bayes).
+    mirror_styles : sequence of str
+        Styles whose gait is left/right symmetric (default none). For an input
+        recognised as one of them, every parameter network is also applied
+        to :func:`mirror_body` of the input (the same gait at ``-d``, ``-e``)
+        and the two estimates are averaged: ``(e(x) + s e(mirror(x))) / 2``
+        with ``s`` from :data:`MIRROR_SIGNS` (-1 for the view angles). A
+        subject-specific deviation that the network reads as a view offset
+        and that is the same in the mirror image cancels. The built-in model
+        uses :data:`DEFAULT_MIRROR_STYLES`. It doubles the correspondence cost
+        of :meth:`analyse_batch`.
     """
 
     def __init__(self, *, lam: float | None = None, upsample: int | None = None, lambda_a: float = DEFAULT_LAMBDA_A,
                  sigma: float = DEFAULT_SIGMA, threshold: float = DEFAULT_THRESHOLD, incompat: float = 0.1,
                  same_view: float = 0.25, view_scale_deg: float = 25.0, rbf_kernel: str = "thin_plate_spline",
                  rbf_smoothing: float = 1e-3, rbf_epsilon: float = 1.0, solver: str = "CLARABEL", cadence_prior: bool = True,
-                 cadence_sd_floor: float = DEFAULT_CADENCE_SD_FLOOR, cadence_weight: float = DEFAULT_CADENCE_WEIGHT) -> None:
+                 cadence_sd_floor: float = DEFAULT_CADENCE_SD_FLOOR, cadence_weight: float = DEFAULT_CADENCE_WEIGHT,
+                 mirror_styles: Sequence[str] = ()) -> None:
         self.lam = lam
         self.upsample = upsample
         self.lambda_a = lambda_a
@@ -229,6 +274,7 @@ class MorphableModel:
         self.cadence_prior = cadence_prior
         self.cadence_sd_floor = cadence_sd_floor
         self.cadence_weight = cadence_weight
+        self.mirror_styles = mirror_styles
         self._cache: tuple[bytes, dict[str, Any]] | None = None
 
     # ------------------------------------------------------------------ hyper-parameters
@@ -237,7 +283,7 @@ class MorphableModel:
         """The hyper-parameters (constructor arguments)."""
         return {k: getattr(self, k) for k in ("lam", "upsample", "lambda_a", "sigma", "threshold", "incompat", "same_view",
                                                "view_scale_deg", "rbf_kernel", "rbf_smoothing", "rbf_epsilon", "solver",
-                                               "cadence_prior", "cadence_sd_floor", "cadence_weight")}
+                                               "cadence_prior", "cadence_sd_floor", "cadence_weight", "mirror_styles")}
 
     def _resolved(self) -> dict[str, Any]:
         from .correspondence import DEFAULT_LAMBDA, DEFAULT_UPSAMPLE
@@ -254,6 +300,10 @@ class MorphableModel:
         hp["cadence_prior"] = bool(hp["cadence_prior"])
         hp["cadence_sd_floor"] = check_number(hp["cadence_sd_floor"], "cadence_sd_floor", low=0.0, low_inclusive=False)
         hp["cadence_weight"] = check_number(hp["cadence_weight"], "cadence_weight", low=0.0)
+        ms = hp["mirror_styles"]
+        if isinstance(ms, str) or not isinstance(ms, (list, tuple)) or not all(isinstance(k, str) for k in ms):
+            raise fail("mirror_styles", "a list of style names", repr(ms), "E.g. mirror_styles=('walk', 'run').")
+        hp["mirror_styles"] = sorted(set(ms))
         return hp
 
     # ------------------------------------------------------------------ fitting
@@ -297,6 +347,9 @@ class MorphableModel:
         if len(set(plabels)) < 2:
             raise fail("labels", "prototypes of at least 2 styles", f"only {sorted(set(plabels))}",
                        "Add prototypes of other styles (a classifier needs two classes).")
+        unknown = [k for k in hp["mirror_styles"] if k not in plabels]
+        if unknown:
+            raise fail("mirror_styles", f"styles of the prototypes ({', '.join(sorted(set(plabels)))})", repr(unknown[0]))
         pparams = [params[i] for i in proto_idx]
         pnames = _default_names(plabels, pparams) if names is None else [str(s) for s in names]
         if len(pnames) != P or len(set(pnames)) != P:
@@ -526,25 +579,36 @@ class MorphableModel:
         """
         self._check_fitted()
         per = _check_periods(periods, None) if periods is not None else None
+        from .correspondence import correspond_batch
+
         pats = [patterns] if isinstance(patterns, Pattern) else list(patterns) if isinstance(patterns, (list, tuple)) else None
-        cb = self.correspond(patterns)
+        cb_points = _as_points(patterns)
+        cb = correspond_batch(self.reference_, cb_points, self.hyper_["lam"], upsample=self.hyper_["upsample"])
         per = _pattern_periods(pats, len(cb)) if per is None else _check_periods(per, len(cb))
         C = self._solver.solve(cb.tau, cb.xi)
         D, classes = discrimination(C, self.proto_weights_, self.labels_, self.hyper_["sigma"], self.classes_)
         D = self.combine_cadence(D, per, classes)
         labels = decide(D, classes, self.hyper_["threshold"])
         f = self._features(cb.tau, cb.xi)
+        mirror = [k for k in self.hyper_.get("mirror_styles", ()) if k in self.networks_]
+        fm = None
+        if mirror:
+            cm = correspond_batch(self.reference_, mirror_body(cb_points), self.hyper_["lam"], upsample=self.hyper_["upsample"])
+            fm = self._features(cm.tau, cm.xi)
         out = []
         for i in range(len(C)):
             scores = {k: float(D[i, j]) for j, k in enumerate(classes)}
             res = {"label": labels[i], "scores": scores, "weights": {n: float(c) for n, c in zip(self.names_, C[i])}}
-            res.update(self._estimate_params(f[i], scores))
+            res.update(self._estimate_params(f[i], scores, None if fm is None else fm[i]))
             out.append(res)
         return out
 
-    def _estimate_params(self, f: np.ndarray, scores: Mapping[str, float]) -> dict[str, float | None]:
+    def _estimate_params(self, f: np.ndarray, scores: Mapping[str, float], f_mirror: np.ndarray | None = None) -> dict[str, float | None]:
+        """Network outputs mixed over styles; averaged with the mirror image's for ``mirror_styles`` when ``f_mirror`` is given."""
         res: dict[str, float | None] = {}
         style_w: dict[str, np.ndarray] = {}
+        mirror = set(self.hyper_.get("mirror_styles", ())) if f_mirror is not None else set()
+        mirror_w: dict[str, np.ndarray] = {}
         for name in ESTIMATED_PARAMS:
             est = {}
             for k, nets in self.networks_.items():
@@ -552,6 +616,10 @@ class MorphableModel:
                     if k not in style_w:
                         style_w[k] = self._style_weights(k, f[None])[0]
                     est[k] = float(nets[name].predict(style_w[k]))
+                    if k in mirror:
+                        if k not in mirror_w:
+                            mirror_w[k] = self._style_weights(k, f_mirror[None])[0]
+                        est[k] = 0.5 * (est[k] + MIRROR_SIGNS[name] * float(nets[name].predict(mirror_w[k])))
             res[name] = mix_estimates(est, scores, self.hyper_["threshold"])
         return res
 
@@ -815,6 +883,15 @@ the network examples so that the networks see body and cadence variation
 (it lowers the direction error on new population members by about a third;
 ``scripts/bench_recognition.py`` prints the built-in model's accuracy)."""
 
+DEFAULT_MIRROR_STYLES: tuple[str, ...] = ("walk", "run", "march")
+"""Styles of the built-in model whose estimates average the input with its
+:func:`mirror_body` (``mirror_styles`` of :class:`MorphableModel`): the
+walker's walk, run and march are left/right symmetric, its limp is not.
+Measured: direction RMS of the real straight walks from video 6.6 -> 5.6 deg
+(``scripts/eval_real_motion.py`` section b: a real subject's gait reads as a
+view offset that is largely the same in its mirror image and cancels), and
+lower synthetic direction and elevation errors (``scripts/bench_recognition.py``)."""
+
 DEFAULT_SEED: int = 20000
 """Seed of the built-in model's population examples."""
 
@@ -841,7 +918,7 @@ def _view_pattern(style: str, direction: float, elevation: float, march_degree: 
     return base.replace(points=pts, params={**base.params, "azimuth_deg": float(direction)})
 
 
-def default_training_set(example_direction_deg: float | None = None) -> tuple[list[Pattern], np.ndarray]:
+def default_training_set(example_direction_deg: float | None = None, population: int | None = None) -> tuple[list[Pattern], np.ndarray]:
     """The synthetic training set of :func:`default_model` and its prototype mask.
 
     Prototypes: every style at the views of :data:`DEFAULT_PROTOTYPE_VIEWS`
@@ -855,10 +932,25 @@ def default_training_set(example_direction_deg: float | None = None) -> tuple[li
     Chosen by measurement (``scripts/bench_recognition.py``): denser prototype
     sets (3 x 3 or 5 x 3 views per style) classify no better, estimate worse
     and cost 2-3 times more per pattern.
+
+    Parameters
+    ----------
+    example_direction_deg : float, optional
+        The network examples (not the prototypes) span directions
+        -this..this degrees (default :data:`DEFAULT_EXAMPLE_DIRECTION_DEG`).
+    population : int, optional
+        Population members per style (default :data:`DEFAULT_POPULATION`).
+
+    Returns
+    -------
+    patterns : list of Pattern
+        Prototypes first, then the network examples.
+    prototypes : ndarray of bool, shape (len(patterns),)
     """
     from .walker import STYLES
 
     dmax = DEFAULT_EXAMPLE_DIRECTION_DEG if example_direction_deg is None else float(example_direction_deg)
+    n_pop = DEFAULT_POPULATION if population is None else check_number(population, "population", low=0, integer=True)
     pats, proto = [], []
 
     def add(style: str, d: float, e: float, m: float, is_proto: bool) -> None:
@@ -875,7 +967,7 @@ def default_training_set(example_direction_deg: float | None = None) -> tuple[li
                 add(style, d, e, m, True)
     rng = np.random.default_rng(DEFAULT_SEED)
     for style in STYLES:
-        for k in range(DEFAULT_POPULATION):
+        for k in range(n_pop):
             d, e = (float(v) for v in rng.uniform([-dmax, -25.0], [dmax, 25.0]))
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
             p = _view_pattern(style, d, e, m, DEFAULT_SEED + k)
@@ -956,7 +1048,7 @@ def default_model() -> MorphableModel:
         if model is not None:
             return model
     pats, proto = default_training_set()
-    model = MorphableModel().fit(pats, prototypes=proto)
+    model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto)
     if folder is not None:
         try:
             folder.parent.mkdir(parents=True, exist_ok=True)
