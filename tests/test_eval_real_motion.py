@@ -56,3 +56,9 @@ def test_quick_items_keep_the_morph_clips_and_cover_every_section(erm):
     straight = [it for it in its if it["kind"] == "straight"]
     assert {it["direction"] for it in straight} == set(args.directions)
     assert all((MOCAP / c).is_file() for c in clips)
+
+
+def test_heading_diagnostic_options(erm):
+    args = erm.parse_args(["--quick", "--mocap", str(MOCAP), "--diag-population", "60", "--example-directions"])
+    assert args.diag_population == [60] and args.example_directions == []
+    assert erm.parse_args(["--mocap", str(MOCAP)]).diag_population == [140]

@@ -19,7 +19,10 @@ A :class:`MorphableModel` holds (paper section 5.4)
 returns ``{"label", "direction_deg", "azimuth_deg", "elevation_deg",
 "march_degree"}`` (None where the model has no network for it). The networks'
 outputs are mixed with the thresholded discrimination functions
-(:func:`vision_motion.recognition.mix_estimates`).
+(:func:`vision_motion.recognition.mix_estimates`); for left/right symmetric
+styles (``mirror_styles``) each network output is averaged with the one of the
+mirror-image body (:func:`mirror_body`), which cancels much of a real
+subject's gait read as a view offset.
 
 Models are saved as a folder with ``model.json`` (schema version,
 hyper-parameters, names, labels, parameters) and ``model.npz`` (arrays); never
@@ -1037,6 +1040,8 @@ def default_model() -> MorphableModel:
     the camera's side rotation, so ``azimuth_deg`` reports the same side
     rotation: read ``direction_deg`` for a walker heading obliquely past a fixed
     camera, ``azimuth_deg`` for a walker crossing the view of a rotated camera.
+    Its walk, run and march estimates average the input with its mirror image
+    (:data:`DEFAULT_MIRROR_STYLES`).
     Cached per process and on disk (see :func:`default_model_cache_dir`), so
     a command after the first one loads it in well under a second instead of
     building it.
