@@ -292,6 +292,21 @@ def test_periodic_keeps_kinematic_fill_where_the_series_does_not_fit():
     assert np.abs(out.points[:, elbow] - truth[:, elbow]).max() < 1e-6
 
 
+@pytest.mark.parametrize("trunk", ["hip", "left_shoulder"])
+def test_periodic_keeps_the_trunk_kinematic(trunk):
+    """The head's children (hip, shoulders) keep the kinematic fill even where their series would fit."""
+    from vision_motion import gaps
+
+    n, period = 100, 27.3
+    m = MARKER_NAMES.index(trunk)
+    truth = _periodic_body(n, period)
+    traj = _with_gaps(truth, _same_phase_gaps(m, n, period, 9.0, 8))
+    out, kin = fill_gaps(traj, method="periodic", period=period), fill_gaps(traj)
+    assert out.meta["gap_filling"]["per_marker"][trunk] == "kinematic"
+    np.testing.assert_array_equal(out.points[:, m], kin.points[:, m])
+    assert gaps.PERIODIC_TRUNK_KINEMATIC
+
+
 def test_periodic_without_a_cycle_is_kinematic():
     # smooth but not periodic: every segment turns once, slowly, and the root drifts
     n = 90

@@ -121,8 +121,33 @@ def test_gaps_up_to_interpolate_max_frames_are_left_to_interpolation(length):
         assert np.isnan(out.points[h, m]).all()
     else:
         np.testing.assert_allclose(out.points[h, m], truth.points[h, m], atol=1e-9)
-    hip = symmetry.fill_hip(_hide(_affine_hip(_gait(n=120), symmetry.HIP_PRIOR), HIP, h))
+    gappy = _hide(_affine_hip(_gait(n=120), symmetry.HIP_PRIOR), HIP, h)
+    hip = symmetry.fill_hip(gappy)
     assert np.isnan(hip.points[h, HIP]).all() == (length <= symmetry.INTERPOLATE_MAX_FRAMES)
+
+
+@pytest.mark.parametrize("affine", [True, False])
+def test_fill_hip_regresses_only_where_it_predicts_the_seen_hip_better(affine):
+    """A hip that is an affine mix of its predictors is regressed; one rigidly below the head (the trunk
+    interpolation is exact, the regression is not) is left to fill_gaps."""
+    from vision_motion.gaps import fill_gaps
+
+    base = _gait(n=120)
+    if affine:
+        truth = _affine_hip(base, (0.1, 0.3, 0.2, 0.15, 0.25))
+    else:
+        pts = np.array(base.points, copy=True)
+        pts[:, HIP] = pts[:, HEAD] + [0.0, 80.0]
+        truth = base.replace(points=pts)
+    gappy = _hide(_hide(truth, HIP, slice(20, 32)), HIP, slice(70, 82))   # 12 frames: > 10 and > a quarter cycle
+    out = symmetry.fill_hip(gappy)
+    if affine:  # regressed (flagged), within the ridge's pull toward HIP_PRIOR
+        assert out.filled[20:32, HIP].all() and out.filled[70:82, HIP].all()
+        rms = lambda p: float(np.sqrt(np.mean(np.sum((p[20:32, HIP] - truth.points[20:32, HIP]) ** 2, axis=-1))))  # noqa: E731
+        assert rms(out.points) < 0.2 * rms(fill_gaps(gappy).points)
+    else:
+        assert out is gappy
+        np.testing.assert_allclose(fill_gaps(gappy).points[20:32, HIP], truth.points[20:32, HIP], atol=1e-6)
 
 
 def test_everything_visible_is_unchanged():
@@ -279,7 +304,7 @@ def test_fill_hip_beats_interpolation_on_a_hidden_stretch():
     hidden = np.zeros(truth.n_frames, bool)
     hidden[30:90] = True                              # 2.5 cycles, the hip seen at both ends (half the clip)
     traj = _hide(truth, HIP, hidden)
-    mine = symmetry.fill_hip(traj).points[hidden, HIP]
+    mine = symmetry.fill_hip(traj, max_gap_cycles=symmetry.MAX_GAP_CYCLES).points[hidden, HIP]
     from vision_motion.gaps import fill_gaps
 
     interp = fill_gaps(traj).points[hidden, HIP]

@@ -96,6 +96,8 @@ KINEMATIC_PARENT: dict[int, int] = {MARKER_INDEX[c]: MARKER_INDEX[p] for c, p in
 the marker seen most (it is never behind the body in a side view), and the trunk vector head -> hip
 changes little, so a hidden hip (behind a swinging arm) is placed well."""
 
+_ROOT = MARKER_INDEX["head"]
+
 KINEMATIC_ORDER: tuple[int, ...] = tuple(MARKER_INDEX[n] for n in (
     "head", "hip", "left_shoulder", "right_shoulder", "left_knee", "right_knee",
     "left_elbow", "right_elbow", "left_ankle", "right_ankle", "left_wrist", "right_wrist"))
@@ -121,6 +123,14 @@ PERIODIC_MAX_RESIDUAL_PX: float = 0.4
 """A marker is filled from its Fourier series only if the series fits its visible samples to this RMS
 (pixels; tracking noise is about 0.1-0.2 px): above it the motion has features the series does not
 follow, and it would err in the gaps too."""
+
+PERIODIC_TRUNK_KINEMATIC: bool = True
+"""The trunk markers (the head's children: hip and shoulders) keep their kinematic fill under
+``method="periodic"``: the trunk vector barely moves, so the local spline is exact enough, while a
+hip hidden behind the swinging hand at the same phase of every cycle leaves the series a hole it
+extrapolates across (measured: ``synthetic_videos/`` clip 16, hip gap 0.71 px kinematic vs 2.38 px
+periodic; a perspective limp side view, 2.2 vs 6.0 px and its pattern 0.004 vs 0.037 hip-head units
+off, ``scripts/bench_symmetry.py``)."""
 
 PERIODIC_MAX_HOLE: float = 0.5
 """... nor if its visible samples leave a stretch of more than this share of the gait cycle unseen in
@@ -264,7 +274,7 @@ def _fill_periodic(pts: np.ndarray, fps: float, period: float | None, max_gap: i
     for m in KINEMATIC_ORDER:
         parent = KINEMATIC_PARENT.get(m)
         known = np.isfinite(pts[:, m]).all(axis=1)
-        if parent is None or known.all():
+        if parent is None or known.all() or (PERIODIC_TRUNK_KINEMATIC and parent == _ROOT):
             continue
         base = out[:, parent]                       # the parent, already filled
         ok = known & np.isfinite(base).all(axis=1)

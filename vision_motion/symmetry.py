@@ -587,7 +587,53 @@ def _hip_regression(X: np.ndarray, hip: np.ndarray, prior: np.ndarray, mask: np.
     return pred, w, resid
 
 
-def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_cycles: float = MAX_GAP_CYCLES) -> Trajectories:
+HIP_MAX_GAP_CYCLES: float = MAX_GAP_CYCLES
+"""A hip seen in most frames is regressed across its gaps longer than this share of the gait cycle (and
+than :data:`INTERPOLATE_MAX_FRAMES`), and only where :func:`_regression_validates` says the regression
+predicts this clip's hip better than the kinematic interpolation of :mod:`vision_motion.gaps`."""
+
+HIP_PROBES: int = 4
+"""Stretches of the seen hip hidden by :func:`_regression_validates`."""
+
+
+def _probe_mask(seen: np.ndarray, length: int, count: int) -> np.ndarray:
+    """Up to ``count`` stretches of ``length`` seen frames, each with seen frames on both sides, spread over the clip."""
+    from .gaps import runs
+
+    starts = [a + 1 + k for a, b in runs(seen) for k in range(0, (b - a) - length - 1)]
+    out = np.zeros(seen.size, bool)
+    for i in np.linspace(0, len(starts) - 1, min(count, len(starts))).astype(int) if starts else []:
+        if not out[max(starts[i] - 1, 0) : starts[i] + length + 1].any():
+            out[starts[i] : starts[i] + length] = True
+    return out
+
+
+def _regression_validates(traj: Trajectories, X: np.ndarray, mask: np.ndarray, width: float) -> bool:
+    """Whether the regression beats the kinematic trunk interpolation on stretches of the seen hip.
+
+    Stretches as long as the median gap of ``mask`` are hidden (:func:`_probe_mask`) and predicted
+    both ways; on rendered synthetic side views the trunk interpolation wins (0.9 against 4.5-8 px),
+    on rendered real motion capture mostly the regression (``scripts/bench_symmetry.py``).
+    """
+    from .gaps import fill_gaps, runs
+
+    hip = np.asarray(traj.points[:, HIP], float)
+    seen = np.isfinite(hip).all(axis=1) & np.isfinite(X).all(axis=(1, 2))
+    length = int(np.median([b - a for a, b in runs(mask)]))
+    probe = _probe_mask(seen, length, HIP_PROBES)
+    if not probe.any():
+        return True
+    hidden = hip.copy()
+    hidden[probe] = np.nan
+    pred, _, _ = _hip_regression(X, hidden, np.asarray(HIP_PRIOR), probe, width)
+    pts = np.array(traj.points, copy=True)
+    pts[probe, HIP] = np.nan
+    kin = fill_gaps(traj.replace(points=pts), method="kinematic").points[probe, HIP]
+    err = lambda p: float(np.mean(np.sum((p - hip[probe]) ** 2, axis=1)))  # noqa: E731
+    return err(pred[probe]) <= err(kin)
+
+
+def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_cycles: float = HIP_MAX_GAP_CYCLES) -> Trajectories:
     """Reconstruct a hip hidden for long stretches from the head, shoulders and knees.
 
     The hip has no left/right partner, so :func:`fill_from_partner` cannot
@@ -618,7 +664,8 @@ def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_
         ``max_gap_cycles`` of the gait period and than
         :data:`INTERPOLATE_MAX_FRAMES` (shorter ones are left to
         :func:`vision_motion.gaps.fill_gaps`).
-    max_gap_cycles : float
+    max_gap_cycles : float, default HIP_MAX_GAP_CYCLES
+        (A hip seen in most frames is filled only if :func:`_regression_validates`.)
 
     Returns
     -------
@@ -645,7 +692,7 @@ def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_
         raise fail("traj", f"tracks where the head is seen and the hip in at least {MIN_HIP_FRAMES} frames",
                    f"hip seen in {int(count[HIP])}, head in {int(count[HEAD])} of {traj.n_frames} frames",
                    "The hip is regressed on the other markers over the frames where it is seen.")
-    mask, _ = _hip_targets(traj, min_fraction, max_gap_cycles)
+    mask, gap_period = _hip_targets(traj, min_fraction, max_gap_cycles)
     if not mask.any():
         return traj
     hip = np.asarray(traj.points[:, HIP], float)
@@ -663,7 +710,7 @@ def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_
         pts1[miss, HIP] = pred1[miss]
         first = traj.replace(points=pts1)
     # 2. every predictor completed (far side from the partner), the regression local in time around each gap
-    sym = fill_from_partner(first, min_fraction=min_fraction, max_gap_cycles=max_gap_cycles)
+    sym = fill_from_partner(first, min_fraction=min_fraction)
     period = sym.meta.get("symmetry", {}).get("period_frames")
     X = fill_gaps(sym).points[:, list(HIP_PREDICTORS)]                 # (n, J, 2)
     seen = np.isfinite(hip).all(axis=1) & np.isfinite(X).all(axis=(1, 2))
@@ -671,6 +718,9 @@ def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_
         raise fail("traj", f"the hip and its predictors seen together in at least {MIN_HIP_FRAMES} frames",
                    f"{int(seen.sum())} frames", "The hip is regressed on the head, shoulders and knees.")
     width = HIP_WINDOW_CYCLES * (period if period else n)
+    if gap_period is not None and not _regression_validates(traj, X, mask, width):  # a hip seen in most frames
+        log.info("hip gaps left to interpolation: the trunk interpolation predicts this clip's hip better")
+        return traj
     pred, w, resid = _hip_regression(X, hip, np.asarray(HIP_PRIOR), mask, width)
     use = mask & np.isfinite(pred).all(axis=1)
     pts = np.array(traj.points, copy=True)
