@@ -99,6 +99,7 @@ from typing import Any
 
 import numpy as np
 
+from ._compiled import compiled
 from ._log import get_logger
 from ._validation import check_array, check_number, fail
 from .containers import N_STEPS, Correspondence, Pattern
@@ -598,18 +599,9 @@ was slower than single-threaded blocks in scripts/bench_correspondence.py)."""
 
 def _kernel() -> Any:
     """The compiled :func:`vision_motion._correspondence_kernel.solve_local`, or None (numba missing or disabled)."""
-    global _KERNEL
-    if _KERNEL is None:
-        try:
-            from ._correspondence_kernel import solve_local
-        except ImportError as exc:  # pragma: no cover - numba is a dependency
-            log.info("numba unavailable (%s): correspondence runs on the numpy implementation", exc)
-            solve_local = False
-        _KERNEL = solve_local
-    return _KERNEL if _ENGINE == "numba" else None
+    return compiled("_correspondence_kernel", "solve_local") if _ENGINE == "numba" else None
 
 
-_KERNEL: Any = None
 _ENGINE = "numba"
 """Implementation of the default path: "numba" (compiled, :mod:`vision_motion._correspondence_kernel`)
 or "numpy" (vectorised over the batch; the readable reference, and the fallback without numba)."""

@@ -31,8 +31,8 @@ markers:
   the sharp hitch of a limp) or where its samples leave more than
   :data:`PERIODIC_MAX_HOLE` of the cycle unseen; the whole clip does where no
   period is found. On the renderer's clips (``scripts/bench_tracking.py``, 25
-  clips) the RMS of gaps up to 10 frames: worst clip 2.28 -> 1.65 px, mean
-  0.93 -> 0.54 px against ``"kinematic"``;
+  clips) the RMS of gaps up to 10 frames: worst clip 2.28 -> 1.39 px against
+  ``"kinematic"`` (columns kin10, gap10), pooled 0.63 px;
 - ``"spline"``: :class:`scipy.interpolate.CubicSpline` (not-a-knot),
   smooth (C2) across the gap, exact on polynomials up to degree 3;
 - ``"pchip"``: :class:`scipy.interpolate.PchipInterpolator`, shape-preserving
@@ -128,9 +128,10 @@ PERIODIC_TRUNK_KINEMATIC: bool = True
 """The trunk markers (the head's children: hip and shoulders) keep their kinematic fill under
 ``method="periodic"``: the trunk vector barely moves, so the local spline is exact enough, while a
 hip hidden behind the swinging hand at the same phase of every cycle leaves the series a hole it
-extrapolates across (measured: ``synthetic_videos/`` clip 16, hip gap 0.71 px kinematic vs 2.38 px
-periodic; a perspective limp side view, 2.2 vs 6.0 px and its pattern 0.004 vs 0.037 hip-head units
-off, ``scripts/bench_symmetry.py``)."""
+extrapolates across (measured when this was chosen: the hip gap of ``synthetic_videos/`` clip 16,
+0.71 px kinematic against 2.38 px from the series, and on a perspective limp side view of
+``scripts/bench_symmetry.py`` 2.2 against 6.0 px, its pattern 0.004 against 0.037 hip-head units off;
+set this to False and rerun those scripts to repeat it)."""
 
 PERIODIC_MAX_HOLE: float = 0.5
 """... nor if its visible samples leave a stretch of more than this share of the gait cycle unseen in
@@ -228,12 +229,11 @@ def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndar
 
 
 def _fourier_design(t: np.ndarray, period: float, order: int, t_mid: float, t_span: float) -> np.ndarray:
-    """Columns 1, drift (t - t_mid) / t_span, cos and sin of k 2 pi t / period for k = 1..order; shape (len(t), 2 + 2 order)."""
-    cols = [np.ones_like(t), (t - t_mid) / t_span]
-    for k in range(1, order + 1):
-        w = (2 * np.pi * k / period) * t
-        cols += [np.cos(w), np.sin(w)]
-    return np.stack(cols, axis=1)
+    """The Fourier basis of :func:`vision_motion.preprocess.fit_fourier` at frame times ``t`` (period in
+    frames) and a drift column ``(t - t_mid) / t_span``; shape (len(t), 2 order + 2)."""
+    from .preprocess import _basis
+
+    return np.concatenate([_basis(t / period, order), ((t - t_mid) / t_span)[:, None]], axis=1)
 
 
 def _clip_period(kin: np.ndarray, fps: float) -> float | None:

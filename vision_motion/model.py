@@ -906,19 +906,11 @@ def _view_pattern(style: str, direction: float, elevation: float, march_degree: 
     phases, hip at the origin, mean hip-head distance 1); identical to
     ``walker_pattern`` inside its range.
     """
-    from .camera import parallel_project
-    from .containers import step_phases
-    from .markers import HEAD, HIP
-    from .walker import body_joints, sample_params, walker_pattern
+    from .camera import MAX_VIEW_ANGLE
+    from .walker import _projected_pattern
 
-    if abs(direction) <= 45.0:
-        return walker_pattern(style, azimuth=direction, elevation=elevation, march_degree=march_degree, random_state=random_state)
-    base = walker_pattern(style, azimuth=0.0, elevation=elevation, march_degree=march_degree, random_state=random_state)
-    joints = body_joints(style, step_phases(), march_degree=march_degree, params=sample_params(style, random_state))
-    pts = parallel_project(joints, azimuth=direction, elevation=elevation)
-    pts = pts - pts[:, HIP: HIP + 1]
-    pts = pts / float(np.linalg.norm(pts[:, HEAD] - pts[:, HIP], axis=-1).mean())
-    return base.replace(points=pts, params={**base.params, "azimuth_deg": float(direction)})
+    direction = check_number(direction, "direction", low=-MAX_VIEW_ANGLE, high=MAX_VIEW_ANGLE)
+    return _projected_pattern(style, direction, elevation, march_degree, random_state)
 
 
 def default_training_set(example_direction_deg: float | None = None, population: int | None = None) -> tuple[list[Pattern], np.ndarray]:

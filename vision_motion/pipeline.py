@@ -53,9 +53,10 @@ def input_kind(path: str | os.PathLike, param: str = "input") -> str:
 
 FILL_METHOD: str = "periodic"
 """Gap filling of the product chain (:func:`load_trajectories`, the CLI, batch, demo): the kinematic
-splines, replaced by the gait-periodic series where that describes the marker. After the symmetry
-stage, gaps of <= 10 frames over the 21 clips of ``synthetic_videos/``: pooled 0.76 px RMS, worst
-clip 2.12 px (``"kinematic"``: 1.21 px, 2.28 px; ``scripts/bench_tracking.py``, column pipe10)."""
+splines, replaced by the gait-periodic series where that describes the marker. Gaps of <= 10 frames
+over the 25 clips of ``scripts/bench_tracking.py``: after the whole chain (column pipe10) worst clip
+2.15 px, 24 of 25 <= 2 px; ``fill_gaps`` alone 1.39 px with ``"periodic"`` (gap10), 2.28 px with
+``"kinematic"`` (kin10)."""
 
 
 def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: bool = False, param: str = "input",
@@ -115,8 +116,7 @@ def fill_trajectories(traj: Trajectories, *, max_gap: int | None = None, method:
     :func:`vision_motion.gaps.fill_gaps` (``method`` None = :data:`FILL_METHOD`, ``max_gap`` None = no limit)."""
     from .gaps import fill_gaps
 
-    options = {} if max_gap is None else {"max_gap": max_gap}
-    return fill_gaps(rebuild_hidden(traj), method=FILL_METHOD if method is None else method, **options)
+    return fill_gaps(rebuild_hidden(traj), max_gap=max_gap, method=FILL_METHOD if method is None else method)
 
 
 def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, progress: bool = False, param: str = "input") -> Pattern:

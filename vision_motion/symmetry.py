@@ -35,7 +35,10 @@ knees where the swinging hand covers it. The chain used by
 
     traj = track_video(path, min_fraction_visible=0)
     check_recoverable(traj, source=path)
-    traj = fill_gaps(fill_from_partner(fill_hip(traj)))
+    traj = fill_gaps(fill_from_partner(fill_hip(traj)), method=pipeline.FILL_METHOD)
+
+(:func:`vision_motion.pipeline.fill_trajectories`; gaps of up to
+:data:`INTERPOLATE_MAX_FRAMES` frames are always left to ``fill_gaps``).
 
 The relation assumes a symmetric gait; a limp (one leg slower) breaks it, so
 the reconstruction is only as good as the gait is symmetric.
@@ -68,8 +71,8 @@ MAX_GAP_CYCLES: float = 0.25
 INTERPOLATE_MAX_FRAMES: int = 10
 """Gaps of up to this many frames are always left to :func:`vision_motion.gaps.fill_gaps`, whatever the
 period: on the gaps of <= 10 frames of ``synthetic_videos/`` interpolation is 0.2-1.7 px RMS, the
-partner and the hip regression were up to 6-7 px (a limp's sides differ; ``scripts/bench_tracking.py``,
-column pipe10)."""
+partner and the hip regression were up to 6-7 px (a limp's sides differ): worst clip of the whole chain
+5.30 px with this set to 0, 2.15 px with 10 (``scripts/bench_tracking.py``, column pipe10)."""
 
 
 def _is_long(length: int, period: float, max_gap_cycles: float) -> bool:
@@ -612,8 +615,10 @@ def _regression_validates(traj: Trajectories, X: np.ndarray, mask: np.ndarray, w
     """Whether the regression beats the kinematic trunk interpolation on stretches of the seen hip.
 
     Stretches as long as the median gap of ``mask`` are hidden (:func:`_probe_mask`) and predicted
-    both ways; on rendered synthetic side views the trunk interpolation wins (0.9 against 4.5-8 px),
-    on rendered real motion capture mostly the regression (``scripts/bench_symmetry.py``).
+    both ways. Measured when this rule was chosen, against the renderer's truth: on synthetic side
+    views the trunk interpolation wins (0.9 against 4.5-8 px on hip gaps of 11-13 frames), on the
+    rendered real motion capture of ``scripts/bench_symmetry.py`` the regression (hip gaps 1.93 px
+    regressed everywhere, 2.19 px interpolated, 1.82 px with this check).
     """
     from .gaps import fill_gaps, runs
 

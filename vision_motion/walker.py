@@ -837,12 +837,17 @@ def walker_pattern(
         y up), ``label=style``, ``params={"azimuth_deg", "elevation_deg", "march_degree"}``,
         ``meta["period_s"] = 1 / cadence_hz`` (the gait period, as patterns made from clips carry it).
     """
-    from .camera import parallel_project
-
     style = _check_style(style)
     m = _check_march(style, march_degree)
     azimuth = check_number(azimuth, "azimuth", low=-45.0, high=45.0)
     elevation = check_number(elevation, "elevation", low=-45.0, high=45.0)
+    return _projected_pattern(style, azimuth, elevation, m, random_state)
+
+
+def _projected_pattern(style: str, azimuth: float, elevation: float, m: float, random_state: Any) -> Pattern:
+    """:func:`walker_pattern` for checked arguments, at any view angle :func:`~vision_motion.camera.parallel_project` takes."""
+    from .camera import parallel_project
+
     params = sample_params(style, random_state)
     joints = _skeleton(_angles(style, step_phases(), m, params), params)
     pts = parallel_project(joints, azimuth=azimuth, elevation=elevation)

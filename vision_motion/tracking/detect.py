@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from .._compiled import compiled
 from ..markers import MARKER_COLORS_BGR, MARKER_HUES_DEG, N_MARKERS
 
 HUE_TOL_DEG: float = 12.0
@@ -190,19 +191,10 @@ _ENGINE = "numba"
 """Implementation of :func:`detect_in_windows`: "numba" (compiled, :mod:`vision_motion.tracking._kernel`)
 or "numpy" (vectorised; the readable reference, and the fallback without numba)."""
 
-_KERNEL: object = None
 
-
-def _kernel():
-    """The compiled :func:`vision_motion.tracking._kernel.measure_windows`, or None (numba missing or disabled)."""
-    global _KERNEL
-    if _KERNEL is None:
-        try:
-            from ._kernel import measure_windows
-        except ImportError:  # pragma: no cover - numba is a dependency
-            measure_windows = False
-        _KERNEL = measure_windows
-    return _KERNEL if _ENGINE == "numba" and _KERNEL is not False else None
+def _kernel(name: str = "measure_windows"):
+    """The compiled function ``name`` of :mod:`vision_motion.tracking._kernel`, or None (numba missing or disabled)."""
+    return compiled("tracking._kernel", name) if _ENGINE == "numba" else None
 
 
 _DENOM: dict[float, np.ndarray] = {}
@@ -324,13 +316,11 @@ def coarse_peaks(frame: np.ndarray, markers: np.ndarray, model: ColorModel, *, s
     markers = np.asarray(markers, np.intp)
     if xs.size < 3 or ys.size < 3:
         return np.full((markers.size, 2), np.nan), np.zeros(markers.size)
-    kernel = _kernel()
+    kernel = _kernel("coarse_peaks")
     if kernel is not None:
-        from ._kernel import coarse_peaks as compiled
-
         centers = np.empty((markers.size, 2))
         best = np.empty(markers.size)
-        compiled(frame, markers.astype(np.int64), xs.astype(np.int64), ys.astype(np.int64), _folded(model.tan_tol),
+        kernel(frame, markers.astype(np.int64), xs.astype(np.int64), ys.astype(np.int64), _folded(model.tan_tol),
                  float(model.floor), centers, best)
         return centers, best / (FULL_CHROMA[markers] - model.floor)
     pix = frame.reshape(h * w, 3).take((ys[:, None] * w + xs[None, :]).ravel(), axis=0)

@@ -67,11 +67,7 @@ LONG_LOST_FRAMES: int = 30
 
 def _update_kernel() -> Any:
     """The compiled ``_kernel.judge_and_update``, or None when window detection runs on numpy (numba missing or disabled)."""
-    if detect._kernel() is None:
-        return None
-    from ._kernel import judge_and_update
-
-    return judge_and_update
+    return detect._kernel("judge_and_update")
 
 
 @dataclass(frozen=True)

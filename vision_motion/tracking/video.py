@@ -4,6 +4,7 @@ Frames are ``uint8`` BGR arrays of shape ``(height, width, 3)``.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -109,15 +110,9 @@ def iter_frames(path: str | os.PathLike, param: str = "video", *, gray: bool = F
     :attr:`VideoInfo.n_frames` to notice truncation.
     """
     p = check_input_file(path, param, what="video file")
-    cap = _open(p, param)
-    try:
-        while True:
-            ok, frame = cap.read()
-            if not ok:
-                return
+    with contextlib.closing(_sequential(_open(p, param))) as frames:
+        for frame in frames:
             yield cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if gray else frame
-    finally:
-        cap.release()
 
 
 def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: float, param: str = "output") -> int:
@@ -218,10 +213,11 @@ def iter_frames_threaded(path: str | os.PathLike, param: str = "video", *, chunk
     return _threaded(_open(p, param), [], chunk, buffer)
 
 
-def _sequential(cap: cv2.VideoCapture, first: np.ndarray) -> Iterator[np.ndarray]:
-    """Yield ``first`` then the frames of ``cap``; release ``cap`` at the end (or when closed early)."""
+def _sequential(cap: cv2.VideoCapture, first: np.ndarray | None = None) -> Iterator[np.ndarray]:
+    """Yield ``first`` (if given) then the frames of ``cap``; release ``cap`` at the end (or when closed early)."""
     try:
-        yield first
+        if first is not None:
+            yield first
         while True:
             ok, frame = cap.read()
             if not ok:
