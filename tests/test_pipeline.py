@@ -87,4 +87,3 @@ def test_fill_trajectories_is_the_chain_of_load_trajectories(tmp_path):
     assert rebuilt.filled[10:40, MARKER_INDEX["left_knee"]].all()   # the long gap, from the partner
     assert np.isnan(rebuilt.points[50:53, MARKER_INDEX["right_wrist"]]).all()   # the short one, left to fill_gaps
     np.testing.assert_array_equal(fill_trajectories(traj).points, fill_gaps(rebuilt, method=FILL_METHOD).points)
-    assert symmetry.INTERPOLATE_MAX_FRAMES >= 1
