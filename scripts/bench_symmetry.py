@@ -22,7 +22,11 @@ Data credits (keep them with any output): Bandai-Namco Research Motion Dataset, 
 arXiv:2306.08861 (2023); CMU Graphics Lab Motion Capture Database: "The data used in this project was obtained
 from mocap.cs.cmu.edu. The database was created with funding from NSF EIA-0196217."
 
-Usage: .venv/bin/python scripts/bench_symmetry.py [--quick] [--part synthetic|mocap|both] [--out DIR]
+"hip px" (mocap): the final chain's hip on the frames where the tracker lost it, against the truth; with
+``--hip-rule regress|interpolate`` instead of the product's ``validate`` (``symmetry.HIP_RULES``) it repeats the
+comparison behind ``symmetry.fill_hip``'s per-clip check (JSON name gets ``_hip-<rule>``).
+
+Usage: .venv/bin/python scripts/bench_symmetry.py [--quick] [--part synthetic|mocap|both] [--hip-rule RULE] [--out DIR]
 """
 from __future__ import annotations
 
@@ -46,7 +50,7 @@ def old_ok(traj) -> bool:
     return bool((traj.visible.sum(axis=0) >= 0.5 * traj.n_frames).all())
 
 
-def chains(traj):
+def chains(traj, hip_rule: str = "validate"):
     """(old filled tracks or None, new filled tracks or error string, symmetry-only tracks)."""
     from vision_motion.errors import VisionMotionError
     from vision_motion.gaps import fill_gaps
@@ -56,7 +60,7 @@ def chains(traj):
     old = fill_gaps(traj) if old_ok(traj) else None
     try:
         check_recoverable(traj)
-        sym = rebuild_hidden(traj)
+        sym = rebuild_hidden(traj, hip_rule=hip_rule)
         new = fill_gaps(sym, method=FILL_METHOD)
     except VisionMotionError as exc:
         return old, str(exc), None
@@ -77,6 +81,18 @@ def recon_error(traj, sym, truth_pts):
     e_base = np.sum((base - truth_pts) ** 2, axis=2)[mask]
     e_base = e_base[np.isfinite(e_base)]
     return float(np.sqrt(e_sym.mean())), (float(np.sqrt(e_base.mean())) if e_base.size else None), int(mask.sum())
+
+
+def hip_gap_error(traj, new, truth_pts) -> tuple[float | None, int]:
+    """Sum of squared errors (px^2) and count of the final chain's hip on the frames where the tracker lost it."""
+    if new is None or isinstance(new, str):
+        return None, 0
+    from vision_motion.markers import HIP
+
+    miss = ~np.asarray(traj.visible[:, HIP])
+    e = np.sum((np.asarray(new.points)[miss, HIP] - truth_pts[miss, HIP]) ** 2, axis=1)
+    e = e[np.isfinite(e)]
+    return (float(e.sum()), int(e.size)) if e.size else (None, 0)
 
 
 def pattern_rms(a, b) -> float:
@@ -106,7 +122,7 @@ def synthetic(args, tmp: Path) -> list[dict]:
                                   noise=2.0, seed=1, **kw)
             truth = load_clip_truth(path)
             traj = track_video(path, min_fraction_visible=0)
-            old, new, sym = chains(traj)
+            old, new, sym = chains(traj, args.hip_rule)
             md = 1.0 if style == "march" else 0.0  # render_clip's default march degree
             ref = vm.walker_pattern(style, azimuth=d, elevation=e, march_degree=md)
             all_vis = make_pattern(Trajectories(points=truth["points2d"], visible=np.ones(truth["visible"].shape, bool),
@@ -161,7 +177,7 @@ def mocap(args, tmp: Path) -> list[dict]:
     cache = args.out / "tracks"
     cache.mkdir(parents=True, exist_ok=True)
     rows = []
-    print(f"{'clip':42s} {'dir':>4s} {'old':>5s} {'new':>5s} {'reconstructed':34s} {'sym px':>7s} {'gaps px':>7s}")
+    print(f"{'clip':42s} {'dir':>4s} {'old':>5s} {'new':>5s} {'reconstructed':34s} {'sym px':>7s} {'gaps px':>7s} {'hip px':>7s}")
     for path, label in files:
         motion = read_bvh(path, head_offset_m=0.1)
         for d in dirs:
@@ -178,8 +194,9 @@ def mocap(args, tmp: Path) -> list[dict]:
                 truth_pts = load_clip_truth(video)["points2d"]
                 containers.save(npz, traj)
                 np.savez(tnpz, points2d=truth_pts)
-            old, new, sym = chains(traj)
+            old, new, sym = chains(traj, args.hip_rule)
             row = {"clip": path.relative_to(args.mocap).as_posix(), "true": label, "direction_deg": d}
+            row["hip_gap_sse_px2"], row["hip_gap_samples"] = hip_gap_error(traj, new, truth_pts)
             from vision_motion.gaps import fill_gaps
 
             gaps_only = fill_gaps(traj)      # the old chain with min_fraction_visible=0 (as eval_real_motion.py)
@@ -203,8 +220,12 @@ def mocap(args, tmp: Path) -> list[dict]:
             st = lambda v: "-" if v is None else ("ok" if v == label else "WRONG")  # noqa: E731
             names = ",".join(f"{k[:1]}{k.split('_')[1][:3]}" for k in row["reconstructed"]) or "-"
             print(f"{row['clip'][:42]:42s} {d:+4.0f} {st(row['old_label']):>5s} {st(row['new_label']):>5s} {names:34s} "
-                  f"{f(rms)} {f(base)}" + (f"  {row.get('new_error', '')[:90]}" if row["new_label"] is None else ""), flush=True)
+                  f"{f(rms)} {f(base)} {f(hip_rms(row))}" + (f"  {row.get('new_error', '')[:90]}" if row["new_label"] is None else ""), flush=True)
     return rows
+
+
+def hip_rms(row: dict) -> float | None:
+    return None if row.get("hip_gap_sse_px2") is None else float(np.sqrt(row["hip_gap_sse_px2"] / row["hip_gap_samples"]))
 
 
 def summary(syn: list[dict], mo: list[dict]) -> dict:
@@ -234,6 +255,9 @@ def summary(syn: list[dict], mo: list[dict]) -> dict:
             "old_walk_run_accuracy": float(np.mean([r["old_label"] == r["true"] for r in old])) if old else None,
             "new_walk_run_accuracy": float(np.mean([r["new_label"] == r["true"] for r in new])) if new else None,
             "recon_rms_px_pooled": float(np.sqrt(np.sum(w * np.array([r["recon_rms_px"] ** 2 for r in rec])) / w.sum())) if rec else None,
+            "hip_gaps_rms_px_pooled": (float(np.sqrt(sum(r["hip_gap_sse_px2"] for r in hip) / sum(r["hip_gap_samples"] for r in hip)))
+                                       if (hip := [r for r in mo if r.get("hip_gap_sse_px2") is not None]) else None),
+            "hip_gaps_samples": int(sum(r.get("hip_gap_samples", 0) for r in mo)),
             "credits": CREDITS,
         }
     return out
@@ -247,6 +271,8 @@ def main(argv=None) -> int:
     ap.add_argument("--mocap", type=Path, default=ROOT.parent / "shared" / "mocap")
     ap.add_argument("--directions", type=float, nargs="+", default=[-45, -30, -15, 0, 15, 30, 45])
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "bench_symmetry")
+    ap.add_argument("--hip-rule", choices=("validate", "regress", "interpolate"), default="validate",
+                    help="symmetry.fill_hip rule for a hip seen in most frames (default validate, the product's)")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -257,7 +283,8 @@ def main(argv=None) -> int:
            "settings": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
            "seconds": time.perf_counter() - t0}
     print("\n" + json.dumps(res["summary"], indent=1))
-    name = "bench_symmetry" + ("_quick" if args.quick else "") + ("" if args.part == "both" else f"_{args.part}")
+    name = "bench_symmetry" + ("_quick" if args.quick else "") + ("" if args.part == "both" else f"_{args.part}") \
+        + ("" if args.hip_rule == "validate" else f"_hip-{args.hip_rule}")
     (args.out / f"{name}.json").write_text(json.dumps(res, indent=1, default=float))
     print(f"wrote {args.out / (name + '.json')}", file=sys.stderr)
     return 0

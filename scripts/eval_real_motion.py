@@ -259,11 +259,25 @@ def score_rows(its: list[dict], results: list[dict], classes=CLASSES) -> list[di
     return rows
 
 
+def clip_bootstrap_ci(rows: list[dict], n_boot: int = 2000, seed: int = 0) -> list[float]:
+    """95 % interval of the accuracy with whole clips resampled (the renderings of one clip are not independent:
+    with 19 clips, one clip moves the accuracy by about 5 points)."""
+    by_clip: dict[str, list[bool]] = {}
+    for r in rows:
+        by_clip.setdefault(r["clip"], []).append(r["pred"] == r["true"])
+    hits = np.array([sum(v) for v in by_clip.values()], float)
+    counts = np.array([len(v) for v in by_clip.values()], float)
+    pick = np.random.default_rng(seed).integers(0, len(hits), size=(n_boot, len(hits)))
+    acc = hits[pick].sum(1) / counts[pick].sum(1)
+    return [float(np.quantile(acc, 0.025)), float(np.quantile(acc, 0.975))]
+
+
 def summarise(rows: list[dict], classes=CLASSES, n_failed: int = 0) -> dict:
     out: dict = {"n": len(rows), "n_no_pattern": n_failed}
     if not rows:
         return out
     out["accuracy"] = float(np.mean([r["pred"] == r["true"] for r in rows]))
+    out["accuracy_ci95_clip_bootstrap"] = clip_bootstrap_ci(rows)
     out["smallest_margin"] = float(min(r["margin"] for r in rows))
     out["confusion"] = {t: {p: sum(1 for r in rows if r["true"] == t and r["pred"] == p) for p in classes} for t in classes}
     out["errors"] = [f"{r['clip']}@{r['direction_deg']:+.0f}->{r['pred']}" for r in rows if r["pred"] != r["true"]]
@@ -431,7 +445,8 @@ def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
             sm["chosen_w_counts"] = counts
             label = name if rule == "max" else name + ", one-SE rule"
             out[label] = sm
-            print(f"  {label:38s} acc {100 * sm['accuracy']:5.1f} %  min margin {sm['smallest_margin']:+.3f}  confusion "
+            lo, hi = sm["accuracy_ci95_clip_bootstrap"]
+            print(f"  {label:38s} acc {100 * sm['accuracy']:5.1f} % (95 % clip bootstrap {100 * lo:.1f}-{100 * hi:.1f})  min margin {sm['smallest_margin']:+.3f}  confusion "
                   + " ".join(f"{sm['confusion'][t][p]:d}" for t in CLASSES for p in CLASSES) + f"  w chosen (folds): {counts}")
             if sm["errors"]:
                 print(f"    wrong: {', '.join(sm['errors'])}")
@@ -592,6 +607,7 @@ def evaluate(args: argparse.Namespace) -> dict:
     for k, s_ in b.items():
         if k in diag_models:
             print(f"  {k}, mean estimate per rendered direction:", {d: round(v, 1) for d, v in s_["per_direction"].items()})
+    b["floor"] = heading_floor([(it, r) for it, r in zip(wr, res_base) if it["true"] == "walk"])
     oth = [it for it in ok if it["kind"] == "other"]
     res_o = base.analyse_batch([it["pattern"] for it in oth]) if oth else []
     diag = []
@@ -633,10 +649,107 @@ def evaluate(args: argparse.Namespace) -> dict:
     print("   built-in model 4-style labels:", c["built-in model (walk vs limp = max D)"]["four_class_labels"])
     out["limp"] = c
 
+    # ---- f. body and gait beside the walker
+    out["body_and_gait"] = body_and_gait(ok, args)
+
     # ---- d. morph
     out["morph"] = morph_real(ok, args)
     out["seconds"] = time.perf_counter() - t_start
     return out
+
+
+def heading_floor(pairs: list[tuple[dict, dict]]) -> dict:
+    """What is left of the built-in model's heading error once every error common to a rendered direction is gone.
+
+    ``pairs``: (item, result) of the straight walks. Printed and returned:
+
+    - per clip: RMS error and the line ``est = gain * true + offset`` fitted over its directions (a subject's
+      gait reads as a larger or smaller view angle at every direction);
+    - "per-direction bias removed": RMS after subtracting the mean error of each rendered direction. It uses the
+      truth of the clip itself, so it is a lower bound for any correction that depends on the estimate alone
+      (shrinkage at the ends, a constant offset), not an estimator;
+    - "affine recalibration, leave one clip out": ``true ~ a * est + b`` fitted on the other clips, applied to
+      the held-out one -- an estimator, trained on real walks.
+    """
+    e_rows = [(it["clip"], float(it["direction"]), float(r["direction_deg"])) for it, r in pairs if r.get("direction_deg") is not None]
+    if len(e_rows) < 4:
+        return {"n": len(e_rows)}
+    clip = np.array([c for c, _, _ in e_rows])
+    true = np.array([t for _, t, _ in e_rows])
+    est = np.array([e for _, _, e in e_rows])
+    err = est - true
+    per_dir = {d: float(err[true == d].mean()) for d in np.unique(true)}
+    resid = err - np.array([per_dir[d] for d in true])
+    recal = np.full_like(est, np.nan)
+    for c in np.unique(clip):
+        o, t = clip != c, clip == c
+        if np.ptp(est[o]) > 0:
+            a, b0 = np.polyfit(est[o], true[o], 1)
+            recal[t] = a * est[t] + b0
+    clips = {}
+    for c in np.unique(clip):
+        t = clip == c
+        g, off = np.polyfit(true[t], est[t], 1) if np.ptp(true[t]) > 0 else (float("nan"), float("nan"))
+        clips[str(c)] = {"n": int(t.sum()), "rms_deg": float(np.sqrt(np.mean(err[t] ** 2))), "gain": float(g), "offset_deg": float(off)}
+    out = {"n": int(len(err)), "rms_deg": float(np.sqrt(np.mean(err ** 2))),
+           "per_direction_bias_removed_rms_deg": float(np.sqrt(np.mean(resid ** 2))),
+           "affine_recalibration_loo_rms_deg": float(np.sqrt(np.nanmean((recal - true) ** 2))),
+           "per_direction_mean_error_deg": {f"{d:+.0f}": v for d, v in per_dir.items()}, "clips": clips}
+    print("\n   heading floor of the built-in model (straight walks): RMS %.2f deg; per-direction bias removed (lower bound, "
+          "uses the truth) %.2f deg; affine recalibration fitted on the other clips (LOO) %.2f deg"
+          % (out["rms_deg"], out["per_direction_bias_removed_rms_deg"], out["affine_recalibration_loo_rms_deg"]))
+    print(f"   {'clip':44s} {'RMS':>5s} {'gain':>5s} {'offset':>6s}   (est = gain * true + offset over its directions)")
+    for c, v in clips.items():
+        print(f"   {c:44s} {v['rms_deg']:5.1f} {v['gain']:5.2f} {v['offset_deg']:+6.1f}")
+    return out
+
+
+def body_and_gait(ok: list[dict], args: argparse.Namespace) -> dict:
+    """f. The real clips' body proportions and gait measures beside the synthetic walker's (what the built-in prototypes
+    assume). 3-D: shoulder-to-shoulder and hip-to-knee / knee-to-ankle distances in hip-head units, from the BVH
+    joints. From the patterns at the rendered direction nearest 0 (hip-head units): x-range of the wrist over the cycle (arm swing), the
+    mean elbow angle, the largest knee angle, the trunk lean (head ahead of the hip)."""
+    from vision_motion import read_bvh
+    from vision_motion.markers import MARKER_INDEX as I
+    from vision_motion.walker import body_joints, walker_pattern
+
+    def body(j: np.ndarray) -> dict:
+        hh = float(np.linalg.norm(j[:, I["head"]] - j[:, I["hip"]], axis=1).mean())
+        dist = lambda a, b: float(np.linalg.norm(j[:, I[a]] - j[:, I[b]], axis=1).mean()) / hh  # noqa: E731
+        return {"shoulder_width_hh": dist("left_shoulder", "right_shoulder"),
+                "thigh_hh": 0.5 * (dist("left_knee", "hip") + dist("right_knee", "hip")),
+                "shank_hh": 0.5 * (dist("left_knee", "left_ankle") + dist("right_knee", "right_ankle"))}
+
+    def angle(p: np.ndarray, a: str, b: str, c: str) -> np.ndarray:
+        u, v = p[:, I[b]] - p[:, I[a]], p[:, I[c]] - p[:, I[b]]
+        cos = (u * v).sum(1) / np.linalg.norm(u, axis=1) / np.linalg.norm(v, axis=1)
+        return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+    def gait(p: np.ndarray) -> dict:
+        return {"wrist_x_range_hh": float(np.ptp(p[:, I["left_wrist"], 0])),
+                "elbow_angle_mean_deg": float(angle(p, "left_shoulder", "left_elbow", "left_wrist").mean()),
+                "knee_angle_max_deg": float(angle(p, "hip", "left_knee", "left_ankle").max()),
+                "trunk_lean_deg": float(np.degrees(np.arctan2(p[:, I["head"], 0], p[:, I["head"], 1])).mean())}
+
+    rows: dict = {}
+    for label in CLASSES:
+        d0 = min(args.directions, key=abs)
+        its0 = [it for it in ok if it["kind"] == "straight" and it["true"] == label and it["direction"] == d0]
+        if not its0:
+            continue
+        real_b = [body(np.asarray(read_bvh(args.mocap / it["clip"], head_offset_m=args.head_offset).joints3d)) for it in its0]
+        real_g = [gait(np.asarray(it["pattern"].points)) for it in its0]
+        syn_b = body(body_joints(label, np.linspace(0.0, 1.0, 50, endpoint=False)))
+        syn_g = gait(np.asarray(walker_pattern(label, azimuth=min(args.directions, key=abs)).points))
+        for k in list(syn_b) + list(syn_g):
+            vals = np.array([r[k] for r in (real_b if k in syn_b else real_g)])
+            rows[f"{label}: {k}"] = {"real_mean": float(vals.mean()), "real_min": float(vals.min()), "real_max": float(vals.max()),
+                                     "walker": float((syn_b if k in syn_b else syn_g)[k]), "n_clips": int(len(vals))}
+    print(f"\nf. body and gait of the real clips (direction {min(args.directions, key=abs):+g}) beside the synthetic walker the built-in prototypes come from")
+    print(f"   {'measure':34s} {'real mean':>9s} {'real range':>15s} {'walker':>7s}")
+    for k, v in rows.items():
+        print(f"   {k:34s} {v['real_mean']:9.3f} {v['real_min']:7.3f}..{v['real_max']:<7.3f} {v['walker']:7.3f}")
+    return rows
 
 
 def morph_real(ok: list[dict], args: argparse.Namespace) -> dict:

@@ -87,3 +87,22 @@ def test_fill_trajectories_is_the_chain_of_load_trajectories(tmp_path):
     assert rebuilt.filled[10:40, MARKER_INDEX["left_knee"]].all()   # the long gap, from the partner
     assert np.isnan(rebuilt.points[50:53, MARKER_INDEX["right_wrist"]]).all()   # the short one, left to fill_gaps
     np.testing.assert_array_equal(fill_trajectories(traj).points, fill_gaps(rebuilt, method=FILL_METHOD).points)
+
+
+@pytest.mark.parametrize("rule", ["regress", "interpolate"])
+def test_rebuild_hidden_passes_the_hip_rule_to_fill_hip(rule):
+    """A 14-frame gap of a hip seen in the other frames: interpolate leaves it to fill_gaps, regress fills it."""
+    from vision_motion import symmetry
+    from vision_motion.markers import HIP
+    from vision_motion.pipeline import rebuild_hidden
+
+    full = pipeline.load_trajectories(WALK)
+    gap = slice(20, 20 + symmetry.INTERPOLATE_MAX_FRAMES + 4)
+    pts, vis = np.array(full.points), np.ones(full.visible.shape, bool)
+    pts[gap, HIP], vis[gap, HIP] = np.nan, False
+    traj = full.replace(points=pts, visible=vis, filled=np.zeros(vis.shape, bool))
+    out = rebuild_hidden(traj, hip_rule=rule)
+    direct = symmetry.fill_hip(traj, rule=rule)
+    np.testing.assert_array_equal(out.points[:, HIP], direct.points[:, HIP])
+    assert out.filled[gap, HIP].all() == (rule == "regress")
+    assert np.isnan(out.points[gap, HIP]).all() == (rule == "interpolate")

@@ -148,6 +148,29 @@ def test_fill_hip_regresses_only_where_it_predicts_the_seen_hip_better(affine):
     else:
         assert out is gappy
         np.testing.assert_allclose(fill_gaps(gappy).points[20:32, HIP], truth.points[20:32, HIP], atol=1e-6)
+    # the two other rules, there to repeat the comparison: always regress, never regress a mostly-seen hip
+    assert symmetry.fill_hip(gappy, rule="interpolate") is gappy
+    forced = symmetry.fill_hip(gappy, rule="regress")
+    assert forced.filled[20:32, HIP].all() and forced.filled[70:82, HIP].all()
+    if affine:
+        np.testing.assert_allclose(forced.points, out.points)
+
+
+def test_fill_hip_regresses_a_rarely_seen_hip_under_every_rule():
+    """The rule is about a hip seen in most frames; one seen in few frames has no interpolation to fall back on."""
+    truth = _affine_hip(_gait(n=120), symmetry.HIP_PRIOR)
+    seen = np.zeros(truth.n_frames, bool)
+    seen[::4] = True
+    gappy = _hide(truth, HIP, ~seen)
+    filled = [symmetry.fill_hip(gappy, rule=r) for r in symmetry.HIP_RULES]
+    for out in filled:
+        assert out.filled[~seen, HIP].all()
+        np.testing.assert_allclose(out.points, filled[0].points)
+
+
+def test_fill_hip_rejects_an_unknown_rule():
+    with pytest.raises(InputError, match=r"rule.*validate.*regress.*interpolate"):
+        symmetry.fill_hip(_gait(), rule="always")
 
 
 def test_everything_visible_is_unchanged():

@@ -96,10 +96,11 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
     return traj
 
 
-def rebuild_hidden(traj: Trajectories) -> Trajectories:
+def rebuild_hidden(traj: Trajectories, *, hip_rule: str = "validate") -> Trajectories:
     """The symmetry stage of the filling chain: a hip hidden for long stretches, then long far-side gaps.
 
-    :func:`vision_motion.symmetry.fill_hip`, then
+    :func:`vision_motion.symmetry.fill_hip` (``rule=hip_rule``, see
+    :data:`vision_motion.symmetry.HIP_RULES`), then
     :func:`vision_motion.symmetry.fill_from_partner` (both only when the head and
     the hip can be recovered); gaps they leave are for
     :func:`vision_motion.gaps.fill_gaps`. Pure: a new container (or ``traj``).
@@ -107,7 +108,7 @@ def rebuild_hidden(traj: Trajectories) -> Trajectories:
     from . import symmetry
 
     if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
-        traj = symmetry.fill_from_partner(symmetry.fill_hip(traj))
+        traj = symmetry.fill_from_partner(symmetry.fill_hip(traj, rule=hip_rule))
     return traj
 
 

@@ -52,7 +52,7 @@ from typing import Any
 import numpy as np
 
 from ._log import get_logger
-from ._validation import check_number, fail
+from ._validation import check_choice, check_number, fail
 from .containers import Trajectories
 from .markers import HEAD, HIP, MARKER_INDEX, MARKER_NAMES, MIRROR_INDEX, N_MARKERS
 
@@ -598,6 +598,12 @@ predicts this clip's hip better than the kinematic interpolation of :mod:`vision
 HIP_PROBES: int = 4
 """Stretches of the seen hip hidden by :func:`_regression_validates`."""
 
+HIP_RULES: tuple[str, ...] = ("validate", "regress", "interpolate")
+"""What :func:`fill_hip` does with a hip seen in most frames: ``validate`` (default) regresses its long gaps
+only where :func:`_regression_validates`; ``regress`` always; ``interpolate`` never (they are left to
+:func:`vision_motion.gaps.fill_gaps`). A hip seen in few frames is always regressed. The two others are
+there to repeat the comparison behind the default: ``scripts/bench_symmetry.py --hip-rule``."""
+
 
 def _probe_mask(seen: np.ndarray, length: int, count: int) -> np.ndarray:
     """Up to ``count`` stretches of ``length`` seen frames, each with seen frames on both sides, spread over the clip."""
@@ -618,7 +624,8 @@ def _regression_validates(traj: Trajectories, X: np.ndarray, mask: np.ndarray, w
     both ways. Measured when this rule was chosen, against the renderer's truth: on synthetic side
     views the trunk interpolation wins (0.9 against 4.5-8 px on hip gaps of 11-13 frames), on the
     rendered real motion capture of ``scripts/bench_symmetry.py`` the regression (hip gaps 1.93 px
-    regressed everywhere, 2.19 px interpolated, 1.82 px with this check).
+    regressed everywhere, 2.19 px interpolated, 1.82 px with this check; repeat with
+    ``bench_symmetry.py --part mocap --hip-rule regress|interpolate|validate``, column "hip px").
     """
     from .gaps import fill_gaps, runs
 
@@ -638,7 +645,8 @@ def _regression_validates(traj: Trajectories, X: np.ndarray, mask: np.ndarray, w
     return err(pred[probe]) <= err(kin)
 
 
-def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_cycles: float = HIP_MAX_GAP_CYCLES) -> Trajectories:
+def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_cycles: float = HIP_MAX_GAP_CYCLES,
+             rule: str = "validate") -> Trajectories:
     """Reconstruct a hip hidden for long stretches from the head, shoulders and knees.
 
     The hip has no left/right partner, so :func:`fill_from_partner` cannot
@@ -671,6 +679,9 @@ def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_
         :func:`vision_motion.gaps.fill_gaps`).
     max_gap_cycles : float, default HIP_MAX_GAP_CYCLES
         (A hip seen in most frames is filled only if :func:`_regression_validates`.)
+    rule : {"validate", "regress", "interpolate"}, default "validate"
+        For a hip seen in most frames: regress where the per-clip check says
+        so, always, or never (see :data:`HIP_RULES`).
 
     Returns
     -------
@@ -692,13 +703,14 @@ def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_
         raise fail("traj", "a vision_motion Trajectories", type(traj).__name__, "Track a video with vision_motion.track_video first.")
     min_fraction = check_number(min_fraction, "min_fraction", low=0.0, high=1.0)
     max_gap_cycles = check_number(max_gap_cycles, "max_gap_cycles", low=0.0, low_inclusive=False)
+    rule = check_choice(rule, "rule", HIP_RULES)
     count = _counts(traj)
     if count[HIP] < MIN_HIP_FRAMES or count[HEAD] == 0:
         raise fail("traj", f"tracks where the head is seen and the hip in at least {MIN_HIP_FRAMES} frames",
                    f"hip seen in {int(count[HIP])}, head in {int(count[HEAD])} of {traj.n_frames} frames",
                    "The hip is regressed on the other markers over the frames where it is seen.")
     mask, gap_period = _hip_targets(traj, min_fraction, max_gap_cycles)
-    if not mask.any():
+    if not mask.any() or (gap_period is not None and rule == "interpolate"):
         return traj
     hip = np.asarray(traj.points[:, HIP], float)
     n = traj.n_frames
@@ -723,7 +735,7 @@ def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_
         raise fail("traj", f"the hip and its predictors seen together in at least {MIN_HIP_FRAMES} frames",
                    f"{int(seen.sum())} frames", "The hip is regressed on the head, shoulders and knees.")
     width = HIP_WINDOW_CYCLES * (period if period else n)
-    if gap_period is not None and not _regression_validates(traj, X, mask, width):  # a hip seen in most frames
+    if gap_period is not None and rule == "validate" and not _regression_validates(traj, X, mask, width):  # seen in most frames
         log.info("hip gaps left to interpolation: the trunk interpolation predicts this clip's hip better")
         return traj
     pred, w, resid = _hip_regression(X, hip, np.asarray(HIP_PRIOR), mask, width)
