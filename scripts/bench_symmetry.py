@@ -22,7 +22,7 @@ Data credits (keep them with any output): Bandai-Namco Research Motion Dataset, 
 arXiv:2306.08861 (2023); CMU Graphics Lab Motion Capture Database: "The data used in this project was obtained
 from mocap.cs.cmu.edu. The database was created with funding from NSF EIA-0196217."
 
-"hip px" (mocap): the final chain's hip on the frames where the tracker lost it, against the truth; with
+"hip px": the final chain's hip on the frames where the tracker lost it, against the truth; with
 ``--hip-rule regress|interpolate`` instead of the product's ``validate`` (``symmetry.HIP_RULES``) it repeats the
 comparison behind ``symmetry.fill_hip``'s per-clip check (JSON name gets ``_hip-<rule>``).
 
@@ -113,7 +113,7 @@ def synthetic(args, tmp: Path) -> list[dict]:
         views, styles = views[:2], ("walk", "run")
     rows = []
     print(f"{'style':6s} {'view':22s} {'old':4s} {'reconstructed':40s} {'sym px':>7s} {'gaps px':>7s} "
-          f"{'pat RMS':>8s} {'all-vis':>8s} {'diff':>7s}")
+          f"{'pat RMS':>8s} {'all-vis':>8s} {'diff':>7s} {'hip px':>7s}")
     for style in styles:
         for proj, d, e in views:
             path = tmp / f"{style}_{proj}_{d:+.0f}_{e:+.0f}.mp4"
@@ -123,13 +123,15 @@ def synthetic(args, tmp: Path) -> list[dict]:
             truth = load_clip_truth(path)
             traj = track_video(path, min_fraction_visible=0)
             old, new, sym = chains(traj, args.hip_rule)
+            hip_sse, hip_n = hip_gap_error(traj, new, truth["points2d"])
             md = 1.0 if style == "march" else 0.0  # render_clip's default march degree
             ref = vm.walker_pattern(style, azimuth=d, elevation=e, march_degree=md)
             all_vis = make_pattern(Trajectories(points=truth["points2d"], visible=np.ones(truth["visible"].shape, bool),
                                                 fps=traj.fps, frame_size=traj.frame_size))
             row = {"style": style, "projection": proj, "direction_deg": d, "elevation_deg": e, "march_degree": md,
                    "truth_visible_fraction": {MARKER_NAMES[m]: float(v) for m, v in enumerate(truth["visible"].mean(0))},
-                   "old_gives_pattern": old is not None, "pattern_all_visible_rms": pattern_rms(all_vis.points, ref.points)}
+                   "old_gives_pattern": old is not None, "pattern_all_visible_rms": pattern_rms(all_vis.points, ref.points),
+                   "hip_gap_sse_px2": hip_sse, "hip_gap_samples": hip_n}
             if old is not None:
                 try:
                     row["old_pattern_rms"] = pattern_rms(make_pattern(old).points, ref.points)
@@ -152,7 +154,7 @@ def synthetic(args, tmp: Path) -> list[dict]:
             diff = None if "pattern_rms" not in row else row["pattern_rms"] - row["pattern_all_visible_rms"]
             print(f"{style:6s} {view:22s} {'yes' if row['old_gives_pattern'] else 'no':4s} {names:40s} "
                   f"{f(row.get('recon_rms_px'), '7.2f')} {f(row.get('gaps_only_rms_px'), '7.2f')} "
-                  f"{f(row.get('pattern_rms'), '8.4f')} {row['pattern_all_visible_rms']:8.4f} {f(diff, '+7.4f')}"
+                  f"{f(row.get('pattern_rms'), '8.4f')} {row['pattern_all_visible_rms']:8.4f} {f(diff, '+7.4f')} {f(hip_rms(row), '7.2f')}"
                   + (f"  ERROR {row['error']}" if "error" in row else ""), flush=True)
     return rows
 
@@ -228,6 +230,14 @@ def hip_rms(row: dict) -> float | None:
     return None if row.get("hip_gap_sse_px2") is None else float(np.sqrt(row["hip_gap_sse_px2"] / row["hip_gap_samples"]))
 
 
+def _hip_pooled(rows: list[dict]) -> dict:
+    """Pooled RMS (px) of the final chain's hip over every frame where the tracker lost it."""
+    hip = [r for r in rows if r.get("hip_gap_sse_px2") is not None]
+    n = sum(r["hip_gap_samples"] for r in hip)
+    return {"hip_gaps_rms_px_pooled": float(np.sqrt(sum(r["hip_gap_sse_px2"] for r in hip) / n)) if n else None,
+            "hip_gaps_samples": int(n)}
+
+
 def summary(syn: list[dict], mo: list[dict]) -> dict:
     out: dict = {}
     if syn:
@@ -240,6 +250,7 @@ def summary(syn: list[dict], mo: list[dict]) -> dict:
             "recon_rms_px_worst": max((r["recon_rms_px"] for r in rec), default=None),
             "pattern_rms_minus_all_visible_max": max((r["pattern_rms"] - r["pattern_all_visible_rms"] for r in syn if "pattern_rms" in r), default=None),
             "pattern_rms_max": max((r["pattern_rms"] for r in syn if "pattern_rms" in r), default=None),
+            **_hip_pooled(syn),
         }
     if mo:
         n = len(mo)
@@ -255,9 +266,7 @@ def summary(syn: list[dict], mo: list[dict]) -> dict:
             "old_walk_run_accuracy": float(np.mean([r["old_label"] == r["true"] for r in old])) if old else None,
             "new_walk_run_accuracy": float(np.mean([r["new_label"] == r["true"] for r in new])) if new else None,
             "recon_rms_px_pooled": float(np.sqrt(np.sum(w * np.array([r["recon_rms_px"] ** 2 for r in rec])) / w.sum())) if rec else None,
-            "hip_gaps_rms_px_pooled": (float(np.sqrt(sum(r["hip_gap_sse_px2"] for r in hip) / sum(r["hip_gap_samples"] for r in hip)))
-                                       if (hip := [r for r in mo if r.get("hip_gap_sse_px2") is not None]) else None),
-            "hip_gaps_samples": int(sum(r.get("hip_gap_samples", 0) for r in mo)),
+            **_hip_pooled(mo),
             "credits": CREDITS,
         }
     return out

@@ -621,11 +621,11 @@ def _regression_validates(traj: Trajectories, X: np.ndarray, mask: np.ndarray, w
     """Whether the regression beats the kinematic trunk interpolation on stretches of the seen hip.
 
     Stretches as long as the median gap of ``mask`` are hidden (:func:`_probe_mask`) and predicted
-    both ways. Measured when this rule was chosen, against the renderer's truth: on synthetic side
-    views the trunk interpolation wins (0.9 against 4.5-8 px on hip gaps of 11-13 frames), on the
-    rendered real motion capture of ``scripts/bench_symmetry.py`` the regression (hip gaps 1.93 px
-    regressed everywhere, 2.19 px interpolated, 1.82 px with this check; repeat with
-    ``bench_symmetry.py --part mocap --hip-rule regress|interpolate|validate``, column "hip px").
+    both ways. On synthetic side views the trunk interpolation wins, on rendered real motion capture
+    the regression. Measured with ``scripts/bench_symmetry.py --hip-rule validate|regress|interpolate``
+    (the final chain's hip on every frame where the tracker lost it, against the renderer's truth,
+    pooled RMS): synthetic side views 1.88 px with this check, 3.31 px always regressing, 0.98 px never
+    (597 samples); real motion capture 2.51 / 2.50 / 3.82 px (8049 samples).
     """
     from .gaps import fill_gaps, runs
 
