@@ -14,8 +14,14 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 MOCAP = ROOT.parent / "shared" / "mocap"
-pytestmark = [pytest.mark.mocap,
-              pytest.mark.skipif(not MOCAP.is_dir(), reason=f"motion-capture clips not found at {MOCAP} (read-only shared data, absent outside the project machine)")]
+needs_mocap = [pytest.mark.mocap,
+               pytest.mark.skipif(not MOCAP.is_dir(), reason=f"motion-capture clips not found at {MOCAP} (read-only shared data, absent outside the project machine)")]
+
+
+def _mocap(test):
+    for mark in needs_mocap:
+        test = mark(test)
+    return test
 
 
 @pytest.fixture(scope="module")
@@ -26,6 +32,7 @@ def erm():
     return mod
 
 
+@_mocap
 @pytest.mark.parametrize("clip", ["walk/dataset-2_walk_normal_001.bvh", "walk/dataset-1_walk_tired_001.bvh"])
 def test_limp_motion_is_the_footnote3_resampling_of_the_walk(erm, clip):
     from vision_motion import read_bvh
@@ -47,6 +54,7 @@ def test_limp_motion_is_the_footnote3_resampling_of_the_walk(erm, clip):
     assert 0.05 * period < shift.max() < 0.5 * period
 
 
+@_mocap
 def test_quick_items_keep_the_morph_clips_and_cover_every_section(erm):
     args = erm.parse_args(["--quick", "--mocap", str(MOCAP)])
     its = erm.items(args)
@@ -58,7 +66,34 @@ def test_quick_items_keep_the_morph_clips_and_cover_every_section(erm):
     assert all((MOCAP / c).is_file() for c in clips)
 
 
+@_mocap
 def test_heading_diagnostic_options(erm):
     args = erm.parse_args(["--quick", "--mocap", str(MOCAP), "--diag-population", "60", "--example-directions"])
     assert args.diag_population == [60] and args.example_directions == []
     assert erm.parse_args(["--mocap", str(MOCAP)]).diag_population == [140]
+
+
+def _rows(hits_per_clip):
+    return [{"clip": f"c{k}", "pred": "walk" if hit else "run", "true": "walk"} for k, hits in enumerate(hits_per_clip) for hit in hits]
+
+
+@pytest.mark.parametrize("hits, expected", [([[True] * 3, [True] * 3], [1.0, 1.0]), ([[True] * 2, [False] * 2], [0.0, 1.0])])
+def test_clip_bootstrap_resamples_whole_clips(erm, hits, expected):
+    """All renderings right: the interval is the point; one clip right, one wrong: resampled clips span 0..1."""
+    assert erm.clip_bootstrap_ci(_rows(hits)) == pytest.approx(expected)
+
+
+def test_heading_floor_recovers_per_clip_lines_and_removes_per_direction_errors(erm):
+    """est = gain_c * true + offset_c per clip: the per-clip lines come back exactly; a purely per-direction error
+    (shrinkage shared by every clip) leaves nothing once removed, and the leave-one-clip-out recalibration undoes it."""
+    dirs = np.array([-45.0, -15.0, 15.0, 45.0])
+    lines = {"a": (0.8, 2.0), "b": (1.1, -1.0), "c": (0.95, 0.5)}
+    pairs = [({"clip": c, "direction": d}, {"direction_deg": g * d + o}) for c, (g, o) in lines.items() for d in dirs]
+    out = erm.heading_floor(pairs)
+    for c, (g, o) in lines.items():
+        assert out["clips"][c]["gain"] == pytest.approx(g) and out["clips"][c]["offset_deg"] == pytest.approx(o, abs=1e-9)
+    shared = [({"clip": c, "direction": d}, {"direction_deg": 0.85 * d + 1.0}) for c in "abc" for d in dirs]
+    flat = erm.heading_floor(shared)
+    assert flat["rms_deg"] > 3.0
+    assert flat["per_direction_bias_removed_rms_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert flat["affine_recalibration_loo_rms_deg"] == pytest.approx(0.0, abs=1e-9)
