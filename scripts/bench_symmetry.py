@@ -280,7 +280,9 @@ def main(argv=None) -> int:
     ap.add_argument("--mocap", type=Path, default=ROOT.parent / "shared" / "mocap")
     ap.add_argument("--directions", type=float, nargs="+", default=[-45, -30, -15, 0, 15, 30, 45])
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "bench_symmetry")
-    ap.add_argument("--hip-rule", choices=("validate", "regress", "interpolate"), default="validate",
+    from vision_motion.symmetry import HIP_RULES
+
+    ap.add_argument("--hip-rule", choices=HIP_RULES, default=HIP_RULES[0],
                     help="symmetry.fill_hip rule for a hip seen in most frames (default validate, the product's)")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -731,21 +731,21 @@ def body_and_gait(ok: list[dict], args: argparse.Namespace) -> dict:
                 "knee_angle_max_deg": float(angle(p, "hip", "left_knee", "left_ankle").max()),
                 "trunk_lean_deg": float(np.degrees(np.arctan2(p[:, I["head"], 0], p[:, I["head"], 1])).mean())}
 
+    d0 = min(args.directions, key=abs)
     rows: dict = {}
     for label in CLASSES:
-        d0 = min(args.directions, key=abs)
         its0 = [it for it in ok if it["kind"] == "straight" and it["true"] == label and it["direction"] == d0]
         if not its0:
             continue
         real_b = [body(np.asarray(read_bvh(args.mocap / it["clip"], head_offset_m=args.head_offset).joints3d)) for it in its0]
         real_g = [gait(np.asarray(it["pattern"].points)) for it in its0]
         syn_b = body(body_joints(label, np.linspace(0.0, 1.0, 50, endpoint=False)))
-        syn_g = gait(np.asarray(walker_pattern(label, azimuth=min(args.directions, key=abs)).points))
+        syn_g = gait(np.asarray(walker_pattern(label, azimuth=d0).points))
         for k in list(syn_b) + list(syn_g):
             vals = np.array([r[k] for r in (real_b if k in syn_b else real_g)])
             rows[f"{label}: {k}"] = {"real_mean": float(vals.mean()), "real_min": float(vals.min()), "real_max": float(vals.max()),
                                      "walker": float((syn_b if k in syn_b else syn_g)[k]), "n_clips": int(len(vals))}
-    print(f"\nf. body and gait of the real clips (direction {min(args.directions, key=abs):+g}) beside the synthetic walker the built-in prototypes come from")
+    print(f"\nf. body and gait of the real clips (direction {d0:+g}) beside the synthetic walker the built-in prototypes come from")
     print(f"   {'measure':34s} {'real mean':>9s} {'real range':>15s} {'walker':>7s}")
     for k, v in rows.items():
         print(f"   {k:34s} {v['real_mean']:9.3f} {v['real_min']:7.3f}..{v['real_max']:<7.3f} {v['walker']:7.3f}")

@@ -678,7 +678,7 @@ def fill_hip(traj: Trajectories, *, min_fraction: float = MIN_FRACTION, max_gap_
         :data:`INTERPOLATE_MAX_FRAMES` (shorter ones are left to
         :func:`vision_motion.gaps.fill_gaps`).
     max_gap_cycles : float, default HIP_MAX_GAP_CYCLES
-        (A hip seen in most frames is filled only if :func:`_regression_validates`.)
+        (What happens to a hip seen in most frames is set by ``rule``.)
     rule : {"validate", "regress", "interpolate"}, default "validate"
         For a hip seen in most frames: regress where the per-clip check says
         so, always, or never (see :data:`HIP_RULES`).
