@@ -35,7 +35,7 @@ def fail(param: str, expected: str, got: Any, fix: str = "") -> InputError:
     msg = f"{param}: expected {expected}, got {got}."
     if fix:
         msg += f" {fix}"
-    return InputError(msg)
+    return InputError(msg, param=param)
 
 
 def check_choice(value: Any, param: str, choices: Iterable[Any], fix: str = "") -> Any:

@@ -491,9 +491,9 @@ class MorphableModel:
         return mask
 
     def _design(self) -> np.ndarray:
-        from .weights import _proto_matrix
+        from .weights import prototype_matrix
 
-        return _proto_matrix(self.proto_tau_, self.proto_xi_, self.hyper_["lambda_a"])
+        return prototype_matrix(self.proto_tau_, self.proto_xi_, self.hyper_["lambda_a"])
 
     def _build_ls(self) -> None:
         """Per-style affine least-squares operators: c_k = M_k f + v_k (eq. 8 with sum(c) = 1)."""

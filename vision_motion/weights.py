@@ -106,7 +106,7 @@ def field_features(tau: Any, xi: Any, lambda_a: float = DEFAULT_LAMBDA_A) -> np.
     return f[0] if single else f
 
 
-def _proto_matrix(proto_tau: Any, proto_xi: Any, lambda_a: float) -> np.ndarray:
+def prototype_matrix(proto_tau: Any, proto_xi: Any, lambda_a: float) -> np.ndarray:
     """Design matrix F, shape (D, P), of the prototypes' features."""
     pt = check_array(proto_tau, "proto_tau", (None, N_STEPS))
     if len(pt) == 0:
@@ -153,7 +153,7 @@ def fit_weights_ls(
         The weights ``c``.
     """
     ridge = check_number(ridge, "ridge", low=0.0)
-    F = _proto_matrix(proto_tau, proto_xi, lambda_a)
+    F = prototype_matrix(proto_tau, proto_xi, lambda_a)
     f = np.atleast_2d(field_features(tau, xi, lambda_a))
     P = F.shape[1]
     if not sum_to_one:
@@ -317,7 +317,7 @@ class MSRMSolver:
     def __init__(self, proto_tau: Any, proto_xi: Any, W: Any, lambda_a: float = DEFAULT_LAMBDA_A, *,
                  nonneg: bool = True, sum_to_one: bool = True, solver: str = "CLARABEL") -> None:
         self.lambda_a = check_number(lambda_a, "lambda_a", low=0.0)
-        self._setup(_proto_matrix(proto_tau, proto_xi, self.lambda_a), W, nonneg, sum_to_one, solver)
+        self._setup(prototype_matrix(proto_tau, proto_xi, self.lambda_a), W, nonneg, sum_to_one, solver)
 
     @classmethod
     def from_design(cls, F: Any, W: Any, *, nonneg: bool = True, sum_to_one: bool = True, solver: str = "CLARABEL") -> MSRMSolver:
