@@ -23,7 +23,7 @@ a. walk vs run: (i) synthetic prototypes only: ``default_model()`` (4 styles; wa
    compared (fixed in advance, nothing tuned on the held-out clip): all directions as prototypes, or only the
    directions in --proto-directions as prototypes (the other directions train the direction network); sigma
    from --sigmas. Accuracy, confusion, smallest D_k margin (D_true - D_other). Every variant twice: with the
-   model's cadence prior (default; D_k combined with a per-class Gaussian on log meta["period_s"], see
+   model's cadence prior (default; D_k combined with a per-class Gaussian on log period_s, see
    ``MorphableModel``) and, from the same fit, "[no cadence prior]" (periods unknown: D_k of eq. 10 alone).
 a2. diagnostic: the synthetic-prototype models at other exponents w of the cadence likelihood (--cadence-weights;
    measured on these same clips, so not a held-out choice of w).
@@ -235,7 +235,7 @@ def load_patterns(its: list[dict], args: argparse.Namespace, reference) -> None:
             continue
         d = it["direction"] if it["direction"] is not None else (it.get("facing_toward_camera_deg") or 0.0)
         it["pattern"] = pat.replace(label=it["true"], params={"direction_deg": float(d), "azimuth_deg": float(d), "elevation_deg": float(args.elevation)})
-        it.update(frames_used=pat.meta.get("frames_used"), period_frames=pat.meta.get("period_frames"), period_s=pat.meta.get("period_s"),
+        it.update(frames_used=pat.meta.get("frames_used"), period_frames=pat.meta.get("period_frames"), period_s=pat.period_s,
                   mirrored=pat.meta.get("mirrored"))
         if it["kind"] == "other":  # truth over the frames the pattern used (turns: the heading changes along the clip)
             from vision_motion import read_bvh
@@ -409,7 +409,7 @@ def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
     no clip is scored with a ``w`` that saw it. Also with the one-standard-error rule (the smallest w whose mean over
     the other clips is within one standard error, over clips, of the best; added after the plain rule's result)."""
     pats = [it["pattern"] for it in wr]
-    periods = [it["pattern"].meta.get("period_s") for it in wr]
+    periods = [it["pattern"].period_s for it in wr]
     clips = np.array([it["clip"] for it in wr])
     y = np.array([CLASSES.index(it["true"]) for it in wr])
     out: dict = {}
@@ -456,8 +456,8 @@ def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
 def period_fit_predict(train, test):
     """Diagnostic: the label of the training pattern with the nearest gait period (seconds) -- the cadence that
     the normalisation to one 21-step cycle removes."""
-    tp = np.array([it["pattern"].meta["period_s"] for it in train])
-    return [train[int(np.argmin(np.abs(tp - it["pattern"].meta["period_s"])))]["true"] for it in test]
+    tp = np.array([it["pattern"].period_s for it in train])
+    return [train[int(np.argmin(np.abs(tp - it["pattern"].period_s)))]["true"] for it in test]
 
 
 def baseline_fit_predict(train, test):
@@ -768,7 +768,7 @@ def morph_real(ok: list[dict], args: argparse.Namespace) -> dict:
     w, r = pick[MORPH_CLIPS[0]], pick[MORPH_CLIPS[1]]
     m = MorphableModel().fit([w["pattern"], r["pattern"]], names=["real_walk", "real_run"])
     path = args.out / "morph_real_walk_run.mp4"
-    period_s = 0.5 * (w["pattern"].meta["period_s"] + r["pattern"].meta["period_s"])
+    period_s = 0.5 * (w["pattern"].period_s + r["pattern"].period_s)
     info = write_morph(path, m, {"real_walk": 0.5, "real_run": 0.5}, period_s=period_s)
     info.update(walk=f"{w['clip']} @ {w['direction']:+.0f}", run=f"{r['clip']} @ {r['direction']:+.0f}", period_s=period_s)
     print(f"\nd. morph: 50/50 {info['walk']} + {info['run']} -> {info['video']} ({info['n_frames']} frames, period {period_s:.2f} s, "

@@ -420,13 +420,13 @@ def test_cache_dir_setting(monkeypatch, value, expected):
 
 
 def _no_period(p):
-    return p.replace(meta={k: v for k, v in p.meta.items() if k != "period_s"})
+    return p.replace(period_s=None)
 
 
 def test_walker_patterns_carry_their_period():
     for s, seed in (("walk", None), ("run", 3)):
         p = walker_pattern(s, random_state=seed)
-        assert p.meta["period_s"] == pytest.approx(1.0 / p.meta["cadence_hz"])
+        assert p.period_s == pytest.approx(1.0 / p.meta["cadence_hz"])
 
 
 def test_cadence_prior_fitted_from_training_periods(small):
@@ -487,8 +487,8 @@ def test_cadence_prior_formula_and_direction(small, w):
     sr = small.analyse_batch([amb], periods=[1.0 / 1.4])[0]["scores"]
     assert sw["walk"] > 0.9 and sr["run"] > 0.9, (sw, sr, ia, ib)
     # the period is read from Pattern meta by default, and by analyse / classify
-    assert small.analyse(amb.replace(meta={"period_s": 1.0 / 1.4}))["label"] == "run"
-    assert small.classify(amb.replace(meta={"period_s": 1.0 / 0.9}))["label"] == "walk"
+    assert small.analyse(amb.replace(period_s=1.0 / 1.4))["label"] == "run"
+    assert small.classify(amb.replace(period_s=1.0 / 0.9))["label"] == "walk"
 
 
 @pytest.mark.parametrize("T", [1e-6, 1e-3, 1e3, 1e9])
@@ -565,7 +565,7 @@ def test_view_pattern_is_walker_pattern_at_any_direction(style, d, e, m, seed):
     pts = pts - pts[:, HIP:HIP + 1]
     np.testing.assert_allclose(p.points, pts / np.linalg.norm(pts[:, HEAD] - pts[:, HIP], axis=-1).mean(), atol=1e-12)
     assert p.params["azimuth_deg"] == d and p.label == style
-    assert p.meta["period_s"] == walker_pattern(style, march_degree=m, random_state=seed).meta["period_s"]
+    assert p.period_s == walker_pattern(style, march_degree=m, random_state=seed).period_s
     if abs(d) <= 45:
         np.testing.assert_array_equal(p.points, walker_pattern(style, azimuth=d, elevation=e, march_degree=m, random_state=seed).points)
 

@@ -245,7 +245,7 @@ def test_metadata_and_fourier_residual():
     traj, mo = walker_tracks("walk", cycles=3.0, noise=0.5)
     pat = pp.make_pattern(traj)
     m = pat.meta
-    assert m["period_s"] == pytest.approx(m["period_frames"] / FPS)
+    assert pat.period_s == pytest.approx(m["period_frames"] / FPS)
     assert m["fps"] == FPS and m["fourier_order"] == pp.DEFAULT_ORDER
     hh_px = PX_PER_M * np.linalg.norm(mo.joints3d[:, HEAD, :2] - mo.joints3d[:, HIP, :2], axis=1).mean()
     # the residual is the noise of (marker - hip): sqrt(2) x 0.5 px, in hip-head units, less the fitted dof

@@ -161,13 +161,18 @@ class Pattern:
         Known continuous parameters, e.g. ``direction_deg``, ``azimuth_deg``,
         ``elevation_deg``, ``march_degree``.
     meta : dict
-        JSON-serialisable provenance (period, mirrored, Fourier residual ...).
+        JSON-serialisable provenance (mirrored, Fourier residual ...).
+    period_s : float or None
+        Duration of the gait cycle in seconds (it feeds the model's cadence
+        prior), or None when unknown. A ``meta["period_s"]`` (files saved
+        before this field existed) is moved here when the field is not given.
     """
 
     points: np.ndarray
     label: str | None = None
     params: Mapping[str, float] = field(default_factory=dict)
     meta: Mapping[str, Any] = field(default_factory=dict)
+    period_s: float | None = None
 
     def __post_init__(self) -> None:
         _set(self, "points", _frozen(check_array(self.points, "points", (N_STEPS, N_MARKERS, 2))))
@@ -175,7 +180,14 @@ class Pattern:
             raise fail("label", "a string or None", type(self.label).__name__)
         params = {str(k): check_number(v, f"params[{k!r}]") for k, v in dict(self.params).items()}
         _set(self, "params", params)
-        _set(self, "meta", _meta(self.meta, "meta"))
+        meta = _meta(self.meta, "meta")
+        legacy = meta.pop("period_s", None)
+        period = self.period_s if self.period_s is not None else legacy
+        if period is not None:
+            period = check_number(period, "period_s", low=0.0, low_inclusive=False,
+                                  fix="Pass the cycle duration in seconds, or None when it is unknown.")
+        _set(self, "period_s", period)
+        _set(self, "meta", meta)
 
     def replace(self, **changes: Any) -> Pattern:
         """Return a copy with some fields replaced."""

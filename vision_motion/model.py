@@ -170,15 +170,15 @@ def _check_periods(periods: Any, n: int | None) -> np.ndarray:
     bad = ~np.isnan(arr) & ~(np.isfinite(arr) & (arr > 0))
     if bad.any():
         raise fail("periods", "positive finite gait periods in seconds (or None = unknown)", f"{arr[bad][0]!r}",
-                   "Pass the cycle duration, e.g. pattern.meta['period_s'].")
+                   "Pass the cycle duration, e.g. pattern.period_s.")
     return arr
 
 
 def _pattern_periods(pats: list | None, n: int) -> np.ndarray:
-    """``meta["period_s"]`` of each Pattern (NaN where missing, for arrays, or when ``pats`` is None)."""
+    """``period_s`` of each Pattern (NaN where missing, for arrays, or when ``pats`` is None)."""
     if pats is None:
         return np.full(n, np.nan)
-    vals = [p.meta.get("period_s") if isinstance(p, Pattern) else None for p in pats]
+    vals = [p.period_s if isinstance(p, Pattern) else None for p in pats]
     return _check_periods(vals, n)
 
 
@@ -230,7 +230,7 @@ class MorphableModel:
         normalises every cycle to one period and so discards cadence). At
         :meth:`fit`, per class ``k``, a Gaussian on ``log(period_s)`` of the
         training patterns (prototypes and examples) that carry
-        ``meta["period_s"]``: mean ``mu_k``, standard deviation
+        ``period_s``: mean ``mu_k``, standard deviation
         ``s_k = max(std, cadence_sd_floor)``. At analysis, for an input with
         period ``T``::
 
@@ -401,7 +401,7 @@ class MorphableModel:
         for k in self.classes_:
             lp = np.log(periods[(labels_a == k) & np.isfinite(periods)])
             if not lp.size:
-                log.info("cadence prior off: no training pattern of style %s has meta['period_s']", k)
+                log.info("cadence prior off: no training pattern of style %s has a period_s", k)
                 return None
             sd = float(lp.std(ddof=1)) if lp.size > 1 else 0.0
             out[k] = (float(lp.mean()), max(sd, self.hyper_["cadence_sd_floor"]))
@@ -577,7 +577,7 @@ class MorphableModel:
         patterns : list of Pattern or ndarray, shape (B, N_STEPS, N_MARKERS, 2)
         periods : array_like of float or None, shape (B,), optional
             Gait period (s) of each pattern for the cadence prior (NaN / None
-            = unknown). Default: ``meta["period_s"]`` of Pattern inputs,
+            = unknown). Default: ``period_s`` of Pattern inputs,
             unknown for arrays.
         """
         self._check_fitted()
@@ -629,7 +629,7 @@ class MorphableModel:
     def analyse(self, pattern: Any) -> dict[str, Any]:
         """Everything about one pattern: ``label``, ``scores``, ``weights`` and the estimated parameters.
 
-        A Pattern's ``meta["period_s"]`` feeds the cadence prior (see the class doc).
+        A Pattern's ``period_s`` feeds the cadence prior (see the class doc).
         """
         pts = _one_pattern(pattern)
         period = _pattern_periods([pattern], 1)

@@ -191,7 +191,7 @@ def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = Fals
         model = default_model()
     pattern = load_pattern(path, reference=alignment_reference(model), progress=progress)
     out = {"file": str(path), **recognise(pattern, model)}
-    out["period_s"] = pattern.meta.get("period_s")
+    out["period_s"] = pattern.period_s
     out["seconds"] = time.perf_counter() - t0
     log.info("%s: %s in %.2f s", Path(path).name, out["label"], out["seconds"])
     return out

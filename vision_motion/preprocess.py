@@ -940,8 +940,8 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
     Returns
     -------
     Pattern
-        ``label=None``, ``params={}``; ``meta`` holds ``period_frames``,
-        ``period_s``, ``fps``, ``fourier_order``, ``fourier_residual`` (RMS,
+        ``label=None``, ``params={}``, ``period_s``; ``meta`` holds ``period_frames``,
+        ``fps``, ``fourier_order``, ``fourier_residual`` (RMS,
         hip-head units), ``mirrored``, ``facing_source``, ``travel_per_cycle``,
         ``start_phase`` (cycles from clip frame 0), ``start_frame`` (the first
         frame inside ``frames_used`` where the cycle starts), ``frames_used``
@@ -995,7 +995,6 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
     start_frame = first + ((alignment.start_phase * period - first) % period)
     meta: dict[str, Any] = {
         "period_frames": period,
-        "period_s": period / fps,
         "fps": fps,
         "fourier_order": order,
         "fourier_residual": fit.residual,
@@ -1019,4 +1018,4 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
                     "may be unreliable", fit.residual, RESIDUAL_WARNING)
     log.info("pattern: period %.2f frames (%.3f s), cycles %d (frames %d-%d), residual %.4f, mirrored %s (%s)",
              period, period / fps, k, first, last, fit.residual, mirrored, source)
-    return Pattern(points, label=None, params={}, meta=meta)
+    return Pattern(points, label=None, params={}, meta=meta, period_s=period / fps)

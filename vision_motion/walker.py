@@ -835,7 +835,7 @@ def walker_pattern(
     Pattern
         ``points (N_STEPS, N_MARKERS, 2)`` (x = walking direction at azimuth 0,
         y up), ``label=style``, ``params={"azimuth_deg", "elevation_deg", "march_degree"}``,
-        ``meta["period_s"] = 1 / cadence_hz`` (the gait period, as patterns made from clips carry it).
+        ``period_s = 1 / cadence_hz`` (the gait period, as patterns made from clips carry it).
     """
     style = _check_style(style)
     m = _check_march(style, march_degree)
@@ -858,5 +858,6 @@ def _projected_pattern(style: str, azimuth: float, elevation: float, m: float, r
         label=style,
         params={"azimuth_deg": azimuth, "elevation_deg": elevation, "march_degree": m},
         meta={"source": "vision_motion.walker", "seed": int(random_state) if isinstance(random_state, (int, np.integer)) else None,
-              "cadence_hz": params.cadence_hz, "stride_m": params.stride_m, "period_s": 1.0 / params.cadence_hz},
+              "cadence_hz": params.cadence_hz, "stride_m": params.stride_m},
+        period_s=1.0 / params.cadence_hz,
     )

@@ -58,11 +58,11 @@ def run(args: argparse.Namespace) -> int:
     save(args.output, pattern)
     m = pattern.meta
     if args.json:
-        keys = ("period_frames", "period_s", "fps", "fourier_order", "fourier_residual", "mirrored", "facing_source",
+        keys = ("period_frames", "fps", "fourier_order", "fourier_residual", "mirrored", "facing_source",
                 "frames_used", "cycles_used", "start_phase", "scale_px")
-        print(json.dumps(to_jsonable({"output": args.output, **{k: m[k] for k in keys}}), indent=2))
+        print(json.dumps(to_jsonable({"output": args.output, "period_s": pattern.period_s, **{k: m[k] for k in keys}}), indent=2))
     elif not args.quiet:
-        print(f"{args.output}: period {m['period_frames']:.2f} frames ({m['period_s']:.3f} s), frames "
+        print(f"{args.output}: period {m['period_frames']:.2f} frames ({pattern.period_s:.3f} s), frames "
               f"{m['frames_used'][0]}-{m['frames_used'][1]} ({m['cycles_used']} cycles), Fourier residual "
               f"{m['fourier_residual']:.4f}{', mirrored' if m['mirrored'] else ''}")
     return 0
