@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import os
 
+import _reference_tracking as reference
 import cv2
 import numpy as np
 import pytest
@@ -106,9 +107,9 @@ def test_window_detection_is_subpixel_through_mp4(tmp_path, noise_seed):
 
 
 @pytest.mark.parametrize("half, step", [(12, 1), (90, 3), (7, 3), (40, 6)])
-def test_compiled_window_measurement_matches_numpy(tmp_path, monkeypatch, half, step):
-    # the numba kernel and the vectorised numpy reference, on real mp4 frames, windows partly outside the frame
-    # and empty (NaN centres, windows away from every marker)
+def test_compiled_window_measurement_matches_reference(tmp_path, half, step):
+    # the numba kernel and the naive reference (tests/_reference_tracking.py), on real mp4 frames, windows
+    # partly outside the frame and empty (NaN centres, windows away from every marker)
     rng = np.random.default_rng(half)
     pts = np.stack([_layout(rng) for _ in range(3)])
     frames = list(video.iter_frames(_clip(tmp_path / "still.mp4", pts, seed=half)))
@@ -116,11 +117,8 @@ def test_compiled_window_measurement_matches_numpy(tmp_path, monkeypatch, half, 
     for f, p in zip(frames, pts):
         centres = np.concatenate([p + rng.uniform(-3, 3, p.shape), rng.uniform(-15, [W + 15, H + 15], (6, 2)), [[np.nan, 5.0]]])
         markers = np.concatenate([np.arange(N_MARKERS), rng.integers(0, N_MARKERS, 7)])
-        res = {}
-        for engine in ("numba", "numpy"):
-            monkeypatch.setattr(detect, "_ENGINE", engine)
-            res[engine] = detect.detect_in_windows(f, centres, markers, half, model, step=step)
-        a, b = res["numba"], res["numpy"]
+        a = detect.detect_in_windows(f, centres, markers, half, model, step=step)
+        b = reference.detect_in_windows(f, centres, markers, half, model, step=step)
         np.testing.assert_array_equal(np.isnan(a.centers), np.isnan(b.centers))
         np.testing.assert_array_equal(a.clipped, b.clipped)
         np.testing.assert_allclose(a.centers, b.centers, rtol=0, atol=1e-4)
@@ -129,18 +127,15 @@ def test_compiled_window_measurement_matches_numpy(tmp_path, monkeypatch, half, 
 
 
 @pytest.mark.parametrize("step", [1, 3])
-def test_compiled_coarse_peaks_match_numpy(tmp_path, monkeypatch, step):
+def test_compiled_coarse_peaks_match_reference(tmp_path, step):
     rng = np.random.default_rng(step)
     pts = np.stack([_layout(rng) for _ in range(2)])
     frames = list(video.iter_frames(_clip(tmp_path / "still.mp4", pts, seed=step)))
     model = detect.estimate_color_model(frames[0])
     for f, p in zip(frames, pts):
         for region in (None, (40, 30, 200, 180)):
-            res = {}
-            for engine in ("numba", "numpy"):
-                monkeypatch.setattr(detect, "_ENGINE", engine)
-                res[engine] = detect.coarse_peaks(f, np.arange(N_MARKERS), model, step=step, region=region)
-            (ca, sa), (cb, sb) = res["numba"], res["numpy"]
+            ca, sa = detect.coarse_peaks(f, np.arange(N_MARKERS), model, step=step, region=region)
+            cb, sb = reference.coarse_peaks(f, np.arange(N_MARKERS), model, step=step, region=region)
             np.testing.assert_array_equal(ca, cb)
             np.testing.assert_allclose(sa, sb, rtol=1e-5)
             # whole frame: every marker's peak lies on its disc
@@ -164,9 +159,15 @@ def test_projection_matches_hsv_hue():
     # the chroma angle used for the weights is the HSV hue at the marker colours
     bgr = np.asarray(MARKER_COLORS_BGR, np.uint8)[None]
     hue = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)[0, :, 0].astype(float) * 2
-    w = detect.marker_weights(bgr.reshape(1, -1, 3).repeat(N_MARKERS, 0), np.arange(N_MARKERS), detect.ColorModel())
-    # each colour weighs only for its own marker
-    assert np.all((w > 0) == np.eye(N_MARKERS, dtype=bool))
+    # each colour weighs only for its own marker: a 5 x 5 patch of every pure colour on grey (no chroma),
+    # measured for every marker in a window covering just that patch
+    strip = np.full((7, 7 * N_MARKERS, 3), 118, np.uint8)
+    for k in range(N_MARKERS):
+        strip[1:6, 7 * k + 1:7 * k + 6] = bgr[0, k]
+    colour, marker = np.divmod(np.arange(N_MARKERS * N_MARKERS), N_MARKERS)
+    centres = np.stack([7.0 * colour + 3, np.full(colour.size, 3.0)], axis=1)
+    res = detect.detect_in_windows(strip, centres, marker, 2, detect.ColorModel())
+    assert np.all((res.area > 0).reshape(N_MARKERS, N_MARKERS) == np.eye(N_MARKERS, dtype=bool))
     from vision_motion.markers import MARKER_HUES_DEG
 
     assert np.allclose(np.minimum(np.abs(hue - MARKER_HUES_DEG), 360 - np.abs(hue - MARKER_HUES_DEG)), 0, atol=2)
@@ -260,26 +261,57 @@ def test_small_markers_are_tracked(tmp_path):
     assert np.median(err) < 0.3 and err.max() < 1.0
 
 
-def test_threaded_reader_matches_plain_reader(moving):
-    path = moving[0]
-    a = list(video.iter_frames(path))
-    b = list(video.iter_frames_threaded(path, chunk=3))
-    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
-    gen = video.iter_frames_threaded(path, chunk=2, buffer=1)
-    next(gen)
-    gen.close()                                    # stopping early ends the thread
-
-
-def test_compiled_tracker_matches_numpy_reference(moving, monkeypatch):
-    # the compiled window measurement, region search and per-frame update against the numpy code, on a clip
-    # with a hidden marker (search, loss and re-acquisition)
+def test_compiled_tracker_matches_reference(moving, monkeypatch):
+    # the compiled window measurement, region search and per-frame update against the naive reference
+    # (tests/_reference_tracking.py), on a clip with a hidden marker (search, loss and re-acquisition)
     path, _, _, compiled = moving
-    monkeypatch.setattr(detect, "_ENGINE", "numpy")
-    assert tracker._update_kernel() is None
-    reference = track_video(path)
-    np.testing.assert_array_equal(compiled.visible, reference.visible)
-    np.testing.assert_allclose(compiled.points, reference.points, rtol=0, atol=1e-4)
-    assert compiled.meta["markers"] == reference.meta["markers"]
+    calls = {"detect_in_windows": 0, "coarse_peaks": 0, "judge_and_update": 0}
+
+    def counted(name):
+        def run(*args, **kwargs):
+            calls[name] += 1
+            return getattr(reference, name)(*args, **kwargs)
+        return run
+
+    monkeypatch.setattr(detect, "detect_in_windows", counted("detect_in_windows"))
+    monkeypatch.setattr(detect, "coarse_peaks", counted("coarse_peaks"))
+    monkeypatch.setattr(tracker, "_update_kernel", lambda: counted("judge_and_update"))
+    reference_run = track_video(path)
+    assert min(calls.values()) > 0, calls          # every hot loop ran on the reference
+    np.testing.assert_array_equal(compiled.visible, reference_run.visible)
+    np.testing.assert_allclose(compiled.points, reference_run.points, rtol=0, atol=1e-4)
+    assert compiled.meta["markers"] == reference_run.meta["markers"]
+
+
+def test_compiled_update_matches_reference():
+    # the per-frame judging and update on random states: some markers lost, some missed for a few frames,
+    # some measured areas implausible
+    rng = np.random.default_rng(11)
+    n = N_MARKERS
+    for trial in range(20):
+        state = tracker._State(pos=rng.uniform(0, 300, (n, 2)), vel=rng.normal(0, 2, (n, 2)), acc=rng.normal(0, 0.3, (n, 2)),
+                               seen=rng.uniform(0, 300, (n, 2)), streak=rng.integers(0, 5, n),
+                               area=rng.uniform(40, 60, n), miss=rng.integers(0, 4, n) * (rng.random(n) < 0.4),
+                               lk_run=rng.integers(0, 3, n), lost=rng.random(n) < 0.2)
+        idx = np.sort(rng.choice(n, rng.integers(1, n + 1), replace=False)).astype(np.int64)
+        cen = rng.uniform(0, 300, (idx.size, 2))
+        typical = state.area[idx].copy()
+        area = typical * np.where(rng.random(idx.size) < 0.7, rng.uniform(0.9, 1.15, idx.size), rng.uniform(0.1, 2.5, idx.size))
+        results = []
+        for update in (tracker._update_kernel(), reference.judge_and_update):
+            st = tracker._State(*(a.copy() for a in state))
+            reacquired = np.zeros(n, np.int64)
+            out = np.full((n, 2), np.nan)
+            vis = np.zeros(n, bool)
+            ratio, good, back = update(st, idx, cen, area, typical, 0.85, 1.25, 0.1, reacquired, out, vis)
+            results.append((ratio, good, back, st, reacquired, out, vis))
+        (ra, ga, ba, sa, qa, oa, va), (rb, gb, bb, sb, qb, ob, vb) = results
+        np.testing.assert_allclose(ra, rb, rtol=1e-12)
+        np.testing.assert_array_equal(ga, gb)
+        assert ba == bb and np.array_equal(qa, qb) and np.array_equal(va, vb)
+        np.testing.assert_allclose(oa, ob, rtol=1e-12)
+        for name, x, y in zip(tracker._State._fields, sa, sb):
+            np.testing.assert_allclose(x, y, rtol=1e-12, err_msg=name)
 
 
 @pytest.mark.parametrize("threads", [None, 1])

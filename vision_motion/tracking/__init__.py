@@ -16,8 +16,6 @@ _EXPORTS = {
     "write_video": "video",
     "track_video": "tracker",
     "TrackerOptions": "tracker",
-    "iter_frames_threaded": "video",
-    "open_video_threaded": "video",
     "open_video": "video",
 }
 

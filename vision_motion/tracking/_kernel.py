@@ -1,16 +1,16 @@
-"""Compiled window measurement of :mod:`vision_motion.tracking.detect` (numba).
+"""Compiled hot loops of the tracking stage (numba): window measurement, region search, per-frame update.
 
-:func:`measure_windows` computes for every window what the vectorised numpy
-code of :func:`vision_motion.tracking.detect.detect_in_windows` computes: the
-colour weight of every pixel read (chroma along the marker's hue minus the
-noise floor, where the hue is within the band; see
-:func:`vision_motion.tracking.detect.marker_weights`), their sum and first
-moments, with pixels outside the frame weighing nothing. It reads the frame in
-place (no gather of the windows into a new array) and skips the weight test of
-pixels whose chroma is below the floor, so a window costs a few microseconds;
-the numpy implementation stays as the readable reference and the fallback
-(``tests/test_tracking.py`` compares the two). ``nogil``: the decoding thread
-runs meanwhile. Compiled code is cached on disk (``cache=True``).
+:func:`measure_windows` gives every window the colour weight of each pixel it
+reads (chroma along the marker's hue minus the noise floor, where the hue is
+within the band; see :mod:`vision_motion.tracking.detect`), their sum and
+first moments, with pixels outside the frame weighing nothing. It reads the
+frame in place (no gather of the windows into a new array) and skips the hue
+test of pixels whose chroma is below the floor, which keeps the per-frame cost
+small (measured by ``scripts/bench_tracking.py``). ``tests/_reference_tracking.py``
+holds plain reference loops of the three kernels that the tests compare them
+with. ``nogil``: the decoding thread runs meanwhile. Compiled code is cached on
+disk (``cache=True``); the stage modules load this module lazily through
+:func:`vision_motion._compiled.compiled`.
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def measure_windows(frame, centers, markers, half, step, folded, floor, denom, o
     markers : ndarray, shape (M,), int64
     half, step : int
         Window half-size; every ``step``-th row and column is read, at offsets
-        ``-(half // step) * step .. half`` (as ``detect._window_template``).
+        ``-(half // step) * step .. half``.
     folded : ndarray, shape (N_MARKERS, 3, 3), float32
         BGR -> (p, t p - q, t p + q) per marker (``detect._folded``).
     floor : float
@@ -55,7 +55,7 @@ def measure_windows(frame, centers, markers, half, step, folded, floor, denom, o
         clipped[i] = False
         cxf, cyf = centers[i, 0], centers[i, 1]
         if not (np.isfinite(cxf) and np.isfinite(cyf)):
-            clipped[i] = reach > 0          # as the numpy code, which puts such a window at (0, 0)
+            clipped[i] = reach > 0          # such a window stands at (0, 0)
             continue
         x0 = int(np.rint(cxf))
         y0 = int(np.rint(cyf))
@@ -98,8 +98,7 @@ def measure_windows(frame, centers, markers, half, step, folded, floor, denom, o
 def coarse_peaks(frame, markers, xs, ys, folded, floor, centers, best):  # pragma: no cover - compiled
     """Strongest 3 x 3 neighbourhood of colour weights on a coarse grid, per marker.
 
-    What :func:`vision_motion.tracking.detect.coarse_peaks` computes with numpy:
-    the weight of each marker at the grid points ``(xs[i], ys[j])``, summed over
+    The loop of :func:`vision_motion.tracking.detect.coarse_peaks`: the weight of each marker at the grid points ``(xs[i], ys[j])``, summed over
     3 x 3 grid neighbourhoods; ``centers[k]`` gets the grid point (x, y) at the
     centre of the strongest one (the first in row-major order on ties), NaN when
     every sum is 0, and ``best[k]`` that sum.
@@ -147,20 +146,50 @@ def coarse_peaks(frame, markers, xs, ys, folded, floor, centers, best):  # pragm
 
 
 @njit(cache=True, nogil=True)
-def judge_and_update(idx, cen, area, typical, lo, hi, smoothing, pos, vel, acc, seen, streak, s_area, miss, lk_run,
-                     lost, reacquired, out, vis, ratio, good):  # pragma: no cover - compiled
+def judge_and_update(state, idx, cen, area, typical, lo, hi, smoothing, reacquired, out, vis):  # pragma: no cover - compiled
     """The judging and state update of :meth:`vision_motion.tracking.tracker._Tracker.step` for measured markers.
 
-    ``ratio`` (M,) gets area / typical, divided by the mean ratio of the
-    plausible markers (0.6-1.6) when there are at least three; ``good`` (M,)
-    marks ratios within [lo, hi]. Every good marker ``m = idx[j]`` takes the
-    measurement ``cen[j]``: velocity over the frames since its last measurement,
-    acceleration from two measured steps, streak, expected area (running mean
-    with weight ``smoothing``), miss and LK counters reset, and a lost marker
-    is back (velocity and acceleration 0, ``reacquired[m] += 1``); ``out`` and
-    ``vis`` get the point. Returns the number of markers back from lost.
+    Parameters
+    ----------
+    state : vision_motion.tracking.tracker._State
+        Per-marker tracking state (arrays of length N_MARKERS), updated in place.
+    idx : ndarray, shape (M,), int64
+        Markers measured in this frame.
+    cen : ndarray, shape (M, 2), float64
+        Their measured centres (x, y).
+    area, typical : ndarray, shape (M,), float64
+        Their measured and expected blob areas.
+    lo, hi : float
+        Range of the (relative) area ratio of a visible marker.
+    smoothing : float
+        Weight of the newest area in the running expected area.
+    reacquired : ndarray, shape (N_MARKERS,), int64
+        Count of re-acquisitions per marker, updated in place.
+    out : ndarray, shape (N_MARKERS, 2), float64; vis : ndarray, shape (N_MARKERS,), bool
+        This frame's points and visibility, set for the good markers.
+
+    Returns
+    -------
+    ratio : ndarray, shape (M,), float64
+        area / typical, divided by the mean ratio of the plausible markers
+        (0.6-1.6) when there are at least three.
+    good : ndarray, shape (M,), bool
+        Ratios within [lo, hi].
+    back : int
+        Number of markers back from lost.
+
+    Every good marker ``m = idx[j]`` takes the measurement ``cen[j]``:
+    velocity over the frames since its last measurement, acceleration from two
+    measured steps, streak, expected area (running mean with weight
+    ``smoothing``), miss and LK counters reset, and a lost marker is back
+    (velocity and acceleration 0, ``reacquired[m] += 1``); ``out`` and ``vis``
+    get the point.
     """
+    pos, vel, acc, seen, streak = state.pos, state.vel, state.acc, state.seen, state.streak
+    s_area, miss, lk_run, lost = state.area, state.miss, state.lk_run, state.lost
     n = idx.shape[0]
+    ratio = np.empty(n)
+    good = np.empty(n, np.bool_)
     total = 0.0
     count = 0
     for j in range(n):
@@ -201,4 +230,4 @@ def judge_and_update(idx, cen, area, typical, lo, hi, smoothing, pos, vel, acc, 
         miss[m] = 0
         lk_run[m] = 0
         vis[m] = True
-    return back
+    return ratio, good, back

@@ -19,22 +19,24 @@ of the weights divided by the full chroma of the colour is the blob's area in
 pixels; it does not change under blur, so it tells a partly covered marker
 (area too small) from a blurred one.
 
-Two searches are offered: :func:`detect_in_windows` measures many markers at
+Three searches are offered: :func:`detect_in_windows` measures many markers at
 once in small square windows around predicted positions (only the windows are
-read; a compiled loop, :mod:`vision_motion.tracking._kernel`, with this
-module's vectorised numpy code as the reference and fallback), and :func:`detect_full_frame` finds candidate blobs of the
-given markers in the whole frame (optionally subsampled) with HSV thresholds and
-connected components, to start tracking and to re-acquire a lost marker.
+read), :func:`coarse_peaks` finds where each marker's colour is strongest on a
+coarse grid, both compiled loops (:mod:`vision_motion.tracking._kernel`), and
+:func:`detect_full_frame` finds candidate blobs of the given markers in the
+whole frame (optionally subsampled) with HSV thresholds and connected
+components, to start tracking and to re-acquire a lost marker.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import cv2
 import numpy as np
 
 from .._compiled import compiled
-from ..markers import MARKER_COLORS_BGR, MARKER_HUES_DEG, N_MARKERS
+from ..markers import MARKER_COLORS_BGR, MARKER_HUES_DEG
 
 HUE_TOL_DEG: float = 12.0
 """Default half-width of the hue band of a marker (the hues are 30 degrees apart)."""
@@ -122,31 +124,6 @@ def _folded(tan_tol: float) -> np.ndarray:
     return m
 
 
-def marker_weights(pixels: np.ndarray, markers: np.ndarray, model: ColorModel) -> np.ndarray:
-    """Weight of every pixel for its marker.
-
-    Parameters
-    ----------
-    pixels : ndarray, shape (M, N, 3)
-        BGR values (any numeric dtype) of ``N`` pixels for each of ``M`` queries.
-    markers : ndarray, shape (M,), int
-        Marker index of each query.
-
-    Returns
-    -------
-    ndarray, shape (M, N), float32
-        ``max(p - floor, 0)`` where the hue is within the band, else 0.
-    """
-    folded = _folded(model.tan_tol)
-    if not (len(markers) == N_MARKERS and markers[0] == 0 and markers[-1] == N_MARKERS - 1):
-        folded = folded[markers]
-    r = np.matmul(pixels.astype(np.float32), folded)
-    w = r[..., 0] - np.float32(model.floor)
-    np.maximum(w, 0, out=w)
-    w *= np.minimum(r[..., 1], r[..., 2]) >= 0
-    return w
-
-
 @dataclass(frozen=True)
 class WindowResult:
     """Measurements of markers in windows.
@@ -166,61 +143,21 @@ class WindowResult:
     clipped: np.ndarray
 
 
-def _window_template(half: int, width: int, step: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """Flat-index offsets (K*K,) of a window in a frame of ``width``, and the moment basis (K*K, 3)."""
-    ar = np.arange(-(half // step) * step, half + 1, step)
-    dy, dx = np.meshgrid(ar, ar, indexing="ij")
-    basis = np.stack([np.ones(dx.size), dx.ravel(), dy.ravel()], axis=1).astype(np.float32)
-    return (dy * width + dx).ravel(), basis
-
-
-_TEMPLATES: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray]] = {}
-
-
-def _window_view(frame: np.ndarray, reach: int, step: int) -> np.ndarray:
-    """Strided view (h', w', K, K, 3) of every window of the frame: ``view[y, x]`` is the window
-    whose top-left pixel is (x, y), reading every ``step``-th row and column over ``2 reach + 1`` pixels
-    (no copy; fancy-indexing it gathers whole windows, much faster than a flat ``take``)."""
-    h, w = frame.shape[:2]
-    k = 2 * (reach // step) + 1
-    s0, s1 = frame.strides[:2]
-    return np.ndarray((h - 2 * reach, w - 2 * reach, k, k, 3), np.uint8, frame, 0, (s0, s1, step * s0, step * s1, 1))
-
-
-_ENGINE = "numba"
-"""Implementation of :func:`detect_in_windows`: "numba" (compiled, :mod:`vision_motion.tracking._kernel`)
-or "numpy" (vectorised; the readable reference, and the fallback without numba)."""
-
-
-def _kernel(name: str = "measure_windows"):
-    """The compiled function ``name`` of :mod:`vision_motion.tracking._kernel`, or None (numba missing or disabled)."""
-    return compiled("tracking._kernel", name) if _ENGINE == "numba" else None
+def _kernel(name: str) -> Any:
+    """The compiled function ``name`` of :mod:`vision_motion.tracking._kernel` (numba, loaded on first use)."""
+    return compiled("tracking._kernel", name)
 
 
 _DENOM: dict[float, np.ndarray] = {}
-
-
-def _windows_compiled(kernel, frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel,
-                      step: int) -> WindowResult:
-    """:func:`detect_in_windows` through the compiled kernel (same results up to float rounding)."""
-    denom = _DENOM.get(model.floor)
-    if denom is None:
-        denom = _DENOM[model.floor] = (FULL_CHROMA - model.floor).astype(np.float64)
-    m = len(markers)
-    cen = np.empty((m, 2))
-    area = np.empty(m)
-    clipped = np.empty(m, bool)
-    kernel(frame, np.ascontiguousarray(centers, dtype=np.float64), np.ascontiguousarray(markers, dtype=np.int64),
-           int(half), int(step), _folded(model.tan_tol), float(model.floor), denom, cen, area, clipped)
-    return WindowResult(cen, area, clipped)
 
 
 def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel,
                       step: int = 1) -> WindowResult:
     """Measure markers inside square windows of side ``2 half + 1`` around ``centers``.
 
-    Only the windows are read from the frame (one gather for all markers).
-    Parts of a window outside the frame get zero weight.
+    Only the windows are read from the frame (in place, by the compiled loop
+    :func:`vision_motion.tracking._kernel.measure_windows`). Parts of a window
+    outside the frame get zero weight.
 
     Parameters
     ----------
@@ -236,50 +173,16 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
         Read every ``step``-th row and column of the windows (a coarse search
         of a large window; centres are then coarse and areas are scaled).
     """
-    kernel = _kernel()
-    if kernel is not None:
-        return _windows_compiled(kernel, frame, centers, markers, half, model, step)
-    h, w = frame.shape[:2]
-    key = (half, w, step)
-    tpl = _TEMPLATES.get(key)
-    if tpl is None:
-        tpl = _TEMPLATES[key] = _window_template(half, w, step)
-    offsets, basis = tpl
-    any_bad = bool(np.isnan(centers.sum()))
-    bad = np.isnan(centers).any(axis=1) if any_bad else None
-    if any_bad:
-        centers = np.where(bad[:, None], 0.0, centers)
-    c0 = np.rint(centers).astype(np.intp)
-    reach = int(basis[-1, 1])
-    lo, hi = c0.min(axis=0), c0.max(axis=0)
-    near_edge = lo[0] < reach or lo[1] < reach or hi[0] >= w - reach or hi[1] >= h - reach
-    if near_edge:
-        clipped = (c0[:, 0] < reach) | (c0[:, 0] >= w - reach) | (c0[:, 1] < reach) | (c0[:, 1] >= h - reach)
-        flat = frame.reshape(h * w, 3)
-        cx = c0[:, 0:1] + basis[:, 1].astype(np.intp)
-        cy = c0[:, 1:2] + basis[:, 2].astype(np.intp)
-        valid = (cx >= 0) & (cx < w) & (cy >= 0) & (cy < h)
-        pix = flat.take(np.clip(cy, 0, h - 1) * w + np.clip(cx, 0, w - 1), axis=0)
-        wt = marker_weights(pix, markers, model) * valid
-    else:
-        clipped = np.zeros(len(c0), bool)
-        if frame.flags.c_contiguous:
-            pix = _window_view(frame, reach, step)[c0[:, 1] - reach, c0[:, 0] - reach].reshape(len(c0), -1, 3)
-        else:
-            pix = frame.reshape(h * w, 3).take((c0[:, 1] * w + c0[:, 0])[:, None] + offsets, axis=0)
-        wt = marker_weights(pix, markers, model)
-    mom = wt @ basis                                  # (M, 3): total, x moment, y moment
-    tot = mom[:, 0].astype(np.float64)
-    if tot.min() <= 0:
-        empty = tot <= 0
-        bad = empty if bad is None else bad | empty
-        any_bad = True
-        tot = np.where(empty, 1.0, tot)
-    cen = c0 + mom[:, 1:] / tot[:, None]
-    area = tot * (step * step) / (FULL_CHROMA[markers] - model.floor)
-    if any_bad:
-        cen[bad] = np.nan
-        area[bad] = 0.0
+    denom = _DENOM.get(model.floor)
+    if denom is None:
+        denom = _DENOM[model.floor] = (FULL_CHROMA - model.floor).astype(np.float64)
+    m = len(markers)
+    cen = np.empty((m, 2))
+    area = np.empty(m)
+    clipped = np.empty(m, bool)
+    _kernel("measure_windows")(frame, np.ascontiguousarray(centers, dtype=np.float64),
+                               np.ascontiguousarray(markers, dtype=np.int64), int(half), int(step),
+                               _folded(model.tan_tol), float(model.floor), denom, cen, area, clipped)
     return WindowResult(cen, area, clipped)
 
 
@@ -287,9 +190,11 @@ def coarse_peaks(frame: np.ndarray, markers: np.ndarray, model: ColorModel, *, s
                  region: tuple[int, int, int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Where each marker's colour is strongest on a coarse grid of the frame (or a region).
 
-    The weights (:func:`marker_weights`) are read every ``step`` pixels and
+    The weights (see the module docstring) are read every ``step`` pixels and
     summed over 3 x 3 grid neighbourhoods, so a blob of the size of a marker
-    wins over single specks; refine the peaks with :func:`detect_in_windows`.
+    wins over single specks (the first in row-major order on ties; a compiled
+    loop, :func:`vision_motion.tracking._kernel.coarse_peaks`); refine the
+    peaks with :func:`detect_in_windows`.
 
     Parameters
     ----------
@@ -316,24 +221,10 @@ def coarse_peaks(frame: np.ndarray, markers: np.ndarray, model: ColorModel, *, s
     markers = np.asarray(markers, np.intp)
     if xs.size < 3 or ys.size < 3:
         return np.full((markers.size, 2), np.nan), np.zeros(markers.size)
-    kernel = _kernel("coarse_peaks")
-    if kernel is not None:
-        centers = np.empty((markers.size, 2))
-        best = np.empty(markers.size)
-        kernel(frame, markers.astype(np.int64), xs.astype(np.int64), ys.astype(np.int64), _folded(model.tan_tol),
-                 float(model.floor), centers, best)
-        return centers, best / (FULL_CHROMA[markers] - model.floor)
-    pix = frame.reshape(h * w, 3).take((ys[:, None] * w + xs[None, :]).ravel(), axis=0)
-    wt = marker_weights(np.broadcast_to(pix, (markers.size,) + pix.shape), markers, model)
-    wt = wt.reshape(markers.size, ys.size, xs.size)
-    rows = wt[:, :-2] + wt[:, 1:-1] + wt[:, 2:]
-    box = rows[:, :, :-2] + rows[:, :, 1:-1] + rows[:, :, 2:]
-    flat = box.reshape(markers.size, -1)
-    k = flat.argmax(axis=1)
-    best = flat[np.arange(markers.size), k]
-    nx = xs.size - 2
-    centers = np.stack([xs[1 + k % nx], ys[1 + k // nx]], axis=1).astype(float)
-    centers[best <= 0] = np.nan
+    centers = np.empty((markers.size, 2))
+    best = np.empty(markers.size)
+    _kernel("coarse_peaks")(frame, markers.astype(np.int64), xs.astype(np.int64), ys.astype(np.int64),
+                            _folded(model.tan_tol), float(model.floor), centers, best)
     return centers, best / (FULL_CHROMA[markers] - model.floor)
 
 
@@ -430,7 +321,6 @@ __all__ = [
     "HUE_TOL_DEG",
     "ColorModel",
     "estimate_color_model",
-    "marker_weights",
     "WindowResult",
     "detect_in_windows",
     "Blob",

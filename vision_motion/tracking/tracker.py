@@ -8,8 +8,8 @@
    window, and the median blob area sets the expected size.
 2. **Predict and measure.** In every following frame each tracked marker is
    predicted with a constant-acceleration model, and its colour is measured
-   only in a small window around the prediction (all markers in one
-   vectorised gather, :func:`~vision_motion.tracking.detect.detect_in_windows`);
+   only in a small window around the prediction (all markers in one compiled
+   call, :func:`~vision_motion.tracking.detect.detect_in_windows`);
    a marker found near the edge of its window is measured again in a window
    centred on it. The sub-pixel centre is the colour-weighted centroid.
 3. **Judge.** A blob whose area is close to the expected one (relative to the
@@ -39,7 +39,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import asdict, dataclass, fields
-from typing import Any
+from typing import Any, NamedTuple
 
 import cv2
 import numpy as np
@@ -54,9 +54,9 @@ from . import video as _video
 log = get_logger(__name__)
 
 WINDOW_MARGIN_PX: int = 4
-"""Search window half-size = 1.5 marker radii + this margin for the prediction error
-(constant-acceleration prediction: 95 % of errors on the clip set are under 3.5 px;
-larger misses are caught by the re-centring and the larger windows)."""
+"""Search window half-size = 1.5 marker radii + this margin for the error of the
+constant-acceleration prediction (larger misses are caught by the re-centring and
+the larger windows; accuracy measured by scripts/bench_tracking.py)."""
 
 SMALL_MARKER_PX: float = 3.5
 """Markers of a smaller radius (pixels) get a proportionally wider ``visible_area`` range."""
@@ -66,7 +66,7 @@ LONG_LOST_FRAMES: int = 30
 
 
 def _update_kernel() -> Any:
-    """The compiled ``_kernel.judge_and_update``, or None when window detection runs on numpy (numba missing or disabled)."""
+    """The compiled per-frame judging and update, :func:`vision_motion.tracking._kernel.judge_and_update`."""
     return detect._kernel("judge_and_update")
 
 
@@ -95,9 +95,8 @@ class TrackerOptions:
         Bridge ambiguous frames (blob partly covered or merged) with
         Lucas-Kanade optical flow. Off by default: on the renderer's clips the
         ambiguous frames are partial occlusions, where LK follows the
-        occluding edge (errors of 0.5-3 px), while gap filling of such short
-        gaps is more accurate. Bridged samples are flagged as *filled*,
-        not visible.
+        occluding edge, while gap filling of such short gaps is more accurate.
+        Bridged samples are flagged as *filled*, not visible.
     lk_max_frames : int
         Longest run of consecutive frames bridged by LK.
     fb_max_px : float
@@ -184,9 +183,12 @@ class _LucasKanade:
         return p1.reshape(2).astype(np.float64) + (x0, y0)
 
 
-@dataclass
-class _State:
-    """Mutable per-marker tracking state (arrays of length N_MARKERS)."""
+class _State(NamedTuple):
+    """Per-marker tracking state: arrays of length N_MARKERS, updated in place (never rebound).
+
+    One value for the compiled update (:func:`vision_motion.tracking._kernel.judge_and_update`)
+    instead of its nine arrays.
+    """
 
     pos: np.ndarray          # last estimate (x, y), predicted while coasting
     vel: np.ndarray          # px / frame
@@ -263,8 +265,8 @@ class _Tracker:
         """Track one frame; return its points (N_MARKERS, 2) (NaN = unseen) and visibility.
 
         Points bridged by LK are returned with ``visible`` False; ``self.bridged``
-        flags them. The common path (every marker found where predicted) is a
-        few vectorised operations on the N_MARKERS rows.
+        flags them. The common path (every marker found where predicted) is one
+        compiled window measurement and one compiled update of the N_MARKERS rows.
         """
         s, opt = self.s, self.opt
         out = np.full((N_MARKERS, 2), np.nan)
@@ -272,7 +274,7 @@ class _Tracker:
         self.bridged = np.zeros(N_MARKERS, bool)
         idx = self.active
         if idx.size:
-            # all markers active (the common case): slices instead of fancy indexing (ten times cheaper)
+            # all markers active (the common case): slices instead of fancy indexing (much cheaper)
             sel = slice(None) if idx.size == N_MARKERS else idx
             pred = s.pos[sel] + s.vel[sel] + s.acc[sel]
             lost = s.lost[sel]
@@ -287,19 +289,13 @@ class _Tracker:
             gone = ~(area >= opt.min_area * typical)
             if gone.any():
                 cen, area = self._search_larger(frame, idx, pred, typical, gone, cen, area)
-            kernel = _update_kernel()
-            if kernel is not None:
-                ratio = np.empty(idx.size)
-                good = np.empty(idx.size, bool)
-                back = kernel(idx.astype(np.int64), cen, area, typical, self.lo, self.hi, opt.area_smoothing, s.pos, s.vel,
-                              s.acc, s.seen, s.streak, s.area, s.miss, s.lk_run, s.lost, self.stats["reacquired"], out, vis,
-                              ratio, good)
-                if back:
-                    self.n_lost = int(s.lost.sum())
-                all_good = bool(good.all())
-            else:
-                ratio, good, all_good = self._judge_and_update(idx, sel, cen, area, typical, any_lost, out, vis)
-            if not all_good:
+            # all markers grow or shrink together when the subject's distance changes: each is judged
+            # against the others (mean ratio of the plausible ones), not against its past alone
+            ratio, good, back = _update_kernel()(s, idx.astype(np.int64), cen, area, typical, self.lo, self.hi,
+                                                 opt.area_smoothing, self.stats["reacquired"], out, vis)
+            if back:
+                self.n_lost = int(s.lost.sum())
+            if not good.all():
                 for j in np.flatnonzero(~good):
                     m = int(idx[j])
                     if s.lost[m]:
@@ -316,45 +312,6 @@ class _Tracker:
         self.prev = frame
         self.prev_visible = vis
         return out, vis
-
-    def _judge_and_update(self, idx: np.ndarray, sel: Any, cen: np.ndarray, area: np.ndarray, typical: np.ndarray,
-                          any_lost: bool, out: np.ndarray, vis: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
-        """Judge the measured markers and update the good ones (numpy reference of ``_kernel.judge_and_update``)."""
-        s, opt = self.s, self.opt
-        ratio = area / typical
-        # all markers grow or shrink together when the subject's distance changes: judge each
-        # marker against the others (mean ratio of the plausible ones), not against its past alone
-        plausible = ratio[(ratio > 0.6) & (ratio < 1.6)]
-        if plausible.size >= 3:
-            ratio /= plausible.sum() / plausible.size
-        good = (ratio >= self.lo) & (ratio <= self.hi)
-        all_good = good.all()
-        gi = sel if all_good else idx[good]
-        if all_good or gi.size:
-            new = cen if all_good else cen[good]
-            miss = s.miss[gi]
-            measured_before = miss == 0
-            # velocity over the frames since the last measurement; acceleration from two measured steps
-            new_vel = (new - s.seen[gi]) / (miss + 1)[:, None]
-            s.acc[gi] = (new_vel - s.vel[gi]) * (measured_before & (s.streak[gi] >= 2))[:, None]
-            s.vel[gi] = new_vel
-            s.streak[gi] = np.where(measured_before, s.streak[gi] + 1, 1)
-            if any_lost:
-                back = (idx if all_good else gi)[s.lost[gi]]
-                if back.size:
-                    self.stats["reacquired"][back] += 1
-                    s.lost[back] = False
-                    s.vel[back] = 0.0
-                    s.acc[back] = 0.0
-                    self.n_lost = int(s.lost.sum())
-            s.pos[gi] = new
-            s.seen[gi] = new
-            s.area[gi] += opt.area_smoothing * ((area if all_good else area[good]) - s.area[gi])
-            s.miss[gi] = 0
-            s.lk_run[gi] = 0
-            out[gi] = new
-            vis[gi] = True
-        return ratio, good, all_good
 
     def _due(self) -> np.ndarray:
         """Markers whose search is due in this frame if they are lost, shape (N_MARKERS,), bool.

@@ -9,7 +9,6 @@ import os
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import cv2
 import numpy as np
@@ -151,68 +150,6 @@ def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: floa
     return count
 
 
-def _threaded(cap: cv2.VideoCapture, first: list[np.ndarray], chunk: int, buffer: int) -> Iterator[np.ndarray]:
-    """Yield ``first`` then the frames of ``cap`` decoded in a background thread; release ``cap`` at the end."""
-    import queue
-    import threading
-
-    q: queue.Queue = queue.Queue(maxsize=buffer)
-    stop = threading.Event()
-    done = object()
-
-    def produce() -> None:
-        try:
-            while not stop.is_set():
-                batch = []
-                for _ in range(chunk):
-                    ok, frame = cap.read()
-                    if not ok:
-                        break
-                    batch.append(frame)
-                if batch:
-                    q.put(batch)
-                if len(batch) < chunk:
-                    break
-        except BaseException as exc:  # handed to the consumer
-            q.put(exc)
-        finally:
-            q.put(done)
-
-    thread = threading.Thread(target=produce, name="vision_motion-decode", daemon=True)
-    thread.start()
-    try:
-        yield from first
-        while True:
-            item = q.get()
-            if item is done:
-                return
-            if isinstance(item, BaseException):
-                raise item
-            yield from item
-    finally:
-        stop.set()
-        while thread.is_alive():
-            try:
-                q.get(timeout=0.05)
-            except queue.Empty:
-                pass
-        thread.join()
-        cap.release()
-
-
-def iter_frames_threaded(path: str | os.PathLike, param: str = "video", *, chunk: int = 4, buffer: int = 16) -> Iterator[np.ndarray]:
-    """Like :func:`iter_frames` (BGR), but decode in a background thread.
-
-    OpenCV releases the GIL while decoding, so decoding the next frames
-    overlaps with the caller's work on the current one. Frames are handed over
-    in chunks of ``chunk`` to keep the queue overhead small; at most
-    ``buffer`` chunks are held in memory. Closing the generator early stops
-    the thread.
-    """
-    p = check_input_file(path, param, what="video file")
-    return _threaded(_open(p, param), [], chunk, buffer)
-
-
 def _sequential(cap: cv2.VideoCapture, first: np.ndarray | None = None) -> Iterator[np.ndarray]:
     """Yield ``first`` (if given) then the frames of ``cap``; release ``cap`` at the end (or when closed early)."""
     try:
@@ -234,9 +171,8 @@ def open_video(path: str | os.PathLike, param: str = "video", *,
     FFmpeg decodes ahead in its own threads (``decoder_threads``; None = its
     default, one per core), which overlaps decoding with the caller's work
     without a Python thread: no hand-over of frames, no contention for the
-    interpreter lock. :func:`vision_motion.tracking.track_video` reads this way
-    (on this machine, with the tracker at about half the decoding time, 10-40 %
-    faster than :func:`open_video_threaded`; ``scripts/bench_tracking.py``).
+    interpreter lock (:func:`vision_motion.tracking.track_video` reads this
+    way; its speed is measured by scripts/bench_tracking.py).
 
     Returns
     -------
@@ -244,30 +180,6 @@ def open_video(path: str | os.PathLike, param: str = "video", *,
         The header information and every frame (BGR, the first one included);
         close the iterator to stop early.
     """
-    cap, info, first = _open_probed(path, param, decoder_threads)
-    return info, _sequential(cap, first)
-
-
-def open_video_threaded(path: str | os.PathLike, param: str = "video", *, chunk: int = 4, buffer: int = 16,
-                        decoder_threads: int | None = 1) -> tuple[VideoInfo, Iterator[np.ndarray]]:
-    """Open a video once: check it like :func:`read_video_info` and decode its frames in a background thread.
-
-    ``decoder_threads`` limits FFmpeg's own decoding threads (None = its
-    default, one per core): with the caller working on the other core, one
-    decoding thread wastes no CPU on synchronisation.
-
-    Returns
-    -------
-    (VideoInfo, iterator of ndarray)
-        The header information and every frame (BGR, the first one included);
-        close the iterator to stop early.
-    """
-    cap, info, first = _open_probed(path, param, decoder_threads)
-    return info, _threaded(cap, [first], chunk, buffer)
-
-
-def _open_probed(path: str | os.PathLike, param: str, decoder_threads: int | None) -> tuple[Any, VideoInfo, np.ndarray]:
-    """Checked file -> (open capture, header information, first frame); the capture is released on failure."""
     p = check_input_file(path, param, what="video file")
     cap = _open(p, param, decoder_threads)
     try:
@@ -275,4 +187,4 @@ def _open_probed(path: str | os.PathLike, param: str, decoder_threads: int | Non
     except BaseException:
         cap.release()
         raise
-    return cap, info, first
+    return info, _sequential(cap, first)
