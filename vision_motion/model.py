@@ -907,7 +907,7 @@ def _view_pattern(style: str, direction: float, elevation: float, march_degree: 
     ``walker_pattern`` inside its range.
     """
     from .camera import MAX_VIEW_ANGLE
-    from .walker import _projected_pattern
+    from .walker import projected_pattern as _projected_pattern
 
     direction = check_number(direction, "direction", low=-MAX_VIEW_ANGLE, high=MAX_VIEW_ANGLE)
     return _projected_pattern(style, direction, elevation, march_degree, random_state)
