@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from ._io import load_npz, save_npz, to_jsonable
+from ._trig import trig_coefficients, trig_eval
 from ._validation import check_array, check_number, fail
 from .markers import N_MARKERS
 
@@ -63,12 +64,9 @@ def cycle_at(points: Any, phases: Any) -> np.ndarray:
     """
     x = np.asarray(points, float)[: N_STEPS - 1]
     n = x.shape[0]
-    coef = np.fft.rfft(x, axis=0) / n
-    k = np.arange(coef.shape[0])
-    w = np.where((k == 0) | ((n % 2 == 0) & (k == n // 2)), 1.0, 2.0)
     ph = np.asarray(phases, float).reshape(-1)
-    basis = np.exp(2j * np.pi * ph[:, None] * k[None, :]) * w[None, :]
-    return np.real(np.tensordot(basis, coef, axes=(1, 0)))
+    flat = trig_eval(trig_coefficients(x.reshape(n, -1)), ph * n, n)
+    return flat.reshape(ph.shape + x.shape[1:])
 
 SCHEMA_VERSION: int = 1
 """Version of the NPZ layout written by :func:`save` (bumped on change)."""

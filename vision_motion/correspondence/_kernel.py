@@ -1,22 +1,23 @@
-"""Compiled inner loop of :mod:`vision_motion.correspondence` (numba).
+"""Compiled correspondence of a batch of patterns to one reference (numba): the shipped engine.
 
-One function, :func:`solve_local`, computes for every pattern of a batch what
-the vectorised numpy code of :mod:`vision_motion.correspondence` computes with
-``method="local"`` (and ``upsample=1``, the paper's algorithm): the dynamic
-programming of eq. 11-14 on the 21 steps, the best sample of the denser
-reference around the path, the closed-form continuous step of eq. 15-17 on both
-intervals, the fixed ends and monotonicity (eq. 6-7), the optional smooth time
-map, and the spatial shifts (eq. 15). The two implementations agree to rounding
-(``tests/test_correspondence.py`` compares them); the numpy one stays as the
-readable reference and the fallback where numba is not installed.
+One function, :func:`solve_local`, runs for every pattern of a batch the
+dynamic programming of eq. 11-14 on the 21 steps (transitions and band from
+:mod:`vision_motion.correspondence._steps`, passed in as arrays), the best
+sample of the denser reference around the path, the closed-form continuous
+step of eq. 15-17 on both intervals, the fixed ends and monotonicity (eq. 6-7),
+the optional smooth time map, and the spatial shifts (eq. 15). The tests check
+it against a deliberately naive implementation of the same equations
+(``tests/_reference_correspondence.py``).
 
 Only dot products that the path can use are formed (the DP band of eq. 14 and
-the few dense samples around the path), so a pair costs a few microseconds; the
-loop over the batch is plain compiled code (no BLAS threads, ``nogil``).
-This module imports numba at import time; :mod:`vision_motion.correspondence`
-imports it lazily, on the first correspondence, so that importing the package
-and ``vision-motion --help`` stay fast. Compiled code is cached on disk
-(``cache=True``; numba's own cache directory rules, ``NUMBA_CACHE_DIR``).
+the few dense samples around the path), and the loop over the batch is plain
+compiled code (no BLAS threads, ``nogil``); ``scripts/bench_correspondence.py``
+measures the speed. This module imports numba at import time;
+:mod:`vision_motion.correspondence` loads it through
+:func:`vision_motion._compiled.compiled` on the first correspondence, so that
+importing the package and ``vision-motion --help`` stay fast. Compiled code is
+cached on disk (``cache=True``; numba's own cache directory rules,
+``NUMBA_CACHE_DIR``).
 """
 from __future__ import annotations
 
@@ -36,11 +37,12 @@ def _dot(a, i, b, j):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
-def _dp_path(p, pn, rows, u, coarse, acc, path):  # pragma: no cover - compiled
+def _dp_path(p, pn, rows, u, coarse, advances, lo, hi, acc, path):  # pragma: no cover - compiled
     """Eq. 11-14 on the 21 steps for one pattern; fills ``path`` and returns the path cost.
 
-    ``acc (N, N)`` is scratch. Ties prefer the diagonal, then staying, then
-    skipping (as :func:`vision_motion.correspondence._tie_order`).
+    ``advances`` are the permitted advances of the reference index in the order
+    of preference on ties, ``lo, hi (N,)`` the band of cells a path can visit
+    (both from :mod:`vision_motion.correspondence._steps`); ``acc (N, N)`` is scratch.
     """
     n = p.shape[0]
     inf = np.inf
@@ -49,25 +51,21 @@ def _dp_path(p, pn, rows, u, coarse, acc, path):  # pragma: no cover - compiled
             acc[m, r] = inf
     acc[0, 0] = (_dot(p, 0, rows, 0) * -2.0 + pn[0]) + coarse[0, 0]
     for m in range(1, n):
-        lo = max(0, n - 1 - 2 * (n - 1 - m))  # eq. 14: the end is reachable
-        hi = min(n - 1, 2 * m)  # reachable from the start
-        for r in range(lo, hi + 1):
-            best = acc[m - 1, r]
-            if r >= 1 and acc[m - 1, r - 1] < best:
-                best = acc[m - 1, r - 1]
-            if r >= 2 and acc[m - 1, r - 2] < best:
-                best = acc[m - 1, r - 2]
+        for r in range(lo[m], hi[m] + 1):
+            best = inf
+            for k in advances:
+                if r >= k and acc[m - 1, r - k] < best:
+                    best = acc[m - 1, r - k]
             acc[m, r] = best + ((_dot(p, m, rows, r * u) * -2.0 + pn[m]) + coarse[m, r])
     r = n - 1
     path[n - 1] = r
     for m in range(n - 1, 0, -1):
-        best_k = 1
-        best = acc[m - 1, r - 1] if r >= 1 else inf
-        if acc[m - 1, r] < best:
-            best_k = 0
-            best = acc[m - 1, r]
-        if r >= 2 and acc[m - 1, r - 2] < best:
-            best_k = 2
+        best_k = advances[0]
+        best = inf
+        for k in advances:
+            if r >= k and acc[m - 1, r - k] < best:
+                best_k = k
+                best = acc[m - 1, r - k]
         r -= best_k
         path[m - 1] = r
     return acc[n - 1, n - 1]
@@ -138,8 +136,8 @@ def _reference_at(ref, coef_re, coef_im, s, u, out):  # pragma: no cover - compi
 
 
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
-def solve_local(pats, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coef_im, proj, lam, u,
-                smooth):  # pragma: no cover - compiled
+def solve_local(pats, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coef_im, proj, advances, lo, hi,
+                lam, u, smooth):  # pragma: no cover - compiled
     """Correspondence of every pattern of a batch to one reference.
 
     Parameters
@@ -151,7 +149,7 @@ def solve_local(pats, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coe
     rows : ndarray, shape (R, D)
         The reference on the grid of the continuous step, ``R = (N - 1) u + 1``
         (``rows[r u] = ref[r]``); ``norm (R,)``, ``cross (R-1,)``, ``diff2 (R-1,)``
-        as :class:`vision_motion.correspondence._Grid`.
+        as :class:`vision_motion.correspondence._solve.Grid`.
     coarse : ndarray, shape (N, N)
         ``|ref[r]|^2 + lam (r - m)^2``.
     dense : ndarray, shape (N, R)
@@ -160,6 +158,10 @@ def solve_local(pats, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coe
         Trigonometric coefficients of the reference (unused for ``u = 1``).
     proj : ndarray, shape (N, N)
         Projection of the time map onto its sine modes (used if ``smooth``).
+    advances : ndarray, shape (K,), int64
+        Permitted advances of the DP path per step, preferred first on ties (eq. 13).
+    lo, hi : ndarray, shape (N,), int64
+        Band of the DP (eq. 14): ``lo[m] <= r[m] <= hi[m]``.
     lam : float
         Space-time trade-off per step^2.
     u : int
@@ -186,7 +188,7 @@ def solve_local(pats, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coe
         p = pats[b]
         for m in range(n):
             pn[m] = _dot(p, m, p, m)
-        total[b] = _dp_path(p, pn, rows, u, coarse, acc, path[b])
+        total[b] = _dp_path(p, pn, rows, u, coarse, advances, lo, hi, acc, path[b])
         for m in range(n):
             j = path[b, m] if u == 1 else _best_dense(p, m, path[b, m] * u, rows, u, dense)
             s[m] = _continuous(p, m, j, rows, norm, cross, diff2, lam_g, float(m * u)) / u
