@@ -6,11 +6,10 @@ one reference. vision_motion computes the DP path, the continuous step, both
 fields (tau, xi) and (by default) the smooth time map; tslearn's dtw_path
 (numpy backend) computes a symmetric DTW path + distance; dtaidistance's
 dtw_ndim.distance_fast (C) only the DTW distance. All on the same inputs, in
-the same run; the default path is compiled with numba (the vectorised numpy
-implementation, the readable reference and the fallback without numba, is
-timed too); best of several repeats, wall clock (the process CPU time in
-parentheses: it exceeds the wall clock when BLAS uses both cores, and it is the
-better guide when other jobs share the machine -- the load average is printed).
+the same run; vision_motion runs its one engine, compiled with numba; best of
+several repeats, wall clock (the process CPU time in parentheses: it exceeds
+the wall clock when BLAS uses both cores, and it is the better guide when other
+jobs share the machine -- the load average is printed).
 Targets: <= 150 us for a single pair, <= 20 us per pair in a batch of 1000.
 
     .venv/bin/python scripts/bench_correspondence.py [--quick] [--out reports/bench_correspondence]
@@ -26,7 +25,6 @@ from pathlib import Path
 import numpy as np
 
 from vision_motion import correspond, correspond_batch, walker_pattern
-from vision_motion import correspondence as corr
 from vision_motion.correspondence import DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE
 
 BATCHES = (1, 15, 100, 1000)
@@ -81,17 +79,13 @@ def main() -> int:
     }
     rows = []
     correspond(ref, pats[0])  # load (or compile) the numba kernel before timing
-    for engine in ("numba", "numpy"):
-        corr._ENGINE = engine
-        for name, kw in methods.items():
-            label = name if engine == "numba" else f"{name} [numpy reference]"
-            for b in BATCHES:
-                if b == 1:
-                    n_calls = 200 if not args.quick else 50
-                    add(rows, label, b, best_time(lambda: [correspond(ref, pats[i % 50], **kw) for i in range(n_calls)], repeats), n_calls)
-                else:
-                    add(rows, label, b, best_time(lambda: correspond_batch(ref, pats[:b], **kw), repeats), b)
-    corr._ENGINE = "numba"
+    for name, kw in methods.items():
+        for b in BATCHES:
+            if b == 1:
+                n_calls = 200 if not args.quick else 50
+                add(rows, name, b, best_time(lambda: [correspond(ref, pats[i % 50], **kw) for i in range(n_calls)], repeats), n_calls)
+            else:
+                add(rows, name, b, best_time(lambda: correspond_batch(ref, pats[:b], **kw), repeats), b)
 
     try:
         from tslearn.metrics import dtw_path

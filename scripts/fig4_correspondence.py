@@ -23,7 +23,8 @@ shifts), "upsampled" (the continuous step on the DEFAULT_UPSAMPLE times denser
 trigonometric reference, raw shifts), "default" (that plus the smooth time
 map, tau_modes = DEFAULT_TAU_MODES), and two slower variants with the smooth
 map: "dense-ref" (DP against the dense reference) and "dense" (DP with both
-cycles dense).
+cycles dense). The first three run the product (correspond_batch); the two
+variants are research code kept in this script (``variant_fields``).
 
     .venv/bin/python scripts/fig4_correspondence.py [--quick] [--lam L] [--out reports/fig4_correspondence]
 """
@@ -38,8 +39,8 @@ import numpy as np
 
 from vision_motion import walker_pattern
 from vision_motion.camera import parallel_project
-from vision_motion.containers import N_STEPS, Correspondence, step_phases
-from vision_motion.correspondence import DEFAULT_LAMBDA, DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE, _solve, centroid_reference, warp_at
+from vision_motion.containers import N_STEPS, Correspondence, cycle_at, step_phases
+from vision_motion.correspondence import DEFAULT_LAMBDA, DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE, centroid_reference, correspond_batch, warp_at
 from vision_motion.markers import HEAD, HIP, MARKER_INDEX, N_MARKERS
 from vision_motion.walker import body_joints, sample_params
 
@@ -84,8 +85,89 @@ CONFIGS = {
 
 def fields(ref: np.ndarray, pats: np.ndarray, lam: float, config: str) -> list[Correspondence]:
     u, method, modes = CONFIGS[config]
-    tau, xi, cost, path = _solve(ref.reshape(N_STEPS, -1), pats.reshape(len(pats), N_STEPS, -1), lam, u, method, modes)
-    return [Correspondence(tau=tau[i], xi=xi[i].reshape(N_STEPS, N_MARKERS, 2), cost=cost[i], path=path[i], lam=lam) for i in range(len(pats))]
+    if method == "local":  # the product
+        return list(correspond_batch(ref, pats, lam, upsample=u, tau_modes=modes))
+    return [variant_fields(ref, p, lam, u, method, modes) for p in pats]
+
+
+# ---------------------------------------------------------------- research variants (not in the package)
+
+
+def dense_rows(x: np.ndarray, u: int) -> np.ndarray:
+    """The closed cycle ``x (N_STEPS, D)`` at the ``(N_STEPS - 1) u + 1`` times ``j / u`` (trigonometric)."""
+    n = N_STEPS - 1
+    return cycle_at(x, np.arange(n * u + 1) / (n * u))
+
+
+def dp(cost: np.ndarray, max_step: int) -> tuple[float, np.ndarray]:
+    """Eq. 12-14 with advances 0 .. max_step through ``cost (M, R)``; ties prefer the diagonal, then by distance from it."""
+    m_len, r_len = cost.shape
+    order = sorted(range(max_step + 1), key=lambda k: (abs(2 * k - max_step), k))
+    acc = np.full((m_len, r_len + max_step), np.inf)  # column r + max_step holds r; the left pad is r < 0
+    acc[0, max_step] = cost[0, 0]
+    for m in range(1, m_len):
+        prev = acc[m - 1]
+        acc[m, max_step:] = np.min([prev[max_step - k : max_step - k + r_len] for k in range(max_step + 1)], axis=0) + cost[m]
+    path = np.empty(m_len, np.int64)
+    path[-1] = r = r_len - 1
+    for m in range(m_len - 1, 0, -1):
+        r -= order[int(np.argmin([acc[m - 1, r + max_step - k] for k in order]))]
+        path[m - 1] = r
+    return float(acc[-1, -1]), path
+
+
+def continuous_step(rows: np.ndarray, p: np.ndarray, center: np.ndarray, mpos: np.ndarray, lam: float) -> np.ndarray:
+    """Eq. 15-17: the better optimal time (grid units) on the two intervals of ``rows`` around ``center[m]``, for ``p (M, D)``."""
+    r_len = rows.shape[0]
+    e = p - rows[center]
+    best_s = best_err = None
+    for side in (-1, 1):
+        q = np.clip(center + side, 0, r_len - 1)  # past either end the interval degenerates to [j, j]
+        lo = np.minimum(np.minimum(center, q), r_len - 2)
+        dd = ((rows[lo + 1] - rows[lo]) ** 2).sum(-1)
+        de = side * ((rows[q] - rows[center]) * e).sum(-1)
+        den = lam + dd
+        s = np.divide(center * dd + lam * mpos + de, den, out=center.astype(np.float64), where=den > 0)
+        s = np.clip(s, np.minimum(center, q), np.maximum(center, q))
+        v = s - center
+        err = v * (v * dd - 2.0 * de) + lam * (s - mpos) ** 2  # minus the common |e|^2
+        if best_s is None:
+            best_s, best_err = s, err
+        else:
+            best_s = np.where(err < best_err, s, best_s)
+    return best_s
+
+
+def variant_fields(ref: np.ndarray, pat: np.ndarray, lam: float, u: int, method: str, modes: int) -> Correspondence:
+    """"reference": the DP matches the 21 pattern rows to the dense reference (slope bound of eq. 13 at 1/u-step
+    resolution), then eq. 17 on the dense intervals; "dense": DP and continuous step with both cycles dense."""
+    x, y = ref.reshape(N_STEPS, -1), pat.reshape(N_STEPS, -1)
+    rows = dense_rows(x, u)
+    lam_g = lam / u**2
+    grid_t = np.arange(rows.shape[0])
+    if method == "reference":
+        mpos = np.arange(N_STEPS) * float(u)
+        cost = ((y[:, None, :] - rows[None]) ** 2).sum(-1) + lam_g * (grid_t[None, :] - mpos[:, None]) ** 2
+        total, center = dp(cost, 2 * u)
+        path = np.rint(center / u).astype(np.int64)
+        s = continuous_step(rows, y, center, mpos, lam_g) / u
+    else:
+        y_g = dense_rows(y, u)
+        cost = ((y_g[:, None, :] - rows[None]) ** 2).sum(-1) + lam_g * (grid_t[None, :] - grid_t[:, None]) ** 2
+        total, path_g = dp(cost, 2)
+        s_g = np.maximum.accumulate(continuous_step(rows, y_g, path_g, grid_t.astype(np.float64), lam_g))
+        total, path, s = total / u, np.rint(path_g[::u] / u).astype(np.int64), s_g[::u] / u
+    # eq. 6-7 and the smooth time map, as the product does
+    m = np.arange(N_STEPS)
+    s[0], s[-1] = 0.0, N_STEPS - 1.0
+    s = np.maximum.accumulate(s)
+    if modes:
+        basis = np.sin(np.pi * np.outer(m, np.arange(1, modes + 1)) / (N_STEPS - 1))
+        s = np.maximum.accumulate(np.clip(m + (s - m) @ (basis @ np.linalg.pinv(basis)), 0.0, N_STEPS - 1.0))
+    tau = s - m
+    tau[0] = tau[-1] = 0.0
+    xi = pat - cycle_at(ref, s / (N_STEPS - 1))
+    return Correspondence(tau=tau, xi=xi, cost=total, path=path, lam=lam)
 
 
 def evaluate(protos: list[tuple], pats: dict, tr: dict, fine: np.ndarray, lam: float, config: str, quick: bool) -> list[dict]:

@@ -4,7 +4,7 @@ import pytest
 from vision_motion._compiled import compiled
 
 
-@pytest.mark.parametrize("module, name", [("_correspondence_kernel", "solve_local"), ("tracking._kernel", "measure_windows"),
+@pytest.mark.parametrize("module, name", [("correspondence._kernel", "solve_local"), ("tracking._kernel", "measure_windows"),
                                           ("tracking._kernel", "judge_and_update"), ("tracking._kernel", "coarse_peaks")])
 def test_compiled_returns_the_kernel_function(module, name):
     import importlib

@@ -1,4 +1,4 @@
-"""Tests of vision_motion.correspondence: DP vs brute force and dtw-python, fields, warp, synthesis."""
+"""Tests of vision_motion.correspondence: the compiled kernel vs a naive reference, brute force and dtw-python; fields, warp, synthesis."""
 from __future__ import annotations
 
 import dataclasses
@@ -8,17 +8,14 @@ import numpy as np
 import pytest
 
 from vision_motion import InputError
-from vision_motion.containers import N_STEPS, Correspondence, Pattern, step_phases
+from vision_motion._compiled import compiled
+from vision_motion._trig import trig_matrix
+from vision_motion.containers import N_STEPS, Correspondence, Pattern, cycle_at, step_phases
 from vision_motion.correspondence import (
+    DEFAULT_LAMBDA,
     DEFAULT_TAU_MODES,
     DEFAULT_UPSAMPLE,
     CorrespondenceBatch,
-    _dp,
-    _read_only,
-    _reference_at,
-    _window_buffers,
-    _window_min,
-    _trig_matrix,
     centroid_reference,
     combine,
     correspond,
@@ -28,7 +25,12 @@ from vision_motion.correspondence import (
     warp,
     warp_at,
 )
+from vision_motion.correspondence._interp import reference_at, time_map_at
+from vision_motion.correspondence._solve import read_only
+from vision_motion.correspondence._steps import ADVANCES, band
 from vision_motion.markers import N_MARKERS
+
+import _reference_correspondence as naive  # pytest puts tests/ on sys.path
 
 UPSAMPLES = (1, DEFAULT_UPSAMPLE)
 
@@ -74,48 +76,51 @@ def brute_force(cost: np.ndarray, max_step: int = 2) -> tuple[float, np.ndarray]
     return best, best_path
 
 
-# ---------------------------------------------------------------- dynamic programming
+# ---------------------------------------------------------------- dynamic programming (the step rule, the naive reference)
+
+
+def advances_up_to(max_step: int) -> tuple[int, ...]:
+    """Advances 0 .. max_step, the diagonal (max_step / 2) preferred on ties, then by distance from it."""
+    return tuple(sorted(range(max_step + 1), key=lambda k: (abs(2 * k - max_step), k)))
+
+
+def test_step_rule_is_eq_13_with_the_diagonal_preferred():
+    assert sorted(ADVANCES) == [0, 1, 2] and ADVANCES[0] == 1
+    assert advances_up_to(2) == ADVANCES
 
 
 @pytest.mark.parametrize("n", [2, 3, 4, 5, 6, 7])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_dp_matches_brute_force(n, seed):
+def test_reference_dp_matches_brute_force(n, seed):
     rng = np.random.default_rng(seed)
     costs = rng.random((4, n, n)) ** 2
-    total, path = _dp(costs)
     for b in range(4):
+        total, path = naive.dp(costs[b])
         want, want_path = brute_force(costs[b])
-        assert total[b] == pytest.approx(want, rel=1e-12)
-        np.testing.assert_array_equal(path[b], want_path)
-        assert costs[b][np.arange(n), path[b]].sum() == pytest.approx(total[b], rel=1e-12)
+        assert total == pytest.approx(want, rel=1e-12)
+        np.testing.assert_array_equal(path, want_path)
+        assert costs[b][np.arange(n), path].sum() == pytest.approx(total, rel=1e-12)
 
 
 @pytest.mark.parametrize("shape", [(5, 3), (4, 7), (6, 9)])
-def test_dp_rectangular_matches_brute_force(shape):
+def test_reference_dp_rectangular_matches_brute_force(shape):
     costs = np.random.default_rng(7).random(shape)
-    total, path = _dp(costs)
+    total, path = naive.dp(costs)
     want, want_path = brute_force(costs)
     assert total == pytest.approx(want, rel=1e-12)
     np.testing.assert_array_equal(path, want_path)
 
 
-@pytest.mark.parametrize("batch", [1, 12])  # the small- and the large-batch backtrack
+@pytest.mark.parametrize("batch", [1, 12])
 @pytest.mark.parametrize("max_step,shape", [(4, (4, 9)), (4, (5, 13)), (6, (4, 13)), (3, (5, 10))])
-def test_dp_dense_reference_slope_matches_brute_force(batch, max_step, shape):
+def test_band_of_other_step_rules_matches_brute_force(batch, max_step, shape):
+    # the band (eq. 14) derived from the advances also holds for the slope bound of a U times denser reference
     costs = np.random.default_rng(max_step).random((batch,) + shape)
-    total, path = _dp(costs, max_step=max_step)
     for b in range(batch):
+        total, path = naive.dp(costs[b], advances_up_to(max_step))
         want, want_path = brute_force(costs[b], max_step)
-        assert total[b] == pytest.approx(want, rel=1e-12)
-        np.testing.assert_array_equal(path[b], want_path)
-
-
-@pytest.mark.parametrize("width", [2, 3, 5, 8, 9, 17])
-def test_window_min_matches_naive(width):
-    prev = np.random.default_rng(width).random((3, 30 + width - 1))
-    got = _window_min(prev, width, _window_buffers(3, prev.shape[1], width))
-    want = np.stack([prev[:, j : j + width].min(axis=1) for j in range(30)], axis=1)
-    np.testing.assert_array_equal(got, want)
+        assert total == pytest.approx(want, rel=1e-12)
+        np.testing.assert_array_equal(path, want_path)
 
 
 @pytest.mark.parametrize("seed", [3, 4, 5])
@@ -127,26 +132,38 @@ def test_dp_matches_dtw_python_asymmetric(seed):
     lam = 0.01
     m = np.arange(N_STEPS)
     cost = ((pat[:, None, :] - ref[None, :, :]) ** 2).sum(-1) + lam * (m[None, :] - m[:, None]) ** 2
-    total, path = _dp(cost)
     al = dtw.dtw(cost, step_pattern=dtw.asymmetric, keep_internals=False)
-    assert total == pytest.approx(al.distance, rel=1e-10)
     np.testing.assert_array_equal(al.index1, m)  # the query (pattern) steps by one
+    total, path = naive.dp(cost)
+    assert total == pytest.approx(al.distance, rel=1e-10)
     np.testing.assert_array_equal(al.index2, path)
+    _, _, k_total, k_path = solve_local(read_only(pat[None]), *kernel_inputs(ref, lam))  # the compiled DP
+    assert k_total[0] == pytest.approx(al.distance, rel=1e-10)
+    np.testing.assert_array_equal(al.index2, k_path[0])
 
 
 def test_dp_end_window_is_reachability():
     # eq. 14: every optimal path satisfies 2m - (N-1) <= r[m] <= 2m
-    costs = np.random.default_rng(11).random((50, N_STEPS, N_STEPS))
-    _, path = _dp(costs)
     m = np.arange(N_STEPS)
-    assert np.all(path <= 2 * m) and np.all(path >= 2 * m - (N_STEPS - 1))
-    d = np.diff(path, axis=1)
-    assert d.min() >= 0 and d.max() <= 2
+    lo, hi = band(N_STEPS, N_STEPS)
+    np.testing.assert_array_equal(lo, np.maximum(2 * m - (N_STEPS - 1), 0))
+    np.testing.assert_array_equal(hi, np.minimum(2 * m, N_STEPS - 1))
+    costs = np.random.default_rng(11).random((50, N_STEPS, N_STEPS))
+    rng = np.random.default_rng(11)
+    paths = [naive.dp(c)[1] for c in costs]
+    paths += list(correspond_batch(rng.normal(size=(N_STEPS, N_MARKERS, 2)), rng.normal(size=(50, N_STEPS, N_MARKERS, 2)),
+                                   upsample=1, tau_modes=0).path)
+    for path in paths:
+        assert np.all(path <= 2 * m) and np.all(path >= 2 * m - (N_STEPS - 1))
+        d = np.diff(path)
+        assert d.min() >= 0 and d.max() <= 2
 
 
 def test_dp_rejects_unreachable_end():
-    with pytest.raises(InputError, match=r"cost: expected a cost matrix with R - 1 <= 2 \(M - 1\), got shape \(3, 8\)"):
-        _dp(np.zeros((3, 8)))
+    lo, hi = band(3, 8)
+    assert np.any(lo > hi)  # R - 1 > 2 (M - 1): no admissible path
+    with pytest.raises(ValueError, match=r"no admissible path through a 3 x 8 cost matrix"):
+        naive.dp(np.zeros((3, 8)))
 
 
 # ---------------------------------------------------------------- interpolation
@@ -158,17 +175,25 @@ def test_trig_interpolation_reproduces_band_limited_cycles():
     x = smooth_cycle(np.random.default_rng(1), t, n_harm=9).reshape(N_STEPS, -1)
     s = rng.uniform(-3, 25, size=40)
     truth = smooth_cycle(np.random.default_rng(1), s / (N_STEPS - 1), n_harm=9).reshape(40, -1)
-    np.testing.assert_allclose(_reference_at(x, s, 4), truth, atol=1e-12)
-    dense = _trig_matrix(3) @ x
-    np.testing.assert_allclose(dense, _reference_at(x, np.arange(dense.shape[0]) / 3, 4), atol=1e-12)
+    np.testing.assert_allclose(reference_at(x, s, 4), truth, atol=1e-12)
+    dense = trig_matrix(N_STEPS, 3) @ x
+    np.testing.assert_allclose(dense, reference_at(x, np.arange(dense.shape[0]) / 3, 4), atol=1e-12)
     np.testing.assert_allclose(dense[::3], x, atol=1e-12)
+    np.testing.assert_allclose(dense, np.stack([naive.trig_at(x, j / 3) for j in range(dense.shape[0])]), atol=1e-12)
+
+
+def test_cycle_at_is_the_same_interpolant():
+    x = smooth_cycle(np.random.default_rng(3), step_phases(), n_harm=9)
+    s = np.random.default_rng(4).uniform(-3, 25, size=40)
+    want = reference_at(x.reshape(N_STEPS, -1), s, DEFAULT_UPSAMPLE).reshape(40, N_MARKERS, 2)
+    np.testing.assert_allclose(cycle_at(x, s / (N_STEPS - 1)), want, atol=1e-12)
 
 
 def test_linear_interpolation_is_eq_15():
     x = np.random.default_rng(2).random((N_STEPS, 3))
     s = np.array([0.0, 0.25, 3.5, 19.75, 20.0])
     want = np.stack([np.interp(s, np.arange(N_STEPS), x[:, j]) for j in range(3)], axis=1)
-    np.testing.assert_allclose(_reference_at(x, s, 1), want, atol=1e-14)
+    np.testing.assert_allclose(reference_at(x, s, 1), want, atol=1e-14)
 
 
 # ---------------------------------------------------------------- correspondence fields
@@ -252,8 +277,8 @@ def test_continuous_step_is_optimal_on_the_linear_interpolation():
         if s[m] != s[m - 1] and (m + 1 == N_STEPS - 1 or s[m] != s[m + 1]):
             r = c.path[m]
             grid = np.linspace(max(r - 1, 0), min(r + 1, N_STEPS - 1), 4001)
-            err = ((pf[m] - _reference_at(rf, grid, 1)) ** 2).sum(-1) + lam * (grid - m) ** 2
-            got = ((pf[m] - _reference_at(rf, s[m:m + 1], 1)) ** 2).sum() + lam * (s[m] - m) ** 2
+            err = ((pf[m] - reference_at(rf, grid, 1)) ** 2).sum(-1) + lam * (grid - m) ** 2
+            got = ((pf[m] - reference_at(rf, s[m:m + 1], 1)) ** 2).sum() + lam * (s[m] - m) ** 2
             assert got <= err.min() + 1e-12
             n_checked += 1
     assert n_checked > N_STEPS // 2
@@ -287,7 +312,14 @@ def test_cost_matches_path_sum_paper_mode():
     assert c.cost == pytest.approx(want.sum(), rel=1e-10)
 
 
-# ---------------------------------------------------------------- compiled kernel vs the numpy reference
+# ---------------------------------------------------------------- compiled kernel vs the naive reference
+
+
+def solve_local(*args):
+    """The compiled kernel, loaded as the package loads it."""
+    fn = compiled("correspondence._kernel", "solve_local")
+    assert fn is not None  # numba is a dependency: the one engine is compiled
+    return fn(*args)
 
 
 def kernel_inputs(ref: np.ndarray, lam: float):
@@ -299,17 +331,16 @@ def kernel_inputs(ref: np.ndarray, lam: float):
     coarse = norm[None, :] + lam * (m[None, :] - m[:, None]) ** 2.0
     unused = np.zeros((1, ref.shape[1]))
     arrays = (ref, ref, norm, cross, norm[1:] - 2 * cross + norm[:-1], coarse, np.zeros((n, n)), unused, unused, np.zeros((n, n)))
-    return (*map(_read_only, arrays), lam, 1, False)
+    lo, hi = band(n, n)
+    return (*map(read_only, arrays), ADVANCES, read_only(lo, np.int64), read_only(hi, np.int64), lam, 1, False)
 
 
 @pytest.mark.parametrize("n", [2, 3, 5, 7])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_compiled_dp_matches_brute_force(n, seed):
-    from vision_motion._correspondence_kernel import solve_local
-
     rng = np.random.default_rng(seed)
     ref, pats, lam = rng.normal(size=(n, 3)), rng.normal(size=(4, n, 3)), 0.3
-    _, _, total, path = solve_local(_read_only(pats), *kernel_inputs(ref, lam))
+    _, _, total, path = solve_local(read_only(pats), *kernel_inputs(ref, lam))
     m = np.arange(n)
     for b in range(len(pats)):
         cost = ((pats[b][:, None, :] - ref[None, :, :]) ** 2).sum(-1) + lam * (m[None, :] - m[:, None]) ** 2
@@ -318,37 +349,26 @@ def test_compiled_dp_matches_brute_force(n, seed):
         np.testing.assert_array_equal(path[b], want_path)
 
 
-@pytest.fixture
-def numpy_engine(monkeypatch):
-    """Run vision_motion.correspondence on its vectorised numpy implementation."""
-    import vision_motion.correspondence as corr
-
-    monkeypatch.setattr(corr, "_ENGINE", "numpy")
-
-
 @pytest.mark.parametrize("upsample,tau_modes", [(1, 0), (1, 3), (2, 2), (DEFAULT_UPSAMPLE, 0), (DEFAULT_UPSAMPLE, DEFAULT_TAU_MODES)])
 @pytest.mark.parametrize("lam", [0.0, 1e-4, 0.01, 0.5])
-def test_compiled_kernel_matches_numpy_reference(upsample, tau_modes, lam, monkeypatch):
-    import vision_motion.correspondence as corr
-
-    assert corr._kernel() is not None  # numba is a dependency: the default path is compiled
+def test_compiled_kernel_matches_naive_reference(upsample, tau_modes, lam):
     rng = np.random.default_rng(7)
     ref = smooth_cycle(rng, step_phases())
     pats = np.stack([smooth_cycle(rng, limp_like(step_phases())) for _ in range(3)] + [ref, smooth_cycle(rng, step_phases())])
     got = correspond_batch(ref, pats, lam=lam, upsample=upsample, tau_modes=tau_modes)
-    monkeypatch.setattr(corr, "_ENGINE", "numpy")
-    assert corr._kernel() is None
-    want = correspond_batch(ref, pats, lam=lam, upsample=upsample, tau_modes=tau_modes)
-    np.testing.assert_array_equal(got.path, want.path)
-    np.testing.assert_allclose(got.tau, want.tau, atol=1e-10)
-    np.testing.assert_allclose(got.xi, want.xi, atol=1e-10)
-    np.testing.assert_allclose(got.cost, want.cost, rtol=1e-10, atol=1e-12)
+    for i, pat in enumerate(pats):
+        tau, xi, cost, path = naive.correspond(ref.reshape(N_STEPS, -1), pat.reshape(N_STEPS, -1), lam, upsample, tau_modes)
+        np.testing.assert_array_equal(got.path[i], path)
+        np.testing.assert_allclose(got.tau[i], tau, atol=1e-12)
+        np.testing.assert_allclose(got.xi[i].reshape(N_STEPS, -1), xi, atol=1e-12)
+        assert got.cost[i] == pytest.approx(cost, rel=1e-12, abs=1e-12)
 
 
 @pytest.mark.parametrize("upsample", UPSAMPLES)
-def test_numpy_reference_is_exact_on_the_grid(upsample, numpy_engine):
+def test_naive_reference_is_exact_on_the_grid(upsample):
     ref, pat, _ = cycle_pair(4, warp_fn=limp_like)
-    c = correspond(ref, pat, upsample=upsample)
+    tau, xi, _, _ = naive.correspond(ref.reshape(N_STEPS, -1), pat.reshape(N_STEPS, -1), DEFAULT_LAMBDA, upsample, DEFAULT_TAU_MODES)
+    c = Correspondence(tau=tau, xi=xi.reshape(N_STEPS, N_MARKERS, 2))
     np.testing.assert_allclose(warp(ref, c, upsample=upsample).points, pat, atol=1e-12)
     assert c.tau[0] == c.tau[-1] == 0.0 and np.all(np.diff(np.arange(N_STEPS) + c.tau) >= 0)
 
@@ -468,9 +488,7 @@ def test_warp_at_is_monotone_in_time_and_periodic(upsample):
     one = warp_at(ref, c, p, upsample=upsample)
     two = warp_at(ref, c, p + 1.0, upsample=upsample)
     np.testing.assert_allclose(one[1:], two[1:], atol=1e-12)
-    from vision_motion.correspondence import _time_map_at
-
-    s = _time_map_at(c.tau, p * (N_STEPS - 1), upsample)
+    s = time_map_at(c.tau, p * (N_STEPS - 1), upsample)
     assert np.all(np.diff(s) >= -1e-12)
 
 

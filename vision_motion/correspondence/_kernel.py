@@ -158,7 +158,7 @@ def solve_local(pats, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coe
         Trigonometric coefficients of the reference (unused for ``u = 1``).
     proj : ndarray, shape (N, N)
         Projection of the time map onto its sine modes (used if ``smooth``).
-    advances : ndarray, shape (K,), int64
+    advances : tuple of int
         Permitted advances of the DP path per step, preferred first on ties (eq. 13).
     lo, hi : ndarray, shape (N,), int64
         Band of the DP (eq. 14): ``lo[m] <= r[m] <= hi[m]``.

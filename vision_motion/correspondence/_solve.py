@@ -91,10 +91,10 @@ def read_only(x: np.ndarray, dtype: type = np.float64) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=None)
-def _step_rule() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The DP's advances and band on the 21-step grid, as the kernel takes them."""
+def _step_rule() -> tuple[tuple[int, ...], np.ndarray, np.ndarray]:
+    """The DP's advances (a tuple: its length is part of the compiled signature) and band on the 21-step grid."""
     lo, hi = _steps.band(N_STEPS, N_STEPS)
-    return tuple(read_only(a, np.int64) for a in (np.array(_steps.ADVANCES), lo, hi))
+    return tuple(_steps.ADVANCES), read_only(lo, np.int64), read_only(hi, np.int64)
 
 
 @functools.lru_cache(maxsize=64)
