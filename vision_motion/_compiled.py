@@ -1,10 +1,11 @@
 """Lazy loading of the numba-compiled kernels.
 
-The kernel modules (:mod:`vision_motion._correspondence_kernel`,
+The kernel modules (:mod:`vision_motion.correspondence._kernel`,
 :mod:`vision_motion.tracking._kernel`) import numba at import time; the stage
 modules load them through :func:`compiled` on first use, so importing the
-package and ``vision-motion --help`` stay fast, and a missing numba leaves
-each stage on its numpy implementation (the tested reference).
+package and ``vision-motion --help`` stay fast. numba is a dependency and the
+kernels are the only engine of their stage (their naive references live in
+the tests), so a stage without numba raises an ImportError on first use.
 """
 from __future__ import annotations
 

@@ -69,7 +69,7 @@ def tracks_on_frame(frame_bgr: np.ndarray, traj: Trajectories, index: int, path:
 def pattern_figure(pattern: Pattern, path: str | os.PathLike, *, title: str = "") -> Path:
     """Stick-figure snapshots of a normalised cycle plus the x/y trajectories of every point."""
     plt = _plt()
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4), gridspec_kw={"width_ratios": [2, 1]})
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12.0, 4.0), gridspec_kw={"width_ratios": [2, 1]})
     pts = pattern.points
     n = pts.shape[0]
     span = 1.2 * (np.ptp(pts[..., 0]) + 0.5)
