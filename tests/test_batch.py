@@ -83,8 +83,8 @@ def test_two_workers_same_rows(clips, tmp_path):
 
 
 @pytest.mark.parametrize("kwargs, pattern", [
-    (dict(workers=0), r"--workers: expected a value in \[1, inf\], got 0"),
-    (dict(workers=1.5), r"--workers: expected a whole number, got 1\.5"),
+    (dict(workers=0), r"^workers: expected a value in \[1, inf\], got 0"),
+    (dict(workers=1.5), r"^workers: expected a whole number, got 1\.5"),
 ])
 def test_bad_options(clips, tmp_path, kwargs, pattern):
     with pytest.raises(InputError, match=pattern):
@@ -92,19 +92,42 @@ def test_bad_options(clips, tmp_path, kwargs, pattern):
 
 
 def test_bad_folders(tmp_path):
-    with pytest.raises(InputError, match=r"INPUT_DIR: expected an existing folder of clips"):
+    with pytest.raises(InputError, match=r"^input_dir: expected an existing folder of clips"):
         batch.run_batch(tmp_path / "nope", tmp_path / "r.csv", analyse_fn=fake_analyse)
     (tmp_path / "empty").mkdir()
-    with pytest.raises(InputError, match=r"INPUT_DIR: expected a folder containing videos .*, got none in"):
+    with pytest.raises(InputError, match=r"^input_dir: expected a folder containing videos .*, got none in"):
         batch.run_batch(tmp_path / "empty", tmp_path / "r.csv", analyse_fn=fake_analyse)
 
 
 def test_foreign_csv_is_not_touched(clips, tmp_path):
     out = tmp_path / "results.csv"
     out.write_text("a,b\n1,2\n")
-    with pytest.raises(InputError, match=r"-o: expected a results CSV with columns file,label"):
+    with pytest.raises(InputError, match=r"^output: expected a results CSV with columns file,label"):
         batch.run_batch(clips, out, analyse_fn=fake_analyse)
     assert out.read_text() == "a,b\n1,2\n"
+
+
+@pytest.mark.parametrize("where, extra, pattern", [
+    ("clips", ["--workers", "0"], r"^error: --workers: expected a value in \[1, inf\], got 0\. Choose --workers within \[1, inf\]\.$"),
+    ("nope", [], r"^error: INPUT_DIR: expected an existing folder of clips"),
+    ("empty", [], r"^error: INPUT_DIR: expected a folder containing videos .*, got none in"),
+    ("clips", ["-o", "foreign"], r"^error: --output: expected a results CSV with columns file,label"),
+])
+def test_cli_names_its_options(clips, tmp_path, capsys, where, extra, pattern):
+    """The library's parameter names (workers, input_dir, output) come out as the command's option names."""
+    import re
+
+    from vision_motion import cli
+
+    (tmp_path / "empty").mkdir()
+    foreign = tmp_path / "foreign.csv"
+    foreign.write_text("a,b\n1,2\n")
+    extra = [str(foreign) if a == "foreign" else a for a in extra]
+    argv = ["batch", str(clips if where == "clips" else tmp_path / where), "-o", str(tmp_path / "r.csv"), *extra, "-q"]
+    assert cli.main(argv) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and re.search(pattern, lines[0]), lines
+    assert not (tmp_path / "r.csv").exists() and foreign.read_text() == "a,b\n1,2\n"
 
 
 @pytest.mark.dask

@@ -59,7 +59,7 @@ class BatchSummary:
     output: Path
 
 
-def find_videos(input_dir: str | os.PathLike, param: str = "INPUT_DIR") -> list[Path]:
+def find_videos(input_dir: str | os.PathLike, param: str = "input_dir") -> list[Path]:
     """All video files below ``input_dir`` (recursively, :data:`VIDEO_EXTENSIONS`), sorted."""
     root = Path(os.fspath(input_dir))
     if not root.is_dir():
@@ -83,7 +83,7 @@ def read_done(output: Path) -> set[str]:
     if header is None:
         return set()
     if tuple(header) != COLUMNS:
-        raise fail("-o", f"a results CSV with columns {','.join(COLUMNS)}", f"{output} with columns {','.join(header)}",
+        raise fail("output", f"a results CSV with columns {','.join(COLUMNS)}", f"{output} with columns {','.join(header)}",
                    "It was written by another program or version: choose another output file.")
     return {row[0] for row in reader if row}
 
@@ -176,14 +176,14 @@ def _dask(jobs: list[tuple[str, str]], model_dir: str | None, scheduler: Any, fn
     try:
         from distributed import Client, as_completed as dask_completed
     except ImportError as exc:
-        raise fail("--scheduler", "dask.distributed installed", "it is missing", "pip install 'vision-motion[dask]'") from exc
+        raise fail("scheduler", "dask.distributed installed", "it is missing", "pip install 'vision-motion[dask]'") from exc
     client = scheduler if isinstance(scheduler, Client) else None
     own = client is None
     if own:
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:
-            raise fail("--scheduler", "the address of a running Dask scheduler (tcp://host:port)", str(scheduler),
+            raise fail("scheduler", "the address of a running Dask scheduler (tcp://host:port)", str(scheduler),
                        "Start one with 'dask scheduler' and 'dask worker ADDRESS'.") from exc
     try:
         futures = [client.submit(fn, path, rel, model_dir, pure=False) for path, rel in jobs]
@@ -225,8 +225,8 @@ def run_batch(
         function. The default runs :func:`vision_motion.pipeline.analyse`.
     """
     t0 = time.perf_counter()
-    workers = check_number(workers, "--workers", low=1, integer=True)
-    out = check_output_path(output, "-o")
+    workers = check_number(workers, "workers", low=1, integer=True)
+    out = check_output_path(output)
     root = Path(os.fspath(input_dir))
     files = find_videos(root)
     done = read_done(out)

@@ -7,10 +7,14 @@ Each sub-command lives in its own module of this package (``render.py``,
 - ``add_arguments(parser)``: its options (argparse only; no heavy imports),
 - ``run(args) -> int``: calls one library function and saves or prints.
 
-Modules are discovered automatically, so adding a command is adding a file.
+A module may also define ``PARAM_NAMES`` (library parameter -> option name)
+for library parameters whose name differs from every option's ``dest``.
+Modules are discovered automatically, so adding a command is adding a file;
+helpers shared by several commands live in ``_common.py``.
 Errors caused by the input (:class:`~vision_motion.errors.VisionMotionError`,
-``OSError``) are printed as one ``error: ...`` line with exit code 2; the
-traceback is shown only with ``--debug``.
+``OSError``) are printed as one ``error: ...`` line with exit code 2, the
+library's parameter name (``InputError.param``) replaced by the command's
+option (``size`` -> ``--size``); the traceback is shown only with ``--debug``.
 """
 from __future__ import annotations
 
@@ -24,6 +28,9 @@ from collections.abc import Sequence
 from .. import __version__
 from .._log import close_progress_bars
 from ..errors import VisionMotionError
+from ._common import error_message, flag_names, progress_enabled
+
+__all__ = ["EXIT_INTERNAL", "EXIT_OK", "EXIT_USAGE", "build_parser", "main", "progress_enabled"]
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -60,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name, mod in _command_modules():
         p = sub.add_parser(name, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP), parents=[common])
         mod.add_arguments(p)
-        p.set_defaults(_run=mod.run)
+        p.set_defaults(_run=mod.run, _flag_names=flag_names(p, getattr(mod, "PARAM_NAMES", None)))
     return parser
 
 
@@ -88,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         close_progress_bars()
         if args.debug:
             raise
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {error_message(exc, args._flag_names)}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:
         close_progress_bars()
@@ -101,7 +108,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("error: interrupted; finished outputs are kept, partial ones removed.", file=sys.stderr)
         return 130
 
-
-def progress_enabled(args: argparse.Namespace) -> bool:
-    """Whether a command should show progress bars (not with ``--quiet``)."""
-    return not getattr(args, "quiet", False)

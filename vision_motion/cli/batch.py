@@ -20,7 +20,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..batch import run_batch
-    from . import progress_enabled
+    from ._common import progress_enabled
 
     s = run_batch(args.input_dir, args.output, model_dir=args.model, workers=args.workers,
                   scheduler=args.scheduler, show_progress=progress_enabled(args))

@@ -4,6 +4,10 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+# add_model_argument, load_model_arg and load_input_pattern live in _common; they stay importable from here
+# for command modules that still import them from classify (cli/morph.py, cli/render.py)
+from ._common import add_model_argument, load_input_pattern, load_model_arg, progress_enabled
+
 HELP = "classify the locomotion style of a clip (.mp4), tracks (.tracks.npz) or pattern (.pattern.npz)"
 DESCRIPTION = (
     "Bring the movement into correspondence with the model's prototypes, estimate the weights of the linear "
@@ -12,29 +16,10 @@ DESCRIPTION = (
 )
 
 
-def add_model_argument(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--model", default=None, metavar="MODEL_DIR",
-                   help="model folder from 'vision-motion train' (default: the built-in model)")
-
-
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
     add_model_argument(p)
     p.add_argument("--json", action="store_true", help='print {"label", "scores", "weights"} as JSON')
-
-
-def load_model_arg(model_dir: str | None) -> Any:
-    """The model named by --model, or the built-in one."""
-    from ..model import default_model, load_model
-
-    return default_model() if model_dir is None else load_model(model_dir)
-
-
-def load_input_pattern(path: str, model: Any, progress: bool) -> Any:
-    """Any supported input -> Pattern (video: track, fill gaps, normalise), phase-aligned to the model's prototypes."""
-    from ..pipeline import alignment_reference, load_pattern
-
-    return load_pattern(path, reference=alignment_reference(model), progress=progress)
 
 
 def format_scores(res: dict[str, Any], top: int = 5) -> str:
@@ -51,7 +36,6 @@ def run(args: argparse.Namespace) -> int:
     import json
 
     from .._io import to_jsonable
-    from . import progress_enabled
 
     model = load_model_arg(args.model)
     pattern = load_input_pattern(args.input, model, progress_enabled(args))

@@ -44,7 +44,7 @@ def format_table(result: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the demo and print the table."""
     from ..demo import run_demo
-    from . import progress_enabled
+    from ._common import progress_enabled
 
     result = run_demo(args.out, clips_dir=args.clips, progress=progress_enabled(args), quick=args.quick)
     print(format_table(result))

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 
+from ._common import add_model_argument, load_input_pattern, load_model_arg, progress_enabled
+
 HELP = "estimate walking direction, view angles and degree of marching of a clip, tracks or pattern"
 DESCRIPTION = (
     "Classify the movement, then map the least-squares weights over the recognised style's prototypes to each "
@@ -12,8 +14,6 @@ DESCRIPTION = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from .classify import add_model_argument
-
     p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
     add_model_argument(p)
     p.add_argument("--json", action="store_true",
@@ -24,8 +24,6 @@ def run(args: argparse.Namespace) -> int:
     import json
 
     from .._io import to_jsonable
-    from . import progress_enabled
-    from .classify import load_input_pattern, load_model_arg
 
     model = load_model_arg(args.model)
     pattern = load_input_pattern(args.input, model, progress_enabled(args))

@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from .._validation import check_output_path
     from ..bvh import motion_summary, read_bvh, save_motion3d
 
-    check_output_path(args.output, "--output")
+    check_output_path(args.output)
     motion = read_bvh(args.input, skeleton=args.skeleton, scale=args.scale, up=args.up, head_offset_m=args.head_offset)
     summary = motion_summary(motion)
     save_motion3d(args.output, motion, summary=summary)

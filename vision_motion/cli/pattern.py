@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from .._validation import check_output_path
     from ..containers import load, save
     from ..preprocess import DEFAULT_ORDER, make_pattern
-    from . import progress_enabled
+    from ._common import progress_enabled
 
     check_output_path(args.output)
     reference = load(args.reference, "pattern") if args.reference else None

@@ -13,12 +13,14 @@ DESCRIPTION = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..gaps import METHODS
+
     parser.add_argument("video", help="input video (e.g. clip.mp4)")
     parser.add_argument("-o", "--output", help="output .tracks.npz (default: beside the video, <name>.tracks.npz)")
     parser.add_argument("--json", action="store_true", help="print frames, fps, frame size and per-marker visibility as JSON")
     parser.add_argument("--no-fill", action="store_true", help="keep occlusion gaps as NaN (no interpolation)")
     parser.add_argument("--max-gap", type=int, default=None, metavar="FRAMES", help="fill only gaps up to this many frames")
-    parser.add_argument("--fill", default="periodic", choices=("periodic", "kinematic", "spline", "auto", "lowrank", "pchip", "linear"),
+    parser.add_argument("--fill", default="periodic", choices=sorted(METHODS, key=lambda m: m != "periodic"),
                         help="gap filling: splines of each limb segment's angle and length, replaced by their Fourier series "
                              "over the gait cycle where that fits (periodic, the default), the splines alone (kinematic), "
                              "of each marker's position, or low-rank completion across markers (see vision_motion.gaps)")
@@ -39,12 +41,12 @@ def run(args: argparse.Namespace) -> int:
     from .._validation import check_output_path, fail
     from ..gaps import gap_summary
     from ..pipeline import input_kind, load_trajectories
-    from . import progress_enabled
+    from ._common import progress_enabled
 
     out = args.output or _default_output(args.video)
     if not str(out).endswith(".npz"):
-        raise fail("--output", "a file name ending in .npz", repr(str(out)), "Name it e.g. clip.tracks.npz.")
-    check_output_path(out, "--output")
+        raise fail("output", "a file name ending in .npz", repr(str(out)), "Name it e.g. clip.tracks.npz.")
+    check_output_path(out)
     if input_kind(args.video, "video") != "video":
         raise fail("video", "a video file", str(args.video), "Pass the clip; 'vision-motion pattern' takes tracks files.")
     # tracking, the marker check with gait symmetry, far-side reconstruction and gap filling: the same chain as
