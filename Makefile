@@ -29,5 +29,16 @@ test: $(STAMP)
 test-all: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)
 
+# The benchmark scripts in their quick modes (a few minutes in all), each writing
+# its table to reports/bench_*; run a script without the quick flag for the full figures.
+bench: $(STAMP)
+	$(PY) scripts/bench_startup.py --repeat 3
+	$(PY) scripts/bench_correspondence.py --quick
+	$(PY) scripts/bench_recognition.py --quick
+	$(PY) scripts/bench_tracking.py --quick
+	$(PY) scripts/bench_patterns.py --quick
+	$(PY) scripts/bench_symmetry.py --quick --part synthetic
+	$(PY) scripts/bench_batch.py --clips 4
+
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache
