@@ -1,8 +1,10 @@
+import re
+
 import numpy as np
 import pytest
 
 import vision_motion as vm
-from vision_motion import morph
+from vision_motion import cli, morph
 from vision_motion.errors import InputError
 from vision_motion.markers import MARKER_INDEX
 
@@ -62,6 +64,18 @@ def test_bad_weights(model, weights, pattern):
 
 
 def test_bad_output_writes_nothing(tmp_path, model):
-    with pytest.raises(InputError, match=r"--output: expected a video file name ending in \.mp4"):
+    with pytest.raises(InputError, match=r"output: expected a video file name ending in \.mp4"):
         morph.write_morph(tmp_path / "m.avi", model, {"walk": 1.0})
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("args, pattern", [
+    (["--size", "64by64"], r"error: --size: expected WIDTHxHEIGHT in pixels"),
+    (["--size", "16x64"], r"error: --size width: expected a value in \[32, 4096\], got 16"),
+    (["--cycles", "99"], r"error: --cycles: expected a value in \[0.25, 30\], got 99.0. Choose --cycles within"),
+])
+def test_cli_morph_names_its_options(tmp_path, capsys, args, pattern):
+    assert cli.main(["morph", "--weights", "walk=1", *args, "-o", str(tmp_path / "m.mp4")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.match(pattern, err[0])
     assert list(tmp_path.iterdir()) == []

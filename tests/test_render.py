@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import math
 
@@ -425,17 +424,9 @@ def re_match(pattern: str, text: str) -> bool:
 
 # --------------------------------------------------------------------------- the committed clip set
 
-def _script():
-    spec = importlib.util.spec_from_file_location("make_synthetic_videos", ROOT / "scripts" / "make_synthetic_videos.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_committed_labels_regenerate_byte_for_byte():
-    mod = _script()
-    specs = mod.clip_specs()
-    labels = mod.labels(specs)
+    specs = render.clip_set_specs()
+    labels = render.clip_set_labels(specs)
     stale = [name for name, text in labels.items()
              if not (SYNTHETIC_VIDEOS / name).is_file() or (SYNTHETIC_VIDEOS / name).read_text(encoding="utf-8") != text]
     assert not stale, f"out of date: {stale}; run .venv/bin/python scripts/make_synthetic_videos.py"
@@ -459,9 +450,8 @@ def test_committed_labels_regenerate_byte_for_byte():
 
 def test_committed_truth_matches_the_script(tmp_path):
     """One committed truth file against a fresh render of its spec (catches a changed walker)."""
-    mod = _script()
-    spec = mod.clip_specs()[0]
-    cp = mod.plan(spec)
+    spec = render.clip_set_specs()[0]
+    cp = render.plan_clip_spec(spec)
     _, truth = cp.render()
     loaded = render.load_clip_truth(SYNTHETIC_VIDEOS / spec["file"])
     for key, value in render.truth_arrays(cp, truth).items():
@@ -470,10 +460,9 @@ def test_committed_truth_matches_the_script(tmp_path):
 
 
 def test_script_quick_set_writes_clips_and_manifest(tmp_path):
-    mod = _script()
-    specs = mod.clip_specs(quick=True)[:1]
-    mod.write_set(tmp_path, specs, progress=False)
-    assert mod.check(tmp_path, specs) == []
+    specs = render.clip_set_specs(quick=True)[:1]
+    render.write_clip_set(tmp_path, specs, progress=False)
+    assert render.check_clip_set(tmp_path, specs) == []
     with open(tmp_path / "manifest.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert rows[0]["file"] == specs[0]["file"] and int(rows[0]["n_frames"]) > 0
@@ -525,6 +514,25 @@ def test_plan_motion_clip_bad_input():
         render.plan_motion_clip(still, direction=10.0)
     with pytest.raises(InputError, match=r"style: expected one of 'walk', 'run', 'limp', 'march', got 'hop'"):
         render.plan_motion_clip(still, label="hop")
+    with pytest.raises(InputError, match=r"cycles: expected no cycles with recorded motion, got 2"):
+        render.plan_motion_clip(still, cycles=2.0)
+    with pytest.raises(InputError, match=r"projection: expected perspective with recorded motion"):
+        render.plan_motion_clip(still, render.ClipParams(projection="parallel"))
+    with pytest.raises(InputError, match=r"azimuth: expected 0 with recorded motion"):
+        render.plan_motion_clip(still, azimuth=10.0)
+
+
+def test_clip_params_or_keywords_give_the_same_plan():
+    kw = {"march_degree": 0.5, "azimuth": -10.0, "cycles": 0.5, "size": (160, 120), "walker_seed": 3}
+    a = render.plan_clip("march", **kw)
+    b = render.plan_clip(render.ClipParams(style="march", **kw))
+    assert a.params == b.params == render.check_clip_params(render.ClipParams(style="march", **kw))
+    assert a.params.direction == 0.0 and a.params.projection == "parallel"
+    assert render.sidecar_text(a.sidecar("c.mp4")) == render.sidecar_text(b.sidecar("c.mp4"))
+    with pytest.raises(TypeError, match="not both"):
+        render.plan_clip(render.ClipParams(style="walk"), cycles=1.0)
+    with pytest.raises(TypeError):
+        render.plan_clip("walk", no_such_field=1.0)
 
 
 @pytest.mark.mocap
@@ -576,7 +584,7 @@ def test_failure_after_the_video_leaves_nothing(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(render, "save_npz", broken)
+    monkeypatch.setattr(np, "savez_compressed", broken)   # the truth file, written after the video
     with pytest.raises(OSError, match="No space left"):
         render.render_clip(tmp_path / "c.mp4", "run", cycles=0.3, size=(96, 72))
     assert list(tmp_path.iterdir()) == []

@@ -122,7 +122,7 @@ def write_morph(path: str | os.PathLike, model: Any, weights: Mapping[str, float
     from .render import check_clip_path, render_motion
     from .tracking.video import write_video
 
-    out = check_clip_path(path, "--output")
+    out = check_clip_path(path)
     cycles = check_number(cycles, "cycles", low=0.25, high=30)
     period_s = check_number(period_s, "period", low=0.2, high=5.0)
     fps = check_number(fps, "fps", low=1, high=240)

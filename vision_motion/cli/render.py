@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 
+from ..errors import InputError
+
 HELP = "render a marker video of the synthetic walker (clip.mp4 + clip.json + clip.truth.npz)"
 DESCRIPTION = (
     "Simulate the 3-D walker in a locomotion style and render it as a video of a person wearing the 12 "
@@ -16,12 +18,15 @@ DESCRIPTION = (
     "degrees, default: the recorded heading; --style then only sets the label)."
 )
 
+PARAM_NAMES = {"background": "--no-background"}
+"""Library parameters whose option is not ``--<dest>`` (for the CLI's error handler)."""
+
 # Library parameter -> option name, so error messages name the option the user typed.
 OPTION_NAMES = {
     "style": "--style", "march_degree": "--march-degree", "direction": "--direction", "azimuth": "--azimuth",
     "elevation": "--elevation", "projection": "--projection", "cycles": "--cycles", "fps": "--fps",
     "size": "--size", "noise": "--noise", "seed": "--seed", "walker_seed": "--walker-seed",
-    "start_phase": "--start-phase", "background": "--no-background", "from_bvh": "--from-bvh",
+    "start_phase": "--start-phase", "background": "--no-background", "from_bvh": "--from-bvh", "output": "--output",
 }
 
 
@@ -55,14 +60,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", required=True, metavar="CLIP.mp4", help="output video (must end in .mp4)")
 
 
-WALKER_ONLY = ("march_degree", "cycles", "fps", "walker_seed", "start_phase")
+def option_error(exc: InputError, names: dict[str, str]) -> InputError:
+    """The library's error naming the option the user typed (``size width`` -> ``--size width``).
+
+    ``names`` maps library parameters to options; the leading ``param:`` of the
+    message and the default fix of ``check_number`` (``Choose <param> within``)
+    are renamed. Errors of other parameters are returned unchanged.
+    """
+    # TODO(lead): superseded by the CLI's error handler (cli/_common.error_message on branch r/cli, which
+    # derives the names from argparse plus PARAM_NAMES): delete this, OPTION_NAMES and the try/except in run().
+    param = exc.param or ""
+    key = next((k for k in names if param == k or param.startswith((k + " ", k + "["))), None)
+    if key is None:
+        return exc
+    flag = names[key] + param[len(key):]
+    msg = str(exc)
+    if msg.startswith(param + ":"):
+        msg = flag + msg[len(param):]
+    msg = msg.replace(f"Choose {param} within", f"Choose {flag} within")
+    return InputError(msg, param=flag)
 
 
 def _plan_bvh(args: argparse.Namespace, size):
     from .. import render
     from .._validation import fail
 
-    for key in WALKER_ONLY:
+    for key in render.WALKER_ONLY:
         if getattr(args, key) is not None:
             raise fail(OPTION_NAMES[key], f"no {OPTION_NAMES[key]} with --from-bvh", getattr(args, key),
                        "It applies to the synthetic walker only; the file gives the motion and its frame rate.")
@@ -70,9 +93,9 @@ def _plan_bvh(args: argparse.Namespace, size):
         raise fail("--projection", "perspective with --from-bvh", repr(args.projection), "Drop --projection.")
     if args.azimuth:
         raise fail("--azimuth", "0 with --from-bvh", args.azimuth, "Use --direction to turn the clip.")
-    return render.plan_bvh_clip(args.from_bvh, label=args.style, direction=args.direction, elevation=args.elevation,
-                                size=size, noise=args.noise, seed=args.seed, background=not args.no_background,
-                                names=OPTION_NAMES, head_offset_m=args.head_offset)
+    params = render.ClipParams(style=args.style, direction=args.direction, elevation=args.elevation, size=size,
+                               noise=args.noise, seed=args.seed, background=not args.no_background)
+    return render.plan_bvh_clip(args.from_bvh, params, read_kwargs={"head_offset_m": args.head_offset})
 
 
 def _plan_walker(args: argparse.Namespace, size):
@@ -87,12 +110,12 @@ def _plan_walker(args: argparse.Namespace, size):
         if args.style in STYLES:
             raise fail("--march-degree", f"no march degree for style {args.style!r}", args.march_degree,
                        "The march degree applies to --style march only; drop it or use --style march.")
-    return render.plan_clip(
-        args.style, march_degree=args.march_degree, direction=0.0 if args.direction is None else args.direction,
-        azimuth=args.azimuth, elevation=args.elevation, projection=args.projection or "parallel",
-        cycles=3.0 if args.cycles is None else args.cycles, fps=30.0 if args.fps is None else args.fps, size=size,
-        noise=args.noise, seed=args.seed, background=not args.no_background, walker_seed=args.walker_seed,
-        start_phase=0.0 if args.start_phase is None else args.start_phase, names=OPTION_NAMES)
+    params = render.ClipParams(
+        style=args.style, march_degree=args.march_degree, direction=args.direction, azimuth=args.azimuth,
+        elevation=args.elevation, projection=args.projection, size=size, noise=args.noise, seed=args.seed,
+        background=not args.no_background, walker_seed=args.walker_seed,
+        **{k: getattr(args, k) for k in ("cycles", "fps", "start_phase") if getattr(args, k) is not None})
+    return render.plan_clip(params)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -100,9 +123,15 @@ def run(args: argparse.Namespace) -> int:
     from .. import render
     from . import progress_enabled
 
-    render.check_clip_path(args.output, "--output")
-    size = render.parse_size(args.size, "--size")
-    plan = _plan_bvh(args, size) if args.from_bvh is not None else _plan_walker(args, size)
+    bvh = args.from_bvh is not None
+    # with --from-bvh the walker's options are not given: a frame-rate error is the file's, not --fps
+    names = {k: v for k, v in OPTION_NAMES.items() if not (bvh and k in render.WALKER_ONLY)}
+    try:
+        render.check_clip_path(args.output)
+        size = render.parse_size(args.size)
+        plan = _plan_bvh(args, size) if bvh else _plan_walker(args, size)
+    except InputError as exc:
+        raise option_error(exc, names) from exc
     render.write_clip(args.output, plan, progress=progress_enabled(args))
     if not args.quiet:
         for path in render.clip_paths(args.output).values():
