@@ -2,9 +2,7 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
-from ..errors import InputError
 
 HELP = "synthesise a movement from weighted prototypes (e.g. --weights walk=0.5,run=0.5) and render it as a video"
 DESCRIPTION = (
@@ -13,11 +11,6 @@ DESCRIPTION = (
     "it (NAME.pattern.npz). Names are prototype names of the model or style names (a style stands for its "
     "prototype at the frontal-most view). Warns when the combination is flagged as unnatural."
 )
-
-# Library parameter -> option name, so error messages name the option the user typed.
-OPTION_NAMES = {"weights": "--weights", "output": "--output", "cycles": "--cycles", "period": "--period",
-                "fps": "--fps", "size": "--size"}
-
 
 def parse_weights(text: str) -> dict[str, float]:
     """Parse ``name=value,name=value`` into a dict (InputError on bad syntax)."""
@@ -41,7 +34,7 @@ def parse_weights(text: str) -> dict[str, float]:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from .classify import add_model_argument
+    from ._common import add_model_argument
 
     p.add_argument("--weights", required=True, metavar="NAME=W,...", help="weights per prototype or style, e.g. walk=0.5,run=0.5")
     add_model_argument(p)
@@ -60,19 +53,13 @@ def run(args: argparse.Namespace) -> int:
     from ..morph import write_morph
     from ..render import parse_size
     from . import progress_enabled
-    from .classify import load_model_arg
-    # TODO(lead): superseded by the CLI's error handler (cli/_common.error_message, branch r/cli): delete this
-    # import, OPTION_NAMES and the try/except below.
-    from .render import option_error
+    from ._common import load_model_arg
 
     weights = parse_weights(args.weights)
-    try:
-        size = parse_size(args.size)
-        model = load_model_arg(args.model)
-        doc = write_morph(args.output, model, weights, cycles=args.cycles, period_s=args.period, fps=args.fps,
-                          size=size, progress=progress_enabled(args))
-    except InputError as exc:
-        raise option_error(exc, OPTION_NAMES) from exc
+    size = parse_size(args.size)
+    model = load_model_arg(args.model)
+    doc = write_morph(args.output, model, weights, cycles=args.cycles, period_s=args.period, fps=args.fps,
+                      size=size, progress=progress_enabled(args))
     if args.json:
         print(json.dumps(to_jsonable(doc), indent=2))
     elif not args.quiet:

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import InputError
 
 HELP = "render a marker video of the synthetic walker (clip.mp4 + clip.json + clip.truth.npz)"
 DESCRIPTION = (
@@ -20,14 +19,6 @@ DESCRIPTION = (
 
 PARAM_NAMES = {"background": "--no-background"}
 """Library parameters whose option is not ``--<dest>`` (for the CLI's error handler)."""
-
-# Library parameter -> option name, so error messages name the option the user typed.
-OPTION_NAMES = {
-    "style": "--style", "march_degree": "--march-degree", "direction": "--direction", "azimuth": "--azimuth",
-    "elevation": "--elevation", "projection": "--projection", "cycles": "--cycles", "fps": "--fps",
-    "size": "--size", "noise": "--noise", "seed": "--seed", "walker_seed": "--walker-seed",
-    "start_phase": "--start-phase", "background": "--no-background", "from_bvh": "--from-bvh", "output": "--output",
-}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -60,34 +51,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", required=True, metavar="CLIP.mp4", help="output video (must end in .mp4)")
 
 
-def option_error(exc: InputError, names: dict[str, str]) -> InputError:
-    """The library's error naming the option the user typed (``size width`` -> ``--size width``).
-
-    ``names`` maps library parameters to options; the leading ``param:`` of the
-    message and the default fix of ``check_number`` (``Choose <param> within``)
-    are renamed. Errors of other parameters are returned unchanged.
-    """
-    # TODO(lead): superseded by the CLI's error handler (cli/_common.error_message on branch r/cli, which
-    # derives the names from argparse plus PARAM_NAMES): delete this, OPTION_NAMES and the try/except in run().
-    param = exc.param or ""
-    key = next((k for k in names if param == k or param.startswith((k + " ", k + "["))), None)
-    if key is None:
-        return exc
-    flag = names[key] + param[len(key):]
-    msg = str(exc)
-    if msg.startswith(param + ":"):
-        msg = flag + msg[len(param):]
-    msg = msg.replace(f"Choose {param} within", f"Choose {flag} within")
-    return InputError(msg, param=flag)
-
-
 def _plan_bvh(args: argparse.Namespace, size):
     from .. import render
     from .._validation import fail
 
     for key in render.WALKER_ONLY:
         if getattr(args, key) is not None:
-            raise fail(OPTION_NAMES[key], f"no {OPTION_NAMES[key]} with --from-bvh", getattr(args, key),
+            flag = "--" + key.replace("_", "-")
+            raise fail(flag, f"no {flag} with --from-bvh", getattr(args, key),
                        "It applies to the synthetic walker only; the file gives the motion and its frame rate.")
     if args.projection not in (None, "perspective"):
         raise fail("--projection", "perspective with --from-bvh", repr(args.projection), "Drop --projection.")
@@ -124,14 +95,11 @@ def run(args: argparse.Namespace) -> int:
     from . import progress_enabled
 
     bvh = args.from_bvh is not None
-    # with --from-bvh the walker's options are not given: a frame-rate error is the file's, not --fps
-    names = {k: v for k, v in OPTION_NAMES.items() if not (bvh and k in render.WALKER_ONLY)}
-    try:
-        render.check_clip_path(args.output)
-        size = render.parse_size(args.size)
-        plan = _plan_bvh(args, size) if bvh else _plan_walker(args, size)
-    except InputError as exc:
-        raise option_error(exc, names) from exc
+    if bvh:  # the walker's options are not given: a frame-rate error is the file's, not --fps
+        args._flag_names = {k: v for k, v in args._flag_names.items() if k not in render.WALKER_ONLY}
+    render.check_clip_path(args.output)
+    size = render.parse_size(args.size)
+    plan = _plan_bvh(args, size) if bvh else _plan_walker(args, size)
     render.write_clip(args.output, plan, progress=progress_enabled(args))
     if not args.quiet:
         for path in render.clip_paths(args.output).values():
