@@ -209,7 +209,7 @@ def test_custom_mapping_and_scale(tmp_path):
     text, expected = _skeleton_bvh(names, root=None)
     path = tmp_path / "c.bvh"
     path.write_text(text)
-    with pytest.raises(InputError, match=r"skeleton: expected the joints of a known skeleton \(BN, CMU-MAX\), got a skeleton of which BN lacks Head, UpperArm_L.*; CMU-MAX lacks Head, LeftShoulder.*Pass skeleton="):
+    with pytest.raises(InputError, match=r"skeleton: expected the joints of a known skeleton \(BN, CMU-MAX, CMU-MB\), got a skeleton of which BN lacks Head, UpperArm_L.*; CMU-MAX lacks Head, LeftShoulder.*; CMU-MB lacks Head, LeftArm.*Pass skeleton="):
         B.read_bvh(path)
     with pytest.raises(InputError, match=r"scale: expected metres per file unit for a custom skeleton, got None"):
         B.read_bvh(path, skeleton=names)
