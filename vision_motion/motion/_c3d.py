@@ -171,7 +171,8 @@ def read_c3d(
     rate = float(c3d["header"]["points"]["frame_rate"])
     if not rate > 0 or pts.shape[2] == 0:
         raise fail(str(p), "a C3D file with 3-D points at a positive rate", f"{pts.shape[2]} frames at {rate:g} Hz", "Export the trial with its marker trajectories.")
-    unit = str(np.ravel(point.get("UNITS", {}).get("value", ["mm"]))[0]).strip().lower() if scale is None else ""
+    unit_value = np.ravel(point.get("UNITS", {}).get("value", []))
+    unit = str(unit_value[0]).strip().lower() if unit_value.size else "mm"  # C3D's conventional default
     if scale is None:
         if unit not in _UNITS_M:
             raise fail(str(p), f"POINT:UNITS of {', '.join(_UNITS_M)}", repr(unit), "Pass scale=metres per file unit.")
