@@ -206,5 +206,3 @@ def motion_summary(motion: Motion3D) -> dict[str, Any]:
         "hip_height_m": float(np.median(hip[:, 1])),
         "hip_head_m": float(np.median(np.linalg.norm(pts[:, MARKER_INDEX["head"]] - hip, axis=1))),
     }
-
-
