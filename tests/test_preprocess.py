@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from conftest import SHARED_MOCAP
 
+from vision_motion import periodic
 from vision_motion import preprocess as pp
 from vision_motion.camera import frame_camera, parallel_project
 from vision_motion.containers import N_STEPS, Pattern, Trajectories, load, save
@@ -141,7 +142,7 @@ def test_fit_fourier_recovers_known_series(rng):
     t = np.arange(n, dtype=float)
     coef = rng.normal(size=(2 * order + 1, N_MARKERS, 2))
     drift = rng.normal(size=(N_MARKERS, 2)) * 0.01
-    clean = np.tensordot(pp._basis(t / period, order), coef, axes=(1, 0)) + (t - t.mean())[:, None, None] * drift
+    clean = np.tensordot(periodic.fourier_basis(t / period, order), coef, axes=(1, 0)) + (t - t.mean())[:, None, None] * drift
     fit = pp.fit_fourier(clean, period, order)
     np.testing.assert_allclose(fit.coef, coef, atol=1e-9)
     np.testing.assert_allclose(fit.drift, drift, atol=1e-11)
@@ -157,7 +158,7 @@ def test_fit_fourier_weights_discount_bad_samples(rng):
     n, period, order = 80, 26.0, 3
     t = np.arange(n, dtype=float)
     coef = rng.normal(size=(2 * order + 1, N_MARKERS, 2))
-    clean = np.tensordot(pp._basis(t / period, order), coef, axes=(1, 0))
+    clean = np.tensordot(periodic.fourier_basis(t / period, order), coef, axes=(1, 0))
     bad = clean.copy()
     bad[30:40, 3] += 5.0  # a badly interpolated gap of one marker
     w = np.ones((n, N_MARKERS))
@@ -305,44 +306,20 @@ def test_low_frame_rate_caps_the_order():
 # ----------------------------------------------------------------------------- phase alignment
 
 
-def test_default_references_are_walker_patterns():
-    refs = pp.default_references()
-    n_views = len(pp.DEFAULT_REFERENCE_AZIMUTHS) * len(pp.DEFAULT_REFERENCE_ELEVATIONS)
-    assert refs.shape == ((3 + len(pp.DEFAULT_REFERENCE_MARCH)) * n_views, N_STEPS, N_MARKERS, 2)
-    i_az, i_el = pp.DEFAULT_REFERENCE_AZIMUTHS.index(30.0), pp.DEFAULT_REFERENCE_ELEVATIONS.index(-12.5)
-    view = i_el * len(pp.DEFAULT_REFERENCE_AZIMUTHS) + i_az
-    np.testing.assert_allclose(refs[2 * n_views + view], walker_pattern("limp", azimuth=30.0, elevation=-12.5).points, atol=1e-12)
-    m = pp.DEFAULT_REFERENCE_MARCH.index(0.6)
-    np.testing.assert_allclose(refs[(3 + m) * n_views + view],
-                               walker_pattern("march", march_degree=0.6, azimuth=30.0, elevation=-12.5).points, atol=1e-12)
-
-
-@pytest.mark.parametrize("method", ["l2", "correspondence"])
-def test_align_phase_with_own_reference(method):
+def test_align_phase_with_own_reference():
     traj, _ = walker_tracks("walk", start_phase=0.3)
     ref = walker_pattern("walk", random_state=3)
-    pat = pp.make_pattern(traj, reference=ref, align=method)
-    assert pat.meta["alignment"] == method and pat.meta["alignment_reference"] == 0
+    pat = pp.make_pattern(traj, reference=ref)
+    assert pat.meta["alignment"] == "l2" and pat.meta["alignment_reference"] == 0
     assert circ(pat.meta["start_phase"], -0.3) <= 0.01
     assert rms(pat.points, ref.points) <= 0.02
     several = pp.make_pattern(traj, reference=[walker_pattern("run"), ref])
     assert several.meta["alignment_reference"] == 1
 
 
-def test_correspondence_alignment_with_the_default_family():
-    traj, _ = walker_tracks("limp", start_phase=0.3, direction=20.0, elevation=10.0)
-    pat = pp.make_pattern(traj, align="correspondence")
-    assert circ(pat.meta["start_phase"], -0.3) <= 0.01
-    refs = pp.default_references()
-    n_views = len(pp.DEFAULT_REFERENCE_AZIMUTHS) * len(pp.DEFAULT_REFERENCE_ELEVATIONS)
-    assert pat.meta["alignment_reference"] // n_views == 2  # a limp reference
-    assert rms(pat.points, walker_pattern("limp", azimuth=20.0, elevation=10.0, random_state=3).points) <= 0.02
-    assert refs.shape[0] > pp.MAX_CORRESPONDENCE_REFERENCES
-
-
 def test_align_phase_and_resample_on_a_fit():
     traj, _ = walker_tracks("run", noise=0.0, start_phase=0.6)
-    body, _, _ = pp._normalised_body(traj.points)
+    body, _, _ = periodic.normalised_body(traj.points)
     fit = pp.fit_fourier(body, pp.estimate_period(traj), 6)
     res = pp.align_phase(fit, walker_pattern("run", random_state=3))
     assert circ(res.start_phase, -0.6) <= 0.01
@@ -411,8 +388,6 @@ def test_bad_parameters():
         pp.fit_fourier(np.zeros((30, N_MARKERS, 2)), 20.0, 20)
     with pytest.raises(InputError, match=rf"reference: expected an array of shape \(n, {N_STEPS}, {N_MARKERS}, 2\)"):
         pp.make_pattern(traj, reference=np.zeros((20, N_MARKERS, 2)))
-    with pytest.raises(InputError, match=r"method: expected one of 'l2', 'correspondence', got 'dtw'"):
-        pp.make_pattern(traj, align="dtw")
 
 
 # ----------------------------------------------------------------------------- CLI

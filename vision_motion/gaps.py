@@ -11,53 +11,33 @@ markers:
   shoulder -> elbow -> wrist), interpolating the segment's angle and length
   with cubic splines and adding the (filled) parent position. A limb segment
   keeps its length and turns smoothly, so this follows a swinging foot or
-  hand through a gap much better than interpolating its image position
-  (on the renderer's clip set: mean RMS of gaps up to 10 frames 1.3 px
-  against 1.7 px, worst clip 3.8 against 4.6 px). Markers whose parent is
-  unknown in the gap, and the head (the root), use ``"spline"``;
-- ``"periodic"``: ``"kinematic"``, then for every marker whose motion
-  relative to its parent is periodic and smooth, the gaps are filled from the
-  whole gait cycle instead of their neighbourhood: the segment's angle and
-  length over all visible samples of the clip are fitted by a Fourier series
-  of order :data:`PERIODIC_ORDER` in the gait period (plus a linear drift, e.g.
-  a subject approaching the camera), and each gap gets the series plus the
+  hand through a gap better than interpolating its image position (measured
+  by ``scripts/bench_tracking.py``). Markers whose parent is unknown in the
+  gap, and the head (the root), use ``"spline"``;
+- ``"periodic"`` (the product's, :data:`vision_motion.pipeline.FILL_METHOD`):
+  ``"kinematic"``, then for every marker whose motion relative to its parent
+  is periodic and smooth, the gaps are filled from the whole gait cycle
+  instead of their neighbourhood: the segment's angle and length over all
+  visible samples of the clip are fitted by a Fourier series of order
+  :data:`PERIODIC_ORDER` in the gait period (plus a linear drift, e.g. a
+  subject approaching the camera), and each gap gets the series plus the
   straight line that meets the samples at both ends of the gap. A swinging
   wrist hidden for a third of a cycle behind the body is then drawn along the
   arc it followed in the visible part of every other cycle, which the local
   spline cannot know. The period is estimated from the kinematically filled
-  clip (:func:`vision_motion.preprocess.estimate_period`) unless given. A
+  clip (:func:`vision_motion.periodic.estimate_period`) unless given. A
   marker keeps its ``"kinematic"`` fill where the series does not describe its
   visible samples (RMS residual above :data:`PERIODIC_MAX_RESIDUAL_PX`, e.g.
   the sharp hitch of a limp) or where its samples leave more than
   :data:`PERIODIC_MAX_HOLE` of the cycle unseen; the whole clip does where no
-  period is found. On the renderer's clips (``scripts/bench_tracking.py``, 25
-  clips) the RMS of gaps up to 10 frames: worst clip 2.28 -> 1.39 px against
-  ``"kinematic"`` (columns kin10, gap10), pooled 0.63 px;
-- ``"spline"``: :class:`scipy.interpolate.CubicSpline` (not-a-knot),
-  smooth (C2) across the gap, exact on polynomials up to degree 3;
-- ``"pchip"``: :class:`scipy.interpolate.PchipInterpolator`, shape-preserving
-  (never overshoots the neighbouring samples);
-- ``"linear"``: straight lines across each gap;
-- ``"lowrank"``: low-rank matrix completion across all markers. The
-  ``(n_frames, 2 N_MARKERS)`` matrix of a gait is close to low rank (periodic
-  motion of a linked body: a few temporal patterns shared by all markers),
-  so a hidden marker is predicted from the markers seen in the same frames
-  (iterative truncated SVD, the rank chosen by hiding known samples and
-  predicting them), then shifted to meet its own samples at both ends of the
-  gap. Much better than per-marker interpolation for gaps that are long
-  against the gait cycle (fast limbs, running); also fills leading/trailing
-  gaps from the other markers.
-- ``"auto"``: for each marker, whichever of ``"spline"`` and
-  ``"lowrank"`` (of each rank) best predicts the known samples just beside its
-  gaps, hidden for the test. Occlusions recur at the same phase of every
-  cycle, so these flanking samples are the honest test of a filling method;
-  random hidden samples would favour ranks that overfit.
+  period is found (measured by ``scripts/bench_tracking.py``, columns kin10
+  and gap10);
+- ``"spline"``: :class:`scipy.interpolate.CubicSpline` (not-a-knot) through
+  every known sample of each marker (:func:`spline_interpolant`), smooth (C2)
+  across the gap, exact on polynomials up to degree 3.
 
-On the renderer's clips (``scripts/bench_tracking.py``) the low-rank fills
-are much better than the spline on some clips (limp, perspective: 0.6 vs 3.4
-px RMS) and much worse on others (a rank that fits the flanks extrapolates
-badly into a phase never seen), and the flank test does not tell them apart
-reliably, so they are not the default.
+Other interpolants (shape-preserving, linear, low-rank completion across
+markers) are research variants in :mod:`vision_motion.experimental.gaps`.
 
 Leading and trailing gaps (before the first or after the last sample of a
 marker) cannot be interpolated; ``edges`` chooses what happens to them:
@@ -65,19 +45,25 @@ marker) cannot be interpolated; ``edges`` chooses what happens to them:
 extrapolates with the mean velocity of the nearest ``EDGE_FIT_SAMPLES``
 samples, ``"leave"`` keeps them NaN. Gaps longer than ``max_gap`` frames are
 left NaN. Filled samples are flagged in ``filled``; ``visible`` is unchanged.
+
+This stage uses the low-level :mod:`vision_motion.periodic` (period, Fourier
+basis) and never the filling by symmetry (:mod:`vision_motion.symmetry` uses
+this module, not the other way round).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from . import periodic
 from ._log import get_logger
 from ._validation import check_choice, check_number, fail
 from .containers import Trajectories
 from .markers import MARKER_INDEX, MARKER_NAMES, N_MARKERS
 
-METHODS: tuple[str, ...] = ("kinematic", "periodic", "spline", "auto", "lowrank", "pchip", "linear")
+METHODS: tuple[str, ...] = ("kinematic", "periodic", "spline")
 """Interpolation methods of :func:`fill_gaps`."""
 
 EDGES: tuple[str, ...] = ("hold", "linear", "leave")
@@ -105,19 +91,9 @@ KINEMATIC_ORDER: tuple[int, ...] = tuple(MARKER_INDEX[n] for n in (
 
 log = get_logger(__name__)
 
-LOWRANK_RANKS: tuple[int, ...] = (2, 3, 4, 5, 6, 8)
-"""Ranks tried by ``method="lowrank"``."""
-
-AUTO_MARGIN: float = 0.5
-"""``method="auto"`` takes a low-rank fill only when it predicts the test samples
-with less than this share of the spline's squared error."""
-
-LOWRANK_ITERATIONS: int = 300
-"""Largest number of SVD iterations of the low-rank completion."""
-
 PERIODIC_ORDER: int = 3
-"""Harmonics of the Fourier series of ``method="periodic"`` (orders 2-4 measured on the renderer's
-clips: 3 best; higher orders oscillate in the phases no cycle shows)."""
+"""Harmonics of the Fourier series of ``method="periodic"``: higher orders oscillate in the phases no
+cycle shows (measured by ``scripts/bench_tracking.py``)."""
 
 PERIODIC_MAX_RESIDUAL_PX: float = 0.4
 """A marker is filled from its Fourier series only if the series fits its visible samples to this RMS
@@ -128,10 +104,8 @@ PERIODIC_TRUNK_KINEMATIC: bool = True
 """The trunk markers (the head's children: hip and shoulders) keep their kinematic fill under
 ``method="periodic"``: the trunk vector barely moves, so the local spline is exact enough, while a
 hip hidden behind the swinging hand at the same phase of every cycle leaves the series a hole it
-extrapolates across (measured when this was chosen: the hip gap of ``synthetic_videos/`` clip 16,
-0.71 px kinematic against 2.38 px from the series, and on a perspective limp side view of
-``scripts/bench_symmetry.py`` 2.2 against 6.0 px, its pattern 0.004 against 0.037 hip-head units off;
-set this to False and rerun those scripts to repeat it)."""
+extrapolates across (measured by ``scripts/bench_tracking.py`` and ``scripts/bench_symmetry.py``:
+set this to False and rerun them to repeat it)."""
 
 PERIODIC_MAX_HOLE: float = 0.5
 """... nor if its visible samples leave a stretch of more than this share of the gait cycle unseen in
@@ -155,25 +129,50 @@ def runs(mask: np.ndarray) -> np.ndarray:
     return np.stack([np.flatnonzero(d == 1), np.flatnonzero(d == -1)], axis=1)
 
 
-def _interpolant(t: np.ndarray, y: np.ndarray, method: str) -> Any:
-    """Interpolant through samples ``(t, y)``, y of shape (k, 2); callable on frame indices."""
-    from scipy.interpolate import CubicSpline, PchipInterpolator
+Interpolant = Callable[[np.ndarray, np.ndarray], Any]
+"""Factory ``(t (k,), y (k, 2)) -> f`` of an interpolant through the samples, ``f(q)`` of shape (len(q), 2)."""
 
-    if method == "linear" or t.size < 4:
-        return lambda q: np.stack([np.interp(q, t, y[:, 0]), np.interp(q, t, y[:, 1])], axis=-1)
-    if method == "pchip":
-        return PchipInterpolator(t, y, axis=0, extrapolate=False)
+
+def linear_interpolant(t: np.ndarray, y: np.ndarray) -> Any:
+    """Straight lines through samples ``(t, y)``, y of shape (k, 2) (held beyond the ends); callable on frame indices."""
+    return lambda q: np.stack([np.interp(q, t, y[:, 0]), np.interp(q, t, y[:, 1])], axis=-1)
+
+
+def spline_interpolant(t: np.ndarray, y: np.ndarray) -> Any:
+    """Not-a-knot cubic spline through samples ``(t, y)``, y of shape (k, 2); lines with fewer than 4 samples."""
+    from scipy.interpolate import CubicSpline
+
+    if t.size < 4:
+        return linear_interpolant(t, y)
     return CubicSpline(t, y, axis=0, bc_type="not-a-knot", extrapolate=False)
 
 
-def _fill_marker(p: np.ndarray, max_gap: int | None, method: str, edges: str) -> np.ndarray:
-    """Fill one marker's (n, 2) track; return the new track (NaN where not filled)."""
+def fill_track(p: np.ndarray, max_gap: int | None = None, edges: str = "hold",
+               interpolant: Interpolant = spline_interpolant) -> np.ndarray:
+    """Fill one marker's track through its known samples.
+
+    Parameters
+    ----------
+    p : ndarray, shape (n, 2)
+        The track, NaN where unknown.
+    max_gap : int, optional
+        Longest gap (frames) to fill; None = no limit.
+    edges : {"hold", "linear", "leave"}
+        Leading/trailing gaps, see the module docs.
+    interpolant : Interpolant
+        Interior gaps (default :func:`spline_interpolant`).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        A new track, NaN where not filled.
+    """
     known = np.isfinite(p).all(axis=1)
     out = p.copy()
     if known.all() or not known.any():
         return out
     t = np.flatnonzero(known)
-    f = _interpolant(t.astype(float), p[known], method)
+    f = interpolant(t.astype(float), p[known])
     n = p.shape[0]
     for a, b in runs(~known):
         if max_gap is not None and b - a > max_gap:
@@ -203,19 +202,19 @@ def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndar
         known = np.isfinite(pts[:, m]).all(axis=1)
         parent = KINEMATIC_PARENT.get(m)
         if parent is None or known.all() or not known.any():
-            out[:, m] = _fill_marker(pts[:, m], max_gap, "spline", edges)
+            out[:, m] = fill_track(pts[:, m], max_gap, edges)
             continue
         base = out[:, parent]                         # the parent, already filled
         ok = known & np.isfinite(base).all(axis=1)
         if ok.sum() < 4:
-            out[:, m] = _fill_marker(pts[:, m], max_gap, "spline", edges)
+            out[:, m] = fill_track(pts[:, m], max_gap, edges)
             continue
         rel = pts[:, m] - base
         t = np.flatnonzero(ok)
         angle = np.unwrap(np.arctan2(rel[t, 1], rel[t, 0]))
         length = np.hypot(rel[t, 0], rel[t, 1])
         f = CubicSpline(t.astype(float), np.stack([angle, length], axis=1), axis=0, extrapolate=False)
-        col = _fill_marker(pts[:, m], max_gap, "spline", edges)      # edges and gaps the parent cannot serve
+        col = fill_track(pts[:, m], max_gap, edges)      # edges and gaps the parent cannot serve
         for a, b in runs(~known):
             if a == 0 or b == pts.shape[0] or (max_gap is not None and b - a > max_gap):
                 continue
@@ -229,11 +228,9 @@ def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndar
 
 
 def _fourier_design(t: np.ndarray, period: float, order: int, t_mid: float, t_span: float) -> np.ndarray:
-    """The Fourier basis of :func:`vision_motion.preprocess.fit_fourier` at frame times ``t`` (period in
+    """The Fourier basis of :func:`vision_motion.periodic.fit_fourier` at frame times ``t`` (period in
     frames) and a drift column ``(t - t_mid) / t_span``; shape (len(t), 2 order + 2)."""
-    from .preprocess import _basis
-
-    return np.concatenate([_basis(t / period, order), ((t - t_mid) / t_span)[:, None]], axis=1)
+    return np.concatenate([periodic.fourier_basis(t / period, order), ((t - t_mid) / t_span)[:, None]], axis=1)
 
 
 def _clip_period(kin: np.ndarray, fps: float) -> float | None:
@@ -241,7 +238,6 @@ def _clip_period(kin: np.ndarray, fps: float) -> float | None:
 
     Markers never seen (NaN) are put on the hip, where they carry no motion.
     """
-    from . import preprocess
     from .errors import InputError
     from .markers import HIP
 
@@ -251,7 +247,7 @@ def _clip_period(kin: np.ndarray, fps: float) -> float | None:
     bad = ~np.isfinite(pts).all(axis=(0, 2))
     pts[:, bad] = pts[:, HIP][:, None, :]
     try:
-        return preprocess.estimate_period(pts, fps)
+        return periodic.estimate_period(pts, fps)
     except InputError as exc:
         log.info("periodic gap filling: no gait period (%s); kinematic filling", str(exc).split(";")[0])
         return None
@@ -312,117 +308,38 @@ def _fill_periodic(pts: np.ndarray, fps: float, period: float | None, max_gap: i
     return out, used, float(period)
 
 
-def _linear_init(X: np.ndarray, known: np.ndarray) -> np.ndarray:
-    """Columns of X with the unknown entries interpolated linearly (held at the ends)."""
-    out = X.copy()
-    t = np.arange(X.shape[0])
-    for c in range(X.shape[1]):
-        k = known[:, c]
-        if k.any() and not k.all():
-            out[~k, c] = np.interp(t[~k], t[k], X[k, c])
-    return out
+def with_filled_points(traj: Trajectories, points: np.ndarray, info: dict[str, Any]) -> Trajectories:
+    """``traj`` with its gaps filled by ``points``: the container :func:`fill_gaps` returns.
 
+    Parameters
+    ----------
+    traj : Trajectories
+        The input tracks (NaN where unknown).
+    points : ndarray, shape (n, N_MARKERS, 2)
+        The filled points (NaN where not filled).
+    info : dict
+        ``meta["gap_filling"]`` without ``filled_samples`` (``method``,
+        ``max_gap``, ``edges``, then any per-method keys).
 
-def _complete(X: np.ndarray, known: np.ndarray, rank: int, iterations: int = LOWRANK_ITERATIONS) -> np.ndarray:
-    """Rank-``rank`` completion of X (n, D) at the entries not ``known`` (all columns have samples)."""
-    Y = _linear_init(X, known)
-    miss = ~known
-    prev = None
-    for _ in range(iterations):
-        mu = Y.mean(axis=0)
-        C = Y - mu
-        _, vecs = np.linalg.eigh(C.T @ C)              # principal axes, ascending
-        V = vecs[:, -rank:]
-        L = mu + (C @ V) @ V.T
-        Y[miss] = L[miss]
-        cur = Y[miss]
-        if prev is not None and np.max(np.abs(cur - prev), initial=0.0) < 1e-3:
-            break
-        prev = cur
-    # meet the known samples at both ends of every gap: add the interpolated residual
-    resid = np.where(known, X - L, np.nan)
-    Z = np.where(known, X, L + _linear_init(np.nan_to_num(resid), known))
-    return Z
-
-
-def _flank_mask(known: np.ndarray) -> np.ndarray:
-    """Known samples flanking every gap (as many as the gap is long, on each side), shape (n, P)."""
-    hide = np.zeros_like(known)
-    for m in range(known.shape[1]):
-        for a, b in runs(~known[:, m]):
-            e = b - a
-            hide[max(0, a - e):a, m] = True
-            hide[b:b + e, m] = True
-    hide &= known
-    # keep at least four known samples of every marker
-    for m in range(known.shape[1]):
-        if (known[:, m] & ~hide[:, m]).sum() < 4:
-            hide[:, m] = False
-    return hide
-
-
-def _candidates(pts: np.ndarray, ranks: tuple[int, ...]) -> dict[str, np.ndarray]:
-    """Every marker filled by each candidate: ``"spline"`` and ``"rank<r>"`` (NaN where not filled)."""
-    n = pts.shape[0]
-    out = {"spline": np.stack([_fill_marker(pts[:, m], None, "spline", "hold") for m in range(N_MARKERS)], axis=1)}
-    X = pts.reshape(n, -1)
-    known = np.isfinite(X)
-    cols = known.any(axis=0)
-    for r in ranks:
-        if r >= min(n - 1, int(cols.sum()) - 1):
-            break
-        Y = X.copy()
-        Y[:, cols] = _complete(X[:, cols], known[:, cols], r)
-        Y = Y.reshape(pts.shape)
-        Y[np.isnan(Y).any(axis=-1)] = np.nan
-        out[f"rank{r}"] = Y
-    return out
-
-
-def _fill_auto(pts: np.ndarray, rank: int | None, per_marker: bool) -> tuple[np.ndarray, dict[str, str]]:
-    """Low-rank (or spline) filling chosen by predicting the known samples beside every gap.
-
-    The samples flanking each real gap are hidden too (so the test gaps sit at
-    the same phases as the real occlusions, which recur every cycle) and each
-    candidate fills them; the best candidate is used for the clip, or for
-    each marker (``per_marker``). A fixed ``rank`` skips the choice.
+    Returns
+    -------
+    Trajectories
+        ``filled`` = previously-NaN samples that now have values (or'ed with
+        the input's ``filled``); ``meta["gap_filling"]`` = ``info`` with
+        ``filled_samples`` after ``edges``.
     """
-    known = np.isfinite(pts).all(axis=-1)
-    if rank is not None:
-        ranks = (int(rank),)
-    else:
-        ranks = LOWRANK_RANKS
-    if known.any(axis=0).sum() < 4 or pts.shape[0] < 8:
-        ranks = ()
-    if rank is not None and ranks:
-        filled = _candidates(pts, ranks)
-        name = f"rank{rank}" if f"rank{rank}" in filled else "spline"
-        return filled[name], {MARKER_NAMES[m]: name for m in range(N_MARKERS)}
-    hide = _flank_mask(known)
-    trial = np.where(hide[..., None], np.nan, pts)
-    tests = _candidates(trial, ranks)
-    err = {k: np.array([np.sum((v[hide[:, m], m] - pts[hide[:, m], m]) ** 2) for m in range(N_MARKERS)]) for k, v in tests.items()}
-    names = list(err)
-    table = np.stack([err[k] for k in names])                   # (candidates, P)
-    table = np.where(np.isfinite(table), table, np.inf)
-    if per_marker:
-        # the spline unless a rank predicts clearly better (a low-rank model can also fail badly)
-        spline = names.index("spline")
-        scaled = table.copy()
-        scaled[[i for i in range(len(names)) if i != spline]] /= AUTO_MARGIN
-        pick = [names[int(np.argmin(scaled[:, m]))] if hide[:, m].any() else "spline" for m in range(N_MARKERS)]
-    else:                                       # one rank for the whole clip
-        ranked = [i for i, k in enumerate(names) if k.startswith("rank")] or [0]
-        pick = [names[ranked[int(np.argmin(table[ranked].sum(axis=1)))]]] * N_MARKERS
-    final = _candidates(pts, tuple(int(k[4:]) for k in sorted(set(pick)) if k.startswith("rank")) if any(
-        k.startswith("rank") for k in pick) else ())
-    final.setdefault("spline", _candidates(pts, ())["spline"])
-    out = np.stack([final[pick[m]][:, m] for m in range(N_MARKERS)], axis=1)
-    return out, {MARKER_NAMES[m]: pick[m] for m in range(N_MARKERS)}
+    was_nan = np.isnan(traj.points).any(axis=2)
+    now_ok = np.isfinite(points).all(axis=2)
+    filled = np.asarray(traj.filled) | (was_nan & now_ok)
+    meta = dict(traj.meta)
+    head = {k: info[k] for k in ("method", "max_gap", "edges")}
+    meta["gap_filling"] = {**head, "filled_samples": int((was_nan & now_ok).sum()),
+                           **{k: v for k, v in info.items() if k not in head}}
+    return traj.replace(points=points, filled=filled, meta=meta)
 
 
 def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "kinematic", edges: str = "hold",
-              rank: int | None = None, period: float | None = None) -> Trajectories:
+              period: float | None = None) -> Trajectories:
     """Interpolate the unknown (NaN) samples of every marker track.
 
     Parameters
@@ -431,25 +348,19 @@ def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "
         Tracks with NaN where a marker was not seen.
     max_gap : int, optional
         Longest gap (frames) to fill; longer gaps stay NaN. None = no limit.
-    method : {"kinematic", "periodic", "spline", "auto", "lowrank", "pchip", "linear"}
+    method : {"kinematic", "periodic", "spline"}
         Splines of each limb segment's angle and length (default), those
         replaced by a Fourier series over the gait cycle for periodic
-        markers (see module docs), an
-        interpolant through all known samples of each marker, low-rank
-        completion across markers (``"spline"`` when fewer than 4 markers or
-        8 frames have samples), or a per-marker choice between spline and
-        low-rank by predicting the samples beside the gaps (see module docs). With fewer than 4 known samples ``"spline"`` and
-        ``"pchip"`` use ``"linear"``.
+        markers, or a spline through all known samples of each marker (see
+        the module docs). With fewer than 4 known samples the spline is a
+        straight line.
     edges : {"hold", "linear", "leave"}
         Leading/trailing gaps: repeat the nearest sample, extrapolate
-        linearly, or leave NaN. ``"lowrank"`` predicts them from the other
-        markers unless ``edges="leave"``.
-    rank : int, optional
-        Rank of ``"lowrank"``/``"auto"``; None = chosen by predicting the
-        known samples beside the gaps.
+        linearly, or leave NaN.
     period : float, optional
-        Gait period in frames for ``"periodic"``; None = estimated from the
-        clip (:func:`vision_motion.preprocess.estimate_period`).
+        Gait period in frames for ``"periodic"`` (e.g. estimated once by the
+        pipeline); None = estimated from the kinematically filled clip
+        (:func:`vision_motion.periodic.estimate_period`).
 
     Returns
     -------
@@ -457,6 +368,9 @@ def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "
         A new container: ``points`` filled, ``filled`` = previously-NaN samples
         that now have values (or'ed with the input's ``filled``), ``visible``
         and everything else unchanged. A marker never seen stays NaN.
+        ``meta["gap_filling"]``: ``method``, ``max_gap``, ``edges``,
+        ``filled_samples``, and for ``"periodic"`` ``per_marker`` (the method
+        used per marker) and ``period_frames`` (None when no period was found).
     """
     if not isinstance(traj, Trajectories):
         raise fail("traj", "a vision_motion Trajectories", type(traj).__name__, "Track a video with vision_motion.track_video first.")
@@ -464,44 +378,18 @@ def fill_gaps(traj: Trajectories, *, max_gap: int | None = None, method: str = "
         max_gap = check_number(max_gap, "max_gap", low=1, integer=True)
     check_choice(method, "method", METHODS)
     check_choice(edges, "edges", EDGES)
-    if rank is not None:
-        rank = check_number(rank, "rank", low=1, high=2 * N_MARKERS - 1, integer=True)
     if period is not None:
         period = check_number(period, "period", low=2, low_inclusive=True)
     pts = np.array(traj.points, copy=True)
-    used = None
-    found_period = None
-    if method in ("auto", "lowrank"):
-        pts, used = _fill_auto(pts, rank, per_marker=method == "auto")
-        if max_gap is not None or edges == "leave":
-            for m in range(N_MARKERS):
-                known = np.isfinite(traj.points[:, m]).all(axis=1)
-                for a, b in runs(~known):
-                    edge = a == 0 or b == traj.n_frames
-                    if (max_gap is not None and b - a > max_gap) or (edge and edges == "leave"):
-                        pts[a:b, m] = np.nan
-        if edges == "linear":                            # the candidates hold the ends; extrapolate instead
-            for m in range(N_MARKERS):
-                if used[MARKER_NAMES[m]] == "spline":
-                    pts[:, m] = np.where(np.isfinite(traj.points[:, m]), traj.points[:, m], np.nan)
-                    pts[:, m] = _fill_marker(pts[:, m], max_gap, "spline", "linear")
-    elif method == "kinematic":
+    info: dict[str, Any] = {"method": method, "max_gap": max_gap, "edges": edges}
+    if method == "kinematic":
         pts = _fill_kinematic(pts, max_gap, edges)
     elif method == "periodic":
-        pts, used, found_period = _fill_periodic(pts, traj.fps, period, max_gap, edges)
+        pts, info["per_marker"], info["period_frames"] = _fill_periodic(pts, traj.fps, period, max_gap, edges)
     else:
         for m in range(N_MARKERS):
-            pts[:, m] = _fill_marker(pts[:, m], max_gap, method, edges)
-    was_nan = np.isnan(traj.points).any(axis=2)
-    now_ok = np.isfinite(pts).all(axis=2)
-    filled = np.asarray(traj.filled) | (was_nan & now_ok)
-    meta = dict(traj.meta)
-    meta["gap_filling"] = {"method": method, "max_gap": max_gap, "edges": edges, "filled_samples": int((was_nan & now_ok).sum())}
-    if used is not None:
-        meta["gap_filling"]["per_marker"] = used
-    if method == "periodic":
-        meta["gap_filling"]["period_frames"] = found_period
-    return traj.replace(points=pts, filled=filled, meta=meta)
+            pts[:, m] = fill_track(pts[:, m], max_gap, edges)
+    return with_filled_points(traj, pts, info)
 
 
 def gap_summary(traj: Trajectories) -> dict[str, dict[str, float | int]]:
@@ -529,4 +417,5 @@ def gap_summary(traj: Trajectories) -> dict[str, dict[str, float | int]]:
     return out
 
 
-__all__ = ["METHODS", "EDGES", "runs", "fill_gaps", "gap_summary"]
+__all__ = ["METHODS", "EDGES", "KINEMATIC_PARENT", "KINEMATIC_ORDER", "Interpolant", "runs", "linear_interpolant",
+           "spline_interpolant", "fill_track", "with_filled_points", "fill_gaps", "gap_summary"]

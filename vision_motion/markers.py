@@ -91,3 +91,21 @@ SKELETON_SEGMENTS: tuple[tuple[int, int], ...] = tuple(
     )
 )
 """Pairs of point indices joined by a drawn segment (stick figure)."""
+
+LATERAL_HALF_WIDTHS: tuple[float, ...] = (
+    1.0842021724855044e-19,  # head
+    0.18976856127316227,  # left_shoulder
+    0.18976856127316225,  # right_shoulder
+    0.22331617342498777,  # left_elbow
+    0.22331617342498772,  # right_elbow
+    0.2515742366339623,  # left_wrist
+    0.2515742366339622,  # right_wrist
+    0.0,  # hip
+    0.07382890199048565,  # left_knee
+    0.07382890199048564,  # right_knee
+    0.06476701763145255,  # left_ankle
+    0.06476701763145255,  # right_ankle
+)
+"""Distance of every marker from the body's midline (metres), in protocol order: the mean ``|z|`` of the
+canonical walker's ``body_joints("walk", 40 phases)``, written out so that the analysis stages
+(:mod:`vision_motion.symmetry`) need not import the simulator; a test checks them against the walker."""

@@ -11,6 +11,7 @@ import json
 import os
 import time
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -53,18 +54,23 @@ def input_kind(path: str | os.PathLike, param: str = "input") -> str:
 
 FILL_METHOD: str = "periodic"
 """Gap filling of the product chain (:func:`load_trajectories`, the CLI, batch, demo): the kinematic
-splines, replaced by the gait-periodic series where that describes the marker. Gaps of <= 10 frames
-over the 25 clips of ``scripts/bench_tracking.py``: after the whole chain (column pipe10) worst clip
-2.15 px, 24 of 25 <= 2 px; ``fill_gaps`` alone 1.39 px with ``"periodic"`` (gap10), 2.28 px with
-``"kinematic"`` (kin10)."""
+splines, replaced by the gait-periodic series where that describes the marker (measured by
+``scripts/bench_tracking.py``, columns pipe10, gap10 and kin10)."""
+
+HipFiller = Callable[..., "tuple[Trajectories, float | None]"]
+"""``(traj, period_frames=...) -> (traj, period)``: the hip stage of :func:`rebuild_hidden`
+(:func:`vision_motion.symmetry.fill_hip_and_period`)."""
 
 
 def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: bool = False, param: str = "input",
-                      max_gap: int | None = None, method: str | None = None) -> Trajectories:
+                      max_gap: int | None = None, method: str | None = None,
+                      period_frames: float | None = None) -> Trajectories:
     """Track a video, or load a ``.tracks.npz``; fill gaps unless ``fill=False``.
 
-    ``max_gap`` and ``method`` are passed to :func:`vision_motion.gaps.fill_gaps`
-    (``method`` None = :data:`FILL_METHOD`; ``max_gap`` None = no limit).
+    ``max_gap``, ``method`` and ``period_frames`` are passed to
+    :func:`fill_trajectories` (``method`` None = :data:`FILL_METHOD`;
+    ``max_gap`` None = no limit; ``period_frames`` None = the period of each
+    version of the tracks estimated once, where a stage needs it).
 
     A video is tracked accepting markers seen rarely or never
     (``min_fraction_visible=0``), then refused by
@@ -92,35 +98,71 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
     else:
         traj = containers.load(path, "trajectories")
     if fill and np.isnan(traj.points).any():
-        traj = fill_trajectories(traj, max_gap=max_gap, method=method)
+        traj = fill_trajectories(traj, max_gap=max_gap, method=method, period_frames=period_frames)
     return traj
 
 
-def rebuild_hidden(traj: Trajectories, *, hip_rule: str = "validate") -> Trajectories:
+def rebuild_hidden(traj: Trajectories, *, period_frames: float | None = None,
+                   hip_filler: HipFiller | None = None) -> Trajectories:
     """The symmetry stage of the filling chain: a hip hidden for long stretches, then long far-side gaps.
 
-    :func:`vision_motion.symmetry.fill_hip` (``rule=hip_rule``, see
-    :data:`vision_motion.symmetry.HIP_RULES`), then
+    :func:`vision_motion.symmetry.fill_hip`, then
     :func:`vision_motion.symmetry.fill_from_partner` (both only when the head and
     the hip can be recovered); gaps they leave are for
     :func:`vision_motion.gaps.fill_gaps`. Pure: a new container (or ``traj``).
+
+    Parameters
+    ----------
+    traj : Trajectories
+    period_frames : float, optional
+        Gait period (frames) used by both stages. None: the period of the
+        tracks is estimated once, by the hip stage where it needs it, and passed
+        on to the partner stage while the hip stage leaves the tracks
+        unchanged (tracks the hip stage changed are a new version, whose period
+        the partner stage estimates).
+    hip_filler : HipFiller, optional
+        The hip stage (default :func:`vision_motion.symmetry.fill_hip_and_period`;
+        :func:`vision_motion.experimental.symmetry.rebuild_hidden` passes its rules).
     """
     from . import symmetry
 
-    if symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
-        traj = symmetry.fill_from_partner(symmetry.fill_hip(traj, rule=hip_rule))
-    return traj
+    if not symmetry.recoverable(traj)[[symmetry.HIP, symmetry.HEAD]].all():
+        return traj
+    hip_filler = symmetry.fill_hip_and_period if hip_filler is None else hip_filler
+    with_hip, period = hip_filler(traj, period_frames=period_frames)
+    if period_frames is None and with_hip is not traj:
+        period = None
+    return symmetry.fill_from_partner(with_hip, period)
 
 
-def fill_trajectories(traj: Trajectories, *, max_gap: int | None = None, method: str | None = None) -> Trajectories:
+def fill_trajectories(traj: Trajectories, *, max_gap: int | None = None, method: str | None = None,
+                      period_frames: float | None = None) -> Trajectories:
     """The whole filling chain of :func:`load_trajectories`: :func:`rebuild_hidden`, then
-    :func:`vision_motion.gaps.fill_gaps` (``method`` None = :data:`FILL_METHOD`, ``max_gap`` None = no limit)."""
+    :func:`vision_motion.gaps.fill_gaps` (``method`` None = :data:`FILL_METHOD`, ``max_gap`` None = no limit).
+
+    ``period_frames`` (frames) is used by every stage when given; None = each
+    version of the tracks a stage sees gets its period estimated once
+    (:func:`rebuild_hidden`; ``fill_gaps`` estimates it on the kinematically
+    filled tracks). Passing one period for the whole chain is not the default
+    because the stages see the tracks at different stages of filling and their
+    estimates differ slightly, which would change the results.
+    """
     from .gaps import fill_gaps
 
-    return fill_gaps(rebuild_hidden(traj), max_gap=max_gap, method=FILL_METHOD if method is None else method)
+    return fill_gaps(rebuild_hidden(traj, period_frames=period_frames), max_gap=max_gap,
+                     method=FILL_METHOD if method is None else method, period=period_frames)
 
 
-def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, progress: bool = False, param: str = "input") -> Pattern:
+def clip_period(traj: Trajectories) -> float:
+    """One gait period (frames) for the whole chain of a clip: :func:`vision_motion.symmetry.estimate_period` of
+    the raw tracks (markers seen rarely left out, the other gaps interpolated); pass it as ``period_frames``."""
+    from .symmetry import estimate_period
+
+    return estimate_period(traj)
+
+
+def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, progress: bool = False, param: str = "input",
+                 period_frames: float | None = None) -> Pattern:
     """Turn any supported input into the normalised pattern.
 
     Parameters
@@ -132,6 +174,10 @@ def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, p
         preprocessing default when omitted.
     progress : bool
         Show a progress bar while tracking a video.
+    period_frames : float, optional
+        Gait period (frames) for every stage of the filling and the
+        normalisation (e.g. :func:`clip_period`); None = estimated once per
+        version of the tracks (see :func:`fill_trajectories`).
     """
     from . import containers
 
@@ -140,8 +186,8 @@ def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, p
         return containers.load(path, "pattern")
     from .preprocess import make_pattern
 
-    traj = load_trajectories(path, progress=progress, param=param)
-    pattern = make_pattern(traj, reference=reference)
+    traj = load_trajectories(path, progress=progress, param=param, period_frames=period_frames)
+    pattern = make_pattern(traj, reference=reference, period_frames=period_frames)
     return pattern.replace(meta={**pattern.meta, "source": str(path)})
 
 

@@ -1,0 +1,334 @@
+"""Filling left/right markers from their partner half a gait cycle away."""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .._validation import check_number, fail
+from ..containers import Trajectories
+from ..errors import InputError
+from ..gaps import fill_gaps
+from ..markers import HEAD, HIP, MARKER_NAMES, MIRROR_INDEX
+from ._common import (DELAY_GAIN, DELAY_ORDER, LATERAL, MAX_GAP_CYCLES, MIN_FRACTION,
+                      MIN_OFFSET_FRAMES, OWN_OFFSET_CYCLES, PARALLAX_MAX, PARALLAX_MIN_TRAVEL, PARALLAX_RIDGE, SCALE_DEGREE,
+                      _counts, _targets, estimate_period, lateral_half_widths, log)
+
+
+def _smooth_scale(head: np.ndarray, hip: np.ndarray) -> np.ndarray:
+    """Hip-head distance (px) per frame, a low-degree polynomial in time."""
+    d = np.hypot(*(head - hip).T)
+    t = np.arange(d.size, dtype=float)
+    ok = np.isfinite(d)
+    deg = min(SCALE_DEGREE, max(0, int(ok.sum()) - 1))
+    centre, span = t.mean(), max(1.0, float(np.ptp(t)) / 2)
+    coef = np.polyfit((t[ok] - centre) / span, d[ok], deg)
+    return np.polyval(coef, (t - centre) / span)
+
+
+def _shifted(track: np.ndarray, shift: float | np.ndarray) -> np.ndarray:
+    """``track`` (n, 2) linearly interpolated at frames ``t + shift``; NaN outside or next to unknown samples."""
+    n = track.shape[0]
+    q = np.arange(n, dtype=float) + shift
+    i0 = np.floor(q).astype(int)
+    w = (q - i0)[:, None]
+    ok = ((i0 >= 0) & (i0 + 1 <= n - 1)) | ((i0 == n - 1) & (w[:, 0] == 0))
+    i0c = np.clip(i0, 0, n - 1)
+    i1c = np.clip(i0 + 1, 0, n - 1)
+    out = (1 - w) * track[i0c] + w * track[i1c]
+    out[~ok] = np.nan
+    return out
+
+
+def partner_prediction(rel: np.ndarray, partner: int, period: float, delay: np.ndarray | None = None) -> np.ndarray:
+    """Mean of the partner's normalised track half a cycle before and after each frame.
+
+    Parameters
+    ----------
+    rel : ndarray, shape (n, N_MARKERS, 2)
+        Hip-relative points divided by the hip-head distance (NaN unknown).
+    partner : int
+        Marker index of the partner.
+    period : float
+        Gait period in frames.
+    delay : ndarray, shape (n,), optional
+        Frames from each frame to the partner's matching posture ahead
+        (default ``period / 2``, a symmetric gait); the one behind is
+        ``delay - period``.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        NaN where neither shifted sample is known.
+    """
+    d = np.full(rel.shape[0], period / 2) if delay is None else delay
+    a = _shifted(rel[:, partner], d - period)
+    b = _shifted(rel[:, partner], d)
+    with np.errstate(invalid="ignore"):
+        both = np.stack([a, b])
+        cnt = np.isfinite(both).all(axis=2).sum(axis=0)
+        total = np.nansum(np.where(np.isfinite(both), both, 0.0), axis=0)
+    out = total / np.maximum(cnt, 1)[:, None]
+    out[cnt == 0] = np.nan
+    return out
+
+
+def delay_series(coef: np.ndarray, period: float, n: int) -> np.ndarray:
+    """Delay (frames) at every frame: ``period/2`` plus a Fourier series in the gait phase ``t / period``."""
+    ph = 2 * np.pi * np.arange(n) / period
+    out = np.full(n, period / 2)
+    for k in range(coef.size // 2):
+        out += coef[2 * k] * np.cos((k + 1) * ph) + coef[2 * k + 1] * np.sin((k + 1) * ph)
+    return out
+
+
+def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, float]:
+    """Phase-dependent delay from the ``side`` markers to their partners, fitted on the frames where both are seen.
+
+    A symmetric gait has a constant delay of half a cycle; a time-warped one
+    (a limp) does not. The delay is ``period/2`` plus a Fourier series of
+    order :data:`DELAY_ORDER` in the phase, fitted by least squares to the
+    markers of ``side`` that are seen together with their partner (each
+    marker's constant offset removed); it is kept only when it explains the
+    measured samples clearly better (:data:`DELAY_GAIN`) than a constant.
+
+    Parameters
+    ----------
+    rel : ndarray, shape (n, N_MARKERS, 2)
+        Hip-relative points divided by the hip-head distance, NaN unknown.
+    period : float
+        Frames per cycle.
+    side : {"left", "right"}
+
+    Returns
+    -------
+    delay : ndarray, shape (n,)
+        Frames ahead to the partner's matching posture.
+    gain : float
+        Share of the squared residual removed by the fit (0 when kept constant).
+    """
+    from scipy.optimize import least_squares
+
+    n = rel.shape[0]
+    ms = [m for m in LATERAL if MARKER_NAMES[m].startswith(side)]
+    own = np.isfinite(rel[:, ms]).all(axis=-1)
+
+    def resid(coef: np.ndarray) -> np.ndarray:
+        d = delay_series(coef, period, n)
+        out = []
+        for j, m in enumerate(ms):
+            r = rel[:, m] - partner_prediction(rel, MIRROR_INDEX[m], period, d)
+            ok = own[:, j] & np.isfinite(r).all(axis=1)
+            if ok.sum() < MIN_OFFSET_FRAMES:
+                out.append(np.zeros((own.shape[0], 2)))
+                continue
+            r = np.where(ok[:, None], r - r[ok].mean(axis=0), 0.0)
+            out.append(r)
+        return np.concatenate(out).ravel()
+
+    x0 = np.zeros(2 * DELAY_ORDER)
+    c0 = float(np.sum(resid(x0) ** 2))
+    if c0 <= 0 or own.sum() < period:
+        return delay_series(x0, period, n), 0.0
+    sol = least_squares(resid, x0, bounds=(-period / 4, period / 4), diff_step=0.5 / period)
+    c1 = float(np.sum(resid(sol.x) ** 2))
+    gain = 1.0 - c1 / c0
+    if gain < DELAY_GAIN:
+        return delay_series(x0, period, n), 0.0
+    return delay_series(sol.x, period, n), gain
+
+
+def _parallax(rel_p: np.ndarray, partner: int, period: float, hc: np.ndarray, pred: np.ndarray,
+              delay: np.ndarray | None = None) -> np.ndarray:
+    """Regressor of the perspective parallax between the two sides, shape (n, 2).
+
+    Under a pinhole camera a point ``eps`` (relative depth) farther than its
+    partner appears shrunk toward the principal point ``c``: to first order
+    ``rel_m(t) = pred(t) + eps * D(t)`` with
+    ``D(t) = -(hc(t) + hc(t')) - 2 pred(t)``, ``hc = (hip - c) / s`` and ``t'``
+    the partner's frames (averaged like :func:`partner_prediction`).
+    """
+    shifts = []
+    d = np.full(rel_p.shape[0], period / 2) if delay is None else delay
+    for sh in (d - period, d):
+        ok = np.isfinite(_shifted(rel_p[:, partner], sh)).all(axis=1)
+        v = _shifted(hc, sh)
+        v[~ok] = np.nan
+        shifts.append(v)
+    both = np.stack(shifts)
+    cnt = np.isfinite(both).all(axis=2).sum(axis=0)
+    mean = np.where(np.isfinite(both), both, 0.0).sum(axis=0) / np.maximum(cnt, 1)[:, None]
+    mean[cnt == 0] = np.nan
+    return -(hc + mean) - 2 * pred
+
+
+def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *, min_fraction: float = MIN_FRACTION,
+                      max_gap_cycles: float = MAX_GAP_CYCLES, time_warp: bool = True) -> Trajectories:
+    """Fill the long gaps of left/right markers from their partner half a gait cycle away.
+
+    Parameters
+    ----------
+    traj : Trajectories
+        Tracks in pixels (y down), NaN where unknown; head and hip seen.
+    period_frames : float, optional
+        Gait period in frames; None = :func:`estimate_period`.
+    min_fraction : float in [0, 1]
+        A marker seen in fewer than this share of the frames has all its
+        missing frames filled; the partner must be seen in at least this share.
+    max_gap_cycles : float
+        Otherwise only its gaps longer than this share of the period (and than
+        :data:`INTERPOLATE_MAX_FRAMES`) are filled.
+    time_warp : bool
+        Fit a phase-dependent delay between the sides (:func:`fit_delay`,
+        for asymmetric gaits such as a limp) instead of half a cycle.
+
+    Returns
+    -------
+    Trajectories
+        ``points`` filled there (other gaps still NaN, for
+        :func:`vision_motion.gaps.fill_gaps`), ``filled`` set for the new
+        samples, ``visible`` unchanged; ``meta["symmetry"]`` holds the period
+        and, per reconstructed marker, the partner, the frames filled, the
+        offset (hip-head units) and how it was found (``"measured"``,
+        ``"geometry"`` or ``"zero"``). Unchanged (apart from meta) when no
+        marker needs it.
+    """
+    if not isinstance(traj, Trajectories):
+        raise fail("traj", "a vision_motion Trajectories", type(traj).__name__, "Track a video with vision_motion.track_video first.")
+    min_fraction = check_number(min_fraction, "min_fraction", low=0.0, high=1.0)
+    max_gap_cycles = check_number(max_gap_cycles, "max_gap_cycles", low=0.0, low_inclusive=False)
+    if not (_counts(traj)[[HIP, HEAD]] > 0).all():
+        raise fail("traj", "tracks where the head and hip markers are seen", "a clip without them",
+                   "The partner relation is hip-relative and scaled by the hip-head distance.")
+    if not _targets(traj, None, min_fraction, max_gap_cycles) and period_frames is None:
+        # only long gaps could need the partner: estimate the period only if there is any gap at all
+        if np.isfinite(traj.points).all():
+            return traj
+    if period_frames is not None:
+        period = check_number(period_frames, "period_frames", low=2.0)
+    elif _targets(traj, None, min_fraction, max_gap_cycles):
+        period = estimate_period(traj, min_fraction=min_fraction)
+    else:
+        try:  # only long gaps could need the partner; a clip without a period is refused later by make_pattern
+            period = estimate_period(traj, min_fraction=min_fraction)
+        except InputError:
+            return traj
+    targets = _targets(traj, period, min_fraction, max_gap_cycles)
+    meta = dict(traj.meta)
+    info: dict[str, Any] = {"period_frames": float(period), "min_fraction": min_fraction,
+                            "max_gap_cycles": max_gap_cycles, "markers": {}}
+    if not targets:
+        meta["symmetry"] = info
+        return traj.replace(meta=meta)
+    short = max(1, int(math.floor(max_gap_cycles * period)))
+    base = fill_gaps(traj).points                  # the hip behind a swinging arm: kinematic filling from the head
+    hip, head = base[:, HIP], base[:, HEAD]
+    scale = _smooth_scale(head, hip)
+    rel = (np.asarray(traj.points) - hip[:, None, :]) / scale[:, None, None]
+    # partners: their own short gaps interpolated, long ones and the clip ends left unknown
+    rel_p = (fill_gaps(traj, method="spline", edges="leave", max_gap=short).points - hip[:, None, :]) / scale[:, None, None]
+    delays, gains = {}, {}
+    for side in ("left", "right"):
+        delays[side], gains[side] = fit_delay(rel, period, side) if time_warp else (np.full(traj.n_frames, period / 2), 0.0)
+    dl = {m: delays["left" if MARKER_NAMES[m].startswith("left") else "right"] for m in LATERAL}
+    info["delay_gain"] = gains
+    pred = {m: partner_prediction(rel_p, MIRROR_INDEX[m], period, dl[m]) for m in LATERAL}
+    hc = (hip - _centre(traj, hip)) / scale[:, None]
+    parallax = {m: _parallax(rel_p, MIRROR_INDEX[m], period, hc, pred[m], dl[m]) for m in LATERAL}
+    # the view is fitted on measured samples only (no interpolated partner samples)
+    pred_seen = {m: partner_prediction(rel, MIRROR_INDEX[m], period, dl[m]) for m in LATERAL}
+    travel = float(np.max(np.ptp(hc, axis=0)))
+    lam, measured = _fit_view(rel, pred_seen, {m: _parallax(rel, MIRROR_INDEX[m], period, hc, pred_seen[m], dl[m])
+                                               for m in LATERAL}, fit_parallax=travel >= PARALLAX_MIN_TRAVEL)
+    offsets, sources = _offsets(measured, OWN_OFFSET_CYCLES * period)
+    widths = lateral_half_widths()
+    info["parallax"] = lam
+    pts = np.array(traj.points, copy=True)
+    filled = np.array(traj.filled, copy=True)
+    for m, mask in targets.items():
+        sgn = 1.0 if MARKER_NAMES[m].startswith("right") else -1.0
+        new = hip + scale[:, None] * (pred[m] + sgn * widths[m] * lam * parallax[m] + offsets[m])
+        use = mask & np.isfinite(new).all(axis=1)
+        pts[use, m] = new[use]
+        filled[use, m] = True
+        info["markers"][MARKER_NAMES[m]] = {"partner": MARKER_NAMES[MIRROR_INDEX[m]], "frames": int(use.sum()),
+                                            "offset": [float(v) for v in offsets[m]], "offset_source": sources[m],
+                                            "parallax": float(sgn * widths[m] * lam)}
+        log.info("symmetry: %s filled in %d frames from %s (offset %s)", MARKER_NAMES[m], int(use.sum()),
+                 MARKER_NAMES[MIRROR_INDEX[m]], sources[m])
+    meta["symmetry"] = info
+    return traj.replace(points=pts, filled=filled, meta=meta)
+
+
+def _centre(traj: Trajectories, hip: np.ndarray) -> np.ndarray:
+    """Assumed principal point (px): the frame centre, else the mean hip position."""
+    if traj.frame_size is not None:
+        w, h = traj.frame_size
+        return np.array([(w - 1) / 2.0, (h - 1) / 2.0])
+    return np.nanmean(hip, axis=0)
+
+
+def _fit_view(rel: np.ndarray, pred: dict[int, np.ndarray], parallax: dict[int, np.ndarray], *,
+              fit_parallax: bool = True) -> tuple[float, dict[int, tuple[np.ndarray, int]]]:
+    """Least-squares depth parallax ``lam`` (shared) and offset per measured marker.
+
+    Model of the residual of marker ``k`` from its shifted partner (hip-head units):
+    ``rel_k(t) - pred_k(t) = sign_k w_k lam D_k(t) + o_k``, where ``w_k`` is its
+    lateral half-width, ``sign_k`` +1 on the right, and ``D_k`` the parallax
+    regressor of :func:`_parallax`. Returns ``lam`` and ``{marker: (offset, frames used)}``.
+    """
+    widths = lateral_half_widths()
+    rows, rhs, cols = [], [], []
+    for m in LATERAL:
+        res = rel[:, m] - pred[m]
+        ok = np.isfinite(res).all(axis=1) & np.isfinite(parallax[m]).all(axis=1)
+        if ok.sum() >= MIN_OFFSET_FRAMES:
+            cols.append((m, ok))
+    if not cols:
+        return 0.0, {}
+    n_unk = 1 + 2 * len(cols)
+    for j, (m, ok) in enumerate(cols):
+        sgn = 1.0 if MARKER_NAMES[m].startswith("right") else -1.0
+        k = int(ok.sum())
+        for c in range(2):
+            a = np.zeros((k, n_unk))
+            a[:, 0] = sgn * widths[m] * parallax[m][ok, c] if fit_parallax else 0.0
+            a[:, 1 + 2 * j + c] = 1.0
+            rows.append(a)
+            rhs.append((rel[:, m] - pred[m])[ok, c])
+    ridge = np.zeros((1, n_unk))
+    ridge[0, 0] = PARALLAX_RIDGE
+    A = np.concatenate(rows + [ridge])
+    b = np.concatenate(rhs + [np.zeros(1)])
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    lam = float(np.clip(sol[0], -PARALLAX_MAX, PARALLAX_MAX))
+    if lam != sol[0]:  # implausibly near camera: refit the offsets with the bound
+        b = b - A[:, 0] * lam
+        A[:, 0] = 0.0
+        sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    return lam, {m: (sol[1 + 2 * j: 3 + 2 * j], int(ok.sum())) for j, (m, ok) in enumerate(cols)}
+
+
+def _offsets(measured: dict[int, tuple[np.ndarray, int]], min_own: float) -> tuple[dict[int, np.ndarray], dict[int, str]]:
+    """Offset (hip-head units) of every left/right marker from its shifted partner, and its source.
+
+    A marker measured in at least ``min_own`` frames keeps its own offset; the
+    others get ``sign * 2 w * u``, the projected lateral direction ``u``
+    fitted to all measured offsets (weighted by their frames).
+    """
+    widths = lateral_half_widths()
+    # measured offset of marker k = sign_k * 2 w_k * u (u: projected lateral unit vector, +z = the right side)
+    sign = {m: (1.0 if MARKER_NAMES[m].startswith("right") else -1.0) for m in LATERAL}
+    num = sum((k_n * sign[k] * 2 * widths[k] * o for k, (o, k_n) in measured.items()), np.zeros(2))
+    den = sum(k_n * 4 * widths[k] ** 2 for k, (_, k_n) in measured.items())
+    offsets: dict[int, np.ndarray] = {}
+    sources: dict[int, str] = {}
+    for m in LATERAL:
+        if m in measured and measured[m][1] >= min_own:
+            offsets[m], sources[m] = np.asarray(measured[m][0]), "measured"
+        elif den > 0:
+            offsets[m], sources[m] = sign[m] * 2 * widths[m] * num / den, "geometry"
+        else:
+            offsets[m], sources[m] = np.zeros(2), "zero"
+    return offsets, sources
