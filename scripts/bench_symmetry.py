@@ -23,8 +23,8 @@ arXiv:2306.08861 (2023); CMU Graphics Lab Motion Capture Database: "The data use
 from mocap.cs.cmu.edu. The database was created with funding from NSF EIA-0196217."
 
 "hip px": the final chain's hip on the frames where the tracker lost it, against the truth; with
-``--hip-rule regress|interpolate`` instead of the product's ``validate`` (``symmetry.HIP_RULES``) it repeats the
-comparison behind ``symmetry.fill_hip``'s per-clip check (JSON name gets ``_hip-<rule>``).
+``--hip-rule regress|interpolate`` instead of the product's ``validate`` (``experimental.symmetry.HIP_RULES``) it repeats
+the comparison behind ``symmetry.fill_hip``'s per-clip check (JSON name gets ``_hip-<rule>``).
 
 Usage: .venv/bin/python scripts/bench_symmetry.py [--quick] [--part synthetic|mocap|both] [--hip-rule RULE] [--out DIR]
 """
@@ -53,8 +53,9 @@ def old_ok(traj) -> bool:
 def chains(traj, hip_rule: str = "validate"):
     """(old filled tracks or None, new filled tracks or error string, symmetry-only tracks)."""
     from vision_motion.errors import VisionMotionError
+    from vision_motion.experimental.symmetry import rebuild_hidden
     from vision_motion.gaps import fill_gaps
-    from vision_motion.pipeline import FILL_METHOD, rebuild_hidden
+    from vision_motion.pipeline import FILL_METHOD
     from vision_motion.symmetry import check_recoverable
 
     old = fill_gaps(traj) if old_ok(traj) else None
@@ -280,10 +281,10 @@ def main(argv=None) -> int:
     ap.add_argument("--mocap", type=Path, default=ROOT.parent / "shared" / "mocap")
     ap.add_argument("--directions", type=float, nargs="+", default=[-45, -30, -15, 0, 15, 30, 45])
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "bench_symmetry")
-    from vision_motion.symmetry import HIP_RULES
+    from vision_motion.experimental.symmetry import HIP_RULES
 
     ap.add_argument("--hip-rule", choices=HIP_RULES, default=HIP_RULES[0],
-                    help="symmetry.fill_hip rule for a hip seen in most frames (default validate, the product's)")
+                    help="experimental.symmetry.fill_hip rule for a hip seen in most frames (default validate, the product's)")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.interpolate import CubicSpline, PchipInterpolator
+from scipy.interpolate import CubicSpline
 
 from vision_motion.containers import Trajectories
 from vision_motion.errors import InputError
@@ -13,7 +13,7 @@ from vision_motion.markers import MARKER_NAMES, N_MARKERS
 N = 90
 
 
-def _signal(n: int = N, seed: int = 0) -> np.ndarray:
+def signal_tracks(n: int = N, seed: int = 0) -> np.ndarray:
     """Smooth periodic marker tracks (n, N_MARKERS, 2) in pixels (two harmonics, 45-frame cycle)."""
     rng = np.random.default_rng(seed)
     t = np.arange(n)[:, None, None]
@@ -24,7 +24,7 @@ def _signal(n: int = N, seed: int = 0) -> np.ndarray:
     return base + a[0] * np.sin(w * t + ph[0]) + a[1] * np.sin(2 * w * t + ph[1])
 
 
-def _with_gaps(truth: np.ndarray, gaps: dict[int, list[tuple[int, int]]]) -> Trajectories:
+def with_gaps(truth: np.ndarray, gaps: dict[int, list[tuple[int, int]]]) -> Trajectories:
     pts = truth.copy()
     vis = np.ones(truth.shape[:2], bool)
     for m, spans in gaps.items():
@@ -37,10 +37,10 @@ def _with_gaps(truth: np.ndarray, gaps: dict[int, list[tuple[int, int]]]) -> Tra
 GAPS = {0: [(10, 14), (40, 50)], 3: [(20, 21)], 7: [(60, 68), (70, 75)], 11: [(30, 40)]}
 
 
-@pytest.mark.parametrize("method, scipy_cls", [("spline", CubicSpline), ("pchip", PchipInterpolator), ("linear", None)])
+@pytest.mark.parametrize("method, scipy_cls", [("spline", CubicSpline)])
 def test_interior_gaps_match_scipy(method, scipy_cls):
-    truth = _signal()
-    traj = _with_gaps(truth, GAPS)
+    truth = signal_tracks()
+    traj = with_gaps(truth, GAPS)
     out = fill_gaps(traj, method=method)
     for m in range(N_MARKERS):
         known = traj.visible[:, m]
@@ -58,27 +58,10 @@ def test_interior_gaps_match_scipy(method, scipy_cls):
         np.testing.assert_array_equal(out.points[known, m], truth[known, m])
 
 
-@pytest.mark.parametrize("method, bound", [("spline", 1.5), ("pchip", 5.0)])
-def test_fill_accuracy_on_smooth_signal(method, bound):
-    truth = _signal(seed=3)
-    traj = _with_gaps(truth, GAPS)
-    miss = ~traj.visible
-
-    def rms(t):
-        return np.sqrt(np.mean(np.sum((t.points - truth) ** 2, axis=-1)[miss]))
-
-    assert rms(fill_gaps(traj, method=method)) < bound
-    assert rms(fill_gaps(traj, method=method)) < rms(fill_gaps(traj, method="linear"))
-    # a short gap on a smooth signal is nearly exact for the spline
-    if method == "spline":
-        out = fill_gaps(traj)
-        assert np.linalg.norm(out.points[20, 3] - truth[20, 3]) < 0.05
-
-
-@pytest.mark.parametrize("method", ["kinematic", "periodic", "auto", "lowrank", "spline"])
+@pytest.mark.parametrize("method", ["kinematic", "periodic", "spline"])
 def test_flags_purity_and_meta(method):
-    truth = _signal()
-    traj = _with_gaps(truth, GAPS)
+    truth = signal_tracks()
+    traj = with_gaps(truth, GAPS)
     before = traj.points.copy()
     out = fill_gaps(traj, method=method)
     np.testing.assert_array_equal(traj.points, before)         # input untouched
@@ -89,10 +72,10 @@ def test_flags_purity_and_meta(method):
     assert out.meta["gap_filling"]["filled_samples"] == int((~traj.visible).sum())
 
 
-@pytest.mark.parametrize("method", ["kinematic", "periodic", "auto", "lowrank", "spline"])
+@pytest.mark.parametrize("method", ["kinematic", "periodic", "spline"])
 def test_max_gap_leaves_long_gaps(method):
-    truth = _signal()
-    traj = _with_gaps(truth, GAPS)
+    truth = signal_tracks()
+    traj = with_gaps(truth, GAPS)
     out = fill_gaps(traj, max_gap=5, method=method)
     assert np.isnan(out.points[40:50, 0]).all() and np.isnan(out.points[30:40, 11]).all()
     assert not np.isnan(out.points[10:14, 0]).any() and not np.isnan(out.points[70:75, 7]).any()
@@ -102,8 +85,8 @@ def test_max_gap_leaves_long_gaps(method):
 
 @pytest.mark.parametrize("edges", ["hold", "linear", "leave"])
 def test_leading_and_trailing_gaps(edges):
-    truth = _signal()
-    traj = _with_gaps(truth, {2: [(0, 6), (80, N)]})
+    truth = signal_tracks()
+    traj = with_gaps(truth, {2: [(0, 6), (80, N)]})
     out = fill_gaps(traj, edges=edges, method="spline")
     lead, trail = out.points[:6, 2], out.points[80:, 2]
     if edges == "leave":
@@ -120,17 +103,17 @@ def test_leading_and_trailing_gaps(edges):
     assert out.filled[:6, 2].all() and out.filled[80:, 2].all()
 
 
-@pytest.mark.parametrize("method", ["kinematic", "periodic", "auto", "lowrank", "spline"])
+@pytest.mark.parametrize("method", ["kinematic", "periodic", "spline"])
 def test_never_seen_marker_stays_nan(method):
-    traj = _with_gaps(_signal(), {5: [(0, N)], 1: [(10, 20)]})
+    traj = with_gaps(signal_tracks(), {5: [(0, N)], 1: [(10, 20)]})
     out = fill_gaps(traj, method=method)
     assert np.isnan(out.points[:, 5]).all() and not out.filled[:, 5].any()
     assert out.filled[10:20, 1].all() and not np.isnan(out.points[:, 1]).any()
 
 
 def test_few_samples_use_lines():
-    truth = _signal()
-    traj = _with_gaps(truth, {5: [(0, N)], 6: [(0, 40), (41, 60), (62, N)]})
+    truth = signal_tracks()
+    traj = with_gaps(truth, {5: [(0, N)], 6: [(0, 40), (41, 60), (62, N)]})
     out = fill_gaps(traj, method="spline")
     assert np.isnan(out.points[:, 5]).all() and not out.filled[:, 5].any()
     # three known samples (40, 60, 61): straight lines between them
@@ -138,8 +121,8 @@ def test_few_samples_use_lines():
 
 
 def test_gap_summary_against_brute_force():
-    truth = _signal()
-    traj = _with_gaps(truth, GAPS)
+    truth = signal_tracks()
+    traj = with_gaps(truth, GAPS)
     s = gap_summary(fill_gaps(traj, method="spline"))
     assert list(s) == list(MARKER_NAMES)
     for m, name in enumerate(MARKER_NAMES):
@@ -151,37 +134,6 @@ def test_gap_summary_against_brute_force():
             n_gaps += (not v) and (k == 0 or vis[k - 1])
             longest = max(longest, run)
         assert s[name] == {"fraction_visible": vis.mean(), "longest_gap": longest, "gaps": n_gaps, "filled": int((~vis).sum())}
-
-
-def _lowrank_signal(n: int, seed: int) -> np.ndarray:
-    """Tracks sharing a few temporal patterns (like a linked body): rank 5 after centring, plus a trend."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(n)
-    w = 2 * np.pi / 20.0                               # a fast gait: 20 frames per cycle
-    basis = np.stack([np.sin(w * t), np.cos(w * t), np.sin(2 * w * t), np.cos(2 * w * t), t / n], axis=1)
-    coef = rng.normal(0, 15, (basis.shape[1], 2 * N_MARKERS))
-    return (200 + basis @ coef).reshape(n, N_MARKERS, 2)
-
-
-def test_lowrank_predicts_long_gaps_from_the_other_markers():
-    truth = _lowrank_signal(N, seed=1)
-    gaps = {0: [(10, 20)], 4: [(30, 40), (60, 68)], 9: [(5, 15)], 11: [(44, 54)]}
-    traj = _with_gaps(truth, gaps)
-    miss = ~traj.visible
-
-    def rms(out):
-        return float(np.sqrt(np.mean(np.sum((out.points - truth) ** 2, axis=-1)[miss])))
-
-    lowrank = fill_gaps(traj, method="lowrank")
-    assert set(lowrank.meta["gap_filling"]["per_marker"].values()) == {"rank5"}   # the true rank, found by prediction
-    auto = fill_gaps(traj, method="auto")
-    assert auto.meta["gap_filling"]["method"] == "auto" and rms(auto) < rms(fill_gaps(traj, method="spline"))
-    assert rms(lowrank) < 0.01
-    assert rms(fill_gaps(traj, method="spline")) > 100 * rms(lowrank)
-    # known samples are untouched, leading gaps come from the other markers too
-    np.testing.assert_array_equal(lowrank.points[~miss], truth[~miss])
-    lead = fill_gaps(_with_gaps(truth, {3: [(0, 12)]}), method="lowrank")
-    assert np.abs(lead.points[:12, 3] - truth[:12, 3]).max() < 0.01
 
 
 def _swinging_body(n: int) -> np.ndarray:
@@ -204,7 +156,7 @@ def _swinging_body(n: int) -> np.ndarray:
 def test_kinematic_follows_swinging_segments():
     truth = _swinging_body(N)
     ankle, wrist = MARKER_NAMES.index("left_ankle"), MARKER_NAMES.index("right_wrist")
-    traj = _with_gaps(truth, {ankle: [(20, 28), (60, 66)], wrist: [(40, 48)], MARKER_NAMES.index("left_knee"): [(70, 74)]})
+    traj = with_gaps(truth, {ankle: [(20, 28), (60, 66)], wrist: [(40, 48)], MARKER_NAMES.index("left_knee"): [(70, 74)]})
     miss = ~traj.visible
 
     def rms(out):
@@ -258,7 +210,7 @@ def test_periodic_fills_recurring_gaps_from_the_cycle(period, gap):
     n = 100
     truth = _periodic_body(n, period)
     wrist = MARKER_NAMES.index("left_wrist")
-    traj = _with_gaps(truth, _same_phase_gaps(wrist, n, period, 9.0, gap))
+    traj = with_gaps(truth, _same_phase_gaps(wrist, n, period, 9.0, gap))
     miss = ~traj.visible
 
     def rms(out):
@@ -284,7 +236,7 @@ def test_periodic_keeps_kinematic_fill_where_the_series_does_not_fit():
     truth = _periodic_body(n, period, sharp=wrist)
     elbow = MARKER_NAMES.index("right_elbow")
     gaps = {**_same_phase_gaps(wrist, n, period, 9.0, 8), **_same_phase_gaps(elbow, n, period, 15.0, 6)}
-    traj = _with_gaps(truth, gaps)
+    traj = with_gaps(truth, gaps)
     out, kin = fill_gaps(traj, method="periodic", period=period), fill_gaps(traj)
     used = out.meta["gap_filling"]["per_marker"]
     assert used["left_wrist"] == "kinematic" and used["right_elbow"] == "periodic"
@@ -300,7 +252,7 @@ def test_periodic_keeps_the_trunk_kinematic(trunk):
     n, period = 100, 27.3
     m = MARKER_NAMES.index(trunk)
     truth = _periodic_body(n, period)
-    traj = _with_gaps(truth, _same_phase_gaps(m, n, period, 9.0, 8))
+    traj = with_gaps(truth, _same_phase_gaps(m, n, period, 9.0, 8))
     out, kin = fill_gaps(traj, method="periodic", period=period), fill_gaps(traj)
     assert out.meta["gap_filling"]["per_marker"][trunk] == "kinematic"
     np.testing.assert_array_equal(out.points[:, m], kin.points[:, m])
@@ -321,7 +273,7 @@ def test_periodic_without_a_cycle_is_kinematic():
             continue
         angle = rng.uniform(0, 6) + rng.uniform(0.5, 1.5) * t ** 2
         truth[:, m] = truth[:, KINEMATIC_PARENT[m]] + rng.uniform(30, 60) * np.stack([np.cos(angle), np.sin(angle)], axis=1)
-    traj = _with_gaps(truth, GAPS)
+    traj = with_gaps(truth, GAPS)
     out = fill_gaps(traj, method="periodic")
     assert out.meta["gap_filling"]["period_frames"] is None
     assert set(out.meta["gap_filling"]["per_marker"].values()) == {"kinematic"}
@@ -334,15 +286,15 @@ def test_runs():
 
 
 @pytest.mark.parametrize("kwargs, pattern", [
-    ({"method": "cubic"}, r"method: expected one of 'kinematic', 'periodic', 'spline', 'auto', 'lowrank', 'pchip', 'linear', got 'cubic'"),
+    ({"method": "cubic"}, r"method: expected one of 'kinematic', 'periodic', 'spline', got 'cubic'"),
+    ({"method": "lowrank"}, r"method: expected one of 'kinematic', 'periodic', 'spline', got 'lowrank'"),
     ({"method": "periodic", "period": 1.5}, r"period: expected a value in \[2, inf\], got 1.5"),
-    ({"rank": 0}, r"rank: expected a value in \[1, 23\], got 0"),
     ({"edges": "wrap"}, r"edges: expected one of 'hold', 'linear', 'leave', got 'wrap'"),
     ({"max_gap": 0}, r"max_gap: expected a value in \[1, inf\], got 0"),
     ({"max_gap": 2.5}, r"max_gap: expected a whole number, got 2.5"),
 ])
 def test_bad_arguments(kwargs, pattern):
-    traj = _with_gaps(_signal(), GAPS)
+    traj = with_gaps(signal_tracks(), GAPS)
     with pytest.raises(InputError, match=pattern):
         fill_gaps(traj, **kwargs)
 

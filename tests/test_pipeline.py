@@ -89,20 +89,50 @@ def test_fill_trajectories_is_the_chain_of_load_trajectories(tmp_path):
     np.testing.assert_array_equal(fill_trajectories(traj).points, fill_gaps(rebuilt, method=FILL_METHOD).points)
 
 
-@pytest.mark.parametrize("rule", ["regress", "interpolate"])
-def test_rebuild_hidden_passes_the_hip_rule_to_fill_hip(rule):
-    """A 14-frame gap of a hip seen in the other frames: interpolate leaves it to fill_gaps, regress fills it."""
-    from vision_motion import symmetry
-    from vision_motion.markers import HIP
-    from vision_motion.pipeline import rebuild_hidden
+def _count_estimates(monkeypatch):
+    """Wrap the period estimator of vision_motion.periodic; returns the list of the points it was given."""
+    from vision_motion import periodic
 
-    full = pipeline.load_trajectories(WALK)
-    gap = slice(20, 20 + symmetry.INTERPOLATE_MAX_FRAMES + 4)
-    pts, vis = np.array(full.points), np.ones(full.visible.shape, bool)
-    pts[gap, HIP], vis[gap, HIP] = np.nan, False
-    traj = full.replace(points=pts, visible=vis, filled=np.zeros(vis.shape, bool))
-    out = rebuild_hidden(traj, hip_rule=rule)
-    direct = symmetry.fill_hip(traj, rule=rule)
-    np.testing.assert_array_equal(out.points[:, HIP], direct.points[:, HIP])
-    assert out.filled[gap, HIP].all() == (rule == "regress")
-    assert np.isnan(out.points[gap, HIP]).all() == (rule == "interpolate")
+    seen = []
+    orig = periodic.estimate_period
+
+    def counted(points, *args, **kwargs):
+        seen.append(np.array(getattr(points, "points", points)))
+        return orig(points, *args, **kwargs)
+
+    monkeypatch.setattr(periodic, "estimate_period", counted)
+    return seen
+
+
+def test_the_period_is_estimated_once_per_version_of_the_tracks(monkeypatch):
+    """The product chain of one clip (tracks with gaps -> filled tracks -> pattern) estimates the period once
+    for each version of the tracks a stage sees: the raw tracks (symmetry, hip and partner stages share it),
+    the kinematically filled ones (periodic gap filling) and the final ones (make_pattern) -- never twice
+    on the same points; given a period (one for the clip, pipeline.clip_period), once in all."""
+    from vision_motion.preprocess import make_pattern
+
+    raw = pipeline.load_trajectories(WALK, fill=False)
+    assert np.isnan(raw.points).any()
+    seen = _count_estimates(monkeypatch)
+    default = make_pattern(pipeline.fill_trajectories(raw))
+    assert len(seen) == 3
+    assert not any(np.array_equal(a, b, equal_nan=True) for i, a in enumerate(seen) for b in seen[i + 1:])
+    seen.clear()
+    period = pipeline.clip_period(raw)
+    once = make_pattern(pipeline.fill_trajectories(raw, period_frames=period), period_frames=period)
+    assert len(seen) == 1
+    assert np.abs(once.points - default.points).max() < 0.01 and abs(once.period_s / default.period_s - 1) < 1e-3
+
+
+def test_load_pattern_passes_the_period_down(monkeypatch, tmp_path):
+    from vision_motion import containers
+
+    path = tmp_path / "walk.tracks.npz"
+    raw = pipeline.load_trajectories(WALK, fill=False)
+    containers.save(path, raw)
+    seen = _count_estimates(monkeypatch)
+    assert len(seen) == 0
+    pipeline.load_pattern(path, period_frames=pipeline.clip_period(raw))
+    assert len(seen) == 1
+    seen.clear()
+    np.testing.assert_array_equal(pipeline.load_pattern(path).points, pipeline.load_pattern(WALK).points)

@@ -9,7 +9,7 @@ from vision_motion.markers import HEAD, HIP, MARKER_INDEX, MARKER_NAMES, MIRROR_
 PERIOD = 24.0  # frames; half a cycle is a whole number of frames, so the partner relation holds exactly
 
 
-def _gait(n=96, period=PERIOD, scale_growth=0.0, offsets=None, seed=0):
+def gait(n=96, period=PERIOD, scale_growth=0.0, offsets=None, seed=0):
     """Synthetic tracks where left(t) - hip = (right(t - T/2) - hip) * s(t)/s(t - T/2) + offset * s(t) exactly.
 
     Each right marker: a random 2-harmonic cycle in hip-head units; its left partner the same half a cycle later.
@@ -39,7 +39,7 @@ def _gait(n=96, period=PERIOD, scale_growth=0.0, offsets=None, seed=0):
     return vm.Trajectories(points=pts, visible=np.ones((n, N_MARKERS), bool), fps=25.0, frame_size=(640, 480))
 
 
-def _hide(traj, marker, frames):
+def hide(traj, marker, frames):
     pts = np.array(traj.points, copy=True)
     vis = np.array(traj.visible, copy=True)
     pts[frames, marker] = np.nan
@@ -50,9 +50,9 @@ def _hide(traj, marker, frames):
 @pytest.mark.parametrize("growth", [0.0, 0.6])
 @pytest.mark.parametrize("name", ["left_shoulder", "right_knee", "left_wrist"])
 def test_never_seen_marker_reconstructed_exactly(growth, name):
-    truth = _gait(scale_growth=growth)
+    truth = gait(scale_growth=growth)
     m = MARKER_INDEX[name]
-    traj = _hide(truth, m, slice(None))
+    traj = hide(truth, m, slice(None))
     out = symmetry.fill_from_partner(traj, PERIOD)
     np.testing.assert_allclose(out.points[:, m], truth.points[:, m], atol=1e-9)
     assert out.filled[:, m].all() and not out.visible[:, m].any()
@@ -64,9 +64,9 @@ def test_never_seen_marker_reconstructed_exactly(growth, name):
 
 def test_perspective_scaling_matters():
     """Without the hip-head scaling the prediction would be off by the size change over half a cycle."""
-    truth = _gait(scale_growth=0.6)
+    truth = gait(scale_growth=0.6)
     m = MARKER_INDEX["left_ankle"]
-    out = symmetry.fill_from_partner(_hide(truth, m, slice(None)), PERIOD)
+    out = symmetry.fill_from_partner(hide(truth, m, slice(None)), PERIOD)
     np.testing.assert_allclose(out.points[:, m], truth.points[:, m], atol=1e-9)
     # the unscaled hip-relative copy of the partner (what a plain shift would give) is clearly worse
     p, h, half = MIRROR_INDEX[m], HIP, int(PERIOD / 2)
@@ -77,10 +77,10 @@ def test_perspective_scaling_matters():
 def test_partial_visibility_uses_measured_offset():
     off = (0.07, -0.03)
     m = MARKER_INDEX["left_elbow"]
-    truth = _gait(offsets={m: off})
+    truth = gait(offsets={m: off})
     hidden = np.ones(truth.n_frames, bool)
     hidden[10:30] = False                         # seen in 20 of 96 frames
-    out = symmetry.fill_from_partner(_hide(truth, m, hidden), PERIOD)
+    out = symmetry.fill_from_partner(hide(truth, m, hidden), PERIOD)
     np.testing.assert_allclose(out.points[:, m], truth.points[:, m], atol=1e-9)
     info = out.meta["symmetry"]["markers"]["left_elbow"]
     assert info["offset_source"] == "measured"
@@ -93,8 +93,8 @@ def test_never_seen_offset_from_the_other_pairs_geometry():
     u = np.array([0.3, 0.05])
     offs = {m: (-2 * widths[m] * u) for m in symmetry.LATERAL if MARKER_NAMES[m].startswith("left")}
     m = MARKER_INDEX["left_shoulder"]
-    truth = _gait(offsets=offs)
-    out = symmetry.fill_from_partner(_hide(truth, m, slice(None)), PERIOD)
+    truth = gait(offsets=offs)
+    out = symmetry.fill_from_partner(hide(truth, m, slice(None)), PERIOD)
     assert out.meta["symmetry"]["markers"]["left_shoulder"]["offset_source"] == "geometry"
     np.testing.assert_allclose(out.points[:, m], truth.points[:, m], atol=1e-6)
     # with offset 0 instead, the error would be the full projected shoulder width
@@ -102,9 +102,9 @@ def test_never_seen_offset_from_the_other_pairs_geometry():
 
 
 def test_long_gap_filled_short_gap_left_to_interpolation():
-    truth = _gait()
+    truth = gait()
     m = MARKER_INDEX["right_knee"]
-    traj = _hide(_hide(truth, m, slice(5, 8)), m, slice(40, 60))     # 3 and 20 frames; a quarter cycle is 6
+    traj = hide(hide(truth, m, slice(5, 8)), m, slice(40, 60))     # 3 and 20 frames; a quarter cycle is 6
     out = symmetry.fill_from_partner(traj, PERIOD)
     assert np.isnan(out.points[5:8, m]).all()
     np.testing.assert_allclose(out.points[40:60, m], truth.points[40:60, m], atol=1e-9)
@@ -113,17 +113,30 @@ def test_long_gap_filled_short_gap_left_to_interpolation():
 @pytest.mark.parametrize("length", [symmetry.INTERPOLATE_MAX_FRAMES, symmetry.INTERPOLATE_MAX_FRAMES + 1])
 def test_gaps_up_to_interpolate_max_frames_are_left_to_interpolation(length):
     """Longer than a quarter cycle (6 frames) is not enough: gaps of <= INTERPOLATE_MAX_FRAMES are interpolated."""
-    truth = _gait()
+    truth = gait()
     m, h = MARKER_INDEX["right_knee"], slice(40, 40 + length)
     assert length > symmetry.MAX_GAP_CYCLES * PERIOD
-    out = symmetry.fill_from_partner(_hide(truth, m, h), PERIOD)
+    out = symmetry.fill_from_partner(hide(truth, m, h), PERIOD)
     if length <= symmetry.INTERPOLATE_MAX_FRAMES:
         assert np.isnan(out.points[h, m]).all()
     else:
         np.testing.assert_allclose(out.points[h, m], truth.points[h, m], atol=1e-9)
-    gappy = _hide(_affine_hip(_gait(n=120), symmetry.HIP_PRIOR), HIP, h)
+    gappy = hide(affine_hip(gait(n=120), symmetry.HIP_PRIOR), HIP, h)
     hip = symmetry.fill_hip(gappy)
     assert np.isnan(hip.points[h, HIP]).all() == (length <= symmetry.INTERPOLATE_MAX_FRAMES)
+
+
+def hip_with_two_gaps(affine):
+    """(truth, tracks with two 12-frame hip gaps): a hip that is an affine mix of its predictors, or one
+    rigidly below the head."""
+    base = gait(n=120)
+    if affine:
+        truth = affine_hip(base, (0.1, 0.3, 0.2, 0.15, 0.25))
+    else:
+        pts = np.array(base.points, copy=True)
+        pts[:, HIP] = pts[:, HEAD] + [0.0, 80.0]
+        truth = base.replace(points=pts)
+    return truth, hide(hide(truth, HIP, slice(20, 32)), HIP, slice(70, 82))   # 12 frames: > 10 and > a quarter cycle
 
 
 @pytest.mark.parametrize("affine", [True, False])
@@ -132,14 +145,7 @@ def test_fill_hip_regresses_only_where_it_predicts_the_seen_hip_better(affine):
     interpolation is exact, the regression is not) is left to fill_gaps."""
     from vision_motion.gaps import fill_gaps
 
-    base = _gait(n=120)
-    if affine:
-        truth = _affine_hip(base, (0.1, 0.3, 0.2, 0.15, 0.25))
-    else:
-        pts = np.array(base.points, copy=True)
-        pts[:, HIP] = pts[:, HEAD] + [0.0, 80.0]
-        truth = base.replace(points=pts)
-    gappy = _hide(_hide(truth, HIP, slice(20, 32)), HIP, slice(70, 82))   # 12 frames: > 10 and > a quarter cycle
+    truth, gappy = hip_with_two_gaps(affine)
     out = symmetry.fill_hip(gappy)
     if affine:  # regressed (flagged), within the ridge's pull toward HIP_PRIOR
         assert out.filled[20:32, HIP].all() and out.filled[70:82, HIP].all()
@@ -148,42 +154,19 @@ def test_fill_hip_regresses_only_where_it_predicts_the_seen_hip_better(affine):
     else:
         assert out is gappy
         np.testing.assert_allclose(fill_gaps(gappy).points[20:32, HIP], truth.points[20:32, HIP], atol=1e-6)
-    # the two other rules, there to repeat the comparison: always regress, never regress a mostly-seen hip
-    assert symmetry.fill_hip(gappy, rule="interpolate") is gappy
-    forced = symmetry.fill_hip(gappy, rule="regress")
-    assert forced.filled[20:32, HIP].all() and forced.filled[70:82, HIP].all()
-    if affine:
-        np.testing.assert_allclose(forced.points, out.points)
-
-
-def test_fill_hip_regresses_a_rarely_seen_hip_under_every_rule():
-    """The rule is about a hip seen in most frames; one seen in few frames has no interpolation to fall back on."""
-    truth = _affine_hip(_gait(n=120), symmetry.HIP_PRIOR)
-    seen = np.zeros(truth.n_frames, bool)
-    seen[::4] = True
-    gappy = _hide(truth, HIP, ~seen)
-    filled = [symmetry.fill_hip(gappy, rule=r) for r in symmetry.HIP_RULES]
-    for out in filled:
-        assert out.filled[~seen, HIP].all()
-        np.testing.assert_allclose(out.points, filled[0].points)
-
-
-def test_fill_hip_rejects_an_unknown_rule():
-    with pytest.raises(InputError, match=r"rule.*validate.*regress.*interpolate"):
-        symmetry.fill_hip(_gait(), rule="always")
 
 
 def test_everything_visible_is_unchanged():
-    truth = _gait()
+    truth = gait()
     out = symmetry.fill_from_partner(truth, PERIOD)
     np.testing.assert_array_equal(out.points, truth.points)
     assert not out.filled.any() and out.meta["symmetry"]["markers"] == {}
 
 
 def test_period_estimated_when_not_given():
-    truth = _gait(n=120)
+    truth = gait(n=120)
     m = MARKER_INDEX["left_knee"]
-    out = symmetry.fill_from_partner(_hide(truth, m, slice(None)))
+    out = symmetry.fill_from_partner(hide(truth, m, slice(None)))
     assert out.meta["symmetry"]["period_frames"] == pytest.approx(PERIOD, rel=0.02)
     scale = 80.0
     assert np.sqrt(np.mean(np.sum((out.points[:, m] - truth.points[:, m]) ** 2, axis=-1))) < 0.02 * scale
@@ -234,7 +217,7 @@ def test_needs_partner_lists_rare_markers():
 
 def test_fill_from_partner_needs_head_and_hip():
     with pytest.raises(InputError, match=r"traj: expected tracks where the head and hip markers are seen"):
-        symmetry.fill_from_partner(_hide(_gait(), HIP, slice(None)), PERIOD)
+        symmetry.fill_from_partner(hide(gait(), HIP, slice(None)), PERIOD)
 
 
 @pytest.fixture(scope="module")
@@ -263,12 +246,10 @@ def test_eye_level_side_view_gives_a_pattern(side_clip):
 
 def test_time_warped_gait_delay_fitted():
     """A limp-like gait: left(t) = right(t + delay(t)) with a delay varying over the cycle."""
-    from vision_motion.symmetry import _delay
-
     n, period = 120, PERIOD
     coef = np.array([1.5, -1.0, 0.0, 0.6, 0.0, 0.0])
-    delay = _delay(coef, period, n)
-    base = _gait(n=n)
+    delay = symmetry.delay_series(coef, period, n)
+    base = gait(n=n)
     rel = (base.points - base.points[:, HIP : HIP + 1]) / 80.0
     t = np.arange(n, dtype=float)
     pts = np.array(base.points, copy=True)
@@ -291,12 +272,12 @@ def test_time_warped_gait_delay_fitted():
     hidden[:30] = False
     errs = {}
     for warp in (True, False):
-        out = symmetry.fill_from_partner(_hide(truth, m, hidden), period, time_warp=warp)
+        out = symmetry.fill_from_partner(hide(truth, m, hidden), period, time_warp=warp)
         errs[warp] = np.sqrt(np.mean(np.sum((out.points[hidden, m] - truth.points[hidden, m]) ** 2, axis=-1)))
     assert errs[True] < 0.05 * errs[False]          # the residual error follows from the delay error (<= 0.05 frames)
 
 
-def _affine_hip(truth, w):
+def affine_hip(truth, w):
     """``truth`` with the hip replaced by the affine combination ``w`` of the hip predictors (exact model)."""
     pts = np.array(truth.points, copy=True)
     pts[:, HIP] = np.einsum("j,njc->nc", np.asarray(w), pts[:, list(symmetry.HIP_PREDICTORS)])
@@ -306,10 +287,10 @@ def _affine_hip(truth, w):
 @pytest.mark.parametrize("seen_every", [3, 10])
 @pytest.mark.parametrize("w", [symmetry.HIP_PRIOR, (0.1, 0.3, 0.2, 0.15, 0.25)])
 def test_fill_hip_recovers_an_affine_hip(seen_every, w):
-    truth = _affine_hip(_gait(n=120, scale_growth=0.5), w)
+    truth = affine_hip(gait(n=120, scale_growth=0.5), w)
     hidden = np.ones(truth.n_frames, bool)
     hidden[::seen_every] = False                      # the hip seen in 1 of 3 or 1 of 10 frames (12 frames)
-    out = symmetry.fill_hip(_hide(truth, HIP, hidden))
+    out = symmetry.fill_hip(hide(truth, HIP, hidden))
     # brute force: the exact affine weights solve the regression; the ridge toward HIP_PRIOR only shrinks them
     err = np.linalg.norm(out.points[hidden, HIP] - truth.points[hidden, HIP], axis=-1)
     atol = 1e-8 if tuple(w) == tuple(symmetry.HIP_PRIOR) else 1e-2 * 80.0
@@ -323,10 +304,10 @@ def test_fill_hip_recovers_an_affine_hip(seen_every, w):
 
 
 def test_fill_hip_beats_interpolation_on_a_hidden_stretch():
-    truth = _affine_hip(_gait(n=120), (0.1, 0.3, 0.2, 0.15, 0.25))
+    truth = affine_hip(gait(n=120), (0.1, 0.3, 0.2, 0.15, 0.25))
     hidden = np.zeros(truth.n_frames, bool)
     hidden[30:90] = True                              # 2.5 cycles, the hip seen at both ends (half the clip)
-    traj = _hide(truth, HIP, hidden)
+    traj = hide(truth, HIP, hidden)
     mine = symmetry.fill_hip(traj, max_gap_cycles=symmetry.MAX_GAP_CYCLES).points[hidden, HIP]
     from vision_motion.gaps import fill_gaps
 
@@ -336,20 +317,20 @@ def test_fill_hip_beats_interpolation_on_a_hidden_stretch():
 
 
 def test_fill_hip_leaves_short_gaps_and_seen_hips_alone():
-    truth = _affine_hip(_gait(n=120), symmetry.HIP_PRIOR)
+    truth = affine_hip(gait(n=120), symmetry.HIP_PRIOR)
     assert symmetry.fill_hip(truth) is truth
-    short = _hide(truth, HIP, slice(40, 43))          # 3 frames < MAX_GAP_CYCLES * 24
+    short = hide(truth, HIP, slice(40, 43))          # 3 frames < MAX_GAP_CYCLES * 24
     assert symmetry.fill_hip(short) is short
 
 
 @pytest.mark.parametrize("seen", [0, symmetry.MIN_HIP_FRAMES - 1])
 def test_fill_hip_needs_some_hip_frames(seen):
-    truth = _gait(n=120)
+    truth = gait(n=120)
     hidden = np.ones(truth.n_frames, bool)
     hidden[:seen] = False
     with pytest.raises(InputError, match=rf"traj: expected tracks where the head is seen and the hip in at least "
                                          rf"{symmetry.MIN_HIP_FRAMES} frames, got hip seen in {seen}, head in 120 of 120 frames"):
-        symmetry.fill_hip(_hide(truth, HIP, hidden))
+        symmetry.fill_hip(hide(truth, HIP, hidden))
 
 
 def test_check_recoverable_rare_hip():
@@ -362,3 +343,28 @@ def test_check_recoverable_rare_hip():
     with pytest.raises(InputError, match=r"got hip missing in 18 of 30 frames, left_knee missing in 18 of 30 frames, "
                                          r"right_knee missing in 18 of 30 frames\. "):   # its predictors lost too
         symmetry.check_recoverable(_vis_traj(n=n, rare=("hip", "left_knee", "right_knee")))
+
+
+def test_lateral_half_widths_are_the_walkers():
+    """The marker-protocol constants equal the canonical walker's mean |z| (they cannot drift from the body)."""
+    from vision_motion.markers import LATERAL_HALF_WIDTHS
+    from vision_motion.walker import body_joints
+
+    z = body_joints("walk", np.linspace(0.0, 1.0, 40, endpoint=False))[..., 2]
+    assert LATERAL_HALF_WIDTHS == tuple(float(abs(v)) for v in z.mean(axis=0))
+    assert symmetry.lateral_half_widths() == LATERAL_HALF_WIDTHS and len(LATERAL_HALF_WIDTHS) == N_MARKERS
+
+
+def test_symmetry_given_the_period_estimates_none(monkeypatch):
+    """fill_hip and fill_from_partner use a given period and never call the estimator."""
+    from vision_motion import periodic
+
+    calls = []
+    orig = periodic.estimate_period
+    monkeypatch.setattr(periodic, "estimate_period", lambda *a, **k: calls.append(1) or orig(*a, **k))
+    truth, gappy = hip_with_two_gaps(True)
+    far = hide(gappy, MARKER_INDEX["left_elbow"], slice(40, 60))
+    symmetry.fill_from_partner(symmetry.fill_hip(far, period_frames=PERIOD), PERIOD)
+    assert calls == []
+    symmetry.fill_hip(far)
+    assert len(calls) >= 1
