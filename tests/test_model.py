@@ -86,10 +86,9 @@ def test_share_on_true_style_is_high_for_msrm_and_low_for_ls(small):
 
 def test_unknown_when_no_class_passes(small):
     """A very wide sigma drives every D_k to the class share (1/2 here): below a 0.6 threshold."""
-    vague = mm.MorphableModel()
-    vague.__dict__.update({k: v for k, v in small.__dict__.items() if k.endswith("_") or k.startswith("_")})
-    vague.hyper_ = {**small.hyper_, "sigma": 50.0, "threshold": 0.6}
-    vague._cache = None
+    import copy
+
+    vague = copy.copy(small).set_params(sigma=50.0, threshold=0.6)  # analysis parameters: no refit
     vague.cadence_ = None  # the sigma alone: the walker's period would decide (cadence prior tests below)
     res = vague.classify(walker_pattern("walk"))
     assert res["label"] == "unknown"
@@ -386,13 +385,14 @@ def _same_results(a, b):
 
 def test_default_model_disk_cache(tmp_path, monkeypatch):
     from vision_motion import model as M
+    from vision_motion.model import _builtin
 
     monkeypatch.setenv(M.CACHE_ENV, str(tmp_path / "cache"))
     probe = np.stack([walker_pattern(s, azimuth=12.0, elevation=-7.0).points for s in ("walk", "run", "limp")])
     M.default_model.cache_clear()
     try:
         built = M.default_model()
-        folder = tmp_path / "cache" / M._default_model_key()
+        folder = tmp_path / "cache" / _builtin._default_model_key()
         assert (folder / M.JSON_NAME).is_file()
         M.default_model.cache_clear()
         loaded = M.default_model()
@@ -462,8 +462,7 @@ def test_cadence_prior_formula_and_direction(small, w):
     if w is None:
         assert small.hyper_["cadence_weight"] == mm.DEFAULT_CADENCE_WEIGHT
     else:
-        small = copy.copy(small)
-        small.hyper_ = {**small.hyper_, "cadence_weight": w}
+        small = copy.copy(small).set_params(cadence_weight=w)
     w = small.hyper_["cadence_weight"]
     # a 50/50 morph is ambiguous in shape, so the period decides
     amb = small.synthesize({"walk": 0.5, "run": 0.5})
@@ -560,7 +559,9 @@ def test_view_pattern_is_walker_pattern_at_any_direction(style, d, e, m, seed):
     from vision_motion.markers import HEAD, HIP
     from vision_motion.walker import body_joints, sample_params
 
-    p = mm._view_pattern(style, d, e, m, seed)
+    from vision_motion.model._builtin import _view_pattern
+
+    p = _view_pattern(style, d, e, m, seed)
     pts = parallel_project(body_joints(style, step_phases(), march_degree=m, params=sample_params(style, seed)), azimuth=d, elevation=e)
     pts = pts - pts[:, HIP:HIP + 1]
     np.testing.assert_allclose(p.points, pts / np.linalg.norm(pts[:, HEAD] - pts[:, HIP], axis=-1).mean(), atol=1e-12)

@@ -37,8 +37,9 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .containers import N_STEPS
 from .markers import N_MARKERS
+from .model import DEFAULT_SIGMA, field_rows, msrm_prototype_penalty, resolve_correspondence, style_ls_operator
 from .recognition import RBFNetwork, discrimination
-from .weights import DEFAULT_LAMBDA_A
+from .weights import DEFAULT_LAMBDA_A, MSRMSolver
 
 PATTERN_FEATURES: int = N_STEPS * N_MARKERS * 2
 """Length of a flattened pattern (a row of ``X`` in ``"pattern"`` mode)."""
@@ -85,22 +86,20 @@ class _MorphableBase(BaseEstimator):
     def _fit_reference(self, X: np.ndarray, proto: np.ndarray) -> None:
         self.mode_ = self._mode(X.shape[1])
         if self.mode_ == "pattern":
-            from .correspondence import DEFAULT_LAMBDA, centroid_reference
+            from .correspondence import centroid_reference
 
-            lam = DEFAULT_LAMBDA if self.lam is None else self.lam
-            ref, _ = centroid_reference(X[proto].reshape(-1, N_STEPS, N_MARKERS, 2), lam)
+            self.lam_, self.upsample_ = resolve_correspondence(self.lam, None)
+            ref, _ = centroid_reference(X[proto].reshape(-1, N_STEPS, N_MARKERS, 2), self.lam_, upsample=self.upsample_)
             self.reference_ = np.array(ref.points)
-            self.lam_ = float(lam)
         else:
             self.reference_ = X[proto].mean(0)
 
     def _feat(self, X: np.ndarray) -> np.ndarray:
         if self.mode_ == "pattern":
             from .correspondence import correspond_batch
-            from .weights import field_features
 
-            cb = correspond_batch(self.reference_, X.reshape(-1, N_STEPS, N_MARKERS, 2), self.lam_)
-            return np.atleast_2d(field_features(cb.tau, cb.xi, self.lambda_a))
+            cb = correspond_batch(self.reference_, X.reshape(-1, N_STEPS, N_MARKERS, 2), self.lam_, upsample=self.upsample_)
+            return field_rows(cb.tau, cb.xi, self.lambda_a)
         return X - self.reference_
 
 
@@ -130,7 +129,7 @@ class MorphableClassifier(ClassifierMixin, _MorphableBase):
     n_features_in_ : int
     """
 
-    def __init__(self, *, input: str = "auto", max_prototypes: int = 10, sigma: float = 0.1, incompat: float = 0.1,
+    def __init__(self, *, input: str = "auto", max_prototypes: int = 10, sigma: float = DEFAULT_SIGMA, incompat: float = 0.1,
                  lam: float | None = None, lambda_a: float = DEFAULT_LAMBDA_A) -> None:
         self.input = input
         self.max_prototypes = max_prototypes
@@ -141,8 +140,6 @@ class MorphableClassifier(ClassifierMixin, _MorphableBase):
 
     def fit(self, X: Any, y: Any) -> MorphableClassifier:
         """Choose prototypes, compute their fields and weights; returns self."""
-        from .weights import MSRMSolver, convexify, msrm_penalty
-
         X, y = validate_data(self, X, y, dtype=np.float64)
         check_classification_targets(y)
         self.classes_, y_enc = np.unique(y, return_inverse=True)
@@ -154,13 +151,11 @@ class MorphableClassifier(ClassifierMixin, _MorphableBase):
         self.prototype_labels_ = y_enc[proto]
         self._fit_reference(X, proto)
         F = self._feat(X[proto]).T
-        gram = F.T @ F
         P = len(proto)
-        scale = max(float(np.trace(gram)) / P, 1e-12)
-        W = msrm_penalty([str(k) for k in self.prototype_labels_], np.zeros((P, 1)), incompat=float(self.incompat) * scale)
-        self.W_ = convexify(gram, W, margin=1e-6 * scale)
-        self._solver = MSRMSolver.from_design(F, self.W_)
-        self.prototype_weights_ = self._solver.solve_features(F.T)
+        self.W_ = msrm_prototype_penalty(F.T @ F, [str(k) for k in self.prototype_labels_], np.zeros((P, 1)), float(self.incompat),
+                                         floor=1e-12)
+        self.solver_ = MSRMSolver.from_design(F, self.W_)
+        self.prototype_weights_ = self.solver_.solve_features(F.T)
         return self
 
     def predict_proba(self, X: Any) -> np.ndarray:
@@ -169,7 +164,7 @@ class MorphableClassifier(ClassifierMixin, _MorphableBase):
         X = validate_data(self, X, dtype=np.float64, reset=False)
         if len(self.classes_) == 1:
             return np.ones((len(X), 1))
-        C = self._solver.solve_features(self._feat(X))
+        C = self.solver_.solve_features(self._feat(X))
         classes = [str(k) for k in range(len(self.classes_))]
         D, _ = discrimination(C, self.prototype_weights_, [str(k) for k in self.prototype_labels_], self.sigma, classes)
         return np.atleast_2d(D)
@@ -215,13 +210,7 @@ class MorphableRegressor(RegressorMixin, _MorphableBase):
         proto = _even_ranks(y, int(self.max_prototypes))
         self.prototype_index_ = proto
         self._fit_reference(X, proto)
-        F = self._feat(X[proto]).T
-        p = F.shape[1]
-        K = np.zeros((p + 1, p + 1))
-        K[:p, :p] = F.T @ F
-        K[:p, p] = K[p, :p] = 1.0
-        Kinv = np.linalg.pinv(K)[:p]
-        self.ls_matrix_, self.ls_offset_ = Kinv[:, :p] @ F.T, Kinv[:, p]
+        self.ls_matrix_, self.ls_offset_ = style_ls_operator(self._feat(X[proto]).T)
         Cw = self._weights(X)
         try:
             self.network_ = RBFNetwork(kernel=self.kernel, smoothing=self.smoothing, epsilon=self.epsilon).fit(Cw, y)

@@ -77,6 +77,7 @@ __all__ = [
     "body_joints",
     "simulate_walker",
     "walker_pattern",
+    "projected_pattern",
     "bone_lengths",
     "RIGID_PAIRS",
 ]
@@ -841,10 +842,10 @@ def walker_pattern(
     m = _check_march(style, march_degree)
     azimuth = check_number(azimuth, "azimuth", low=-45.0, high=45.0)
     elevation = check_number(elevation, "elevation", low=-45.0, high=45.0)
-    return _projected_pattern(style, azimuth, elevation, m, random_state)
+    return projected_pattern(style, azimuth, elevation, m, random_state)
 
 
-def _projected_pattern(style: str, azimuth: float, elevation: float, m: float, random_state: Any) -> Pattern:
+def projected_pattern(style: str, azimuth: float, elevation: float, m: float, random_state: Any) -> Pattern:
     """:func:`walker_pattern` for checked arguments, at any view angle :func:`~vision_motion.camera.parallel_project` takes."""
     from .camera import parallel_project
 

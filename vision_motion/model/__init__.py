@@ -1,0 +1,100 @@
+"""The morphable model: prototypes, their correspondence fields, weights, classification and estimation.
+
+- :class:`MorphableModel` (``_core``) -- a scikit-learn estimator fitted on
+  labelled patterns; ``analyse`` returns a typed :class:`AnalysisResult`
+  (``classify`` / ``estimate`` return its documented parts as dicts).
+- the cadence prior as pure functions (``_cadence``): :func:`fit_cadence`,
+  :func:`cadence_log_likelihood`, :func:`combine_cadence`.
+- persistence (``_persist``): :func:`save_model` / :func:`load_model`, a folder
+  with ``model.json`` (schema version, hyper-parameters, names, labels,
+  parameters) and ``model.npz`` (arrays); never pickle.
+- the built-in model (``_builtin``): the recipe :func:`default_training_set`
+  from the synthetic walker and :func:`default_model`, built deterministically
+  on first use and cached in the process and on disk.
+"""
+from __future__ import annotations
+
+from ._builtin import (
+    CACHE_ENV,
+    DEFAULT_EXAMPLE_DIRECTION_DEG,
+    DEFAULT_GRID,
+    DEFAULT_MARCH_EXAMPLES,
+    DEFAULT_MARCH_PROTOTYPES,
+    DEFAULT_MIRROR_STYLES,
+    DEFAULT_POPULATION,
+    DEFAULT_PROTOTYPE_VIEWS,
+    DEFAULT_SEED,
+    default_model,
+    default_model_cache_dir,
+    default_training_set,
+)
+from ._cadence import (
+    DEFAULT_CADENCE_SD_FLOOR,
+    DEFAULT_CADENCE_WEIGHT,
+    cadence_log_likelihood,
+    check_periods,
+    combine_cadence,
+    fit_cadence,
+    pattern_periods,
+)
+from ._core import (
+    ANALYSIS_PARAMS,
+    DEFAULT_SIGMA,
+    MIRROR_SIGNS,
+    PARAM_NAMES,
+    VIEW_PARAMS,
+    MorphableModel,
+    check_analysis_params,
+    field_rows,
+    mirror_body,
+    msrm_prototype_penalty,
+    resolve_correspondence,
+    resolve_params,
+    style_ls_operator,
+)
+from ._persist import JSON_NAME, MODEL_FORMAT, MODEL_SCHEMA_VERSION, NPZ_NAME, load_model, save_model
+from ._result import ESTIMATED_PARAMS, RESULT_KEYS, AnalysisResult
+
+__all__ = [
+    "ANALYSIS_PARAMS",
+    "AnalysisResult",
+    "CACHE_ENV",
+    "DEFAULT_CADENCE_SD_FLOOR",
+    "DEFAULT_CADENCE_WEIGHT",
+    "DEFAULT_EXAMPLE_DIRECTION_DEG",
+    "DEFAULT_GRID",
+    "DEFAULT_MARCH_EXAMPLES",
+    "DEFAULT_MARCH_PROTOTYPES",
+    "DEFAULT_MIRROR_STYLES",
+    "DEFAULT_POPULATION",
+    "DEFAULT_PROTOTYPE_VIEWS",
+    "DEFAULT_SEED",
+    "DEFAULT_SIGMA",
+    "ESTIMATED_PARAMS",
+    "JSON_NAME",
+    "MIRROR_SIGNS",
+    "MODEL_FORMAT",
+    "MODEL_SCHEMA_VERSION",
+    "MorphableModel",
+    "NPZ_NAME",
+    "PARAM_NAMES",
+    "RESULT_KEYS",
+    "VIEW_PARAMS",
+    "cadence_log_likelihood",
+    "check_analysis_params",
+    "check_periods",
+    "combine_cadence",
+    "default_model",
+    "default_model_cache_dir",
+    "default_training_set",
+    "field_rows",
+    "fit_cadence",
+    "load_model",
+    "mirror_body",
+    "msrm_prototype_penalty",
+    "pattern_periods",
+    "resolve_correspondence",
+    "resolve_params",
+    "save_model",
+    "style_ls_operator",
+]

@@ -1,0 +1,218 @@
+"""The built-in model: its synthetic training set (the recipe) and its process and disk cache.
+
+The one place of the analysis code that imports the simulator
+(:mod:`vision_motion.walker`, :mod:`vision_motion.camera`).
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.util
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from .._log import get_logger
+from .._validation import check_number
+from ..camera import MAX_VIEW_ANGLE
+from ..containers import Pattern
+from ..errors import InputError
+from ..walker import STYLES, projected_pattern
+from ._core import MorphableModel
+from ._persist import JSON_NAME, load_model
+
+log = get_logger(__name__)
+
+DEFAULT_PROTOTYPE_VIEWS: tuple[tuple[float, float], ...] = ((0.0, 0.0), (-45.0, 0.0), (45.0, 0.0), (0.0, -25.0), (0.0, 25.0))
+"""(direction_deg, elevation_deg) of the built-in model's prototypes: a cross
+spanning the directions -45..45 (+ = toward the camera) and elevations -25..25."""
+
+DEFAULT_EXAMPLE_DIRECTION_DEG: float = 45.0
+"""Directions of the network examples span -this..this degrees."""
+
+DEFAULT_GRID: tuple[int, int] = (5, 5)
+"""Directions x elevations of the regular grid of examples that train the built-in networks."""
+
+DEFAULT_MARCH_PROTOTYPES: tuple[float, ...] = (0.5, 1.0)
+"""Degrees of marching of the built-in "march" prototypes (a slight march is hard to tell from a walk)."""
+
+DEFAULT_MARCH_EXAMPLES: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)
+"""Degrees of marching of the examples that train the built-in march networks."""
+
+DEFAULT_POPULATION: int = 40
+"""Seeded members of the walker population per style, at random views, added to
+the network examples so that the networks see body and cadence variation
+(measured by ``scripts/bench_recognition.py``)."""
+
+DEFAULT_MIRROR_STYLES: tuple[str, ...] = ("walk", "run", "march")
+"""Styles of the built-in model whose estimates average the input with its
+:func:`~vision_motion.model.mirror_body` (``mirror_styles`` of
+:class:`~vision_motion.model.MorphableModel`): the walker's walk, run and march
+are left/right symmetric, its limp is not. A real subject's gait reads as a view
+offset that is largely the same in its mirror image and cancels (measured by
+``scripts/eval_real_motion.py`` section b and ``scripts/bench_recognition.py``)."""
+
+DEFAULT_SEED: int = 20000
+"""Seed of the built-in model's population examples."""
+
+
+def _view_pattern(style: str, direction: float, elevation: float, march_degree: float, random_state: Any = None) -> Pattern:
+    """:func:`vision_motion.walker.walker_pattern` at any direction in [-90, 90] (it accepts -45..45).
+
+    Same construction (parallel projection of the body joints at the step
+    phases, hip at the origin, mean hip-head distance 1); identical to
+    ``walker_pattern`` inside its range.
+    """
+    direction = check_number(direction, "direction", low=-MAX_VIEW_ANGLE, high=MAX_VIEW_ANGLE)
+    return projected_pattern(style, direction, elevation, march_degree, random_state)
+
+
+def default_training_set(example_direction_deg: float | None = None, population: int | None = None) -> tuple[list[Pattern], np.ndarray]:
+    """The synthetic training set of :func:`default_model` and its prototype mask.
+
+    Prototypes: every style at the views of :data:`DEFAULT_PROTOTYPE_VIEWS`
+    (canonical walker; marching at :data:`DEFAULT_MARCH_PROTOTYPES`).
+    Network examples: every style on a regular grid of directions and
+    elevations (:data:`DEFAULT_GRID`; marching at
+    :data:`DEFAULT_MARCH_EXAMPLES`) and :data:`DEFAULT_POPULATION` seeded
+    population members per style at random views. Under parallel projection a walk heading
+    ``d`` degrees toward the camera is the same pattern as a camera at azimuth
+    ``d``, so every pattern carries both ``direction_deg = azimuth_deg = d``.
+    Denser prototype sets classify no better, estimate worse and cost more per
+    pattern (measured by ``scripts/bench_recognition.py``).
+
+    Parameters
+    ----------
+    example_direction_deg : float, optional
+        The network examples (not the prototypes) span directions
+        -this..this degrees (default :data:`DEFAULT_EXAMPLE_DIRECTION_DEG`).
+    population : int, optional
+        Population members per style (default :data:`DEFAULT_POPULATION`).
+
+    Returns
+    -------
+    patterns : list of Pattern
+        Prototypes first, then the network examples.
+    prototypes : ndarray of bool, shape (len(patterns),)
+    """
+    dmax = DEFAULT_EXAMPLE_DIRECTION_DEG if example_direction_deg is None else float(example_direction_deg)
+    n_pop = DEFAULT_POPULATION if population is None else check_number(population, "population", low=0, integer=True)
+    pats, proto = [], []
+
+    def add(style: str, d: float, e: float, m: float, is_proto: bool) -> None:
+        p = _view_pattern(style, d, e, m)
+        params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e}
+        if style == "march":
+            params["march_degree"] = m
+        pats.append(p.replace(params=params))
+        proto.append(is_proto)
+
+    for style in STYLES:
+        for m in (DEFAULT_MARCH_PROTOTYPES if style == "march" else (0.0,)):
+            for d, e in DEFAULT_PROTOTYPE_VIEWS:
+                add(style, d, e, m, True)
+    rng = np.random.default_rng(DEFAULT_SEED)
+    for style in STYLES:
+        for k in range(n_pop):
+            d, e = (float(v) for v in rng.uniform([-dmax, -25.0], [dmax, 25.0]))
+            m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
+            p = _view_pattern(style, d, e, m, DEFAULT_SEED + k)
+            params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
+            pats.append(p.replace(params=params))
+            proto.append(False)
+    dirs = np.linspace(-dmax, dmax, DEFAULT_GRID[0])
+    elevs = np.linspace(-25.0, 25.0, DEFAULT_GRID[1])
+    for style in STYLES:
+        for m in (DEFAULT_MARCH_EXAMPLES if style == "march" else (0.0,)):
+            for d in dirs:
+                for e in elevs:
+                    add(style, float(d), float(e), m, False)
+    return pats, np.array(proto)
+
+
+CACHE_ENV: str = "VISION_MOTION_CACHE_DIR"
+"""Environment variable naming the cache folder; ``off`` (or empty) disables the disk cache."""
+
+_MODEL_SOURCES: tuple[str, ...] = ("walker", "camera", "containers", "markers", "correspondence", "_correspondence_kernel",
+                                   "weights", "recognition", "model")
+"""Modules whose code shapes the built-in model: the source of each (every file of a subpackage) is part of the cache key.
+A name that is no longer a module (moved into one of the hashed subpackages) is skipped."""
+
+
+def default_model_cache_dir() -> Path | None:
+    """Folder of the built-in model's disk cache, or None when disabled.
+
+    ``$VISION_MOTION_CACHE_DIR`` if set (``off`` disables), else
+    ``$XDG_CACHE_HOME/vision_motion`` or ``~/.cache/vision_motion``. The entry
+    is named by the package version and a hash of the source of every module
+    that shapes the model, so a code change never loads a stale model.
+    """
+    env = os.environ.get(CACHE_ENV)
+    if env is not None:
+        return None if env.strip().lower() in ("", "off", "0", "none") else Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "vision_motion"
+
+
+def _source_files(name: str) -> list[Path]:
+    """The source file of module ``vision_motion.<name>``, or every ``.py`` file of the subpackage, sorted."""
+    spec = importlib.util.find_spec(f"vision_motion.{name}")
+    if spec is None:
+        return []
+    if spec.submodule_search_locations:
+        return sorted(p for loc in spec.submodule_search_locations for p in Path(loc).rglob("*.py"))
+    return [Path(spec.origin)]
+
+
+def _default_model_key() -> str:
+    h = hashlib.sha1(__version__.encode())
+    for name in _MODEL_SOURCES:
+        for path in _source_files(name):
+            h.update(path.read_bytes())
+    return f"default-model-{__version__}-{h.hexdigest()[:16]}"
+
+
+def _cached_default_model(folder: Path) -> MorphableModel | None:
+    if not (folder / JSON_NAME).is_file():
+        return None
+    try:
+        return load_model(folder)
+    except InputError as exc:
+        log.warning("ignoring a damaged cached model in %s (%s); rebuilding it", folder, exc)
+        return None
+
+
+@functools.lru_cache(maxsize=1)
+def default_model() -> MorphableModel:
+    """The built-in model, built deterministically from the synthetic walker on first use.
+
+    It recognises ``walk``, ``run``, ``limp`` and ``march`` and estimates
+    ``direction_deg`` (-45..45, + = toward the camera) and ``elevation_deg``
+    (-25..25) for every style and ``march_degree`` (0..1) for marching. A
+    hip-centred, scale-normalised pattern cannot tell the walker's heading from
+    the camera's side rotation, so ``azimuth_deg`` reports the same side
+    rotation: read ``direction_deg`` for a walker heading obliquely past a fixed
+    camera, ``azimuth_deg`` for a walker crossing the view of a rotated camera.
+    Its walk, run and march estimates average the input with its mirror image
+    (:data:`DEFAULT_MIRROR_STYLES`).
+    Cached per process and on disk (see :func:`default_model_cache_dir`), so
+    a command after the first one loads it instead of building it.
+    """
+    cache = default_model_cache_dir()
+    folder = None if cache is None else cache / _default_model_key()
+    if folder is not None:
+        model = _cached_default_model(folder)
+        if model is not None:
+            return model
+    pats, proto = default_training_set()
+    model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto)
+    if folder is not None:
+        try:
+            folder.parent.mkdir(parents=True, exist_ok=True)
+            model.save(folder)
+        except OSError as exc:  # a read-only home must not stop recognition
+            log.warning("could not cache the built-in model in %s: %s", folder, exc)
+    return model
