@@ -43,8 +43,8 @@ def build(n_views: int):
 
 def stage_times(model, tests, repeat: int):
     from vision_motion.correspondence import correspond
+    from vision_motion.model import field_rows
     from vision_motion.recognition import discrimination
-    from vision_motion.weights import field_features
 
     hp = model.hyper_
     t = {"correspondence": [], "msrm": [], "discrimination": [], "rbf": [], "total (analyse)": []}
@@ -53,14 +53,13 @@ def stage_times(model, tests, repeat: int):
             t0 = time.perf_counter()
             c = correspond(model.reference, p, hp["lam"], upsample=hp["upsample"])
             t1 = time.perf_counter()
-            w = model._solver.solve(c.tau, c.xi)
+            w = model.solver_.solve(c.tau, c.xi)
             t2 = time.perf_counter()
             D, classes = discrimination(w, model.proto_weights_, model.labels_, hp["sigma"], model.classes_)
             t3 = time.perf_counter()
-            model._estimate_params(field_features(c.tau, c.xi, hp["lambda_a"]), dict(zip(classes, D)))
+            model.estimate_from_features(field_rows(c.tau, c.xi, hp["lambda_a"])[0], dict(zip(classes, D)))
             t4 = time.perf_counter()
-            model._cache = None
-            model.analyse(p)
+            model.analyse_batch([p])  # analyse(p) without its one-result cache
             t5 = time.perf_counter()
             for k, dt in zip(t, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
                 t[k].append(dt)

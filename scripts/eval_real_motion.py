@@ -300,6 +300,7 @@ NOCAD = " [no cadence prior]"
 
 def with_nocad(m, pats, res):
     """Also analyse ``pats`` without the cadence prior (periods unknown), into ``r["nocad"]``; returns ``res``."""
+    res = [dict(r) for r in res]
     for r, r0 in zip(res, m.analyse_batch(pats, periods=[None] * len(pats))):
         r["nocad"] = r0
     return res
@@ -383,8 +384,7 @@ def cadence_sweep(wr: list[dict], models: dict, weights, nf: int) -> dict:
     for name, m in models.items():
         cells = []
         for w in weights:
-            mw = copy.copy(m)
-            mw.hyper_ = {**m.hyper_, "cadence_weight": float(w)}
+            mw = copy.copy(m).set_params(cadence_weight=float(w))
             sm = summarise(score_rows(wr, mw.analyse_batch([it["pattern"] for it in wr])), CLASSES, nf)
             out.setdefault(name, {})[f"{w:g}"] = {"accuracy": sm["accuracy"], "smallest_margin": sm["smallest_margin"]}
             cells.append(f"{100 * sm['accuracy']:6.1f}/{sm['smallest_margin']:+6.2f}")
@@ -395,9 +395,7 @@ def cadence_sweep(wr: list[dict], models: dict, weights, nf: int) -> dict:
 def _with_weight(m, w: float):
     import copy
 
-    mw = copy.copy(m)
-    mw.hyper_ = {**m.hyper_, "cadence_weight": float(w)}
-    return mw
+    return copy.copy(m).set_params(cadence_weight=float(w))
 
 
 def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
@@ -582,8 +580,7 @@ def evaluate(args: argparse.Namespace) -> dict:
         per_dir[f"{d:+.0f}"] = {"n": len(ee), "mean_est_deg": float(np.mean(ee) + d) if ee else None}
     b["built-in model"]["per_direction"] = per_dir
     diag_models = {}
-    nomirror = copy.copy(base)             # before: the networks on the input alone (no mirror-image average)
-    nomirror.hyper_ = {**base.hyper_, "mirror_styles": []}
+    nomirror = copy.copy(base).set_params(mirror_styles=[])  # before: the networks on the input alone (no mirror-image average)
     diag_models["built-in model without the mirror-image average (before)"] = nomirror
     for dmax in args.example_directions:       # diagnostic: the built-in training set with network examples to +-dmax
         pw, prw = default_training_set(dmax)

@@ -638,3 +638,125 @@ def test_default_model_mirror_styles(default):
 def test_mirror_styles_bad_values(ms, match):
     with pytest.raises(InputError, match=match):
         mm.MorphableModel(mirror_styles=ms).fit([walker_pattern("walk"), walker_pattern("run")])
+
+
+# ---------------------------------------------------------------------- typed results, the estimator API, the subpackage
+
+
+def test_analysis_result_is_a_read_only_mapping_with_the_documented_dict(small):
+    import dataclasses
+
+    p = walker_pattern("walk", azimuth=10.0, random_state=3)
+    res = small.analyse(p)
+    assert isinstance(res, mm.AnalysisResult)
+    d = res.to_dict()
+    assert list(d) == ["label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"]
+    assert list(d) == list(mm.RESULT_KEYS) and list(res) == list(d) and len(res) == len(d)
+    assert dict(res) == d and res == d
+    assert res["label"] == res.label == "walk" and res["scores"] == res.scores and res.get("nocad") is None
+    assert small.classify(p) == {k: d[k] for k in ("label", "scores", "weights")}
+    assert small.estimate(p) == {k: d[k] for k in ("label", *mm.ESTIMATED_PARAMS)}
+    assert json.loads(json.dumps(d)) == d
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        res.label = "run"
+    with pytest.raises(TypeError):
+        res["label"] = "run"
+    with pytest.raises(KeyError):
+        res["nocad"]
+    d["scores"]["walk"] = -1.0  # to_dict gives fresh dicts: the kept result is untouched
+    assert small.analyse(p)["scores"]["walk"] != -1.0
+    assert small.analyse_batch([p])[0] == res
+
+
+def test_morphable_model_is_a_sklearn_estimator(small):
+    from sklearn.base import BaseEstimator, clone
+
+    assert isinstance(small, BaseEstimator)
+    params = small.get_params()
+    assert set(params) == set(mm.PARAM_NAMES) and params["lam"] is None and params["upsample"] is None  # stored as given
+    assert (small.lam_, small.upsample_, small.lambda_a_) == (small.hyper_["lam"], small.hyper_["upsample"], small.hyper_["lambda_a"])
+    assert list(small.hyper_) == list(mm.PARAM_NAMES)
+    fresh = clone(small)
+    assert fresh.get_params() == params and not hasattr(fresh, "proto_weights_")
+    hp = small.hyper_
+    hp["sigma"] = 99.0  # a fresh dict: patching it changes nothing
+    assert small.hyper_["sigma"] == mm.DEFAULT_SIGMA
+    with pytest.raises(AttributeError):
+        small.hyper_ = {}
+    with pytest.raises(InputError, match="model: expected a fitted MorphableModel"):
+        fresh.hyper_
+
+
+def test_set_params_changes_the_analysis_of_a_fitted_model(small):
+    import copy
+
+    p = walker_pattern("run", azimuth=-5.0, random_state=2)
+    before = small.analyse(p).to_dict()
+    m = copy.copy(small)
+    assert m.set_params(cadence_weight=0.0) is m
+    assert m.analyse(p)["scores"] == pytest.approx(small.analyse_batch([p], periods=[None])[0]["scores"], abs=1e-12)  # w = 0: no prior
+    assert m.set_params(cadence_weight=small.cadence_weight).analyse(p).to_dict() == before  # the kept result follows the parameters
+    assert small.analyse(p).to_dict() == before
+    with pytest.raises(InputError, match="sigma"):
+        copy.copy(small).set_params(sigma=0.0).analyse(p)
+
+
+def test_estimate_from_features_is_what_analyse_estimates(default):
+    p = walker_pattern("walk", azimuth=20.0, elevation=-6.0, random_state=4)
+    res = default.analyse(p)
+    c, cm = default.correspond([p]), default.correspond(mm.mirror_body(p.points)[None])
+    f, fm = (mm.field_rows(b.tau, b.xi, default.lambda_a_)[0] for b in (c, cm))
+    assert default.estimate_from_features(f, res.scores, fm) == {k: res[k] for k in mm.ESTIMATED_PARAMS}
+    assert np.array_equal(default.solver_.solve(c.tau, c.xi)[0], list(res.weights.values()))
+
+
+def test_cadence_prior_pure_functions(small):
+    periods = np.array([1.0, 1.1, np.nan, 0.7, 0.72])
+    cad = mm.fit_cadence(["walk", "walk", "walk", "run", "run"], periods, ["run", "walk"], 0.08)
+    lw = np.log([1.0, 1.1])
+    assert cad["walk"] == pytest.approx((lw.mean(), max(lw.std(ddof=1), 0.08)))
+    assert cad["run"] == pytest.approx((np.log([0.7, 0.72]).mean(), 0.08))  # the floor
+    assert mm.fit_cadence(["walk", "run"], np.array([1.0, np.nan]), ["run", "walk"], 0.08) is None
+    D = np.array([[0.5, 0.5], [0.3, 0.7]])
+    per = mm.check_periods([0.71, None], 2)
+    out = mm.combine_cadence(D, per, cad, ["run", "walk"], 1.0)
+    assert out[0, 0] > 0.9 and np.array_equal(out[1], D[1]) and np.allclose(out.sum(1), 1.0)
+    assert mm.combine_cadence(D, per, None, ["run", "walk"], 1.0) is D
+    ll = mm.cadence_log_likelihood(cad, per, ["run", "walk"], 2.0)
+    assert np.array_equal(ll[1], [0.0, 0.0]) and ll[0, 0] > ll[0, 1]
+    Ds = np.array([[0.4, 0.6]])
+    np.testing.assert_array_equal(small.combine_cadence(Ds, [0.8]),
+                                  mm.combine_cadence(Ds, mm.check_periods([0.8], 1), small.cadence_, small.classes_, small.cadence_weight))
+
+
+def test_default_model_key_hashes_every_file_of_the_model_subpackage(monkeypatch):
+    from pathlib import Path
+
+    from vision_motion.model import _builtin
+
+    files = _builtin._source_files("model")
+    assert {p.name for p in files} >= {"__init__.py", "_core.py", "_cadence.py", "_persist.py", "_builtin.py", "_result.py"}
+    key = _builtin._default_model_key()
+    read = Path.read_bytes
+    for target in files:
+        monkeypatch.setattr(Path, "read_bytes", lambda self, t=target: read(self) + (b"#" if self == t else b""))
+        assert _builtin._default_model_key() != key, target.name
+    monkeypatch.undo()
+    assert _builtin._default_model_key() == key
+
+
+def test_only_the_builtin_recipe_imports_the_simulator():
+    import ast
+    from pathlib import Path
+
+    folder = Path(mm.__file__).parent
+    for path in sorted(folder.glob("*.py")):
+        mods = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                mods.add((node.module or "").split(".")[-1])
+                mods.update(a.name for a in node.names)
+            elif isinstance(node, ast.Import):
+                mods.update(a.name.split(".")[-1] for a in node.names)
+        simulator = mods & {"walker", "camera", "render"}
+        assert not simulator or path.name == "_builtin.py", (path.name, simulator)
