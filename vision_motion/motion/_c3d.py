@@ -55,7 +55,7 @@ def check_c3d_file(path: Path) -> None:
     end = _PROCESSORS[phead[3]]
     _, n_points, n_analog, first, last = struct.unpack(end + "5H", head[:10])
     data_block = struct.unpack(end + "H", head[16:18])[0]
-    scale_bytes = head[12:16]
+    scale_bytes = head[12:16]  # literal: byte offsets of the C3D header
     is_float = (scale_bytes[1] if phead[3] == 85 else struct.unpack(end + "I", scale_bytes)[0] >> 24) & 0x80
     param_end = param_at + phead[2] * _BLOCK
     n_frames = max(0, last - first + 1)

@@ -66,7 +66,7 @@ _TABLE: tuple[tuple[Any, ...], ...] = (
     ("march", 0.25, "parallel", 0, -10, 0, 2.5, None, 0.5),
     ("march", 0.5, "parallel", 0, 20, 10, 2.5, 5, 0.0),
     ("march", 0.75, "parallel", 0, -20, -20, 2.5, None, 0.0),
-    ("march", 1.0, "parallel", 0, 0, 12, 2.5, None, 0.0),
+    ("march", 1.0, "parallel", 0, 0, 12, 2.5, None, 0.0),  # literal: elevation 12 deg
     ("walk", None, "perspective", -15, 0, 15, 2.5, None, 0.0),
     ("walk", None, "perspective", 45, 0, 10, 2.5, None, 0.2),
     ("walk", None, "perspective", -45, 0, 0, 2.5, 6, 0.0),

@@ -525,7 +525,7 @@ def _check_not_image(path: Any) -> None:
     except OSError:
         return
     kind = next((name for sig, name in _IMAGE_SIGNATURES if head.startswith(sig)), None)
-    if kind is None and head[:4] == b"RIFF" and head[8:12] == b"WEBP":
+    if kind is None and head[:4] == b"RIFF" and head[8:12] == b"WEBP":  # literal: RIFF header bytes
         kind = "WebP"
     if kind is not None:
         raise fail("video", "a video file", f"a {kind} image ({path})", "Pass the video clip, not a still image.")
