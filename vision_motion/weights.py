@@ -10,7 +10,9 @@ are estimated here in two ways:
   ``E_a(c) = int |xi - sum c_p xi_p|^2 + lambda_a (tau - sum c_p tau_p)^2 dt``.
 - :class:`MSRMSolver` / :func:`fit_weights_msrm` -- the modified structural risk
   minimisation of eq. 9: minimise ``E_a(c) + c^T W c`` subject to ``c >= 0`` and
-  (by default) ``sum(c) = 1``, a convex quadratic programme solved with cvxpy.
+  (by default) ``sum(c) = 1``, a convex quadratic programme solved exactly by a
+  primal active-set method (``solver="exact"``, numba-compiled); cvxpy stays
+  as the reference formulation (``solver="CLARABEL"``, ``"OSQP"``, ``"SCS"``).
 
 The time integral is the trapezoidal rule on the closed cycle (row 0 and row
 ``N_STEPS - 1`` are the same posture and get half weight each), with ``dt = 1``
@@ -39,6 +41,7 @@ Only this module imports cvxpy, and only inside functions.
 """
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import Any
 
@@ -59,9 +62,18 @@ units, so ``lambda_a`` converts steps^2 into (hip-head units)^2 summed over the
 ``2 N_MARKERS`` coordinates. At 0.1 a mismatch of one step counts like a spatial
 error of about 0.065 hip-head units on every coordinate."""
 
-SOLVERS = ("CLARABEL", "OSQP", "SCS")
-"""cvxpy solvers accepted by :class:`MSRMSolver` (CLARABEL, an interior-point
-method, is accurate to about 1e-8 and the default)."""
+SOLVERS = ("exact", "CLARABEL", "OSQP", "SCS")
+"""Solvers accepted by :class:`MSRMSolver`: ``"exact"`` (the default), the
+active-set method of :class:`MSRMSolver`, which ends on the KKT point to
+rounding; the others are cvxpy solvers of the reference formulation, which stop
+at their own tolerances (at CLARABEL's defaults visibly short of the optimum in
+the weights, because the objective is dominated by the constant ``|f|^2``;
+measured by scripts/bench_weights.py)."""
+
+EXACT_TOL: float = 1e-12
+"""Relative tolerance of the exact solver's optimality test: a prototype enters
+the active set while its bound multiplier is below ``-EXACT_TOL * (max H_pp + max |F^T f|)``
+(rounding of those multipliers is about 1e-16 of the same scale)."""
 
 
 def time_weights() -> np.ndarray:
@@ -267,6 +279,234 @@ def convexify(gram: Any, W: Any, *, sum_to_one: bool = True, margin: float = 0.0
     return Wm + delta * np.eye(len(Wm))
 
 
+# ----------------------------------------------------------------------------- exact solver
+
+
+def _active_set_kernel(H, G, sum_to_one, tol_rel, floor, max_iter, out, iters):  # pragma: no cover - compiled
+    """Exact MSRM weights: a primal active-set method (Lawson-Hanson) on each row ``g`` of ``G``.
+
+    Minimises ``c^T H c - 2 g^T c`` subject to ``c >= 0`` and, if ``sum_to_one``,
+    ``sum(c) = 1``. The free prototypes are one pivot ``p`` (with the sum
+    constraint) and the reduced variables ``idx[:n]``; with ``c = e_p + Z y``,
+    ``Z = [e_i - e_p]``, the sub-problem on the free set is the linear system
+    ``K y = r`` with ``K = Z^T H Z`` (positive definite because the programme is
+    convex on ``sum(d) = 0``; ``H`` itself may be indefinite) and ``r = Z^T (g - H e_p)``,
+    solved through a Cholesky factor ``L`` that grows by one row when a
+    prototype enters and is kept triangular by Givens rotations when one leaves.
+    Starts at the best vertex (or at 0 without the sum constraint); adds the
+    prototype of most negative bound multiplier ``(H c - g)_j - mu`` until none
+    is below ``-tol_rel * (max H_jj + max |g|)``; pivots below ``floor`` are
+    raised to it (only a semi-definite programme reaches it).
+
+    Parameters
+    ----------
+    H : ndarray, shape (P, P)
+        ``F^T F + W_sym``.
+    G : ndarray, shape (B, P)
+        ``F^T f`` per pattern.
+    sum_to_one : bool
+    tol_rel, floor : float
+    max_iter : int
+        Bound on the prototypes entering per pattern.
+    out : ndarray, shape (B, P)
+        Receives the weights.
+    iters : ndarray, shape (B,), int64
+        Receives the number of iterations, -1 where ``max_iter`` was reached.
+    """
+    P = H.shape[0]
+    hmax = 0.0
+    for i in range(P):
+        hmax = max(hmax, abs(H[i, i]))
+    L = np.zeros((P, P))
+    idx = np.zeros(P, np.int64)
+    r = np.zeros(P)
+    z = np.zeros(P)
+    col = np.zeros(P)
+    grad = np.zeros(P)
+    c = np.zeros(P)
+    free = np.zeros(P, np.bool_)
+    blocked = np.zeros(P, np.bool_)
+    for b in range(G.shape[0]):
+        g = G[b]
+        gmax = 0.0
+        for i in range(P):
+            gmax = max(gmax, abs(g[i]))
+        tol = tol_rel * (hmax + gmax)
+        c[:] = 0.0
+        free[:] = False
+        blocked[:] = False
+        n = 0
+        p = 0
+        if sum_to_one:
+            best = np.inf
+            for j in range(P):
+                v = H[j, j] - 2.0 * g[j]
+                if v < best:
+                    best, p = v, j
+            c[p] = 1.0
+            free[p] = True
+        it = 0
+        done = False
+        while it < max_iter:
+            it += 1
+            # bound multipliers lam_j = (H c - g)_j - mu; mu is the pivot's (lam_p = 0); rows of H are contiguous
+            for j in range(P):
+                grad[j] = -g[j]
+            for k in range(-1 if sum_to_one else 0, n):
+                i = p if k < 0 else idx[k]
+                ci = c[i]
+                for j in range(P):
+                    grad[j] += ci * H[i, j]
+            mu = grad[p] if sum_to_one else 0.0
+            jbest = -1
+            lbest = -tol
+            for j in range(P):
+                if not (free[j] or blocked[j]) and grad[j] - mu < lbest:
+                    lbest, jbest = grad[j] - mu, j
+            if jbest < 0:
+                done = True
+                break
+            j = jbest
+            # j enters: one more row of L (L L^T = K on the reduced variables)
+            for k in range(n):
+                i = idx[k]
+                col[k] = H[i, j] - H[i, p] - H[j, p] + H[p, p] if sum_to_one else H[i, j]
+            d2 = H[j, j] - 2.0 * H[j, p] + H[p, p] if sum_to_one else H[j, j]
+            for k in range(n):
+                s = col[k]
+                for m in range(k):
+                    s -= L[k, m] * L[n, m]
+                L[n, k] = s / L[k, k]
+                d2 -= L[n, k] * L[n, k]
+            L[n, n] = np.sqrt(max(d2, floor))
+            idx[n] = j
+            r[n] = g[j] - g[p] - H[j, p] + H[p, p] if sum_to_one else g[j]
+            n += 1
+            free[j] = True
+            first = True
+            while True:
+                # minimiser z of the sub-problem on the free set (zp: the pivot's weight)
+                for k in range(n):
+                    s = r[k]
+                    for m in range(k):
+                        s -= L[k, m] * z[m]
+                    z[k] = s / L[k, k]
+                for k in range(n - 1, -1, -1):
+                    s = z[k]
+                    for m in range(k + 1, n):
+                        s -= L[m, k] * z[m]
+                    z[k] = s / L[k, k]
+                zp = 1.0
+                allpos = True
+                for k in range(n):
+                    zp -= z[k]
+                    if z[k] <= 0.0:
+                        allpos = False
+                if sum_to_one and zp <= 0.0:
+                    allpos = False
+                if allpos:
+                    for k in range(n):
+                        c[idx[k]] = z[k]
+                    if sum_to_one:
+                        c[p] = zp
+                    blocked[:] = False
+                    break
+                if first and z[n - 1] <= 0.0:
+                    # rounding: j cannot enter after all; leave it out until the free set changes
+                    n -= 1
+                    free[j] = False
+                    blocked[j] = True
+                    break
+                first = False
+                # step from c toward z until the first weight reaches 0
+                alpha = 1.0
+                kmin = -2
+                for k in range(n):
+                    if z[k] <= 0.0:
+                        ci = c[idx[k]]
+                        a = ci / (ci - z[k])
+                        if a < alpha:
+                            alpha, kmin = a, k
+                if sum_to_one and zp <= 0.0:
+                    a = c[p] / (c[p] - zp)
+                    if a < alpha:
+                        alpha, kmin = a, -1
+                for k in range(n):
+                    i = idx[k]
+                    c[i] += alpha * (z[k] - c[i])
+                if sum_to_one:
+                    c[p] += alpha * (zp - c[p])
+                if kmin >= 0:
+                    c[idx[kmin]] = 0.0
+                elif kmin == -1:
+                    c[p] = 0.0
+                # every reduced variable at 0 leaves; Givens rotations keep L triangular
+                k = n - 1
+                while k >= 0:
+                    i = idx[k]
+                    if c[i] <= 0.0:
+                        c[i] = 0.0
+                        free[i] = False
+                        for q in range(k, n - 1):
+                            aa = L[q + 1, q]
+                            bb = L[q + 1, q + 1]
+                            rr = np.hypot(aa, bb)
+                            ch = aa / rr
+                            sh = bb / rr
+                            for m in range(q + 1, n):
+                                x = L[m, q]
+                                y = L[m, q + 1]
+                                L[m, q] = ch * x + sh * y
+                                L[m, q + 1] = ch * y - sh * x
+                        for q in range(k, n - 1):
+                            for m in range(q + 1):
+                                L[q, m] = L[q + 1, m]
+                            L[q, q + 1] = 0.0
+                            idx[q] = idx[q + 1]
+                            r[q] = r[q + 1]
+                        n -= 1
+                    k -= 1
+                if sum_to_one and c[p] <= 0.0:
+                    # the pivot leaves: the largest remaining weight becomes the pivot, L is refactored
+                    c[p] = 0.0
+                    free[p] = False
+                    kbest = 0
+                    for k in range(n):
+                        if c[idx[k]] > c[idx[kbest]]:
+                            kbest = k
+                    p = idx[kbest]
+                    for q in range(kbest, n - 1):
+                        idx[q] = idx[q + 1]
+                    n -= 1
+                    for k in range(n):
+                        i = idx[k]
+                        r[k] = g[i] - g[p] - H[i, p] + H[p, p]
+                        for m in range(k + 1):
+                            i2 = idx[m]
+                            s = H[i, i2] - H[i, p] - H[i2, p] + H[p, p]
+                            for q in range(m):
+                                s -= L[k, q] * L[m, q]
+                            if m < k:
+                                L[k, m] = s / L[m, m]
+                            else:
+                                L[k, k] = np.sqrt(max(s, floor))
+                if not sum_to_one and n == 0:
+                    break
+        out[b] = c
+        iters[b] = it if done else -1
+
+
+@functools.lru_cache(maxsize=None)
+def _exact_kernel() -> Any:
+    """:func:`_active_set_kernel` compiled by numba (cached on disk), or the plain Python function without numba."""
+    try:
+        from numba import njit
+    except ImportError:  # pragma: no cover - numba is a dependency
+        log.info("numba unavailable: the exact MSRM solver runs as plain Python")
+        return _active_set_kernel
+    return njit(cache=True, nogil=True)(_active_set_kernel)
+
+
 # ----------------------------------------------------------------------------- MSRM solver
 
 
@@ -274,17 +514,28 @@ class MSRMSolver:
     """The MSRM quadratic programme of eq. 9, built once and re-solved per pattern.
 
     Minimises ``E_a(c) + c^T W c`` over ``c`` subject to ``c >= 0`` (if
-    ``nonneg``) and ``sum(c) = 1`` (if ``sum_to_one``). Written as the
-    DPP-compliant cvxpy problem ``minimise |A_c c - b_c|^2`` with parameters
-    ``A_c`` and ``b_c``. Without the sum constraint ``A_c^T A_c = F^T F + W_sym``
+    ``nonneg``) and ``sum(c) = 1`` (if ``sum_to_one``). Up to the constant
+    ``|f|^2`` the objective is ``c^T H c - 2 g^T c`` with ``H = F^T F + W_sym``
+    (per model) and ``g = F^T f`` (per pattern).
+
+    ``solver="exact"`` (default) solves it exactly: with ``nonneg`` by a primal
+    active-set method whose sub-problems are linear systems on the prototypes
+    with non-zero weight (:func:`_active_set_kernel`; the optimum is sparse, so
+    they stay small), without ``nonneg`` by one linear solve with a matrix
+    factorised per model. It ends where the KKT conditions hold to rounding.
+
+    The cvxpy solvers (``"CLARABEL"``, ``"OSQP"``, ``"SCS"``) solve the
+    reference formulation, the DPP-compliant problem ``minimise |A_c c - b_c|^2``
+    with parameters ``A_c`` and ``b_c``. Without the sum constraint ``A_c^T A_c = F^T F + W_sym``
     and ``A_c^T b_c = F^T f``. With it, only directions ``d`` with ``sum(d) = 0``
     matter: with ``B`` an orthonormal basis of them, ``c0 = 1/P`` and a
-    square-root factor ``A^T A = B^T H B`` (``H = F^T F + W_sym``, from its
-    eigen-decomposition), ``A_c = A B^T`` and ``b_c = A^{-T} B^T (F^T f - H c0) + A_c c0``;
+    square-root factor ``A^T A = B^T H B`` (from its eigen-decomposition),
+    ``A_c = A B^T`` and ``b_c = A^{-T} B^T (F^T f - H c0) + A_c c0``;
     the objective then equals ``E_a(c) + c^T W c`` up to a constant on the
     feasible set, and it stays well defined when ``H`` itself is indefinite
     along ``1`` (only the projected Hessian must be positive definite). ``A_c``
-    is fixed per model, ``b_c`` changes per pattern; cvxpy compiles once.
+    is fixed per model, ``b_c`` changes per pattern; cvxpy compiles once, on
+    the first solve (cvxpy is imported only then).
 
     Why these constraints: the prototypes' fields are measured against their
     centroid, so a convex combination (``c >= 0``, ``sum c = 1``) is a morph
@@ -305,8 +556,8 @@ class MSRMSolver:
         Trade-off of eq. 8.
     nonneg, sum_to_one : bool
         The constraints (both default True).
-    solver : {"CLARABEL", "OSQP", "SCS"}
-        cvxpy solver.
+    solver : {"exact", "CLARABEL", "OSQP", "SCS"}
+        The exact solver or a cvxpy solver (see :data:`SOLVERS`).
 
     Raises
     ------
@@ -315,12 +566,12 @@ class MSRMSolver:
     """
 
     def __init__(self, proto_tau: Any, proto_xi: Any, W: Any, lambda_a: float = DEFAULT_LAMBDA_A, *,
-                 nonneg: bool = True, sum_to_one: bool = True, solver: str = "CLARABEL") -> None:
+                 nonneg: bool = True, sum_to_one: bool = True, solver: str = "exact") -> None:
         self.lambda_a = check_number(lambda_a, "lambda_a", low=0.0)
         self._setup(prototype_matrix(proto_tau, proto_xi, self.lambda_a), W, nonneg, sum_to_one, solver)
 
     @classmethod
-    def from_design(cls, F: Any, W: Any, *, nonneg: bool = True, sum_to_one: bool = True, solver: str = "CLARABEL") -> MSRMSolver:
+    def from_design(cls, F: Any, W: Any, *, nonneg: bool = True, sum_to_one: bool = True, solver: str = "exact") -> MSRMSolver:
         """The same programme on generic feature vectors: minimise ``|f - F c|^2 + c^T W c``.
 
         Parameters
@@ -360,11 +611,15 @@ class MSRMSolver:
         self._B = _tangent_basis(P) if self.sum_to_one else np.eye(P)
         self._c0 = np.full(P, 1.0 / P) if self.sum_to_one else np.zeros(P)
         self._H = H
+        self._floor = 1e-12 * scale  # rounding only: the margin check above passed
         M = self._B.T @ H @ self._B
         lam, V = np.linalg.eigh(0.5 * (M + M.T))
-        lam = np.maximum(lam, 1e-12 * scale)  # rounding only: the margin check above passed
+        lam = np.maximum(lam, self._floor)
         self._A = np.sqrt(lam)[:, None] * V.T  # A^T A = M
         self._Ainv_T = V / np.sqrt(lam)[None, :]  # A^{-T}
+        # without c >= 0 the optimum is c0 + B M^{-1} B^T (g - H c0): one matrix per model
+        BV = self._B @ V
+        self._lin = (BV / lam[None, :]) @ BV.T
         self._n_free = P_free
         self._problem: Any = None
 
@@ -416,7 +671,7 @@ class MSRMSolver:
         Raises
         ------
         SolverError
-            If cvxpy does not report an optimal solution.
+            If a cvxpy solver does not report an optimal solution.
         """
         c = self.solve_features(np.atleast_2d(field_features(tau, xi, self.lambda_a)))
         return c[0] if np.asarray(tau).ndim == 1 else c
@@ -428,6 +683,28 @@ class MSRMSolver:
         if self.sum_to_one and self.n_prototypes == 1:
             out = np.ones((len(f), 1))
             return out[0] if single else out
+        out = self._solve_exact(f) if self.solver == "exact" else self._solve_cvxpy(f, self.solver)
+        return out[0] if single else out
+
+    def _solve_exact(self, f: np.ndarray) -> np.ndarray:
+        # row by row (matrix-vector products), so a pattern gets the same weights alone or in a batch
+        Ft = np.ascontiguousarray(self.F.T)
+        G = np.stack([Ft @ x for x in f])
+        if not self.nonneg:
+            Hc0 = self._H @ self._c0
+            return np.stack([self._c0 + self._lin @ (g - Hc0) for g in G])
+        P = self.n_prototypes
+        out = np.empty((len(f), P))
+        iters = np.empty(len(f), np.int64)
+        _exact_kernel()(self._H, G, self.sum_to_one, EXACT_TOL, self._floor, 4 * P + 20, out, iters)
+        bad = np.flatnonzero(iters < 0)
+        if len(bad):  # pragma: no cover - not reached on convex problems
+            log.warning("MSRM: the exact solver did not converge on %d of %d patterns; solving them with CLARABEL",
+                        len(bad), len(f))
+            out[bad] = self._solve_cvxpy(f[bad], "CLARABEL")
+        return out
+
+    def _solve_cvxpy(self, f: np.ndarray, solver: str) -> np.ndarray:
         if self._problem is None:
             self._build()
         import cvxpy as cp
@@ -436,23 +713,23 @@ class MSRMSolver:
         for i, b in enumerate(self._b(f)):
             self._bp.value = b
             try:
-                self._problem.solve(solver=self.solver)
+                self._problem.solve(solver=solver)
             except cp.error.SolverError as exc:
-                raise SolverError(f"MSRM: the {self.solver} solver failed ({exc}). Try solver='SCS' or check the "
+                raise SolverError(f"MSRM: the {solver} solver failed ({exc}). Try solver='SCS' or check the "
                                   "prototype fields for NaN/huge values.") from exc
             status = self._problem.status
             if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self._c.value is None:
-                raise SolverError(f"MSRM: the {self.solver} solver ended with status {status!r} instead of 'optimal'. "
+                raise SolverError(f"MSRM: the {solver} solver ended with status {status!r} instead of 'optimal'. "
                                   "Check that the constraints can be met and W is finite.")
             if status == cp.OPTIMAL_INACCURATE:
-                log.warning("MSRM: solver %s reported an inaccurate optimum", self.solver)
+                log.warning("MSRM: solver %s reported an inaccurate optimum", solver)
             c = np.asarray(self._c.value, float).reshape(-1)
             if self.nonneg:
                 c = np.clip(c, 0.0, None)
                 if self.sum_to_one and c.sum() > 0:
                     c = c / c.sum()
             out[i] = c
-        return out[0] if single else out
+        return out
 
 
 def fit_weights_msrm(tau: Any, xi: Any, proto_tau: Any, proto_xi: Any, W: Any, lambda_a: float = DEFAULT_LAMBDA_A,
