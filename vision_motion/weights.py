@@ -73,7 +73,8 @@ measured by scripts/bench_weights.py)."""
 EXACT_TOL: float = 1e-12
 """Relative tolerance of the exact solver's optimality test: a prototype enters
 the active set while its bound multiplier is below ``-EXACT_TOL * (max H_pp + max |F^T f|)``
-(rounding of those multipliers is about 1e-16 of the same scale)."""
+(well above the rounding of those multipliers, so rounding never lets a
+prototype in; checked by tests/test_weights.py against the KKT conditions)."""
 
 
 def time_weights() -> np.ndarray:
