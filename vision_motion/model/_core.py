@@ -268,7 +268,8 @@ class MorphableModel(BaseEstimator):
     rbf_kernel, rbf_smoothing, rbf_epsilon : str, float, float
         The parameter networks (:class:`vision_motion.recognition.RBFNetwork`).
     solver : str
-        cvxpy solver of the MSRM programme.
+        Solver of the MSRM programme (eq. 9): "exact" (the active-set solver of
+        :class:`vision_motion.weights.MSRMSolver`, default) or a cvxpy solver name.
     cadence_prior : bool
         Combine ``D_k`` with the gait period (beyond the paper, see
         :mod:`vision_motion.model._cadence`): at :meth:`fit`, per class, a
@@ -325,7 +326,7 @@ class MorphableModel(BaseEstimator):
     def __init__(self, *, lam: float | None = None, upsample: int | None = None, lambda_a: float = DEFAULT_LAMBDA_A,
                  sigma: float = DEFAULT_SIGMA, threshold: float = DEFAULT_THRESHOLD, incompat: float = 0.1,
                  same_view: float = 0.25, view_scale_deg: float = 25.0, rbf_kernel: str = "thin_plate_spline",
-                 rbf_smoothing: float = 1e-3, rbf_epsilon: float = 1.0, solver: str = "CLARABEL", cadence_prior: bool = True,
+                 rbf_smoothing: float = 1e-3, rbf_epsilon: float = 1.0, solver: str = "exact", cadence_prior: bool = True,
                  cadence_sd_floor: float = DEFAULT_CADENCE_SD_FLOOR, cadence_weight: float = DEFAULT_CADENCE_WEIGHT,
                  mirror_styles: Sequence[str] = ()) -> None:
         self.lam = lam
