@@ -79,3 +79,35 @@ def test_cli_morph_names_its_options(tmp_path, capsys, args, pattern):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re.match(pattern, err[0])
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_blocked_pattern_path_keeps_the_old_video(tmp_path, model):
+    morph.write_morph(tmp_path / "m.mp4", model, {"walk": 1.0}, cycles=0.5, size=(160, 160), fps=20)
+    old_video = (tmp_path / "m.mp4").read_bytes()
+    (tmp_path / "m.pattern.npz").unlink()
+    (tmp_path / "m.pattern.npz").mkdir()
+    with pytest.raises(InputError, match=r"for the pattern, got .*m\.pattern\.npz \(a folder\)"):
+        morph.write_morph(tmp_path / "m.mp4", model, {"run": 1.0}, cycles=0.5, size=(160, 160), fps=20)
+    assert (tmp_path / "m.mp4").read_bytes() == old_video
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.mp4", "m.pattern.npz"]
+
+
+def test_a_failed_pattern_keeps_the_old_morph(tmp_path, model, monkeypatch):
+    morph.write_morph(tmp_path / "m.mp4", model, {"walk": 1.0}, cycles=0.5, size=(160, 160), fps=20)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez_compressed", broken)
+    with pytest.raises(OSError, match="No space left"):
+        morph.write_morph(tmp_path / "m.mp4", model, {"run": 1.0}, cycles=0.5, size=(160, 160), fps=20)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_odd_sizes_are_refused_like_render(tmp_path, model):
+    with pytest.raises(InputError, match=r"size: expected an even width and height for mp4 video, got 481x481. Use e.g. 482x482"):
+        morph.write_morph(tmp_path / "m.mp4", model, {"walk": 1.0}, size=(481, 481))
+    assert list(tmp_path.iterdir()) == []
+    assert cli.main(["morph", "--weights", "walk=1", "--size", "481x481", "-o", str(tmp_path / "m.mp4")]) == 2
+    assert list(tmp_path.iterdir()) == []

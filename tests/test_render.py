@@ -588,3 +588,75 @@ def test_failure_after_the_video_leaves_nothing(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="No space left"):
         render.render_clip(tmp_path / "c.mp4", "run", cycles=0.3, size=(96, 72))
     assert list(tmp_path.iterdir()) == []
+
+
+def _clip_files(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.fixture
+def old_clip(tmp_path):
+    render.render_clip(tmp_path / "c.mp4", "walk", cycles=0.3, size=(96, 72), seed=1, elevation=10)
+    return tmp_path, _clip_files(tmp_path)
+
+
+def test_a_blocked_sidecar_keeps_the_old_clip(old_clip):
+    folder, before = old_clip
+    (folder / "c.json").unlink()
+    (folder / "c.json").mkdir()
+    del before["c.json"]
+    with pytest.raises(InputError, match=r"output: expected a regular file or a new path for the sidecar, got .*c\.json \(a folder\)"):
+        render.render_clip(folder / "c.mp4", "run", cycles=0.3, size=(96, 72), seed=2)
+    (folder / "c.json").rmdir()
+    assert _clip_files(folder) == before
+
+
+def test_a_failed_truth_keeps_the_old_clip(old_clip, monkeypatch):
+    folder, before = old_clip
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez_compressed", broken)
+    with pytest.raises(OSError, match="No space left"):
+        render.render_clip(folder / "c.mp4", "run", cycles=0.3, size=(96, 72), seed=2)
+    assert _clip_files(folder) == before
+
+
+def test_an_interruption_after_the_video_is_renamed_keeps_the_old_clip(old_clip, monkeypatch):
+    from vision_motion import _outputs
+
+    folder, before = old_clip
+
+    def interrupt(target):
+        if target.suffix == ".mp4":
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(_outputs, "_after_rename", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        render.render_clip(folder / "c.mp4", "run", cycles=0.3, size=(96, 72), seed=2)
+    assert _clip_files(folder) == before
+
+
+def test_sigint_after_the_video_is_renamed_gives_the_whole_new_clip(old_clip):
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    folder, before = old_clip
+    code = textwrap.dedent(f"""
+        import os, signal, sys
+        from vision_motion import _outputs, cli
+        _outputs._after_rename = lambda t: t.suffix == ".mp4" and os.kill(os.getpid(), signal.SIGINT)
+        sys.exit(cli.main(["render", "--style", "run", "--cycles", "0.3", "--size", "96x72", "--seed", "2",
+                           "-o", {str(folder / "c.mp4")!r}, "--quiet"]))
+    """)
+    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(ROOT)},
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 130, out.stderr
+    after = _clip_files(folder)
+    assert sorted(after) == sorted(before)
+    assert all(after[k] != before[k] for k in before)          # every file is the new clip's ...
+    assert json.loads(after["c.json"])["style"] == "run"          # ... and they belong together
+    assert render.load_clip_truth(folder / "c.mp4")["points2d"].shape[0] == json.loads(after["c.json"])["n_frames"]

@@ -114,3 +114,61 @@ def test_existing_output_survives_a_failed_run(bad, tmp_path, capsys):
 def test_debug_shows_traceback(bad):
     with pytest.raises(vm.InputError):
         cli.main(["track", str(bad / "empty.mp4"), "-o", "x.npz", "--debug"])
+
+
+# --------------------------------------------------------------------------- writers: one command's outputs together
+
+def _files(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
+
+
+def _check_error_keeps(capsys, argv, pattern, folder):
+    before = _files(folder)
+    rc = cli.main(argv)
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc == 2 and len(lines) == 1 and lines[0].startswith("error: "), err
+    import re
+
+    assert re.search(pattern, lines[0]), lines[0]
+    assert _files(folder) == before
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]
+
+
+RENDER = ["render", "--style", "run", "--cycles", "0.3", "--size", "96x72", "--elevation", "10", "--quiet"]
+
+
+@pytest.mark.parametrize("blocked", ["c.json", "c.truth.npz"])
+def test_render_over_an_old_clip_with_a_blocked_output_keeps_it(tmp_path, capsys, blocked):
+    vm.render_clip(tmp_path / "c.mp4", "walk", cycles=0.3, size=(96, 72), elevation=10)
+    (tmp_path / blocked).unlink()
+    (tmp_path / blocked).mkdir()
+    _check_error_keeps(capsys, RENDER + ["-o", str(tmp_path / "c.mp4")], rf"{blocked.replace('.', '[.]')} \(a folder\)", tmp_path)
+
+
+def test_render_interrupted_in_the_rename_phase_keeps_the_old_clip(tmp_path, monkeypatch):
+    from vision_motion import _outputs
+
+    vm.render_clip(tmp_path / "c.mp4", "walk", cycles=0.3, size=(96, 72), elevation=10)
+    before = _files(tmp_path)
+
+    def interrupt(target):
+        if target.name == "c.json":
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(_outputs, "_after_rename", interrupt)
+    assert cli.main(RENDER + ["-o", str(tmp_path / "c.mp4")]) == 130
+    assert _files(tmp_path) == before
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_morph_with_a_blocked_pattern_path_keeps_the_old_video(tmp_path, capsys):
+    (tmp_path / "m.mp4").write_bytes(b"an earlier morph")
+    (tmp_path / "m.pattern.npz").mkdir()
+    _check_error_keeps(capsys, ["morph", "--weights", "walk=1", "-o", str(tmp_path / "m.mp4"), "--quiet"],
+                       r"m[.]pattern[.]npz \(a folder\)", tmp_path)
+
+
+def test_morph_refuses_odd_sizes(tmp_path, capsys):
+    _check_error_keeps(capsys, ["morph", "--weights", "walk=1", "--size", "481x481", "-o", str(tmp_path / "m.mp4")],
+                       r"error: --size: expected an even width and height for mp4 video, got 481x481", tmp_path)

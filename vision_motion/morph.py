@@ -4,7 +4,7 @@
 checks the combination with the naturalness indicator (Table I);
 :func:`pattern_to_joints` turns a normalised cycle into a walking-on-the-spot
 3-D sequence the renderer can draw; :func:`write_morph` does both and writes
-the video and the synthesised pattern atomically.
+the video and the synthesised pattern, together or not at all.
 """
 from __future__ import annotations
 
@@ -112,26 +112,32 @@ def write_morph(path: str | os.PathLike, model: Any, weights: Mapping[str, float
                 progress: bool = False) -> dict[str, Any]:
     """Synthesise a morph, render it as a marker video and save its pattern beside it.
 
-    Writes ``path`` (.mp4) and ``NAME.pattern.npz``, both atomically.
+    Writes ``path`` (.mp4) and ``NAME.pattern.npz``; both paths are checked
+    first and the two files replace earlier ones together or not at all
+    (:func:`vision_motion._outputs.replace_together`).
 
     Returns
     -------
     dict
         ``video``, ``pattern`` (paths), ``weights``, ``n_frames``, ``naturalness``.
     """
-    from .render import check_clip_path, render_motion
+    from ._outputs import check_targets, replace_together
+    from .render import check_clip_path, check_video_size, render_motion
     from .tracking.video import write_video
 
     out = check_clip_path(path)
+    pattern_path = out.with_name(out.stem + ".pattern.npz")
+    check_targets({"video": out, "pattern": pattern_path})
     cycles = check_number(cycles, "cycles", low=0.25, high=30)
     period_s = check_number(period_s, "period", low=0.2, high=5.0)
     fps = check_number(fps, "fps", low=1, high=240)
+    size = check_video_size(size)
     m = morph(model, weights)
     period_frames = period_s * fps
     n_frames = max(2, int(round(cycles * period_frames)))
-    frames, _ = render_motion(pattern_to_joints(m.pattern.points, n_frames, period_frames), fps, size=size,
-                              background=False, progress=progress)
-    pattern_path = out.with_name(out.stem + ".pattern.npz")
-    write_video(out, frames, fps)
-    save(pattern_path, m.pattern)
+    with replace_together({"video": out, "pattern": pattern_path}) as tmp:
+        frames, _ = render_motion(pattern_to_joints(m.pattern.points, n_frames, period_frames), fps, size=size,
+                                  background=False, progress=progress)
+        write_video(tmp["video"], frames, fps)
+        save(tmp["pattern"], m.pattern)
     return {"video": str(out), "pattern": str(pattern_path), "weights": m.weights, "n_frames": n_frames, "naturalness": m.naturalness}

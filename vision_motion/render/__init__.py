@@ -52,7 +52,7 @@ from ._body import (BACKGROUND_BGR, FAR_SIDE_SHADE, HEAD_RADIUS_M, LIMB_RADII_M,
                     N_DRAW_POINTS, NECK_RADIUS_M, PART_RADII_M, PELVIS_TO_SHOULDER_WIDTH, PLAIN_BACKGROUND_BGR,
                     SEE_THROUGH_PARTS, SHIRT_BGR, SKIN_BGR, TROUSERS_BGR, TRUNK_RADIUS_M)
 from ._clip import (CYCLES_RANGE, DIRECTION_RANGE_DEG, FPS_RANGE, PERSPECTIVE_FILL, PROJECTIONS, TRACKABLE_FRACTION,
-                    TRUTH_KEYS, WALKER_ONLY, ClipParams, ClipPlan, check_clip_params, check_clip_path, clip_paths,
+                    TRUTH_KEYS, WALKER_ONLY, ClipParams, ClipPlan, check_clip_params, check_clip_path, check_video_size, clip_paths,
                     load_clip_truth, parse_size, plan_bvh_clip, plan_clip, plan_motion_clip, render_clip,
                     sidecar_text, truth_arrays, write_clip)
 from ._clip_set import (CLIP_SET_COLUMNS, CLIP_SET_MANIFEST, check_clip_set, clip_set_labels, clip_set_specs,
@@ -68,7 +68,7 @@ __all__ = [
     "render_motion", "RenderTruth", "VISIBLE_THRESHOLD", "MARKER_RADIUS_PX", "parallel_to_pixels", "background_image",
     "AZIMUTH_RANGE_DEG", "ELEVATION_RANGE_DEG", "SIZE_RANGE", "NOISE_MAX", "PARALLEL_FILL",
     # clips
-    "ClipParams", "ClipPlan", "check_clip_params", "check_clip_path", "plan_clip", "plan_motion_clip", "plan_bvh_clip",
+    "ClipParams", "ClipPlan", "check_clip_params", "check_clip_path", "check_video_size", "plan_clip", "plan_motion_clip", "plan_bvh_clip",
     "write_clip", "render_clip", "load_clip_truth", "truth_arrays", "sidecar_text", "clip_paths", "parse_size",
     "PROJECTIONS", "DIRECTION_RANGE_DEG", "FPS_RANGE", "CYCLES_RANGE", "PERSPECTIVE_FILL", "TRACKABLE_FRACTION",
     "TRUTH_KEYS", "WALKER_ONLY",

@@ -23,8 +23,9 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from .._io import atomic_path, load_npz, save_npz
+from .._io import load_npz, save_npz
 from .._log import get_logger
+from .._outputs import replace_together
 from .._validation import check_array, check_choice, check_number, check_output_path, fail
 from ..markers import MARKER_COLORS_BGR, MARKER_INDEX, MARKER_NAMES, N_MARKERS
 from ._motion import (AZIMUTH_RANGE_DEG, ELEVATION_RANGE_DEG, NOISE_MAX, VISIBLE_THRESHOLD, RenderTruth, _check_size,
@@ -146,8 +147,13 @@ def _check_even_size(size: tuple[int, int], param: str) -> tuple[int, int]:
     return size
 
 
+def check_video_size(value: Any, param: str = "size") -> tuple[int, int]:
+    """Check a frame ``(width, height)`` for mp4 video: within :data:`SIZE_RANGE`, even (the codec would crop a pixel)."""
+    return _check_even_size(_check_size(value, param), param)
+
+
 def _video_size(value: Any) -> tuple[int, int]:
-    return _check_even_size(_check_size(value, "size"), "size")
+    return check_video_size(value, "size")
 
 
 def _noise(value: Any) -> float:
@@ -535,28 +541,21 @@ def _warn_hidden(truth: RenderTruth) -> None:
 def write_clip(path: str | os.PathLike, plan: ClipPlan, *, progress: bool = False) -> dict[str, Any]:
     """Render ``plan`` and write the video, truth and sidecar; return the sidecar.
 
-    The three files appear only when all are complete: each is written
-    atomically and the ones already written are removed if a later one fails.
+    The three files replace any earlier ones together or not at all
+    (:func:`vision_motion._outputs.replace_together`): every path is checked
+    before rendering, and a failure or an interruption leaves the old clip as
+    it was.
     """
     paths = clip_paths(check_clip_path(path))
-    sidecar = plan.sidecar(paths["video"].name)
-    frames, truth = plan.render(progress=progress)
-    _warn_hidden(truth)
-    from ..tracking.video import write_video
+    with replace_together(paths) as tmp:
+        sidecar = plan.sidecar(paths["video"].name)
+        frames, truth = plan.render(progress=progress)
+        _warn_hidden(truth)
+        from ..tracking.video import write_video
 
-    done: list[Path] = []
-    try:
-        write_video(paths["video"], frames, plan.params.fps)
-        done.append(paths["video"])
-        save_npz(paths["truth"], truth_arrays(plan, truth))
-        done.append(paths["truth"])
-        with atomic_path(paths["sidecar"]) as tmp:
-            tmp.write_text(sidecar_text(sidecar), encoding="utf-8")
-        done.append(paths["sidecar"])
-    except BaseException:
-        for p in done:
-            p.unlink(missing_ok=True)
-        raise
+        write_video(tmp["video"], frames, plan.params.fps)
+        save_npz(tmp["truth"], truth_arrays(plan, truth))
+        tmp["sidecar"].write_text(sidecar_text(sidecar), encoding="utf-8")
     log.info("wrote %s (%d frames), %s, %s", paths["video"], plan.n_frames, paths["truth"].name, paths["sidecar"].name)
     return sidecar
 
