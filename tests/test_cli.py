@@ -96,3 +96,30 @@ def test_track_fill_choices_are_the_library_methods():
     assert p.parse_args(["v.mp4"]).fill == "periodic"
     listed = "{" + ",".join(["periodic", *(m for m in METHODS if m != "periodic")]) + "}"
     assert f"[--fill {listed}]" in p.format_usage()
+
+
+def _bad_patterns(tmp_path):
+    import numpy as np
+
+    from vision_motion.containers import Pattern, save
+    from vision_motion.walker import walker_pattern
+
+    walk = walker_pattern("walk").points
+    return {"zeros": save(tmp_path / "zeros.pattern.npz", Pattern(points=np.zeros_like(walk))),
+            "negated": save(tmp_path / "negated.pattern.npz", Pattern(points=-walk))}
+
+
+@pytest.mark.parametrize("command", ["classify", "estimate"])
+def test_inputs_that_are_not_a_moving_cycle_are_refused(tmp_path, capsys, command):
+    for name, path in _bad_patterns(tmp_path).items():
+        assert cli.main([command, str(path), "--json"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: INPUT: expected a normalised moving gait cycle") and f"in {path}." in err, err
+
+
+def test_pattern_refuses_a_reference_that_is_not_a_moving_cycle(tmp_path, capsys):
+    path = _bad_patterns(tmp_path)["negated"]
+    out = tmp_path / "p.pattern.npz"
+    assert cli.main(["pattern", str(path), "--reference", str(path), "-o", str(out)]) == 2
+    assert capsys.readouterr().err.startswith("error: --reference: expected a normalised moving gait cycle (hip at the origin")
+    assert not out.exists()

@@ -138,3 +138,16 @@ def test_load_patterns_checks_labels_first(folder, tmp_path):
     own = dataset.scan_folder(folder).inputs[1]  # its pattern says limp
     with pytest.raises(InputError, match=r"c_own\.pattern\.npz: expected a label among walk, run, got 'limp'\. Add a sidecar"):
         dataset.load_patterns(dataset.LabelledSet(inputs=(own,), source=folder), ("walk", "run"))
+
+
+def test_load_patterns_refuses_a_row_that_is_not_a_moving_cycle(folder):
+    import numpy as np
+
+    from vision_motion.containers import Pattern
+
+    save(folder / "b_run.pattern.npz", Pattern(points=-walker_pattern("run").points))
+    with pytest.raises(InputError, match=r"b_run\.json: expected a normalised moving gait cycle .*upside down.* in .*b_run\.pattern\.npz"):
+        dataset.load_patterns(dataset.scan_folder(folder), STYLES)
+    save(folder / "b_run.pattern.npz", Pattern(points=np.zeros((21, 12, 2))))
+    with pytest.raises(InputError, match=r"a mean hip-head distance of 0"):
+        dataset.load_patterns(dataset.scan_folder(folder), STYLES)

@@ -760,3 +760,12 @@ def test_only_the_builtin_recipe_imports_the_simulator():
                 mods.update(a.name.split(".")[-1] for a in node.names)
         simulator = mods & {"walker", "camera", "render"}
         assert not simulator or path.name == "_builtin.py", (path.name, simulator)
+
+
+def test_fit_refuses_patterns_that_are_not_a_moving_cycle():
+    pats = [walker_pattern("walk"), walker_pattern("run"), walker_pattern("run", azimuth=10)]
+    still = np.broadcast_to(pats[1].points[0], pats[1].points.shape)
+    with pytest.raises(InputError, match=r"^patterns\[2\]: expected a normalised moving gait cycle .*got no motion"):
+        mm.MorphableModel().fit([pats[0], pats[1], pats[2].replace(points=still)])
+    with pytest.raises(InputError, match=r"^patterns\[0\]: .*upside down"):
+        mm.MorphableModel().fit(-np.stack([p.points for p in pats]), labels=["walk", "run", "run"])

@@ -172,3 +172,33 @@ def test_morph_with_a_blocked_pattern_path_keeps_the_old_video(tmp_path, capsys)
 def test_morph_refuses_odd_sizes(tmp_path, capsys):
     _check_error_keeps(capsys, ["morph", "--weights", "walk=1", "--size", "481x481", "-o", str(tmp_path / "m.mp4")],
                        r"error: --size: expected an even width and height for mp4 video, got 481x481", tmp_path)
+
+
+# --------------------------------------------------------------------------- readers: a pattern must be a moving cycle
+
+def _not_cycles():
+    walk = vm.walker_pattern("walk").points
+    noise = np.random.default_rng(0).normal(size=walk.shape)
+    noise[-1] = noise[0]
+    return {"zeros": np.zeros_like(walk), "constant": np.broadcast_to(walk[5], walk.shape), "noise": noise, "negated": -walk}
+
+
+@pytest.mark.parametrize("name", list(_not_cycles()))
+@pytest.mark.parametrize("command", ["classify", "estimate", "pattern --reference", "train"])
+def test_a_pattern_that_is_not_a_moving_cycle_is_refused(tmp_path, capsys, name, command):
+    bad = vm.save(tmp_path / f"{name}.pattern.npz", vm.Pattern(points=_not_cycles()[name], label="walk"))
+    out = tmp_path / "out"
+    out.mkdir()
+    if command == "pattern --reference":
+        tracks = vm.save(tmp_path / "w.tracks.npz", vm.Trajectories(points=np.zeros((60, vm.N_MARKERS, 2)),
+                                                                  visible=np.ones((60, vm.N_MARKERS), bool), fps=25))
+        argv = ["pattern", str(tracks), "--reference", str(bad), "-o", str(out / "p.pattern.npz")]
+    elif command == "train":
+        rows = tmp_path / "rows"
+        rows.mkdir()
+        vm.save(rows / "run.pattern.npz", vm.walker_pattern("run").replace(label="run"))
+        shutil.copy(bad, rows / bad.name)
+        argv = ["train", str(rows), "-o", str(out / "model")]
+    else:
+        argv = [command, str(bad), "--json"]
+    _check_error(capsys, argv + ["--quiet"], r"expected a normalised moving gait cycle", out)

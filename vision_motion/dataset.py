@@ -240,6 +240,7 @@ def load_patterns(dataset: LabelledSet, styles: Sequence[str], *, progress: bool
     list of Pattern
         One per input, in the order of ``dataset``.
     """
+    from ._checks_pattern import check_moving_cycle
     from .pipeline import load_pattern
 
     styles = list(styles)
@@ -250,6 +251,7 @@ def load_patterns(dataset: LabelledSet, styles: Sequence[str], *, progress: bool
     pats = []
     for e in _progress(dataset.inputs, enabled=progress, desc="patterns", unit="input"):
         pat = load_pattern(str(e.path), reference=None, progress=False)
+        check_moving_cycle(pat, e.where, source=None if e.where == str(e.path) else e.path)
         label = e.label if e.label is not None else pat.label
         if label is None or label not in styles:
             raise fail(e.where, f"a label among {', '.join(styles)}", repr(label), "Add a sidecar or a manifest row with the label.")

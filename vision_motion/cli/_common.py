@@ -25,9 +25,10 @@ def load_model_arg(model_dir: str | None) -> Any:
 
 def load_input_pattern(path: str, model: Any, progress: bool) -> Any:
     """Any supported input -> Pattern (video: track, fill gaps, normalise), phase-aligned to the model's prototypes."""
+    from .._checks_pattern import check_moving_cycle
     from ..pipeline import alignment_reference, load_pattern
 
-    return load_pattern(path, reference=alignment_reference(model), progress=progress)
+    return check_moving_cycle(load_pattern(path, reference=alignment_reference(model), progress=progress), "input", source=path)
 
 
 def progress_enabled(args: argparse.Namespace) -> bool:

@@ -43,6 +43,7 @@ def _trajectories(path: str, progress: bool):
 def run(args: argparse.Namespace) -> int:
     import json
 
+    from .._checks_pattern import check_moving_cycle
     from .._io import to_jsonable
     from .._validation import check_output_path
     from ..containers import load, save
@@ -50,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from ._common import progress_enabled
 
     check_output_path(args.output)
-    reference = load(args.reference, "pattern") if args.reference else None
+    reference = check_moving_cycle(load(args.reference, "pattern"), "reference", source=args.reference) if args.reference else None
     traj = _trajectories(args.input, progress_enabled(args))
     pattern = make_pattern(traj, reference=reference, order=DEFAULT_ORDER if args.order is None else args.order,
                            cycles=args.cycles)

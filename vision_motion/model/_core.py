@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from sklearn.base import BaseEstimator
 
+from .._checks_pattern import check_moving_cycles
 from .._log import get_logger
 from .._validation import check_array, check_number, fail
 from ..containers import N_STEPS, Pattern
@@ -387,6 +388,7 @@ class MorphableModel(BaseEstimator):
         hp = resolve_params(self.get_params(deep=False))
         pats = list(patterns) if isinstance(patterns, (list, tuple)) else None
         X = _as_points(patterns)
+        check_moving_cycles(X)
         n = len(X)
         labels = self._labels(pats, labels, n)
         params = self._params(pats, params, n)
