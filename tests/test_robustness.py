@@ -202,3 +202,61 @@ def test_a_pattern_that_is_not_a_moving_cycle_is_refused(tmp_path, capsys, name,
     else:
         argv = [command, str(bad), "--json"]
     _check_error(capsys, argv + ["--quiet"], r"expected a normalised moving gait cycle", out)
+
+
+# --------------------------------------------------------------------------- readers: model folders and the model cache
+
+@pytest.fixture(scope="module")
+def saved_model(tmp_path_factory):
+    pats = [vm.walker_pattern(s, azimuth=a).replace(params={"direction_deg": a}) for s in ("walk", "run") for a in (-20, 0, 20)]
+    return vm.MorphableModel().fit(pats).save(tmp_path_factory.mktemp("saved") / "m")
+
+
+MODEL_EDITS = {
+    "one class": lambda h: h.update(labels=[h["labels"][0]] * len(h["labels"]), classes=[h["labels"][0]], cadence=None,
+                                    networks={k: v for k, v in h["networks"].items() if k == h["labels"][0]}),
+    "cadence_weight 1e308": lambda h: h["hyper_parameters"].update(cadence_weight=1e308),
+    "sigma 0": lambda h: h["hyper_parameters"].update(sigma=0),
+    "rbf_kernel": lambda h: h["hyper_parameters"].update(rbf_kernel="nope"),
+    "unknown network parameter": lambda h: h["networks"]["walk"].update(speed=h["networks"]["walk"]["direction_deg"]),
+}
+
+
+@pytest.mark.parametrize("name", list(MODEL_EDITS))
+def test_a_model_folder_that_breaks_fits_rules_is_refused_naming_it(saved_model, tmp_path, capsys, name):
+    folder = tmp_path / "m"
+    shutil.copytree(saved_model, folder)
+    header = json.loads((folder / "model.json").read_text())
+    MODEL_EDITS[name](header)
+    (folder / "model.json").write_text(json.dumps(header))
+    p = vm.save(tmp_path / "w.pattern.npz", vm.walker_pattern("walk"))
+    import re
+
+    _check_error(capsys, ["classify", str(p), "--model", str(folder), "--quiet"], re.escape(str(folder)), tmp_path)
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # np.load leaks the file of a bad zip
+def test_a_damaged_model_cache_is_rebuilt_and_the_command_succeeds(tmp_path, monkeypatch, capsys):
+    from vision_motion import model as M
+    from vision_motion.model import _builtin
+
+    built = M.default_model()
+    monkeypatch.setenv(M.CACHE_ENV, str(tmp_path / "cache"))
+    folder = tmp_path / "cache" / _builtin._default_model_key()
+    folder.parent.mkdir()
+    built.save(folder)
+    data = (folder / "model.npz").read_bytes()
+    (folder / "model.npz").write_bytes(data[: len(data) // 2])
+    monkeypatch.setattr(_builtin, "MorphableModel", lambda **kw: type("Q", (), {"fit": lambda self, *a, **k: built})())
+    M.default_model.cache_clear()
+    p = vm.save(tmp_path / "w.pattern.npz", vm.walker_pattern("walk"))
+    try:
+        for i in range(2):   # the first command says it rebuilds the entry, the second loads the rewritten one
+            M.default_model.cache_clear()
+            assert cli.main(["classify", str(p), "--json"]) == 0
+            out = capsys.readouterr()
+            assert json.loads(out.out)["label"] == "walk"
+            assert ("damaged cached model" in out.err and "rebuilding it" in out.err) == (i == 0), out.err
+        assert vm.load_model(folder).names_ == built.names_
+    finally:
+        M.default_model.cache_clear()

@@ -9,6 +9,7 @@ import functools
 import hashlib
 import importlib.util
 import os
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -176,13 +177,38 @@ def _default_model_key() -> str:
 
 
 def _cached_default_model(folder: Path) -> MorphableModel | None:
+    """The model of a cache entry, or None when there is none or it is damaged (then it is rebuilt, with a warning)."""
+    if not os.path.lexists(folder):
+        return None
     if not (folder / JSON_NAME).is_file():
+        log.warning("ignoring a damaged cached model in %s (no %s); rebuilding it", folder, JSON_NAME)
         return None
     try:
         return load_model(folder)
-    except InputError as exc:
-        log.warning("ignoring a damaged cached model in %s (%s); rebuilding it", folder, exc)
+    except Exception as exc:  # noqa: BLE001 -- whatever a damaged entry raises (BadZipFile, OSError ...), rebuild it
+        log.warning("ignoring a damaged cached model in %s (%s: %s); rebuilding it", folder, exc.__class__.__name__, exc)
         return None
+
+
+def _discard(path: Path) -> None:
+    """Remove a damaged cache entry (a file, a link or a folder), first renamed so that no reader sees it half removed."""
+    aside = path.with_name(f".{path.name}.damaged-{os.getpid()}")
+    os.replace(path, aside)
+    if aside.is_dir() and not aside.is_symlink():
+        shutil.rmtree(aside, ignore_errors=True)
+    else:
+        aside.unlink()
+
+
+def _write_cache(model: MorphableModel, folder: Path) -> None:
+    """Write (or replace, atomically) the cache entry; a failure only warns (a read-only home must not stop recognition)."""
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        if os.path.lexists(folder) and not (folder.is_dir() and not folder.is_symlink() and (folder / JSON_NAME).is_file()):
+            _discard(folder)  # an entry save_model would not replace
+        model.save(folder)
+    except (OSError, InputError) as exc:
+        log.warning("could not cache the built-in model in %s: %s", folder, exc)
 
 
 @functools.lru_cache(maxsize=1)
@@ -210,9 +236,5 @@ def default_model() -> MorphableModel:
     pats, proto = default_training_set()
     model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto)
     if folder is not None:
-        try:
-            folder.parent.mkdir(parents=True, exist_ok=True)
-            model.save(folder)
-        except OSError as exc:  # a read-only home must not stop recognition
-            log.warning("could not cache the built-in model in %s: %s", folder, exc)
+        _write_cache(model, folder)
     return model

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 import shutil
 import uuid
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,12 +13,13 @@ import numpy as np
 from .. import __version__
 from .._io import load_json, load_npz, save_json, save_npz
 from .._log import get_logger
-from .._validation import check_array, fail
+from .._validation import check_array, check_choice, check_number, fail
 from ..containers import N_STEPS, Pattern
 from ..errors import InputError
 from ..markers import N_MARKERS
-from ..recognition import RBFNetwork
-from ._core import PARAM_NAMES, MorphableModel, resolve_params
+from ..recognition import RBF_KERNELS, UNKNOWN, RBFNetwork
+from ._core import PARAM_NAMES, VIEW_PARAMS, MorphableModel, resolve_params
+from ._result import ESTIMATED_PARAMS
 
 log = get_logger(__name__)
 
@@ -48,6 +49,7 @@ def save_model(model: MorphableModel, path: str | os.PathLike) -> Path:
         The model folder.
     """
     model._check_fitted()
+    check_model_hyper(model.hyper_, model.labels_, model.proto_params_)  # never write a folder load_model refuses
     target = Path(os.fspath(path))
     parent = target.parent if str(target.parent) else Path(".")
     if not parent.is_dir():
@@ -92,18 +94,84 @@ def save_model(model: MorphableModel, path: str | os.PathLike) -> Path:
     return target
 
 
-def _from_saved(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> MorphableModel:
-    """The model of a checked header and its arrays; raises KeyError / ValueError / InputError ... when inconsistent."""
-    defaults = MorphableModel().get_params(deep=False)  # files from before the cadence prior lack its keys
-    hp = resolve_params({**defaults, **{k: v for k, v in dict(header["hyper_parameters"]).items() if k in defaults}})
+HYPER_RANGES: dict[str, tuple[float, float]] = {
+    "lam": (0.0, 1e6), "lambda_a": (0.0, 1e6), "sigma": (1e-6, 1e3), "incompat": (0.0, 1e6),
+    "cadence_sd_floor": (1e-6, 10.0), "cadence_weight": (0.0, 1e3),
+}
+"""Ranges of the numeric hyper-parameters a model folder may hold (inclusive), beyond the checks of ``fit``: the
+analysis stays finite inside them, far outside it overflows (e.g. ``cadence_weight`` 1e308 scores every class NaN,
+so every label is "unknown"). The defaults and every value the scripts use lie well inside."""
+
+
+def check_model_hyper(hp: Mapping[str, Any], labels: Sequence[str], params: Sequence[Mapping[str, float]]) -> dict[str, Any]:
+    """The checks ``fit`` applies to the hyper-parameters, plus :data:`HYPER_RANGES`; returns them resolved.
+
+    Parameters
+    ----------
+    hp : mapping
+        Every name of :data:`~vision_motion.model.PARAM_NAMES`.
+    labels, params : sequences of length P
+        The prototypes' styles and known parameters (for ``mirror_styles`` and the MSRM penalty).
+
+    Raises
+    ------
+    InputError
+    """
+    from ..weights import SOLVERS, msrm_penalty
+
+    hp = resolve_params(hp)
+    for name, (lo, hi) in HYPER_RANGES.items():
+        hp[name] = check_number(hp[name], name, low=lo, high=hi)
+    check_choice(hp["rbf_kernel"], "rbf_kernel", RBF_KERNELS)  # the checks of RBFNetwork, named as in model.json
+    check_number(hp["rbf_smoothing"], "rbf_smoothing", low=0.0)
+    check_number(hp["rbf_epsilon"], "rbf_epsilon", low=0.0, low_inclusive=False)
+    check_choice(hp["solver"], "solver", SOLVERS)
+    views = np.array([[p.get(k, 0.0) for k in VIEW_PARAMS] for p in params], float).reshape(len(labels), len(VIEW_PARAMS))
+    msrm_penalty(list(labels), views, incompat=hp["incompat"], same_view=hp["same_view"], view_scale_deg=hp["view_scale_deg"])
+    unknown = [k for k in hp["mirror_styles"] if k not in labels]
+    if unknown:
+        raise fail("mirror_styles", f"styles of the prototypes ({', '.join(sorted(set(labels)))})", repr(unknown[0]))
+    return hp
+
+
+def _check_prototypes(names: list[str], labels: list[str], classes: list[str]) -> None:
+    """fit's rules for the prototypes: distinct usable names, at least 2 styles, none called 'unknown'."""
+    P = len(names)
+    if len(labels) != P or P < 2:
+        raise ValueError(f"{len(labels)} labels for {P} prototypes (at least 2 needed)")
+    if len(set(names)) != P or any("=" in s or "," in s for s in names):
+        raise ValueError("prototype names not distinct or containing '=' or ','")
+    if len(set(labels)) < 2:
+        raise ValueError(f"prototypes of one style only ({labels[0]!r}); a classifier needs two")
+    if UNKNOWN in labels:
+        raise ValueError(f"a prototype labelled {UNKNOWN!r}, the name reserved for rejections")
+    if sorted(set(labels)) != classes:
+        raise ValueError("classes do not match the labels")
+
+
+def _network(model: MorphableModel, style: str, name: str, spec: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> RBFNetwork:
+    """One saved parameter network, with the sizes ``fit`` gives it: inputs = the style's prototype weights."""
+    if name not in ESTIMATED_PARAMS:
+        raise ValueError(f"network for unknown parameter {name!r}")
+    width = len(model.style_ls_[style][0])
+    key = spec["arrays"]
+    X = check_array(arrays[f"{key}_X"], f"network {style}/{name} X", (None, width))
+    y = check_array(arrays[f"{key}_y"], f"network {style}/{name} y", (X.shape[0],))
+    if width < 2 or X.shape[0] < 2:
+        raise ValueError(f"network {style}/{name} of {X.shape[0]} examples over {width} prototypes (fit needs 2 of each)")
+    return RBFNetwork.from_arrays({**spec, "X": X, "y": y})
+
+
+def _from_saved(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray], hp: Mapping[str, Any]) -> MorphableModel:
+    """The model of a checked header, its checked hyper-parameters and its arrays; raises ValueError ... when inconsistent."""
     model = MorphableModel(**{k: hp[k] for k in PARAM_NAMES})
     model.lam_, model.upsample_, model.lambda_a_ = hp["lam"], hp["upsample"], hp["lambda_a"]
     cad = header.get("cadence")
     model.cadence_ = None if cad is None else {str(k): (float(v["mu_log_period_s"]), float(v["sd_log_period_s"])) for k, v in cad.items()}
     names, labels = [str(s) for s in header["names"]], [str(s) for s in header["labels"]]
     P = len(names)
-    if len(labels) != P or P < 2:
-        raise ValueError(f"{len(labels)} labels for {P} prototypes")
+    model.classes_ = [str(s) for s in header["classes"]]
+    _check_prototypes(names, labels, model.classes_)
     model.reference_ = Pattern(points=arrays["reference"], label="centroid", meta=header.get("reference_meta", {}))
     model.prototype_points_ = check_array(arrays["prototype_points"], "prototype_points", (P, N_STEPS, N_MARKERS, 2))
     model.proto_tau_ = check_array(arrays["proto_tau"], "proto_tau", (P, N_STEPS))
@@ -112,9 +180,8 @@ def _from_saved(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> 
     model.proto_weights_ = check_array(arrays["proto_weights"], "proto_weights", (P, P))
     model.names_, model.labels_ = names, labels
     model.proto_params_ = [{str(k): float(v) for k, v in p.items()} for p in header["params"]]
-    model.classes_ = [str(s) for s in header["classes"]]
-    if sorted(set(labels)) != model.classes_:
-        raise ValueError("classes do not match the labels")
+    if len(model.proto_params_) != P:
+        raise ValueError(f"{len(model.proto_params_)} parameter sets for {P} prototypes")
     if model.cadence_ is not None and (sorted(model.cadence_) != model.classes_
                                        or not all(np.isfinite(m) and s > 0 for m, s in model.cadence_.values())):
         raise ValueError("cadence prior does not match the classes")
@@ -124,9 +191,24 @@ def _from_saved(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> 
         if k not in model.classes_:
             raise ValueError(f"network for unknown style {k!r}")
         for name, spec in d.items():
-            key = spec["arrays"]
-            model.networks_.setdefault(k, {})[name] = RBFNetwork.from_arrays({**spec, "X": arrays[f"{key}_X"], "y": arrays[f"{key}_y"]})
+            model.networks_.setdefault(k, {})[name] = _network(model, k, name, spec, arrays)
     return model
+
+
+def _saved_hyper(header: Mapping[str, Any], folder: Path, fix: str) -> dict[str, Any]:
+    """The hyper-parameters of model.json checked as ``fit`` would (files from before the cadence prior lack its keys)."""
+    defaults = MorphableModel().get_params(deep=False)
+    try:
+        saved = dict(header["hyper_parameters"])
+        labels = [str(s) for s in header["labels"]]
+        params = [dict(p) for p in header["params"]]
+        return check_model_hyper({**defaults, **{k: v for k, v in saved.items() if k in defaults}}, labels, params)
+    except InputError as exc:
+        raise fail("model", f"hyper-parameters in the ranges fit allows in {folder / JSON_NAME}", str(exc).rstrip("."),
+                   fix) from exc
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise fail("model", "a consistent model folder", f"{folder} ({exc.__class__.__name__}: {exc})",
+                   "The model files are corrupt; " + fix[0].lower() + fix[1:]) from exc
 
 
 def load_model(path: str | os.PathLike) -> MorphableModel:
@@ -157,9 +239,10 @@ def load_model(path: str | os.PathLike) -> MorphableModel:
     if header.get("n_steps") != N_STEPS or header.get("n_markers") != N_MARKERS:
         raise fail("model", f"a model of {N_STEPS}-step patterns of {N_MARKERS} markers",
                    f"{header.get('n_steps')} steps, {header.get('n_markers')} markers ({p})", fix)
+    hp = _saved_hyper(header, p, fix)
     arrays = load_npz(p / NPZ_NAME, "model", required=_REQUIRED_ARRAYS)
     try:
-        return _from_saved(header, arrays)
+        return _from_saved(header, arrays, hp)
     except (KeyError, ValueError, TypeError, AttributeError, IndexError, InputError, np.linalg.LinAlgError) as exc:
         raise fail("model", "a consistent model folder", f"{p} ({exc.__class__.__name__}: {exc})",
                    "The model files are corrupt; " + fix[0].lower() + fix[1:]) from exc
