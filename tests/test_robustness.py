@@ -260,3 +260,25 @@ def test_a_damaged_model_cache_is_rebuilt_and_the_command_succeeds(tmp_path, mon
         assert vm.load_model(folder).names_ == built.names_
     finally:
         M.default_model.cache_clear()
+
+
+# --------------------------------------------------------------------------- messages
+
+def test_markers_never_seen_are_all_listed(tmp_path, capsys):
+    seen = [vm.MARKER_NAMES.index(n) for n in vm.MARKER_NAMES
+            if n not in ("head", "left_elbow", "right_elbow", "left_wrist", "left_knee")]
+    yy, xx = np.mgrid[:120, :320]
+
+    def frames():
+        for i in range(30):
+            f = np.full((120, 320, 3), 90, np.uint8)
+            for j, k in enumerate(seen):
+                f[(xx - 30 - 40 * j - i) ** 2 + (yy - 60) ** 2 < 16] = MARKER_COLORS_BGR[k]
+            yield f
+
+    write_video(tmp_path / "seven.mp4", frames(), fps=25)
+    out = tmp_path / "out"
+    out.mkdir()
+    _check_error(capsys, ["track", str(tmp_path / "seven.mp4"), "-o", str(out / "t.tracks.npz"), "--quiet"],
+                 r"got 7 in .*; missing in all 30 frames: head, left_elbow, right_elbow, left_wrist, left_knee "
+                 r"\(left_wrist, left_knee can be reconstructed from the partner, head, left_elbow, right_elbow cannot\)", out)

@@ -190,8 +190,11 @@ THREE = [n for n in MARKER_NAMES if n not in ("head", "left_shoulder", "right_sh
                 r"left_elbow, right_elbow, left_wrist, right_wrist, hip, left_knee, right_knee, left_ankle, right_ankle\. Check"),
     (("hip",), (), r"video: expected all 12 coloured markers of the protocol, got 11 in clip\.mp4; missing in all 30 frames: hip\. "),
     (("left_knee", "right_knee"), (), r"got 10 in clip\.mp4; missing in all 30 frames: left_knee, right_knee\. "),
-    (("hip", "left_shoulder"), (), r"got 10 in clip\.mp4; missing in all 30 frames: hip \(never seen but reconstructed from "
-                                   r"the partner: left_shoulder\)"),
+    (("hip", "left_shoulder"), (), r"got 10 in clip\.mp4; missing in all 30 frames: left_shoulder, hip \(left_shoulder can be "
+                                   r"reconstructed from the partner, hip cannot\)\. Check"),
+    (("head", "left_elbow", "right_elbow", "left_wrist", "left_knee"), (),
+     r"got 7 in clip\.mp4; missing in all 30 frames: head, left_elbow, right_elbow, left_wrist, left_knee \(left_wrist, "
+     r"left_knee can be reconstructed from the partner, head, left_elbow, right_elbow cannot\)\. Check"),
     ((), ("head",), r"video: expected every marker visible in at least 50% of the frames, got head missing in 18 of 30 frames\. "),
     ((), ("left_wrist", "right_wrist"), r"at least 50% of the frames, got left_wrist missing in 18 of 30 frames, "
                                         r"right_wrist missing in 18 of 30 frames\. "),

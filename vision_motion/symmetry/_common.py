@@ -162,9 +162,10 @@ def check_recoverable(traj: Trajectories, *, min_fraction: float = MIN_FRACTION,
     lost = [m for m in never if not ok[m]]
     if lost:
         saved = [m for m in never if ok[m]]
-        note = "" if not saved else " (never seen but reconstructed from the partner: " + ", ".join(MARKER_NAMES[m] for m in saved) + ")"
+        names = {k: ", ".join(MARKER_NAMES[m] for m in v) for k, v in (("never", never), ("saved", saved), ("lost", lost))}
+        note = "" if not saved else f" ({names['saved']} can be reconstructed from the partner, {names['lost']} cannot)"
         raise fail(param, f"all {N_MARKERS} coloured markers of the protocol",
-                   f"{N_MARKERS - len(never)} in {source}; missing in all {n} frames: {', '.join(MARKER_NAMES[m] for m in lost)}{note}",
+                   f"{N_MARKERS - len(never)} in {source}; missing in all {n} frames: {names['never']}{note}",
                    "Check that the subject wears every marker and that the colours match vision_motion.markers.")
     rare = [m for m in range(N_MARKERS) if count[m] < min_fraction * n and not ok[m]]
     if rare:
