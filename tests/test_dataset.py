@@ -148,6 +148,6 @@ def test_load_patterns_refuses_a_row_that_is_not_a_moving_cycle(folder):
     save(folder / "b_run.pattern.npz", Pattern(points=-walker_pattern("run").points))
     with pytest.raises(InputError, match=r"b_run\.json: expected a normalised moving gait cycle .*upside down.* in .*b_run\.pattern\.npz"):
         dataset.load_patterns(dataset.scan_folder(folder), STYLES)
-    save(folder / "b_run.pattern.npz", Pattern(points=np.zeros((21, 12, 2))))
+    save(folder / "b_run.pattern.npz", Pattern(points=np.zeros_like(walker_pattern("run").points)))
     with pytest.raises(InputError, match=r"a mean hip-head distance of 0"):
         dataset.load_patterns(dataset.scan_folder(folder), STYLES)
