@@ -114,3 +114,171 @@ def test_existing_output_survives_a_failed_run(bad, tmp_path, capsys):
 def test_debug_shows_traceback(bad):
     with pytest.raises(vm.InputError):
         cli.main(["track", str(bad / "empty.mp4"), "-o", "x.npz", "--debug"])
+
+
+# --------------------------------------------------------------------------- writers: one command's outputs together
+
+def _files(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
+
+
+def _check_error_keeps(capsys, argv, pattern, folder):
+    before = _files(folder)
+    rc = cli.main(argv)
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc == 2 and len(lines) == 1 and lines[0].startswith("error: "), err
+    import re
+
+    assert re.search(pattern, lines[0]), lines[0]
+    assert _files(folder) == before
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]
+
+
+RENDER = ["render", "--style", "run", "--cycles", "0.3", "--size", "96x72", "--elevation", "10", "--quiet"]
+
+
+@pytest.mark.parametrize("blocked", ["c.json", "c.truth.npz"])
+def test_render_over_an_old_clip_with_a_blocked_output_keeps_it(tmp_path, capsys, blocked):
+    vm.render_clip(tmp_path / "c.mp4", "walk", cycles=0.3, size=(96, 72), elevation=10)
+    (tmp_path / blocked).unlink()
+    (tmp_path / blocked).mkdir()
+    _check_error_keeps(capsys, RENDER + ["-o", str(tmp_path / "c.mp4")], rf"{blocked.replace('.', '[.]')} \(a folder\)", tmp_path)
+
+
+def test_render_interrupted_in_the_rename_phase_keeps_the_old_clip(tmp_path, monkeypatch):
+    from vision_motion import _outputs
+
+    vm.render_clip(tmp_path / "c.mp4", "walk", cycles=0.3, size=(96, 72), elevation=10)
+    before = _files(tmp_path)
+
+    def interrupt(target):
+        if target.name == "c.json":
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(_outputs, "_after_rename", interrupt)
+    assert cli.main(RENDER + ["-o", str(tmp_path / "c.mp4")]) == 130
+    assert _files(tmp_path) == before
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_morph_with_a_blocked_pattern_path_keeps_the_old_video(tmp_path, capsys):
+    (tmp_path / "m.mp4").write_bytes(b"an earlier morph")
+    (tmp_path / "m.pattern.npz").mkdir()
+    _check_error_keeps(capsys, ["morph", "--weights", "walk=1", "-o", str(tmp_path / "m.mp4"), "--quiet"],
+                       r"m[.]pattern[.]npz \(a folder\)", tmp_path)
+
+
+def test_morph_refuses_odd_sizes(tmp_path, capsys):
+    _check_error_keeps(capsys, ["morph", "--weights", "walk=1", "--size", "481x481", "-o", str(tmp_path / "m.mp4")],
+                       r"error: --size: expected an even width and height for mp4 video, got 481x481", tmp_path)
+
+
+# --------------------------------------------------------------------------- readers: a pattern must be a moving cycle
+
+def _not_cycles():
+    walk = vm.walker_pattern("walk").points
+    noise = np.random.default_rng(0).normal(size=walk.shape)
+    noise[-1] = noise[0]
+    return {"zeros": np.zeros_like(walk), "constant": np.broadcast_to(walk[5], walk.shape), "noise": noise, "negated": -walk}
+
+
+@pytest.mark.parametrize("name", list(_not_cycles()))
+@pytest.mark.parametrize("command", ["classify", "estimate", "pattern --reference", "train"])
+def test_a_pattern_that_is_not_a_moving_cycle_is_refused(tmp_path, capsys, name, command):
+    bad = vm.save(tmp_path / f"{name}.pattern.npz", vm.Pattern(points=_not_cycles()[name], label="walk"))
+    out = tmp_path / "out"
+    out.mkdir()
+    if command == "pattern --reference":
+        tracks = vm.save(tmp_path / "w.tracks.npz", vm.Trajectories(points=np.zeros((60, vm.N_MARKERS, 2)),
+                                                                  visible=np.ones((60, vm.N_MARKERS), bool), fps=25))
+        argv = ["pattern", str(tracks), "--reference", str(bad), "-o", str(out / "p.pattern.npz")]
+    elif command == "train":
+        rows = tmp_path / "rows"
+        rows.mkdir()
+        vm.save(rows / "run.pattern.npz", vm.walker_pattern("run").replace(label="run"))
+        shutil.copy(bad, rows / bad.name)
+        argv = ["train", str(rows), "-o", str(out / "model")]
+    else:
+        argv = [command, str(bad), "--json"]
+    _check_error(capsys, argv + ["--quiet"], r"expected a normalised moving gait cycle", out)
+
+
+# --------------------------------------------------------------------------- readers: model folders and the model cache
+
+@pytest.fixture(scope="module")
+def saved_model(tmp_path_factory):
+    pats = [vm.walker_pattern(s, azimuth=a).replace(params={"direction_deg": a}) for s in ("walk", "run") for a in (-20, 0, 20)]
+    return vm.MorphableModel().fit(pats).save(tmp_path_factory.mktemp("saved") / "m")
+
+
+MODEL_EDITS = {
+    "one class": lambda h: h.update(labels=[h["labels"][0]] * len(h["labels"]), classes=[h["labels"][0]], cadence=None,
+                                    networks={k: v for k, v in h["networks"].items() if k == h["labels"][0]}),
+    "cadence_weight 1e308": lambda h: h["hyper_parameters"].update(cadence_weight=1e308),
+    "sigma 0": lambda h: h["hyper_parameters"].update(sigma=0),
+    "rbf_kernel": lambda h: h["hyper_parameters"].update(rbf_kernel="nope"),
+    "unknown network parameter": lambda h: h["networks"]["walk"].update(speed=h["networks"]["walk"]["direction_deg"]),
+}
+
+
+@pytest.mark.parametrize("name", list(MODEL_EDITS))
+def test_a_model_folder_that_breaks_fits_rules_is_refused_naming_it(saved_model, tmp_path, capsys, name):
+    folder = tmp_path / "m"
+    shutil.copytree(saved_model, folder)
+    header = json.loads((folder / "model.json").read_text())
+    MODEL_EDITS[name](header)
+    (folder / "model.json").write_text(json.dumps(header))
+    p = vm.save(tmp_path / "w.pattern.npz", vm.walker_pattern("walk"))
+    import re
+
+    _check_error(capsys, ["classify", str(p), "--model", str(folder), "--quiet"], re.escape(str(folder)), tmp_path)
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # np.load leaks the file of a bad zip
+def test_a_damaged_model_cache_is_rebuilt_and_the_command_succeeds(tmp_path, monkeypatch, capsys):
+    from vision_motion import model as M
+    from vision_motion.model import _builtin
+
+    built = M.default_model()
+    monkeypatch.setenv(M.CACHE_ENV, str(tmp_path / "cache"))
+    folder = tmp_path / "cache" / _builtin._default_model_key()
+    folder.parent.mkdir()
+    built.save(folder)
+    data = (folder / "model.npz").read_bytes()
+    (folder / "model.npz").write_bytes(data[: len(data) // 2])
+    monkeypatch.setattr(_builtin, "MorphableModel", lambda **kw: type("Q", (), {"fit": lambda self, *a, **k: built})())
+    M.default_model.cache_clear()
+    p = vm.save(tmp_path / "w.pattern.npz", vm.walker_pattern("walk"))
+    try:
+        for i in range(2):   # the first command says it rebuilds the entry, the second loads the rewritten one
+            M.default_model.cache_clear()
+            assert cli.main(["classify", str(p), "--json"]) == 0
+            out = capsys.readouterr()
+            assert json.loads(out.out)["label"] == "walk"
+            assert ("damaged cached model" in out.err and "rebuilding it" in out.err) == (i == 0), out.err
+        assert vm.load_model(folder).names_ == built.names_
+    finally:
+        M.default_model.cache_clear()
+
+
+# --------------------------------------------------------------------------- messages
+
+def test_markers_never_seen_are_all_listed(tmp_path, capsys):
+    seen = [vm.MARKER_NAMES.index(n) for n in vm.MARKER_NAMES
+            if n not in ("head", "left_elbow", "right_elbow", "left_wrist", "left_knee")]
+    yy, xx = np.mgrid[:120, :320]
+
+    def frames():
+        for i in range(30):
+            f = np.full((120, 320, 3), 90, np.uint8)
+            for j, k in enumerate(seen):
+                f[(xx - 30 - 40 * j - i) ** 2 + (yy - 60) ** 2 < 16] = MARKER_COLORS_BGR[k]
+            yield f
+
+    write_video(tmp_path / "seven.mp4", frames(), fps=25)
+    out = tmp_path / "out"
+    out.mkdir()
+    _check_error(capsys, ["track", str(tmp_path / "seven.mp4"), "-o", str(out / "t.tracks.npz"), "--quiet"],
+                 r"got 7 in .*; missing in all 30 frames: head, left_elbow, right_elbow, left_wrist, left_knee "
+                 r"\(left_wrist, left_knee can be reconstructed from the partner, head, left_elbow, right_elbow cannot\)", out)
