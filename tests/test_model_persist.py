@@ -57,7 +57,7 @@ def _edit_model(path, what):
     ("sigma=1e-300", r"ranges fit allows in {folder}/model\.json, got sigma: expected a value in \[1e-06, 1000\]"),
     ("threshold=0.2", r"ranges fit allows in {folder}/model\.json, got threshold: expected a value in \[0.5, 1\)"),
     ('rbf_kernel="foo"', r"ranges fit allows in {folder}/model\.json, got rbf_kernel: expected one of 'thin_plate_spline'"),
-    ('solver="X"', r"got solver: expected one of 'CLARABEL'"),
+    ('solver="X"', r"got solver: expected one of 'exact', 'CLARABEL'"),
     ("same_view=2", r"got same_view: expected a value in \[0, 1\]"),
     ('mirror_styles=["swim"]', r"got mirror_styles: expected styles of the prototypes \(run, walk\), got 'swim'"),
 ])
