@@ -16,8 +16,6 @@ Targets: <= 150 us for a single pair, <= 20 us per pair in a batch of 1000.
 """
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import time
 from pathlib import Path
@@ -26,6 +24,7 @@ import numpy as np
 
 from vision_motion import correspond, correspond_batch, walker_pattern
 from vision_motion.correspondence import DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE
+from vision_motion.evaluation import pyplot, report_parser, save_figure, write_report_json
 
 BATCHES = (1, 15, 100, 1000)
 TARGETS = {1: 150.0, 1000: 20.0}
@@ -60,12 +59,8 @@ def add(rows: list[dict], method: str, batch: int, times: tuple[float, float], n
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="fewer repeats")
-    ap.add_argument("--out", default="reports/bench_correspondence")
-    args = ap.parse_args()
+    args = report_parser(__doc__, "bench_correspondence", "fewer repeats").parse_args()
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
 
     ref = walker_pattern("walk").points
     pats = patterns(max(BATCHES))
@@ -120,18 +115,14 @@ def main() -> int:
 
     payload = {"bench": "bench_correspondence", "load_average": load, "cpu_count": os.cpu_count(), "repeats": repeats,
                "targets_us": TARGETS, "rows": rows}
-    (out / "bench_correspondence.json").write_text(json.dumps(payload, indent=1))
+    write_report_json(out, "bench_correspondence", payload, indent=1)
     plot(out / "bench_correspondence.png", rows, names)
     print(f"wrote {out / 'bench_correspondence.png'} and {out / 'bench_correspondence.json'}")
     return 0
 
 
 def plot(path: Path, rows: list[dict], names: list[str]) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for name in names:
         sel = [r for r in rows if r["method"] == name]
@@ -142,9 +133,7 @@ def plot(path: Path, rows: list[dict], names: list[str]) -> None:
     ax.set_ylabel("microseconds per pair")
     ax.set_title("correspondence speed (red stars: targets)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

@@ -49,10 +49,10 @@ from pathlib import Path
 import numpy as np
 
 from vision_motion import preprocess as pp
-from vision_motion._io import save_json
 from vision_motion.camera import frame_camera, parallel_project
 from vision_motion.containers import Trajectories
 from vision_motion.bvh import rotate_yaw
+from vision_motion.evaluation import save_json
 from vision_motion.walker import simulate_walker, walker_pattern
 
 SOURCES = ("direct-parallel", "direct-perspective", "video", "synthetic-videos", "mocap")

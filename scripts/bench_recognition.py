@@ -11,19 +11,17 @@ quoted in vision_motion.model).
 """
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-STYLES = ("walk", "run", "limp")
+from vision_motion.evaluation import PAPER_STYLES, PAPER_VIEWS, paper_test_patterns, paper_view_grid, pyplot, report_parser, write_report_json
 
 
 def views(n: int):
     if n == 5:
-        return [(0.0, 0.0), (-25.0, 0.0), (25.0, 0.0), (0.0, -25.0), (0.0, 25.0)]
+        return list(PAPER_VIEWS)
     rows = {20: (5, 4), 80: (10, 8)}[n]
     return [(float(a), float(e)) for a in np.linspace(-25, 25, rows[0]) for e in np.linspace(-25, 25, rows[1])]
 
@@ -33,9 +31,8 @@ def build(n_views: int):
     from vision_motion.walker import walker_pattern
 
     pats = [walker_pattern(s, azimuth=a, elevation=e).replace(params={"azimuth_deg": a, "elevation_deg": e})
-            for s in STYLES for a, e in views(n_views)]
-    grid = [walker_pattern(s, azimuth=float(a), elevation=float(e)).replace(params={"azimuth_deg": float(a), "elevation_deg": float(e)})
-            for s in STYLES for a in np.linspace(-25, 25, 5) for e in np.linspace(-25, 25, 5)]
+            for s in PAPER_STYLES for a, e in views(n_views)]
+    grid = paper_view_grid(PAPER_STYLES)
     t0 = time.perf_counter()
     model = MorphableModel().fit(pats + grid, prototypes=np.arange(len(pats)))
     return model, time.perf_counter() - t0
@@ -95,13 +92,8 @@ def default_accuracy(n: int, seed: int):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="15 and 60 prototypes only, fewer repeats")
-    ap.add_argument("--out", default="reports/bench_recognition")
-    args = ap.parse_args()
-    from fig8_weights import test_patterns
-
-    tests = test_patterns(3 if args.quick else 10, 77)
+    args = report_parser(__doc__, "bench_recognition", "15 and 60 prototypes only, fewer repeats").parse_args()
+    tests = paper_test_patterns(3 if args.quick else 10, 77)
     rows = {}
     for nv in ((5, 20) if args.quick else (5, 20, 80)):
         model, t_build = build(nv)
@@ -115,14 +107,9 @@ def main() -> None:
     doc = {"per_pattern": rows, "target": "<= 5 ms per pattern with 15 prototypes",
            "passed": bool(rows[15]["total (analyse)_ms"] <= 5.0), "default_model_accuracy": acc}
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_recognition.json").write_text(json.dumps(doc, indent=2))
+    write_report_json(out, "bench_recognition", doc)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     P = sorted(rows)
     for k in ("correspondence", "msrm", "discrimination", "rbf", "total (analyse)"):

@@ -41,22 +41,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 import time
 from pathlib import Path
 
+import cv2
 import numpy as np
 
+from vision_motion import render_clip, track_video
+from vision_motion.gaps import fill_gaps, runs
+from vision_motion.markers import N_MARKERS
+from vision_motion.pipeline import fill_trajectories
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-import cv2  # noqa: E402
-
-from vision_motion import render_clip, track_video  # noqa: E402
-from vision_motion.gaps import fill_gaps, runs  # noqa: E402
-from vision_motion.markers import N_MARKERS  # noqa: E402
-from vision_motion.pipeline import fill_trajectories  # noqa: E402
 
 SHORT_GAP = 10
 """Gaps up to this many frames form the 'filled <= 10' column."""

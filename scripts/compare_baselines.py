@@ -18,23 +18,18 @@ per test pattern (prediction only, after warm-up).
 """
 from __future__ import annotations
 
-import argparse
-import json
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
-from fig8_weights import STYLES, VIEWS, test_patterns
+
+from vision_motion.evaluation import PAPER_STYLES, PAPER_VIEWS, paper_test_patterns, paper_view_grid, pyplot, report_parser, write_report_json
 
 
 def train_set():
-    from vision_motion.walker import walker_pattern
-
-    g = np.linspace(-25, 25, 5)
-    pats = [walker_pattern(s, azimuth=float(a), elevation=float(e)).replace(params={"azimuth_deg": float(a), "elevation_deg": float(e)})
-            for s in STYLES for a in g for e in g]
-    proto = np.array([(p.params["azimuth_deg"], p.params["elevation_deg"]) in VIEWS for p in pats])
+    pats = paper_view_grid(PAPER_STYLES)
+    proto = np.array([(p.params["azimuth_deg"], p.params["elevation_deg"]) in PAPER_VIEWS for p in pats])
     return pats, proto
 
 
@@ -49,11 +44,8 @@ def timed(fn, n):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="27 test patterns")
+    ap = report_parser(__doc__, "compare_baselines", "27 test patterns", seed=9)
     ap.add_argument("--noise", type=float, default=0.0, help="std of Gaussian noise added to the test points (hip-head units)")
-    ap.add_argument("--out", default="reports/compare_baselines")
-    ap.add_argument("--seed", type=int, default=9)
     args = ap.parse_args()
     from sklearn.neighbors import KNeighborsRegressor
     from sklearn.pipeline import make_pipeline
@@ -65,7 +57,7 @@ def main() -> None:
     from vision_motion.recognition import RBFNetwork, decide, discrimination
 
     pats, proto = train_set()
-    tests = test_patterns(9 if args.quick else 36, args.seed)
+    tests = paper_test_patterns(9 if args.quick else 36, args.seed)
     rng = np.random.default_rng(args.seed)
     if args.noise > 0:
         tests = [p.replace(points=p.points + rng.normal(0, args.noise, p.points.shape)) for p in tests]
@@ -120,15 +112,10 @@ def main() -> None:
 
     doc = {"n_train": len(pats), "n_prototypes": int(proto.sum()), "n_test": n, "noise": args.noise, "rows": rows}
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     suffix = "" if args.noise == 0 else f"_noise{args.noise:g}"
-    (out / f"compare_baselines{suffix}.json").write_text(json.dumps(doc, indent=2))
+    write_report_json(out, f"compare_baselines{suffix}", doc)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     names = list(rows)
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.2))
     for ax, key, title in zip(axes, ("accuracy", "azimuth_rms", "elevation_rms"), ("style accuracy", "azimuth RMS [deg]", "elevation RMS [deg]")):

@@ -62,83 +62,11 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-CLASSES = ("walk", "run")
-CREDITS = ("Data: Bandai-Namco Research Motion Dataset (CC BY-NC 4.0; Kobayashi et al., arXiv:2306.08861, 2023). "
-           "CMU Graphics Lab Motion Capture Database: \"The data used in this project was obtained from mocap.cs.cmu.edu. "
-           "The database was created with funding from NSF EIA-0196217.\"")
-MORPH_CLIPS = ("walk/dataset-2_walk_normal_001.bvh", "run/dataset-2_run_normal_001.bvh")
-OTHER_SKIP = ("walk-back",)  # walking backwards is not a heading test
-
+from vision_motion.evaluation import (REAL_CLASSES, REAL_CREDITS, REAL_MORPH_CLIPS, direction_stats, heading_floor, heading_truth,
+                                      label_rows, leave_one_clip_out, limp_motion, load_json, plan_real_clip, pyplot, real_motion_args,
+                                      real_motion_items, rendering_tag, save_json, score_rows, summarise_labels, summarise_rows)
 
 # --------------------------------------------------------------------------- renderings
-
-
-def items(args: argparse.Namespace) -> list[dict]:
-    """Every rendering: clip (relative path), kind (straight / limp / other), true label, direction (None = recorded)."""
-    walks = sorted((args.mocap / "walk").glob("*.bvh"))
-    runs = sorted((args.mocap / "run").glob("*.bvh"))
-    others = [p for p in sorted((args.mocap / "other").glob("*.bvh")) if not any(s in p.name for s in OTHER_SKIP)]
-    if args.quick:
-        keep = lambda ps, k: [p for p in ps if p.relative_to(args.mocap).as_posix() in MORPH_CLIPS] + [p for p in ps if p.relative_to(args.mocap).as_posix() not in MORPH_CLIPS][:k]  # noqa: E731
-        walks, runs, others = keep(walks, 2), keep(runs, 2), [p for p in others if "walk-left" in p.name]
-    rel = lambda p: p.relative_to(args.mocap).as_posix()  # noqa: E731
-    out = [{"clip": rel(p), "kind": "straight", "true": lab, "direction": float(d)}
-           for lab, ps in (("walk", walks), ("run", runs)) for p in ps for d in args.directions]
-    out += [{"clip": rel(p), "kind": "limp", "true": "limp", "direction": float(d)} for p in walks for d in args.limp_directions]
-    out += [{"clip": rel(p), "kind": "other", "true": "walk", "direction": d} for p in others for d in (None, 0.0, 30.0)]
-    return out
-
-
-def tag(it: dict, args: argparse.Namespace) -> str:
-    d = "rec" if it["direction"] is None else f"{it['direction']:+.0f}"
-    return f"{Path(it['clip']).stem}_{it['kind']}_{d}_e{args.elevation:+.0f}"
-
-
-def limp_motion(motion, args: argparse.Namespace):
-    """The real walk time-warped by the footnote-3 function within each of its gait cycles (see module doc)."""
-    from vision_motion.containers import Trajectories
-    from vision_motion.preprocess import make_pattern
-    from vision_motion.walker import limp_warp
-
-    clip = plan(motion, "walk", 0.0, args)
-    px, _ = clip.camera.project(np.asarray(clip.motion.joints3d))
-    pat = make_pattern(Trajectories(points=px, visible=np.ones(px.shape[:2], bool), fps=float(motion.fps), frame_size=tuple(args.size)))
-    period, start = float(pat.meta["period_frames"]), float(pat.meta["start_frame"])
-    n = motion.n_frames
-    t = np.arange(n, dtype=float)
-    src = np.clip(start + period * limp_warp((t - start) / period), 0, n - 1)
-    lo = np.floor(src).astype(int)
-    hi = np.minimum(lo + 1, n - 1)
-    f = (src - lo)[:, None, None]
-    j = np.asarray(motion.joints3d)
-    warped = (1 - f) * j[lo] + f * j[hi]
-    info = {"limp_period_frames": period, "limp_start_frame": start, "limp_cycles_from": "make_pattern on the projected truth at direction 0"}
-    return motion.replace(joints3d=warped), info
-
-
-def plan(motion, label, direction, args: argparse.Namespace):
-    from vision_motion.render import plan_motion_clip
-
-    return plan_motion_clip(motion, label=label, direction=direction, elevation=args.elevation, size=tuple(args.size),
-                            noise=args.noise, seed=args.seed)
-
-
-def heading_truth(clip, frames: tuple[int, int] | None = None) -> dict:
-    """Travel and facing of the rendered 3-D motion in degrees toward the camera, averaged over ``frames``
-    ``[first, last]`` (the frames the pattern used) or, if None, the middle half of the clip."""
-    from vision_motion.bvh import estimate_heading
-
-    h = estimate_heading(np.asarray(clip.motion.joints3d), float(clip.motion.fps))
-    n = len(h.facing_deg)
-    mid = slice(n // 4, max(3 * n // 4, n // 4 + 1)) if frames is None else slice(int(frames[0]), int(frames[1]) + 1)
-    trav = h.travel_deg[mid]
-    trav = trav[np.isfinite(trav)]
-    # yaw (+ = counter-clockwise from above, 0 = +x) -> direction toward the camera (+z): -yaw
-    return {"travel_toward_camera_deg": float(-np.mean(trav)) if trav.size else None,
-            "facing_toward_camera_deg": float(-np.mean(h.facing_deg[mid])),
-            "travel_vs_facing_deg": h.travel_vs_facing_deg(), "heading_change_deg": h.heading_change_deg}
 
 
 def make_tracks(job: tuple[dict, dict]) -> tuple[str, dict]:
@@ -146,7 +74,6 @@ def make_tracks(job: tuple[dict, dict]) -> tuple[str, dict]:
     it, a = job
     args = argparse.Namespace(**a)
     from vision_motion import containers, read_bvh
-    from vision_motion._io import save_json
     from vision_motion.containers import Trajectories
     from vision_motion.errors import VisionMotionError
 
@@ -161,7 +88,7 @@ def make_tracks(job: tuple[dict, dict]) -> tuple[str, dict]:
             motion, li = limp_motion(motion, args)
             info.update(li)
         label = it["true"] if it["true"] in ("walk", "run", "limp") else None
-        clip = plan(motion, label, it["direction"], args)
+        clip = plan_real_clip(motion, label, it["direction"], args)
         info.update(heading_truth(clip))
         w, h = args.size
         if args.source == "truth":
@@ -213,7 +140,6 @@ def collect_tracks(its: list[dict], args: argparse.Namespace) -> None:
 def load_patterns(its: list[dict], args: argparse.Namespace, reference) -> None:
     """Fill ``it["pattern"]`` (or ``it["error"]``) from the cached tracks, through pipeline.load_trajectories."""
     from vision_motion import containers, symmetry
-    from vision_motion._io import load_json
     from vision_motion.errors import VisionMotionError
     from vision_motion.pipeline import load_trajectories
     from vision_motion.preprocess import make_pattern
@@ -240,59 +166,11 @@ def load_patterns(its: list[dict], args: argparse.Namespace, reference) -> None:
         if it["kind"] == "other":  # truth over the frames the pattern used (turns: the heading changes along the clip)
             from vision_motion import read_bvh
 
-            clip = plan(read_bvh(args.mocap / it["clip"], head_offset_m=args.head_offset), None, it["direction"], args)
+            clip = plan_real_clip(read_bvh(args.mocap / it["clip"], head_offset_m=args.head_offset), None, it["direction"], args)
             it.update(heading_truth(clip, tuple(pat.meta["frames_used"])))
 
 
 # --------------------------------------------------------------------------- scoring
-
-
-def score_rows(its: list[dict], results: list[dict], classes=CLASSES) -> list[dict]:
-    rows = []
-    for it, res in zip(its, results):
-        s = {k: float(v) for k, v in res["scores"].items()}
-        pred = max(classes, key=lambda c: s.get(c, 0.0))
-        other = max((c for c in classes if c != it["true"]), key=lambda c: s.get(c, 0.0))
-        rows.append({"clip": it["clip"], "kind": it["kind"], "true": it["true"], "direction_deg": it["direction"],
-                     "label": res["label"], "pred": pred, "scores": s, "margin": s.get(it["true"], 0.0) - s.get(other, 0.0),
-                     "direction_est_deg": res.get("direction_deg")})
-    return rows
-
-
-def clip_bootstrap_ci(rows: list[dict], n_boot: int = 2000, seed: int = 0) -> list[float]:
-    """95 % interval of the accuracy with whole clips resampled (the renderings of one clip are not independent:
-    with 19 clips, one clip moves the accuracy by about 5 points)."""
-    by_clip: dict[str, list[bool]] = {}
-    for r in rows:
-        by_clip.setdefault(r["clip"], []).append(r["pred"] == r["true"])
-    hits = np.array([sum(v) for v in by_clip.values()], float)
-    counts = np.array([len(v) for v in by_clip.values()], float)
-    pick = np.random.default_rng(seed).integers(0, len(hits), size=(n_boot, len(hits)))
-    acc = hits[pick].sum(1) / counts[pick].sum(1)
-    return [float(np.quantile(acc, 0.025)), float(np.quantile(acc, 0.975))]
-
-
-def summarise(rows: list[dict], classes=CLASSES, n_failed: int = 0) -> dict:
-    out: dict = {"n": len(rows), "n_no_pattern": n_failed}
-    if not rows:
-        return out
-    out["accuracy"] = float(np.mean([r["pred"] == r["true"] for r in rows]))
-    out["accuracy_ci95_clip_bootstrap"] = clip_bootstrap_ci(rows)
-    out["smallest_margin"] = float(min(r["margin"] for r in rows))
-    out["confusion"] = {t: {p: sum(1 for r in rows if r["true"] == t and r["pred"] == p) for p in classes} for t in classes}
-    out["errors"] = [f"{r['clip']}@{r['direction_deg']:+.0f}->{r['pred']}" for r in rows if r["pred"] != r["true"]]
-    return out
-
-
-def loo(its: list[dict], fit_predict, key=lambda it: it["clip"]) -> list[dict]:
-    """Leave-one-clip-out: ``fit_predict(train_items, test_items) -> list of result dicts`` per held-out clip."""
-    results: dict[int, dict] = {}
-    for clip in sorted({key(it) for it in its}):
-        test = [i for i, it in enumerate(its) if key(it) == clip]
-        train = [i for i, it in enumerate(its) if key(it) != clip]
-        for i, r in zip(test, fit_predict([its[j] for j in train], [its[j] for j in test])):
-            results[i] = r
-    return [results[i] for i in range(len(its))]
 
 
 NOCAD = " [no cadence prior]"
@@ -306,17 +184,7 @@ def with_nocad(m, pats, res):
     return res
 
 
-def msrm_fit_predict(sigma: float, proto_dirs):
-    def run(train, test):
-        from vision_motion.model import MorphableModel
-
-        mask = [proto_dirs is None or it["direction"] in proto_dirs for it in train]
-        m = MorphableModel(sigma=sigma).fit([it["pattern"] for it in train], prototypes=mask)
-        return m.analyse_batch([it["pattern"] for it in test])
-    return run
-
-
-def table(title: str, named: dict[str, dict], classes=CLASSES) -> None:
+def table(title: str, named: dict[str, dict], classes=REAL_CLASSES) -> None:
     print(f"\n{title}")
     head = " ".join(f"{t}->{p}" for t in classes for p in classes)
     print(f"{'model':58s} {'n':>4s} {'fail':>4s} {'acc %':>6s} {'min margin':>10s}  confusion ({head})")
@@ -330,16 +198,7 @@ def dstr(d) -> str:
     return "rec" if d is None else f"{d:+.0f}"
 
 
-def direction_stats(rows: list[dict]) -> dict:
-    e = np.array([r["direction_est_deg"] - r["direction_deg"] for r in rows if r.get("direction_est_deg") is not None], float)
-    if not e.size:
-        return {"n": 0}
-    return {"n": int(e.size), "rms_deg": float(np.sqrt(np.mean(e**2))), "bias_deg": float(e.mean()),
-            "rms_debiased_deg": float(np.std(e)), "max_abs_deg": float(np.abs(e).max()),
-            "within_5_deg": float(np.mean(np.abs(e) <= 5))}
-
-
-def real_fit_predict(sigma: float, proto_dirs, classes=CLASSES):
+def real_fit_predict(sigma: float, proto_dirs, classes=REAL_CLASSES):
     """MSRM model on the training items (prototypes: directions in ``proto_dirs``, all if None) and, with the same
     fit, least-squares weights + D_k (compare_baselines' "LS weights" row)."""
     def run(train, test):
@@ -376,16 +235,14 @@ def cadence_sweep(wr: list[dict], models: dict, weights, nf: int) -> dict:
     """Diagnostic: walk vs run of the synthetic-prototype models at other exponents ``w`` of the cadence likelihood
     (``D_k L_k^w``; the models' default is ``MorphableModel.cadence_weight``). Measured on the evaluation clips
     themselves -- a w picked from this table would be tuned on the test set, so it is printed, not used."""
-    import copy
-
     out: dict = {}
     print("\na2. cadence weight w (D_k L_k^w) -- diagnostic on the same clips, not a held-out choice")
     print(f"{'model':40s} " + " ".join(f"{'w=' + format(w, 'g'):>14s}" for w in weights) + "   (acc % / min margin)")
     for name, m in models.items():
         cells = []
         for w in weights:
-            mw = copy.copy(m).set_params(cadence_weight=float(w))
-            sm = summarise(score_rows(wr, mw.analyse_batch([it["pattern"] for it in wr])), CLASSES, nf)
+            mw = _with_weight(m, w)
+            sm = summarise_rows(score_rows(wr, mw.analyse_batch([it["pattern"] for it in wr])), REAL_CLASSES, nf)
             out.setdefault(name, {})[f"{w:g}"] = {"accuracy": sm["accuracy"], "smallest_margin": sm["smallest_margin"]}
             cells.append(f"{100 * sm['accuracy']:6.1f}/{sm['smallest_margin']:+6.2f}")
         print(f"{name:40s} " + " ".join(f"{c:>14s}" for c in cells))
@@ -393,8 +250,7 @@ def cadence_sweep(wr: list[dict], models: dict, weights, nf: int) -> dict:
 
 
 def _with_weight(m, w: float):
-    import copy
-
+    """A shallow copy of the model ``m`` with the cadence exponent ``w``."""
     return copy.copy(m).set_params(cadence_weight=float(w))
 
 
@@ -409,13 +265,13 @@ def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
     pats = [it["pattern"] for it in wr]
     periods = [it["pattern"].period_s for it in wr]
     clips = np.array([it["clip"] for it in wr])
-    y = np.array([CLASSES.index(it["true"]) for it in wr])
+    y = np.array([REAL_CLASSES.index(it["true"]) for it in wr])
     out: dict = {}
     print("\na3. cadence weight w chosen by nested leave-one-clip-out (w from " + ",".join(f"{w:g}" for w in grid)
           + " maximising the mean log-probability of the true class on the other clips)")
     for name, m in models.items():
         D0 = np.array([[r["scores"][k] for k in m.classes_] for r in m.analyse_batch(pats, periods=[None] * len(pats))])
-        jw = [m.classes_.index(k) for k in CLASSES]
+        jw = [m.classes_.index(k) for k in REAL_CLASSES]
         logp = {}
         for w in grid:
             Dw = _with_weight(m, w).combine_cadence(D0, periods)[:, jw]
@@ -437,7 +293,7 @@ def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
                 Dw = _with_weight(m, best).combine_cadence(D0[te], [periods[i] for i in te])
                 for i, d in zip(te, Dw):
                     res[i] = {"scores": {k: float(v) for k, v in zip(m.classes_, d)}, "label": m.classes_[int(np.argmax(d))]}
-            sm = summarise(score_rows(wr, res), CLASSES, nf)
+            sm = summarise_rows(score_rows(wr, res), REAL_CLASSES, nf)
             sm["chosen_w"] = chosen
             counts = {f"{w:g}": sum(1 for v in chosen.values() if v == w) for w in grid if any(v == w for v in chosen.values())}
             sm["chosen_w_counts"] = counts
@@ -445,7 +301,7 @@ def nested_cadence_weight(wr: list[dict], models: dict, grid, nf: int) -> dict:
             out[label] = sm
             lo, hi = sm["accuracy_ci95_clip_bootstrap"]
             print(f"  {label:38s} acc {100 * sm['accuracy']:5.1f} % (95 % clip bootstrap {100 * lo:.1f}-{100 * hi:.1f})  min margin {sm['smallest_margin']:+.3f}  confusion "
-                  + " ".join(f"{sm['confusion'][t][p]:d}" for t in CLASSES for p in CLASSES) + f"  w chosen (folds): {counts}")
+                  + " ".join(f"{sm['confusion'][t][p]:d}" for t in REAL_CLASSES for p in REAL_CLASSES) + f"  w chosen (folds): {counts}")
             if sm["errors"]:
                 print(f"    wrong: {', '.join(sm['errors'])}")
     return out
@@ -480,26 +336,15 @@ def baseline_fit_predict(train, test):
     return [{"svc": str(a), "dtw": str(b)} for a, b in zip(svc, pd)]
 
 
-def label_rows(its, labels, classes=CLASSES):
-    return [{"clip": it["clip"], "kind": it["kind"], "true": it["true"], "direction_deg": it["direction"], "pred": str(lb),
-             "label": str(lb), "margin": float("nan")} for it, lb in zip(its, labels)]
-
-
-def summarise_labels(rows, classes=CLASSES, n_failed=0):
-    s = summarise(rows, classes, n_failed)
-    s.pop("smallest_margin", None)
-    return s
-
-
 def evaluate(args: argparse.Namespace) -> dict:
     from vision_motion import default_model
     from vision_motion.model import DEFAULT_MIRROR_STYLES, MorphableModel, default_training_set
     from vision_motion.pipeline import alignment_reference
 
     t_start = time.perf_counter()
-    its = items(args)
+    its = real_motion_items(args)
     for it in its:
-        it["tag"] = tag(it, args)
+        it["tag"] = rendering_tag(it, args)
     collect_tracks(its, args)
     base = default_model()
     load_patterns(its, args, alignment_reference(base))
@@ -519,7 +364,7 @@ def evaluate(args: argparse.Namespace) -> dict:
     rows = {"built-in model (synthetic; 4 styles, walk vs run = max D)": score_rows(wr, res_base)}
     four = [r["label"] == it["true"] for r, it in zip(res_base, wr)]
     pats, proto = default_training_set()
-    keep = [i for i, p in enumerate(pats) if p.label in CLASSES]
+    keep = [i for i, p in enumerate(pats) if p.label in REAL_CLASSES]
     syn_wr = MorphableModel().fit([pats[i] for i in keep], prototypes=np.asarray(proto)[keep])
     res_syn = with_nocad(syn_wr, [it["pattern"] for it in wr], syn_wr.analyse_batch([it["pattern"] for it in wr]))
     rows["synthetic walk+run prototypes only"] = score_rows(wr, res_syn)
@@ -528,18 +373,18 @@ def evaluate(args: argparse.Namespace) -> dict:
     for sigma, pd in variants:
         name = f"real LOO: prototypes {'all directions' if pd is None else 'dirs ' + ','.join(f'{d:g}' for d in pd)}, sigma {sigma:g}"
         t0 = time.perf_counter()
-        real_res[name] = loo(wr, real_fit_predict(sigma, pd))
+        real_res[name] = leave_one_clip_out(wr, real_fit_predict(sigma, pd))
         rows[name] = score_rows(wr, real_res[name])
         print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
     name = f"synthetic walk+run prototypes + real LOO (dirs {','.join(f'{d:g}' for d in args.proto_directions)}), sigma {args.sigmas[0]:g}"
     t0 = time.perf_counter()
-    real_res[name] = loo(wr, mixed_fit_predict(args.sigmas[0], tuple(args.proto_directions), [pats[i] for i in keep], np.asarray(proto)[keep]))
+    real_res[name] = leave_one_clip_out(wr, mixed_fit_predict(args.sigmas[0], tuple(args.proto_directions), [pats[i] for i in keep], np.asarray(proto)[keep]))
     rows[name] = score_rows(wr, real_res[name])
     print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
     nocad = {"built-in model (synthetic; 4 styles, walk vs run = max D)": res_base, "synthetic walk+run prototypes only": res_syn, **real_res}
     for k, v in nocad.items():
         rows[k + NOCAD] = score_rows(wr, [r["nocad"] for r in v])
-    a = {k: summarise(v, CLASSES, nf) for k, v in rows.items()}
+    a = {k: summarise_rows(v, REAL_CLASSES, nf) for k, v in rows.items()}
     a["built-in model (synthetic; 4 styles, walk vs run = max D)"]["four_class_accuracy"] = float(np.mean(four))
     a["built-in model (synthetic; 4 styles, walk vs run = max D)" + NOCAD]["four_class_accuracy"] = float(np.mean(
         [r["nocad"]["label"] == it["true"] for r, it in zip(res_base, wr)]))
@@ -558,13 +403,13 @@ def evaluate(args: argparse.Namespace) -> dict:
 
     # ---- e. baselines (same folds as the real LOO)
     main_real = f"real LOO: prototypes dirs {','.join(f'{d:g}' for d in args.proto_directions)}, sigma {args.sigmas[0]:g}"
-    bl = loo(wr, baseline_fit_predict)
+    bl = leave_one_clip_out(wr, baseline_fit_predict)
     e = {"morphable model (MSRM + D_k), " + main_real[10:]: a[main_real],
          "morphable model (MSRM + D_k), " + main_real[10:] + NOCAD: a[main_real + NOCAD],
-         "least-squares weights (eq. 8) + D_k, same prototypes": summarise(score_rows(wr, [r["ls"] for r in real_res[main_real]]), CLASSES, nf),
-         "scikit-learn SVC (RBF, standardised) on flattened patterns": summarise_labels(label_rows(wr, [r["svc"] for r in bl]), CLASSES, nf),
-         "tslearn DTW 1-NN": summarise_labels(label_rows(wr, [r["dtw"] for r in bl]), CLASSES, nf),
-         "cadence only: 1-NN on the pattern's period_s (NOT the paper's method)": summarise_labels(label_rows(wr, loo(wr, period_fit_predict)), CLASSES, nf),
+         "least-squares weights (eq. 8) + D_k, same prototypes": summarise_rows(score_rows(wr, [r["ls"] for r in real_res[main_real]]), REAL_CLASSES, nf),
+         "scikit-learn SVC (RBF, standardised) on flattened patterns": summarise_labels(label_rows(wr, [r["svc"] for r in bl]), REAL_CLASSES, nf),
+         "tslearn DTW 1-NN": summarise_labels(label_rows(wr, [r["dtw"] for r in bl]), REAL_CLASSES, nf),
+         "cadence only: 1-NN on the pattern's period_s (NOT the paper's method)": summarise_labels(label_rows(wr, leave_one_clip_out(wr, period_fit_predict)), REAL_CLASSES, nf),
          "built-in model (synthetic prototypes only)": a["built-in model (synthetic; 4 styles, walk vs run = max D)"]}
     table("e. baselines on the same real data (walk vs run, leave-one-clip-out)", e)
     out["baselines"] = e
@@ -605,6 +450,7 @@ def evaluate(args: argparse.Namespace) -> dict:
         if k in diag_models:
             print(f"  {k}, mean estimate per rendered direction:", {d: round(v, 1) for d, v in s_["per_direction"].items()})
     b["floor"] = heading_floor([(it, r) for it, r in zip(wr, res_base) if it["true"] == "walk"])
+    print_heading_floor(b["floor"])
     oth = [it for it in ok if it["kind"] == "other"]
     res_o = base.analyse_batch([it["pattern"] for it in oth]) if oth else []
     diag = []
@@ -637,11 +483,11 @@ def evaluate(args: argparse.Namespace) -> dict:
     limps = [it for it in ok if it["kind"] == "limp"]
     wl = [it for it in wr if it["true"] == "walk" and it["direction"] in args.limp_directions] + limps
     res_l = base.analyse_batch([it["pattern"] for it in wl])
-    c = {"built-in model (walk vs limp = max D)": summarise(score_rows(wl, res_l, lc), lc, failed("limp"))}
+    c = {"built-in model (walk vs limp = max D)": summarise_rows(score_rows(wl, res_l, lc), lc, failed("limp"))}
     c["built-in model (walk vs limp = max D)"]["four_class_labels"] = {t: {k: sum(1 for r, it in zip(res_l, wl) if it["true"] == t and r["label"] == k) for k in ("walk", "run", "limp", "march", "unknown")} for t in lc}
     if len({it["true"] for it in wl}) == 2:
-        rl = loo(wl, real_fit_predict(args.sigmas[0], None, lc))
-        c["real walks + warped walks as prototypes, LOO over the source walk"] = summarise(score_rows(wl, rl, lc), lc, failed("limp"))
+        rl = leave_one_clip_out(wl, real_fit_predict(args.sigmas[0], None, lc))
+        c["real walks + warped walks as prototypes, LOO over the source walk"] = summarise_rows(score_rows(wl, rl, lc), lc, failed("limp"))
     table("c. limp: real walks time-warped by footnote 3 (limp) vs unwarped (walk), directions " + ",".join(f"{d:g}" for d in args.limp_directions), c, lc)
     print("   built-in model 4-style labels:", c["built-in model (walk vs limp = max D)"]["four_class_labels"])
     out["limp"] = c
@@ -655,50 +501,16 @@ def evaluate(args: argparse.Namespace) -> dict:
     return out
 
 
-def heading_floor(pairs: list[tuple[dict, dict]]) -> dict:
-    """What is left of the built-in model's heading error once every error common to a rendered direction is gone.
-
-    ``pairs``: (item, result) of the straight walks. Printed and returned:
-
-    - per clip: RMS error and the line ``est = gain * true + offset`` fitted over its directions (a subject's
-      gait reads as a larger or smaller view angle at every direction);
-    - "per-direction bias removed": RMS after subtracting the mean error of each rendered direction. It uses the
-      truth of the clip itself, so it is a lower bound for any correction that depends on the estimate alone
-      (shrinkage at the ends, a constant offset), not an estimator;
-    - "affine recalibration, leave one clip out": ``true ~ a * est + b`` fitted on the other clips, applied to
-      the held-out one -- an estimator, trained on real walks.
-    """
-    e_rows = [(it["clip"], float(it["direction"]), float(r["direction_deg"])) for it, r in pairs if r.get("direction_deg") is not None]
-    if len(e_rows) < 4:
-        return {"n": len(e_rows)}
-    clip = np.array([c for c, _, _ in e_rows])
-    true = np.array([t for _, t, _ in e_rows])
-    est = np.array([e for _, _, e in e_rows])
-    err = est - true
-    per_dir = {d: float(err[true == d].mean()) for d in np.unique(true)}
-    resid = err - np.array([per_dir[d] for d in true])
-    recal = np.full_like(est, np.nan)
-    for c in np.unique(clip):
-        o, t = clip != c, clip == c
-        if np.ptp(est[o]) > 0:
-            a, b0 = np.polyfit(est[o], true[o], 1)
-            recal[t] = a * est[t] + b0
-    clips = {}
-    for c in np.unique(clip):
-        t = clip == c
-        g, off = np.polyfit(true[t], est[t], 1) if np.ptp(true[t]) > 0 else (float("nan"), float("nan"))
-        clips[str(c)] = {"n": int(t.sum()), "rms_deg": float(np.sqrt(np.mean(err[t] ** 2))), "gain": float(g), "offset_deg": float(off)}
-    out = {"n": int(len(err)), "rms_deg": float(np.sqrt(np.mean(err ** 2))),
-           "per_direction_bias_removed_rms_deg": float(np.sqrt(np.mean(resid ** 2))),
-           "affine_recalibration_loo_rms_deg": float(np.sqrt(np.nanmean((recal - true) ** 2))),
-           "per_direction_mean_error_deg": {f"{d:+.0f}": v for d, v in per_dir.items()}, "clips": clips}
+def print_heading_floor(out: dict) -> None:
+    """Print the heading floor of :func:`vision_motion.evaluation.heading_floor` (nothing when it has too few rows)."""
+    if "rms_deg" not in out:
+        return
     print("\n   heading floor of the built-in model (straight walks): RMS %.2f deg; per-direction bias removed (lower bound, "
           "uses the truth) %.2f deg; affine recalibration fitted on the other clips (LOO) %.2f deg"
           % (out["rms_deg"], out["per_direction_bias_removed_rms_deg"], out["affine_recalibration_loo_rms_deg"]))
     print(f"   {'clip':44s} {'RMS':>5s} {'gain':>5s} {'offset':>6s}   (est = gain * true + offset over its directions)")
-    for c, v in clips.items():
+    for c, v in out["clips"].items():
         print(f"   {c:44s} {v['rms_deg']:5.1f} {v['gain']:5.2f} {v['offset_deg']:+6.1f}")
-    return out
 
 
 def body_and_gait(ok: list[dict], args: argparse.Namespace) -> dict:
@@ -730,7 +542,7 @@ def body_and_gait(ok: list[dict], args: argparse.Namespace) -> dict:
 
     d0 = min(args.directions, key=abs)
     rows: dict = {}
-    for label in CLASSES:
+    for label in REAL_CLASSES:
         its0 = [it for it in ok if it["kind"] == "straight" and it["true"] == label and it["direction"] == d0]
         if not its0:
             continue
@@ -754,7 +566,7 @@ def morph_real(ok: list[dict], args: argparse.Namespace) -> dict:
     from vision_motion.morph import write_morph
 
     pick = {}
-    for clip in MORPH_CLIPS:
+    for clip in REAL_MORPH_CLIPS:
         cands = [it for it in ok if it["clip"] == clip and it["kind"] == "straight"]
         cands.sort(key=lambda it: abs(it["direction"]))
         if cands:
@@ -762,7 +574,7 @@ def morph_real(ok: list[dict], args: argparse.Namespace) -> dict:
     if len(pick) < 2:
         print("\nd. morph: the two clips gave no pattern")
         return {"error": "no patterns"}
-    w, r = pick[MORPH_CLIPS[0]], pick[MORPH_CLIPS[1]]
+    w, r = pick[REAL_MORPH_CLIPS[0]], pick[REAL_MORPH_CLIPS[1]]
     m = MorphableModel().fit([w["pattern"], r["pattern"]], names=["real_walk", "real_run"])
     path = args.out / "morph_real_walk_run.mp4"
     period_s = 0.5 * (w["pattern"].period_s + r["pattern"].period_s)
@@ -777,17 +589,13 @@ def morph_real(ok: list[dict], args: argparse.Namespace) -> dict:
 
 
 def plot(out: dict, png: Path, args: argparse.Namespace) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
     rows = out["walk_vs_run"]["rows"]
     names = list(rows)
     for k, name in enumerate(names[:4]):
         rr = rows[name]
-        for t, c in zip(CLASSES, ("tab:blue", "tab:red")):
+        for t, c in zip(REAL_CLASSES, ("tab:blue", "tab:red")):
             sel = [r for r in rr if r["true"] == t]
             axes[0].scatter(np.array([r["direction_deg"] for r in sel]) + 2.0 * (k - 1.5), [r["margin"] for r in sel], c=c,
                             marker="os^v"[k], s=14, alpha=0.7, label=f"{name[:34]} / {t}" if t == "walk" or k == 0 else None)
@@ -811,69 +619,26 @@ def plot(out: dict, png: Path, args: argparse.Namespace) -> None:
     a = out["walk_vs_run"]["summary"]
     fig.suptitle(f"{args.source}: {out['n_patterns']} of {out['n_renderings']} renderings gave a pattern; walk vs run accuracy: "
                  + "; ".join(f"{k[:40]} {100 * v.get('accuracy', float('nan')):.0f}%" for k, v in list(a.items())[:4]), fontsize=8)
-    fig.text(0.01, 0.01, CREDITS, fontsize=6)
+    fig.text(0.01, 0.01, REAL_CREDITS, fontsize=6)
     fig.tight_layout(rect=(0, 0.04, 1, 0.94))
     fig.savefig(png, dpi=110)
     plt.close(fig)
 
 
-def _size(text: str) -> tuple[int, int]:
-    w, h = text.lower().split("x")
-    return int(w), int(h)
-
-
-def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--mocap", type=Path, default=ROOT.parent / "shared" / "mocap")
-    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "eval_real_motion")
-    ap.add_argument("--quick", action="store_true", help="3 walks, 3 runs, the diagonal walk, directions -30 and 30, truth source")
-    ap.add_argument("--source", choices=("video", "truth"), default=None, help="default video (truth with --quick)")
-    ap.add_argument("--directions", type=float, nargs="+", default=[-45, -30, -15, 0, 15, 30, 45])
-    ap.add_argument("--limp-directions", type=float, nargs="+", default=[0.0, 30.0])
-    ap.add_argument("--proto-directions", type=float, nargs="+", default=[-45.0, 0.0, 45.0],
-                    help="directions whose real patterns are prototypes in the main real-prototype variant")
-    ap.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.05],
-                    help="discrimination widths compared (first = main; 0.3 was tried: D_k nearly flat, every run read as walk)")
-    ap.add_argument("--cadence-weights", type=float, nargs="+", default=[0.0, 1.0, 2.0, 4.0, 8.0],
-                    help="exponents of the cadence likelihood in the diagnostic sweep a2 (0 = no prior)")
-    ap.add_argument("--nested-weights", type=float, nargs="+", default=[0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0],
-                    help="grid of w for the nested leave-one-clip-out choice a3")
-    ap.add_argument("--example-directions", type=float, nargs="*", default=[60.0],
-                    help="heading diagnostic: the built-in training set refitted with its network examples spanning +-D deg")
-    ap.add_argument("--diag-population", type=int, nargs="*", default=[140],
-                    help="heading diagnostic: the built-in training set refitted with this many population members per style")
-    ap.add_argument("--elevation", type=float, default=0.0)
-    ap.add_argument("--head-offset", type=float, default=0.1, help="metres beyond the Head joint (default 0.1)")
-    ap.add_argument("--size", type=_size, default=(640, 480))
-    ap.add_argument("--noise", type=float, default=2.0)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--jobs", type=int, default=2, help="parallel render+track workers")
-    ap.add_argument("--no-cache", action="store_true", help="render and track again even if the tracks are cached")
-    args = ap.parse_args(argv)
-    if args.quick:
-        args.directions, args.limp_directions, args.proto_directions, args.sigmas = [-30.0, 30.0], [30.0], [-30.0, 30.0], args.sigmas[:1]
-        args.source = args.source or "truth"
-    args.source = args.source or "video"
-    args.cache = args.out / f"tracks_{args.source}_h{args.head_offset:g}_n{args.noise:g}_v2"
-    return args
-
-
 def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
+    args = real_motion_args(argv, description=__doc__.splitlines()[0])
     if not args.mocap.is_dir():
         print(f"error: mocap folder not found: {args.mocap}", file=sys.stderr)
         return 2
-    from vision_motion._io import save_json
-
     args.out.mkdir(parents=True, exist_ok=True)
     out = evaluate(args)
-    out["credits"] = CREDITS
+    out["credits"] = REAL_CREDITS
     out["settings"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
     name = f"eval_real_motion_{args.source}{'_quick' if args.quick else ''}"
     print("\nwrote", save_json(args.out / f"{name}.json", out))
     plot(out, args.out / f"{name}.png", args)
     print("wrote", args.out / f"{name}.png")
-    print(CREDITS)
+    print(REAL_CREDITS)
     return 0
 
 

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from vision_motion import bvh as B
-from vision_motion._io import save_json
+from vision_motion.evaluation import save_json
 from vision_motion.markers import MARKER_INDEX
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -9,17 +9,16 @@ or training examples). Every pattern comes from a rendered perspective clip
 through tracking and preprocessing. The networks' smoothing is chosen by
 leave-one-out over the training clips. Target: RMS error <= 2 deg.
 
-    .venv/bin/python scripts/fig12_direction.py [--quick] [--out reports/fig12_direction]
+    .venv/bin/python scripts/paper/fig12_direction.py [--quick] [--out reports/fig12_direction]
 """
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
-from fig10_video_classification import clip_pattern
+
+from vision_motion.evaluation import clip_pattern, pyplot, report_parser, write_report_json
 
 STYLES = ("walk", "run")
 TRAIN_DIRS = (0.0, 22.5, 45.0)
@@ -46,10 +45,7 @@ def choose_smoothing(train, proto):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="1 test clip per direction and style, 1 training member")
-    ap.add_argument("--out", default="reports/fig12_direction")
-    ap.add_argument("--seed", type=int, default=12)
+    ap = report_parser(__doc__, "fig12_direction", "1 test clip per direction and style, 1 training member", seed=12)
     ap.add_argument("--elevation", type=float, default=10.0, help="camera elevation in degrees (default 10: from eye level the far-side markers hide behind the body)")
     args = ap.parse_args()
     from vision_motion.model import MorphableModel
@@ -100,13 +96,9 @@ def main() -> None:
            "by_direction": by, "true": true.tolist(), "estimated": est.tolist(), "labels": labels, "clip_errors": errors,
            "seconds_rendering_and_tracking": t_clips, "target": "RMS <= 2 deg", "passed": bool(rms <= 2.0 and not errors),
            "prototypes": model.names_, "rbf_smoothing": smoothing, "loo_rms_by_smoothing": {str(k): v for k, v in loo.items()}}
-    (out / "fig12_direction.json").write_text(json.dumps(doc, indent=2))
+    write_report_json(out, "fig12_direction", doc)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.5))
     lab = np.array(labels)
     jitter = np.linspace(-1.5, 1.5, n_test)

@@ -7,12 +7,10 @@ t + tau(t) (steps of the 21-step grid) should equal 20 * limp_warp(t / 20).
 Target: max error <= 0.25 steps at a small lambda. The lambda sweep shows the
 trade-off: as lambda grows, temporal shifts give way to spatial shifts.
 
-    .venv/bin/python scripts/fig5_limp_warp.py [--quick] [--out reports/fig5_limp_warp]
+    .venv/bin/python scripts/paper/fig5_limp_warp.py [--quick] [--out reports/fig5_limp_warp]
 """
 from __future__ import annotations
 
-import argparse
-import json
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +18,7 @@ import numpy as np
 from vision_motion import correspond, limp_warp, walker_pattern
 from vision_motion.containers import N_STEPS, step_phases
 from vision_motion.correspondence import DEFAULT_LAMBDA, DEFAULT_UPSAMPLE
+from vision_motion.evaluation import pyplot, report_parser, save_figure, write_report_json
 
 SMALL_LAMBDA = 1e-4
 """The small lambda of the figure (hip-head units^2 per step^2)."""
@@ -46,12 +45,8 @@ def recovered(walk, limp, lam: float, upsample: int) -> dict:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="fewer lambda values")
-    ap.add_argument("--out", default="reports/fig5_limp_warp")
-    args = ap.parse_args()
+    args = report_parser(__doc__, "fig5_limp_warp", "fewer lambda values").parse_args()
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
 
     walk, limp = walker_pattern("walk"), walker_pattern("limp")
     lams = np.logspace(-5, 1, 7 if args.quick else 25)
@@ -79,18 +74,14 @@ def main() -> int:
         "sweep": {str(u): rows for u, rows in sweep.items()},
         "target_max_error_steps": 0.25,
     }
-    (out / "fig5_limp_warp.json").write_text(json.dumps(result, indent=2))
+    write_report_json(out, "fig5_limp_warp", result)
     plot(out / "fig5_limp_warp.png", result, lams)
     print(f"wrote {out / 'fig5_limp_warp.png'} and {out / 'fig5_limp_warp.json'}")
     return 0
 
 
 def plot(path: Path, result: dict, lams: np.ndarray) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     t = np.arange(N_STEPS)
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     a.plot(t, result["true_time_map"], "k--", lw=2, label="true warp 20 limp_warp(t/20)")
@@ -112,9 +103,7 @@ def plot(path: Path, result: dict, lams: np.ndarray) -> None:
     b.set_xlabel("lambda ((hip-head units / step)^2)")
     b.set_title("trade-off between temporal and spatial shifts")
     b.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

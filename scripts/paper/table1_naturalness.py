@@ -10,13 +10,11 @@ different styles / same view "+", different styles / different views "-"
 (e.g. limp 25 deg to the side with run 25 deg from above). The table also
 splits the last cell by the angle between the two views.
 
-    .venv/bin/python scripts/table1_naturalness.py [--quick] [--out reports/table1_naturalness]
+    .venv/bin/python scripts/paper/table1_naturalness.py [--quick] [--out reports/table1_naturalness]
 """
 from __future__ import annotations
 
-import argparse
 import itertools
-import json
 from collections import defaultdict
 from pathlib import Path
 
@@ -24,6 +22,7 @@ import numpy as np
 
 from vision_motion import walker_pattern
 from vision_motion.correspondence import NATURALNESS_THRESHOLD, centroid_reference, naturalness, synthesize
+from vision_motion.evaluation import pyplot, report_parser, save_figure, write_report_json
 
 STYLES = ("walk", "run", "limp")
 VIEWS = ((0.0, 0.0), (25.0, 0.0), (-25.0, 0.0), (0.0, 25.0), (0.0, -25.0))
@@ -53,12 +52,8 @@ def run_set(seed: int | None) -> list[dict]:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="the canonical walker only (no population members)")
-    ap.add_argument("--out", default="reports/table1_naturalness")
-    args = ap.parse_args()
+    args = report_parser(__doc__, "table1_naturalness", "the canonical walker only (no population members)").parse_args()
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
 
     seeds = [None] if args.quick else [None, 1, 2, 3]
     rows = [r for seed in seeds for r in run_set(seed)]
@@ -82,18 +77,14 @@ def main() -> int:
 
     payload = {"table": "table1_naturalness", "threshold": NATURALNESS_THRESHOLD, "views": VIEWS, "styles": STYLES,
                "summary": summary, "blends": rows}
-    (out / "table1_naturalness.json").write_text(json.dumps(payload, indent=1))
+    write_report_json(out, "table1_naturalness", payload, indent=1)
     plot(out / "table1_naturalness.png", groups, order)
     print(f"wrote {out / 'table1_naturalness.png'} and {out / 'table1_naturalness.json'}")
     return 0
 
 
 def plot(path: Path, groups: dict, order: list[str]) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     from vision_motion.markers import SKELETON_SEGMENTS
 
     fig = plt.figure(figsize=(15, 5))
@@ -127,9 +118,7 @@ def plot(path: Path, groups: dict, order: list[str]) -> None:
         ax.set_aspect("equal")
         ax.set_title(f"{a} + {b}\nscore {n.score:.3f} -> {'natural' if n.natural else 'FLAGGED'}", fontsize=8)
         ax.axis("off")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

@@ -5,16 +5,15 @@ population members at random views within +-25 deg. Target: every pattern
 correctly classified at the threshold D_k > 0.5; reports the smallest D_k of the
 true class, and the same count for least-squares weights and for other sigma.
 
-    .venv/bin/python scripts/fig9_classification.py [--quick] [--out reports/fig9_classification]
+    .venv/bin/python scripts/paper/fig9_classification.py [--quick] [--out reports/fig9_classification]
 """
 from __future__ import annotations
 
-import argparse
-import json
 from pathlib import Path
 
 import numpy as np
-from fig8_weights import STYLES, paper_prototypes, test_patterns
+
+from vision_motion.evaluation import PAPER_STYLES, paper_model, paper_test_patterns, pyplot, report_parser, write_report_json
 
 SIGMAS = (0.05, 0.1, 0.2, 0.3, 0.5)
 
@@ -29,16 +28,10 @@ def score(model, C, Cr, labels, sigma):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="27 test patterns instead of 108")
-    ap.add_argument("--out", default="reports/fig9_classification")
-    ap.add_argument("--seed", type=int, default=9)
-    args = ap.parse_args()
-    from vision_motion.model import MorphableModel
-
+    args = report_parser(__doc__, "fig9_classification", "27 test patterns instead of 108", seed=9).parse_args()
     n = 9 if args.quick else 36
-    model = MorphableModel().fit(paper_prototypes())
-    tests = test_patterns(n, args.seed)
+    model = paper_model()
+    tests = paper_test_patterns(n, args.seed)
     labels = [p.label for p in tests]
     res = model.analyse_batch(tests)
     pred = [r["label"] for r in res]
@@ -61,21 +54,16 @@ def main() -> None:
            "classes": model.classes_, "labels": labels, "predicted": pred, "D": D.tolist(), "sigma_sweep": sweep,
            "hyper_parameters": model.hyper_}
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "fig9_classification.json").write_text(json.dumps(doc, indent=2))
+    write_report_json(out, "fig9_classification", doc)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 3.8))
-    for k, ls in zip(STYLES, ("-", "--", "-.")):
+    for k, ls in zip(PAPER_STYLES, ("-", "--", "-.")):
         ax.plot(D[:, model.classes_.index(k)], ls, label=f"D_{k}", lw=1.5)
     ax.axhline(0.5, color="grey", lw=0.8, ls=":")
-    for j in range(1, len(STYLES)):
+    for j in range(1, len(PAPER_STYLES)):
         ax.axvline(j * n - 0.5, color="k", lw=0.6)
-    ax.set_xticks([n / 2 + j * n for j in range(len(STYLES))], ["W", "R", "L"])
+    ax.set_xticks([n / 2 + j * n for j in range(len(PAPER_STYLES))], ["W", "R", "L"])
     ax.set_ylim(-0.05, 1.05)
     ax.set_ylabel("discrimination function")
     ax.set_title(f"{correct}/{len(tests)} correct at D_k > 0.5, smallest true-class D_k = {true_D.min():.3f} (sigma={model.hyper_['sigma']})")

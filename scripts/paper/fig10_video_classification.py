@@ -13,34 +13,18 @@ Test: 12 clips (3 per style) of seeded population members at random views
 (azimuth +-(10..25) deg, elevation +-15 deg, marching degree 0.6..1), none of
 them a prototype. Target: all correct at D_k > 0.5.
 
-    .venv/bin/python scripts/fig10_video_classification.py [--quick] [--out reports/fig10_video_classification]
+    .venv/bin/python scripts/paper/fig10_video_classification.py [--quick] [--out reports/fig10_video_classification]
 """
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
+from vision_motion.evaluation import clip_pattern, pyplot, report_parser, write_report_json
+
 STYLES = ("walk", "run", "limp", "march")
-
-
-def clip_pattern(folder: Path, name: str, style: str, *, reference=None, **render_kw):
-    """Render one clip into ``folder`` and turn it into a Pattern (label and true params attached)."""
-    from vision_motion.gaps import fill_gaps
-    from vision_motion.preprocess import make_pattern
-    from vision_motion.render import render_clip
-    from vision_motion.tracking import track_video
-
-    path = folder / f"{name}.mp4"
-    kw = {"cycles": 2.5, "fps": 25.0, "size": (640, 480), "noise": 2.0, **render_kw}
-    side = render_clip(path, style, **kw)
-    traj = track_video(path, min_fraction_visible=0.0)
-    pat = make_pattern(fill_gaps(traj) if np.isnan(traj.points).any() else traj, reference=reference)
-    params = {k: float(side[k]) for k in ("direction_deg", "azimuth_deg", "elevation_deg", "march_degree")}
-    return pat.replace(label=style, params=params, meta={**pat.meta, "clip": str(path)})
 
 
 def test_clips(folder: Path, n_per_style: int, seed: int, reference=None):
@@ -71,11 +55,7 @@ def prototype_clips(folder: Path):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="1 test clip per style")
-    ap.add_argument("--out", default="reports/fig10_video_classification")
-    ap.add_argument("--seed", type=int, default=10)
-    args = ap.parse_args()
+    args = report_parser(__doc__, "fig10_video_classification", "1 test clip per style", seed=10).parse_args()
     from vision_motion.model import MorphableModel, default_model
 
     out = Path(args.out)
@@ -99,13 +79,9 @@ def main() -> None:
                                "min_true_class_D": float(min(true_D)) if true_D else None,
                                "scores": [r["scores"] for r in res], "prototypes": model.names_}
     doc["passed"] = bool(not errors and all(m["correct"] == len(tests) for m in doc["models"].values()))
-    (out / "fig10_video_classification.json").write_text(json.dumps(doc, indent=2))
+    write_report_json(out, "fig10_video_classification", doc)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
     for ax, (name, (model, res)) in zip(axes, results.items()):
         for k, ls in zip(STYLES, ("-", "--", "-.", ":")):

@@ -8,25 +8,22 @@ training. Prototypes: the three degrees ("march" class) plus run and limp so
 that the model has more than one class. Side view (azimuth 0).
 Targets: Spearman rank correlation >= 0.95 and RMS error <= 0.1.
 
-    .venv/bin/python scripts/fig13_march_degree.py [--out reports/fig13_march_degree]
+    .venv/bin/python scripts/paper/fig13_march_degree.py [--out reports/fig13_march_degree]
 """
 from __future__ import annotations
 
-import argparse
-import json
 from pathlib import Path
 
 import numpy as np
+
+from vision_motion.evaluation import pyplot, report_parser, write_report_json
 
 TRAIN_DEGREES = (0.0, 0.5, 1.0)
 TEST_DEGREES = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="same as the full run (it takes about a second)")
-    ap.add_argument("--out", default="reports/fig13_march_degree")
-    ap.add_argument("--seed", type=int, default=13)
+    ap = report_parser(__doc__, "fig13_march_degree", "same as the full run (it takes about a second)", seed=13)
     ap.add_argument("--train-members", type=int, default=4, help="population members per training degree (plus the canonical walker)")
     args = ap.parse_args()
     from scipy.stats import spearmanr
@@ -52,14 +49,9 @@ def main() -> None:
            "targets": {"spearman": ">= 0.95", "rms": "<= 0.1"}, "passed": bool(rho >= 0.95 and rms <= 0.1),
            "hyper_parameters": model.hyper_}
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "fig13_march_degree.json").write_text(json.dumps(doc, indent=2))
+    write_report_json(out, "fig13_march_degree", doc)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(np.arange(len(tests)), est, "o", color="0.4", label="estimated")
     ax.plot(np.arange(len(tests)), true, "k_", ms=14, label="executed degree")

@@ -7,38 +7,25 @@ prototypes; the networks of all styles are mixed with the thresholded D_k.
 Test: seeded population members at random views within +-25 deg.
 Target: RMS error <= 1 deg for each angle.
 
-    .venv/bin/python scripts/fig11_view_angles.py [--quick] [--out reports/fig11_view_angles]
+    .venv/bin/python scripts/paper/fig11_view_angles.py [--quick] [--out reports/fig11_view_angles]
 """
 from __future__ import annotations
 
-import argparse
-import json
 from pathlib import Path
 
 import numpy as np
-from fig8_weights import paper_prototypes, test_patterns
 
-
-def training_grid(n: int = 5, limit: float = 25.0):
-    from vision_motion.walker import walker_pattern
-
-    g = np.linspace(-limit, limit, n)
-    return [walker_pattern("walk", azimuth=float(a), elevation=float(e)).replace(params={"azimuth_deg": float(a), "elevation_deg": float(e)})
-            for a in g for e in g]
+from vision_motion.evaluation import paper_prototypes, paper_test_patterns, paper_view_grid, pyplot, report_parser, write_report_json
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="27 test patterns instead of 108")
-    ap.add_argument("--out", default="reports/fig11_view_angles")
-    ap.add_argument("--seed", type=int, default=11)
-    args = ap.parse_args()
+    args = report_parser(__doc__, "fig11_view_angles", "27 test patterns instead of 108", seed=11).parse_args()
     from vision_motion.model import MorphableModel
 
     protos = paper_prototypes()
-    grid = training_grid()
+    grid = paper_view_grid()
     model = MorphableModel().fit(protos + grid, prototypes=np.arange(len(protos)))
-    tests = test_patterns(27 if args.quick else 108, args.seed, styles=("walk",))
+    tests = paper_test_patterns(27 if args.quick else 108, args.seed, styles=("walk",))
     true = np.array([[p.params["azimuth_deg"], p.params["elevation_deg"]] for p in tests])
     res = model.analyse_batch(tests)
     est = np.array([[r["azimuth_deg"], r["elevation_deg"]] for r in res], float)
@@ -50,14 +37,9 @@ def main() -> None:
            "classified_walk": int(labels_ok), "target": "RMS <= 1 deg each", "passed": bool((rms <= 1.0).all()),
            "true": true.tolist(), "estimated": est.tolist(), "n_training_views": len(grid), "hyper_parameters": model.hyper_}
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "fig11_view_angles.json").write_text(json.dumps(doc, indent=2))
+    write_report_json(out, "fig11_view_angles", doc)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(10, 5.5), sharex=True)
     order = np.argsort(true[:, 0])
     for ax, j, name in ((axes[0], 0, "azimuth (side) phi"), (axes[1], 1, "elevation (up/down) theta")):

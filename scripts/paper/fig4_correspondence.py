@@ -26,13 +26,10 @@ map: "dense-ref" (DP against the dense reference) and "dense" (DP with both
 cycles dense). The first three run the product (correspond_batch); the two
 variants are research code kept in this script (``variant_fields``).
 
-    .venv/bin/python scripts/fig4_correspondence.py [--quick] [--lam L] [--out reports/fig4_correspondence]
+    .venv/bin/python scripts/paper/fig4_correspondence.py [--quick] [--lam L] [--out reports/fig4_correspondence]
 """
 from __future__ import annotations
 
-import argparse
-import itertools
-import json
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +38,8 @@ from vision_motion import walker_pattern
 from vision_motion.camera import parallel_project
 from vision_motion.containers import N_STEPS, Correspondence, cycle_at, step_phases
 from vision_motion.correspondence import DEFAULT_LAMBDA, DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE, centroid_reference, correspond_batch, warp_at
-from vision_motion.markers import HEAD, HIP, MARKER_INDEX, N_MARKERS
+from vision_motion.evaluation import pyplot, report_parser, save_figure, write_report_json
+from vision_motion.markers import HEAD, HIP, MARKER_INDEX
 from vision_motion.walker import body_joints, sample_params
 
 STYLES = (("walk", 0.0), ("run", 0.0), ("limp", 0.0), ("march", 0.5), ("march", 1.0))
@@ -210,13 +208,10 @@ def summarise(rows: list[dict], name: str) -> dict:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="two views, same-view pairs only")
+    ap = report_parser(__doc__, "fig4_correspondence", "two views, same-view pairs only")
     ap.add_argument("--lam", type=float, default=DEFAULT_LAMBDA)
-    ap.add_argument("--out", default="reports/fig4_correspondence")
     args = ap.parse_args()
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
 
     views = VIEWS[:2] if args.quick else VIEWS
     protos = [(s, m, az, el) for (az, el) in views for (s, m) in STYLES]
@@ -251,7 +246,7 @@ def main() -> int:
     example = fig4_example(pats, tr, fine, views[0], args.lam)
     payload = {"figure": "fig4_correspondence", "lam": args.lam, "upsample_default": DEFAULT_UPSAMPLE, "fine_factor": FINE,
                "goal": {"rms_pct": GOAL_RMS, "max_pct": GOAL_MAX}, "summary": summary, "pairs": results, "example": example}
-    (out / "fig4_correspondence.json").write_text(json.dumps(payload, indent=1))
+    write_report_json(out, "fig4_correspondence", payload, indent=1)
     plot(out / "fig4_correspondence.png", payload, views)
     print(f"wrote {out / 'fig4_correspondence.png'} and {out / 'fig4_correspondence.json'}")
     return 0
@@ -271,11 +266,7 @@ def fig4_example(pats: dict, tr: dict, fine: np.ndarray, view: tuple, lam: float
 
 
 def plot(path: Path, payload: dict, views: tuple) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     ex = payload["example"]
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.6))
     a = axes[0]
@@ -326,9 +317,7 @@ def plot(path: Path, payload: dict, views: tuple) -> None:
     c.set_yscale("log")
     c.set_title("accuracy between the grid steps")
     c.legend(fontsize=6, ncol=2, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

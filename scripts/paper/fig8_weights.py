@@ -5,39 +5,24 @@
 random views within +-25 deg. Reports the share of the absolute weight that
 falls on prototypes of the true style (target: mean >= 0.9 for MSRM).
 
-    .venv/bin/python scripts/fig8_weights.py [--quick] [--out reports/fig8_weights]
+    .venv/bin/python scripts/paper/fig8_weights.py [--quick] [--out reports/fig8_weights]
 """
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-STYLES = ("walk", "run", "limp")
-VIEWS = ((0.0, 0.0), (-25.0, 0.0), (25.0, 0.0), (0.0, -25.0), (0.0, 25.0))
-
-
-def paper_prototypes():
-    from vision_motion.walker import walker_pattern
-
-    return [walker_pattern(s, azimuth=a, elevation=e).replace(params={"azimuth_deg": a, "elevation_deg": e})
-            for s in STYLES for a, e in VIEWS]
-
-
-def test_patterns(n_per_style: int, seed: int, styles=STYLES, limit: float = 25.0):
-    """Seeded population members at uniformly random views within +-limit degrees."""
-    from vision_motion.walker import walker_pattern
-
-    rng = np.random.default_rng(seed)
-    out = []
-    for s in styles:
-        for i in range(n_per_style):
-            a, e = (float(v) for v in rng.uniform(-limit, limit, 2))
-            out.append(walker_pattern(s, azimuth=a, elevation=e, random_state=seed * 1000 + len(out)))
-    return out
+from vision_motion.evaluation import (
+    PAPER_STYLES,
+    PAPER_VIEWS,
+    paper_model,
+    paper_test_patterns,
+    pyplot,
+    report_parser,
+    write_report_json,
+)
 
 
 def true_share(C: np.ndarray, proto_labels, labels) -> np.ndarray:
@@ -47,16 +32,10 @@ def true_share(C: np.ndarray, proto_labels, labels) -> np.ndarray:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="12 test patterns instead of 48")
-    ap.add_argument("--out", default="reports/fig8_weights")
-    ap.add_argument("--seed", type=int, default=8)
-    args = ap.parse_args()
-    from vision_motion.model import MorphableModel
-
+    args = report_parser(__doc__, "fig8_weights", "12 test patterns instead of 48", seed=8).parse_args()
     n = 4 if args.quick else 16
-    model = MorphableModel().fit(paper_prototypes())
-    tests = test_patterns(n, args.seed)
+    model = paper_model()
+    tests = paper_test_patterns(n, args.seed)
     labels = [p.label for p in tests]
     t0 = time.perf_counter()
     C_ls = model.weights(tests, method="ls")
@@ -76,22 +55,17 @@ def main() -> None:
         "weights_ls": C_ls.tolist(), "weights_msrm": C_ms.tolist(), "hyper_parameters": model.hyper_,
     }
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "fig8_weights.json").write_text(json.dumps(res, indent=2))
+    write_report_json(out, "fig8_weights", res)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
     for ax, C, title in ((axes[0], C_ls, "least squares (eq. 8)"), (axes[1], C_ms, "MSRM (eq. 9)")):
         im = ax.imshow(np.abs(C).T, aspect="auto", cmap="viridis", vmin=0, vmax=1, interpolation="nearest")
         ax.set_title(f"{title}: true-style share {true_share(C, model.labels_, labels).mean():.2f}")
         ax.set_xlabel("test pattern (W | R | L)")
-        for k in range(1, len(STYLES)):
+        for k in range(1, len(PAPER_STYLES)):
             ax.axvline(k * n - 0.5, color="w", lw=1)
-            ax.axhline(k * len(VIEWS) - 0.5, color="w", lw=1)
+            ax.axhline(k * len(PAPER_VIEWS) - 0.5, color="w", lw=1)
     axes[0].set_yticks(range(len(model.names_)), model.names_, fontsize=7)
     axes[0].set_ylabel("prototype")
     fig.colorbar(im, ax=axes, label="|c_p|", shrink=0.8)

@@ -1,0 +1,287 @@
+"""Real motion capture through the pipeline: the renderings, the limp of a real walk and the statistics.
+
+What ``scripts/eval_real_motion.py`` evaluates and how it scores it, importable so that tests check it:
+the settings (:func:`real_motion_args`) and the list of renderings (:func:`real_motion_items`), the
+footnote-3 limp made from a real walk (:func:`limp_motion`), the heading truth of a rendered motion
+(:func:`heading_truth`), and the statistics over clips (leave-one-clip-out folds, whole-clip bootstrap,
+direction errors, the heading floor). Nothing here prints.
+
+Data credits (keep them with any output): :data:`REAL_CREDITS`.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+_CHECKOUT = Path(__file__).resolve().parents[2]  # the source checkout; the motion capture lies beside it (../shared/mocap)
+
+REAL_CLASSES = ("walk", "run")
+"""The classes of the walk-vs-run decision."""
+
+REAL_CREDITS = ("Data: Bandai-Namco Research Motion Dataset (CC BY-NC 4.0; Kobayashi et al., arXiv:2306.08861, 2023). "
+                "CMU Graphics Lab Motion Capture Database: \"The data used in this project was obtained from mocap.cs.cmu.edu. "
+                "The database was created with funding from NSF EIA-0196217.\"")
+"""Credits of the motion-capture data sets."""
+
+REAL_MORPH_CLIPS = ("walk/dataset-2_walk_normal_001.bvh", "run/dataset-2_run_normal_001.bvh")
+"""The real walk and run that are morphed (kept by ``--quick``)."""
+
+OTHER_SKIP = ("walk-back",)  # walking backwards is not a heading test
+
+# --------------------------------------------------------------------------- settings and renderings
+
+
+def real_motion_items(args: argparse.Namespace) -> list[dict]:
+    """Every rendering of the evaluation.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Settings from :func:`real_motion_args` (``mocap``, ``quick``, ``directions``, ``limp_directions``).
+
+    Returns
+    -------
+    list of dict
+        ``clip`` (path relative to ``args.mocap``), ``kind`` (straight / limp / other), ``true`` label and
+        ``direction`` in degrees toward the camera (None = as recorded).
+    """
+    walks = sorted((args.mocap / "walk").glob("*.bvh"))
+    runs = sorted((args.mocap / "run").glob("*.bvh"))
+    others = [p for p in sorted((args.mocap / "other").glob("*.bvh")) if not any(s in p.name for s in OTHER_SKIP)]
+    if args.quick:
+        keep = lambda ps, k: [p for p in ps if p.relative_to(args.mocap).as_posix() in REAL_MORPH_CLIPS] + [p for p in ps if p.relative_to(args.mocap).as_posix() not in REAL_MORPH_CLIPS][:k]  # noqa: E731
+        walks, runs, others = keep(walks, 2), keep(runs, 2), [p for p in others if "walk-left" in p.name]
+    rel = lambda p: p.relative_to(args.mocap).as_posix()  # noqa: E731
+    out = [{"clip": rel(p), "kind": "straight", "true": lab, "direction": float(d)}
+           for lab, ps in (("walk", walks), ("run", runs)) for p in ps for d in args.directions]
+    out += [{"clip": rel(p), "kind": "limp", "true": "limp", "direction": float(d)} for p in walks for d in args.limp_directions]
+    out += [{"clip": rel(p), "kind": "other", "true": "walk", "direction": d} for p in others for d in (None, 0.0, 30.0)]
+    return out
+
+
+def rendering_tag(it: dict, args: argparse.Namespace) -> str:
+    """The file stem of one rendering of :func:`real_motion_items` (clip, kind, direction, elevation)."""
+    d = "rec" if it["direction"] is None else f"{it['direction']:+.0f}"
+    return f"{Path(it['clip']).stem}_{it['kind']}_{d}_e{args.elevation:+.0f}"
+
+
+def limp_motion(motion, args: argparse.Namespace):
+    """The real walk time-warped by the footnote-3 function within each of its gait cycles.
+
+    The cycles are found by ``make_pattern`` on the projected truth at direction 0 (phase
+    ``p(t) = (t - start_frame) / period_frames``, ``start_frame`` = phase 0 of the walker reference = the
+    warp's fixed point); the 3-D joints are resampled in time,
+    ``joints_limp(t) = joints(start + period * limp_warp(p(t)))`` (linear interpolation; frames outside the
+    clip clamped).
+
+    Returns
+    -------
+    (Motion, dict)
+        The warped motion and ``limp_period_frames``, ``limp_start_frame``, ``limp_cycles_from``.
+    """
+    from vision_motion.containers import Trajectories
+    from vision_motion.preprocess import make_pattern
+    from vision_motion.walker import limp_warp
+
+    clip = plan_real_clip(motion, "walk", 0.0, args)
+    px, _ = clip.camera.project(np.asarray(clip.motion.joints3d))
+    pat = make_pattern(Trajectories(points=px, visible=np.ones(px.shape[:2], bool), fps=float(motion.fps), frame_size=tuple(args.size)))
+    period, start = float(pat.meta["period_frames"]), float(pat.meta["start_frame"])
+    n = motion.n_frames
+    t = np.arange(n, dtype=float)
+    src = np.clip(start + period * limp_warp((t - start) / period), 0, n - 1)
+    lo = np.floor(src).astype(int)
+    hi = np.minimum(lo + 1, n - 1)
+    f = (src - lo)[:, None, None]
+    j = np.asarray(motion.joints3d)
+    warped = (1 - f) * j[lo] + f * j[hi]
+    info = {"limp_period_frames": period, "limp_start_frame": start, "limp_cycles_from": "make_pattern on the projected truth at direction 0"}
+    return motion.replace(joints3d=warped), info
+
+
+def plan_real_clip(motion, label, direction, args: argparse.Namespace):
+    """``render.plan_motion_clip`` of ``motion`` with the evaluation's camera, size, noise and seed (``args``)."""
+    from vision_motion.render import plan_motion_clip
+
+    return plan_motion_clip(motion, label=label, direction=direction, elevation=args.elevation, size=tuple(args.size),
+                            noise=args.noise, seed=args.seed)
+
+
+def heading_truth(clip, frames: tuple[int, int] | None = None) -> dict:
+    """Travel and facing of the rendered 3-D motion in degrees toward the camera, averaged over ``frames``
+    ``[first, last]`` (the frames the pattern used) or, if None, the middle half of the clip."""
+    from vision_motion.bvh import estimate_heading
+
+    h = estimate_heading(np.asarray(clip.motion.joints3d), float(clip.motion.fps))
+    n = len(h.facing_deg)
+    mid = slice(n // 4, max(3 * n // 4, n // 4 + 1)) if frames is None else slice(int(frames[0]), int(frames[1]) + 1)
+    trav = h.travel_deg[mid]
+    trav = trav[np.isfinite(trav)]
+    # yaw (+ = counter-clockwise from above, 0 = +x) -> direction toward the camera (+z): -yaw
+    return {"travel_toward_camera_deg": float(-np.mean(trav)) if trav.size else None,
+            "facing_toward_camera_deg": float(-np.mean(h.facing_deg[mid])),
+            "travel_vs_facing_deg": h.travel_vs_facing_deg(), "heading_change_deg": h.heading_change_deg}
+
+
+def _size(text: str) -> tuple[int, int]:
+    w, h = text.lower().split("x")
+    return int(w), int(h)
+
+
+def real_motion_args(argv: list[str] | None = None, *, description: str | None = None) -> argparse.Namespace:
+    """The settings of ``scripts/eval_real_motion.py`` from its command line ``argv``.
+
+    ``--quick`` narrows the directions, prototypes and sigmas and defaults to the projected truth;
+    ``cache`` (the folder of the raw tracks) is derived from ``out``, ``source``, ``head_offset`` and ``noise``.
+    """
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--mocap", type=Path, default=_CHECKOUT.parent / "shared" / "mocap")
+    ap.add_argument("--out", type=Path, default=_CHECKOUT / "reports" / "eval_real_motion")
+    ap.add_argument("--quick", action="store_true", help="3 walks, 3 runs, the diagonal walk, directions -30 and 30, truth source")
+    ap.add_argument("--source", choices=("video", "truth"), default=None, help="default video (truth with --quick)")
+    ap.add_argument("--directions", type=float, nargs="+", default=[-45, -30, -15, 0, 15, 30, 45])
+    ap.add_argument("--limp-directions", type=float, nargs="+", default=[0.0, 30.0])
+    ap.add_argument("--proto-directions", type=float, nargs="+", default=[-45.0, 0.0, 45.0],
+                    help="directions whose real patterns are prototypes in the main real-prototype variant")
+    ap.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.05],
+                    help="discrimination widths compared (first = main; 0.3 was tried: D_k nearly flat, every run read as walk)")
+    ap.add_argument("--cadence-weights", type=float, nargs="+", default=[0.0, 1.0, 2.0, 4.0, 8.0],
+                    help="exponents of the cadence likelihood in the diagnostic sweep a2 (0 = no prior)")
+    ap.add_argument("--nested-weights", type=float, nargs="+", default=[0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0],
+                    help="grid of w for the nested leave-one-clip-out choice a3")
+    ap.add_argument("--example-directions", type=float, nargs="*", default=[60.0],
+                    help="heading diagnostic: the built-in training set refitted with its network examples spanning +-D deg")
+    ap.add_argument("--diag-population", type=int, nargs="*", default=[140],
+                    help="heading diagnostic: the built-in training set refitted with this many population members per style")
+    ap.add_argument("--elevation", type=float, default=0.0)
+    ap.add_argument("--head-offset", type=float, default=0.1, help="metres beyond the Head joint (default 0.1)")
+    ap.add_argument("--size", type=_size, default=(640, 480))
+    ap.add_argument("--noise", type=float, default=2.0)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--jobs", type=int, default=2, help="parallel render+track workers")
+    ap.add_argument("--no-cache", action="store_true", help="render and track again even if the tracks are cached")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.directions, args.limp_directions, args.proto_directions, args.sigmas = [-30.0, 30.0], [30.0], [-30.0, 30.0], args.sigmas[:1]
+        args.source = args.source or "truth"
+    args.source = args.source or "video"
+    args.cache = args.out / f"tracks_{args.source}_h{args.head_offset:g}_n{args.noise:g}_v2"
+    return args
+
+
+# --------------------------------------------------------------------------- statistics
+
+
+def score_rows(its: list[dict], results: list[dict], classes=REAL_CLASSES) -> list[dict]:
+    """One row per item: its truth, the predicted class among ``classes`` (largest D_k), D_k and the margin
+    ``D_true - D_other`` (the best other class), and the direction estimate."""
+    rows = []
+    for it, res in zip(its, results):
+        s = {k: float(v) for k, v in res["scores"].items()}
+        pred = max(classes, key=lambda c: s.get(c, 0.0))
+        other = max((c for c in classes if c != it["true"]), key=lambda c: s.get(c, 0.0))
+        rows.append({"clip": it["clip"], "kind": it["kind"], "true": it["true"], "direction_deg": it["direction"],
+                     "label": res["label"], "pred": pred, "scores": s, "margin": s.get(it["true"], 0.0) - s.get(other, 0.0),
+                     "direction_est_deg": res.get("direction_deg")})
+    return rows
+
+
+def clip_bootstrap_ci(rows: list[dict], n_boot: int = 2000, seed: int = 0) -> list[float]:
+    """95 % interval of the accuracy with whole clips resampled (the renderings of one clip are not independent,
+    so the clip is the unit of resampling)."""
+    by_clip: dict[str, list[bool]] = {}
+    for r in rows:
+        by_clip.setdefault(r["clip"], []).append(r["pred"] == r["true"])
+    hits = np.array([sum(v) for v in by_clip.values()], float)
+    counts = np.array([len(v) for v in by_clip.values()], float)
+    pick = np.random.default_rng(seed).integers(0, len(hits), size=(n_boot, len(hits)))
+    acc = hits[pick].sum(1) / counts[pick].sum(1)
+    return [float(np.quantile(acc, 0.025)), float(np.quantile(acc, 0.975))]
+
+
+def summarise_rows(rows: list[dict], classes=REAL_CLASSES, n_failed: int = 0) -> dict:
+    """Accuracy (with its clip-bootstrap interval), smallest margin, confusion and the wrong renderings of ``rows``."""
+    out: dict = {"n": len(rows), "n_no_pattern": n_failed}
+    if not rows:
+        return out
+    out["accuracy"] = float(np.mean([r["pred"] == r["true"] for r in rows]))
+    out["accuracy_ci95_clip_bootstrap"] = clip_bootstrap_ci(rows)
+    out["smallest_margin"] = float(min(r["margin"] for r in rows))
+    out["confusion"] = {t: {p: sum(1 for r in rows if r["true"] == t and r["pred"] == p) for p in classes} for t in classes}
+    out["errors"] = [f"{r['clip']}@{r['direction_deg']:+.0f}->{r['pred']}" for r in rows if r["pred"] != r["true"]]
+    return out
+
+
+def leave_one_clip_out(its: list[dict], fit_predict, key=lambda it: it["clip"]) -> list[dict]:
+    """Leave-one-clip-out: ``fit_predict(train_items, test_items) -> list of result dicts`` per held-out clip."""
+    results: dict[int, dict] = {}
+    for clip in sorted({key(it) for it in its}):
+        test = [i for i, it in enumerate(its) if key(it) == clip]
+        train = [i for i, it in enumerate(its) if key(it) != clip]
+        for i, r in zip(test, fit_predict([its[j] for j in train], [its[j] for j in test])):
+            results[i] = r
+    return [results[i] for i in range(len(its))]
+
+
+def direction_stats(rows: list[dict]) -> dict:
+    """RMS, bias, debiased RMS, largest error and share within 5 degrees of the direction estimates of ``rows``."""
+    e = np.array([r["direction_est_deg"] - r["direction_deg"] for r in rows if r.get("direction_est_deg") is not None], float)
+    if not e.size:
+        return {"n": 0}
+    return {"n": int(e.size), "rms_deg": float(np.sqrt(np.mean(e**2))), "bias_deg": float(e.mean()),
+            "rms_debiased_deg": float(np.std(e)), "max_abs_deg": float(np.abs(e).max()),
+            "within_5_deg": float(np.mean(np.abs(e) <= 5))}
+
+
+def label_rows(its, labels, classes=REAL_CLASSES):
+    """Rows of :func:`score_rows` for a method that gives labels only (no D_k: margin NaN)."""
+    return [{"clip": it["clip"], "kind": it["kind"], "true": it["true"], "direction_deg": it["direction"], "pred": str(lb),
+             "label": str(lb), "margin": float("nan")} for it, lb in zip(its, labels)]
+
+
+def summarise_labels(rows, classes=REAL_CLASSES, n_failed=0):
+    """:func:`summarise_rows` without the margin (label-only methods)."""
+    s = summarise_rows(rows, classes, n_failed)
+    s.pop("smallest_margin", None)
+    return s
+
+
+def heading_floor(pairs: list[tuple[dict, dict]]) -> dict:
+    """What is left of the built-in model's heading error once every error common to a rendered direction is gone.
+
+    ``pairs``: (item, result) of the straight walks. Returned:
+
+    - per clip: RMS error and the line ``est = gain * true + offset`` fitted over its directions (a subject's
+      gait reads as a larger or smaller view angle at every direction);
+    - "per-direction bias removed": RMS after subtracting the mean error of each rendered direction. It uses the
+      truth of the clip itself, so it is a lower bound for any correction that depends on the estimate alone
+      (shrinkage at the ends, a constant offset), not an estimator;
+    - "affine recalibration, leave one clip out": ``true ~ a * est + b`` fitted on the other clips, applied to
+      the held-out one -- an estimator, trained on real walks.
+    """
+    e_rows = [(it["clip"], float(it["direction"]), float(r["direction_deg"])) for it, r in pairs if r.get("direction_deg") is not None]
+    if len(e_rows) < 4:
+        return {"n": len(e_rows)}
+    clip = np.array([c for c, _, _ in e_rows])
+    true = np.array([t for _, t, _ in e_rows])
+    est = np.array([e for _, _, e in e_rows])
+    err = est - true
+    per_dir = {d: float(err[true == d].mean()) for d in np.unique(true)}
+    resid = err - np.array([per_dir[d] for d in true])
+    recal = np.full_like(est, np.nan)
+    for c in np.unique(clip):
+        o, t = clip != c, clip == c
+        if np.ptp(est[o]) > 0:
+            a, b0 = np.polyfit(est[o], true[o], 1)
+            recal[t] = a * est[t] + b0
+    clips = {}
+    for c in np.unique(clip):
+        t = clip == c
+        g, off = np.polyfit(true[t], est[t], 1) if np.ptp(true[t]) > 0 else (float("nan"), float("nan"))
+        clips[str(c)] = {"n": int(t.sum()), "rms_deg": float(np.sqrt(np.mean(err[t] ** 2))), "gain": float(g), "offset_deg": float(off)}
+    return {"n": int(len(err)), "rms_deg": float(np.sqrt(np.mean(err ** 2))),
+           "per_direction_bias_removed_rms_deg": float(np.sqrt(np.mean(resid ** 2))),
+           "affine_recalibration_loo_rms_deg": float(np.sqrt(np.nanmean((recal - true) ** 2))),
+           "per_direction_mean_error_deg": {f"{d:+.0f}": v for d, v in per_dir.items()}, "clips": clips}
