@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?=
 
-.PHONY: all install demo test test-all bench clean
+.PHONY: all install demo test test-all bench paper clean
 
 all: test
 
@@ -39,6 +39,16 @@ bench: $(STAMP)
 	$(PY) scripts/bench_patterns.py --quick
 	$(PY) scripts/bench_symmetry.py --quick --part synthetic
 	$(PY) scripts/bench_batch.py --clips 4
+
+# The paper's figures and Table I in their quick modes (about two minutes in all, most of it
+# rendering and tracking the clips of Figs. 10 and 12), each writing its JSON and PNG to
+# reports/<name>; run a script without --quick for the figures the README quotes.
+PAPER := fig4_correspondence fig5_limp_warp table1_naturalness fig8_weights fig9_classification \
+         fig10_video_classification fig11_view_angles fig12_direction fig13_march_degree
+
+paper: $(STAMP)
+	@for name in $(PAPER); do echo "== scripts/paper/$$name.py --quick"; \
+	  $(PY) scripts/paper/$$name.py --quick || exit 1; done
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache
