@@ -62,10 +62,8 @@ DISTANCE_PER_EXTENT: float = 6.0
 """Camera distance chosen by :func:`frame_camera`, in diagonals of the bounding box of the clip's
 points: every point is seen within ``asin(1 / (2 * 6))`` = 4.8 degrees of the direction to the box centre
 (a long lens, as gait labs use). The figure's size in the image does not depend on it (the focal length
-scales with the distance); the perspective error of the patterns does: the pattern of a perfect
-preprocessing (``perspective_oracle`` of ``scripts/bench_patterns.py``) differs from the
-parallel-projection pattern by at most 0.021 hip-head units at 2.5 diagonals, 0.010 at 5 and 0.0085
-at 6 (150 clips: directions -45..45, elevations -25..25, every style)."""
+scales with the distance); the perspective error of the patterns does (its part due to perspective
+alone is measured by ``perspective_oracle`` of ``scripts/bench_patterns.py``)."""
 
 
 def _angle(value: Any, name: str, limit: float = MAX_VIEW_ANGLE) -> float:

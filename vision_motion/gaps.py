@@ -97,8 +97,8 @@ cycle shows (measured by ``scripts/bench_tracking.py``)."""
 
 PERIODIC_MAX_RESIDUAL_PX: float = 0.4
 """A marker is filled from its Fourier series only if the series fits its visible samples to this RMS
-(pixels; tracking noise is about 0.1-0.2 px): above it the motion has features the series does not
-follow, and it would err in the gaps too."""
+(pixels; a few times the tracking noise, measured by ``scripts/bench_tracking.py``): above it the motion
+has features the series does not follow, and it would err in the gaps too."""
 
 PERIODIC_TRUNK_KINEMATIC: bool = True
 """The trunk markers (the head's children: hip and shoulders) keep their kinematic fill under

@@ -34,7 +34,7 @@ hip-head units (the units of :class:`~vision_motion.containers.Pattern`).
 one step costs as much as a spatial displacement of ``sqrt(lam)`` hip-head
 units summed in quadrature over the 12 points x 2 coordinates. Small ``lam``
 explains differences by time where possible, large ``lam`` by space
-(``scripts/fig5_limp_warp.py`` sweeps it). The paper's values are in unstated
+(``scripts/paper/fig5_limp_warp.py`` sweeps it). The paper's values are in unstated
 units and not comparable. The weight estimation of the recognition stage weighs
 temporal against spatial field errors the same way; ``lambda_a = lam`` keeps its
 units consistent.
@@ -53,7 +53,7 @@ dense sample, then eq. 17 on its two dense intervals). :func:`warp`,
 least-squares projection on ``sin(pi j t / 20)``, ``j = 1..K`` (a smooth time
 map with fixed ends) before ``xi`` is computed as the residual; the grid
 identity still holds exactly, and the 21-step fields then describe the motion
-*between* the steps far better (``scripts/fig4_correspondence.py`` measures it).
+*between* the steps far better (``scripts/paper/fig4_correspondence.py`` measures it).
 ``tau_modes=0`` keeps the raw eq. 17 result.
 
 Engine

@@ -50,7 +50,7 @@ def correspond(reference: Pattern | np.ndarray, pattern: Pattern | np.ndarray, l
         modes ``sin(pi j t / 20)`` (fixed ends) before the spatial shifts are
         computed; 0 = the raw result of eq. 17 (the paper). Smooth maps make
         the 21-step fields describe the movement between the steps far better
-        (``scripts/fig4_correspondence.py``).
+        (``scripts/paper/fig4_correspondence.py``).
 
     Returns
     -------

@@ -14,9 +14,9 @@ DEFAULT_LAMBDA: float = 0.01
 """Default space-time trade-off ``lam`` of eq. 11, in (hip-head units / step)^2.
 
 Calibrated on the synthetic walker so that differences between styles give
-substantial temporal *and* spatial shifts (``scripts/fig5_limp_warp.py``) and
+substantial temporal *and* spatial shifts (``scripts/paper/fig5_limp_warp.py``) and
 the prototypes re-warp accurately between the grid steps
-(``scripts/fig4_correspondence.py``). Use about 1e-4 to explain a pure time
+(``scripts/paper/fig4_correspondence.py``). Use about 1e-4 to explain a pure time
 warp entirely by temporal shifts."""
 
 DEFAULT_UPSAMPLE: int = 4
@@ -26,7 +26,7 @@ interpolation; see :mod:`vision_motion.correspondence`); 1 = the paper's linear 
 DEFAULT_TAU_MODES: int = 3
 """Default number of sine modes of the smooth time map (0 = the paper's raw
 temporal shifts): the fewest with which the walker prototypes re-warp to the
-accuracy goal between the grid steps, measured by ``scripts/fig4_correspondence.py``."""
+accuracy goal between the grid steps, measured by ``scripts/paper/fig4_correspondence.py``."""
 
 MAX_UPSAMPLE: int = 16
 """Largest accepted ``upsample``."""

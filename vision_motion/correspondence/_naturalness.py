@@ -17,7 +17,7 @@ from ._checks import DIM, check_upsample, check_weights, points
 NATURALNESS_THRESHOLD: float = 0.035
 """Score (hip-head units) above which :func:`naturalness` flags a combination: it
 separates the blends that Table I calls natural from those at very different
-styles and views, calibrated on walker prototypes by ``scripts/table1_naturalness.py``."""
+styles and views, calibrated on walker prototypes by ``scripts/paper/table1_naturalness.py``."""
 
 _TRUNK_NAMES = (("head", "hip"), ("left_shoulder", "right_shoulder"))
 

@@ -59,7 +59,7 @@ MSRM weights lie on the simplex, ``|c - c^r| <= sqrt(2)``; since
 with the weight on class-``k`` prototypes. Narrow enough that test patterns
 between the prototypes' views keep the true class's ``D_k`` near 1, where wider
 widths drift the scores toward the class shares of the prototypes (measured by
-``scripts/fig9_classification.py``)."""
+``scripts/paper/fig9_classification.py``)."""
 
 MIRROR_SIGNS: dict[str, float] = {"direction_deg": -1.0, "azimuth_deg": -1.0, "elevation_deg": -1.0, "march_degree": 1.0}
 """How each estimated parameter maps under :func:`mirror_body` (see ``mirror_styles`` of :class:`MorphableModel`)."""

@@ -66,7 +66,8 @@ class HeadingEstimate:
         """Mean facing over the last ``window`` frames minus over the first (+ = turned left).
 
         Averaging over about one stride removes the trunk's sway within the
-        cycle, which otherwise adds up to +-20 degrees in runs.
+        cycle, largest in runs (``scripts/inspect_mocap.py`` compares the
+        result with the data set's own figures).
         """
         k = max(1, min(self.window, self.facing_raw_deg.shape[0]))
         return float(self.facing_raw_deg[-k:].mean() - self.facing_raw_deg[:k].mean())
