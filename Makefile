@@ -40,7 +40,7 @@ bench: $(STAMP)
 	$(PY) scripts/bench_symmetry.py --quick --part synthetic
 	$(PY) scripts/bench_batch.py --clips 4
 
-# The paper's figures and Table I in their quick modes (about two minutes in all, most of it
+# The paper's figures and Table I in their quick modes (about 90 s in all when the machine is idle, most of it
 # rendering and tracking the clips of Figs. 10 and 12), each writing its JSON and PNG to
 # reports/<name>; run a script without --quick for the figures the README quotes.
 PAPER := fig4_correspondence fig5_limp_warp table1_naturalness fig8_weights fig9_classification \
