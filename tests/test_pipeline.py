@@ -81,12 +81,13 @@ def test_fill_trajectories_is_the_chain_of_load_trajectories(tmp_path):
     traj = raw.replace(points=pts, visible=vis)
     path = containers.save(tmp_path / "clip.tracks.npz", traj)
     np.testing.assert_array_equal(pipeline.load_trajectories(path).points, fill_trajectories(traj).points)
-    rebuilt = rebuild_hidden(traj)
+    period = pipeline.clip_period(traj)
+    rebuilt = rebuild_hidden(traj, period_frames=period)
     short = np.isnan(traj.points).any(-1) & ~rebuilt.filled
     assert short.any() and np.isnan(rebuilt.points[short]).all()
     assert rebuilt.filled[10:40, MARKER_INDEX["left_knee"]].all()   # the long gap, from the partner
     assert np.isnan(rebuilt.points[50:53, MARKER_INDEX["right_wrist"]]).all()   # the short one, left to fill_gaps
-    np.testing.assert_array_equal(fill_trajectories(traj).points, fill_gaps(rebuilt, method=FILL_METHOD).points)
+    np.testing.assert_array_equal(fill_trajectories(traj).points, fill_gaps(rebuilt, method=FILL_METHOD, period=period).points)
 
 
 def _count_estimates(monkeypatch):
@@ -104,35 +105,42 @@ def _count_estimates(monkeypatch):
     return seen
 
 
-def test_the_period_is_estimated_once_per_version_of_the_tracks(monkeypatch):
-    """The product chain of one clip (tracks with gaps -> filled tracks -> pattern) estimates the period once
-    for each version of the tracks a stage sees: the raw tracks (symmetry, hip and partner stages share it),
-    the kinematically filled ones (periodic gap filling) and the final ones (make_pattern) -- never twice
-    on the same points; given a period (one for the clip, pipeline.clip_period), once in all."""
-    from vision_motion.preprocess import make_pattern
-
+def test_the_filling_chain_estimates_the_period_once(monkeypatch):
+    """fill_trajectories estimates the gait period once (pipeline.clip_period of the raw tracks) for all its
+    stages (hip, partner, periodic gap filling); given a period, it estimates none."""
     raw = pipeline.load_trajectories(WALK, fill=False)
     assert np.isnan(raw.points).any()
     seen = _count_estimates(monkeypatch)
-    default = make_pattern(pipeline.fill_trajectories(raw))
-    assert len(seen) == 3
-    assert not any(np.array_equal(a, b, equal_nan=True) for i, a in enumerate(seen) for b in seen[i + 1:])
-    seen.clear()
-    period = pipeline.clip_period(raw)
-    once = make_pattern(pipeline.fill_trajectories(raw, period_frames=period), period_frames=period)
+    default = pipeline.fill_trajectories(raw)
     assert len(seen) == 1
-    assert np.abs(once.points - default.points).max() < 0.01 and abs(once.period_s / default.period_s - 1) < 1e-3
+    seen.clear()
+    given = pipeline.fill_trajectories(raw, period_frames=pipeline.clip_period(raw))
+    assert len(seen) == 1  # the clip_period call itself
+    np.testing.assert_array_equal(default.points, given.points)
 
 
-def test_load_pattern_passes_the_period_down(monkeypatch, tmp_path):
+@pytest.mark.parametrize("given", [False, True])
+def test_load_pattern_estimates_the_period_once_per_clip(monkeypatch, tmp_path, given):
+    """The product path (every command that takes a clip) estimates the gait period once per clip and passes
+    it to every filling stage and to the normalisation; a given period is used as it is."""
     from vision_motion import containers
 
     path = tmp_path / "walk.tracks.npz"
     raw = pipeline.load_trajectories(WALK, fill=False)
     containers.save(path, raw)
+    period = pipeline.clip_period(raw)
+    assert pipeline.load_trajectories(WALK).meta["period_frames"] == period
     seen = _count_estimates(monkeypatch)
-    assert len(seen) == 0
-    pipeline.load_pattern(path, period_frames=pipeline.clip_period(raw))
-    assert len(seen) == 1
+    pat = pipeline.load_pattern(path, period_frames=period if given else None)
+    assert len(seen) == (0 if given else 1)
+    once = make_pattern_from(raw, period)
+    np.testing.assert_array_equal(pat.points, once.points)
     seen.clear()
     np.testing.assert_array_equal(pipeline.load_pattern(path).points, pipeline.load_pattern(WALK).points)
+
+
+def make_pattern_from(raw, period):
+    """The chain by hand with one period for every stage."""
+    from vision_motion.preprocess import make_pattern
+
+    return make_pattern(pipeline.fill_trajectories(raw, period_frames=period), period_frames=period)

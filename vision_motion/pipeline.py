@@ -69,8 +69,10 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
 
     ``max_gap``, ``method`` and ``period_frames`` are passed to
     :func:`fill_trajectories` (``method`` None = :data:`FILL_METHOD`;
-    ``max_gap`` None = no limit; ``period_frames`` None = the period of each
-    version of the tracks estimated once, where a stage needs it).
+    ``max_gap`` None = no limit; ``period_frames`` None = :func:`clip_period`
+    of the raw tracks, estimated once). Filled tracks carry the period in
+    ``meta["period_frames"]``, so a saved ``.tracks.npz`` gives the pattern
+    the video gives.
 
     A video is tracked accepting markers seen rarely or never
     (``min_fraction_visible=0``), then refused by
@@ -98,7 +100,9 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
     else:
         traj = containers.load(path, "trajectories")
     if fill and np.isnan(traj.points).any():
-        traj = fill_trajectories(traj, max_gap=max_gap, method=method, period_frames=period_frames)
+        period = clip_period(traj) if period_frames is None else period_frames
+        traj = fill_trajectories(traj, max_gap=max_gap, method=method, period_frames=period)  # one estimate
+        traj = traj.replace(meta={**traj.meta, "period_frames": float(period)})
     return traj
 
 
@@ -140,15 +144,13 @@ def fill_trajectories(traj: Trajectories, *, max_gap: int | None = None, method:
     """The whole filling chain of :func:`load_trajectories`: :func:`rebuild_hidden`, then
     :func:`vision_motion.gaps.fill_gaps` (``method`` None = :data:`FILL_METHOD`, ``max_gap`` None = no limit).
 
-    ``period_frames`` (frames) is used by every stage when given; None = each
-    version of the tracks a stage sees gets its period estimated once
-    (:func:`rebuild_hidden`; ``fill_gaps`` estimates it on the kinematically
-    filled tracks). Passing one period for the whole chain is not the default
-    because the stages see the tracks at different stages of filling and their
-    estimates differ slightly, which would change the results.
+    ``period_frames`` (frames) is used by every stage; None = :func:`clip_period`
+    of ``traj``, estimated once for the whole chain.
     """
     from .gaps import fill_gaps
 
+    if period_frames is None:
+        period_frames = clip_period(traj)
     return fill_gaps(rebuild_hidden(traj, period_frames=period_frames), max_gap=max_gap,
                      method=FILL_METHOD if method is None else method, period=period_frames)
 
@@ -176,8 +178,10 @@ def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, p
         Show a progress bar while tracking a video.
     period_frames : float, optional
         Gait period (frames) for every stage of the filling and the
-        normalisation (e.g. :func:`clip_period`); None = estimated once per
-        version of the tracks (see :func:`fill_trajectories`).
+        normalisation. None = :func:`clip_period` of the raw tracks (or the
+        period filled tracks carry), estimated once and passed down to every
+        stage, so that the filling and the normalisation of one clip work with
+        one period (make_pattern still refines it on the cycles it selects).
     """
     from . import containers
 
@@ -187,6 +191,8 @@ def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, p
     from .preprocess import make_pattern
 
     traj = load_trajectories(path, progress=progress, param=param, period_frames=period_frames)
+    if period_frames is None:
+        period_frames = traj.meta.get("period_frames") or clip_period(traj)
     pattern = make_pattern(traj, reference=reference, period_frames=period_frames)
     return pattern.replace(meta={**pattern.meta, "source": str(path)})
 
