@@ -95,3 +95,72 @@ def test_cycle_at_exact_on_grid_and_periodic(rng):
     sig = lambda p: np.sin(2 * np.pi * p) + 0.5 * np.cos(4 * np.pi * p)  # noqa: E731
     grid = sig(step_phases())
     np.testing.assert_allclose(cycle_at(grid, ph), sig(ph), atol=1e-12)
+
+
+# ---------------------------------------------------------------------------- headers and arrays of saved files
+
+_TRAJ_FIELDS = {"fps": 25.0, "frame_size": [64, 48], "meta": {}}
+
+
+def _saved(tmp_path, fields=None, arrays=None, header=None):
+    import json
+
+    arrays = {"points": np.zeros((40, P, 2)), "visible": np.ones((40, P), bool)} if arrays is None else arrays
+    header = header or {"kind": "trajectories", "schema_version": 1, "fields": _TRAJ_FIELDS if fields is None else fields}
+    p = tmp_path / "t.tracks.npz"
+    np.savez(p, header_json=np.array(json.dumps(header)), **arrays)
+    return p
+
+
+@pytest.mark.parametrize("fields, arrays, pattern", [
+    ({**_TRAJ_FIELDS, "evil": 1}, None, r"expected a trajectories file with only the header fields fps, frame_size, meta, got .* with 'evil'"),
+    ({"meta": {}}, None, r"expected a trajectories file with the header fields fps, got .* without fps"),
+    (None, {"visible": np.ones((40, P), bool)}, r"expected a trajectories file with the arrays points, visible, got .* without points"),
+    (None, {"points": np.zeros((40, P, 2)), "visible": np.ones((40, P), bool), "x": np.zeros(2)}, r"only the arrays .* with 'x'"),
+    ({**_TRAJ_FIELDS, "meta": [1, 2]}, None, r"expected a valid trajectories file, got .*t\.tracks\.npz, whose meta: expected a mapping"),
+    ({**_TRAJ_FIELDS, "frame_size": "640x480"}, None, r"t\.tracks\.npz, whose frame_size: expected a pair \(width, height\)"),
+    ({**_TRAJ_FIELDS, "frame_size": [640]}, None, r"whose frame_size: expected a pair"),
+    ({**_TRAJ_FIELDS, "fps": "abc"}, None, r"whose fps: expected a finite number, got 'abc'"),
+    (None, {"points": np.zeros((40, P, 3)), "visible": np.ones((40, P), bool)}, r"whose points: expected an array of shape"),
+])
+def test_load_refuses_bad_headers_naming_file_and_field(tmp_path, fields, arrays, pattern):
+    with pytest.raises(InputError, match=r"^input: .*" + pattern):
+        containers.load(_saved(tmp_path, fields, arrays))
+
+
+@pytest.mark.parametrize("header, pattern", [
+    ({"kind": "trajectories", "schema_version": "1", "fields": _TRAJ_FIELDS}, r"with a valid header \(kind, schema_version, fields\)"),
+    ({"kind": "trajectories", "schema_version": 1, "fields": [1]}, r"with a valid header"),
+    ({"kind": ["x"], "schema_version": 1, "fields": {}}, r"with a valid header"),
+])
+def test_load_refuses_malformed_headers(tmp_path, header, pattern):
+    with pytest.raises(InputError, match=pattern):
+        containers.load(_saved(tmp_path, header=header))
+
+
+def test_load_deep_header_and_damaged_zip(tmp_path):
+    p = tmp_path / "deep.npz"
+    np.savez(p, header_json=np.array("[" * 100_000 + "]" * 100_000), points=np.zeros(3))
+    with pytest.raises(InputError, match=r"expected JSON nested at most \d+ levels deep"):
+        containers.load(p)
+    good = containers.save(tmp_path / "g.tracks.npz", _traj(np.random.default_rng(0)))
+    raw = good.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(InputError, match=r"expected a valid NPZ file .*BadZipFile"):
+        containers.load(tmp_path / "cut.npz")
+
+
+def test_constructors_refuse_non_mappings_and_bad_scalars():
+    pts, vis = np.zeros((4, P, 2)), np.ones((4, P), bool)
+    with pytest.raises(InputError, match=r"^frame_size: expected a pair \(width, height\) of pixel counts, or None, got 'ab'"):
+        vm.Trajectories(points=pts, visible=vis, fps=25, frame_size="ab")
+    with pytest.raises(InputError, match=r"^frame_size: expected a value in \[1, inf\], got 0"):
+        vm.Trajectories(points=pts, visible=vis, fps=25, frame_size=(0, 480))
+    assert vm.Trajectories(points=pts, visible=vis, fps=25, frame_size=(640.0, np.int64(480))).frame_size == (640, 480)
+    with pytest.raises(InputError, match=r"^meta: expected a mapping \(dict\), got str"):
+        vm.Trajectories(points=pts, visible=vis, fps=25, meta="x")
+    with pytest.raises(InputError, match=r"^params: expected a mapping \(dict\), got list"):
+        vm.Pattern(points=np.zeros((S, P, 2)), params=[("a", 1.0)])
+    with pytest.raises(InputError, match=r"^cost: expected a number, got 'abc'"):
+        vm.Correspondence(tau=np.zeros(S), xi=np.zeros((S, P, 2)), cost="abc")
+    assert np.isnan(vm.Correspondence(tau=np.zeros(S), xi=np.zeros((S, P, 2)), lam=np.float64("nan")).lam)

@@ -96,9 +96,12 @@ def test_read_manifest_paths(folder, tmp_path):
 @pytest.mark.parametrize("lines, pattern", [
     (["path,label", "missing.pattern.npz,walk"], r"manifest\.csv:2: expected an existing input file, got .*missing\.pattern\.npz"),
     (["path,label", ",walk"], r"manifest\.csv:2: expected a path, got an empty path column"),
-    (["file,style", "b_run.pattern.npz,run"], r"manifest\.csv: expected a CSV with a header row containing 'path' and 'label', got no such columns"),
+    (["file,style", "b_run.pattern.npz,run"], r"manifest\.csv: expected a CSV with a header row containing 'path' and 'label', got the columns 'file', 'style'\. First line"),
     (["path,label"], r"manifest\.csv: expected a CSV with a header row containing 'path' and 'label', got no rows"),
     (["path,label,prototype", "b_run.pattern.npz,run,2"], r"manifest\.csv:2: prototype: expected 1/0 or true/false, got '2'"),
+    (["path,label,direction_deg", "b_run.pattern.npz,run,abc"], r"manifest\.csv:2: direction_deg: expected a finite number, got 'abc'"),
+    (["path,label,direction_deg", "b_run.pattern.npz,run,1e999"], r"manifest\.csv:2: direction_deg: expected a finite number, got inf"),
+    (["path,label", "b_run\0.pattern.npz,run"], r"manifest\.csv:2: expected a path without NUL bytes, got 'b_run\\x00\.pattern\.npz'"),
 ])
 def test_read_manifest_errors(folder, lines, pattern):
     with pytest.raises(InputError, match=pattern):
@@ -112,6 +115,26 @@ def test_read_manifest_not_utf8(folder):
         dataset.read_manifest(path)
 
 
+def test_read_manifest_accepts_a_byte_order_mark(folder):
+    """A spreadsheet's "CSV UTF-8" starts with a BOM; the header is still path,label."""
+    path = folder / "manifest.csv"
+    path.write_bytes("\ufeffpath,label,azimuth_deg\nb_run.pattern.npz,run,10\n".encode("utf-8"))
+    ds = dataset.read_manifest(path)
+    assert [(e.label, dict(e.params)) for e in ds] == [("run", {"azimuth_deg": 10.0})]
+
+
+def test_sidecar_non_numeric_and_deep_json(folder):
+    (folder / "b_run.json").write_text(json.dumps({"style": "run", "azimuth_deg": "abc"}))
+    with pytest.raises(InputError, match=r"b_run\.json: azimuth_deg: expected a finite number, got 'abc'"):
+        dataset.scan_folder(folder)
+    (folder / "b_run.json").write_text(json.dumps({"style": "run", "azimuth_deg": [1]}))
+    with pytest.raises(InputError, match=r"b_run\.json: azimuth_deg: expected a finite number, got \[1\]"):
+        dataset.scan_folder(folder)
+    (folder / "b_run.json").write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(InputError, match=r"b_run\.json: expected JSON nested at most \d+ levels deep"):
+        dataset.scan_folder(folder)
+
+
 def test_read_labelled_dispatch(folder, tmp_path):
     assert dataset.read_labelled(folder) == dataset.scan_folder(folder)
     path = _manifest(folder, ["path,label", "b_run.pattern.npz,run"])
@@ -120,6 +143,8 @@ def test_read_labelled_dispatch(folder, tmp_path):
         dataset.read_labelled(folder / "notes.txt")
     with pytest.raises(InputError, match=r"^source: expected an existing folder or \.csv manifest, got .*nope\. Check the path"):
         dataset.read_labelled(tmp_path / "nope")
+    with pytest.raises(InputError, match=r"^source: expected a path without NUL bytes"):
+        dataset.read_labelled(str(tmp_path / "no\0pe"))
 
 
 def test_load_patterns(folder):

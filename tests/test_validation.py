@@ -72,3 +72,49 @@ def test_output_path_checks(tmp_path):
     with pytest.raises(InputError, match=r"expected a file path, not a folder"):
         v.check_output_path(tmp_path, "-o")
     assert v.check_output_path(tmp_path / "x.npz").name == "x.npz"
+
+
+def test_numbers_in_messages_are_short():
+    with pytest.raises(InputError, match=r"^fps: expected a value in \(0, 240\], got 1e\+300\. Choose fps"):
+        v.check_number(1e300, "fps", low=0, high=240, low_inclusive=False)
+    with pytest.raises(InputError, match=r"^n: expected a value in \[1, 1000\], got 1e\+300\."):
+        v.check_number(1e300, "n", low=1, high=1000, integer=True)
+    with pytest.raises(InputError, match=r"got 0\.333333\. "):
+        v.check_number(1 / 3, "x", low=1)
+    assert str(v.fail("n", "fewer", 123456789)) == "n: expected fewer, got 123456789."
+    long = "x" * 500
+    assert len(str(v.fail("s", "short", "?"))) < 40 and len(v._short_repr(long)) < 120
+
+
+def test_nul_byte_in_a_path():
+    for check in (v.check_input_file, v.check_output_path):
+        with pytest.raises(InputError, match=r"^clip: expected a path without NUL bytes, got 'a\\x00b\.mp4'\. Remove"):
+            check("a\0b.mp4", "clip")
+
+
+def test_output_path_refuses_pipes_and_devices(tmp_path):
+    import os
+
+    fifo = tmp_path / "fifo.npz"
+    os.mkfifo(fifo)
+    with pytest.raises(InputError, match=r"^-o: expected a new or regular file, got .*fifo\.npz \(a named pipe\)"):
+        v.check_output_path(fifo, "-o")
+    with pytest.raises(InputError, match=r"\(a character device\)"):
+        v.check_output_path("/dev/null", "-o")
+    (tmp_path / "old.npz").write_bytes(b"x")
+    assert v.check_output_path(tmp_path / "old.npz").name == "old.npz"
+
+
+def test_output_is_not_an_input(tmp_path):
+    import os
+
+    src = tmp_path / "x.tracks.npz"
+    src.write_bytes(b"x")
+    for same in (src, tmp_path / "." / "x.tracks.npz", tmp_path / "sub" / ".." / "x.tracks.npz"):
+        (tmp_path / "sub").mkdir(exist_ok=True)
+        with pytest.raises(InputError, match=r"^output: expected a path other than the input, got .*x\.tracks\.npz \(the input"):
+            v.check_not_input(same, [None, tmp_path / "other.npz", src])
+    os.link(src, tmp_path / "hard.npz")
+    with pytest.raises(InputError, match=r"other than the input"):
+        v.check_not_input(tmp_path / "hard.npz", [src])
+    v.check_not_input(tmp_path / "new.npz", [src, None])

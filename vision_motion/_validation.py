@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -32,10 +33,21 @@ def fail(param: str, expected: str, got: Any, fix: str = "") -> InputError:
     fix : str, optional
         One sentence telling the user how to fix it.
     """
-    msg = f"{param}: expected {expected}, got {got}."
+    msg = f"{param}: expected {expected}, got {format_value(got)}."
     if fix:
         msg += f" {fix}"
     return InputError(msg, param=param)
+
+
+def format_value(value: Any) -> Any:
+    """A number as short text for a message (``{:.6g}``; whole numbers exact below 10**15); anything else unchanged."""
+    if isinstance(value, (bool, np.bool_)):
+        return value
+    if isinstance(value, (int, np.integer)):
+        return str(int(value)) if abs(int(value)) < 10**15 else f"{float(value):.6g}"
+    if isinstance(value, (float, np.floating)):
+        return f"{float(value):.6g}"
+    return value
 
 
 def check_choice(value: Any, param: str, choices: Iterable[Any], fix: str = "") -> Any:
@@ -67,13 +79,13 @@ def check_number(
         ok_type = ok_type and float(value).is_integer() if ok_type else False
     if not ok_type or not math.isfinite(float(value)):
         kind = "a whole number" if integer else "a finite number"
-        raise fail(param, kind, repr(value) if isinstance(value, str) else value, fix)
+        raise fail(param, kind, _short_repr(value) if isinstance(value, str) else value, fix)
     v = int(value) if integer else float(value)
     lo_ok = low is None or (v >= low if low_inclusive else v > low)
     hi_ok = high is None or (v <= high if high_inclusive else v < high)
     if not (lo_ok and hi_ok):
-        lo = "-inf" if low is None else f"{low:g}"
-        hi = "inf" if high is None else f"{high:g}"
+        lo = "-inf" if low is None else f"{low:.6g}"
+        hi = "inf" if high is None else f"{high:.6g}"
         rng = ("[" if low_inclusive else "(") + f"{lo}, {hi}" + ("]" if high_inclusive else ")")
         raise fail(param, f"a value in {rng}", v, fix or f"Choose {param} within {rng}.")
     return v
@@ -123,6 +135,11 @@ def check_array(
     return np.ascontiguousarray(out)
 
 
+def _short_repr(text: str, limit: int = 80) -> str:
+    """``repr`` of a user string, cut to about ``limit`` characters."""
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + f"... ({len(text)} characters)"
+
+
 def _shape_text(shape: Sequence[int | None]) -> str:
     """``(n, 12, 2)``-style text of an expected shape (``None`` = any length)."""
     return "(" + ", ".join("n" if s is None else str(s) for s in shape) + (",)" if len(shape) == 1 else ")")
@@ -139,9 +156,20 @@ def as_rng(random_state: Any) -> np.random.Generator:
     raise fail("random_state", "None, an int seed or a numpy Generator", type(random_state).__name__)
 
 
+def check_path(path: Any, param: str = "path") -> Path:
+    """Turn a str or path-like into a :class:`~pathlib.Path`, refusing what no file system accepts (a NUL byte)."""
+    try:
+        text = os.fspath(path)
+    except TypeError as exc:
+        raise fail(param, "a file path", type(path).__name__) from exc
+    if (b"\0" if isinstance(text, bytes) else "\0") in text:
+        raise fail(param, "a path without NUL bytes", _short_repr(os.fsdecode(text)), "Remove the NUL character from the name.")
+    return Path(text)
+
+
 def check_input_file(path: Any, param: str = "input", *, what: str = "file") -> Path:
     """Check that ``path`` names an existing, non-empty, readable regular file."""
-    p = Path(os.fspath(path))
+    p = check_path(path, param)
     if not p.exists():
         raise fail(param, f"an existing {what}", str(p), "Check the path and spelling.")
     if not p.is_file():
@@ -153,12 +181,47 @@ def check_input_file(path: Any, param: str = "input", *, what: str = "file") -> 
     return p
 
 
+_SPECIAL_FILES = ((stat.S_ISFIFO, "a named pipe"), (stat.S_ISCHR, "a character device"),
+                  (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
 def check_output_path(path: Any, param: str = "output") -> Path:
-    """Check that the folder of an output path exists and that the path is not a folder."""
-    p = Path(os.fspath(path))
+    """Check that the folder of an output path exists and that the path is new or a regular file.
+
+    A folder, a named pipe, a device or a socket at the path is refused:
+    outputs are written to a temporary file and renamed over the path, which
+    would replace such a node by a regular file.
+    """
+    p = check_path(path, param)
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise fail(param, "a path in an existing folder", str(p), f"Create the folder first: mkdir -p {parent}")
     if p.is_dir():
         raise fail(param, "a file path, not a folder", str(p), "Add a file name.")
+    try:
+        mode = p.stat().st_mode
+    except OSError:
+        return p  # new (or a dangling link, which the rename replaces)
+    for test, what in _SPECIAL_FILES:
+        if test(mode):
+            raise fail(param, "a new or regular file", f"{p} ({what})", "Name a regular file; vision-motion does not write into pipes or devices.")
     return p
+
+
+def check_not_input(output: Any, inputs: Iterable[Any], param: str = "output") -> None:
+    """Refuse an output path that names one of the ``inputs`` (same path, or the same file through a link).
+
+    ``None`` entries of ``inputs`` are skipped.
+    """
+    out = check_path(output, param)
+    for inp in inputs:
+        if inp is None:
+            continue
+        src = Path(os.fspath(inp))
+        try:
+            same = out.exists() and src.exists() and os.path.samefile(out, src)
+        except (OSError, ValueError):
+            same = False
+        if same or out.resolve() == src.resolve():
+            raise fail(param, "a path other than the input", f"{out} (the input {src})",
+                       "Choose another output name; vision-motion never writes over its input.")

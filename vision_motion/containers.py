@@ -31,9 +31,10 @@ from typing import Any
 
 import numpy as np
 
-from ._io import load_npz, save_npz, to_jsonable
+from ._io import header_object, load_npz, save_npz, to_jsonable
 from ._trig import trig_coefficients, trig_eval
 from ._validation import check_array, check_number, fail
+from .errors import InputError
 from .markers import N_MARKERS
 
 N_STEPS: int = 21
@@ -82,8 +83,35 @@ def _set(obj: Any, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
 
 
+def _mapping(m: Any, param: str) -> dict[Any, Any]:
+    """A copy of a mapping (``None`` -> empty), or a clear error for anything else."""
+    if m is None:
+        return {}
+    if not isinstance(m, Mapping):
+        raise fail(param, "a mapping (dict)", type(m).__name__)
+    return dict(m)
+
+
+def _real(value: Any, param: str) -> float:
+    """``float(value)`` for a real number (NaN and infinity allowed), a clear error for text or other objects."""
+    if isinstance(value, (str, bytes, bool, np.bool_)):
+        raise fail(param, "a number", repr(value))
+    try:
+        return float(value)
+    except (TypeError, ValueError) as exc:
+        raise fail(param, "a number", type(value).__name__) from exc
+
+
+def _frame_size(size: Any) -> tuple[int, int]:
+    """``(width, height)`` as ints from a pair of numbers of at least 1."""
+    if isinstance(size, (str, bytes, Mapping)) or not hasattr(size, "__len__") or len(size) != 2:
+        raise fail("frame_size", "a pair (width, height) of pixel counts, or None", repr(size) if isinstance(size, str) else type(size).__name__)
+    w, h = (int(check_number(v, "frame_size", low=1)) for v in size)
+    return w, h
+
+
 def _meta(m: Mapping[str, Any] | None, param: str) -> dict[str, Any]:
-    m = {} if m is None else dict(m)
+    m = _mapping(m, param)
     try:
         json.dumps(to_jsonable(m))
     except (TypeError, ValueError) as exc:
@@ -129,8 +157,7 @@ class Trajectories:
         _set(self, "filled", _frozen(filled))
         _set(self, "fps", check_number(self.fps, "fps", low=0, low_inclusive=False))
         if self.frame_size is not None:
-            w, h = (int(v) for v in self.frame_size)
-            _set(self, "frame_size", (w, h))
+            _set(self, "frame_size", _frame_size(self.frame_size))
         _set(self, "meta", _meta(self.meta, "meta"))
 
     @property
@@ -176,7 +203,7 @@ class Pattern:
         _set(self, "points", _frozen(check_array(self.points, "points", (N_STEPS, N_MARKERS, 2))))
         if self.label is not None and not isinstance(self.label, str):
             raise fail("label", "a string or None", type(self.label).__name__)
-        params = {str(k): check_number(v, f"params[{k!r}]") for k, v in dict(self.params).items()}
+        params = {str(k): check_number(v, f"params[{k!r}]") for k, v in _mapping(self.params, "params").items()}
         _set(self, "params", params)
         meta = _meta(self.meta, "meta")
         legacy = meta.pop("period_s", None)
@@ -224,8 +251,8 @@ class Correspondence:
         _set(self, "xi", _frozen(check_array(self.xi, "xi", (N_STEPS, N_MARKERS, 2))))
         path = np.arange(N_STEPS) if self.path is None else check_array(self.path, "path", (N_STEPS,), dtype=np.int64)
         _set(self, "path", _frozen(path))
-        _set(self, "cost", float(self.cost))
-        _set(self, "lam", float(self.lam))
+        _set(self, "cost", _real(self.cost, "cost"))
+        _set(self, "lam", _real(self.lam, "lam"))
 
 
 _KINDS = {"trajectories": Trajectories, "pattern": Pattern, "correspondence": Correspondence}
@@ -252,6 +279,33 @@ def save(path: str | os.PathLike, obj: Trajectories | Pattern | Correspondence) 
     return save_npz(path, arrays)
 
 
+_ARRAYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "trajectories": (("points", "visible"), ("filled",)),
+    "pattern": (("points",), ()),
+    "correspondence": (("tau", "xi"), ("path",)),
+}
+"""Per kind: the arrays a saved file must hold, and those it may hold."""
+
+_SCALARS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "trajectories": (("fps",), ("frame_size", "meta")),
+    "pattern": ((), ("label", "params", "meta", "period_s")),
+    "correspondence": ((), ("cost", "lam")),
+}
+"""Per kind: the header fields a saved file must hold, and those it may hold."""
+
+
+def _check_layout(what: str, found: set[str], spec: tuple[tuple[str, ...], tuple[str, ...]], path: Any, kind: str) -> None:
+    required, optional = spec
+    missing = [k for k in required if k not in found]
+    extra = sorted(found - set(required) - set(optional))
+    fix = "Recreate the file with vision-motion."
+    if missing:
+        raise fail("input", f"a {kind} file with the {what} {', '.join(required)}", f"{path} without {', '.join(missing)}", fix)
+    if extra:
+        raise fail("input", f"a {kind} file with only the {what} {', '.join(required + optional)}",
+                   f"{path} with {', '.join(repr(k) for k in extra)}", fix)
+
+
 def load(path: str | os.PathLike, kind: str | None = None) -> Trajectories | Pattern | Correspondence:
     """Load a container written by :func:`save`.
 
@@ -261,24 +315,34 @@ def load(path: str | os.PathLike, kind: str | None = None) -> Trajectories | Pat
         The NPZ file.
     kind : {"trajectories", "pattern", "correspondence"}, optional
         Expected kind; a file of another kind raises a clear error.
+
+    Raises
+    ------
+    InputError
+        If the file is damaged, of another kind or version, or its header or
+        arrays do not make a valid container; the message names the file and the field.
     """
     data = load_npz(path, "input", required=("header_json",))
-    try:
-        header = json.loads(str(data.pop("header_json")))
-        file_kind = header["kind"]
-        version = int(header["schema_version"])
-        fields = dict(header["fields"])
-    except (ValueError, KeyError, TypeError) as exc:
-        raise fail("input", "a vision_motion NPZ with a valid header", str(path), "Recreate the file with vision-motion.") from exc
+    header = header_object(data.pop("header_json"), "input", str(path))
+    file_kind, version, fields = header.get("kind"), header.get("schema_version"), header.get("fields")
+    if not isinstance(file_kind, str) or isinstance(version, bool) or not isinstance(version, int) or not isinstance(fields, dict):
+        raise fail("input", "a vision_motion NPZ with a valid header (kind, schema_version, fields)", str(path),
+                   "Recreate the file with vision-motion.")
     if file_kind not in _KINDS:
         raise fail("input", "a vision_motion trajectories, pattern or correspondence file", f"kind {file_kind!r}")
     if kind is not None and file_kind != kind:
         raise fail("input", f"a {kind} file", f"a {file_kind} file ({path})", f"Pass a {kind} file (see 'vision-motion --help').")
     if version != SCHEMA_VERSION:
         raise fail("input", f"schema version {SCHEMA_VERSION}", f"version {version} ({path})", "Recreate the file with this version of vision-motion.")
+    _check_layout("arrays", set(data), _ARRAYS[file_kind], path, file_kind)
+    _check_layout("header fields", set(fields), _SCALARS[file_kind], path, file_kind)
     cls = _KINDS[file_kind]
-    if "frame_size" in fields and fields["frame_size"] is not None:
+    if isinstance(fields.get("frame_size"), list):
         fields["frame_size"] = tuple(fields["frame_size"])
     if "lam" in fields and fields["lam"] is None:
         fields["lam"] = float("nan")
-    return cls(**data, **fields)
+    try:
+        return cls(**data, **fields)
+    except InputError as exc:
+        raise fail("input", f"a valid {file_kind} file", f"{path}, whose {str(exc).rstrip('.')}",
+                   "Recreate the file with vision-motion.") from exc

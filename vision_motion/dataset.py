@@ -26,7 +26,7 @@ from typing import Any
 
 from ._io import VIDEO_EXTENSIONS, load_json
 from ._log import progress as _progress
-from ._validation import check_number, fail
+from ._validation import check_number, check_path, fail
 
 PATTERN_SUFFIX = ".pattern.npz"
 """File name ending of a saved :class:`~vision_motion.containers.Pattern`."""
@@ -115,6 +115,16 @@ def _truthy(value: Any, where: str) -> bool:
     raise fail(where, "1/0 or true/false", repr(value))
 
 
+def _number(value: Any) -> Any:
+    """A manifest cell or sidecar value as a float when it is numeric text; anything else unchanged (checked later)."""
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
+
+
 def _params(doc: Mapping[str, Any], where: str) -> dict[str, float]:
     from .model import ESTIMATED_PARAMS
 
@@ -122,7 +132,7 @@ def _params(doc: Mapping[str, Any], where: str) -> dict[str, float]:
     for key in ESTIMATED_PARAMS:
         v = doc.get(key)
         if v is not None and str(v).strip() != "":
-            out[key] = check_number(float(v) if isinstance(v, str) else v, f"{where}: {key}")
+            out[key] = check_number(_number(v), f"{where}: {key}")
     return out
 
 
@@ -180,12 +190,15 @@ def read_manifest(manifest: str | os.PathLike, *, allow_absolute: bool = False) 
     manifest = Path(os.fspath(manifest))
     base = manifest.parent.resolve()
     try:
-        with open(manifest, newline="", encoding="utf-8") as fh:
-            rows = list(csv.DictReader(fh))
+        with open(manifest, newline="", encoding="utf-8-sig") as fh:  # -sig: a spreadsheet's byte-order mark
+            reader = csv.DictReader(fh)
+            rows = list(reader)
     except (UnicodeDecodeError, csv.Error) as exc:
         raise fail(str(manifest), "a CSV manifest (UTF-8, header path,label,...)", f"unreadable ({exc})") from exc
-    if not rows or "path" not in rows[0] or "label" not in rows[0]:
-        raise fail(str(manifest), "a CSV with a header row containing 'path' and 'label'", "no such columns" if rows else "no rows",
+    columns = [c for c in (reader.fieldnames or []) if c is not None]
+    if not rows or "path" not in columns or "label" not in columns:
+        raise fail(str(manifest), "a CSV with a header row containing 'path' and 'label'",
+                   f"the columns {', '.join(repr(c) for c in columns)}" if rows else "no rows",
                    "First line e.g.: path,label,direction_deg")
     entries = []
     for i, row in enumerate(rows, start=2):
@@ -193,7 +206,7 @@ def read_manifest(manifest: str | os.PathLike, *, allow_absolute: bool = False) 
         raw = (row.get("path") or "").strip()
         if not raw:
             raise fail(where, "a path", "an empty path column")
-        p = Path(raw)
+        p = check_path(raw, where)
         full = (p if p.is_absolute() else base / p).resolve()
         if not allow_absolute and (p.is_absolute() or not full.is_relative_to(base)):
             raise fail(where, f"a path inside the manifest's folder {base}", repr(raw),
@@ -209,7 +222,7 @@ def read_manifest(manifest: str | os.PathLike, *, allow_absolute: bool = False) 
 
 def read_labelled(source: str | os.PathLike, *, allow_absolute: bool = False) -> LabelledSet:
     """The labelled inputs of a folder (:func:`scan_folder`) or a ``.csv`` manifest (:func:`read_manifest`)."""
-    src = Path(os.fspath(source))
+    src = check_path(source, "source")
     if src.is_dir():
         return scan_folder(src, "source")
     if src.is_file() and src.suffix.lower() == ".csv":

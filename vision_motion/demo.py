@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from ._io import save_json, atomic_path
+from ._validation import check_choice, check_not_input, check_number, check_path, fail
 from ._log import get_logger, progress as _progress
 
 log = get_logger(__name__)
@@ -52,19 +53,60 @@ TABLE_COLUMNS: tuple[str, ...] = (
 )
 
 
+OUTPUT_NAMES: tuple[str, ...] = ("results.csv", "results.json", "tracks.png", "pattern.png", "weights.png", "confusion.png",
+                                 "morph_walk_run.mp4", "morph_walk_run.pattern.npz")
+"""The files :func:`run_demo` writes into its report folder."""
+
+
 def expected_label(style: str, march_degree: float) -> str:
     """The label a correct recogniser gives: marching of degree 0 *is* walking (issue 2's definition)."""
     return "walk" if style == "march" and march_degree == 0 else style
 
 
+MANIFEST_COLUMNS: tuple[str, ...] = ("file", "style", "projection", "march_degree", "direction", "azimuth", "elevation")
+"""Columns :func:`run_demo` reads from a clip folder's ``manifest.csv`` (others are ignored)."""
+
+
+def _manifest_number(row: dict[str, Any], key: str, where: str, default: float | None = None) -> float:
+    text = (row.get(key) or "").strip()
+    if not text and default is not None:
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        value = text
+    return check_number(value, f"{where}: {key}", fix="Write a number in that column.")
+
+
 def _manifest(clips_dir: Path) -> list[dict[str, Any]]:
-    with open(clips_dir / "manifest.csv", newline="", encoding="utf-8") as fh:
-        rows = list(csv.DictReader(fh))
+    """The clips a ``manifest.csv`` lists, with their true style and view (clean errors naming the line)."""
+    path = clips_dir / "manifest.csv"
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.DictReader(fh)
+            rows = list(reader)
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise fail("clips_dir", f"a manifest.csv in UTF-8 CSV with the columns {', '.join(MANIFEST_COLUMNS)}",
+                   f"{path} (unreadable: {exc})") from exc
+    missing = [c for c in MANIFEST_COLUMNS if c not in (reader.fieldnames or [])]
+    if missing:
+        raise fail("clips_dir", f"a manifest.csv with the columns {', '.join(MANIFEST_COLUMNS)}",
+                   f"{path} without {', '.join(missing)}", "Write the manifest as scripts/make_synthetic_videos.py does.")
+    if not rows:
+        raise fail("clips_dir", "a manifest.csv listing at least one clip", f"{path} (no rows)")
     out = []
-    for r in rows:
-        perspective = r["projection"] == "perspective"
-        out.append({"file": clips_dir / r["file"], "style": r["style"], "march_degree": float(r["march_degree"] or 0),
-                    "view": float(r["direction"] if perspective else r["azimuth"]), "elevation": float(r["elevation"]),
+    for i, r in enumerate(rows, start=2):
+        where = f"{path}:{i}"
+        projection = (r["projection"] or "").strip()
+        check_choice(projection, f"{where}: projection", ("parallel", "perspective"))
+        perspective = projection == "perspective"
+        name = (r["file"] or "").strip()
+        if not name:
+            raise fail(f"{where}: file", "a clip file name", "an empty cell")
+        out.append({"file": clips_dir / check_path(name, f"{where}: file"), "style": (r["style"] or "").strip(),
+                    "march_degree": _manifest_number(r, "march_degree", where, default=0.0),
+                    "view": _manifest_number(r, "direction" if perspective else "azimuth", where),
+                    "elevation": _manifest_number(r, "elevation", where),
                     "view_kind": "direction" if perspective else "azimuth"})
     return out
 
@@ -184,11 +226,20 @@ def run_demo(out_dir: str | os.PathLike = DEFAULT_OUT_DIR, *, clips_dir: str | o
     from .morph import write_morph
 
     t0 = time.perf_counter()
-    out = Path(os.fspath(out_dir))
+    out = check_path(out_dir, "out_dir")
+    if out.exists() and not out.is_dir():
+        raise fail("out_dir", "a report folder", f"{out} (a file)", "Choose a folder name.")
+    src = check_path(clips_dir, "clips_dir") if clips_dir is not None else BUNDLED_CLIPS
+    if clips_dir is not None and not (src / "manifest.csv").is_file():
+        raise fail("clips_dir", "a folder of clips with a manifest.csv", f"{src} ({'no manifest.csv' if src.is_dir() else 'no such folder'})",
+                   "Point it at a folder made by scripts/make_synthetic_videos.py, or leave it out to use the bundled clips.")
+    listed = _select(_manifest(src), quick) if (src / "manifest.csv").is_file() else None
+    if listed is not None:
+        for name in OUTPUT_NAMES:
+            check_not_input(out / name, [c["file"] for c in listed], "out_dir")
     out.mkdir(parents=True, exist_ok=True)
-    src = Path(os.fspath(clips_dir)) if clips_dir is not None else BUNDLED_CLIPS
-    if (src / "manifest.csv").is_file():
-        clips = _select(_manifest(src), quick)
+    if listed is not None:
+        clips = listed
     else:
         log.info("no bundled clips at %s: rendering a small set", src)
         clips = _render_fallback(out, progress=progress, quick=quick)

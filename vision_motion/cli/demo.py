@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import argparse
 
+# Library parameter -> option name, so that error messages name the option the user typed.
+PARAM_NAMES = {"clips_dir": "--clips", "out_dir": "--out"}
+
 HELP = "run the whole pipeline on the bundled synthetic clips: table, accuracy, PNG report and a morph video"
 
 
