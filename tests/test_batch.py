@@ -160,3 +160,130 @@ def test_real_pipeline_rows(tmp_path):
     assert rows["07_run_par_azm20_elp15.mp4"]["label"] == "run"
     assert abs(float(rows["07_run_par_azm20_elp15.mp4"]["azimuth_deg"]) + 20) < 3
     assert "expected a video file OpenCV can decode" in rows["broken.mp4"]["error"]
+
+
+# ---------------------------------------------------------------------------- concurrent runs, damaged CSVs, workers
+
+_GATE = {}
+
+
+def gated_analyse(path, rel, model_dir):
+    """fake_analyse that waits for the test to open the gate (in-process runs only)."""
+    _GATE["started"].set()
+    _GATE["open"].wait(30)
+    return fake_analyse(path, rel, model_dir)
+
+
+def test_second_run_on_the_same_csv_is_refused(clips, tmp_path):
+    import threading
+
+    out = tmp_path / "results.csv"
+    _GATE.update(started=threading.Event(), open=threading.Event())
+    first = threading.Thread(target=batch.run_batch, args=(clips, out), kwargs={"analyse_fn": gated_analyse})
+    first.start()
+    try:
+        assert _GATE["started"].wait(30)
+        before = out.read_bytes()
+        with pytest.raises(InputError, match=r"^output: expected a results file no other batch run is writing, got .*results\.csv "
+                                             r"\(another 'vision-motion batch' holds it\)\. Wait for that run"):
+            batch.run_batch(clips, out, analyse_fn=fake_analyse)
+        assert out.read_bytes() == before
+    finally:
+        _GATE["open"].set()
+        first.join()
+    assert len(_rows(out)) == 7  # each clip once
+    assert batch.run_batch(clips, out, analyse_fn=fake_analyse).skipped == 7  # the lock went with the first run
+
+
+@pytest.mark.parametrize("damage, pattern", [
+    (lambda t: bytes(range(128, 256)) + b"\n", r"line 1: not UTF-8 text"),  # binary
+    (lambda t: t.encode() + b"c9.mp4,walk,\xff\xfe,,,,,,,,\n", r"line 9: not UTF-8 text"),
+    (lambda t: t.encode() + b"c9.mp4,walk\0,,,,,,,,,\n", r"line 9: a NUL byte \(binary data\)"),
+    (lambda t: t.encode() + b"c9.mp4," + b"x" * 200_000 + b",,,,,,,,,\n", r"line 9: field larger than field limit"),
+    (lambda t: t.encode() + b'"c9.mp4,walk,,,,,,,,,\nc8.mp4,walk,,,,,,,,,\n', r"line 9: unexpected end of data"),
+    (lambda t: t.encode() + b"c9.mp4,walk\n", r"line 9: 2 fields instead of 11"),
+    (lambda t: t.encode() + b",walk,,,,,,,,,\n", r"line 9: no file name"),
+])
+def test_damaged_results_csv_is_refused_naming_the_line(clips, tmp_path, damage, pattern):
+    out = tmp_path / "results.csv"
+    batch.run_batch(clips, out, analyse_fn=fake_analyse)
+    out.write_bytes(damage(out.read_text()))
+    before = out.read_bytes()
+    with pytest.raises(InputError, match=r"^output: expected a results CSV written by 'vision-motion batch', got .*results\.csv, "
+                                         + pattern + r".*it is not appended to\.$"):
+        batch.run_batch(clips, out, analyse_fn=fake_analyse)
+    assert out.read_bytes() == before
+
+
+@pytest.mark.parametrize("address", ["not-an-address", "foo://host:8786", "tcp://host:99999", "tcp://127.0.0.1:1"])
+def test_bad_scheduler_fails_before_anything_is_written(clips, tmp_path, address):
+    pytest.importorskip("distributed", reason="dask.distributed is not installed")
+    with pytest.raises(InputError, match=r"^scheduler: expected the address of a (running )?Dask scheduler"):
+        batch.run_batch(clips, tmp_path / "r.csv", analyse_fn=fake_analyse, scheduler=address)
+    assert not (tmp_path / "r.csv").exists()
+
+
+def test_output_may_not_be_one_of_the_clips(clips, tmp_path):
+    before = (clips / "c0.mp4").read_bytes()
+    with pytest.raises(InputError, match=r"^output: expected a path other than the input"):
+        batch.run_batch(clips, clips / "c0.mp4", analyse_fn=fake_analyse)
+    assert (clips / "c0.mp4").read_bytes() == before
+
+
+def pid_analyse(path, rel, model_dir):
+    """Records the worker's pid beside the clip, then works for a minute (killed by the test)."""
+    import os
+    import time
+
+    Path(path).with_suffix(f".{os.getpid()}.pid").write_text("")
+    time.sleep(60)
+    return fake_analyse(path, rel, model_dir)
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except FileNotFoundError:
+        return False
+
+
+def run_workers_and_kill_parent(clips, out, sig):
+    """Start a 2-worker batch in a child process, kill that process with ``sig``; return the worker pids still alive after 10 s."""
+    import os
+    import signal  # noqa: F401
+    import subprocess
+    import sys
+    import time
+
+    code = ("import sys; sys.path.insert(0, sys.argv[3]); import test_batch; from vision_motion import batch; "
+            "batch.run_batch(sys.argv[1], sys.argv[2], workers=2, analyse_fn=test_batch.pid_analyse)")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    parent = subprocess.Popen([sys.executable, "-c", code, str(clips), str(out), str(Path(__file__).parent)], env=env)
+    try:
+        deadline = time.time() + 60
+        while len(list(clips.rglob("*.pid"))) < 2 and time.time() < deadline:
+            time.sleep(0.1)
+        pids = [int(p.suffixes[-2][1:]) for p in clips.rglob("*.pid")]
+        assert len(pids) >= 2 and all(_alive(p) for p in pids)
+        parent.send_signal(sig)
+        parent.wait(30)
+        deadline = time.time() + 10
+        while any(_alive(p) for p in pids) and time.time() < deadline:
+            time.sleep(0.1)
+        return [p for p in pids if _alive(p)]
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait()
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_workers_exit_when_the_batch_process_is_killed(clips, tmp_path):
+    import os
+    import signal
+
+    left = run_workers_and_kill_parent(clips, tmp_path / "r.csv", signal.SIGKILL)
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert left == []

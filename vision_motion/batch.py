@@ -11,6 +11,9 @@ import csv
 import io
 import json
 import os
+import re
+import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -21,7 +24,7 @@ from typing import Any
 
 from ._io import VIDEO_EXTENSIONS
 from ._log import get_logger, progress
-from ._validation import check_number, check_output_path, fail
+from ._validation import check_not_input, check_number, check_output_path, fail
 from .errors import VisionMotionError
 
 log = get_logger(__name__)
@@ -70,22 +73,49 @@ def find_videos(input_dir: str | os.PathLike, param: str = "input_dir") -> list[
     return files
 
 
+def _damaged(output: Path, line: int, what: str) -> Exception:
+    return fail("output", "a results CSV written by 'vision-motion batch'", f"{output}, line {line}: {what}",
+                "Repair or delete that line, or choose another output file; it is not appended to.")
+
+
 def read_done(output: Path) -> set[str]:
-    """Files already present in a results CSV (empty set if it does not exist)."""
+    """Files already present in a results CSV (empty set if it does not exist or is empty).
+
+    A last row cut off by a kill (no final newline) is ignored, so that clip is
+    processed again. A file that is not a results CSV of :data:`COLUMNS`, or
+    is damaged (not UTF-8, binary, an unclosed quote, a field over the csv
+    module's limit, a row of the wrong length), is refused naming the line.
+    """
     if not output.exists() or output.stat().st_size == 0:
         return set()
-    text = output.read_text(encoding="utf-8")
-    lines = text.splitlines(keepends=True)
-    if lines and not lines[-1].endswith("\n"):
-        lines = lines[:-1]  # a row cut off by a kill: process that clip again
-    reader = csv.reader(io.StringIO("".join(lines)))
-    header = next(reader, None)
-    if header is None:
-        return set()
-    if tuple(header) != COLUMNS:
-        raise fail("output", f"a results CSV with columns {','.join(COLUMNS)}", f"{output} with columns {','.join(header)}",
-                   "It was written by another program or version: choose another output file.")
-    return {row[0] for row in reader if row}
+    data = output.read_bytes()
+    data = data[: data.rfind(b"\n") + 1]  # a row cut off by a kill: process that clip again
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise _damaged(output, data.count(b"\n", 0, exc.start) + 1, "not UTF-8 text") from exc
+    if "\0" in text:
+        raise _damaged(output, text.count("\n", 0, text.index("\0")) + 1, "a NUL byte (binary data)")
+    reader = csv.reader(io.StringIO(text), strict=True)
+    done: set[str] = set()
+    line = 1
+    try:
+        header = next(reader, None)
+        if header is None:
+            return done
+        if tuple(header) != COLUMNS:
+            raise fail("output", f"a results CSV with columns {','.join(COLUMNS)}", f"{output} with columns {','.join(header)}",
+                       "It was written by another program or version: choose another output file.")
+        line = reader.line_num + 1
+        for row in reader:
+            if row and (len(row) != len(COLUMNS) or not row[0]):
+                raise _damaged(output, line, f"{len(row)} fields instead of {len(COLUMNS)}" if row[0] else "no file name")
+            if row:
+                done.add(row[0])
+            line = reader.line_num + 1
+    except csv.Error as exc:
+        raise _damaged(output, line, str(exc)) from exc
+    return done
 
 
 def _format_row(result: dict[str, Any]) -> str:
@@ -106,29 +136,39 @@ def _format_row(result: dict[str, Any]) -> str:
 
 
 class _RowWriter:
-    """Appends whole rows with one ``write`` each and flushes them to disk."""
+    """The results file, locked against a second batch run; appends whole rows with one ``write`` each, flushed to disk."""
 
     def __init__(self, path: Path) -> None:
-        fresh = not path.exists() or path.stat().st_size == 0
-        if not fresh:
-            self._truncate_partial_row(path)
-        self._fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-        if fresh:
-            self.write(",".join(COLUMNS) + "\n")
+        self._fd = os.open(path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            import fcntl
+        except ImportError:  # not POSIX: no lock
+            return
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            os.close(self._fd)
+            raise fail("output", "a results file no other batch run is writing", f"{path} (another 'vision-motion batch' holds it)",
+                       "Wait for that run to finish, or write to another file.") from exc
 
-    @staticmethod
-    def _truncate_partial_row(path: Path) -> None:
-        data = path.read_bytes()
-        if data and not data.endswith(b"\n"):
-            with open(path, "r+b") as fh:
-                fh.truncate(data.rfind(b"\n") + 1)
+    def start(self) -> None:
+        """Drop a row cut off by a kill, and write the header into an empty file."""
+        size = os.fstat(self._fd).st_size
+        if size:
+            data = os.pread(self._fd, size, 0)
+            keep = data.rfind(b"\n") + 1
+            if keep != size:
+                os.ftruncate(self._fd, keep)
+            size = keep
+        if size == 0:
+            self.write(",".join(COLUMNS) + "\n")
 
     def write(self, line: str) -> None:
         os.write(self._fd, line.encode("utf-8"))
         os.fsync(self._fd)
 
     def close(self) -> None:
-        os.close(self._fd)
+        os.close(self._fd)  # releases the lock
 
 
 @lru_cache(maxsize=4)
@@ -161,37 +201,92 @@ def analyse_one(path: str, rel: str, model_dir: str | None) -> dict[str, Any]:
     return result
 
 
+PARENT_POLL_S: float = 1.0
+"""How often a local worker checks that the batch process is still alive (where the OS cannot tell it)."""
+
+
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(PARENT_POLL_S)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def _worker_init(parent: int) -> None:
+    """Make a local worker exit when the batch process dies, even by SIGKILL.
+
+    On Linux the kernel sends the worker SIGTERM (``prctl(PR_SET_PDEATHSIG)``);
+    everywhere a daemon thread also polls the parent's pid.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            import signal
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="vision-motion-parent-watch").start()
+
+
 def _local(jobs: list[tuple[str, str]], model_dir: str | None, workers: int, fn: Callable) -> Iterator[dict[str, Any]]:
     if workers == 1:
         for path, rel in jobs:
             yield fn(path, rel, model_dir)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(fn, path, rel, model_dir) for path, rel in jobs]
         for fut in as_completed(futures):
             yield fut.result()
 
 
-def _dask(jobs: list[tuple[str, str]], model_dir: str | None, scheduler: Any, fn: Callable) -> Iterator[dict[str, Any]]:
+_ADDRESS = re.compile(r"(?:(?P<scheme>tcp|tls|ws|wss|ucx)://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]]+):(?P<port>\d{1,5})")
+_ADDRESS_FIX = "Start one with 'dask scheduler' and 'dask worker ADDRESS', and pass its address, e.g. tcp://host:8786."
+
+
+def check_scheduler(scheduler: Any, param: str = "scheduler") -> Any:
+    """Check the form of a scheduler address (``[tcp://]host:port``) before anything is written; other objects pass."""
+    if not isinstance(scheduler, str):
+        return scheduler
+    m = _ADDRESS.fullmatch(scheduler.strip())
+    if m is None or not 0 < int(m["port"]) < 65536:
+        raise fail(param, "the address of a Dask scheduler, [tcp://]host:port", repr(scheduler), _ADDRESS_FIX)
+    return scheduler.strip()
+
+
+def _connect(scheduler: Any, param: str = "scheduler") -> tuple[Any, bool]:
+    """A Dask client for ``scheduler`` (a Client is used as is); returns it and whether this run owns it."""
     try:
-        from distributed import Client, as_completed as dask_completed
+        from distributed import Client
     except ImportError as exc:
-        raise fail("scheduler", "dask.distributed installed", "it is missing", "pip install 'vision-motion[dask]'") from exc
-    client = scheduler if isinstance(scheduler, Client) else None
-    own = client is None
-    if own:
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
-            raise fail("scheduler", "the address of a running Dask scheduler (tcp://host:port)", str(scheduler),
-                       "Start one with 'dask scheduler' and 'dask worker ADDRESS'.") from exc
+        raise fail(param, "dask.distributed installed", "it is missing", "pip install 'vision-motion[dask]'") from exc
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    if isinstance(scheduler, str):
+        m = _ADDRESS.fullmatch(scheduler)
+        if m and m["scheme"] in (None, "tcp"):  # a quick, quiet check: a failed Client prints noise when collected
+            import socket
+
+            try:
+                socket.create_connection((m["host"].strip("[]"), int(m["port"])), timeout=10).close()
+            except OSError as exc:
+                raise fail(param, "the address of a running Dask scheduler", f"{scheduler} ({exc.strerror or exc})",
+                           _ADDRESS_FIX) from exc
     try:
-        futures = [client.submit(fn, path, rel, model_dir, pure=False) for path, rel in jobs]
-        for fut in dask_completed(futures):
-            yield fut.result()
-    finally:
-        if own:
-            client.close()
+        return Client(scheduler, timeout="10s"), True
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise fail(param, "the address of a running Dask scheduler (tcp://host:port)", f"{scheduler} ({exc})",
+                   _ADDRESS_FIX) from exc
+
+
+def _dask(jobs: list[tuple[str, str]], model_dir: str | None, client: Any, fn: Callable) -> Iterator[dict[str, Any]]:
+    from distributed import as_completed as dask_completed
+
+    futures = [client.submit(fn, path, rel, model_dir, pure=False) for path, rel in jobs]
+    for fut in dask_completed(futures):
+        yield fut.result()
 
 
 def run_batch(
@@ -226,27 +321,36 @@ def run_batch(
     """
     t0 = time.perf_counter()
     workers = check_number(workers, "workers", low=1, integer=True)
+    scheduler = check_scheduler(scheduler) if scheduler is not None else None
     out = check_output_path(output)
     root = Path(os.fspath(input_dir))
     files = find_videos(root)
-    done = read_done(out)
-    jobs = [(str(p), p.relative_to(root).as_posix()) for p in files]
-    todo = [j for j in jobs if j[1] not in done]
+    if out.suffix.lower() in VIDEO_EXTENSIONS:
+        check_not_input(out, files)
     mdir = None if model_dir is None else str(Path(os.fspath(model_dir)).resolve())
     if mdir is not None:
         _model(mdir)  # fail fast on a bad model folder, before any row is written
-    log.info("%d clips, %d already done, %d to run", len(jobs), len(jobs) - len(todo), len(todo))
-    writer = _RowWriter(out)
-    ok = failed = 0
+    client, own = _connect(scheduler) if scheduler is not None else (None, False)
     try:
-        results = _dask(todo, mdir, scheduler, analyse_fn) if scheduler is not None else _local(todo, mdir, workers, analyse_fn)
-        for result in progress(results, enabled=show_progress, desc="clips", total=len(todo), unit="clip"):
-            writer.write(_format_row(result))
-            if result.get("error"):
-                failed += 1
-            else:
-                ok += 1
+        writer = _RowWriter(out)  # locked: a second run on the same file is refused
+        try:
+            done = read_done(out)
+            jobs = [(str(p), p.relative_to(root).as_posix()) for p in files]
+            todo = [j for j in jobs if j[1] not in done]
+            log.info("%d clips, %d already done, %d to run", len(jobs), len(jobs) - len(todo), len(todo))
+            writer.start()
+            ok = failed = 0
+            results = _dask(todo, mdir, client, analyse_fn) if client is not None else _local(todo, mdir, workers, analyse_fn)
+            for result in progress(results, enabled=show_progress, desc="clips", total=len(todo), unit="clip"):
+                writer.write(_format_row(result))
+                if result.get("error"):
+                    failed += 1
+                else:
+                    ok += 1
+        finally:
+            writer.close()
     finally:
-        writer.close()
+        if own:
+            client.close()
     return BatchSummary(total=len(jobs), skipped=len(jobs) - len(todo), succeeded=ok, failed=failed,
                         seconds=time.perf_counter() - t0, output=out)
