@@ -87,12 +87,158 @@ def test_cli_error_names_the_option(tmp_path, capsys):
     assert capsys.readouterr().err.startswith("error: CLIPS_DIR_OR_MANIFEST: expected an existing folder or .csv manifest")
 
 
-def test_track_fill_choices_are_the_library_methods():
+def test_track_fill_lists_the_library_methods_and_the_library_checks_them(tmp_path, capsys):
+    """--fill is plain text for argparse (no numpy at start-up); its help lists gaps.METHODS; a bad one is refused early."""
     from vision_motion.cli import track
     from vision_motion.gaps import METHODS
 
     p = argparse.ArgumentParser()
     track.add_arguments(p)
     assert p.parse_args(["v.mp4"]).fill == "periodic"
-    listed = "{" + ",".join(["periodic", *(m for m in METHODS if m != "periodic")]) + "}"
-    assert f"[--fill {listed}]" in p.format_usage()
+    assert track.FILL_METHODS == ", ".join(["periodic", *(m for m in METHODS if m != "periodic")])
+    assert track.FILL_METHODS in " ".join(p.format_help().split())
+    video = tmp_path / "v.mp4"
+    video.write_bytes(b"not decoded: the method is checked first")
+    assert cli.main(["track", str(video), "-o", str(tmp_path / "v.tracks.npz"), "--fill", "cubic"]) == 2
+    assert capsys.readouterr().err.startswith("error: --fill: expected one of 'kinematic', 'periodic'")
+
+
+def test_help_does_not_import_numpy():
+    code = ("import sys; from vision_motion import cli; cli.build_parser(); "
+            "print([m for m in ('numpy', 'cv2') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+    out = subprocess.run([sys.executable, "-c", "import sys, runpy; sys.argv = ['vision-motion', '--help']\n"
+                          "try:\n    runpy.run_module('vision_motion', run_name='__main__')\nexcept SystemExit:\n    pass\n"
+                          "print('numpy' in sys.modules)"], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().endswith("False")
+
+
+# ---------------------------------------------------------------------------- global options and usage errors
+
+@pytest.mark.parametrize("argv, expected", [
+    (["-q", "track", "v.mp4"], (True, False, False)),
+    (["track", "v.mp4", "-q"], (True, False, False)),
+    (["--quiet", "-v", "track", "v.mp4"], (True, True, False)),
+    (["--debug", "classify", "x.npz", "-v"], (False, True, True)),
+    (["classify", "x.npz"], (False, False, False)),
+])
+def test_global_options_before_or_after_the_command(argv, expected):
+    args = cli.build_parser().parse_args(argv)
+    assert (args.quiet, args.verbose, args.debug) == expected
+
+
+def test_global_options_reach_the_command(tmp_path, monkeypatch):
+    """-q turns progress off, -v logs INFO and --debug re-raises, also when given before the command."""
+    import logging
+
+    from vision_motion.cli import classify
+
+    seen = []
+    monkeypatch.setattr(classify, "run", lambda args: seen.append(cli.progress_enabled(args)) or 0)
+    assert cli.main(["-q", "-v", "classify", "x.npz"]) == 0 and seen == [False]
+    assert logging.getLogger("vision_motion").level == logging.INFO
+    with pytest.raises(Exception, match=r"expected an existing video file"):
+        cli.main(["--debug", "track", str(tmp_path / "none.mp4"), "-o", str(tmp_path / "t.tracks.npz")])
+
+
+@pytest.mark.parametrize("argv, pattern", [
+    (["track"], r"^error: the following arguments are required: video\. See 'vision-motion track --help'\.$"),
+    (["track", "v.mp4", "--max-gap", "z"], r"^error: argument --max-gap: invalid int value: 'z'\. See 'vision-motion track --help'\.$"),
+    (["no-such-command"], r"^error: argument COMMAND: invalid choice: 'no-such-command' .*See 'vision-motion --help'\.$"),
+    (["--bogus", "track", "v.mp4"], r"^error: unrecognized arguments: --bogus\. See 'vision-motion --help'\.$"),
+])
+def test_usage_errors_are_one_error_line(capsys, argv, pattern):
+    import re
+
+    with pytest.raises(SystemExit) as exc:
+        cli.main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and re.search(pattern, err.strip()), err
+
+
+# ---------------------------------------------------------------------------- train -o, outputs that are inputs
+
+@pytest.fixture
+def labelled(tmp_path):
+    import json
+
+    import vision_motion as vm
+
+    clips = tmp_path / "clips"
+    clips.mkdir()
+    for style in ("walk", "run"):
+        for az in (0, 20):
+            vm.save(clips / f"{style}{az}.pattern.npz", vm.walker_pattern(style, azimuth=az))
+            (clips / f"{style}{az}.json").write_text(json.dumps({"label": style, "azimuth_deg": az}))
+    return clips
+
+
+def test_train_twice_says_what_it_expects_and_overwrite_replaces(labelled, tmp_path, capsys):
+    model = tmp_path / "model"
+    argv = ["train", str(labelled), "-o", str(model), "--styles", "walk,run", "-q"]
+    assert cli.main(argv) == 0
+    assert cli.main(argv) == 2
+    assert capsys.readouterr().err == (f"error: --output: expected a new or empty folder for the model, got {model} (holds a model). "
+                                       "Choose a new folder, or add --overwrite to replace that model.\n")
+    assert cli.main(argv + ["--overwrite", "--sigma", "0.3"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["clips", "model"]  # no temporary folder left
+    from vision_motion.model import load_model
+
+    assert load_model(model).hyper_["sigma"] == 0.3
+
+
+@pytest.mark.parametrize("case, pattern", [
+    ("file", r"expected a new folder for the model, got .*out \(a file\)"),
+    ("other files", r"expected a new or empty folder for the model, got .*out \(a folder with other files\)\. "
+                    r"Choose a new folder; --overwrite replaces only a model folder"),
+    ("the inputs", r"expected a path other than the input"),
+    ("holds the inputs", r"expected a model folder outside the training inputs, got .*out \(it holds .*clips\)"),
+])
+def test_train_output_checked_before_training(labelled, tmp_path, capsys, case, pattern):
+    import re
+
+    out = tmp_path / "out"
+    if case == "file":
+        out.write_text("x")
+    elif case == "other files":
+        out.mkdir()
+        (out / "notes.txt").write_text("x")
+    elif case == "the inputs":
+        out = labelled
+    else:  # --overwrite would delete the clips with the old model
+        out.mkdir()
+        (out / "model.json").write_text("{}")
+        labelled = labelled.rename(out / "clips")
+    argv = ["train", str(labelled), "-o", str(out), "--styles", "walk,run", "-q", "--overwrite"]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert re.search(r"^error: --output: " + pattern, err), err
+
+
+def test_train_into_an_empty_folder(labelled, tmp_path):
+    (tmp_path / "empty").mkdir()
+    assert cli.main(["train", str(labelled), "-o", str(tmp_path / "empty"), "--styles", "walk,run", "-q"]) == 0
+    assert (tmp_path / "empty" / "model.json").is_file()
+
+
+@pytest.mark.parametrize("command", ["pattern", "pattern --reference", "track", "import-bvh"])
+def test_output_equal_to_an_input_is_refused(tmp_path, capsys, command):
+    import vision_motion as vm
+
+    src = {"pattern": "x.tracks.npz", "pattern --reference": "r.pattern.npz", "track": "x.npz", "import-bvh": "x.bvh"}[command]
+    path = tmp_path / src
+    if command == "pattern --reference":
+        vm.save(path, vm.walker_pattern("walk"))
+    else:
+        path.write_bytes(b"an input that must survive")
+    before = path.read_bytes()
+    argv = {"pattern": ["pattern", str(path), "-o", str(path)],
+            "pattern --reference": ["pattern", str(tmp_path / "in.tracks.npz"), "--reference", str(path), "-o", str(path)],
+            "track": ["track", str(path), "-o", str(tmp_path / "." / src)],
+            "import-bvh": ["import-bvh", str(path), "-o", str(path)]}[command]
+    assert cli.main(argv + ["-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --output: expected a path other than the input, got "), err
+    assert path.read_bytes() == before

@@ -15,6 +15,8 @@ Errors caused by the input (:class:`~vision_motion.errors.VisionMotionError`,
 ``OSError``) are printed as one ``error: ...`` line with exit code 2, the
 library's parameter name (``InputError.param``) replaced by the command's
 option (``size`` -> ``--size``); the traceback is shown only with ``--debug``.
+Usage errors (argparse) are one ``error: ...`` line with exit code 2 as well.
+``-q``, ``-v`` and ``--debug`` may come before or after the command.
 """
 from __future__ import annotations
 
@@ -24,6 +26,7 @@ import logging
 import pkgutil
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from .. import __version__
 from .._log import close_progress_bars
@@ -37,11 +40,20 @@ EXIT_INTERNAL = 1
 EXIT_USAGE = 2
 
 
-def _common_options() -> argparse.ArgumentParser:
+class _Parser(argparse.ArgumentParser):
+    """argparse with usage errors as one ``error: ...`` line (exit 2), like every other error of the command line."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"error: {message.rstrip('.')}. See '{self.prog} --help'.\n")
+
+
+def _common_options(defaults: bool) -> argparse.ArgumentParser:
+    """-q, -v, --debug; a command's copy has no defaults, so the same option given before the command is kept."""
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("-q", "--quiet", action="store_true", help="no progress bars, only warnings and errors")
-    common.add_argument("-v", "--verbose", action="store_true", help="log progress messages (INFO)")
-    common.add_argument("--debug", action="store_true", help="show the full traceback on errors")
+    kw = {} if defaults else {"default": argparse.SUPPRESS}
+    common.add_argument("-q", "--quiet", action="store_true", help="no progress bars, only warnings and errors", **kw)
+    common.add_argument("-v", "--verbose", action="store_true", help="log progress messages (INFO)", **kw)
+    common.add_argument("--debug", action="store_true", help="show the full traceback on errors", **kw)
     return common
 
 
@@ -55,15 +67,18 @@ def _command_modules() -> list[tuple[str, object]]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """Build the top-level parser with one sub-parser per command module."""
-    common = _common_options()
-    parser = argparse.ArgumentParser(
+    """Build the top-level parser with one sub-parser per command module.
+
+    ``-q``, ``-v`` and ``--debug`` work before or after the command.
+    """
+    parser = _Parser(
         prog="vision-motion",
         description="Recognise and synthesise locomotion with morphable motion models (Giese & Poggio, IJCV 2000).",
-        parents=[common],
+        parents=[_common_options(defaults=True)],
     )
     parser.add_argument("--version", action="version", version=f"vision-motion {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    common = _common_options(defaults=False)
     for name, mod in _command_modules():
         p = sub.add_parser(name, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP), parents=[common])
         mod.add_arguments(p)

@@ -25,10 +25,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .._io import to_jsonable
-    from .._validation import check_output_path
+    from .._validation import check_not_input, check_output_path
     from ..bvh import motion_summary, read_bvh, save_motion3d
 
     check_output_path(args.output)
+    check_not_input(args.output, [args.input])
     motion = read_bvh(args.input, skeleton=args.skeleton, scale=args.scale, up=args.up, head_offset_m=args.head_offset)
     summary = motion_summary(motion)
     save_motion3d(args.output, motion, summary=summary)

@@ -44,12 +44,13 @@ def run(args: argparse.Namespace) -> int:
     import json
 
     from .._io import to_jsonable
-    from .._validation import check_output_path
+    from .._validation import check_not_input, check_output_path
     from ..containers import load, save
     from ..preprocess import DEFAULT_ORDER, make_pattern
     from ._common import progress_enabled
 
     check_output_path(args.output)
+    check_not_input(args.output, [args.input, args.reference])
     reference = load(args.reference, "pattern") if args.reference else None
     traj = _trajectories(args.input, progress_enabled(args))
     pattern = make_pattern(traj, reference=reference, order=DEFAULT_ORDER if args.order is None else args.order,

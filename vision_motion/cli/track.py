@@ -12,18 +12,24 @@ DESCRIPTION = (
 )
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..gaps import METHODS
+FILL_METHODS = "periodic, kinematic, spline, auto, lowrank, pchip, linear"
+"""The gap-filling methods of vision_motion.gaps.METHODS, default first (kept as text: the parser imports no numpy)."""
 
+# Library parameter -> option name: gaps.fill_gaps validates its ``method``, which is --fill here.
+PARAM_NAMES = {"method": "--fill"}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("video", help="input video (e.g. clip.mp4)")
     parser.add_argument("-o", "--output", help="output .tracks.npz (default: beside the video, <name>.tracks.npz)")
     parser.add_argument("--json", action="store_true", help="print frames, fps, frame size and per-marker visibility as JSON")
     parser.add_argument("--no-fill", action="store_true", help="keep occlusion gaps as NaN (no interpolation)")
     parser.add_argument("--max-gap", type=int, default=None, metavar="FRAMES", help="fill only gaps up to this many frames")
-    parser.add_argument("--fill", default="periodic", choices=sorted(METHODS, key=lambda m: m != "periodic"),
-                        help="gap filling: splines of each limb segment's angle and length, replaced by their Fourier series "
-                             "over the gait cycle where that fits (periodic, the default), the splines alone (kinematic), "
-                             "of each marker's position, or low-rank completion across markers (see vision_motion.gaps)")
+    parser.add_argument("--fill", default="periodic", metavar="METHOD",
+                        help=f"gap filling, one of {FILL_METHODS}: splines of each limb segment's angle and length, replaced "
+                             "by their Fourier series over the gait cycle where that fits (periodic, the default), the splines "
+                             "alone (kinematic), of each marker's position, or low-rank completion across markers "
+                             "(see vision_motion.gaps)")
 
 
 def _default_output(video: str) -> str:
@@ -38,8 +44,8 @@ def run(args: argparse.Namespace) -> int:
 
     from .. import containers
     from .._io import to_jsonable
-    from .._validation import check_output_path, fail
-    from ..gaps import gap_summary
+    from .._validation import check_choice, check_not_input, check_output_path, fail
+    from ..gaps import METHODS, gap_summary
     from ..pipeline import input_kind, load_trajectories
     from ._common import progress_enabled
 
@@ -47,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
     if not str(out).endswith(".npz"):
         raise fail("output", "a file name ending in .npz", repr(str(out)), "Name it e.g. clip.tracks.npz.")
     check_output_path(out)
+    check_not_input(out, [args.video])
+    check_choice(args.fill, "method", METHODS)  # before tracking, which is slow
     if input_kind(args.video, "video") != "video":
         raise fail("video", "a video file", str(args.video), "Pass the clip; 'vision-motion pattern' takes tracks files.")
     # tracking, the marker check with gait symmetry, far-side reconstruction and gap filling: the same chain as
