@@ -114,3 +114,308 @@ def test_existing_output_survives_a_failed_run(bad, tmp_path, capsys):
 def test_debug_shows_traceback(bad):
     with pytest.raises(vm.InputError):
         cli.main(["track", str(bad / "empty.mp4"), "-o", "x.npz", "--debug"])
+
+
+# ============================================================================ the attacker's view (issue 14)
+# every reader: each damaged file in each command that reads it; every writer: each hostile output path;
+# every signal: SIGINT, SIGTERM, SIGKILL during a write, and the batch process killed under its workers.
+
+import io  # noqa: E402
+import os  # noqa: E402
+import signal  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import zipfile  # noqa: E402
+
+from vision_motion import _io  # noqa: E402
+
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+
+
+def _tracks(n=80, fps=25.0):
+    from vision_motion.camera import parallel_project
+    from vision_motion.walker import simulate_walker
+
+    mo = simulate_walker("walk", cycles=n / fps / 1.1, fps=fps, random_state=3)
+    p2 = parallel_project(mo.joints3d)
+    px = np.stack([320.0 + 200.0 * p2[..., 0], 420.0 - 200.0 * p2[..., 1]], axis=-1)
+    return vm.Trajectories(px, np.ones(px.shape[:2], bool), fps, frame_size=(640, 480))
+
+
+def _header(kind_fields, **arrays):
+    buf = {"header_json": np.array(json.dumps({"kind": "trajectories", "schema_version": 1, "fields": kind_fields}))}
+    return {**arrays, **buf}
+
+
+def _npy_declaring(shape):
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": "<f8", "fortran_order": False, "shape": shape})
+    return buf.getvalue() + b"\0" * 64
+
+
+def _damage(kind, good: Path, out: Path) -> Path:
+    """Write a damaged copy of the NPZ ``good`` to ``out``."""
+    raw = good.read_bytes()
+    pts, vis = np.zeros((40, vm.N_MARKERS, 2)), np.ones((40, vm.N_MARKERS), bool)
+    fields = {"fps": 25.0, "frame_size": [640, 480], "meta": {}}
+    if kind == "flipped byte":  # in the middle of the compressed data
+        out.write_bytes(raw[: len(raw) // 3] + bytes([raw[len(raw) // 3] ^ 0xFF]) + raw[len(raw) // 3 + 1:])
+    elif kind == "truncated zip":
+        out.write_bytes(raw[: len(raw) // 2])
+    elif kind == "10**12 floats":
+        with zipfile.ZipFile(out, "w") as z:
+            with np.load(good) as data:
+                for k in data.files:
+                    buf = io.BytesIO()
+                    np.lib.format.write_array(buf, data[k])
+                    z.writestr(k + ".npy", _npy_declaring((10**6, 10**6)) if k in ("points", "prototype_points") else buf.getvalue())
+    elif kind == "zip bomb":  # 64 MiB of zeros in a small file, over the (lowered) limit: refused without inflating
+        with zipfile.ZipFile(good) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+            for info in src.infolist():
+                z.writestr(info, src.read(info))
+            with z.open("zeros.npy", "w") as fh:
+                fh.write(_npy_declaring((1 << 23,))[:-64])
+                for _ in range(4):
+                    fh.write(bytes(1 << 24))
+    elif kind == "extra field":
+        np.savez(out, **_header({**fields, "evil": 1}, points=pts, visible=vis))
+    elif kind == "no points":
+        np.savez(out, **_header(fields, visible=vis))
+    elif kind == "no fps":
+        np.savez(out, **_header({"meta": {}}, points=pts, visible=vis))
+    elif kind == "meta a list":
+        np.savez(out, **_header({**fields, "meta": [1]}, points=pts, visible=vis))
+    elif kind == "frame_size a string":
+        np.savez(out, **_header({**fields, "frame_size": "640x480"}, points=pts, visible=vis))
+    elif kind == "deep header JSON":
+        np.savez(out, header_json=np.array("[" * 100_000 + "]" * 100_000), points=pts)
+    return out
+
+
+NPZ_DAMAGE = ["flipped byte", "truncated zip", "10**12 floats", "zip bomb", "extra field", "no points", "no fps",
+              "meta a list", "frame_size a string", "deep header JSON"]
+ZIP_LEVEL = {"truncated zip", "deep header JSON"}  # damage the header itself (the flipped byte is in the data)
+PIPELINE_XFAIL = pytest.mark.xfail(strict=True, reason="pipeline.input_kind reads the header with np.load and json.loads; "
+                                                      "it should call vision_motion._io.load_npz_header (issue 14)")
+
+
+@pytest.fixture(scope="module")
+def zip_bomb_source(tmp_path_factory):
+    return tmp_path_factory.mktemp("bomb")
+
+
+@pytest.fixture(scope="module")
+def good_files(tmp_path_factory):
+    import json as _json
+
+    d = tmp_path_factory.mktemp("good")
+    tracks = vm.save(d / "w.tracks.npz", _tracks())
+    clips = d / "clips"
+    clips.mkdir()
+    for style in ("walk", "run"):
+        for az in (0, 20):
+            vm.save(clips / f"{style}{az}.pattern.npz", vm.walker_pattern(style, azimuth=az))
+            (clips / f"{style}{az}.json").write_text(_json.dumps({"label": style, "azimuth_deg": az}))
+    assert cli.main(["train", str(clips), "-o", str(d / "model"), "--styles", "walk,run", "-q"]) == 0
+    return {"tracks": tracks, "model": d / "model", "pattern": clips / "walk0.pattern.npz"}
+
+
+READERS = ["classify", "estimate", "pattern", "pattern --reference", "classify --model", "batch --model"]
+
+
+@pytest.mark.parametrize("damage", NPZ_DAMAGE)
+@pytest.mark.parametrize("reader", READERS)
+def test_every_reader_refuses_every_damaged_npz(good_files, tmp_path, capsys, request, monkeypatch, reader, damage):
+    monkeypatch.setattr(_io, "NPZ_MAX_BYTES", 32 << 20)  # the bomb stays small; the check is the same
+    model_reader = reader.endswith("--model")
+    if model_reader and damage not in ("flipped byte", "truncated zip", "10**12 floats", "zip bomb"):
+        pytest.skip("a model.npz has no trajectories header")
+    if reader in ("classify", "estimate", "pattern") and damage in ZIP_LEVEL:
+        request.applymarker(PIPELINE_XFAIL)
+    out = tmp_path / "out"
+    out.mkdir()
+    if model_reader:
+        import shutil
+
+        model = shutil.copytree(good_files["model"], tmp_path / "model")
+        _damage(damage, good_files["model"] / "model.npz", model / "model.npz")
+        (tmp_path / "clips").mkdir()
+        (tmp_path / "clips" / "a.mp4").write_bytes(b"never read: the model is checked first")
+        argv = (["classify", str(good_files["pattern"]), "--model", str(model)] if reader == "classify --model" else
+                ["batch", str(tmp_path / "clips"), "-o", str(out / "r.csv"), "--model", str(model)])
+        pattern = r"^error: --model: expected (a valid NPZ file|a consistent model folder|an NPZ of at most)"
+    else:
+        bad = _damage(damage, good_files["tracks"], tmp_path / "bad.tracks.npz")
+        argv = {"classify": ["classify", str(bad)], "estimate": ["estimate", str(bad)],
+                "pattern": ["pattern", str(bad), "-o", str(out / "p.pattern.npz")],
+                "pattern --reference": ["pattern", str(good_files["tracks"]), "--reference", str(bad), "-o", str(out / "p.pattern.npz")],
+                }[reader]
+        pattern = r"^error: (INPUT|--reference|input): expected "
+    import gc
+
+    failure = None
+    try:
+        _check_error(capsys, argv + ["-q"], pattern, out)
+    except BaseException as exc:  # noqa: BLE001 - reported below, once its traceback (and the files it holds) is gone
+        failure = f"{type(exc).__name__}: {exc}"
+    gc.collect()  # np.load leaks its file on a bad zip: let that count here, not in a later test
+    if failure:
+        pytest.fail(failure)
+
+
+@pytest.mark.parametrize("reader", ["classify --model", "train sidecar", "train manifest"])
+def test_deep_json_is_refused_by_every_json_reader(good_files, tmp_path, capsys, reader):
+    import shutil
+
+    deep = "[" * 100_000 + "]" * 100_000
+    out = tmp_path / "out"
+    out.mkdir()
+    if reader == "classify --model":
+        model = shutil.copytree(good_files["model"], tmp_path / "model")
+        (model / "model.json").write_text(deep)
+        argv = ["classify", str(good_files["pattern"]), "--model", str(model)]
+    else:
+        clips = shutil.copytree(good_files["pattern"].parent, tmp_path / "clips")
+        if reader == "train sidecar":
+            (clips / "run20.json").write_text(deep)
+            argv = ["train", str(clips), "-o", str(out / "m"), "--styles", "walk,run"]
+        else:
+            (clips / "m.csv").write_text("path,label,azimuth_deg\nwalk0.pattern.npz,walk,abc\n")
+            argv = ["train", str(clips / "m.csv"), "-o", str(out / "m"), "--styles", "walk,run"]
+    _check_error(capsys, argv + ["-q"], r"expected (JSON nested at most \d+ levels deep|a finite number, got 'abc')", out)
+
+
+def test_nul_bytes_in_paths(good_files, tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    for argv in (["classify", "a\0b.pattern.npz"], ["pattern", str(good_files["tracks"]), "-o", str(out / "p\0.pattern.npz")],
+                 ["track", "a\0.mp4", "-o", str(out / "t.tracks.npz")], ["train", "a\0b", "-o", str(out / "m")],
+                 ["batch", "a\0b", "-o", str(out / "r.csv")], ["demo", "--clips", "a\0b", "-o", str(out / "d")]):
+        _check_error(capsys, argv + ["-q"], r"(expected a path without NUL bytes|expected an existing)", out)
+
+
+# ---------------------------------------------------------------------------- every writer
+
+WRITERS = ["track", "pattern", "import-bvh", "train", "batch"]
+
+
+def _writer_argv(writer, good_files, tmp_path, output):
+    clips = tmp_path / "clips"
+    clips.mkdir(exist_ok=True)
+    (clips / "a.mp4").write_bytes(b"x")
+    return {"track": ["track", str(tmp_path / "in.mp4"), "-o", str(output)],
+            "pattern": ["pattern", str(good_files["tracks"]), "-o", str(output)],
+            "import-bvh": ["import-bvh", str(tmp_path / "in.bvh"), "-o", str(output)],
+            "train": ["train", str(good_files["pattern"].parent), "-o", str(output), "--styles", "walk,run"],
+            "batch": ["batch", str(clips), "-o", str(output)]}[writer]
+
+
+@pytest.mark.parametrize("writer", WRITERS)
+def test_no_writer_replaces_a_fifo(good_files, tmp_path, capsys, writer):
+    out = tmp_path / "out"
+    out.mkdir()
+    fifo = out / "o.npz"
+    os.mkfifo(fifo)
+    (tmp_path / "in.mp4").write_bytes(b"x")
+    (tmp_path / "in.bvh").write_bytes(b"x")
+    pattern = r"expected a (new or regular file, got .*o\.npz \(a named pipe\)|new folder for the model)"
+    _check_error(capsys, _writer_argv(writer, good_files, tmp_path, fifo) + ["-q"], pattern, out)
+    assert fifo.is_fifo()
+
+
+@pytest.mark.parametrize("writer", WRITERS)
+def test_no_writer_writes_over_its_input(good_files, tmp_path, capsys, writer):
+    import shutil
+
+    src = {"track": tmp_path / "in.npz", "pattern": shutil.copy(good_files["tracks"], tmp_path / "in.tracks.npz"),
+           "import-bvh": tmp_path / "in.bvh", "train": None, "batch": None}[writer]
+    if src is not None and not Path(src).exists():
+        Path(src).write_bytes(b"the input")
+    argv = _writer_argv(writer, good_files, tmp_path, src or "x")
+    if writer in ("track", "pattern"):
+        argv[1] = str(src)
+    if writer == "train":
+        argv[3] = argv[1]
+    if writer == "batch":
+        argv[3] = str(tmp_path / "clips" / "a.mp4")
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    _check_error(capsys, argv + ["-q"], r"^error: --output: expected a path other than the input", tmp_path)
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
+
+
+def test_npz_output_names_any_ending_and_any_length(good_files, tmp_path, capsys):
+    for name in ("x.dat", "noext", "a" * 243 + ".pattern.npz"):
+        assert cli.main(["pattern", str(good_files["tracks"]), "-o", str(tmp_path / name), "-q"]) == 0, capsys.readouterr().err
+        assert vm.load(tmp_path / name, "pattern").points.shape == (vm.N_STEPS, vm.N_MARKERS, 2)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["x.dat", "noext", "a" * 243 + ".pattern.npz"])
+
+
+# ---------------------------------------------------------------------------- every signal
+
+WRITE_AND_WAIT = ("import sys, time; from vision_motion import _io\n"
+                  "with _io.atomic_path(sys.argv[1]) as tmp:\n"
+                  "    tmp.write_bytes(b'half a result'); print(tmp, flush=True); time.sleep(60)\n")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["SIGINT", "SIGTERM", "SIGKILL"])
+def test_a_signal_during_a_write_keeps_the_old_file_and_the_next_write_cleans_up(good_files, tmp_path, sig):
+    target = tmp_path / "p.pattern.npz"
+    target.write_bytes(b"previous good result")
+    child = subprocess.Popen([sys.executable, "-c", WRITE_AND_WAIT, str(target)], stdout=subprocess.PIPE, text=True, env=ENV,
+                             stderr=subprocess.DEVNULL)
+    try:
+        tmp = Path(child.stdout.readline().strip())
+        assert tmp.is_file()
+        child.send_signal(sig)
+        child.wait(30)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+        child.stdout.close()
+    assert target.read_bytes() == b"previous good result"
+    assert tmp.exists() == (sig != signal.SIGINT)  # SIGINT unwinds and removes it; the others cannot
+    subprocess.run([sys.executable, "-m", "vision_motion", "pattern", str(good_files["tracks"]), "-o", str(target), "-q"],
+                   check=True, env=ENV)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.pattern.npz"]
+    assert vm.load(target, "pattern").points.shape == (vm.N_STEPS, vm.N_MARKERS, 2)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_batch_workers_exit_with_their_parent(tmp_path, sig):
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_batch import run_workers_and_kill_parent
+
+    clips = tmp_path / "clips"
+    clips.mkdir()
+    for i in range(4):
+        (clips / f"c{i}.mp4").write_bytes(f"clip {i}".encode())
+    left = run_workers_and_kill_parent(clips, tmp_path / "r.csv", sig)
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert left == []
+
+
+def test_two_batch_runs_on_one_csv(tmp_path, capsys):
+    clips = tmp_path / "clips"
+    clips.mkdir()
+    for i in range(3):
+        (clips / f"c{i}.mp4").write_bytes(f"clip {i}".encode())
+    out = tmp_path / "r.csv"
+    code = ("import sys; sys.path.insert(0, sys.argv[3]); import test_batch; from vision_motion import batch; "
+            "batch.run_batch(sys.argv[1], sys.argv[2], analyse_fn=test_batch.pid_analyse)")
+    first = subprocess.Popen([sys.executable, "-c", code, str(clips), str(out), str(Path(__file__).parent)], env=ENV)
+    try:
+        deadline = time.time() + 60
+        while not list(clips.glob("*.pid")) and time.time() < deadline:
+            time.sleep(0.1)
+        assert list(clips.glob("*.pid"))
+        (tmp_path / "keep").mkdir()
+        _check_error(capsys, ["batch", str(clips), "-o", str(out), "-q"],
+                     r"^error: --output: expected a results file no other batch run is writing", tmp_path / "keep")
+        assert out.read_text() == ",".join(__import__("vision_motion.batch", fromlist=["COLUMNS"]).COLUMNS) + "\n"
+    finally:
+        first.kill()
+        first.wait()

@@ -82,8 +82,9 @@ def test_numbers_in_messages_are_short():
     with pytest.raises(InputError, match=r"got 0\.333333\. "):
         v.check_number(1 / 3, "x", low=1)
     assert str(v.fail("n", "fewer", 123456789)) == "n: expected fewer, got 123456789."
-    long = "x" * 500
-    assert len(str(v.fail("s", "short", "?"))) < 40 and len(v._short_repr(long)) < 120
+    with pytest.raises(InputError) as exc:
+        v.check_number("x" * 500, "s")
+    assert len(str(exc.value)) < 160
 
 
 def test_nul_byte_in_a_path():

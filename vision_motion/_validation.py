@@ -218,6 +218,8 @@ def check_not_input(output: Any, inputs: Iterable[Any], param: str = "output") -
         if inp is None:
             continue
         src = Path(os.fspath(inp))
+        if "\0" in str(src):
+            continue  # not a path; its own check names it
         try:
             same = out.exists() and src.exists() and os.path.samefile(out, src)
         except (OSError, ValueError):
