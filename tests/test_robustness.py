@@ -376,10 +376,14 @@ def test_a_signal_during_a_write_keeps_the_old_file_and_the_next_write_cleans_up
         child.stdout.close()
     assert target.read_bytes() == b"previous good result"
     assert tmp.exists() == (sig != signal.SIGINT)  # SIGINT unwinds and removes it; the others cannot
-    subprocess.run([sys.executable, "-m", "vision_motion", "pattern", str(good_files["tracks"]), "-o", str(target), "-q"],
-                   check=True, env=ENV)
+    if sig == signal.SIGKILL:  # the next command writing that output
+        subprocess.run([sys.executable, "-m", "vision_motion", "pattern", str(good_files["tracks"]), "-o", str(target), "-q"],
+                       check=True, env=ENV)
+        assert vm.load(target, "pattern").points.shape == (vm.N_STEPS, vm.N_MARKERS, 2)
+    else:  # any later write of it (a new process: the temporary is older than it)
+        subprocess.run([sys.executable, "-c", "import sys; from vision_motion import _io; _io.save_json(sys.argv[1], [1])",
+                        str(target)], check=True, env=ENV)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.pattern.npz"]
-    assert vm.load(target, "pattern").points.shape == (vm.N_STEPS, vm.N_MARKERS, 2)
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
