@@ -32,7 +32,7 @@ def test_python_dash_m_entry_point():
 def test_help_does_not_import_heavy_modules():
     code = (
         "import sys; from vision_motion import cli; cli.build_parser(); "
-        "heavy = [m for m in ('cv2', 'cvxpy', 'sklearn', 'matplotlib', 'scipy') if m in sys.modules]; print(heavy)"
+        "heavy = [m for m in ('numpy', 'cv2', 'cvxpy', 'sklearn', 'matplotlib', 'scipy') if m in sys.modules]; print(heavy)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
@@ -104,10 +104,6 @@ def test_track_fill_lists_the_library_methods_and_the_library_checks_them(tmp_pa
 
 
 def test_help_does_not_import_numpy():
-    code = ("import sys; from vision_motion import cli; cli.build_parser(); "
-            "print([m for m in ('numpy', 'cv2') if m in sys.modules])")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
     out = subprocess.run([sys.executable, "-c", "import sys, runpy; sys.argv = ['vision-motion', '--help']\n"
                           "try:\n    runpy.run_module('vision_motion', run_name='__main__')\nexcept SystemExit:\n    pass\n"
                           "print('numpy' in sys.modules)"], capture_output=True, text=True, check=True)
