@@ -40,13 +40,18 @@ def fail(param: str, expected: str, got: Any, fix: str = "") -> InputError:
 
 
 def format_value(value: Any) -> Any:
-    """A number as short text for a message (``{:.6g}``; whole numbers exact below 10**15); anything else unchanged."""
+    """A number as short text for a message; anything else unchanged.
+
+    Whole numbers below 10**15 and floats whose shortest repr is short (``-1.0``,
+    ``1e+300``) are exact; the others are given with ``{:.6g}``.
+    """
     if isinstance(value, (bool, np.bool_)):
         return value
     if isinstance(value, (int, np.integer)):
         return str(int(value)) if abs(int(value)) < 10**15 else f"{float(value):.6g}"
     if isinstance(value, (float, np.floating)):
-        return f"{float(value):.6g}"
+        text = repr(float(value))
+        return text if len(text) <= 10 else f"{float(value):.6g}"
     return value
 
 
