@@ -26,7 +26,7 @@ def test_input_kinds(tmp_path):
 
 @pytest.mark.parametrize("name, content, pattern", [
     ("x.txt", b"hello", r"input: expected a video \(.mp4.*\), a .tracks.npz or a .pattern.npz, got .*x\.txt"),
-    ("x.npz", b"garbage", r"input: expected a vision_motion .tracks.npz or .pattern.npz file, got .*no vision_motion header"),
+    ("x.npz", b"garbage", r"input: expected a valid NPZ file without pickled objects, got .*BadZipFile.*write it again"),
     ("x.mp4", b"", r"input: expected a non-empty video file"),
 ])
 def test_input_kind_errors(tmp_path, name, content, pattern):

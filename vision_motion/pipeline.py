@@ -7,7 +7,6 @@ Every command that accepts "a clip" (``pattern``, ``classify``, ``estimate``,
 """
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
@@ -16,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from ._io import VIDEO_EXTENSIONS
+from ._io import VIDEO_EXTENSIONS, load_npz_header
 from ._log import get_logger
+from .errors import InputError
 from ._validation import check_input_file, fail
 from .containers import Pattern, Trajectories
 
@@ -38,13 +38,7 @@ def input_kind(path: str | os.PathLike, param: str = "input") -> str:
     if suffix in VIDEO_EXTENSIONS:
         return "video"
     if suffix == ".npz":
-        try:
-            with np.load(p, allow_pickle=False) as data:
-                header = json.loads(str(data["header_json"]))
-            kind = header["kind"]
-        except (KeyError, ValueError, OSError, EOFError, TypeError) as exc:
-            raise fail(param, "a vision_motion .tracks.npz or .pattern.npz file", f"{p} (no vision_motion header)",
-                       "Create it with 'vision-motion track' or 'vision-motion pattern'.") from exc
+        kind = load_npz_header(p, param).get("kind")
         if kind in ("trajectories", "pattern"):
             return kind
         raise fail(param, "a trajectories or pattern file", f"a {kind} file ({p})")
@@ -100,9 +94,10 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
     else:
         traj = containers.load(path, "trajectories")
     if fill and np.isnan(traj.points).any():
-        period = clip_period(traj) if period_frames is None else period_frames
-        traj = fill_trajectories(traj, max_gap=max_gap, method=method, period_frames=period)  # one estimate
-        traj = traj.replace(meta={**traj.meta, "period_frames": float(period)})
+        period = _clip_period_or_none(traj) if period_frames is None else period_frames
+        traj = fill_trajectories(traj, max_gap=max_gap, method=method, period_frames=period)
+        if period is not None:
+            traj = traj.replace(meta={**traj.meta, "period_frames": float(period)})
     return traj
 
 
@@ -150,7 +145,7 @@ def fill_trajectories(traj: Trajectories, *, max_gap: int | None = None, method:
     from .gaps import fill_gaps
 
     if period_frames is None:
-        period_frames = clip_period(traj)
+        period_frames = _clip_period_or_none(traj)
     return fill_gaps(rebuild_hidden(traj, period_frames=period_frames), max_gap=max_gap,
                      method=FILL_METHOD if method is None else method, period=period_frames)
 
@@ -161,6 +156,15 @@ def clip_period(traj: Trajectories) -> float:
     from .symmetry import estimate_period
 
     return estimate_period(traj)
+
+
+def _clip_period_or_none(traj: Trajectories) -> float | None:
+    """:func:`clip_period`, or None for tracks too short for one (each stage then does without a period, as
+    ``track`` must for a clip of under 1.5 cycles; the pattern stage refuses such a clip with its own message)."""
+    try:
+        return clip_period(traj)
+    except InputError:
+        return None
 
 
 def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, progress: bool = False, param: str = "input",

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import load_npz, save_npz, to_jsonable
+from .._io import header_object, load_npz, save_npz, to_jsonable
 from .._validation import check_array, check_choice, check_number, fail
 from ..markers import MARKER_NAMES, N_MARKERS
 
@@ -125,7 +125,7 @@ def load_motion3d(path: str | os.PathLike) -> Motion3D:
     """Read a file written by :func:`save_motion3d` (``vision-motion import-bvh``)."""
     data = load_npz(path, "input", required=("joints3d", "fps", "names", "header_json"))
     try:
-        header = json.loads(str(data["header_json"]))
+        header = header_object(data["header_json"], "input", str(path))
         kind, fields = header["kind"], dict(header["fields"])
     except (ValueError, KeyError, TypeError) as exc:
         raise fail("input", "a motion3d NPZ with a valid header", str(path), "Recreate it with 'vision-motion import-bvh'.") from exc
@@ -134,4 +134,11 @@ def load_motion3d(path: str | os.PathLike) -> Motion3D:
     if tuple(str(n) for n in data["names"]) != MARKER_NAMES:
         raise fail("input", f"points in the order {', '.join(MARKER_NAMES)}", ", ".join(str(n) for n in data["names"]), "Recreate it with 'vision-motion import-bvh'.")
     joint_names = tuple(str(n) for n in data.get("joint_names", np.array([], dtype=str)))
-    return Motion3D(joints3d=data["joints3d"], fps=float(data["fps"]), joint_names=joint_names, **fields)
+    unknown = sorted(set(fields) - {f.name for f in dataclasses.fields(Motion3D)} | {"joints3d", "fps", "joint_names"} & set(fields))
+    if unknown:
+        raise fail("input", "a motion3d header with the fields of Motion3D", f"{path} (fields {', '.join(unknown)})",
+                   "Recreate it with 'vision-motion import-motion'.")
+    try:
+        return Motion3D(joints3d=data["joints3d"], fps=float(data["fps"]), joint_names=joint_names, **fields)
+    except (TypeError, ValueError) as exc:
+        raise fail("input", "a motion3d file with valid fields", f"{path} ({exc})", "Recreate it with 'vision-motion import-motion'.") from exc
