@@ -53,7 +53,7 @@ _NPY_MAX_HEADER = 10000  # numpy's own default limit for np.load
 
 def _temp_key(target: Path) -> str:
     """Name start shared by every temporary file of ``target`` (prefix + a digest of its name)."""
-    return TEMP_PREFIX + hashlib.sha1(os.fsencode(target.name)).hexdigest()[:12] + "-"
+    return TEMP_PREFIX + hashlib.sha1(os.fsencode(target.name)).hexdigest()[:12] + "-"  # literal: 12 hex digits of the digest
 
 
 def _legacy_temp(target: Path) -> re.Pattern[str]:
