@@ -669,9 +669,8 @@ def test_analysis_result_is_a_read_only_mapping_with_the_documented_dict(small):
 
 
 def test_morphable_model_is_a_sklearn_estimator(small):
-    from sklearn.base import BaseEstimator, clone
+    from sklearn.base import clone
 
-    assert isinstance(small, BaseEstimator)
     params = small.get_params()
     assert set(params) == set(mm.PARAM_NAMES) and params["lam"] is None and params["upsample"] is None  # stored as given
     assert (small.lam_, small.upsample_, small.lambda_a_) == (small.hyper_["lam"], small.hyper_["upsample"], small.hyper_["lambda_a"])
@@ -685,6 +684,34 @@ def test_morphable_model_is_a_sklearn_estimator(small):
         small.hyper_ = {}
     with pytest.raises(InputError, match="model: expected a fitted MorphableModel"):
         fresh.hyper_
+
+
+def test_params_protocol_matches_sklearn_base_estimator():
+    """The local mixin behaves as sklearn's BaseEstimator (get/set_params, clone, repr) without importing sklearn."""
+    import subprocess
+    import sys
+
+    from sklearn.base import BaseEstimator, clone
+
+    class Twin(BaseEstimator):  # the same constructor on sklearn's base class
+        __init__ = mm.MorphableModel.__init__
+
+    ours, theirs = mm.MorphableModel(sigma=2.0, mirror_styles=("walk",)), Twin(sigma=2.0, mirror_styles=("walk",))
+    assert ours.get_params() == theirs.get_params() and list(ours.get_params()) == list(theirs.get_params())
+    assert ours.get_params(deep=False) == theirs.get_params(deep=False)
+    back = clone(ours)
+    assert type(back) is mm.MorphableModel and back is not ours and back.get_params() == ours.get_params()
+    assert ours.set_params(threshold=0.7, lam=0.2) is ours and theirs.set_params(threshold=0.7, lam=0.2) is theirs
+    assert ours.get_params() == theirs.get_params() and ours.set_params() is ours
+    with pytest.raises(ValueError, match="Invalid parameter 'nope'"):
+        ours.set_params(nope=1)
+    with pytest.raises(ValueError, match="Invalid parameter 'nope'"):
+        theirs.set_params(nope=1)
+    assert repr(ours) == repr(theirs).replace("Twin", "MorphableModel")
+    assert repr(mm.MorphableModel()) == "MorphableModel()"
+    code = "import sys, vision_motion.model; print('sklearn' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
 
 
 def test_set_params_changes_the_analysis_of_a_fitted_model(small):

@@ -89,8 +89,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     _configure_logging(args)
+    from .._threads import blas_threads
+
     try:
-        return int(args._run(args) or EXIT_OK)
+        with blas_threads(1):  # the chain's matrices are small: one BLAS thread is faster (vision_motion._threads)
+            return int(args._run(args) or EXIT_OK)
     except VisionMotionError as exc:
         close_progress_bars()
         if args.debug:

@@ -35,7 +35,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from sklearn.base import BaseEstimator
 
 from .._log import get_logger
 from .._validation import check_array, check_number, fail
@@ -45,6 +44,7 @@ from ..markers import MIRROR_INDEX, N_MARKERS
 from ..recognition import DEFAULT_THRESHOLD, UNKNOWN, RBFNetwork, decide, discrimination, mix_estimates
 from ..weights import DEFAULT_LAMBDA_A, MSRMSolver, convexify, field_features, fit_weights_ls, msrm_penalty, prototype_matrix
 from ._cadence import DEFAULT_CADENCE_SD_FLOOR, DEFAULT_CADENCE_WEIGHT, check_periods, combine_cadence, fit_cadence, pattern_periods
+from ._params import ParamsMixin
 from ._result import ESTIMATED_PARAMS, AnalysisResult
 
 log = get_logger(__name__)
@@ -236,12 +236,12 @@ def msrm_prototype_penalty(gram: np.ndarray, labels: Sequence[str], views: Any, 
     return convexify(gram, W, margin=1e-6 * tr / P)
 
 
-class MorphableModel(BaseEstimator):
+class MorphableModel(ParamsMixin):
     """Linear combinations of prototype motion patterns for recognition and synthesis.
 
     A scikit-learn estimator: the constructor only stores its keyword
     arguments, :meth:`fit` sets the ``*_`` attributes and returns the model,
-    ``get_params`` / ``set_params`` come from :class:`sklearn.base.BaseEstimator`.
+    ``get_params`` / ``set_params`` as :class:`sklearn.base.BaseEstimator`'s (:class:`ParamsMixin`, without importing scikit-learn).
     The analysis parameters (:data:`ANALYSIS_PARAMS`: ``sigma``,
     ``threshold``, ``cadence_weight``, ``mirror_styles``) are read at every
     analysis, so ``set_params(cadence_weight=...)`` changes a fitted model's
