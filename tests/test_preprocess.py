@@ -287,6 +287,59 @@ def test_cycles_int_and_all():
     assert rms(one.points, every.points) <= 0.02
 
 
+def _cycle_body(traj, order=pp.DEFAULT_ORDER):
+    """What fit_cycle hands to select_cycles: the y-up, hip-centred, scale-normalised points and the period."""
+    up = pp.to_y_up(traj.points)
+    centred, _ = pp.hip_centre(up)
+    period = pp.estimate_period(traj.points, traj.fps)
+    scale, _, _ = pp.fit_scale(centred, period, order=order)
+    return centred / scale[:, None, None], period
+
+
+@pytest.mark.parametrize("cycles, style, noise", [(3.0, "walk", 0.0), (4.5, "limp", 0.3), (6.0, "run", 1.0), (8.0, "walk", 0.3),
+                                                  (10.0, "run", 0.0)])
+def test_select_cycles_equals_the_naive_reference(cycles, style, noise):
+    """The running-sum screen with exact refits chooses the frames of refitting every window, weighted or not."""
+    from _reference_preprocess import select_cycles_naive
+
+    traj, _ = walker_tracks(style, cycles=cycles, noise=noise, seed=int(cycles) % 5)
+    n_still = int(cycles) * 3  # a few frames standing still before the walk: the choice is not trivial
+    still = np.repeat(traj.points[:1], n_still, axis=0) + np.random.default_rng(1).normal(0, 0.3, (n_still, N_MARKERS, 2))
+    traj = Trajectories(np.concatenate([still, traj.points]), np.ones((traj.n_frames + n_still, N_MARKERS), bool), FPS)
+    body, period = _cycle_body(traj)
+    weights = np.where(np.random.default_rng(int(cycles * 2)).random(body.shape[:2]) < 0.1, pp.FILLED_WEIGHT, 1.0)
+    for w in (None, weights):
+        for max_cycles in (None, 4):
+            got = pp.select_cycles(body, period, weights=w, max_cycles=max_cycles)
+            assert got == select_cycles_naive(body, period, weights=w, max_cycles=max_cycles), (w is None, max_cycles)
+        assert pp.select_cycles(body, period, 2, weights=w) == select_cycles_naive(body, period, 2, weights=w)
+
+
+def test_window_scores_match_the_exact_fits(rng):
+    """The screen's scores lie within their stated bound of the exact residuals."""
+    traj, _ = walker_tracks("walk", cycles=6.0, noise=0.5)
+    body, period = _cycle_body(traj)
+    n = body.shape[0]
+    starts = rng.integers(0, n - 70, 40)
+    lengths = rng.integers(40, 70, 40)
+    weights = np.where(rng.random(body.shape[:2]) < 0.2, pp.FILLED_WEIGHT, 1.0)
+    for w in (None, weights):
+        score, bound = pp.window_scores(body, period, pp.DEFAULT_ORDER, starts, lengths, w)
+        exact = [periodic.fit_residual(body[s : s + m + 1], np.arange(s, s + m + 1, dtype=float), period, pp.DEFAULT_ORDER,
+                                       None if w is None else w[s : s + m + 1]) for s, m in zip(starts, lengths)]
+        assert np.all(np.abs(score - exact) <= 1e-3 * bound)  # the bound is far from tight
+
+
+def test_max_cycles_bounds_the_auto_choice():
+    traj, _ = walker_tracks("walk", cycles=6.0)
+    assert pp.make_pattern(traj).meta["cycles_used"] == 6  # the default bound is above the clip
+    pat = pp.make_pattern(traj, max_cycles=3)
+    assert pat.meta["cycles_used"] == 3 and pp.make_pattern(traj, cycles=5, max_cycles=3).meta["cycles_used"] == 5
+    assert pp.make_pattern(traj, max_cycles=None).meta == pp.make_pattern(traj).meta
+    with pytest.raises(InputError, match="max_cycles"):
+        pp.make_pattern(traj, max_cycles=0)
+
+
 def test_fourier_order_parameter_and_low_order_bias():
     traj, _ = walker_tracks("limp", cycles=3.0, noise=0.0)
     truth = walker_pattern("limp", random_state=3).points

@@ -15,7 +15,7 @@ import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +23,7 @@ from ._io import VIDEO_EXTENSIONS
 from ._log import get_logger, progress
 from ._validation import check_number, check_output_path, fail
 from .errors import VisionMotionError
+from .preprocess import MAX_CYCLES
 
 log = get_logger(__name__)
 
@@ -138,7 +139,7 @@ def _model(model_dir: str | None) -> Any:
     return default_model() if model_dir is None else load_model(model_dir)
 
 
-def analyse_one(path: str, rel: str, model_dir: str | None) -> dict[str, Any]:
+def analyse_one(path: str, rel: str, model_dir: str | None, max_cycles: int | None = MAX_CYCLES) -> dict[str, Any]:
     """Analyse one clip in a worker; never raises (errors become the ``error`` field)."""
     from threadpoolctl import threadpool_limits
 
@@ -148,7 +149,7 @@ def analyse_one(path: str, rel: str, model_dir: str | None) -> dict[str, Any]:
     try:
         # parallelism is over clips: one BLAS thread per worker avoids oversubscribing the cores
         with threadpool_limits(limits=1):
-            result = analyse(path, model=_model(model_dir))
+            result = analyse(path, model=_model(model_dir), max_cycles=max_cycles)
     except VisionMotionError as exc:
         result = {"error": str(exc)}
     except OSError as exc:
@@ -203,6 +204,7 @@ def run_batch(
     scheduler: Any = None,
     show_progress: bool = False,
     analyse_fn: Callable[[str, str, str | None], dict[str, Any]] = analyse_one,
+    max_cycles: int | None = MAX_CYCLES,
 ) -> BatchSummary:
     """Analyse every video below ``input_dir`` and append one row per clip to ``output``.
 
@@ -223,9 +225,14 @@ def run_batch(
     analyse_fn : callable
         ``(path, relative_name, model_dir) -> result dict``; a picklable top-level
         function. The default runs :func:`vision_motion.pipeline.analyse`.
+    max_cycles : int or None
+        Most gait cycles of a clip analysed (the default analysis only), see
+        :func:`vision_motion.pipeline.load_pattern`.
     """
     t0 = time.perf_counter()
     workers = check_number(workers, "workers", low=1, integer=True)
+    if max_cycles is not None:
+        max_cycles = check_number(max_cycles, "max_cycles", low=1, integer=True, fix="Use a positive whole number (0 on the command line: no bound).")
     out = check_output_path(output)
     root = Path(os.fspath(input_dir))
     files = find_videos(root)
@@ -236,6 +243,8 @@ def run_batch(
     if mdir is not None:
         _model(mdir)  # fail fast on a bad model folder, before any row is written
     log.info("%d clips, %d already done, %d to run", len(jobs), len(jobs) - len(todo), len(todo))
+    if analyse_fn is analyse_one and max_cycles != MAX_CYCLES:
+        analyse_fn = partial(analyse_one, max_cycles=max_cycles)  # picklable for the workers
     writer = _RowWriter(out)
     ok = failed = 0
     try:

@@ -18,8 +18,9 @@ import numpy as np
 
 from ._io import VIDEO_EXTENSIONS
 from ._log import get_logger
-from ._validation import check_input_file, fail
+from ._validation import check_input_file, check_number, fail
 from .containers import Pattern, Trajectories
+from .preprocess import MAX_CYCLES
 
 log = get_logger(__name__)
 
@@ -162,7 +163,7 @@ def clip_period(traj: Trajectories) -> float:
 
 
 def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, progress: bool = False, param: str = "input",
-                 period_frames: float | None = None) -> Pattern:
+                 period_frames: float | None = None, max_cycles: int | None = MAX_CYCLES) -> Pattern:
     """Turn any supported input into the normalised pattern.
 
     Parameters
@@ -178,16 +179,22 @@ def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, p
         Gait period (frames) for every stage of the filling and the
         normalisation (e.g. :func:`clip_period`); None = estimated once per
         version of the tracks (see :func:`fill_trajectories`).
+    max_cycles : int or None
+        Most gait cycles the normalisation analyses (default
+        :data:`vision_motion.preprocess.MAX_CYCLES`; None = no bound), see
+        :func:`vision_motion.preprocess.select_cycles`. Not used for a pattern file.
     """
     from . import containers
 
+    if max_cycles is not None:
+        check_number(max_cycles, "max_cycles", low=1, integer=True, fix="Use a positive whole number of cycles (no bound: None, or 0 on the command line).")
     kind = input_kind(path, param)
     if kind == "pattern":
         return containers.load(path, "pattern")
     from .preprocess import make_pattern
 
     traj = load_trajectories(path, progress=progress, param=param, period_frames=period_frames)
-    pattern = make_pattern(traj, reference=reference, period_frames=period_frames)
+    pattern = make_pattern(traj, reference=reference, period_frames=period_frames, max_cycles=max_cycles)
     return pattern.replace(meta={**pattern.meta, "source": str(path)})
 
 
@@ -214,7 +221,8 @@ def recognise(pattern: Pattern, model: Any) -> dict[str, Any]:
     return dict(model.analyse(pattern))
 
 
-def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = False) -> dict[str, Any]:
+def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = False,
+            max_cycles: int | None = MAX_CYCLES) -> dict[str, Any]:
     """Run the whole chain on one file: pattern, classification, estimation, timing.
 
     Parameters
@@ -223,6 +231,8 @@ def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = Fals
         A video, ``.tracks.npz`` or ``.pattern.npz``.
     model : MorphableModel, optional
         Defaults to :func:`vision_motion.default_model`.
+    max_cycles : int or None
+        As :func:`load_pattern`.
 
     Returns
     -------
@@ -235,7 +245,7 @@ def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = Fals
         from .model import default_model
 
         model = default_model()
-    pattern = load_pattern(path, reference=alignment_reference(model), progress=progress)
+    pattern = load_pattern(path, reference=alignment_reference(model), progress=progress, max_cycles=max_cycles)
     out = {"file": str(path), **recognise(pattern, model)}
     out["period_s"] = pattern.period_s
     out["seconds"] = time.perf_counter() - t0

@@ -23,11 +23,28 @@ def load_model_arg(model_dir: str | None) -> Any:
     return default_model() if model_dir is None else load_model(model_dir)
 
 
-def load_input_pattern(path: str, model: Any, progress: bool) -> Any:
-    """Any supported input -> Pattern (video: track, fill gaps, normalise), phase-aligned to the model's prototypes."""
+def load_input_pattern(path: str, model: Any, progress: bool, max_cycles: int | None = None) -> Any:
+    """Any supported input -> Pattern (video: track, fill gaps, normalise), phase-aligned to the model's prototypes.
+
+    ``max_cycles``: the ``--max-cycles`` value (None = the library's default, 0 = no bound).
+    """
     from ..pipeline import alignment_reference, load_pattern
 
-    return load_pattern(path, reference=alignment_reference(model), progress=progress)
+    kw = {} if max_cycles is None else {"max_cycles": max_cycles or None}
+    return load_pattern(path, reference=alignment_reference(model), progress=progress, **kw)
+
+
+def add_max_cycles_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--max-cycles N``: most gait cycles of a clip analysed (default the library's, 0 = no bound)."""
+    p.add_argument("--max-cycles", type=int, default=None, metavar="N",
+                   help="most gait cycles of a clip analysed (default 8; 0 = all; bounds the time of long clips)")
+
+
+def analyse_input(args: argparse.Namespace) -> Any:
+    """The one pass of ``analyse``, ``classify`` and ``estimate``: model, pattern, then its AnalysisResult."""
+    model = load_model_arg(args.model)
+    pattern = load_input_pattern(args.input, model, progress_enabled(args), getattr(args, "max_cycles", None))
+    return model.analyse(pattern)
 
 
 def progress_enabled(args: argparse.Namespace) -> bool:

@@ -6,7 +6,7 @@ from typing import Any
 
 # add_model_argument, load_model_arg and load_input_pattern live in _common; they stay importable from here
 # for command modules that still import them from classify (cli/morph.py, cli/render.py)
-from ._common import add_model_argument, load_input_pattern, load_model_arg, progress_enabled
+from ._common import add_max_cycles_argument, add_model_argument, analyse_input, load_input_pattern, load_model_arg, progress_enabled
 
 HELP = "classify the locomotion style of a clip (.mp4), tracks (.tracks.npz) or pattern (.pattern.npz)"
 DESCRIPTION = (
@@ -19,6 +19,7 @@ DESCRIPTION = (
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
     add_model_argument(p)
+    add_max_cycles_argument(p)
     p.add_argument("--json", action="store_true", help='print {"label", "scores", "weights"} as JSON')
 
 
@@ -37,8 +38,6 @@ def run(args: argparse.Namespace) -> int:
 
     from .._io import to_jsonable
 
-    model = load_model_arg(args.model)
-    pattern = load_input_pattern(args.input, model, progress_enabled(args))
-    res = model.classify(pattern)
+    res = analyse_input(args).classification()  # the classification part of the one pass (cli/analyse.py)
     print(json.dumps(to_jsonable(res), indent=2) if args.json else format_scores(res))
     return 0

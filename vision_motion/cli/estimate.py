@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_model_argument, load_input_pattern, load_model_arg, progress_enabled
+from ._common import add_max_cycles_argument, add_model_argument, analyse_input
 
 HELP = "estimate walking direction, view angles and degree of marching of a clip, tracks or pattern"
 DESCRIPTION = (
@@ -16,6 +16,7 @@ DESCRIPTION = (
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
     add_model_argument(p)
+    add_max_cycles_argument(p)
     p.add_argument("--json", action="store_true",
                    help='print {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"} as JSON')
 
@@ -25,9 +26,7 @@ def run(args: argparse.Namespace) -> int:
 
     from .._io import to_jsonable
 
-    model = load_model_arg(args.model)
-    pattern = load_input_pattern(args.input, model, progress_enabled(args))
-    res = model.estimate(pattern)
+    res = analyse_input(args).estimates()  # the estimation part of the one pass (cli/analyse.py)
     if args.json:
         print(json.dumps(to_jsonable(res), indent=2))
     else:

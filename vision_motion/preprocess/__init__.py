@@ -49,8 +49,8 @@ from __future__ import annotations
 from ..periodic import (DEFAULT_ORDER, MIN_CYCLES, PERIOD_RANGE_S, FourierFit, estimate_period, fit_fourier, fit_scale,
                         hip_centre, to_y_up)
 from ._align import N_PHASE_CANDIDATES, CostFunction, PhaseAlignment, align_phase, l2_cost, reference_cycles, search_phase
-from ._pattern import (CYCLE_SLACK, FILLED_WEIGHT, RESIDUAL_WARNING, TRAVEL_MIN, CycleFit, fit_cycle, make_pattern,
-                       mirror, pattern_from_cycle, resample, select_cycles, walking_sense)
+from ._pattern import (CYCLE_SLACK, FILLED_WEIGHT, MAX_CYCLES, RESIDUAL_WARNING, TRAVEL_MIN, CycleFit, fit_cycle, make_pattern,
+                       mirror, pattern_from_cycle, resample, select_cycles, walking_sense, window_scores)
 
 __all__ = [
     "DEFAULT_ORDER",
@@ -59,6 +59,7 @@ __all__ = [
     "N_PHASE_CANDIDATES",
     "FILLED_WEIGHT",
     "CYCLE_SLACK",
+    "MAX_CYCLES",
     "RESIDUAL_WARNING",
     "TRAVEL_MIN",
     "FourierFit",
@@ -70,6 +71,7 @@ __all__ = [
     "fit_scale",
     "estimate_period",
     "select_cycles",
+    "window_scores",
     "fit_fourier",
     "walking_sense",
     "mirror",

@@ -12,7 +12,8 @@ from .._validation import check_number, fail
 from ..containers import N_STEPS, Pattern, Trajectories, step_phases
 from ..markers import HIP, MARKER_INDEX, MIRROR_INDEX
 from .. import periodic
-from ..periodic import DEFAULT_ORDER, FourierFit, cap_order, fit_fourier, fit_residual, fit_scale, hip_centre, refine_period, to_y_up
+from ..periodic import (DEFAULT_ORDER, FourierFit, cap_order, fit_fourier, fit_residual, fit_scale, fourier_basis, hip_centre,
+                        refine_period, to_y_up)
 from ._align import PhaseAlignment, align_phase
 
 log = get_logger("vision_motion.preprocess")
@@ -34,21 +35,171 @@ walking sense to be taken from the travel; below it the body cue decides."""
 # ----------------------------------------------------------------------------- step 5: cycles
 
 
+MAX_CYCLES: int = 8
+"""Most whole cycles :func:`select_cycles` analyses (``"auto"``): beyond a few cycles a longer window averages
+little more noise but is likelier to include a turn or a change of speed, and the choice costs time in
+proportion to it (measured by ``scripts/bench_scaling.py``)."""
+
+_SCREEN_REL: float = 1e-6
+"""Relative error bound of the fast window scores of :func:`window_scores` (far above the measured ~1e-10)."""
+
+_SCREEN_ABS: float = 1e-9
+"""Absolute error bound of the fast window scores, relative to the window's mean square after the global fit."""
+
+
+def window_scores(body: np.ndarray, period: float, order: int, starts: np.ndarray, lengths: np.ndarray,
+                  weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Fourier-fit residuals of many windows at once, from running sums of the normal equations.
+
+    Window ``i`` holds rows ``starts[i] .. starts[i] + lengths[i]`` (inclusive);
+    its score approximates :func:`vision_motion.periodic.fit_residual` of those
+    rows (the same design: the Fourier basis of the absolute frame and a drift
+    column centred on the window). The sums of ``x x^T``, ``x y`` and ``y^2``
+    over the design rows ``x`` are accumulated over chunks of the clip (a
+    chunk holds the windows that start in it, so memory does not grow with the
+    clip and the sums stay local); ``y`` is first reduced by one Fourier fit of
+    the whole clip, which leaves every window's residual unchanged (that fit
+    lies in each window's design space) and keeps the difference of sums
+    accurate.
+
+    Parameters
+    ----------
+    body : ndarray, shape (n, N_MARKERS, 2)
+    period : float
+    order : int
+    starts, lengths : ndarray of int, shape (W,)
+    weights : ndarray, shape (n, N_MARKERS), optional
+        As :func:`vision_motion.periodic.fit_residual`.
+
+    Returns
+    -------
+    score : ndarray, shape (W,)
+        Approximate mean squared residual of every window.
+    bound : ndarray, shape (W,)
+        Bound of its error (:data:`_SCREEN_REL`, :data:`_SCREEN_ABS`).
+    """
+    n = body.shape[0]
+    starts = np.asarray(starts, np.int64)
+    lengths = np.asarray(lengths, np.int64)
+    frames = np.arange(n, dtype=float)
+    base = fit_fourier(body, period, order, frames=frames) if n >= 2 * order + 2 else None
+    y = body - base.at_frames(frames) if base is not None else np.asarray(body, float)
+    score = np.empty(starts.size)
+    bound = np.empty(starts.size)
+    if starts.size == 0:
+        return score, bound
+    l_max = int(lengths.max())
+    chunk = max(128, l_max)
+    p = 2 * order + 2
+    iu, ju = np.triu_indices(p)
+    for c0 in range(0, n, chunk):
+        sel = np.nonzero((starts >= c0) & (starts < c0 + chunk))[0]
+        if sel.size == 0:
+            continue
+        c1 = min(n, c0 + chunk + l_max + 1)  # rows c0 .. c1 - 1 cover every window starting in the chunk
+        t = frames[c0:c1]
+        origin = 0.5 * (t[0] + t[-1])
+        x = np.concatenate([fourier_basis(t / period, order), (t - origin)[:, None]], axis=1)  # (R, p)
+        yc = y[c0:c1]
+        xx = x[:, iu] * x[:, ju]  # upper triangle of x x^T
+        if weights is None:
+            yf = yc.reshape(yc.shape[0], -1)
+            feats = [xx, x[:, :, None] * yf[:, None, :], (yf * yf).sum(axis=1)]
+        else:
+            w = weights[c0:c1]
+            feats = [w[:, :, None] * xx[:, None], (w[:, :, None] * x[:, None, :])[..., None] * yc[:, :, None, :],
+                     (w * (yc * yc).sum(axis=2)).sum(axis=1), w.sum(axis=1)]
+        cums = []
+        for f in feats:
+            c = np.empty((f.shape[0] + 1, *f.shape[1:]))
+            c[0] = 0.0
+            np.cumsum(f, axis=0, out=c[1:])
+            cums.append(c)
+        a = starts[sel] - c0
+        b = a + lengths[sel] + 1
+        upper, r, yy = (cums[i][b] - cums[i][a] for i in range(3))
+        G = np.empty((*upper.shape[:-1], p, p))
+        G[..., iu, ju] = upper
+        G[..., ju, iu] = upper
+        # the window's drift column is t - centre = (t - origin) - m * 1: move the sums to it
+        m = 0.5 * (starts[sel] + (starts[sel] + lengths[sel])) - origin
+        m = m.reshape(-1, *([1] * (G.ndim - 3)))  # broadcast over the markers of a weighted fit
+        corner = G[..., p - 1, p - 1] - 2.0 * m * G[..., 0, p - 1] + m * m * G[..., 0, 0]
+        G[..., :, p - 1] -= m[..., None] * G[..., :, 0]
+        G[..., p - 1, p - 1] = corner
+        G[..., p - 1, : p - 1] = G[..., : p - 1, p - 1]
+        r[..., p - 1, :] -= m[..., None] * r[..., 0, :]
+        rows = (lengths[sel] + 1).astype(float)
+        if weights is None:
+            coef = _spd_solve(G, r)
+            ssr = yy - (r * coef).sum(axis=(1, 2))
+            count = rows * y[0].size
+        else:
+            coef = _spd_solve(G + 1e-9 * np.eye(p), r)
+            ssr = yy + ((np.matmul(G, coef) - 2.0 * r) * coef).sum(axis=(1, 2, 3))
+            count = 2.0 * (cums[3][b] - cums[3][a])
+        score[sel] = ssr / count
+        bound[sel] = _SCREEN_REL * np.abs(score[sel]) + _SCREEN_ABS * yy / count
+    return score, bound
+
+
+def _spd_solve(G: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Solve ``G X = R`` for a stack of small symmetric positive definite ``G`` (..., p, p), ``R`` (..., p, q).
+
+    Gaussian elimination without pivoting (stable for such matrices),
+    vectorised over the stack (held last, so every step works on long rows):
+    one loop over the ``p`` columns instead of one LAPACK call per matrix,
+    whose overhead dominates at this size.
+    """
+    lead, p, q = G.shape[:-2], G.shape[-1], R.shape[-1]
+    A = np.moveaxis(G.reshape(-1, p, p), 0, -1).copy()  # (p, p, N)
+    B = np.moveaxis(R.reshape(-1, p, q), 0, -1).copy()  # (p, q, N)
+    for i in range(p - 1):
+        f = A[i + 1 :, i] / A[i, i]  # (p - i - 1, N)
+        A[i + 1 :, i + 1 :] -= f[:, None] * A[i, i + 1 :][None]
+        B[i + 1 :] -= f[:, None] * B[i][None]
+    X = np.empty_like(B)
+    for i in range(p - 1, -1, -1):
+        acc = B[i] - (A[i, i + 1 :][:, None] * X[i + 1 :]).sum(axis=0) if i < p - 1 else B[i]
+        X[i] = acc / A[i, i]
+    return np.moveaxis(X, -1, 0).reshape(*lead, p, q)
+
+
+def _best_window(body: np.ndarray, period: float, order: int, weights: np.ndarray | None, starts: np.ndarray,
+                 length: int, approx: np.ndarray, bound: np.ndarray) -> tuple[float, int]:
+    """The exact ``min((score, start))`` over windows of ``length + 1`` rows, refitting only those that the screen cannot rule out."""
+    ceiling = float(np.min(approx + bound))
+    best = (np.inf, 0)
+    for i in np.nonzero(approx - bound <= ceiling)[0]:
+        s = int(starts[i])
+        w = None if weights is None else weights[s : s + length + 1]
+        score = fit_residual(body[s : s + length + 1], np.arange(s, s + length + 1, dtype=float), period, order, w)
+        best = min(best, (score, s))
+    return best
+
+
 def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *, order: int = DEFAULT_ORDER,
                   tolerance: float = 1.25, slack: float = CYCLE_SLACK,
-                  weights: np.ndarray | None = None) -> tuple[int, int, int]:
+                  weights: np.ndarray | None = None, max_cycles: int | None = MAX_CYCLES) -> tuple[int, int, int]:
     """Choose the steadiest run of whole gait cycles.
 
     Every window of ``k`` whole cycles (start frames every ~1/8 cycle) is
     scored by the RMS residual of a Fourier fit with the clip's period: start-up
     steps, turns and uneven cycles fit badly. ``cycles="auto"`` takes the
-    largest ``k`` whose best window scores at most ``tolerance * r + slack``,
+    largest ``k`` (at most ``max_cycles``) whose best window scores at most
+    ``tolerance * r + slack``,
     ``r`` being the best score of any window of at least ``min(2, K)`` cycles
     (``K`` whole cycles fit in the clip): more cycles average more noise, and
     the slack (hip-head units) keeps a slow drift -- a perspective camera's
     changing view -- from costing cycles, while start-up steps (residuals
     several times larger) are left out. An int takes exactly that many
     cycles; ``"all"`` takes every frame.
+
+    The windows are scored together from running sums (:func:`window_scores`,
+    time linear in the clip's length for a bounded ``max_cycles``); the
+    windows that could be the best of their ``k`` within the error bound of
+    those sums are refitted exactly, so the choice is that of scoring every
+    window by :func:`vision_motion.periodic.fit_residual`.
 
     Parameters
     ----------
@@ -64,6 +215,9 @@ def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *
     weights : ndarray, shape (n, N_MARKERS), optional
         Sample weights of the scoring fits (interpolated samples count less,
         so a badly filled gap at the clip's edge does not cost a cycle).
+    max_cycles : int or None
+        Most cycles ``"auto"`` considers (default :data:`MAX_CYCLES`; None = no
+        bound). An int ``cycles`` is taken as asked.
 
     Returns
     -------
@@ -77,10 +231,12 @@ def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *
     n_whole = int(math.floor(n / period + 0.02))  # a clip of exactly k cycles has k * period frames
     if cycles == "all":
         return 0, n - 1, n_whole
+    if max_cycles is not None:
+        max_cycles = check_number(max_cycles, "max_cycles", low=1, integer=True, fix="Use a positive whole number of cycles or None.")
     if n_whole < 1:
         n_whole = 1
     if cycles == "auto":
-        ks = list(range(n_whole, 0, -1))
+        ks = list(range(n_whole if max_cycles is None else min(n_whole, max_cycles), 0, -1))
     else:
         k = check_number(cycles, "cycles", low=1, integer=True, fix="Use 'auto', 'all' or a positive whole number of cycles.")
         if k > n_whole:
@@ -88,28 +244,70 @@ def select_cycles(body: np.ndarray, period: float, cycles: int | str = "auto", *
                        "Use cycles='auto' or fewer cycles.")
         ks = [k]
     step = max(1, int(round(period / 8)))
-    scores: dict[int, tuple[float, int]] = {}
+    lengths = {k: min(int(round(k * period)), n - 1) for k in ks}
+    # every window: starts on the grid, and the window flush with the end of the clip
+    starts = {k: np.append(np.arange(0, n - lengths[k], step), n - 1 - lengths[k]) for k in ks}
+    all_starts = np.concatenate([starts[k] for k in ks])
+    all_lengths = np.concatenate([np.full(starts[k].size, lengths[k]) for k in ks])
+    approx, bound = window_scores(body, period, order, all_starts, all_lengths, weights)
+    # per k: the best window's score as an interval [lo, hi] and its start, made exact only where a decision needs it
+    lo: dict[int, float] = {}
+    hi: dict[int, float] = {}
+    best_start: dict[int, int] = {}
+    exact: dict[int, bool] = {}
+    screen: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    at = 0
     for k in ks:
-        length = int(round(k * period))
-        length = min(length, n - 1)
-        best = (np.inf, 0)
-        for s in range(0, n - length, step) if n - length > 0 else [0]:
-            frames = np.arange(s, s + length + 1, dtype=float)
-            w = None if weights is None else weights[s : s + length + 1]
-            score = fit_residual(body[s : s + length + 1], frames, period, order, w)
-            best = min(best, (score, s))
-        # also try the window flush with the end of the clip
-        s = n - 1 - length
-        score = fit_residual(body[s:], np.arange(s, n, dtype=float), period, order, None if weights is None else weights[s:])
-        scores[k] = min(best, (score, s))
+        m = starts[k].size
+        screen[k] = (approx[at : at + m], bound[at : at + m])
+        at += m
+        a, b = screen[k]
+        maybe = np.nonzero(a - b <= float(np.min(a + b)))[0]
+        if maybe.size == 1:
+            i = int(maybe[0])
+            lo[k], hi[k], best_start[k], exact[k] = max(0.0, float(a[i] - b[i])), float(a[i] + b[i]), int(starts[k][i]), False
+        else:
+            exact[k] = False
+            lo[k] = -1.0  # refitted below
+
+    def make_exact(k: int) -> None:
+        if not exact[k]:
+            score, s = _best_window(body, period, order, weights, starts[k], lengths[k], *screen[k])
+            lo[k] = hi[k] = score
+            best_start[k], exact[k] = s, True
+
+    for k in ks:
+        if lo[k] < 0:
+            make_exact(k)
     floor_k = min(2, max(ks))
-    best_rms = math.sqrt(min(v[0] for k, v in scores.items() if k >= floor_k))
+    floor_ks = [k for k in ks if k >= floor_k]
+
+    def best_exact() -> float:
+        ceiling = min(hi[k] for k in floor_ks)
+        for k in floor_ks:
+            if lo[k] <= ceiling:
+                make_exact(k)
+        return math.sqrt(min(lo[k] for k in floor_ks))
+
+    margin = 1e-9
     for k in ks:  # descending
-        if math.sqrt(scores[k][0]) <= tolerance * best_rms + slack:
-            s = scores[k][1]
+        lo_rms = math.sqrt(min(lo[kk] for kk in floor_ks))
+        hi_rms = math.sqrt(min(hi[kk] for kk in floor_ks))
+        if math.sqrt(hi[k]) < (tolerance * lo_rms + slack) * (1.0 - margin):
+            accept = True
+        elif math.sqrt(lo[k]) > (tolerance * hi_rms + slack) * (1.0 + margin):
+            accept = False
+        else:  # too close to call from the screen: decide on the exact scores
+            best_rms = best_exact()
+            make_exact(k)
+            accept = math.sqrt(lo[k]) <= tolerance * best_rms + slack
+        if accept:
+            s = best_start[k]
             return s, s + min(int(round(k * period)), n - 1), k
-    k = min(scores, key=lambda kk: scores[kk][0])
-    s = scores[k][1]
+    for k in ks:
+        make_exact(k)
+    k = min(ks, key=lambda kk: lo[kk])
+    s = best_start[k]
     return s, s + int(round(k * period)), k
 
 
@@ -248,12 +446,12 @@ class CycleFit:
 
 
 def fit_cycle(traj: Trajectories, *, order: int = DEFAULT_ORDER, cycles: int | str = "auto",
-              period_frames: float | None = None) -> CycleFit:
+              period_frames: float | None = None, max_cycles: int | None = MAX_CYCLES) -> CycleFit:
     """Steps 1-7 of :func:`make_pattern`: the clip's periodic fit, normalised and sense-corrected.
 
     Parameters
     ----------
-    traj, order, cycles
+    traj, order, cycles, max_cycles
         As :func:`make_pattern`.
     period_frames : float, optional
         Gait period (frames) of the whole clip, e.g. estimated once by the
@@ -288,7 +486,8 @@ def fit_cycle(traj: Trajectories, *, order: int = DEFAULT_ORDER, cycles: int | s
     seen = np.where(np.asarray(traj.visible), 1.0, FILLED_WEIGHT)
     weights_all = np.minimum(seen, seen[:, HIP : HIP + 1])  # a hidden hip spoils the whole hip-centred frame
     uniform = bool(np.all(weights_all == weights_all.flat[0]))
-    first, last, k = select_cycles(body, period0, cycles, order=order, weights=None if uniform else weights_all)
+    first, last, k = select_cycles(body, period0, cycles, order=order, weights=None if uniform else weights_all,
+                                   max_cycles=max_cycles)
     sel = slice(first, last + 1)
     frames = frames_all[sel]
     # refit on the chosen cycles: period, then scale and Fourier series
@@ -340,7 +539,7 @@ def pattern_from_cycle(cf: CycleFit, alignment: PhaseAlignment) -> Pattern:
 
 
 def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFAULT_ORDER, cycles: int | str = "auto",
-                 period_frames: float | None = None) -> Pattern:
+                 period_frames: float | None = None, max_cycles: int | None = MAX_CYCLES) -> Pattern:
     """Normalise a clip's marker tracks into one 21-step gait cycle.
 
     :func:`fit_cycle` (y up, hip-centred, period, scale, steadiest cycles,
@@ -363,6 +562,9 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
     period_frames : float, optional
         Gait period of the clip in frames (e.g. estimated once by the
         pipeline); None = estimated here. Refined on the chosen cycles.
+    max_cycles : int or None
+        Most cycles ``cycles="auto"`` takes (default :data:`MAX_CYCLES`; None
+        = no bound), see :func:`select_cycles`.
 
     Returns
     -------
@@ -383,5 +585,5 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
         Not a Trajectories, NaN left in the tracks, a clip too short for a
         period (< ``MIN_CYCLES`` cycles), bad ``order``/``cycles``.
     """
-    cf = fit_cycle(traj, order=order, cycles=cycles, period_frames=period_frames)
+    cf = fit_cycle(traj, order=order, cycles=cycles, period_frames=period_frames, max_cycles=max_cycles)
     return pattern_from_cycle(cf, align_phase(cf.fit, reference))

@@ -1,0 +1,47 @@
+"""``vision-motion analyse``: style, scores, weights and every parameter of a clip in one pass."""
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ._common import add_max_cycles_argument, add_model_argument, analyse_input
+
+HELP = "classify a clip (.mp4), tracks or pattern and estimate its parameters in one pass"
+DESCRIPTION = (
+    "Track and normalise the input once, then classify it and estimate its continuous parameters: what "
+    "'classify' and 'estimate' print, together (they are views of this). Without --model the built-in model "
+    "(walk, run, limp, march) is used."
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
+    add_model_argument(p)
+    add_max_cycles_argument(p)
+    p.add_argument("--json", action="store_true",
+                   help='print {"label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", '
+                        '"march_degree", ...} as JSON')
+
+
+def format_result(res: dict[str, Any], top: int = 5) -> str:
+    """A short human-readable report: label, scores, the largest weights and the parameters."""
+    lines = [f"label: {res['label']}", "scores (D_k):"]
+    lines += [f"  {k:10s} {v:6.3f}" for k, v in sorted(res["scores"].items(), key=lambda kv: -kv[1])]
+    w = sorted(res["weights"].items(), key=lambda kv: -abs(kv[1]))[:top]
+    lines.append(f"largest weights (of {len(res['weights'])} prototypes):")
+    lines += [f"  {k:28s} {v:6.3f}" for k, v in w]
+    lines.append("parameters:")
+    for k, v in res.items():
+        if k not in ("label", "scores", "weights") and not isinstance(v, dict):
+            lines.append(f"  {k:14s} {'-' if v is None else (f'{v:.2f}' if isinstance(v, float) else v)}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    from .._io import to_jsonable
+
+    res = analyse_input(args).to_dict()
+    print(json.dumps(to_jsonable(res), indent=2) if args.json else format_result(res))
+    return 0
