@@ -368,3 +368,58 @@ def test_symmetry_given_the_period_estimates_none(monkeypatch):
     assert calls == []
     symmetry.fill_hip(far)
     assert len(calls) >= 1
+
+
+def _warped_rel(seed, period=25.3, n=110, hidden=((10, 40), (70, 95))):
+    """Hip-relative tracks of a limp-like gait (a delay varying over the cycle), noisy, with long hidden stretches."""
+    rng = np.random.default_rng(seed)
+    base = gait(n=n, period=period, seed=seed)
+    rel = (base.points - base.points[:, HIP : HIP + 1]) / 80.0
+    delay = symmetry.delay_series(rng.normal(size=2 * symmetry.DELAY_ORDER) * 0.8, period, n)
+    t = np.arange(n, dtype=float)
+    for m in symmetry.LATERAL:
+        if MARKER_NAMES[m].startswith("left"):
+            p = MIRROR_INDEX[m]
+            rel[:, m] = np.stack([np.interp(t + delay, t, rel[:, p, c], period=None) for c in range(2)], axis=1)
+    rel = rel + rng.normal(scale=0.002, size=rel.shape)
+    for a, b in hidden:
+        rel[a:b, MARKER_INDEX["left_elbow"]] = np.nan
+        rel[a + 5 : b + 5, MARKER_INDEX["right_wrist"]] = np.nan
+    return rel, period
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fit_delay_equals_the_finite_difference_loop(seed):
+    """The vectorised residual and its one-pass Jacobian give the per-marker loop's values and fit to the last digit."""
+    from _reference_symmetry import fit_delay_fd
+    from vision_motion.symmetry._partner import _delay_residuals
+
+    rel, period = _warped_rel(seed)
+    for side in ("left", "right"):
+        batch, _ = _delay_residuals(rel, period, side)
+        coefs = np.random.default_rng(seed).normal(size=(4, 2 * symmetry.DELAY_ORDER))
+        for c, row in zip(coefs, batch(coefs)):
+            ms = [m for m in symmetry.LATERAL if MARKER_NAMES[m].startswith(side)]
+            d = symmetry.delay_series(c, period, rel.shape[0])
+            loop = []
+            for m in ms:  # the residual as the reference's loop forms it
+                r = rel[:, m] - symmetry.partner_prediction(rel, MIRROR_INDEX[m], period, d)
+                ok = np.isfinite(rel[:, m]).all(axis=1) & np.isfinite(r).all(axis=1)
+                loop.append(np.where(ok[:, None], r - r[ok].mean(axis=0), 0.0) if ok.sum() >= symmetry.MIN_OFFSET_FRAMES
+                            else np.zeros_like(r))
+            assert np.array_equal(row, np.concatenate(loop).ravel())
+        got, want = symmetry.fit_delay(rel, period, side), fit_delay_fd(rel, period, side)
+        assert np.array_equal(got[0], want[0]) and got[1] == want[1]
+
+
+def test_side_view_chain_equals_the_finite_difference_fit(side_clip, monkeypatch):
+    from _reference_symmetry import fit_delay_fd
+    from vision_motion import pipeline
+    from vision_motion.symmetry import _partner
+    from vision_motion.tracking import track_video
+
+    traj = track_video(side_clip, min_fraction_visible=0)
+    new = pipeline.fill_trajectories(traj)
+    monkeypatch.setattr(_partner, "fit_delay", fit_delay_fd)
+    old = pipeline.fill_trajectories(traj)
+    assert np.array_equal(new.points, old.points, equal_nan=True) and new.meta == old.meta

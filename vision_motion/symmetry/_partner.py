@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -83,6 +84,62 @@ def delay_series(coef: np.ndarray, period: float, n: int) -> np.ndarray:
     return out
 
 
+def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray]:
+    """The residual of :func:`fit_delay` for a batch of delay coefficients at once.
+
+    Returns ``(f, own)``: ``f(coefs)`` with ``coefs`` (B, 2 DELAY_ORDER) gives
+    (B, L), row ``b`` the residual of ``coefs[b]``: for each ``side`` marker,
+    its seen frames minus :func:`partner_prediction` (the marker's mean
+    removed there, zero elsewhere), markers then frames then coordinates.
+    Every element is computed by the same operations as the per-marker loop
+    (so the values are the same to the last digit); ``own`` (n, M) marks the
+    frames where each marker is seen.
+    """
+    n = rel.shape[0]
+    ms = [m for m in LATERAL if MARKER_NAMES[m].startswith(side)]
+    own = np.isfinite(rel[:, ms]).all(axis=-1)  # (n, M)
+    target = np.moveaxis(rel[:, ms], 1, 0)  # (M, n, 2)
+    track = np.moveaxis(rel[:, [MIRROR_INDEX[m] for m in ms]], 1, 0)  # (M, n, 2)
+    frames = np.arange(n, dtype=float)
+    ph = 2 * np.pi * np.arange(n) / period  # as delay_series
+    harmonics = [(np.cos((k + 1) * ph), np.sin((k + 1) * ph)) for k in range(DELAY_ORDER)]
+
+    def shifted(shift: np.ndarray) -> np.ndarray:
+        # _shifted of every partner track at once, shift (B, n) -> (B, M, n, 2)
+        q = frames + shift
+        i0 = np.floor(q).astype(int)
+        w = (q - i0)[:, None, :, None]
+        ok = ((i0 >= 0) & (i0 + 1 <= n - 1)) | ((i0 == n - 1) & (w[:, 0, :, 0] == 0))
+        lo = np.take(track, np.clip(i0, 0, n - 1), axis=1).transpose(1, 0, 2, 3)
+        hi = np.take(track, np.clip(i0 + 1, 0, n - 1), axis=1).transpose(1, 0, 2, 3)
+        out = (1 - w) * lo + w * hi
+        out[np.broadcast_to(~ok[:, None, :], out.shape[:3])] = np.nan
+        return out
+
+    def f(coefs: np.ndarray) -> np.ndarray:
+        coefs = np.atleast_2d(coefs)
+        d = np.full((coefs.shape[0], n), period / 2)  # delay_series of every row
+        for k in range(coefs.shape[1] // 2):
+            d += coefs[:, 2 * k, None] * harmonics[k][0] + coefs[:, 2 * k + 1, None] * harmonics[k][1]
+        with np.errstate(invalid="ignore"):
+            both = np.stack([shifted(d - period), shifted(d)], axis=1)  # (B, 2, M, n, 2), as partner_prediction
+            fin = np.isfinite(both)
+            cnt = fin.all(axis=4).sum(axis=1)
+            total = np.where(fin[:, 0], both[:, 0], 0.0) + np.where(fin[:, 1], both[:, 1], 0.0)  # nansum of two
+        pred = total / np.maximum(cnt, 1)[..., None]
+        pred[cnt == 0] = np.nan
+        r = target - pred  # (B, M, n, 2)
+        ok = own.T & np.isfinite(r).all(axis=3)
+        k = ok.sum(axis=2)  # (B, M)
+        # each marker's mean over its seen frames, summed in frame order as ``r[ok].mean(axis=0)`` sums
+        mean = np.cumsum(np.where(ok[..., None], r, 0.0), axis=2)[:, :, -1] / np.maximum(k, 1)[..., None]
+        keep = ok & (k >= MIN_OFFSET_FRAMES)[..., None]
+        out = np.where(keep[..., None], r - mean[:, :, None, :], 0.0)
+        return out.reshape(r.shape[0], -1)
+
+    return f, own
+
+
 def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, float]:
     """Phase-dependent delay from the ``side`` markers to their partners, fitted on the frames where both are seen.
 
@@ -92,6 +149,11 @@ def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, fl
     markers of ``side`` that are seen together with their partner (each
     marker's constant offset removed); it is kept only when it explains the
     measured samples clearly better (:data:`DELAY_GAIN`) than a constant.
+    The partner's track is linear between samples, so the residual has kinks;
+    its finite-difference Jacobian is evaluated for all parameters in one
+    vectorised pass (:func:`_delay_residuals`, scipy's ``workers``), which
+    keeps scipy's steps and results (an analytic Jacobian settles in other
+    minima; measured by ``scripts/bench_scaling.py --part hidden``).
 
     Parameters
     ----------
@@ -108,30 +170,24 @@ def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, fl
     gain : float
         Share of the squared residual removed by the fit (0 when kept constant).
     """
+    import inspect
+
     from scipy.optimize import least_squares
 
     n = rel.shape[0]
-    ms = [m for m in LATERAL if MARKER_NAMES[m].startswith(side)]
-    own = np.isfinite(rel[:, ms]).all(axis=-1)
+    batch, own = _delay_residuals(rel, period, side)
 
     def resid(coef: np.ndarray) -> np.ndarray:
-        d = delay_series(coef, period, n)
-        out = []
-        for j, m in enumerate(ms):
-            r = rel[:, m] - partner_prediction(rel, MIRROR_INDEX[m], period, d)
-            ok = own[:, j] & np.isfinite(r).all(axis=1)
-            if ok.sum() < MIN_OFFSET_FRAMES:
-                out.append(np.zeros((own.shape[0], 2)))
-                continue
-            r = np.where(ok[:, None], r - r[ok].mean(axis=0), 0.0)
-            out.append(r)
-        return np.concatenate(out).ravel()
+        return batch(coef[None])[0]
 
     x0 = np.zeros(2 * DELAY_ORDER)
     c0 = float(np.sum(resid(x0) ** 2))
     if c0 <= 0 or own.sum() < period:
         return delay_series(x0, period, n), 0.0
-    sol = least_squares(resid, x0, bounds=(-period / 4, period / 4), diff_step=0.5 / period)
+    kw: dict[str, Any] = {}
+    if "workers" in inspect.signature(least_squares).parameters:  # scipy >= 1.16: the Jacobian's columns in one pass
+        kw["workers"] = lambda _fun, xs: list(batch(np.array(list(xs))))
+    sol = least_squares(resid, x0, bounds=(-period / 4, period / 4), diff_step=0.5 / period, **kw)
     c1 = float(np.sum(resid(sol.x) ** 2))
     gain = 1.0 - c1 / c0
     if gain < DELAY_GAIN:
