@@ -666,3 +666,23 @@ def test_open_cycles_still_warp_exactly(upsample):
     np.testing.assert_allclose(warp(ref, c, upsample=upsample).points, pat, atol=1e-12)
     # warp_at treats the cycle as periodic: phase 1 is phase 0 again, so only the open rows are compared
     np.testing.assert_allclose(warp_at(ref, c, step_phases()[:-1], upsample=upsample), pat[:-1], atol=1e-12)
+
+
+def test_single_call_result_is_a_frozen_container_like_the_checked_one():
+    """correspond() freezes the kernel's output in place; it equals the container built (checked, copied) from it."""
+    import copy
+    import pickle
+
+    from vision_motion.containers import Correspondence
+
+    c = correspond(walker_pattern("walk"), walker_pattern("limp"), 0.01)
+    again = Correspondence(tau=c.tau, xi=c.xi, cost=c.cost, path=c.path, lam=c.lam)
+    for name in ("tau", "xi", "path"):
+        a, b = getattr(c, name), getattr(again, name)
+        assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b) and not a.flags.writeable
+    assert (c.cost, c.lam) == (again.cost, again.lam) and isinstance(c.cost, float)
+    for clone in (copy.deepcopy(c), pickle.loads(pickle.dumps(c))):
+        assert np.array_equal(clone.xi, c.xi) and clone.lam == c.lam
+    with pytest.raises(Exception):
+        c.tau = c.tau
+    assert correspond(walker_pattern("walk"), walker_pattern("limp"), 0.01).tau.tolist() == c.tau.tolist()

@@ -78,6 +78,13 @@ def _frozen(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
+def _checked_frozen(arr: Any, param: str, shape: tuple[int, ...], dtype: Any = np.float64) -> np.ndarray:
+    """A frozen private copy of ``arr`` checked as :func:`check_array` checks it; one copy for an array already right."""
+    if isinstance(arr, np.ndarray) and arr.dtype == dtype and arr.shape == shape and (arr.dtype.kind != "f" or np.isfinite(arr).all()):
+        return _frozen(arr)
+    return _frozen(check_array(arr, param, shape, dtype=dtype))
+
+
 def _set(obj: Any, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
 
@@ -220,10 +227,10 @@ class Correspondence:
     lam: float = float("nan")
 
     def __post_init__(self) -> None:
-        _set(self, "tau", _frozen(check_array(self.tau, "tau", (N_STEPS,))))
-        _set(self, "xi", _frozen(check_array(self.xi, "xi", (N_STEPS, N_MARKERS, 2))))
-        path = np.arange(N_STEPS) if self.path is None else check_array(self.path, "path", (N_STEPS,), dtype=np.int64)
-        _set(self, "path", _frozen(path))
+        _set(self, "tau", _checked_frozen(self.tau, "tau", (N_STEPS,)))
+        _set(self, "xi", _checked_frozen(self.xi, "xi", (N_STEPS, N_MARKERS, 2)))
+        path = np.arange(N_STEPS) if self.path is None else self.path
+        _set(self, "path", _checked_frozen(path, "path", (N_STEPS,), dtype=np.int64))
         _set(self, "cost", float(self.cost))
         _set(self, "lam", float(self.lam))
 

@@ -1,6 +1,7 @@
 """Public functions of the correspondence stage: correspondence, warping, synthesis, centroid reference."""
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -16,6 +17,7 @@ from ._checks import (
     DEFAULT_TAU_MODES,
     DEFAULT_UPSAMPLE,
     DIM,
+    MAX_UPSAMPLE,
     check_lam,
     check_tau_modes,
     check_upsample,
@@ -67,13 +69,27 @@ def correspond(reference: Pattern | np.ndarray, pattern: Pattern | np.ndarray, l
     >>> c.tau.shape, c.xi.shape
     ((21,), (21, 12, 2))
     """
-    lam = check_lam(lam)
-    upsample = check_upsample(upsample)
-    tau_modes = check_tau_modes(tau_modes)
+    if not (type(lam) is float and 0.0 <= lam < math.inf):  # the checks only for what is not plainly valid
+        lam = check_lam(lam)
+    if not (type(upsample) is int and 1 <= upsample <= MAX_UPSAMPLE):
+        upsample = check_upsample(upsample)
+    if not (type(tau_modes) is int and 0 <= tau_modes <= N_STEPS - 2):
+        tau_modes = check_tau_modes(tau_modes)
     ref = points(reference, "reference").reshape(N_STEPS, DIM)
     pat = points(pattern, "pattern").reshape(1, N_STEPS, DIM)
     tau, xi, cost, path = solve(ref, pat, lam, upsample, tau_modes=tau_modes)
-    return Correspondence(tau=tau[0], xi=xi[0].reshape(N_STEPS, N_MARKERS, 2), cost=float(cost[0]), path=path[0], lam=lam)
+    return _kernel_result(tau[0], xi[0].reshape(N_STEPS, N_MARKERS, 2), cost[0], path[0], lam)
+
+
+def _kernel_result(tau: np.ndarray, xi: np.ndarray, cost: float, path: np.ndarray, lam: float) -> Correspondence:
+    """A Correspondence of the kernel's fresh output (float64 tau and xi, int64 path, of the container's shapes),
+    frozen in place: ``Correspondence(...)`` would check and copy it again, which costs more than the kernel."""
+    tau.setflags(write=False)
+    xi.setflags(write=False)
+    path.setflags(write=False)
+    out = object.__new__(Correspondence)
+    out.__dict__.update(tau=tau, xi=xi, cost=float(cost), path=path, lam=float(lam))  # the fields, as __init__ sets them
+    return out
 
 
 def correspond_batch(reference: Pattern | np.ndarray, patterns: Sequence[Pattern] | np.ndarray,

@@ -72,15 +72,35 @@ def solve(ref: np.ndarray, pats: np.ndarray, lam: float, u: int, tau_modes: int 
     """
     ref = np.ascontiguousarray(ref, dtype=np.float64)
     key = ref.tobytes()
+    opts = (ref.shape[1], int(u), float(lam), int(tau_modes))
+    last = _LAST[0]  # one read of an immutable tuple: consistent across threads
+    if last[0] == key and last[1] == opts:  # the same reference again: compare, do not hash, its bytes
+        inputs = last[2]
+    else:
+        inputs = _reference_inputs(key, *opts)
+        _LAST[0] = (key, opts, inputs)
+    return _kernel()(read_only(pats), *inputs)
+
+
+_LAST: list[tuple[Any, ...]] = [(None, None, None)]
+"""``(key, options, inputs)`` of the last reference :func:`solve` prepared (a model corresponds pattern after
+pattern to one reference)."""
+
+
+@functools.lru_cache(maxsize=64)
+def _reference_inputs(key: bytes, dim: int, u: int, lam: float, tau_modes: int) -> tuple[Any, ...]:
+    """Every kernel argument after the patterns, read-only, for one reference and options (cached: a
+    single call then prepares only the patterns)."""
+    ref = np.frombuffer(key, dtype=np.float64).reshape(N_STEPS, dim)
     grid, coef = _reference_grid(key, u)
     coarse, dense = _tables(key, u, lam)
     if coef is None:
-        coef_re = coef_im = np.zeros((1, ref.shape[1]))
+        coef_re = coef_im = np.zeros((1, dim))
     else:
         coef_re, coef_im = np.ascontiguousarray(coef.real), np.ascontiguousarray(coef.imag)
     proj = sine_projector(tau_modes) if tau_modes else np.zeros((N_STEPS, N_STEPS))
-    arrays = (pats, ref, grid.rows, grid.norm, grid.cross, grid.diff2, coarse, dense, coef_re, coef_im, proj)
-    return _kernel()(*map(read_only, arrays), *_step_rule(), float(lam), int(u), bool(tau_modes))
+    arrays = (ref, grid.rows, grid.norm, grid.cross, grid.diff2, coarse, dense, coef_re, coef_im, proj)
+    return (*map(read_only, arrays), *_step_rule(), lam, u, bool(tau_modes))
 
 
 def read_only(x: np.ndarray, dtype: type = np.float64) -> np.ndarray:
