@@ -673,7 +673,7 @@ def test_single_call_result_is_a_frozen_container_like_the_checked_one():
     import copy
     import pickle
 
-    from vision_motion.containers import Correspondence
+    from vision_motion import walker_pattern
 
     c = correspond(walker_pattern("walk"), walker_pattern("limp"), 0.01)
     again = Correspondence(tau=c.tau, xi=c.xi, cost=c.cost, path=c.path, lam=c.lam)
