@@ -12,6 +12,11 @@ the wall clock when BLAS uses both cores, and it is the better guide when other
 jobs share the machine -- the load average is printed).
 Targets: <= 150 us for a single pair, <= 20 us per pair in a batch of 1000.
 
+The single-pair section times, interleaved round by round on the same pairs,
+one ``correspond()`` call, the compiled kernel alone on prepared inputs (the
+wrapper's overhead: target <= 2x the kernel), tslearn's ``dtw_path`` and
+dtaidistance's C ``warping_path`` (target: ``correspond()`` faster than both).
+
     .venv/bin/python scripts/bench_correspondence.py [--quick] [--out reports/bench_correspondence]
 """
 from __future__ import annotations
@@ -59,6 +64,49 @@ def add(rows: list[dict], method: str, batch: int, times: tuple[float, float], n
     rows.append({"method": method, "batch": batch, "us_per_pair": times[1] / n * 1e6, "cpu_us_per_pair": times[0] / n * 1e6})
 
 
+def single_pair(flat_ref: np.ndarray, flat: np.ndarray, ref: np.ndarray, pats: np.ndarray, n: int,
+                rounds: int) -> dict[str, tuple[float, float]]:
+    """Best (wall, CPU) microseconds per single-pair call of each method over ``rounds`` rounds of ``n`` calls, the
+    methods interleaved round by round (many short rounds: the best one is the least disturbed by other jobs)."""
+    from vision_motion.correspondence import _solve
+    from vision_motion.correspondence._checks import DIM
+
+    flat_ref_c = np.ascontiguousarray(ref.reshape(ref.shape[0], DIM))
+    key, u, lam = flat_ref_c.tobytes(), DEFAULT_UPSAMPLE, 0.01
+    grid, coef = _solve._reference_grid(key, u)  # the kernel's inputs, prepared as solve() prepares them
+    coarse, dense = _solve._tables(key, u, lam)
+    arrays = (flat_ref_c, grid.rows, grid.norm, grid.cross, grid.diff2, coarse, dense, np.ascontiguousarray(coef.real),
+              np.ascontiguousarray(coef.imag), _solve.sine_projector(DEFAULT_TAU_MODES))
+    inputs = (*map(_solve.read_only, arrays), *_solve._step_rule(), lam, u, True)
+    kernel = _solve._kernel()
+    ready = [_solve.read_only(pats[i % 50].reshape(1, ref.shape[0], DIM)) for i in range(50)]
+    fns = {"correspond() (default)": lambda: [correspond(ref, pats[i % 50]) for i in range(n)],
+           "kernel alone (prepared inputs)": lambda: [kernel(ready[i % 50], *inputs) for i in range(n)]}
+    try:
+        from tslearn.metrics import dtw_path
+
+        fns["tslearn dtw_path"] = lambda: [dtw_path(flat_ref, flat[i % 50], be="numpy") for i in range(n)]
+    except ImportError:  # pragma: no cover - test-only dependency
+        pass
+    try:
+        from dtaidistance import dtw_ndim
+
+        fns["dtaidistance dtw_ndim.warping_path (C)"] = lambda: [dtw_ndim.warping_path(flat_ref, flat[i % 50], use_c=True)
+                                                                  for i in range(n)]
+    except ImportError:  # pragma: no cover
+        pass
+    for fn in fns.values():
+        fn()  # warm up
+    best = {k: (np.inf, np.inf) for k in fns}
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            c0, w0 = time.process_time(), time.perf_counter()
+            fn()
+            c, w = time.process_time() - c0, time.perf_counter() - w0
+            best[name] = (min(best[name][0], w / n * 1e6), min(best[name][1], c / n * 1e6))
+    return best
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
@@ -104,6 +152,8 @@ def main() -> int:
     except ImportError:  # pragma: no cover
         pass
 
+    single = single_pair(flat_ref, flat, ref, pats, 100, 10 if args.quick else 30)
+
     load = os.getloadavg()
     print(f"correspondence speed, microseconds per pair: wall clock (process CPU time), best of {repeats}; "
           f"load average {load[0]:.2f} on {os.cpu_count()} cores")
@@ -118,8 +168,18 @@ def main() -> int:
             v = next(r["us_per_pair"] for r in rows if r["method"] == name and r["batch"] == b)
             print(f"  {name}, B={b}: {v:.1f} us  [{'PASS' if v <= target else 'MISS'}]")
 
+    print("single pair, interleaved rounds, microseconds per pair: best wall (best process CPU)")
+    for name, (wall, cpu) in single.items():
+        print(f"  {name:44s} {wall:8.1f} ({cpu:6.1f})")
+    k, c = single["correspond() (default)"], single["kernel alone (prepared inputs)"]
+    print(f"  correspond() / kernel: {k[0] / c[0]:.2f} wall, {k[1] / c[1]:.2f} CPU  [{'PASS' if k[1] <= 2 * c[1] else 'MISS'} <= 2]")
+    for other in ("tslearn dtw_path", "dtaidistance dtw_ndim.warping_path (C)"):
+        if other in single:
+            print(f"  correspond() vs {other}: {single[other][1] / k[1]:.2f}x faster (CPU)  "
+                  f"[{'PASS' if k[1] < single[other][1] else 'MISS'}]")
+
     payload = {"bench": "bench_correspondence", "load_average": load, "cpu_count": os.cpu_count(), "repeats": repeats,
-               "targets_us": TARGETS, "rows": rows}
+               "targets_us": TARGETS, "rows": rows, "single_pair_us": {k: {"wall": v[0], "cpu": v[1]} for k, v in single.items()}}
     (out / "bench_correspondence.json").write_text(json.dumps(payload, indent=1))
     plot(out / "bench_correspondence.png", rows, names)
     print(f"wrote {out / 'bench_correspondence.png'} and {out / 'bench_correspondence.json'}")

@@ -1,6 +1,7 @@
 """Defaults and input checks of the correspondence stage."""
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -45,8 +46,12 @@ def points(obj: Any, name: str) -> np.ndarray:
 
 
 def _clean(obj: Any, shape: tuple[int, ...]) -> bool:
-    """Fast path of the input check: a finite float64 array of exactly this shape."""
-    return isinstance(obj, np.ndarray) and obj.dtype == np.float64 and obj.shape == shape and bool(np.isfinite(obj).all())
+    """Fast path of the input check: a finite float64 array of exactly this shape.
+
+    A finite sum means every element is finite (NaN and infinities propagate
+    through a sum); a sum that overflows sends a finite input to the full check.
+    """
+    return isinstance(obj, np.ndarray) and obj.dtype == np.float64 and obj.shape == shape and math.isfinite(obj.sum())
 
 
 def points_batch(obj: Any, name: str) -> np.ndarray:
