@@ -1,57 +1,104 @@
-"""Start-up time of the command line: `vision-motion --help` and `vision-motion <cmd> --help`.
+"""Start-up of the command line: whole processes side by side with a bare ``python -c "import numpy, cv2"``.
 
-Target (issue 6): <= 0.5 s each, which needs every heavy import (cv2, cvxpy,
-sklearn, scipy, matplotlib) to be lazy. Prints a table and writes JSON.
+Every command is run as its own process, the commands interleaved round by
+round (so all of them see the same machine load), ``--repeat`` rounds; the
+table gives the median and best wall clock and the median CPU time of each
+(user + system of the child, from ``resource.getrusage``; the better guide
+when other jobs share the machine), and the ratio to the bare import.
 
-    .venv/bin/python scripts/bench_startup.py [--repeat 7] [--out reports/bench_startup]
+- ``vision-motion classify CLIP --json`` and ``vision-motion analyse CLIP --json``
+  on a 3-cycle 640x480 clip rendered by the package (cached in ``--cache``),
+  with a warm disk cache (the built-in model and the compiled kernels are
+  loaded, not built: one untimed run first); target <= 3x the bare import;
+- ``vision-motion --help`` and ``<command> --help``; target <= 0.5 s.
+
+    .venv/bin/python scripts/bench_startup.py [--repeat 7] [--cache reports/bench_clips] [--out reports/bench_startup]
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-COMMANDS = (["--help"], ["render", "--help"], ["track", "--help"], ["classify", "--help"], ["batch", "--help"])
+HELP_COMMANDS = (["--help"], ["render", "--help"], ["track", "--help"], ["classify", "--help"], ["batch", "--help"])
+BARE = [sys.executable, "-c", "import numpy, cv2"]
+HELP_TARGET_S = 0.5
+RATIO_TARGET = 3.0
 
 
-def time_command(args: list[str], repeat: int) -> list[float]:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "vision_motion", *args], check=True, capture_output=True)
-        times.append(time.perf_counter() - t0)
-    return times
+def clip(cache: Path) -> Path:
+    """The 3-cycle 640x480 walk of the benchmarks (rendered once into ``cache``)."""
+    path = cache / "walk_3cyc_640x480.mp4"
+    if not path.is_file():
+        import vision_motion as vm
+
+        cache.mkdir(parents=True, exist_ok=True)
+        vm.render_clip(path, "walk", cycles=3.0, size=(640, 480), elevation=10.0, noise=2.0, seed=1)
+    return path
+
+
+def run_once(argv: list[str]) -> tuple[float, float]:
+    """(wall s, CPU s) of one child process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(argv, check=True, capture_output=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--cache", default="reports/bench_clips", help="folder of the rendered clip")
     ap.add_argument("--out", default="reports/bench_startup")
     args = ap.parse_args()
-    time_command(["--version"], 1)  # warm the file cache
-    py = []
-    for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "pass"], check=True)
-        py.append(time.perf_counter() - t0)
-    rows = [{"command": "python -c pass", "median_s": statistics.median(py), "max_s": max(py)}]
-    for cmd in COMMANDS:
+    video = str(clip(Path(args.cache)))
+    vm = [sys.executable, "-m", "vision_motion"]
+    commands = {"python -c 'import numpy, cv2'": BARE,
+                "classify CLIP --json": [*vm, "classify", video, "--json", "-q"],
+                "analyse CLIP --json": [*vm, "analyse", video, "--json", "-q"]}
+    commands.update({"vision-motion " + " ".join(c): [*vm, *c] for c in HELP_COMMANDS})
+    for name, argv in commands.items():  # warm: file cache, the model's disk cache, the compiled kernels
         try:
-            t = time_command(cmd, args.repeat)
+            run_once(argv)
         except subprocess.CalledProcessError:
-            continue  # that command does not exist in this version
-        rows.append({"command": "vision-motion " + " ".join(cmd), "median_s": statistics.median(t), "max_s": max(t)})
-    print(f"{'command':34s} {'median s':>9s} {'max s':>7s} {'<=0.5 s':>8s}")
-    for r in rows:
-        ok = "yes" if r["median_s"] <= 0.5 else "NO"
-        print(f"{r['command']:34s} {r['median_s']:9.3f} {r['max_s']:7.3f} {ok:>8s}")
+            commands[name] = None  # a command this version lacks
+    commands = {k: v for k, v in commands.items() if v is not None}
+    times: dict[str, list[tuple[float, float]]] = {k: [] for k in commands}
+    for _ in range(args.repeat):
+        for name, argv in commands.items():
+            times[name].append(run_once(argv))
+    bare_wall = statistics.median(w for w, _ in times[next(iter(commands))])
+    bare_cpu = statistics.median(c for _, c in times[next(iter(commands))])
+    load = os.getloadavg()
+    print(f"whole processes, {args.repeat} interleaved rounds; load average {load[0]:.2f} on {os.cpu_count()} cores")
+    print(f"{'command':36s} {'median s':>9s} {'best s':>7s} {'CPU s':>7s} {'x bare':>7s} {'x bare CPU':>10s} {'target':>12s}")
+    rows = []
+    for name, ts in times.items():
+        wall = statistics.median(w for w, _ in ts)
+        cpu = statistics.median(c for _, c in ts)
+        row = {"command": name, "median_s": wall, "best_s": min(w for w, _ in ts), "cpu_s": cpu,
+               "ratio_wall": wall / bare_wall, "ratio_cpu": cpu / bare_cpu}
+        if "--help" in name:
+            row["target"] = f"<= {HELP_TARGET_S:g} s"
+            row["pass"] = wall <= HELP_TARGET_S
+        elif "CLIP" in name:
+            row["target"] = f"<= {RATIO_TARGET:g}x bare"
+            row["pass"] = row["ratio_wall"] <= RATIO_TARGET
+        rows.append(row)
+        verdict = "" if "target" not in row else f"{row['target']} {'PASS' if row['pass'] else 'MISS'}"
+        print(f"{name:36s} {wall:9.3f} {row['best_s']:7.3f} {cpu:7.3f} {row['ratio_wall']:7.2f} {row['ratio_cpu']:10.2f} {verdict:>12s}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_startup.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / "bench_startup.json").write_text(json.dumps({"load_average": load, "repeat": args.repeat, "clip": video,
+                                                       "rows": rows}, indent=2) + "\n")
     return 0
 
 

@@ -16,3 +16,51 @@ def test_compiled_returns_the_kernel_function(module, name):
 
 def test_missing_kernel_module_falls_back_to_none():
     assert compiled("_no_such_kernel", "solve") is None
+
+
+def test_numba_cache_dir_follows_the_package_cache(monkeypatch, tmp_path):
+    from vision_motion import _compiled
+
+    monkeypatch.setenv("VISION_MOTION_CACHE_DIR", str(tmp_path))
+    assert _compiled.numba_cache_dir() == tmp_path / "numba"
+    monkeypatch.setenv("VISION_MOTION_CACHE_DIR", "off")
+    assert _compiled.numba_cache_dir() is None
+    monkeypatch.delenv("VISION_MOTION_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert _compiled.numba_cache_dir() == tmp_path / "vision_motion" / "numba"
+
+
+def test_numba_cache_dir_is_set_before_numba_loads_unless_the_user_set_it(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import os, sys; from vision_motion._compiled import compiled; compiled('correspondence._kernel', 'solve_local'); "
+            "import numba; print(os.environ.get('NUMBA_CACHE_DIR')); print(numba.config.CACHE_DIR)")
+    env = {k: v for k, v in __import__("os").environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["VISION_MOTION_CACHE_DIR"] = str(tmp_path)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env).stdout.split()
+    assert out == [str(tmp_path / "numba")] * 2
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "mine")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env).stdout.split()
+    assert out == [str(tmp_path / "mine")] * 2
+
+
+def test_blas_threads_limits_and_restores(monkeypatch):
+    import os
+
+    import numpy  # noqa: F401 - a loaded BLAS: limited through threadpoolctl
+    from threadpoolctl import threadpool_info
+
+    from vision_motion._threads import BLAS_ENV, blas_threads
+
+    for var in BLAS_ENV:
+        monkeypatch.delenv(var, raising=False)
+    before = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+    with blas_threads(1):
+        assert all(p["num_threads"] == 1 for p in threadpool_info() if p["user_api"] == "blas")
+        assert os.environ["OPENBLAS_NUM_THREADS"] == "1" and "OMP_NUM_THREADS" not in os.environ
+    assert [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"] == before
+    assert "OPENBLAS_NUM_THREADS" not in os.environ
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")  # the user's own setting wins
+    with blas_threads(1):
+        assert "OPENBLAS_NUM_THREADS" not in os.environ

@@ -1,0 +1,230 @@
+"""How the whole job grows with the clip: time per extra frame, peak memory, and clips with long-hidden markers.
+
+Part ``scaling``: walks of 3, 6, 12 and 30 gait cycles at 640x480 and 1280x720,
+rendered once with the package's renderer into ``--cache``. For each clip:
+
+- the whole process ``vision-motion analyse CLIP --json`` (wall clock, CPU
+  time and peak resident memory of that child, from ``os.wait4``), after one
+  untimed run that warms the model's disk cache and the compiled kernels;
+- the chain in this process by stage (best of ``--repeat``): decoding only
+  (``cv2.VideoCapture.read``), tracking (decoding included), the gap filling,
+  the pattern and the recognition; and the peak of Python-tracked memory
+  (``tracemalloc``, numpy arrays included) of one run of the chain.
+
+It prints the cost of each extra frame (slope from the shortest to the longest
+clip; target <= 1.5 ms, i.e. >= 20x real time at 30 fps) and the peak memory
+against the length (target: independent of it).
+
+Part ``hidden``: clips whose far side is hidden for long stretches (the
+bundled perspective limp ``synthetic_videos/20_limp_per_dirp20_elp10.mp4`` and
+rendered eye-level side views of the limp): the chain's speed as a share of
+the decode-only speed (target >= 0.4x) and the time of the filling beside the
+tracking.
+
+Every measurement runs the chain as the command line does: one BLAS thread
+(``vision_motion._threads.blas_threads``, where the package has it).
+
+    .venv/bin/python scripts/bench_scaling.py [--quick] [--part scaling|hidden|both] [--cache reports/bench_clips]
+                                              [--repeat 3] [--out reports/bench_scaling]
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CYCLES = (3, 6, 12, 30)
+SIZES = ((640, 480), (1280, 720))
+MS_PER_FRAME_TARGET = 1.5
+HIDDEN_TARGET = 0.4
+
+
+def blas_one() -> contextlib.AbstractContextManager:
+    try:
+        from vision_motion._threads import blas_threads
+    except ImportError:  # an older version of the package
+        return contextlib.nullcontext()
+    return blas_threads(1)
+
+
+def render(cache: Path, style: str, cycles: float, size: tuple[int, int], **kw) -> Path:
+    import vision_motion as vm
+
+    tag = "_".join(f"{k}{v}" for k, v in sorted(kw.items()))
+    path = cache / f"{style}_{cycles:g}cyc_{size[0]}x{size[1]}{'_' + tag if tag else ''}.mp4"
+    if not path.is_file():
+        cache.mkdir(parents=True, exist_ok=True)
+        params = dict(elevation=10.0, noise=2.0, seed=1)
+        params.update(kw)
+        vm.render_clip(path, style, cycles=float(cycles), size=size, **params)
+    return path
+
+
+def child(argv: list[str]) -> dict:
+    """Wall s, CPU s and peak RSS (MB) of one child process."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, ru = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    err = proc.stderr.read().decode() if proc.stderr else ""
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(argv)} failed: {err[-500:]}")
+    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "peak_rss_mb": ru.ru_maxrss / 1024.0}
+
+
+def decode_only(path: Path) -> int:
+    import cv2
+
+    cap = cv2.VideoCapture(str(path))
+    n = 0
+    while True:
+        ok, _ = cap.read()
+        if not ok:
+            break
+        n += 1
+    cap.release()
+    return n
+
+
+def chain_stages(path: Path, model) -> tuple[dict[str, float], int]:
+    """CPU seconds of each stage of the chain on one clip, as pipeline.load_pattern + model.analyse run it."""
+    from vision_motion import pipeline, symmetry
+    from vision_motion.preprocess import make_pattern
+    from vision_motion.tracking import track_video
+
+    out = {}
+    c = time.process_time()
+    n = decode_only(path)
+    out["decode"] = time.process_time() - c
+    c = time.process_time()
+    traj = track_video(path, min_fraction_visible=0)
+    symmetry.check_recoverable(traj, source=str(path))
+    out["track"] = time.process_time() - c
+    c = time.process_time()
+    if np.isnan(traj.points).any():
+        traj = pipeline.fill_trajectories(traj)
+    out["fill"] = time.process_time() - c
+    c = time.process_time()
+    pattern = make_pattern(traj, reference=pipeline.alignment_reference(model))
+    out["pattern"] = time.process_time() - c
+    c = time.process_time()
+    model.analyse(pattern)
+    out["recognise"] = time.process_time() - c
+    return out, n
+
+
+def best_stages(path: Path, model, repeat: int) -> tuple[dict[str, float], int]:
+    best: dict[str, float] = {}
+    for _ in range(repeat):
+        st, n = chain_stages(path, model)
+        best = {k: min(best.get(k, np.inf), v) for k, v in st.items()}
+    return best, n
+
+
+def traced_peak_mb(path: Path, model) -> float:
+    tracemalloc.start()
+    try:
+        chain_stages(path, model)
+        return tracemalloc.get_traced_memory()[1] / 2**20
+    finally:
+        tracemalloc.stop()
+
+
+def scaling(args, cache: Path, model) -> list[dict]:
+    cycles = (3, 12) if args.quick else CYCLES
+    sizes = SIZES[:1] if args.quick else SIZES
+    rows = []
+    import importlib.util
+
+    command = "analyse" if importlib.util.find_spec("vision_motion.cli.analyse") else "classify"  # an older version: classify
+    vm_cmd = [sys.executable, "-m", "vision_motion", command]
+    for size in sizes:
+        for k in cycles:
+            path = render(cache, "walk", k, size)
+            child([*vm_cmd, str(path), "--json", "-q"])  # warm the caches
+            proc = min((child([*vm_cmd, str(path), "--json", "-q"]) for _ in range(args.repeat)), key=lambda r: r["cpu_s"])
+            stages, n = best_stages(path, model, args.repeat)
+            row = {"size": list(size), "cycles": k, "frames": n, "process": proc, "stages_cpu_s": stages,
+                   "traced_peak_mb": traced_peak_mb(path, model)}
+            rows.append(row)
+            print(f"{size[0]}x{size[1]} {k:3d} cycles {n:5d} frames: process {proc['wall_s']:6.2f} s wall "
+                  f"{proc['cpu_s']:6.2f} s CPU {proc['peak_rss_mb']:6.0f} MB RSS; chain CPU "
+                  + " ".join(f"{s} {v * 1e3:7.1f}" for s, v in stages.items())
+                  + f" ms; traced peak {row['traced_peak_mb']:.1f} MB", flush=True)
+    print(f"\ncost of an extra frame (slope {cycles[0]} -> {cycles[-1]} cycles), target <= {MS_PER_FRAME_TARGET} ms "
+          f"(>= 20x real time at 30 fps):")
+    for size in sizes:
+        sel = [r for r in rows if r["size"] == list(size)]
+        a, b = sel[0], sel[-1]
+        dn = b["frames"] - a["frames"]
+        cpu = (b["process"]["cpu_s"] - a["process"]["cpu_s"]) / dn * 1e3
+        wall = (b["process"]["wall_s"] - a["process"]["wall_s"]) / dn * 1e3
+        per_stage = {s: (b["stages_cpu_s"][s] - a["stages_cpu_s"][s]) / dn * 1e3 for s in a["stages_cpu_s"]}
+        print(f"  {size[0]}x{size[1]}: process {cpu:.2f} ms CPU ({wall:.2f} ms wall) per frame "
+              f"[{'PASS' if cpu <= MS_PER_FRAME_TARGET else 'MISS'}], real time x{1e3 / 30.0 / max(cpu, 1e-9):.0f} at 30 fps; "
+              f"by stage " + ", ".join(f"{s} {v:.3f}" for s, v in per_stage.items()) + " ms")
+        print(f"  {size[0]}x{size[1]}: peak RSS " + " / ".join(f"{r['process']['peak_rss_mb']:.0f}" for r in sel)
+              + " MB, traced " + " / ".join(f"{r['traced_peak_mb']:.1f}" for r in sel) + " MB over "
+              + " / ".join(str(r["frames"]) for r in sel) + " frames")
+    return rows
+
+
+def hidden(args, cache: Path, model) -> list[dict]:
+    clips = [ROOT / "synthetic_videos" / "20_limp_per_dirp20_elp10.mp4",
+             render(cache, "limp", 3, (640, 480), projection="perspective", direction=0.0, elevation=0.0)]
+    if not args.quick:
+        clips.append(render(cache, "limp", 12, (640, 480), projection="perspective", direction=0.0, elevation=0.0))
+        clips.append(render(cache, "limp", 3, (640, 480), projection="parallel", azimuth=0.0, elevation=0.0))
+    rows = []
+    print(f"\nclips with long-hidden markers: chain speed / decode-only speed (target >= {HIDDEN_TARGET}x), CPU seconds")
+    for path in clips:
+        if not path.is_file():
+            continue
+        stages, n = best_stages(path, model, args.repeat)
+        chain = stages["track"] + stages["fill"] + stages["pattern"] + stages["recognise"]
+        ratio = stages["decode"] / chain
+        rows.append({"clip": path.name, "frames": n, "stages_cpu_s": stages, "speed_vs_decode": ratio})
+        print(f"  {path.name:48s} {n:4d} frames: decode {stages['decode']:.3f} track {stages['track']:.3f} "
+              f"fill {stages['fill']:.3f} (x{stages['fill'] / max(stages['track'] - stages['decode'], 1e-9):.1f} "
+              f"the tracking beyond decoding) pattern {stages['pattern']:.3f} recognise {stages['recognise']:.3f}; "
+              f"{ratio:.2f}x decode speed [{'PASS' if ratio >= HIDDEN_TARGET else 'MISS'}]", flush=True)
+    return rows
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer clips")
+    ap.add_argument("--part", choices=("scaling", "hidden", "both"), default="both")
+    ap.add_argument("--cache", default="reports/bench_clips", help="folder of the rendered clips (kept)")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--out", default="reports/bench_scaling")
+    args = ap.parse_args()
+    cache = Path(args.cache)
+    with blas_one():
+        from vision_motion.model import default_model
+
+        model = default_model()
+        payload = {"load_average": os.getloadavg(), "cpu_count": os.cpu_count(), "repeat": args.repeat}
+        if args.part in ("scaling", "both"):
+            payload["scaling"] = scaling(args, cache, model)
+        if args.part in ("hidden", "both"):
+            payload["hidden"] = hidden(args, cache, model)
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_scaling.json").write_text(json.dumps(payload, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
