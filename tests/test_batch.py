@@ -85,6 +85,7 @@ def test_two_workers_same_rows(clips, tmp_path):
 @pytest.mark.parametrize("kwargs, pattern", [
     (dict(workers=0), r"^workers: expected a value in \[1, inf\], got 0"),
     (dict(workers=1.5), r"^workers: expected a whole number, got 1\.5"),
+    (dict(max_cycles=0), r"^max_cycles: expected a value in \[1, inf\], got 0"),
 ])
 def test_bad_options(clips, tmp_path, kwargs, pattern):
     with pytest.raises(InputError, match=pattern):
@@ -112,6 +113,7 @@ def test_foreign_csv_is_not_touched(clips, tmp_path):
     ("nope", [], r"^error: INPUT_DIR: expected an existing folder of clips"),
     ("empty", [], r"^error: INPUT_DIR: expected a folder containing videos .*, got none in"),
     ("clips", ["-o", "foreign"], r"^error: --output: expected a results CSV with columns file,label"),
+    ("clips", ["--max-cycles", "-2"], r"^error: --max-cycles: expected a value in \[1, inf\], got -2"),
 ])
 def test_cli_names_its_options(clips, tmp_path, capsys, where, extra, pattern):
     """The library's parameter names (workers, input_dir, output) come out as the command's option names."""

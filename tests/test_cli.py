@@ -96,3 +96,29 @@ def test_track_fill_choices_are_the_library_methods():
     assert p.parse_args(["v.mp4"]).fill == "periodic"
     listed = "{" + ",".join(["periodic", *(m for m in METHODS if m != "periodic")]) + "}"
     assert f"[--fill {listed}]" in p.format_usage()
+
+
+def test_cli_analyse_is_classify_and_estimate_in_one_pass(tmp_path, capsys):
+    import json
+
+    from vision_motion import walker_pattern
+    from vision_motion.containers import save
+
+    run_pattern = tmp_path / "run.pattern.npz"
+    save(run_pattern, walker_pattern("run", azimuth=15, elevation=-8, random_state=21))
+
+    def _json_out(capsys):
+        return json.loads(capsys.readouterr().out)
+
+    assert cli.main(["analyse", str(run_pattern), "--json"]) == 0
+    res = _json_out(capsys)
+    assert cli.main(["classify", str(run_pattern), "--json"]) == 0
+    cls = _json_out(capsys)
+    assert cli.main(["estimate", str(run_pattern), "--json", "--max-cycles", "0"]) == 0
+    est = _json_out(capsys)
+    assert list(res)[:3] == ["label", "scores", "weights"] and {**cls, **est}.items() <= res.items()
+    assert cli.main(["analyse", str(run_pattern)]) == 0
+    out = capsys.readouterr().out
+    assert "label: run" in out and "direction_deg" in out
+    assert cli.main(["classify", str(run_pattern), "--max-cycles", "-1"]) == 2
+    assert capsys.readouterr().err.startswith("error: --max-cycles: ")

@@ -242,21 +242,6 @@ def test_cli_classify_and_estimate_pattern(run_pattern, capsys):
     assert "label: run" in capsys.readouterr().out
 
 
-def test_cli_analyse_is_classify_and_estimate_in_one_pass(run_pattern, capsys):
-    assert cli.main(["analyse", str(run_pattern), "--json"]) == 0
-    res = _json_out(capsys)
-    assert cli.main(["classify", str(run_pattern), "--json"]) == 0
-    cls = _json_out(capsys)
-    assert cli.main(["estimate", str(run_pattern), "--json", "--max-cycles", "0"]) == 0
-    est = _json_out(capsys)
-    assert list(res)[:3] == ["label", "scores", "weights"] and {**cls, **est}.items() <= res.items()
-    assert cli.main(["analyse", str(run_pattern)]) == 0
-    out = capsys.readouterr().out
-    assert "label: run" in out and "direction_deg" in out
-    assert cli.main(["classify", str(run_pattern), "--max-cycles", "-1"]) == 2
-    assert capsys.readouterr().err.startswith("error: --max-cycles: ")
-
-
 def test_cli_with_saved_model_and_bad_models(tmp_path, small, run_pattern, capsys):
     good = small.save(tmp_path / "good")
     assert cli.main(["classify", str(run_pattern), "--model", str(good), "--json"]) == 0

@@ -136,3 +136,25 @@ def test_load_pattern_passes_the_period_down(monkeypatch, tmp_path):
     assert len(seen) == 1
     seen.clear()
     np.testing.assert_array_equal(pipeline.load_pattern(path).points, pipeline.load_pattern(WALK).points)
+
+
+def test_max_cycles_reaches_the_normalisation(tmp_path, monkeypatch):
+    """load_pattern and analyse hand max_cycles to make_pattern (None = no bound); a pattern file ignores it."""
+    from vision_motion import preprocess
+
+    seen = []
+    real = preprocess.make_pattern
+
+    def spy(traj, **kw):
+        seen.append(kw.get("max_cycles"))
+        return real(traj, **kw)
+
+    monkeypatch.setattr(preprocess, "make_pattern", spy)
+    path = tmp_path / "walk.tracks.npz"
+    vm.save(path, pipeline.load_trajectories(WALK))
+    full = pipeline.load_pattern(path)
+    assert pipeline.load_pattern(path, max_cycles=1).meta["cycles_used"] == 1 < full.meta["cycles_used"]
+    pipeline.load_pattern(path, max_cycles=None)
+    assert seen == [preprocess.MAX_CYCLES, 1, None]
+    with pytest.raises(InputError, match="^max_cycles: "):
+        pipeline.load_pattern(path, max_cycles=0)
