@@ -43,6 +43,9 @@ proportion to it (measured by ``scripts/bench_scaling.py``)."""
 _SCREEN_REL: float = 1e-6
 """Relative error bound of the fast window scores of :func:`window_scores` (far above the measured ~1e-10)."""
 
+_SCREEN_BATCH: int = 128
+"""Windows whose sums are formed and solved together in :func:`window_scores` (bounds its memory)."""
+
 _SCREEN_ABS: float = 1e-9
 """Absolute error bound of the fast window scores, relative to the window's mean square after the global fit."""
 
@@ -89,7 +92,7 @@ def window_scores(body: np.ndarray, period: float, order: int, starts: np.ndarra
     if starts.size == 0:
         return score, bound
     l_max = int(lengths.max())
-    chunk = max(128, l_max)
+    chunk = max(64, l_max // 2)  # the windows starting in a chunk: the chunk and one longest window of rows
     p = 2 * order + 2
     iu, ju = np.triu_indices(p)
     for c0 in range(0, n, chunk):
@@ -115,31 +118,32 @@ def window_scores(body: np.ndarray, period: float, order: int, starts: np.ndarra
             c[0] = 0.0
             np.cumsum(f, axis=0, out=c[1:])
             cums.append(c)
-        a = starts[sel] - c0
-        b = a + lengths[sel] + 1
-        upper, r, yy = (cums[i][b] - cums[i][a] for i in range(3))
-        G = np.empty((*upper.shape[:-1], p, p))
-        G[..., iu, ju] = upper
-        G[..., ju, iu] = upper
-        # the window's drift column is t - centre = (t - origin) - m * 1: move the sums to it
-        m = 0.5 * (starts[sel] + (starts[sel] + lengths[sel])) - origin
-        m = m.reshape(-1, *([1] * (G.ndim - 3)))  # broadcast over the markers of a weighted fit
-        corner = G[..., p - 1, p - 1] - 2.0 * m * G[..., 0, p - 1] + m * m * G[..., 0, 0]
-        G[..., :, p - 1] -= m[..., None] * G[..., :, 0]
-        G[..., p - 1, p - 1] = corner
-        G[..., p - 1, : p - 1] = G[..., : p - 1, p - 1]
-        r[..., p - 1, :] -= m[..., None] * r[..., 0, :]
-        rows = (lengths[sel] + 1).astype(float)
-        if weights is None:
-            coef = _spd_solve(G, r)
-            ssr = yy - (r * coef).sum(axis=(1, 2))
-            count = rows * y[0].size
-        else:
-            coef = _spd_solve(G + 1e-9 * np.eye(p), r)
-            ssr = yy + ((np.matmul(G, coef) - 2.0 * r) * coef).sum(axis=(1, 2, 3))
-            count = 2.0 * (cums[3][b] - cums[3][a])
-        score[sel] = ssr / count
-        bound[sel] = _SCREEN_REL * np.abs(score[sel]) + _SCREEN_ABS * yy / count
+        for part in np.array_split(sel, -(-sel.size // _SCREEN_BATCH)):  # windows in batches: bounded memory
+            a = starts[part] - c0
+            b = a + lengths[part] + 1
+            upper, r, yy = (cums[i][b] - cums[i][a] for i in range(3))
+            G = np.empty((*upper.shape[:-1], p, p))
+            G[..., iu, ju] = upper
+            G[..., ju, iu] = upper
+            # the window's drift column is t - centre = (t - origin) - m * 1: move the sums to it
+            m = 0.5 * (starts[part] + (starts[part] + lengths[part])) - origin
+            m = m.reshape(-1, *([1] * (G.ndim - 3)))  # broadcast over the markers of a weighted fit
+            corner = G[..., p - 1, p - 1] - 2.0 * m * G[..., 0, p - 1] + m * m * G[..., 0, 0]
+            G[..., :, p - 1] -= m[..., None] * G[..., :, 0]
+            G[..., p - 1, p - 1] = corner
+            G[..., p - 1, : p - 1] = G[..., : p - 1, p - 1]
+            r[..., p - 1, :] -= m[..., None] * r[..., 0, :]
+            rows = (lengths[part] + 1).astype(float)
+            if weights is None:
+                coef = _spd_solve(G, r)
+                ssr = yy - (r * coef).sum(axis=(1, 2))
+                count = rows * y[0].size
+            else:
+                coef = _spd_solve(G + 1e-9 * np.eye(p), r)
+                ssr = yy + ((np.matmul(G, coef) - 2.0 * r) * coef).sum(axis=(1, 2, 3))
+                count = 2.0 * (cums[3][b] - cums[3][a])
+            score[part] = ssr / count
+            bound[part] = _SCREEN_REL * np.abs(score[part]) + _SCREEN_ABS * yy / count
     return score, bound
 
 
