@@ -182,15 +182,19 @@ def scaling(args, cache: Path, model) -> list[dict]:
 def hidden(args, cache: Path, model) -> list[dict]:
     clips = [ROOT / "synthetic_videos" / "20_limp_per_dirp20_elp10.mp4",
              render(cache, "limp", 3, (640, 480), projection="perspective", direction=0.0, elevation=0.0)]
-    if not args.quick:
-        clips.append(render(cache, "limp", 12, (640, 480), projection="perspective", direction=0.0, elevation=0.0))
+    if not args.quick:  # eye-level side views of a parallel camera (a perspective walk of many cycles leaves the frame)
         clips.append(render(cache, "limp", 3, (640, 480), projection="parallel", azimuth=0.0, elevation=0.0))
+        clips.append(render(cache, "limp", 12, (640, 480), projection="parallel", azimuth=0.0, elevation=0.0))
     rows = []
     print(f"\nclips with long-hidden markers: chain speed / decode-only speed (target >= {HIDDEN_TARGET}x), CPU seconds")
     for path in clips:
         if not path.is_file():
             continue
-        stages, n = best_stages(path, model, args.repeat)
+        try:
+            stages, n = best_stages(path, model, args.repeat)
+        except Exception as exc:  # noqa: BLE001 - a clip the chain refuses is reported, not fatal
+            print(f"  {path.name}: {type(exc).__name__}: {str(exc)[:160]}")
+            continue
         chain = stages["track"] + stages["fill"] + stages["pattern"] + stages["recognise"]
         ratio = stages["decode"] / chain
         rows.append({"clip": path.name, "frames": n, "stages_cpu_s": stages, "speed_vs_decode": ratio})
