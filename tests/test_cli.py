@@ -265,3 +265,29 @@ def test_pattern_refuses_a_reference_that_is_not_a_moving_cycle(tmp_path, capsys
     assert cli.main(["pattern", str(path), "--reference", str(path), "-o", str(out)]) == 2
     assert capsys.readouterr().err.startswith("error: --reference: expected a normalised moving gait cycle (hip at the origin")
     assert not out.exists()
+
+
+def test_cli_analyse_is_classify_and_estimate_in_one_pass(tmp_path, capsys):
+    import json
+
+    from vision_motion import walker_pattern
+    from vision_motion.containers import save
+
+    run_pattern = tmp_path / "run.pattern.npz"
+    save(run_pattern, walker_pattern("run", azimuth=15, elevation=-8, random_state=21))
+
+    def _json_out(capsys):
+        return json.loads(capsys.readouterr().out)
+
+    assert cli.main(["analyse", str(run_pattern), "--json"]) == 0
+    res = _json_out(capsys)
+    assert cli.main(["classify", str(run_pattern), "--json"]) == 0
+    cls = _json_out(capsys)
+    assert cli.main(["estimate", str(run_pattern), "--json", "--max-cycles", "0"]) == 0
+    est = _json_out(capsys)
+    assert list(res)[:3] == ["label", "scores", "weights"] and {**cls, **est}.items() <= res.items()
+    assert cli.main(["analyse", str(run_pattern)]) == 0
+    out = capsys.readouterr().out
+    assert "label: run" in out and "direction_deg" in out
+    assert cli.main(["classify", str(run_pattern), "--max-cycles", "-1"]) == 2
+    assert capsys.readouterr().err.startswith("error: --max-cycles: ")
