@@ -72,13 +72,16 @@ CONDITIONS = ("clean", "cast", "exposure", "clutter_static", "clutter_moving", "
 
 # --------------------------------------------------------------------------- clips
 
-def clip_specs(n_per: int, seed: int) -> list[dict]:
-    """``n_per`` clips per style and projection at seeded random views (population members)."""
+def clip_specs(n_per: int, seed: int, pool: int = 4) -> list[dict]:
+    """``n_per`` of ``pool`` clips per style and projection at seeded random views (population members).
+
+    The draws do not depend on ``n_per``, so ``--quick`` runs a subset of the full set.
+    """
     rng = np.random.default_rng(seed)
     specs = []
     for proj in PROJECTIONS:
         for style in STYLES:
-            for k in range(n_per):
+            for k in range(max(pool, n_per)):
                 view = float(rng.uniform(-35, 35))
                 el = float(rng.uniform(-15, 15))
                 spec = {"name": f"{style}_{proj[:4]}_{k}", "style": style, "projection": proj, "elevation": round(el, 2),
@@ -91,15 +94,21 @@ def clip_specs(n_per: int, seed: int) -> list[dict]:
                 if style == "march":
                     spec["march_degree"] = round(float(rng.uniform(0.6, 1.0)), 3)
                 specs.append(spec)
-    return specs
+    size = max(pool, n_per)
+    groups = [specs[i:i + size] for i in range(0, len(specs), size)]
+    # a subset takes different members of each group (views, exposures and seeds vary across the subset)
+    return [g[(gi + j) % size] for gi, g in enumerate(groups) for j in range(n_per)]
 
 
 def cached_clip(cache: Path, spec: dict) -> tuple[list[np.ndarray], dict]:
     """The clean rendered frames of ``spec`` (lossless cache) and its truth (label, direction, elevation)."""
     from vision_motion.render import plan_clip
 
-    path = cache / f"{spec['name']}.avi"
-    meta_path = cache / f"{spec['name']}.json"
+    import hashlib
+
+    key = hashlib.sha1(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:8]
+    path = cache / f"{spec['name']}_{key}.avi"
+    meta_path = path.with_suffix(".json")
     kw = {k: v for k, v in spec.items() if k != "name"}
     if path.exists() and meta_path.exists() and json.loads(meta_path.read_text()).get("spec") == spec:
         cap = cv2.VideoCapture(str(path))
@@ -393,7 +402,7 @@ def main(argv: list[str] | None = None) -> int:
             frames, truth = cached_clip(args.cache, spec)
             base = background(spec)
             for cond in conditions:
-                deg, info = degrade(cond, frames, {**spec, "index": i}, base, args.seed)
+                deg, info = degrade(cond, frames, {**spec, "index": spec["seed"] - 50}, base, args.seed)
                 path = Path(tmp) / f"{spec['name']}_{cond.replace('+', '_')}.mp4"
                 write_video(path, deg, FPS)
                 row = {"clip": spec["name"], "condition": cond, "style": spec["style"], "projection": spec["projection"],

@@ -69,41 +69,107 @@ FULL_CHROMA: np.ndarray = np.einsum("mc,mck->mk", np.asarray(MARKER_COLORS_BGR, 
 
 @dataclass(frozen=True)
 class ColorModel:
-    """Thresholds of the colour classifier.
+    """Thresholds of the colour classifier, optionally adapted to one clip.
 
     Attributes
     ----------
     floor : float
-        Chroma (8-bit units) subtracted from every pixel before weighting;
-        about four standard deviations of the background chroma noise.
+        Chroma (8-bit units, of the corrected colours) subtracted from every
+        pixel before weighting; about four standard deviations of the
+        background chroma noise.
     hue_tol_deg : float
         Half-width of each marker's hue band in degrees.
+    gains : tuple of 3 float, optional
+        Per-channel (B, G, R) factors applied to every pixel before it is
+        classified (white balance times exposure of the clip); None = 1.
+        They are folded into the per-marker matrices, so they cost nothing
+        per pixel.
+    hues_deg : tuple of float, optional
+        Hue of each marker as this clip shows it (N_MARKERS values); None =
+        :data:`vision_motion.markers.MARKER_HUES_DEG`.
+    tols_deg : tuple of float, optional
+        Half-width of each marker's band (N_MARKERS values); None = ``hue_tol_deg``.
     """
 
     floor: float = MIN_CHROMA_FLOOR
     hue_tol_deg: float = HUE_TOL_DEG
+    gains: tuple[float, float, float] | None = None
+    hues_deg: tuple[float, ...] | None = None
+    tols_deg: tuple[float, ...] | None = None
     tan_tol: float = field(init=False, repr=False)
+    folded: np.ndarray = field(init=False, repr=False, compare=False)
+    denom: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tan_tol", float(np.tan(np.deg2rad(self.hue_tol_deg))))
+        if self.adapted:
+            folded = _adapted_folded(self.hues, self.tols, self.gains)
+        else:
+            folded = _folded(self.tan_tol)
+        object.__setattr__(self, "folded", folded)
+        object.__setattr__(self, "denom", (FULL_CHROMA - self.floor).astype(np.float64))
+
+    @property
+    def adapted(self) -> bool:
+        """Whether the model differs from the fixed protocol colours (gains, hues or bands of its own)."""
+        return self.gains is not None or self.hues_deg is not None or self.tols_deg is not None
+
+    @property
+    def hues(self) -> np.ndarray:
+        """Hue centre of every marker in degrees, shape (N_MARKERS,)."""
+        return np.asarray(MARKER_HUES_DEG if self.hues_deg is None else self.hues_deg, float)
+
+    @property
+    def tols(self) -> np.ndarray:
+        """Half-width of every marker's band in degrees, shape (N_MARKERS,)."""
+        return np.full(len(MARKER_HUES_DEG), self.hue_tol_deg) if self.tols_deg is None else np.asarray(self.tols_deg, float)
+
+    def correct(self, frame: np.ndarray) -> np.ndarray:
+        """The frame with the gains applied (uint8, saturating); the frame itself without gains."""
+        if self.gains is None:
+            return frame
+        return cv2.transform(frame, np.diag(np.asarray(self.gains, np.float64)))
 
 
-def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG, stride: int = 4) -> ColorModel:
+def _adapted_folded(hues: np.ndarray, tols: np.ndarray, gains: tuple[float, float, float] | None) -> np.ndarray:
+    """Per-marker (3, 3) matrices as :func:`_folded`, for the hues and bands of one clip and its channel gains."""
+    h = np.deg2rad(np.asarray(hues, float))
+    to_c = np.array([[-0.5, -np.sqrt(3) / 2], [-0.5, np.sqrt(3) / 2], [1.0, 0.0]])
+    u = np.stack([np.cos(h), np.sin(h)], axis=1)
+    v = np.stack([-np.sin(h), np.cos(h)], axis=1)
+    p = (to_c @ u.T).T                                   # (N, 3): BGR -> along
+    q = (to_c @ v.T).T                                   # (N, 3): BGR -> across
+    t = np.tan(np.deg2rad(np.asarray(tols, float)))[:, None]
+    m = np.stack([p, t * p - q, t * p + q], axis=2)      # (N, 3 channels, 3 outputs)
+    if gains is not None:
+        m = m * np.asarray(gains, float)[None, :, None]
+    return np.ascontiguousarray(m, np.float32)
+
+
+def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG, stride: int = 4,
+                         gains: tuple[float, float, float] | None = None, hues_deg: tuple[float, ...] | None = None,
+                         tols_deg: tuple[float, ...] | None = None) -> ColorModel:
     """Choose the chroma noise floor from the background of one frame.
 
     The markers cover a small part of the frame, so the median chroma length
     over the frame is background noise; for Gaussian noise it is 1.18 sigma.
+    With ``gains`` the floor is that of the corrected colours.
 
     Parameters
     ----------
     frame : ndarray, shape (h, w, 3), uint8
         A BGR frame.
+    gains, hues_deg, tols_deg : optional
+        Adaptation to the clip (see :class:`ColorModel`).
     """
     sub = frame[::stride, ::stride].reshape(-1, 3).astype(np.float32)
+    if gains is not None:
+        sub = sub * np.asarray(gains, np.float32)
     b, g, r = sub[:, 0], sub[:, 1], sub[:, 2]
     chroma = np.hypot(r - 0.5 * (g + b), 0.8660254 * (g - b))
     sigma = float(np.median(chroma)) / 1.1774
-    return ColorModel(floor=max(MIN_CHROMA_FLOOR, 4.0 * sigma), hue_tol_deg=hue_tol_deg)
+    return ColorModel(floor=max(MIN_CHROMA_FLOOR, 4.0 * sigma), hue_tol_deg=hue_tol_deg, gains=gains,
+                      hues_deg=hues_deg, tols_deg=tols_deg)
 
 
 _FOLDED: dict[float, np.ndarray] = {}
@@ -148,9 +214,6 @@ def _kernel(name: str) -> Any:
     return compiled("tracking._kernel", name)
 
 
-_DENOM: dict[float, np.ndarray] = {}
-
-
 def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel,
                       step: int = 1) -> WindowResult:
     """Measure markers inside square windows of side ``2 half + 1`` around ``centers``.
@@ -173,16 +236,13 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
         Read every ``step``-th row and column of the windows (a coarse search
         of a large window; centres are then coarse and areas are scaled).
     """
-    denom = _DENOM.get(model.floor)
-    if denom is None:
-        denom = _DENOM[model.floor] = (FULL_CHROMA - model.floor).astype(np.float64)
     m = len(markers)
     cen = np.empty((m, 2))
     area = np.empty(m)
     clipped = np.empty(m, bool)
     _kernel("measure_windows")(frame, np.ascontiguousarray(centers, dtype=np.float64),
                                np.ascontiguousarray(markers, dtype=np.int64), int(half), int(step),
-                               _folded(model.tan_tol), float(model.floor), denom, cen, area, clipped)
+                               model.folded, float(model.floor), model.denom, cen, area, clipped)
     return WindowResult(cen, area, clipped)
 
 
@@ -224,7 +284,7 @@ def coarse_peaks(frame: np.ndarray, markers: np.ndarray, model: ColorModel, *, s
     centers = np.empty((markers.size, 2))
     best = np.empty(markers.size)
     _kernel("coarse_peaks")(frame, markers.astype(np.int64), xs.astype(np.int64), ys.astype(np.int64),
-                            _folded(model.tan_tol), float(model.floor), centers, best)
+                            model.folded, float(model.floor), centers, best)
     return centers, best / (FULL_CHROMA[markers] - model.floor)
 
 
@@ -246,8 +306,8 @@ class Blob:
 
 def _hsv_band(hsv: np.ndarray, marker: int, model: ColorModel) -> np.ndarray:
     """Binary mask (uint8 0/255) of the pixels of one marker's hue band."""
-    hue = MARKER_HUES_DEG[marker] / 2.0                 # OpenCV hue is degrees / 2 in [0, 180)
-    tol = model.hue_tol_deg / 2.0
+    hue = (float(model.hues[marker]) % 360.0) / 2.0     # OpenCV hue is degrees / 2 in [0, 180)
+    tol = float(model.tols[marker]) / 2.0
     s_min = 80
     v_min = int(min(255, 2 * model.floor))
     lo, hi = hue - tol, hue + tol
@@ -296,7 +356,7 @@ def detect_full_frame(frame: np.ndarray, markers: np.ndarray | list[int], model:
     if stride > 1:
         h, w = frame.shape[:2]
         frame = cv2.resize(frame, ((w + stride - 1) // stride, (h + stride - 1) // stride), interpolation=cv2.INTER_NEAREST)
-    hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+    hsv = cv2.cvtColor(model.correct(frame), cv2.COLOR_BGR2HSV)
     out: dict[int, list[Blob]] = {}
     for mk in markers:
         mask = _hsv_band(hsv, int(mk), model)

@@ -36,8 +36,10 @@ rarer paths (searching, re-acquiring) stay numpy.
 """
 from __future__ import annotations
 
+import itertools
 import os
 import time
+from collections import deque
 from dataclasses import asdict, dataclass, fields
 from typing import Any, NamedTuple
 
@@ -48,7 +50,7 @@ from .._log import get_logger, progress as _progress
 from .._validation import check_input_file, check_number, fail
 from ..containers import Trajectories
 from ..markers import MARKER_NAMES, N_MARKERS
-from . import detect
+from . import calibrate, detect
 from . import video as _video
 
 log = get_logger(__name__)
@@ -60,6 +62,27 @@ the larger windows; accuracy measured by scripts/bench_tracking.py)."""
 
 SMALL_MARKER_PX: float = 3.5
 """Markers of a smaller radius (pixels) get a proportionally wider ``visible_area`` range."""
+
+STATIC_LAGS: tuple[int, ...] = (5, 10)
+"""A re-acquisition candidate at the same place and size these many frames earlier is a static object, not a marker ..."""
+
+STILL_PX: float = 0.5
+"""A marker seen within this (pixels) of where it was first seen since it last moved is still."""
+
+STILL_AWAY_FRAMES: int = 3
+"""Seen this many frames away from its anchor, a marker has moved (fewer: a blob partly covered for a moment)."""
+
+STILL_BODY_PX: float = 0.5
+"""Stillness counts only while the median marker moves more than this per frame (the body is moving)."""
+
+STILL_SECONDS: float = 0.8
+"""A marker still for this long while the body moves sits on a static object (a planted foot is still for less)."""
+
+STILL_FRAMES_MIN: int = 12
+"""Fewest frames of stillness that count (for low frame rates)."""
+
+LAG_STATIC_PX: float = 0.25
+"""... within this many pixels (and 10 % of the area) in every one of those frames."""
 
 LONG_LOST_FRAMES: int = 30
 """A marker lost for this many frames is searched for four times less often."""
@@ -204,16 +227,25 @@ class _State(NamedTuple):
 class _Tracker:
     """Frame-by-frame marker tracker (see the module docstring)."""
 
-    def __init__(self, first: np.ndarray, opt: TrackerOptions) -> None:
+    def __init__(self, first: np.ndarray, opt: TrackerOptions, cal: calibrate.Calibration | None = None) -> None:
         self.opt = opt
-        self.model = detect.estimate_color_model(first, hue_tol_deg=opt.hue_tol_deg)
+        robust = cal is not None and not cal.identity and cal.model is not None
+        self.cal = cal
+        self.model = cal.model if robust else detect.estimate_color_model(first, hue_tol_deg=opt.hue_tol_deg)
         self.h, self.w = first.shape[:2]
         self.stats = {k: np.zeros(N_MARKERS, int) for k in ("lk", "reacquired", "recentred", "searched")}
         n = N_MARKERS
-        init_stride = 2 if first.shape[0] >= 360 else 1
-        blobs = detect.detect_full_frame(first, range(n), self.model, min_area=4.0, stride=init_stride)
-        found = np.array([m for m in range(n) if blobs[m]], int)
-        blob_r = np.sqrt(np.median([blobs[m][0].area for m in found]) / np.pi) if found.size else 4.0
+        if robust:
+            found = np.array(sorted(cal.start), int)
+            starts = [cal.start[m] for m in found]
+            areas = [cal.start_area[m] for m in found]
+        else:
+            init_stride = 2 if first.shape[0] >= 360 else 1
+            blobs = detect.detect_full_frame(first, range(n), self.model, min_area=4.0, stride=init_stride)
+            found = np.array([m for m in range(n) if blobs[m]], int)
+            starts = [blobs[m][0].center for m in found]
+            areas = [blobs[m][0].area for m in found]
+        blob_r = np.sqrt(np.median(areas) / np.pi) if found.size else 4.0
         self.radius = float(blob_r)
         self._set_window(int(opt.window) if opt.window is not None else int(np.ceil(1.5 * blob_r)) + 6)
         self.s = _State(pos=np.full((n, 2), np.nan), vel=np.zeros((n, 2)), acc=np.zeros((n, 2)), streak=np.ones(n, int),
@@ -223,11 +255,14 @@ class _Tracker:
         self.typical_area = np.nan
         self.radius_measured = np.nan
         self.lo, self.hi = opt.visible_area
+        self.static = (cal.static_centers, cal.static_markers) if cal is not None and len(cal.static_markers) else None
         if found.size:
-            cen = np.array([blobs[m][0].center for m in found])
+            cen = np.array(starts, float).reshape(-1, 2)
             cen, area = self._measure(first, cen, found)
             cen, area = self._measure(first, cen, found)
-            self.typical_area = float(np.median(area))
+            # the reference size from whole markers: not from slivers at the edge of the view
+            inner = _inside(cen, self.w, self.h, 2.0 * blob_r + 2.0)
+            self.typical_area = float(np.median(area[inner] if inner.sum() >= 3 else area))
             self.radius = float(np.sqrt(self.typical_area / np.pi))
             # the window from the measured (not thresholded) size
             self._set_window(int(np.ceil(1.5 * self.radius)) + WINDOW_MARGIN_PX if opt.window is None else self.half)
@@ -241,11 +276,49 @@ class _Tracker:
         self.stride = opt.reacquire_stride or (2 if self.radius >= 3 else 1)
         self.lk = _LucasKanade(self.half, opt.fb_max_px)
         self.prev: np.ndarray | None = None
+        self.history: deque[np.ndarray] = deque(maxlen=max(STATIC_LAGS))   # recent frames, newest last
+        self.still_run = np.zeros(n, int)          # visible frames at the anchor while the body moves
+        self.anchor = np.full((n, 2), np.nan)
+        self.anchor_at = np.zeros(n, int)
+        self.away_run = np.zeros(n, int)
+        self.last_out = np.full((n, 2), np.nan)
+        self.still_frames = STILL_FRAMES_MIN
+        self.revoked: list[tuple[int, int, int]] = []   # (marker, first frame, one past last) found static
         self.prev_visible = np.zeros(n, bool)
         self.frame_index = 0
         self.lost_at = np.zeros(n, int)
         self.active = np.flatnonzero(np.isfinite(self.s.pos[:, 0]))   # markers with a position to search at
         self.n_lost = int(self.s.lost.sum())
+
+    def _is_static(self, markers: np.ndarray, centers: np.ndarray) -> np.ndarray:
+        """Which candidates (markers (k,), centres (k, 2)) sit on a blob that does not move, shape (k,), bool.
+
+        A blob the calibration found static, or one at the same place with the
+        same size :data:`STATIC_LAGS` frames ago (all of them) (a marker moves with the body;
+        a static object hidden behind the subject at the start shows up later).
+        """
+        out = np.zeros(len(markers), bool)
+        if not len(markers):
+            return out
+        if self.static is not None:
+            sc, sm = self.static
+            for j, (m, c) in enumerate(zip(markers, centers)):
+                same = sm == m
+                if same.any():
+                    out[j] = bool(np.min(np.hypot(*(sc[same] - c).T)) <= max(2.0, self.radius))
+        ok = np.isfinite(centers[:, 0]) & ~out
+        lags = [lag for lag in STATIC_LAGS if lag <= len(self.history)] or ([len(self.history)] if len(self.history) >= 2 else [])
+        if ok.any() and lags:
+            j = np.flatnonzero(ok)
+            mk = np.asarray(markers)[j]
+            ref = detect.detect_in_windows(self._current, centers[j], mk, self.half, self.model)
+            same = np.ones(j.size, bool)
+            for lag in lags:
+                old = detect.detect_in_windows(self.history[-lag], ref.centers, mk, self.half, self.model)
+                same &= ((np.hypot(*(old.centers - ref.centers).T) <= LAG_STATIC_PX)
+                         & (old.area >= 0.9 * ref.area) & (old.area <= 1.1 * ref.area))
+            out[j[same]] = True
+        return out
 
     def _set_area_range(self) -> None:
         """Visible-area range for the measured marker radius (wider for small markers)."""
@@ -272,6 +345,7 @@ class _Tracker:
         out = np.full((N_MARKERS, 2), np.nan)
         vis = np.zeros(N_MARKERS, bool)
         self.bridged = np.zeros(N_MARKERS, bool)
+        self._current = frame
         idx = self.active
         if idx.size:
             # all markers active (the common case): slices instead of fancy indexing (much cheaper)
@@ -289,6 +363,15 @@ class _Tracker:
             gone = ~(area >= opt.min_area * typical)
             if gone.any():
                 cen, area = self._search_larger(frame, idx, pred, typical, gone, cen, area)
+            if any_lost:
+                # a lost marker coming back must move with the body: never onto a static object
+                back_j = np.flatnonzero(lost & (area >= self.lo * typical))
+                if back_j.size:
+                    still = self._is_static(idx[back_j], cen[back_j])
+                    if still.any():
+                        cen, area = cen.copy(), area.copy()
+                        cen[back_j[still]] = np.nan
+                        area[back_j[still]] = 0.0
             # all markers grow or shrink together when the subject's distance changes: each is judged
             # against the others (mean ratio of the plausible ones), not against its past alone
             ratio, good, back = _update_kernel()(s, idx.astype(np.int64), cen, area, typical, self.lo, self.hi,
@@ -302,6 +385,7 @@ class _Tracker:
                         s.pos[m] = pred[j]
                     else:
                         self._not_seen(frame, m, pred[j], ratio[j], out, vis)
+        self._check_still(out, vis)
         if self.n_lost:
             cand = s.lost & ~vis
             if cand.any():
@@ -310,8 +394,57 @@ class _Tracker:
                     self._reacquire(frame, out, vis, due)
         self.frame_index += 1
         self.prev = frame
+        self.history.append(frame)
         self.prev_visible = vis
         return out, vis
+
+    def _check_still(self, out: np.ndarray, vis: np.ndarray) -> None:
+        """Drop a marker held on something static: seen at one place while the body moves, for ``still_frames``.
+
+        Each marker has an anchor, the place where it was first seen since it
+        last moved more than :data:`STILL_PX` away from it (for
+        :data:`STILL_AWAY_FRAMES` frames); frames in which it is not seen do not
+        reset it. A marker seen at its anchor in most of the
+        last ``still_frames`` frames while the other markers move is dropped:
+        its samples since the anchor are revoked (``self.revoked``), it is lost,
+        and the place is remembered as static (never taken again).
+        """
+        d = np.hypot(*(out - self.last_out).T)
+        both = vis & np.isfinite(d)
+        moving_body = both.sum() >= 3 and np.median(d[both]) > STILL_BODY_PX
+        self.last_out = np.where(vis[:, None], out, self.last_out)
+        off = np.hypot(*(out - self.anchor).T)
+        near = vis & (off <= STILL_PX)
+        self.away_run = np.where(near, 0, np.where(vis, self.away_run + 1, self.away_run))
+        # a new anchor where the marker is seen away from the old one for a few frames (or has none)
+        away = vis & ~near & ((self.away_run >= STILL_AWAY_FRAMES) | ~np.isfinite(self.anchor[:, 0]))
+        self.away_run[away] = 0
+        self.anchor[away] = out[away]
+        self.anchor_at[away] = self.frame_index
+        self.still_run[away] = 1
+        if moving_body:
+            self.still_run[near] += 1
+        stuck = np.flatnonzero((self.still_run >= 0.6 * self.still_frames)
+                               & (self.frame_index - self.anchor_at >= self.still_frames))
+        for m in stuck:
+            m = int(m)
+            self.revoked.append((m, int(self.anchor_at[m]), self.frame_index + 1))
+            centre = self.anchor[m].copy()
+            sc, sm = self.static if self.static is not None else (np.zeros((0, 2)), np.zeros(0, int))
+            self.static = (np.vstack([sc, centre[None]]), np.append(sm, m))
+            out[m] = np.nan
+            vis[m] = False
+            self.s.lost[m] = True
+            self.s.miss[m] = self.opt.coast_frames + 1
+            self.s.streak[m] = 0
+            if np.isfinite(self.typical_area):
+                self.s.area[m] = self.typical_area
+            self.lost_at[m] = self.frame_index
+            self.still_run[m] = 0
+            self.anchor[m] = np.nan
+            self.last_out[m] = np.nan
+        if stuck.size:
+            self.n_lost = int(self.s.lost.sum())
 
     def _due(self) -> np.ndarray:
         """Markers whose search is due in this frame if they are lost, shape (N_MARKERS,), bool.
@@ -347,6 +480,8 @@ class _Tracker:
                 centre, half = self._within_body(centre, half)
             big = detect.detect_in_windows(frame, centre, mj, half, self.model, step=step)
             hit = big.area >= 0.5 * self.lo * typical[jj]
+            if hit.any():
+                hit &= ~self._is_static(mj, big.centers)
             if hit.any():
                 c2, a2 = self._measure(frame, big.centers[hit], idx[jj[hit]])
                 cen[jj[hit]], area[jj[hit]] = c2, a2
@@ -462,6 +597,8 @@ class _Tracker:
             self.radius = float(np.sqrt(self.typical_area / np.pi))
             self._set_area_range()
         ok = (ratio >= self.lo) & (ratio <= self.hi)
+        if ok.any():
+            ok &= ~self._is_static(mk, cen)
         for j in np.flatnonzero(ok):
             m = mk[j]
             s.pos[m] = cen[j]
@@ -480,6 +617,66 @@ class _Tracker:
             self.n_lost = int(s.lost.sum())
 
 
+PRESENT_MIN_MARKERS: int = 4
+"""A frame with fewer visible markers does not show the subject (the clip is trimmed to the frames that do)."""
+
+SCAN_EVERY: int = 2
+"""While the subject is not in view, every this many frames is calibrated again."""
+
+SCAN_MAX_FRAMES: int = 150
+"""Frames skipped at most while waiting for the subject to come into view (then tracking starts anyway)."""
+
+
+def _start(source: Any, opt: TrackerOptions) -> tuple[calibrate.Calibration | None, list[np.ndarray], int]:
+    """Calibrate on the first frames; skip frames until the subject is in view.
+
+    Returns the calibration, the buffered frames to track first (the start
+    frame first) and the number of frames skipped before it (not tracked:
+    no marker can be seen there).
+    """
+    need = max(calibrate.STATIC_LAG) + 1
+    buf: deque[np.ndarray] = deque()
+    for frame in source:
+        buf.append(frame)
+        if len(buf) >= need:
+            break
+    if not buf:
+        return None, [], 0
+    cal = calibrate.calibrate(list(buf), hue_tol_deg=opt.hue_tol_deg)
+    skipped = 0
+    while len(cal.start) < calibrate.MIN_START_MARKERS and skipped + SCAN_EVERY <= SCAN_MAX_FRAMES:
+        # the subject is not (fully) in view yet: move on and try again
+        for _ in range(SCAN_EVERY):
+            nxt = next(source, None)
+            if nxt is None:
+                return cal, list(buf), skipped
+            buf.popleft()
+            buf.append(nxt)
+            skipped += 1
+        cal = calibrate.calibrate(list(buf), hue_tol_deg=opt.hue_tol_deg)
+    return cal, list(buf), skipped
+
+
+def subject_span(visible: np.ndarray, min_markers: int = PRESENT_MIN_MARKERS) -> tuple[int, int]:
+    """First and one-past-last frame with at least ``min_markers`` visible markers ((0, n) when none has).
+
+    Parameters
+    ----------
+    visible : ndarray, shape (n_frames, N_MARKERS), bool
+    """
+    n = visible.shape[0]
+    ok = np.flatnonzero(visible.sum(axis=1) >= min_markers)
+    if ok.size == 0:
+        return 0, n
+    return int(ok[0]), int(ok[-1]) + 1
+
+
+def _inside(centers: np.ndarray, w: int, h: int, margin: float) -> np.ndarray:
+    """Which centres (k, 2) are at least ``margin`` pixels inside the frame, shape (k,), bool."""
+    x, y = centers[:, 0], centers[:, 1]
+    return (x >= margin) & (y >= margin) & (x <= w - 1 - margin) & (y <= h - 1 - margin)
+
+
 def _longest_run(mask: np.ndarray) -> int:
     """Longest run of True in a 1-D boolean array."""
     if not mask.any():
@@ -488,22 +685,31 @@ def _longest_run(mask: np.ndarray) -> int:
     return int(np.max(np.flatnonzero(d == -1) - np.flatnonzero(d == 1)))
 
 
-def _check_found(vis: np.ndarray, path: Any, min_fraction: float) -> None:
-    """Raise when a marker is never found, or visible in fewer than ``min_fraction`` of the frames."""
+def _check_found(vis: np.ndarray, path: Any, min_fraction: float, cal: calibrate.Calibration | None = None,
+                 meta: dict[str, Any] | None = None) -> None:
+    """Raise when a marker is never found, or visible in fewer than ``min_fraction`` of the frames.
+
+    The message names the likely footage problem (:func:`vision_motion.quality.describe_cause`)
+    when the calibration or the subject's span point to one.
+    """
     if min_fraction <= 0:
         return
+    from ..quality import describe_cause
+
+    cause = describe_cause(meta or {"calibration": cal.summary() if cal is not None else None})
     n = vis.shape[0]
     count = vis.sum(axis=0)
     never = [MARKER_NAMES[m] for m in range(N_MARKERS) if count[m] == 0]
     if never:
         raise fail("video", f"all {N_MARKERS} coloured markers of the protocol",
                    f"{N_MARKERS - len(never)} in {path}; missing in all {n} frames: {', '.join(never)}",
-                   "Check that the subject wears every marker and that the colours match vision_motion.markers.")
+                   cause or "Check that the subject wears every marker and that the colours match vision_motion.markers.")
     rare = [m for m in range(N_MARKERS) if count[m] < min_fraction * n]
     if rare:
         listed = ", ".join(f"{MARKER_NAMES[m]} missing in {n - count[m]} of {n} frames" for m in rare)
         raise fail("video", f"every marker visible in at least {min_fraction:.0%} of the frames", listed,
-                   "Film the subject with the markers in view, or pass min_fraction_visible=0 to accept long gaps.")
+                   cause or "Film the subject with every marker in view for most of the clip "
+                   "(a lower min_fraction_visible of the tracker accepts longer gaps).")
 
 
 _IMAGE_SIGNATURES: tuple[tuple[bytes, str], ...] = (
@@ -568,10 +774,18 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
     vis: list[np.ndarray] = []
     bridged: list[np.ndarray] = []
     tracker: _Tracker | None = None
+    skipped = 0
     try:
-        for frame in _progress(frames, enabled=progress, desc="tracking", total=info.n_frames, unit="frame"):
+        source = iter(_progress(frames, enabled=progress, desc="tracking", total=info.n_frames, unit="frame"))
+        cal, buffer, skipped = _start(source, opt)
+        for _ in range(skipped):             # the subject not in view yet
+            pts.append(np.full((N_MARKERS, 2), np.nan))
+            vis.append(np.zeros(N_MARKERS, bool))
+            bridged.append(np.zeros(N_MARKERS, bool))
+        for frame in itertools.chain(buffer, source):
             if tracker is None:
-                tracker = _Tracker(frame, opt)
+                tracker = _Tracker(frame, opt, cal)
+                tracker.still_frames = max(STILL_FRAMES_MIN, int(round(STILL_SECONDS * info.fps)))
             p, v = tracker.step(frame)
             pts.append(p)
             vis.append(v)
@@ -586,7 +800,23 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
                    "The file is truncated or damaged; copy or export it again.")
     points = np.stack(pts)
     visible = np.stack(vis)
-    _check_found(visible, info.path, opt.min_fraction_visible)
+    filled = np.stack(bridged)
+    if tracker is not None:
+        for m, first, last in tracker.revoked:          # samples on a static object (frames of the tracker)
+            a_, b_ = skipped + first, skipped + last
+            points[a_:b_, m] = np.nan
+            visible[a_:b_, m] = False
+            filled[a_:b_, m] = False
+    span = subject_span(visible)
+    a, b = span
+    if (a, b) != (0, n) and b > a:
+        points, visible, filled = points[a:b], visible[a:b], filled[a:b]
+        log.info("%s: subject in view in frames %d..%d of %d; the others are left out", info.path, a, b - 1, n)
+    if tracker is None:
+        raise fail("video", "a video with the subject in view", f"no marker in any of the {n} frames of {info.path}",
+                   "Check that the subject wears the markers and is in view.")
+    _check_found(visible, info.path, opt.min_fraction_visible, cal,
+                 {"calibration": cal.summary() if cal is not None else None, "subject_span": [a, b], "frames_decoded": n})
     elapsed = time.perf_counter() - t0
     assert tracker is not None
     per_marker = {
@@ -600,6 +830,9 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
     }
     meta = {
         "source": str(info.path),
+        "frames_decoded": n,
+        "subject_span": [int(a), int(b)],
+        "calibration": cal.summary() if cal is not None else None,
         "tracker": {k: v for k, v in asdict(opt).items()},
         "marker_radius_px": tracker.radius,
         "window_half_px": tracker.half,
@@ -610,7 +843,7 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
     }
     log.info("tracked %d frames of %s in %.2f s (%.0f frames/s)", n, info.path, elapsed, n / max(elapsed, 1e-9))
     return Trajectories(points=points, visible=visible, fps=info.fps, frame_size=(info.width, info.height),
-                        filled=np.stack(bridged), meta=meta)
+                        filled=filled, meta=meta)
 
 
 __all__ = ["TrackerOptions", "track_video"]

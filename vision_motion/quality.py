@@ -1,0 +1,226 @@
+"""How well a clip's tracks describe the subject: the quality report of every result.
+
+:func:`assess` reads the tracks (after the filling chain) and what the tracker
+recorded about the footage (its calibration: white balance, exposure, marker
+hues, clutter, the frames in which the subject was in view) and returns a
+:class:`QualityReport`: frames used, the subject's span, per-marker visible
+and filled fractions, warnings, and a ``poor`` flag with the likely cause.
+The thresholds are set on the clips of ``scripts/bench_footage.py`` (clean
+clips are never poor; tracks broken by the conditions it applies mostly are).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from .containers import Trajectories
+from .markers import MARKER_INDEX, MARKER_NAMES, N_MARKERS
+
+CAUSES: tuple[str, ...] = ("lighting", "colour cast", "clutter", "subject out of view", "tracking")
+"""Likely causes a poor report names."""
+
+MIN_MEAN_VISIBLE: float = 0.55
+"""Mean visible fraction over the markers below which the tracks are poor."""
+
+MIN_MARKER_VISIBLE: float = 0.2
+"""A marker seen in fewer than this share of the frames (and not rebuilt from its partner) makes the tracks poor."""
+
+MAX_SEGMENT_CV: float = 0.25
+"""Largest coefficient of variation of a body segment's length (seen at both ends) over the clip;
+a marker held on the wrong blob stretches its segments."""
+
+STILL_PX: float = 1.0
+"""A marker whose seen positions stay within this many pixels (RMS about their mean) while the body moves
+sits on something static."""
+
+_SEGMENTS: tuple[tuple[str, str], ...] = (
+    ("left_shoulder", "left_elbow"), ("right_shoulder", "right_elbow"), ("left_elbow", "left_wrist"),
+    ("right_elbow", "right_wrist"), ("hip", "left_knee"), ("hip", "right_knee"), ("left_knee", "left_ankle"),
+    ("right_knee", "right_ankle"),
+)
+
+
+@dataclass(frozen=True)
+class QualityReport:
+    """Quality of one clip's tracks.
+
+    Attributes
+    ----------
+    frames_decoded : int
+        Frames in the video (or in the tracks when they were loaded from a file).
+    frames_used : int
+        Frames analysed: those in which the subject is in view.
+    subject_span : tuple of int
+        (first, one past last) decoded frame with the subject in view.
+    trimmed : tuple of int
+        Frames left out before and after the span.
+    visible : dict of str to float
+        Per marker, the share of the used frames in which it was seen.
+    filled : dict of str to float
+        Per marker, the share of the used frames filled by the gap-filling chain.
+    segment_cv : float
+        Largest coefficient of variation of the limb segment lengths (NaN when none could be measured).
+    calibration : dict or None
+        The tracker's calibration of the footage (white balance, exposure, hue shift, clutter).
+    warnings : tuple of str
+        Human-readable findings.
+    poor : bool
+        The tracks are too poor to trust the answer.
+    cause : str or None
+        The likely cause (one of :data:`CAUSES`) when ``poor`` or when warnings name one.
+    """
+
+    frames_decoded: int
+    frames_used: int
+    subject_span: tuple[int, int]
+    trimmed: tuple[int, int]
+    visible: dict[str, float]
+    filled: dict[str, float]
+    segment_cv: float
+    calibration: dict[str, Any] | None
+    warnings: tuple[str, ...]
+    poor: bool
+    cause: str | None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (JSON-ready)."""
+        d = asdict(self)
+        d["subject_span"] = list(self.subject_span)
+        d["trimmed"] = list(self.trimmed)
+        d["warnings"] = list(self.warnings)
+        d["segment_cv"] = None if not np.isfinite(self.segment_cv) else round(float(self.segment_cv), 4)
+        return d
+
+
+def likely_cause(meta: dict[str, Any] | None) -> str | None:
+    """The footage problem the tracker's metadata points to, or None (see :data:`CAUSES`).
+
+    Clutter first (saturated objects that compete with the markers), then
+    lighting (an exposure gain applied), a colour cast, then a subject out of
+    view for part of the clip.
+    """
+    meta = meta or {}
+    cal = meta.get("calibration") or {}
+    if cal.get("static_blobs", 0) or cal.get("clutter_blobs", 0):
+        return "clutter"
+    if abs(float(cal.get("exposure", 1.0)) - 1.0) > 0.12 or float(cal.get("hue_shift_deg", 0.0)) > 8.0:
+        return "lighting"
+    if float(cal.get("cast", 0.0)) > 0.06:
+        return "colour cast"
+    span = meta.get("subject_span")
+    n = meta.get("frames_decoded")
+    if span is not None and n is not None and (span[0] > 0 or span[1] < n):
+        return "subject out of view"
+    return None
+
+
+def describe_cause(meta: dict[str, Any] | None) -> str:
+    """One sentence naming the likely footage problem (empty when none is seen)."""
+    cause = likely_cause(meta)
+    cal = (meta or {}).get("calibration") or {}
+    if cause == "clutter":
+        return (f"Likely cause: clutter ({cal.get('static_blobs', 0)} static and {cal.get('clutter_blobs', 0)} moving "
+                "saturated objects in marker colours); film against a plain background.")
+    if cause == "lighting":
+        return (f"Likely cause: lighting (exposure gain {float(cal.get('exposure', 1.0)):.2f}, marker hues shifted by up to "
+                f"{float(cal.get('hue_shift_deg', 0.0)):.0f} deg); light the scene evenly and avoid over-exposure.")
+    if cause == "colour cast":
+        return (f"Likely cause: a colour cast (white-balance gains {cal.get('white_balance')}); "
+                "set the camera's white balance.")
+    if cause == "subject out of view":
+        span = (meta or {}).get("subject_span")
+        return f"Likely cause: the subject is in view only in frames {span[0]}..{span[1] - 1}; keep the subject in view."
+    return ""
+
+
+def _segment_cv(traj: Trajectories) -> float:
+    """Largest coefficient of variation of the limb segment lengths over the frames that see both ends."""
+    worst = np.nan
+    for a, b in _SEGMENTS:
+        i, j = MARKER_INDEX[a], MARKER_INDEX[b]
+        both = traj.visible[:, i] & traj.visible[:, j]
+        if both.sum() < max(10, 0.25 * traj.n_frames):
+            continue
+        length = np.linalg.norm(traj.points[both, i] - traj.points[both, j], axis=-1)
+        cv = float(np.std(length) / max(np.mean(length), 1e-9))
+        worst = cv if not np.isfinite(worst) else max(worst, cv)
+    return worst
+
+
+def _still_markers(traj: Trajectories) -> list[str]:
+    """Markers whose seen positions barely move while the others do (held on a static blob)."""
+    spread = np.full(N_MARKERS, np.nan)
+    for m in range(N_MARKERS):
+        seen = traj.visible[:, m]
+        if seen.sum() >= 10:
+            p = traj.points[seen, m]
+            spread[m] = float(np.sqrt(np.mean(np.sum((p - p.mean(axis=0)) ** 2, axis=-1))))
+    ok = np.isfinite(spread)
+    if ok.sum() < 3 or np.nanmedian(spread) < 5 * STILL_PX:
+        return []
+    return [MARKER_NAMES[m] for m in range(N_MARKERS) if ok[m] and spread[m] < STILL_PX]
+
+
+def assess(traj: Trajectories, raw: Trajectories | None = None) -> QualityReport:
+    """The quality report of a clip's tracks.
+
+    Parameters
+    ----------
+    traj : Trajectories
+        The tracks as analysed (after the filling chain: ``filled`` marks the
+        filled samples, ``visible`` the seen ones).
+    raw : Trajectories, optional
+        The tracks before filling, when ``traj`` does not keep ``visible``.
+    """
+    src = raw if raw is not None else traj
+    meta = dict(src.meta or {})
+    n = traj.n_frames
+    decoded = int(meta.get("frames_decoded", n))
+    span = tuple(int(v) for v in meta.get("subject_span", (0, decoded)))
+    trimmed = (span[0], max(0, decoded - span[1]))
+    vis = src.visible.mean(axis=0) if n else np.zeros(N_MARKERS)
+    fil = traj.filled.mean(axis=0) if traj.filled is not None and n else np.zeros(N_MARKERS)
+    cv = _segment_cv(src)
+    still = _still_markers(src)
+    warnings: list[str] = []
+    poor = False
+    if trimmed[0] or trimmed[1]:
+        warnings.append(f"subject in view in frames {span[0]}..{span[1] - 1} of {decoded}; {trimmed[0]} before and "
+                        f"{trimmed[1]} after left out")
+    mean_vis = float(vis.mean())
+    if mean_vis < MIN_MEAN_VISIBLE:
+        poor = True
+        warnings.append(f"markers seen in {mean_vis:.0%} of the frames on average")
+    rare = [MARKER_NAMES[m] for m in range(N_MARKERS) if vis[m] < MIN_MARKER_VISIBLE and fil[m] < 0.5]
+    if rare:
+        poor = True
+        warnings.append("seen rarely and not rebuilt: " + ", ".join(rare))
+    if np.isfinite(cv) and cv > MAX_SEGMENT_CV:
+        poor = True
+        warnings.append(f"limb segment lengths vary by {cv:.0%} (a marker may be held on the wrong blob)")
+    if still:
+        poor = True
+        warnings.append("markers that do not move with the body: " + ", ".join(still))
+    cal = meta.get("calibration")
+    if cal:
+        if cal.get("cast", 0) > 0.06:
+            warnings.append(f"colour cast corrected (white-balance gains {cal.get('white_balance')})")
+        if abs(cal.get("exposure", 1.0) - 1.0) > 0.12:
+            warnings.append(f"exposure corrected (gain {cal.get('exposure'):.2f})")
+        if cal.get("hue_shift_deg", 0) > 4:
+            warnings.append(f"marker hues shifted by up to {cal.get('hue_shift_deg'):.0f} deg (adapted)")
+        if cal.get("static_blobs", 0) or cal.get("clutter_blobs", 0):
+            warnings.append(f"clutter: {cal.get('static_blobs', 0)} static and {cal.get('clutter_blobs', 0)} other "
+                            "saturated blobs in marker colours ignored")
+    cause = likely_cause(meta)
+    if poor and cause is None:
+        cause = "clutter" if still else "tracking"
+    return QualityReport(frames_decoded=decoded, frames_used=n, subject_span=(span[0], span[1]), trimmed=trimmed,
+                         visible={MARKER_NAMES[m]: round(float(vis[m]), 4) for m in range(N_MARKERS)},
+                         filled={MARKER_NAMES[m]: round(float(fil[m]), 4) for m in range(N_MARKERS)},
+                         segment_cv=cv, calibration=cal, warnings=tuple(warnings), poor=poor, cause=cause)
+
+
+__all__ = ["QualityReport", "assess", "likely_cause", "describe_cause", "CAUSES"]

@@ -1,0 +1,483 @@
+"""Per-clip calibration of the colour classifier and of the start of tracking.
+
+Footage is rarely like the protocol's ideal colours: a white-balance cast or
+an exposure error moves the marker colours, clipped over-exposure moves the
+hues of the mixed colours toward the primaries, and saturated objects in the
+scene look like markers. Before tracking, :func:`calibrate` looks at the first
+frames of the clip:
+
+1. **White balance.** Grey world on robust statistics: the per-channel medians
+   of the frame are mostly background (the markers cover a small part of it),
+   so their ratios are the cast (:func:`white_balance`).
+2. **Saturated blobs.** Connected regions of strongly coloured pixels of the
+   balanced frame, each with its mean hue, area and peak chroma (:func:`saturated_blobs`).
+3. **Static blobs.** A blob that is at the same place, with the same size, a
+   few frames later does not move with the body, so it is never a marker
+   (:func:`static_blobs`; every marker of a walking subject moves several
+   pixels in a fraction of a gait cycle).
+4. **Hues.** A moving blob may be any marker within :data:`HUE_MATCH_MAX_DEG`
+   of its hue (:func:`hue_candidates`): clipping pushes the mixed colours
+   toward the primaries, into the neighbour's band, so each marker's own hue
+   in this clip is measured on the chosen blob, and the bands are narrowed to
+   half the gap to the next hue.
+5. **Exposure.** The peak chroma of the matched blobs against the protocol's
+   full chroma: a dark clip is scaled up.
+6. **Body.** Where a marker's hue has several moving blobs (clutter), one per
+   marker is chosen so that the markers form a compact body: the sum of the
+   segment lengths of the body's tree (head-shoulders-elbows-wrists,
+   hip-knees-ankles) is minimal (:func:`choose_body`).
+
+When none of this finds anything unusual, the calibration is the identity and
+the tracker starts exactly as on the protocol's ideal colours.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from ..markers import MARKER_HUES_DEG, MARKER_INDEX, N_MARKERS
+from . import detect
+
+CAST_MIN: float = 0.06
+"""Largest relative deviation of the white-balance gains left uncorrected (a clean scene's own tint)."""
+
+EXPOSURE_TOL: float = 0.12
+"""Exposure gains within 1 +- this are left uncorrected."""
+
+EXPOSURE_MAX: float = 4.0
+"""Largest exposure gain applied (a quarter of the full brightness)."""
+
+HUE_SHIFT_MIN_DEG: float = 6.0
+"""Measured marker hues within this of the protocol's keep the protocol's bands."""
+
+HUE_MATCH_MAX_DEG: float = 25.0
+"""Farthest a marker's hue in a clip may be from the protocol's."""
+
+MIN_BLOB_PX: float = 3.0
+"""Smallest blob (pixels) taken as a marker candidate."""
+
+FRINGE_PEAK: float = 0.5
+"""A blob whose peak chroma is below this share of the strong blobs' (upper quartile) is a fringe, not a marker."""
+
+SLIVER: float = 0.5
+"""A chosen blob smaller than this share of the median chosen blob does not start its marker."""
+
+STATIC_LAG: tuple[int, ...] = (7, 14)
+"""Frames after the start at which the candidate blobs are measured again for the static test."""
+
+STATIC_PX: float = 0.6
+"""A blob whose centre moves less than this (pixels) over the static lags, at the same size, is static."""
+
+MIN_START_MARKERS: int = 6
+"""Markers needed in a frame to start tracking there (fewer: the subject is not in view yet)."""
+
+_TREE: tuple[tuple[str, str], ...] = (
+    ("head", "left_shoulder"), ("head", "right_shoulder"), ("left_shoulder", "left_elbow"),
+    ("right_shoulder", "right_elbow"), ("left_elbow", "left_wrist"), ("right_elbow", "right_wrist"),
+    ("head", "hip"), ("hip", "left_knee"), ("hip", "right_knee"), ("left_knee", "left_ankle"),
+    ("right_knee", "right_ankle"),
+)
+"""The body as a tree rooted at the head (parent, child): the segments whose lengths a body keeps."""
+
+BODY_EDGES: tuple[tuple[int, int], ...] = tuple((MARKER_INDEX[a], MARKER_INDEX[b]) for a, b in _TREE)
+"""Marker index pairs of :data:`_TREE`."""
+
+
+@dataclass(frozen=True)
+class Blobs:
+    """Saturated blobs of one frame.
+
+    Attributes
+    ----------
+    centers : ndarray, shape (k, 2)
+        Chroma-weighted centroids (x, y) in pixels.
+    area : ndarray, shape (k,)
+        Pixel counts.
+    hue : ndarray, shape (k,)
+        Hue of the mean chroma vector in degrees [0, 360).
+    peak : ndarray, shape (k,)
+        Largest chroma of the blob (8-bit units, balanced colours).
+    """
+
+    centers: np.ndarray
+    area: np.ndarray
+    hue: np.ndarray
+    peak: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.area.size)
+
+    def take(self, idx: np.ndarray) -> "Blobs":
+        return Blobs(self.centers[idx], self.area[idx], self.hue[idx], self.peak[idx])
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """What :func:`calibrate` found about a clip.
+
+    Attributes
+    ----------
+    white_balance : tuple of 3 float
+        Grey-world gains (B, G, R) with mean 1, as measured (applied only beyond :data:`CAST_MIN`).
+    exposure : float
+        Brightness gain of the markers as measured (applied beyond :data:`EXPOSURE_TOL`).
+    hues_deg : tuple of float
+        Each marker's hue in this clip (N_MARKERS; the protocol's where not measured).
+    identity : bool
+        Nothing to adapt: no cast, no exposure error, the protocol's hues, no
+        competing or static blob; the tracker starts as on ideal footage.
+    start : dict of int to tuple
+        Marker -> blob centre (x, y) in the start frame, for the robust start.
+    start_area : dict of int to float
+        Marker -> blob area (pixels) in the start frame.
+    static_centers : ndarray, shape (s, 2)
+        Blobs found static (never markers).
+    static_markers : ndarray, shape (s,), int
+        The marker hue each static blob would have matched.
+    clutter : int
+        Moving saturated blobs not taken as markers in the start frame.
+    model : detect.ColorModel or None
+        The adapted colour model (None when ``identity``).
+    """
+
+    white_balance: tuple[float, float, float]
+    exposure: float
+    hues_deg: tuple[float, ...]
+    identity: bool
+    start: dict[int, tuple[float, float]]
+    start_area: dict[int, float]
+    static_centers: np.ndarray = field(repr=False)
+    static_markers: np.ndarray = field(repr=False)
+    clutter: int
+    model: detect.ColorModel | None = field(default=None, repr=False)
+
+    @property
+    def cast(self) -> float:
+        """Largest relative deviation of the white-balance gains from 1."""
+        return float(np.max(np.abs(np.asarray(self.white_balance) - 1.0)))
+
+    @property
+    def hue_shift_deg(self) -> float:
+        """Largest difference between a marker's hue in the clip and the protocol's."""
+        return float(np.max(np.abs(_hue_diff(np.asarray(self.hues_deg), np.asarray(MARKER_HUES_DEG, float)))))
+
+    def summary(self) -> dict:
+        """Plain values for the tracks' metadata."""
+        return {"white_balance": [round(float(g), 4) for g in self.white_balance], "cast": round(self.cast, 4),
+                "exposure": round(float(self.exposure), 4), "hue_shift_deg": round(self.hue_shift_deg, 2),
+                "hues_deg": [round(float(h), 2) for h in self.hues_deg], "identity": bool(self.identity),
+                "static_blobs": int(self.static_centers.shape[0]), "clutter_blobs": int(self.clutter),
+                "start_markers": len(self.start)}
+
+
+def _hue_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Signed circular difference a - b in degrees, in (-180, 180]."""
+    return (np.asarray(a, float) - np.asarray(b, float) + 180.0) % 360.0 - 180.0
+
+
+def white_balance(frame: np.ndarray, stride: int = 4) -> np.ndarray:
+    """Grey-world gains (B, G, R), mean 1, from the per-channel medians of a frame, shape (3,)."""
+    med = np.median(frame[::stride, ::stride].reshape(-1, 3), axis=0).astype(float)
+    med = np.maximum(med, 1.0)
+    g = med.mean() / med
+    return g / g.mean()
+
+
+def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None) -> Blobs:
+    """Connected regions of strongly coloured pixels, split by the nearest protocol hue.
+
+    A pixel counts when its chroma (of the balanced colours) is at least five
+    noise deviations of the background and at least 45 % of its value (a
+    saturated colour, not a bright grey).
+
+    Parameters
+    ----------
+    frame : ndarray, shape (h, w, 3), uint8
+    gains : ndarray, shape (3,), optional
+        Channel gains applied first.
+    """
+    f = frame.astype(np.float32)
+    if gains is not None:
+        f *= np.asarray(gains, np.float32)
+    b, g, r = f[..., 0], f[..., 1], f[..., 2]
+    c1 = r - 0.5 * (g + b)
+    c2 = np.float32(0.8660254) * (g - b)
+    chroma = np.hypot(c1, c2)
+    value = np.maximum(np.maximum(b, g), r)
+    sigma = float(np.median(chroma[::4, ::4])) / 1.1774
+    mask = (chroma >= max(12.0, 5.0 * sigma)) & (chroma >= 0.45 * value)
+    ys, xs = np.nonzero(mask)
+    empty = Blobs(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
+    if ys.size == 0:
+        return empty
+    hue = np.degrees(np.arctan2(c2[ys, xs], c1[ys, xs])) % 360.0
+    sector = np.rint(hue / 30.0).astype(int) % 12
+    labels = np.zeros(mask.shape, np.int32)
+    out = []
+    for k in range(12):
+        sel = sector == k
+        if sel.sum() < MIN_BLOB_PX:
+            continue
+        m = np.zeros(mask.shape, np.uint8)
+        m[ys[sel], xs[sel]] = 1
+        n, lab = cv2.connectedComponents(m, labels, connectivity=8)
+        if n <= 1:
+            continue
+        yy, xx = ys[sel], xs[sel]
+        ll = lab[yy, xx]
+        w = chroma[yy, xx].astype(np.float64)
+        cnt = np.bincount(ll, minlength=n)
+        sw = np.bincount(ll, w, n)
+        sx = np.bincount(ll, w * xx, n)
+        sy = np.bincount(ll, w * yy, n)
+        s1 = np.bincount(ll, c1[yy, xx].astype(np.float64), n)
+        s2 = np.bincount(ll, c2[yy, xx].astype(np.float64), n)
+        peak = np.zeros(n)
+        np.maximum.at(peak, ll, w)
+        for j in range(1, n):
+            if cnt[j] >= MIN_BLOB_PX:
+                out.append((sx[j] / sw[j], sy[j] / sw[j], cnt[j], np.degrees(np.arctan2(s2[j], s1[j])) % 360.0, peak[j]))
+    if not out:
+        return empty
+    a = np.array(out, float)
+    return Blobs(a[:, :2], a[:, 2], a[:, 3], a[:, 4])
+
+
+def hue_candidates(hue: np.ndarray) -> list[np.ndarray]:
+    """The blobs each marker may be: hue within :data:`HUE_MATCH_MAX_DEG` of the protocol's (a blob may be two markers').
+
+    Returns
+    -------
+    list of N_MARKERS ndarray of int
+        Indices into ``hue`` per marker.
+    """
+    d = np.abs(_hue_diff(np.asarray(hue, float)[:, None], np.asarray(MARKER_HUES_DEG, float)[None, :]))
+    return [np.flatnonzero(d[:, m] <= HUE_MATCH_MAX_DEG) for m in range(N_MARKERS)]
+
+
+def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | None = None) -> dict[int, int]:
+    """One blob (or none) per marker such that the chosen blobs form the most compact body.
+
+    Minimises the sum of the lengths of the body's segments
+    (:data:`BODY_EDGES`) plus a hue term (squared hue difference from the
+    protocol's over :data:`HUE_MATCH_MAX_DEG` squared, times a typical
+    segment length) over the candidates, exactly (dynamic programming on the
+    tree); a marker may be left out at a cost of one typical segment length
+    plus, for each of its segments, the length that segment had in a first
+    pass that takes every candidate (at most four typical lengths), so that a
+    far-away blob of its colour is not taken when the marker is hidden.
+    A blob chosen for two markers stays with the nearer hue.
+
+    Parameters
+    ----------
+    cands : list of N_MARKERS ndarray of int
+        Candidate blob indices per marker.
+    centers : ndarray, shape (k, 2)
+    hue : ndarray, shape (k,), optional
+        Blob hues (degrees) for the hue term.
+
+    Returns
+    -------
+    dict of int to int
+        Marker -> chosen blob index.
+    """
+    children: dict[int, list[int]] = {m: [] for m in range(N_MARKERS)}
+    for a, b in BODY_EDGES:
+        children[a].append(b)
+    root = MARKER_INDEX["head"]
+
+    ref = np.asarray(MARKER_HUES_DEG, float)
+
+    def unary(m: int, o: int, scale: float) -> float:
+        if o < 0:
+            return scale * 4.0
+        if hue is None or scale == 0:
+            return 0.0
+        return scale * float(_hue_diff(hue[o], ref[m]) / HUE_MATCH_MAX_DEG) ** 2
+
+    def solve(scale: float, miss: dict[tuple[int, int], float]) -> tuple[dict[int, int], dict[tuple[int, int], float]]:
+        # options of a node: its candidates, then "absent" (index -1)
+        opts = {m: list(cands[m]) + [-1] for m in range(N_MARKERS)}
+        table: dict[int, np.ndarray] = {}
+        pick: dict[tuple[int, int], np.ndarray] = {}
+
+        def edge(a: int, b: int, e: tuple[int, int]) -> float:
+            if a < 0 or b < 0:
+                return miss[e]
+            return float(np.hypot(*(centers[a] - centers[b])))
+
+        def visit(m: int) -> None:
+            for c in children[m]:
+                visit(c)
+            cost = np.array([unary(m, o, scale) if scale > 0 else (0.0 if o >= 0 else 1e6) for o in opts[m]])
+            for c in children[m]:
+                sub = np.array([[edge(o, oc, (m, c)) + table[c][jc] for jc, oc in enumerate(opts[c])] for o in opts[m]])
+                pick[(m, c)] = sub.argmin(axis=1)
+                cost = cost + sub.min(axis=1)
+            table[m] = cost
+
+        visit(root)
+        chosen: dict[int, int] = {}
+        lengths: dict[tuple[int, int], float] = {}
+
+        def down(m: int, j: int) -> None:
+            o = opts[m][j]
+            if o >= 0:
+                chosen[m] = int(o)
+            for c in children[m]:
+                jc = int(pick[(m, c)][j])
+                oc = opts[c][jc]
+                if o >= 0 and oc >= 0:
+                    lengths[(m, c)] = edge(o, oc, (m, c))
+                down(c, jc)
+
+        down(root, int(np.argmin(table[root])))
+        return chosen, lengths
+
+    edges = [(a, b) for a in range(N_MARKERS) for b in children[a]]
+    chosen, lengths = solve(0.0, {e: 0.0 for e in edges})
+    if lengths:
+        typical = float(np.median(list(lengths.values())))
+        # a segment to a left-out marker costs what it measured in the first pass (at most 4 typical lengths)
+        miss = {e: min(lengths.get(e, 4.0 * typical), 4.0 * typical) for e in edges}
+        chosen, _ = solve(typical, miss)
+    if hue is not None:
+        by_blob: dict[int, list[int]] = {}
+        for m, o in chosen.items():
+            by_blob.setdefault(o, []).append(m)
+        for o, ms in by_blob.items():
+            if len(ms) > 1:
+                keep = min(ms, key=lambda m: abs(float(_hue_diff(hue[o], ref[m]))))
+                for m in ms:
+                    if m != keep:
+                        del chosen[m]
+    return chosen
+
+
+def static_blobs(later: Sequence[np.ndarray], centers: np.ndarray, markers: np.ndarray, area: np.ndarray,
+                 model: detect.ColorModel, half: int) -> np.ndarray:
+    """Which blobs are at the same place with the same size in every one of the ``later`` frames, shape (k,), bool."""
+    static = np.ones(len(markers), bool)
+    if not later or not len(markers):
+        return np.zeros(len(markers), bool)
+    for frame in later:
+        res = detect.detect_in_windows(frame, centers, markers, half, model)
+        moved = np.hypot(*(res.centers - centers).T)
+        same = (moved <= STATIC_PX) & (res.area >= 0.8 * area) & (res.area <= 1.25 * area)
+        static &= same
+    return static
+
+
+def _measured_area(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, model: detect.ColorModel,
+                   half: int) -> tuple[np.ndarray, np.ndarray]:
+    res = detect.detect_in_windows(frame, centers, markers, half, model)
+    return res.centers, res.area
+
+
+def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_TOL_DEG) -> Calibration:
+    """Calibrate the colour classifier and the start on ``frames[0]``, using the later frames for the static test.
+
+    Parameters
+    ----------
+    frames : sequence of ndarray, shape (h, w, 3), uint8
+        The start frame first, then the following frames (at least
+        ``max(STATIC_LAG) + 1`` for the static test; fewer: no static test).
+    hue_tol_deg : float
+        The user's hue band half-width (an upper bound of the adapted bands).
+    """
+    first = frames[0]
+    h, w = first.shape[:2]
+    wb = white_balance(first)
+    apply_wb = float(np.max(np.abs(wb - 1.0))) > CAST_MIN
+    gains = wb if apply_wb else np.ones(3)
+    blobs = saturated_blobs(first, gains if apply_wb else None)
+    ref = np.asarray(MARKER_HUES_DEG, float)
+    nominal = detect.ColorModel(hue_tol_deg=hue_tol_deg)
+    no_static = (np.zeros((0, 2)), np.zeros(0, int))
+    if len(blobs) == 0:
+        return Calibration(tuple(float(g) for g in wb), 1.0, tuple(float(v) for v in ref), not apply_wb, {}, {}, *no_static, 0,
+                           None if not apply_wb else detect.estimate_color_model(first, hue_tol_deg=hue_tol_deg, gains=tuple(gains)))
+    # static test of every blob (nearest protocol hue decides the matrix it is measured with)
+    sector = np.rint(blobs.hue / 30.0).astype(int) % 12
+    near = np.array([int(np.argmin(np.abs(_hue_diff(h_, ref)))) for h_ in blobs.hue])
+    del sector
+    radius = float(np.sqrt(max(np.median(blobs.area), MIN_BLOB_PX) / np.pi))
+    half = int(np.ceil(1.5 * radius)) + 4
+    later = [frames[t] for t in STATIC_LAG if t < len(frames)]
+    probe = detect.ColorModel(hue_tol_deg=15.0, gains=tuple(gains) if apply_wb else None)
+    cen0, area0 = _measured_area(first, blobs.centers, near, probe, half)
+    ok = np.isfinite(cen0[:, 0])
+    static = np.zeros(len(blobs), bool)
+    if len(later) == len(STATIC_LAG):
+        static[ok] = static_blobs(later, cen0[ok], near[ok], area0[ok], probe, half)
+    # faint fringes (anti-aliased rims where two colours meet) are no markers: a marker has a full-chroma core
+    faint = blobs.peak < FRINGE_PEAK * float(np.percentile(blobs.peak, 75))
+    moving = blobs.take(np.flatnonzero(~static & ~faint))
+    cands = hue_candidates(moving.hue)
+    chosen = choose_body(cands, moving.centers, moving.hue) if len(moving) else {}
+    if chosen:
+        # slivers (a marker mostly hidden, or a rim) do not start: the tracker finds them when they show
+        med = float(np.median([moving.area[j] for j in chosen.values()]))
+        chosen = {m: j for m, j in chosen.items() if moving.area[j] >= SLIVER * med}
+    # competing blobs: of a marker's hue, not chosen, at least a third of a chosen blob's size
+    used = set(chosen.values())
+    big = 0.3 * float(np.median([moving.area[j] for j in used])) if used else MIN_BLOB_PX
+    extra = [j for j in {int(j) for c in cands for j in c} if j not in used and moving.area[j] >= big]
+    clutter = len(extra)
+    # hues of the chosen blobs; markers not seen take the mean shift of their hue neighbours
+    hues = ref.copy()
+    if chosen:
+        seen = np.array(sorted(chosen))
+        shift = _hue_diff(moving.hue[[chosen[m] for m in seen]], ref[seen])
+        order = np.argsort(ref)
+        pos = {m: i for i, m in enumerate(order)}
+        for m in range(N_MARKERS):
+            if m in chosen:
+                hues[m] = ref[m] + _hue_diff(moving.hue[chosen[m]], ref[m])
+            else:
+                # nearest seen markers around the circle, both sides
+                dist = np.array([(pos[s] - pos[m]) % N_MARKERS for s in seen])
+                after = seen[np.argmin(dist)]
+                before = seen[np.argmax(dist)]
+                hues[m] = ref[m] + 0.5 * (_hue_diff(hues[after], ref[after]) + _hue_diff(hues[before], ref[before]))
+        del shift
+    shift_max = float(np.max(np.abs(_hue_diff(hues, ref))))
+    adapt_hues = shift_max > HUE_SHIFT_MIN_DEG
+    # exposure from the peak chroma of the chosen blobs against the protocol's full chroma
+    exposure = 1.0
+    if chosen:
+        ms = np.array(sorted(chosen))
+        peaks = moving.peak[[chosen[m] for m in ms]]
+        exposure = float(np.median(detect.FULL_CHROMA[ms] / np.maximum(peaks, 1.0)))
+    apply_exp = abs(exposure - 1.0) > EXPOSURE_TOL and exposure > 1.0
+    competing = clutter > 0 or bool(static.any())
+    identity = not (apply_wb or apply_exp or adapt_hues or competing)
+    static_c = blobs.centers[static]
+    static_m = near[static]
+    start = {int(m): (float(moving.centers[j, 0]), float(moving.centers[j, 1])) for m, j in chosen.items()}
+    start_area = {int(m): float(moving.area[j]) for m, j in chosen.items()}
+    model = None
+    if not identity:
+        total = gains * (min(exposure, EXPOSURE_MAX) if apply_exp else 1.0)
+        tols = None
+        if adapt_hues:
+            srt = np.argsort(hues)
+            hs = hues[srt]
+            gap_next = (np.roll(hs, -1) - hs) % 360.0
+            gap_prev = (hs - np.roll(hs, 1)) % 360.0
+            t = np.empty(N_MARKERS)
+            t[srt] = np.minimum(gap_next, gap_prev) * 0.5 - 1.0
+            tols = tuple(float(v) for v in np.clip(t, 3.0, hue_tol_deg))
+        model = detect.estimate_color_model(
+            first, hue_tol_deg=hue_tol_deg,
+            gains=tuple(float(g) for g in total) if (apply_wb or apply_exp) else None,
+            hues_deg=tuple(float(v) for v in hues) if adapt_hues else None, tols_deg=tols)
+    return Calibration(tuple(float(g) for g in wb), exposure, tuple(float(v) for v in hues), identity, start, start_area,
+                       static_c, static_m, clutter, model)
+
+
+__all__ = ["Blobs", "Calibration", "calibrate", "white_balance", "saturated_blobs", "hue_candidates", "choose_body",
+           "static_blobs", "BODY_EDGES", "CAST_MIN", "EXPOSURE_TOL", "MIN_START_MARKERS"]
