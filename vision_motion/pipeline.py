@@ -7,6 +7,7 @@ Every command that accepts "a clip" (``pattern``, ``classify``, ``estimate``,
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -88,7 +89,8 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
         from .tracking import track_video
 
         traj = track_video(path, progress=progress, min_fraction_visible=0)
-        symmetry.check_recoverable(traj, source=traj.meta.get("source", path))
+        with _naming_cause(traj):
+            symmetry.check_recoverable(traj, source=traj.meta.get("source", path))
     else:
         traj = containers.load(path, "trajectories")
     if fill and np.isnan(traj.points).any():
@@ -141,8 +143,42 @@ def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, p
     from .preprocess import make_pattern
 
     traj = load_trajectories(path, progress=progress, param=param)
-    pattern = make_pattern(traj, reference=reference)
-    return pattern.replace(meta={**pattern.meta, "source": str(path)})
+    report = clip_quality(traj)
+    with _naming_cause(traj, report):
+        pattern = make_pattern(traj, reference=reference)
+    return pattern.replace(meta={**pattern.meta, "source": str(path), "quality": report.to_dict()})
+
+
+def clip_quality(traj: Trajectories) -> Any:
+    """The :class:`vision_motion.quality.QualityReport` of tracks (after the filling chain)."""
+    from .quality import assess
+
+    return assess(traj)
+
+
+@contextlib.contextmanager
+def _naming_cause(traj: Trajectories, report: Any = None) -> Any:
+    """Re-raise an InputError of the block with the likely footage problem appended.
+
+    When the tracks are poor (``report``), a failure downstream (e.g. no
+    gait cycle found) is a failure of the tracking: the message says so and
+    names the cause instead of blaming the clip's length.
+    """
+    from .errors import InputError
+    from .quality import describe_cause
+
+    try:
+        yield
+    except InputError as exc:
+        cause = describe_cause(traj.meta)
+        if report is not None and report.poor:
+            lead = (f"{traj.meta.get('source', 'the clip')}: the tracking broke down "
+                    f"({'; '.join(report.warnings)}), so no gait cycle could be measured")
+            raise InputError(f"{lead}. {cause or 'Check the tracks (vision-motion track --json).'} (Details: {exc})",
+                             param=exc.param) from exc
+        if cause:
+            raise InputError(f"{exc} {cause}", param=exc.param) from exc
+        raise
 
 
 def alignment_reference(model: Any) -> np.ndarray | None:
@@ -181,8 +217,10 @@ def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = Fals
     Returns
     -------
     dict
-        The fields of :func:`recognise` plus ``file``, ``period_s`` and
-        ``seconds`` (wall time of the whole chain).
+        The fields of :func:`recognise` plus ``file``, ``period_s``,
+        ``quality`` (:meth:`vision_motion.quality.QualityReport.to_dict` of the
+        clip's tracks; None for a pattern file) and ``seconds`` (wall time of
+        the whole chain).
     """
     t0 = time.perf_counter()
     if model is None:
@@ -192,6 +230,7 @@ def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = Fals
     pattern = load_pattern(path, reference=alignment_reference(model), progress=progress)
     out = {"file": str(path), **recognise(pattern, model)}
     out["period_s"] = pattern.period_s
+    out["quality"] = pattern.meta.get("quality")
     out["seconds"] = time.perf_counter() - t0
     log.info("%s: %s in %.2f s", Path(path).name, out["label"], out["seconds"])
     return out

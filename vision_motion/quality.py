@@ -98,17 +98,20 @@ def likely_cause(meta: dict[str, Any] | None) -> str | None:
     """The footage problem the tracker's metadata points to, or None (see :data:`CAUSES`).
 
     Clutter first (saturated objects that compete with the markers), then
-    lighting (an exposure gain applied), a colour cast, then a subject out of
-    view for part of the clip.
+    lighting (an exposure gain applied), a colour cast, lighting again (marker
+    hues shifted, e.g. by clipped over-exposure), then a subject out of view
+    for part of the clip.
     """
     meta = meta or {}
     cal = meta.get("calibration") or {}
     if cal.get("static_blobs", 0) or cal.get("clutter_blobs", 0):
         return "clutter"
-    if abs(float(cal.get("exposure", 1.0)) - 1.0) > 0.12 or float(cal.get("hue_shift_deg", 0.0)) > 8.0:
+    if abs(float(cal.get("exposure", 1.0)) - 1.0) > 0.12:
         return "lighting"
     if float(cal.get("cast", 0.0)) > 0.06:
         return "colour cast"
+    if float(cal.get("hue_shift_deg", 0.0)) > 8.0:
+        return "lighting"
     span = meta.get("subject_span")
     n = meta.get("frames_decoded")
     if span is not None and n is not None and (span[0] > 0 or span[1] < n):

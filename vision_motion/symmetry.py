@@ -214,7 +214,7 @@ def check_recoverable(traj: Trajectories, *, min_fraction: float = MIN_FRACTION,
     if rare:
         listed = ", ".join(f"{MARKER_NAMES[m]} missing in {n - count[m]} of {n} frames" for m in rare)
         raise fail(param, f"every marker visible in at least {min_fraction:.0%} of the frames", listed,
-                   "Film the subject with the markers in view, or pass min_fraction_visible=0 to accept long gaps.")
+                   "Film the subject with every marker in view for most of the clip.")
 
 
 @lru_cache(maxsize=1)

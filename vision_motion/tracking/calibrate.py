@@ -50,8 +50,12 @@ EXPOSURE_TOL: float = 0.12
 EXPOSURE_MAX: float = 4.0
 """Largest exposure gain applied (a quarter of the full brightness)."""
 
-HUE_SHIFT_MIN_DEG: float = 6.0
-"""Measured marker hues within this of the protocol's keep the protocol's bands."""
+HUE_SHIFT_MIN_DEG: float = 10.0
+"""Measured marker hues within this of the protocol's keep the protocol's bands (coding noise moves hues by a few degrees;
+clipping by more)."""
+
+HUE_MOVE_MIN_DEG: float = 6.0
+"""When the bands are adapted, only markers measured farther than this from the protocol's hue move."""
 
 HUE_MATCH_MAX_DEG: float = 25.0
 """Farthest a marker's hue in a clip may be from the protocol's."""
@@ -267,9 +271,10 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
     segment length) over the candidates, exactly (dynamic programming on the
     tree); a marker may be left out at a cost of one typical segment length
     plus, for each of its segments, the length that segment had in a first
-    pass that takes every candidate (at most four typical lengths), so that a
+    pass that takes every candidate (at most three typical lengths), so that a
     far-away blob of its colour is not taken when the marker is hidden.
-    A blob chosen for two markers stays with the nearer hue.
+    A blob chosen for two markers stays with the nearer hue, and the choice
+    is made again without it for the other.
 
     Parameters
     ----------
@@ -291,14 +296,15 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
 
     ref = np.asarray(MARKER_HUES_DEG, float)
 
-    def unary(m: int, o: int, scale: float) -> float:
+    def unary(m: int, o: int, scale: float, hue_scale: float) -> float:
         if o < 0:
-            return scale * 4.0
-        if hue is None or scale == 0:
+            return scale if scale > 0 else 1e6
+        if hue is None:
             return 0.0
-        return scale * float(_hue_diff(hue[o], ref[m]) / HUE_MATCH_MAX_DEG) ** 2
+        return hue_scale * float(_hue_diff(hue[o], ref[m]) / HUE_MATCH_MAX_DEG) ** 2
 
-    def solve(scale: float, miss: dict[tuple[int, int], float]) -> tuple[dict[int, int], dict[tuple[int, int], float]]:
+    def solve(scale: float, miss: dict[tuple[int, int], float],
+              hue_scale: float) -> tuple[dict[int, int], dict[tuple[int, int], float]]:
         # options of a node: its candidates, then "absent" (index -1)
         opts = {m: list(cands[m]) + [-1] for m in range(N_MARKERS)}
         table: dict[int, np.ndarray] = {}
@@ -312,7 +318,7 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
         def visit(m: int) -> None:
             for c in children[m]:
                 visit(c)
-            cost = np.array([unary(m, o, scale) if scale > 0 else (0.0 if o >= 0 else 1e6) for o in opts[m]])
+            cost = np.array([unary(m, o, scale, hue_scale) for o in opts[m]])
             for c in children[m]:
                 sub = np.array([[edge(o, oc, (m, c)) + table[c][jc] for jc, oc in enumerate(opts[c])] for o in opts[m]])
                 pick[(m, c)] = sub.argmin(axis=1)
@@ -338,23 +344,43 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
         return chosen, lengths
 
     edges = [(a, b) for a in range(N_MARKERS) for b in children[a]]
-    chosen, lengths = solve(0.0, {e: 0.0 for e in edges})
-    if lengths:
-        typical = float(np.median(list(lengths.values())))
-        # a segment to a left-out marker costs what it measured in the first pass (at most 4 typical lengths)
-        miss = {e: min(lengths.get(e, 4.0 * typical), 4.0 * typical) for e in edges}
-        chosen, _ = solve(typical, miss)
-    if hue is not None:
+    cands = [np.asarray(c, int) for c in cands]
+    # first-pass weight of the hue term: about a segment length (twice the median distance to the nearest blob)
+    pts = np.asarray(centers, float)
+    if len(pts) > 1:
+        d = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+        np.fill_diagonal(d, np.inf)
+        hue0 = 2.0 * float(np.median(d.min(axis=1)))
+    else:
+        hue0 = 0.0
+    for _ in range(N_MARKERS):
+        chosen, lengths = solve(0.0, {e: 0.0 for e in edges}, hue0)
+        if lengths:
+            typical = float(np.median(list(lengths.values())))
+            # a segment to a left-out marker costs what it measured in the first pass (at most 3 typical lengths)
+            miss = {e: min(lengths.get(e, 3.0 * typical), 3.0 * typical) for e in edges}
+            chosen, _ = solve(typical, miss, typical)
+        # a blob chosen for two markers stays with the nearer hue and is taken from the other's candidates
         by_blob: dict[int, list[int]] = {}
         for m, o in chosen.items():
             by_blob.setdefault(o, []).append(m)
-        for o, ms in by_blob.items():
-            if len(ms) > 1:
-                keep = min(ms, key=lambda m: abs(float(_hue_diff(hue[o], ref[m]))))
-                for m in ms:
-                    if m != keep:
-                        del chosen[m]
+        dup = {o: ms for o, ms in by_blob.items() if len(ms) > 1}
+        if not dup:
+            break
+        for o, ms in dup.items():
+            keep = min(ms, key=lambda m: abs(float(_hue_diff(hue[o], ref[m]))) if hue is not None else m)
+            for m in ms:
+                if m != keep:
+                    cands[m] = cands[m][cands[m] != o]
     return chosen
+
+
+def _rims(blobs: Blobs) -> np.ndarray:
+    """Small blobs touching a blob at least twice their size (the rim of a marker in a neighbouring hue), shape (k,), bool."""
+    d = np.hypot(*(blobs.centers[:, None, :] - blobs.centers[None, :, :]).transpose(2, 0, 1))
+    reach = np.sqrt(blobs.area[None, :] / np.pi) + 2.0              # radius of the larger blob + 2 px
+    bigger = blobs.area[None, :] >= 2.0 * blobs.area[:, None]
+    return np.any(bigger & (d <= reach), axis=1)
 
 
 def static_blobs(later: Sequence[np.ndarray], centers: np.ndarray, markers: np.ndarray, area: np.ndarray,
@@ -415,9 +441,11 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
         static[ok] = static_blobs(later, cen0[ok], near[ok], area0[ok], probe, half)
     # faint fringes (anti-aliased rims where two colours meet) are no markers: a marker has a full-chroma core
     faint = blobs.peak < FRINGE_PEAK * float(np.percentile(blobs.peak, 75))
+    faint |= _rims(blobs)
     moving = blobs.take(np.flatnonzero(~static & ~faint))
     cands = hue_candidates(moving.hue)
     chosen = choose_body(cands, moving.centers, moving.hue) if len(moving) else {}
+    taken = set(chosen.values())
     if chosen:
         # slivers (a marker mostly hidden, or a rim) do not start: the tracker finds them when they show
         med = float(np.median([moving.area[j] for j in chosen.values()]))
@@ -425,7 +453,7 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
     # competing blobs: of a marker's hue, not chosen, at least a third of a chosen blob's size
     used = set(chosen.values())
     big = 0.3 * float(np.median([moving.area[j] for j in used])) if used else MIN_BLOB_PX
-    extra = [j for j in {int(j) for c in cands for j in c} if j not in used and moving.area[j] >= big]
+    extra = [j for j in {int(j) for c in cands for j in c} if j not in taken and moving.area[j] >= big]
     clutter = len(extra)
     # hues of the chosen blobs; markers not seen take the mean shift of their hue neighbours
     hues = ref.copy()
@@ -436,7 +464,8 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
         pos = {m: i for i, m in enumerate(order)}
         for m in range(N_MARKERS):
             if m in chosen:
-                hues[m] = ref[m] + _hue_diff(moving.hue[chosen[m]], ref[m])
+                shift_m = float(_hue_diff(moving.hue[chosen[m]], ref[m]))
+                hues[m] = ref[m] + (shift_m if abs(shift_m) > HUE_MOVE_MIN_DEG else 0.0)
             else:
                 # nearest seen markers around the circle, both sides
                 dist = np.array([(pos[s] - pos[m]) % N_MARKERS for s in seen])
@@ -471,10 +500,22 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
             t = np.empty(N_MARKERS)
             t[srt] = np.minimum(gap_next, gap_prev) * 0.5 - 1.0
             tols = tuple(float(v) for v in np.clip(t, 3.0, hue_tol_deg))
+        # each marker's full chroma as this clip shows it once corrected (channels clipped by the camera lower
+        # it); the others scaled alike
+        full = None
+        if chosen and (apply_wb or apply_exp):
+            ms = np.array(sorted(chosen))
+            k = min(exposure, EXPOSURE_MAX) if apply_exp else 1.0
+            seen_full = moving.peak[[chosen[m] for m in ms]] * k
+            ratio = float(np.median(seen_full / detect.FULL_CHROMA[ms]))
+            f = detect.FULL_CHROMA.astype(float) * min(ratio, 1.0)
+            f[ms] = np.minimum(seen_full, detect.FULL_CHROMA[ms] * 1.05)
+            if np.max(np.abs(f / detect.FULL_CHROMA - 1.0)) > 0.05:
+                full = tuple(float(v) for v in f)
         model = detect.estimate_color_model(
             first, hue_tol_deg=hue_tol_deg,
             gains=tuple(float(g) for g in total) if (apply_wb or apply_exp) else None,
-            hues_deg=tuple(float(v) for v in hues) if adapt_hues else None, tols_deg=tols)
+            hues_deg=tuple(float(v) for v in hues) if adapt_hues else None, tols_deg=tols, full_chroma=full)
     return Calibration(tuple(float(g) for g in wb), exposure, tuple(float(v) for v in hues), identity, start, start_area,
                        static_c, static_m, clutter, model)
 

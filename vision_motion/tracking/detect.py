@@ -89,6 +89,10 @@ class ColorModel:
         :data:`vision_motion.markers.MARKER_HUES_DEG`.
     tols_deg : tuple of float, optional
         Half-width of each marker's band (N_MARKERS values); None = ``hue_tol_deg``.
+    full_chroma : tuple of float, optional
+        Chroma of a fully covered pixel of each marker in this clip (corrected
+        colours; a channel clipped by the camera lowers it), which turns summed
+        weights into areas; None = :data:`FULL_CHROMA`.
     """
 
     floor: float = MIN_CHROMA_FLOOR
@@ -96,6 +100,7 @@ class ColorModel:
     gains: tuple[float, float, float] | None = None
     hues_deg: tuple[float, ...] | None = None
     tols_deg: tuple[float, ...] | None = None
+    full_chroma: tuple[float, ...] | None = None
     tan_tol: float = field(init=False, repr=False)
     folded: np.ndarray = field(init=False, repr=False, compare=False)
     denom: np.ndarray = field(init=False, repr=False, compare=False)
@@ -107,12 +112,14 @@ class ColorModel:
         else:
             folded = _folded(self.tan_tol)
         object.__setattr__(self, "folded", folded)
-        object.__setattr__(self, "denom", (FULL_CHROMA - self.floor).astype(np.float64))
+        full = FULL_CHROMA if self.full_chroma is None else np.asarray(self.full_chroma, np.float32)
+        object.__setattr__(self, "denom", np.maximum(full - self.floor, 1.0).astype(np.float64))
 
     @property
     def adapted(self) -> bool:
         """Whether the model differs from the fixed protocol colours (gains, hues or bands of its own)."""
-        return self.gains is not None or self.hues_deg is not None or self.tols_deg is not None
+        return (self.gains is not None or self.hues_deg is not None or self.tols_deg is not None
+                or self.full_chroma is not None)
 
     @property
     def hues(self) -> np.ndarray:
@@ -148,7 +155,7 @@ def _adapted_folded(hues: np.ndarray, tols: np.ndarray, gains: tuple[float, floa
 
 def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG, stride: int = 4,
                          gains: tuple[float, float, float] | None = None, hues_deg: tuple[float, ...] | None = None,
-                         tols_deg: tuple[float, ...] | None = None) -> ColorModel:
+                         tols_deg: tuple[float, ...] | None = None, full_chroma: tuple[float, ...] | None = None) -> ColorModel:
     """Choose the chroma noise floor from the background of one frame.
 
     The markers cover a small part of the frame, so the median chroma length
@@ -159,7 +166,7 @@ def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG,
     ----------
     frame : ndarray, shape (h, w, 3), uint8
         A BGR frame.
-    gains, hues_deg, tols_deg : optional
+    gains, hues_deg, tols_deg, full_chroma : optional
         Adaptation to the clip (see :class:`ColorModel`).
     """
     sub = frame[::stride, ::stride].reshape(-1, 3).astype(np.float32)
@@ -169,7 +176,7 @@ def estimate_color_model(frame: np.ndarray, *, hue_tol_deg: float = HUE_TOL_DEG,
     chroma = np.hypot(r - 0.5 * (g + b), 0.8660254 * (g - b))
     sigma = float(np.median(chroma)) / 1.1774
     return ColorModel(floor=max(MIN_CHROMA_FLOOR, 4.0 * sigma), hue_tol_deg=hue_tol_deg, gains=gains,
-                      hues_deg=hues_deg, tols_deg=tols_deg)
+                      hues_deg=hues_deg, tols_deg=tols_deg, full_chroma=full_chroma)
 
 
 _FOLDED: dict[float, np.ndarray] = {}
@@ -285,7 +292,7 @@ def coarse_peaks(frame: np.ndarray, markers: np.ndarray, model: ColorModel, *, s
     best = np.empty(markers.size)
     _kernel("coarse_peaks")(frame, markers.astype(np.int64), xs.astype(np.int64), ys.astype(np.int64),
                             model.folded, float(model.floor), centers, best)
-    return centers, best / (FULL_CHROMA[markers] - model.floor)
+    return centers, best / model.denom[markers]
 
 
 @dataclass(frozen=True)

@@ -256,6 +256,9 @@ class _Tracker:
         self.radius_measured = np.nan
         self.lo, self.hi = opt.visible_area
         self.static = (cal.static_centers, cal.static_markers) if cal is not None and len(cal.static_markers) else None
+        # a dark clip scaled up: its noise too, so measured areas scatter more (wider visible range)
+        gain = float(np.mean(self.model.gains)) if robust and self.model.gains is not None else 1.0
+        self.noise_widen = float(np.sqrt(max(gain, 1.0)))
         if found.size:
             cen = np.array(starts, float).reshape(-1, 2)
             cen, area = self._measure(first, cen, found)
@@ -323,7 +326,7 @@ class _Tracker:
     def _set_area_range(self) -> None:
         """Visible-area range for the measured marker radius (wider for small markers)."""
         self.radius_measured = self.radius
-        widen = max(1.0, SMALL_MARKER_PX / max(self.radius, 1.0))
+        widen = max(1.0, SMALL_MARKER_PX / max(self.radius, 1.0)) * self.noise_widen
         lo, hi = self.opt.visible_area
         self.lo = max(0.3, 1 - (1 - lo) * widen)
         self.hi = 1 + (hi - 1) * widen

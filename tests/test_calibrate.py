@@ -1,0 +1,253 @@
+"""Footage as cameras record it (tracking.calibrate and the tracker around it): colour cast, exposure,
+static saturated clutter, the subject absent before and after, slivers at the edge of the view.
+
+Small synthetic clips (12 anti-aliased discs on a grey background, through real mp4 compression) with
+ground truth; the tolerances are the errors measured here on the clean clip plus a margin.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from vision_motion.errors import InputError
+from vision_motion.markers import MARKER_COLORS_BGR, MARKER_INDEX, MARKER_NAMES, N_MARKERS
+from vision_motion.tracking import calibrate, detect, track_video, video
+
+W, H = 320, 240
+RADIUS = 4.0
+
+
+_BODY = {"head": (160, 28), "left_shoulder": (176, 60), "right_shoulder": (144, 60), "left_elbow": (188, 96),
+         "right_elbow": (132, 96), "left_wrist": (194, 132), "right_wrist": (126, 132), "hip": (160, 122),
+         "left_knee": (176, 166), "right_knee": (144, 166), "left_ankle": (180, 208), "right_ankle": (140, 208)}
+"""A stick figure (x, y) in pixels: the markers where a body has them, at least 30 px apart."""
+
+
+def _paths(n: int, seed: int) -> np.ndarray:
+    """Smooth paths (n, N_MARKERS, 2) about the stick figure: ellipses of 3-6 px at 0.03-0.06 cycles/frame."""
+    rng = np.random.default_rng(seed)
+    c = np.array([_BODY[name] for name in MARKER_NAMES], float) + rng.uniform(-2, 2, (N_MARKERS, 2))
+    amp = rng.uniform(3, 6, (N_MARKERS, 2))
+    f = rng.uniform(0.03, 0.06, N_MARKERS)
+    ph = rng.uniform(0, 2 * np.pi, N_MARKERS)
+    t = np.arange(n)[:, None]
+    return np.stack([c[:, 0] + amp[:, 0] * np.sin(2 * np.pi * f * t + ph),
+                     c[:, 1] + amp[:, 1] * np.cos(2 * np.pi * f * t + ph)], axis=-1)
+
+
+def _disc(img: np.ndarray, x: float, y: float, color, radius: float = RADIUS) -> None:
+    x0, x1 = int(max(0, x - radius - 2)), int(min(img.shape[1], x + radius + 3))
+    y0, y1 = int(max(0, y - radius - 2)), int(min(img.shape[0], y + radius + 3))
+    if x1 <= x0 or y1 <= y0:
+        return
+    yy, xx = np.mgrid[y0:y1, x0:x1]
+    cov = np.clip(radius + 0.5 - np.hypot(xx - x, yy - y), 0, 1)[..., None]
+    img[y0:y1, x0:x1] = img[y0:y1, x0:x1] * (1 - cov) + np.asarray(color, float) * cov
+
+
+def _frames(points, visible, seed=0, clutter=(), gain=(1.0, 1.0, 1.0), empty_before=0, empty_after=0):
+    """uint8 frames: grey background + noise, static clutter discs (x, y, bgr, radius) behind the markers."""
+    rng = np.random.default_rng(seed)
+    out = []
+    n = len(points)
+    for i in range(empty_before + n + empty_after):
+        img = np.full((H, W, 3), 118.0, np.float32)
+        for x, y, col, r in clutter:
+            _disc(img, x, y, col, r)
+        k = i - empty_before
+        if 0 <= k < n:
+            for m in np.flatnonzero(visible[k]):
+                _disc(img, *points[k, m], MARKER_COLORS_BGR[m])
+        img += 2.0 * rng.standard_normal(img.shape).astype(np.float32)
+        img *= np.asarray(gain, np.float32)
+        out.append(np.clip(np.rint(img), 0, 255).astype(np.uint8))
+    return out
+
+
+def _clip(path, frames, fps=30.0):
+    video.write_video(path, frames, fps)
+    return path
+
+
+def _err(traj, pts):
+    both = traj.visible
+    return np.hypot(*(traj.points - pts).transpose(2, 0, 1))[both]
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory):
+    n = 40
+    pts = _paths(n, seed=7)
+    vis = np.ones((n, N_MARKERS), bool)
+    path = _clip(tmp_path_factory.mktemp("footage") / "clean.mp4", _frames(pts, vis, seed=1))
+    return pts, vis, track_video(path)
+
+
+# ----------------------------------------------------------------------------- calibration pieces
+
+
+def test_white_balance_recovers_the_channel_gains():
+    frame = _frames(_paths(1, 3), np.ones((1, N_MARKERS), bool), gain=(0.8, 1.0, 1.2))[0]
+    g = calibrate.white_balance(frame)
+    want = np.array([1 / 0.8, 1.0, 1 / 1.2])
+    np.testing.assert_allclose(g, want / want.mean(), rtol=0.02)
+
+
+def test_saturated_blobs_finds_every_marker_with_its_hue():
+    pts = _paths(1, 5)
+    frame = _frames(pts, np.ones((1, N_MARKERS), bool))[0]
+    b = calibrate.saturated_blobs(frame)
+    assert len(b) == N_MARKERS
+    for m in range(N_MARKERS):
+        j = int(np.argmin(np.hypot(*(b.centers - pts[0, m]).T)))
+        assert np.hypot(*(b.centers[j] - pts[0, m])) < 0.3
+        assert abs(calibrate._hue_diff(b.hue[j], detect.MARKER_HUES_DEG[m])) < 3
+
+
+def test_choose_body_takes_the_compact_body_not_the_far_blob():
+    rng = np.random.default_rng(0)
+    centres = np.array([[100.0 + 10 * (m % 3), 50.0 + 15 * m] for m in range(N_MARKERS)])
+    far = centres[MARKER_INDEX["left_knee"]] + (150.0, -20.0)       # same colour, far from the body
+    allc = np.vstack([centres, far[None]])
+    cands = [np.array([m]) for m in range(N_MARKERS)]
+    cands[MARKER_INDEX["left_knee"]] = np.array([N_MARKERS, MARKER_INDEX["left_knee"]])[rng.permutation(2)]
+    chosen = calibrate.choose_body(cands, allc)
+    assert chosen == {m: m for m in range(N_MARKERS)}
+    # hidden marker: its only blob is far away -> left out
+    cands[MARKER_INDEX["left_knee"]] = np.array([N_MARKERS])
+    chosen = calibrate.choose_body(cands, allc)
+    assert MARKER_INDEX["left_knee"] not in chosen and len(chosen) == N_MARKERS - 1
+
+
+def test_clean_footage_calibrates_to_identity(clean, tmp_path):
+    pts, vis, traj = clean
+    assert traj.meta["calibration"]["identity"] is True
+    assert traj.meta["subject_span"] == [0, len(pts)]
+
+
+# ----------------------------------------------------------------------------- colour and exposure
+
+
+@pytest.mark.parametrize("gain, med_px, p99_px", [((0.8, 1.0, 1.22), 0.15, 0.5), ((1.2, 0.95, 0.78), 0.15, 0.5),
+                                                   ((0.35, 0.35, 0.35), 0.45, 1.4)])
+def test_cast_and_dark_clip_track_like_the_clean_one(clean, tmp_path, gain, med_px, p99_px):
+    pts, vis, ref = clean
+    traj = track_video(_clip(tmp_path / "cast.mp4", _frames(pts, vis, seed=1, gain=gain)))
+    assert traj.meta["calibration"]["identity"] is False
+    # measured: visible 100 % clean, 99.2 / 100 % cast, 98.8 % dark (35 %: amplified noise and coarser coding);
+    # error median / p99 0.09 / 0.26 px clean, 0.10 / 0.34 cast, 0.32 / 1.08 dark
+    assert traj.visible.mean() >= ref.visible.mean() - 0.03
+    e = _err(traj, pts)
+    assert np.median(e) < med_px and np.percentile(e, 99) < p99_px
+
+
+def test_over_exposure_adapts_the_hues_and_keeps_identity(clean, tmp_path):
+    pts, vis, ref = clean
+    traj = track_video(_clip(tmp_path / "bright.mp4", _frames(pts, vis, seed=1, gain=(1.6, 1.6, 1.6))))
+    assert traj.meta["calibration"]["hue_shift_deg"] > 10          # clipping pushes mixed hues to the primaries
+    assert traj.visible.mean() >= 0.97                               # measured 98.8 %
+    e = _err(traj, pts)
+    assert np.median(e) < 0.2 and np.percentile(e, 99) < 0.9         # measured 0.11 / 0.58 px
+
+
+# ----------------------------------------------------------------------------- clutter
+
+
+def test_a_static_blob_of_a_hidden_markers_colour_is_never_that_marker(tmp_path):
+    n = 40
+    pts = _paths(n, seed=11)
+    vis = np.ones((n, N_MARKERS), bool)
+    m = MARKER_INDEX["left_knee"]
+    vis[:, m] = False                                   # never in view
+    far = (W - 12.0, H - 12.0)
+    clutter = [(far[0], far[1], MARKER_COLORS_BGR[m], RADIUS)]
+    traj = track_video(_clip(tmp_path / "static.mp4", _frames(pts, vis, seed=2, clutter=clutter)), min_fraction_visible=0)
+    assert not traj.visible[:, m].any()
+    assert np.isnan(traj.points[:, m]).all()
+    assert traj.meta["calibration"]["static_blobs"] >= 1
+
+
+def test_a_static_blob_beside_the_true_marker_is_not_taken(tmp_path):
+    n = 40
+    pts = _paths(n, seed=12)
+    vis = np.ones((n, N_MARKERS), bool)
+    m = MARKER_INDEX["right_elbow"]
+    vis[:8, m] = False                                  # the marker comes into view later; clutter from the start
+    clutter = [(12.0, 12.0, MARKER_COLORS_BGR[m], RADIUS)]
+    traj = track_video(_clip(tmp_path / "beside.mp4", _frames(pts, vis, seed=3, clutter=clutter)), min_fraction_visible=0)
+    seen = traj.visible[:, m]
+    assert seen[20:].all()
+    assert np.hypot(*(traj.points[seen, m] - pts[seen, m]).T).max() < 1.0
+
+
+# ----------------------------------------------------------------------------- subject presence
+
+
+def test_empty_frames_before_and_after_are_left_out_never_filled(clean, tmp_path):
+    pts, vis, ref = clean
+    frames = _frames(pts, vis, seed=1, empty_before=25, empty_after=20)
+    traj = track_video(_clip(tmp_path / "absent.mp4", frames))
+    a, b = traj.meta["subject_span"]
+    assert traj.meta["frames_decoded"] == len(frames)
+    assert 25 <= a <= 25 + calibrate.STATIC_LAG[0] and b == 25 + len(pts)
+    assert traj.n_frames == b - a
+    # the frames kept are the subject's, tracked like the clean clip
+    e = np.hypot(*(traj.points - pts[a - 25:]).transpose(2, 0, 1))[traj.visible]
+    assert np.median(e) < 0.2 and e.max() < 1.0
+    from vision_motion.pipeline import fill_trajectories
+
+    filled = fill_trajectories(traj)
+    assert filled.n_frames == traj.n_frames                 # nothing invented outside the span
+
+
+def test_no_subject_at_all_names_it(tmp_path):
+    frames = _frames(np.zeros((0, N_MARKERS, 2)), np.zeros((0, N_MARKERS), bool), empty_before=20)
+    with pytest.raises(InputError, match="missing in all 20 frames"):
+        track_video(_clip(tmp_path / "empty.mp4", frames))
+
+
+def test_sliver_at_the_edge_does_not_set_the_marker_size(tmp_path):
+    n = 40
+    pts = _paths(n, seed=9)
+    vis = np.ones((n, N_MARKERS), bool)
+    m = MARKER_INDEX["head"]
+    pts[:10, m] = (1.0, pts[0, m, 1])                   # a sliver at the left edge, then back in view
+    traj = track_video(_clip(tmp_path / "edge.mp4", _frames(pts, vis, seed=4)), min_fraction_visible=0)
+    assert traj.meta["marker_radius_px"] == pytest.approx(RADIUS + 0.2, abs=0.5)
+    assert traj.visible[20:, m].mean() > 0.9
+
+
+# ----------------------------------------------------------------------------- messages
+
+
+def test_missing_marker_message_gives_no_option_the_cli_lacks(tmp_path):
+    n = 30
+    pts = _paths(n, seed=5)
+    vis = np.ones((n, N_MARKERS), bool)
+    vis[:25, MARKER_INDEX["hip"]] = False
+    with pytest.raises(InputError) as info:
+        track_video(_clip(tmp_path / "rare.mp4", _frames(pts, vis, seed=5)))
+    assert "min_fraction_visible=0" not in str(info.value)
+    assert "hip missing in" in str(info.value)
+
+
+def test_cast_clip_failure_names_the_cast(tmp_path):
+    n = 30
+    pts = _paths(n, seed=6)
+    vis = np.ones((n, N_MARKERS), bool)
+    vis[:, MARKER_INDEX["hip"]] = False
+    with pytest.raises(InputError, match="colour cast"):
+        track_video(_clip(tmp_path / "castfail.mp4", _frames(pts, vis, seed=6, gain=(0.8, 1.0, 1.25))))
+
+
+def test_gains_fold_into_the_kernel_matrices():
+    frame = (np.random.default_rng(0).uniform(0, 200, (20, 20, 3))).astype(np.uint8)
+    g = (0.9, 1.0, 1.15)
+    model = detect.ColorModel(floor=30.0, gains=g)
+    plain = detect.ColorModel(floor=30.0)
+    centres = np.full((N_MARKERS, 2), 10.0)
+    a = detect.detect_in_windows(np.ascontiguousarray(cv2.transform(frame, np.diag(g)).astype(np.float32).clip(0, 255).astype(np.uint8)),
+                                 centres, np.arange(N_MARKERS), 8, plain)
+    b = detect.detect_in_windows(frame, centres, np.arange(N_MARKERS), 8, model)
+    np.testing.assert_allclose(np.nan_to_num(a.area), np.nan_to_num(b.area), rtol=0.05, atol=0.3)
