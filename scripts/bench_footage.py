@@ -282,7 +282,9 @@ def run_clip(path: Path, model) -> dict:
     q = q if isinstance(q, dict) else (q.to_dict() if hasattr(q, "to_dict") else None)
     return {"refused": False, "label": res["label"], "direction_deg": float(res["direction_deg"]),
             "elevation_deg": float(res["elevation_deg"]), "poor": bool(q and q.get("poor")),
-            "quality_cause": (q or {}).get("cause"), "warnings": (q or {}).get("warnings", [])}
+            "quality_cause": (q or {}).get("cause"), "warnings": (q or {}).get("warnings", []),
+            "segment_cv": (q or {}).get("segment_cv"),
+            "mean_visible": float(np.mean(list((q or {}).get("visible", {}).values()))) if q else None}
 
 
 def outcome(row: dict, truth: dict) -> str:

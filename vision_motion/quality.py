@@ -134,7 +134,8 @@ def describe_cause(meta: dict[str, Any] | None) -> str:
                 "set the camera's white balance.")
     if cause == "subject out of view":
         span = (meta or {}).get("subject_span")
-        return f"Likely cause: the subject is in view only in frames {span[0]}..{span[1] - 1}; keep the subject in view."
+        return (f"Likely cause: subject out of view (in view only in frames {span[0]}..{span[1] - 1}); "
+                "keep the subject in view.")
     return ""
 
 
