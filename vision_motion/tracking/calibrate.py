@@ -21,7 +21,8 @@ frames of the clip:
    in this clip is measured on the chosen blob, and the bands are narrowed to
    half the gap to the next hue.
 5. **Exposure.** The peak chroma of the matched blobs against the protocol's
-   full chroma: a dark clip is scaled up.
+   full chroma (every protocol colour has one channel at 255 and one at 0):
+   a dark clip is scaled up.
 6. **Body.** Where a marker's hue has several moving blobs (clutter), one per
    marker is chosen so that the markers form a compact body: the sum of the
    segment lengths of the body's tree (head-shoulders-elbows-wrists,
@@ -103,7 +104,7 @@ class Blobs:
     hue : ndarray, shape (k,)
         Hue of the mean chroma vector in degrees [0, 360).
     peak : ndarray, shape (k,)
-        Largest chroma of the blob (8-bit units, balanced colours).
+        Largest HSV chroma (``max - min`` of B, G, R; 255 for every protocol colour at full brightness).
     """
 
     centers: np.ndarray
@@ -190,60 +191,69 @@ def white_balance(frame: np.ndarray, stride: int = 4) -> np.ndarray:
     return g / g.mean()
 
 
-def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None) -> Blobs:
+def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None, stride: int | None = None) -> Blobs:
     """Connected regions of strongly coloured pixels, split by the nearest protocol hue.
 
-    A pixel counts when its chroma (of the balanced colours) is at least five
-    noise deviations of the background and at least 45 % of its value (a
-    saturated colour, not a bright grey).
+    A pixel counts when its chroma (HSV ``S * V`` of the balanced colours) is
+    at least five noise deviations of the background and its saturation at
+    least 45 % (a saturated colour, not a bright grey). OpenCV does the
+    per-pixel work; only the counted pixels are gathered.
 
     Parameters
     ----------
     frame : ndarray, shape (h, w, 3), uint8
     gains : ndarray, shape (3,), optional
         Channel gains applied first.
+    stride : int, optional
+        Subsampling (None = 2 for frames of at least 360 rows); centres and
+        areas are in full-frame pixels.
     """
-    f = frame.astype(np.float32)
-    if gains is not None:
-        f *= np.asarray(gains, np.float32)
-    b, g, r = f[..., 0], f[..., 1], f[..., 2]
-    c1 = r - 0.5 * (g + b)
-    c2 = np.float32(0.8660254) * (g - b)
-    chroma = np.hypot(c1, c2)
-    value = np.maximum(np.maximum(b, g), r)
+    if stride is None:
+        stride = 2 if frame.shape[0] >= 360 else 1
+    f = frame if gains is None else cv2.transform(frame, np.diag(np.asarray(gains, np.float64)))
+    if stride > 1:
+        f = np.ascontiguousarray(f[::stride, ::stride])
+    hsv = cv2.cvtColor(f, cv2.COLOR_BGR2HSV)
+    hch, sat, val = cv2.split(hsv)
+    chroma = cv2.multiply(sat, val, scale=1.0 / 255.0)
     sigma = float(np.median(chroma[::4, ::4])) / 1.1774
-    mask = (chroma >= max(12.0, 5.0 * sigma)) & (chroma >= 0.45 * value)
+    thr = max(12.0, 5.0 * sigma)
+    mask = cv2.bitwise_and(cv2.compare(chroma, thr, cv2.CMP_GE), cv2.compare(sat, 115, cv2.CMP_GE))
     ys, xs = np.nonzero(mask)
     empty = Blobs(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
     if ys.size == 0:
         return empty
-    hue = np.degrees(np.arctan2(c2[ys, xs], c1[ys, xs])) % 360.0
+    hue = hch[ys, xs].astype(np.float64) * 2.0
+    w = chroma[ys, xs].astype(np.float64)
     sector = np.rint(hue / 30.0).astype(int) % 12
-    labels = np.zeros(mask.shape, np.int32)
     out = []
+    x0, y0 = int(xs.min()), int(ys.min())
+    box = (int(ys.max()) - y0 + 1, int(xs.max()) - x0 + 1)
     for k in range(12):
         sel = sector == k
-        if sel.sum() < MIN_BLOB_PX:
+        if sel.sum() < 1:
             continue
-        m = np.zeros(mask.shape, np.uint8)
-        m[ys[sel], xs[sel]] = 1
-        n, lab = cv2.connectedComponents(m, labels, connectivity=8)
+        yy, xx = ys[sel] - y0, xs[sel] - x0
+        m = np.zeros(box, np.uint8)
+        m[yy, xx] = 1
+        n, lab = cv2.connectedComponents(m, connectivity=8)
         if n <= 1:
             continue
-        yy, xx = ys[sel], xs[sel]
         ll = lab[yy, xx]
-        w = chroma[yy, xx].astype(np.float64)
+        ww = w[sel]
         cnt = np.bincount(ll, minlength=n)
-        sw = np.bincount(ll, w, n)
-        sx = np.bincount(ll, w * xx, n)
-        sy = np.bincount(ll, w * yy, n)
-        s1 = np.bincount(ll, c1[yy, xx].astype(np.float64), n)
-        s2 = np.bincount(ll, c2[yy, xx].astype(np.float64), n)
+        sw = np.bincount(ll, ww, n)
+        sx = np.bincount(ll, ww * (xx + x0), n)
+        sy = np.bincount(ll, ww * (yy + y0), n)
+        ang = np.deg2rad(hue[sel])
+        s1 = np.bincount(ll, ww * np.cos(ang), n)
+        s2 = np.bincount(ll, ww * np.sin(ang), n)
         peak = np.zeros(n)
-        np.maximum.at(peak, ll, w)
+        np.maximum.at(peak, ll, ww)
         for j in range(1, n):
-            if cnt[j] >= MIN_BLOB_PX:
-                out.append((sx[j] / sw[j], sy[j] / sw[j], cnt[j], np.degrees(np.arctan2(s2[j], s1[j])) % 360.0, peak[j]))
+            if cnt[j] * stride * stride >= MIN_BLOB_PX:
+                out.append((stride * sx[j] / sw[j], stride * sy[j] / sw[j], cnt[j] * stride * stride,
+                            np.degrees(np.arctan2(s2[j], s1[j])) % 360.0, peak[j]))
     if not out:
         return empty
     a = np.array(out, float)
@@ -480,7 +490,7 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
     if chosen:
         ms = np.array(sorted(chosen))
         peaks = moving.peak[[chosen[m] for m in ms]]
-        exposure = float(np.median(detect.FULL_CHROMA[ms] / np.maximum(peaks, 1.0)))
+        exposure = float(np.median(255.0 / np.maximum(peaks, 1.0)))
     apply_exp = abs(exposure - 1.0) > EXPOSURE_TOL and exposure > 1.0
     competing = clutter > 0 or bool(static.any())
     identity = not (apply_wb or apply_exp or adapt_hues or competing)
@@ -506,7 +516,7 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
         if chosen and (apply_wb or apply_exp):
             ms = np.array(sorted(chosen))
             k = min(exposure, EXPOSURE_MAX) if apply_exp else 1.0
-            seen_full = moving.peak[[chosen[m] for m in ms]] * k
+            seen_full = detect.FULL_CHROMA[ms] * moving.peak[[chosen[m] for m in ms]] / 255.0 * k
             ratio = float(np.median(seen_full / detect.FULL_CHROMA[ms]))
             f = detect.FULL_CHROMA.astype(float) * min(ratio, 1.0)
             f[ms] = np.minimum(seen_full, detect.FULL_CHROMA[ms] * 1.05)
