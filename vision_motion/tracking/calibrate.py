@@ -183,7 +183,7 @@ def _hue_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (np.asarray(a, float) - np.asarray(b, float) + 180.0) % 360.0 - 180.0
 
 
-def white_balance(frame: np.ndarray, stride: int = 4) -> np.ndarray:
+def white_balance(frame: np.ndarray, stride: int = 8) -> np.ndarray:
     """Grey-world gains (B, G, R), mean 1, from the per-channel medians of a frame, shape (3,)."""
     med = np.median(frame[::stride, ::stride].reshape(-1, 3), axis=0).astype(float)
     med = np.maximum(med, 1.0)

@@ -69,8 +69,11 @@ STATIC_LAGS: tuple[int, ...] = (5, 10)
 STILL_PX: float = 0.5
 """A marker seen within this (pixels) of where it was first seen since it last moved is still."""
 
-STILL_AWAY_FRAMES: int = 3
-"""Seen this many frames away from its anchor, a marker has moved (fewer: a blob partly covered for a moment)."""
+STILL_EVERY: int = 3
+"""Stillness is checked every this many frames (it lasts far longer; the check costs per frame otherwise)."""
+
+STILL_AWAY_FRAMES: int = 2
+"""Seen in this many checks away from its anchor, a marker has moved (fewer: a blob partly covered for a moment)."""
 
 STILL_BODY_PX: float = 0.5
 """Stillness counts only while the median marker moves more than this per frame (the body is moving)."""
@@ -404,30 +407,39 @@ class _Tracker:
     def _check_still(self, out: np.ndarray, vis: np.ndarray) -> None:
         """Drop a marker held on something static: seen at one place while the body moves, for ``still_frames``.
 
-        Each marker has an anchor, the place where it was first seen since it
-        last moved more than :data:`STILL_PX` away from it (for
-        :data:`STILL_AWAY_FRAMES` frames); frames in which it is not seen do not
-        reset it. A marker seen at its anchor in most of the
-        last ``still_frames`` frames while the other markers move is dropped:
-        its samples since the anchor are revoked (``self.revoked``), it is lost,
-        and the place is remembered as static (never taken again).
+        Checked every :data:`STILL_EVERY` frames. Each marker has an anchor,
+        the place where it was first seen since it last moved more than
+        :data:`STILL_PX` away from it (in :data:`STILL_AWAY_FRAMES` checks);
+        checks in which it is not seen do not reset it. A marker seen at its
+        anchor in most checks of the last ``still_frames`` frames while the
+        other markers move is dropped: its samples since the anchor are revoked
+        (``self.revoked``), it is lost, and the place is remembered as static
+        (never taken again).
         """
-        d = np.hypot(*(out - self.last_out).T)
-        both = vis & np.isfinite(d)
-        moving_body = both.sum() >= 3 and np.median(d[both]) > STILL_BODY_PX
-        self.last_out = np.where(vis[:, None], out, self.last_out)
-        off = np.hypot(*(out - self.anchor).T)
-        near = vis & (off <= STILL_PX)
-        self.away_run = np.where(near, 0, np.where(vis, self.away_run + 1, self.away_run))
-        # a new anchor where the marker is seen away from the old one for a few frames (or has none)
-        away = vis & ~near & ((self.away_run >= STILL_AWAY_FRAMES) | ~np.isfinite(self.anchor[:, 0]))
-        self.away_run[away] = 0
-        self.anchor[away] = out[away]
-        self.anchor_at[away] = self.frame_index
-        self.still_run[away] = 1
+        if self.frame_index % STILL_EVERY:
+            return
+        diff = out - self.last_out
+        d2 = np.einsum("ij,ij->i", diff, diff)             # NaN where either is missing
+        both = vis & (d2 == d2)
+        nb = int(np.count_nonzero(both))
+        moving_body = nb >= 3 and float(np.sort(d2[both])[nb // 2]) > (STILL_BODY_PX * STILL_EVERY) ** 2
+        np.copyto(self.last_out, out, where=vis[:, None])
+        diff = out - self.anchor
+        near = vis & (np.einsum("ij,ij->i", diff, diff) <= STILL_PX ** 2)
+        self.away_run[near] = 0
+        self.away_run[vis & ~near] += 1
+        # a new anchor where the marker is seen away from the old one for a few checks (or has none)
+        away = vis & ~near & ((self.away_run >= STILL_AWAY_FRAMES) | np.isnan(self.anchor[:, 0]))
+        if away.any():
+            self.away_run[away] = 0
+            self.anchor[away] = out[away]
+            self.anchor_at[away] = self.frame_index
+            self.still_run[away] = 1
         if moving_body:
             self.still_run[near] += 1
-        stuck = np.flatnonzero((self.still_run >= 0.6 * self.still_frames)
+        if not moving_body or not near.any():
+            return
+        stuck = np.flatnonzero(near & (self.still_run * STILL_EVERY >= 0.6 * self.still_frames)
                                & (self.frame_index - self.anchor_at >= self.still_frames))
         for m in stuck:
             m = int(m)
