@@ -35,6 +35,15 @@ STILL_PX: float = 1.0
 """A marker whose seen positions stay within this many pixels (RMS about their mean) while the body moves
 sits on something static."""
 
+CAST_NOTED: float = 0.06
+"""A white-balance correction larger than this (as the tracker's ``calibrate.CAST_MIN``) is reported."""
+
+EXPOSURE_NOTED: float = 0.12
+"""An exposure gain farther than this from 1 (as the tracker's ``calibrate.EXPOSURE_TOL``) is reported."""
+
+HUE_SHIFT_NOTED_DEG: float = 8.0
+"""Marker hues shifted by more than this point to the lighting (clipped over-exposure)."""
+
 _SEGMENTS: tuple[tuple[str, str], ...] = (
     ("left_shoulder", "left_elbow"), ("right_shoulder", "right_elbow"), ("left_elbow", "left_wrist"),
     ("right_elbow", "right_wrist"), ("hip", "left_knee"), ("hip", "right_knee"), ("left_knee", "left_ankle"),
@@ -106,11 +115,11 @@ def likely_cause(meta: dict[str, Any] | None) -> str | None:
     cal = meta.get("calibration") or {}
     if cal.get("static_blobs", 0) or cal.get("clutter_blobs", 0):
         return "clutter"
-    if abs(float(cal.get("exposure", 1.0)) - 1.0) > 0.12:
+    if abs(float(cal.get("exposure", 1.0)) - 1.0) > EXPOSURE_NOTED:
         return "lighting"
-    if float(cal.get("cast", 0.0)) > 0.06:
+    if float(cal.get("cast", 0.0)) > CAST_NOTED:
         return "colour cast"
-    if float(cal.get("hue_shift_deg", 0.0)) > 8.0:
+    if float(cal.get("hue_shift_deg", 0.0)) > HUE_SHIFT_NOTED_DEG:
         return "lighting"
     span = meta.get("subject_span")
     n = meta.get("frames_decoded")
@@ -209,11 +218,11 @@ def assess(traj: Trajectories, raw: Trajectories | None = None) -> QualityReport
         warnings.append("markers that do not move with the body: " + ", ".join(still))
     cal = meta.get("calibration")
     if cal:
-        if cal.get("cast", 0) > 0.06:
+        if cal.get("cast", 0) > CAST_NOTED:
             warnings.append(f"colour cast corrected (white-balance gains {cal.get('white_balance')})")
-        if abs(cal.get("exposure", 1.0) - 1.0) > 0.12:
+        if abs(cal.get("exposure", 1.0) - 1.0) > EXPOSURE_NOTED:
             warnings.append(f"exposure corrected (gain {cal.get('exposure'):.2f})")
-        if cal.get("hue_shift_deg", 0) > 4:
+        if cal.get("hue_shift_deg", 0) > HUE_SHIFT_NOTED_DEG:
             warnings.append(f"marker hues shifted by up to {cal.get('hue_shift_deg'):.0f} deg (adapted)")
         if cal.get("static_blobs", 0) or cal.get("clutter_blobs", 0):
             warnings.append(f"clutter: {cal.get('static_blobs', 0)} static and {cal.get('clutter_blobs', 0)} other "

@@ -33,7 +33,8 @@ the tracker starts exactly as on the protocol's ideal colours.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import cv2
@@ -63,6 +64,14 @@ HUE_MATCH_MAX_DEG: float = 25.0
 
 MIN_BLOB_PX: float = 3.0
 """Smallest blob (pixels) taken as a marker candidate."""
+
+MIN_BLOB_CHROMA: float = 12.0
+"""Smallest chroma (8-bit units) of a pixel of a saturated blob (at least five noise deviations above that)."""
+
+SECTOR_DEG: float = 30.0
+"""Saturated pixels are split into hue sectors this wide (centred on multiples of it) before their blobs are labelled."""
+
+N_SECTORS: int = int(round(360.0 / SECTOR_DEG))
 
 FRINGE_PEAK: float = 0.5
 """A blob whose peak chroma is below this share of the strong blobs' (upper quartile) is a fringe, not a marker."""
@@ -217,7 +226,7 @@ def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None, stride: 
     hch, sat, val = cv2.split(hsv)
     chroma = cv2.multiply(sat, val, scale=1.0 / 255.0)
     sigma = float(np.median(chroma[::4, ::4])) / 1.1774
-    thr = max(12.0, 5.0 * sigma)
+    thr = max(MIN_BLOB_CHROMA, 5.0 * sigma)
     mask = cv2.bitwise_and(cv2.compare(chroma, thr, cv2.CMP_GE), cv2.compare(sat, 115, cv2.CMP_GE))
     ys, xs = np.nonzero(mask)
     empty = Blobs(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
@@ -225,11 +234,11 @@ def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None, stride: 
         return empty
     hue = hch[ys, xs].astype(np.float64) * 2.0
     w = chroma[ys, xs].astype(np.float64)
-    sector = np.rint(hue / 30.0).astype(int) % 12
+    sector = np.rint(hue / SECTOR_DEG).astype(int) % N_SECTORS
     out = []
     x0, y0 = int(xs.min()), int(ys.min())
     box = (int(ys.max()) - y0 + 1, int(xs.max()) - x0 + 1)
-    for k in range(12):
+    for k in range(N_SECTORS):
         sel = sector == k
         if sel.sum() < 1:
             continue
@@ -437,9 +446,7 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
         return Calibration(tuple(float(g) for g in wb), 1.0, tuple(float(v) for v in ref), not apply_wb, {}, {}, *no_static, 0,
                            None if not apply_wb else detect.estimate_color_model(first, hue_tol_deg=hue_tol_deg, gains=tuple(gains)))
     # static test of every blob (nearest protocol hue decides the matrix it is measured with)
-    sector = np.rint(blobs.hue / 30.0).astype(int) % 12
     near = np.array([int(np.argmin(np.abs(_hue_diff(h_, ref)))) for h_ in blobs.hue])
-    del sector
     radius = float(np.sqrt(max(np.median(blobs.area), MIN_BLOB_PX) / np.pi))
     half = int(np.ceil(1.5 * radius)) + 4
     later = [frames[t] for t in STATIC_LAG if t < len(frames)]
@@ -530,5 +537,61 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
                        static_c, static_m, clutter, model)
 
 
+PRESENT_MIN_MARKERS: int = 4
+"""A frame with fewer visible markers does not show the subject (the clip is trimmed to the frames that do)."""
+
+SCAN_EVERY: int = 2
+"""While the subject is not in view, every this many frames is calibrated again."""
+
+SCAN_MAX_FRAMES: int = 150
+"""Frames skipped at most while waiting for the subject to come into view (then tracking starts anyway)."""
+
+
+def find_start(source: Iterator[np.ndarray], *, hue_tol_deg: float = detect.HUE_TOL_DEG
+               ) -> tuple[Calibration | None, list[np.ndarray], int]:
+    """Calibrate on the first frames; skip frames until the subject is in view.
+
+    Returns the calibration, the buffered frames to track first (the start
+    frame first) and the number of frames skipped before it (not tracked:
+    no marker can be seen there).
+    """
+    need = max(STATIC_LAG) + 1
+    buf: deque[np.ndarray] = deque()
+    for frame in source:
+        buf.append(frame)
+        if len(buf) >= need:
+            break
+    if not buf:
+        return None, [], 0
+    cal = calibrate(list(buf), hue_tol_deg=hue_tol_deg)
+    skipped = 0
+    while len(cal.start) < MIN_START_MARKERS and skipped + SCAN_EVERY <= SCAN_MAX_FRAMES:
+        # the subject is not (fully) in view yet: move on and try again
+        for _ in range(SCAN_EVERY):
+            nxt = next(source, None)
+            if nxt is None:
+                return cal, list(buf), skipped
+            buf.popleft()
+            buf.append(nxt)
+            skipped += 1
+        cal = calibrate(list(buf), hue_tol_deg=hue_tol_deg)
+    return cal, list(buf), skipped
+
+
+def subject_span(visible: np.ndarray, min_markers: int = PRESENT_MIN_MARKERS) -> tuple[int, int]:
+    """First and one-past-last frame with at least ``min_markers`` visible markers ((0, n) when none has).
+
+    Parameters
+    ----------
+    visible : ndarray, shape (n_frames, N_MARKERS), bool
+    """
+    n = visible.shape[0]
+    ok = np.flatnonzero(visible.sum(axis=1) >= min_markers)
+    if ok.size == 0:
+        return 0, n
+    return int(ok[0]), int(ok[-1]) + 1
+
+
 __all__ = ["Blobs", "Calibration", "calibrate", "white_balance", "saturated_blobs", "hue_candidates", "choose_body",
-           "static_blobs", "BODY_EDGES", "CAST_MIN", "EXPOSURE_TOL", "MIN_START_MARKERS"]
+           "static_blobs", "find_start", "subject_span", "BODY_EDGES", "CAST_MIN", "EXPOSURE_TOL",
+           "MIN_START_MARKERS", "PRESENT_MIN_MARKERS"]

@@ -2,10 +2,20 @@
 
 :func:`track_video` follows every marker of the protocol through a clip:
 
-1. **Start.** The first frame is searched whole (HSV thresholds + connected
-   components, :func:`~vision_motion.tracking.detect.detect_full_frame`); the
-   largest blob of each marker's hue starts its track, measured again in a
-   window, and the median blob area sets the expected size.
+0. **Calibrate.** The first frames are calibrated
+   (:func:`~vision_motion.tracking.calibrate.calibrate`: white balance,
+   exposure, the marker hues of this clip, static and competing blobs);
+   frames without the subject are skipped until it comes into view
+   (:func:`~vision_motion.tracking.calibrate.find_start`), and the tracks are
+   trimmed to the frames that show it
+   (:func:`~vision_motion.tracking.calibrate.subject_span`).
+1. **Start.** On ideal footage (the calibration is the identity) the first
+   frame is searched whole (HSV thresholds + connected components,
+   :func:`~vision_motion.tracking.detect.detect_full_frame`) and the largest
+   blob of each marker's hue starts its track; otherwise the calibration's
+   adapted colour model and its body-plausible choice of blobs start it. Each
+   start is measured again in a window, and the median area of the blobs
+   inside the frame (not slivers at its edge) sets the expected size.
 2. **Predict and measure.** In every following frame each tracked marker is
    predicted with a constant-acceleration model, and its colour is measured
    only in a small window around the prediction (all markers in one compiled
@@ -26,6 +36,12 @@
    ``reacquire_every`` frames a coarse grid of colour weights over the body
    region (:func:`~vision_motion.tracking.detect.coarse_peaks`) proposes where
    it reappeared; it restarts when a window there shows its expected size.
+
+5. **Static objects.** A re-acquisition candidate that the calibration found
+   static, or that sat at the same place with the same size
+   :data:`STATIC_LAGS` frames earlier, is not taken; a visible marker that
+   stays put while the body moves (:data:`STILL_SECONDS`) sits on a static
+   object: its samples there are revoked and it is lost.
 
 Identity comes from the colour alone (one hue per marker), so two markers
 cannot swap. Frames are decoded in the calling thread
@@ -52,6 +68,7 @@ from ..containers import Trajectories
 from ..markers import MARKER_NAMES, N_MARKERS
 from . import calibrate, detect
 from . import video as _video
+from ._checks import _check_found, _check_not_image, _longest_run
 
 log = get_logger(__name__)
 
@@ -81,7 +98,7 @@ STILL_BODY_PX: float = 0.5
 STILL_SECONDS: float = 0.8
 """A marker still for this long while the body moves sits on a static object (a planted foot is still for less)."""
 
-STILL_FRAMES_MIN: int = 12
+STILL_FRAMES_MIN: int = 10
 """Fewest frames of stillness that count (for low frame rates)."""
 
 LAG_STATIC_PX: float = 0.25
@@ -632,124 +649,10 @@ class _Tracker:
             self.n_lost = int(s.lost.sum())
 
 
-PRESENT_MIN_MARKERS: int = 4
-"""A frame with fewer visible markers does not show the subject (the clip is trimmed to the frames that do)."""
-
-SCAN_EVERY: int = 2
-"""While the subject is not in view, every this many frames is calibrated again."""
-
-SCAN_MAX_FRAMES: int = 150
-"""Frames skipped at most while waiting for the subject to come into view (then tracking starts anyway)."""
-
-
-def _start(source: Any, opt: TrackerOptions) -> tuple[calibrate.Calibration | None, list[np.ndarray], int]:
-    """Calibrate on the first frames; skip frames until the subject is in view.
-
-    Returns the calibration, the buffered frames to track first (the start
-    frame first) and the number of frames skipped before it (not tracked:
-    no marker can be seen there).
-    """
-    need = max(calibrate.STATIC_LAG) + 1
-    buf: deque[np.ndarray] = deque()
-    for frame in source:
-        buf.append(frame)
-        if len(buf) >= need:
-            break
-    if not buf:
-        return None, [], 0
-    cal = calibrate.calibrate(list(buf), hue_tol_deg=opt.hue_tol_deg)
-    skipped = 0
-    while len(cal.start) < calibrate.MIN_START_MARKERS and skipped + SCAN_EVERY <= SCAN_MAX_FRAMES:
-        # the subject is not (fully) in view yet: move on and try again
-        for _ in range(SCAN_EVERY):
-            nxt = next(source, None)
-            if nxt is None:
-                return cal, list(buf), skipped
-            buf.popleft()
-            buf.append(nxt)
-            skipped += 1
-        cal = calibrate.calibrate(list(buf), hue_tol_deg=opt.hue_tol_deg)
-    return cal, list(buf), skipped
-
-
-def subject_span(visible: np.ndarray, min_markers: int = PRESENT_MIN_MARKERS) -> tuple[int, int]:
-    """First and one-past-last frame with at least ``min_markers`` visible markers ((0, n) when none has).
-
-    Parameters
-    ----------
-    visible : ndarray, shape (n_frames, N_MARKERS), bool
-    """
-    n = visible.shape[0]
-    ok = np.flatnonzero(visible.sum(axis=1) >= min_markers)
-    if ok.size == 0:
-        return 0, n
-    return int(ok[0]), int(ok[-1]) + 1
-
-
 def _inside(centers: np.ndarray, w: int, h: int, margin: float) -> np.ndarray:
     """Which centres (k, 2) are at least ``margin`` pixels inside the frame, shape (k,), bool."""
     x, y = centers[:, 0], centers[:, 1]
     return (x >= margin) & (y >= margin) & (x <= w - 1 - margin) & (y <= h - 1 - margin)
-
-
-def _longest_run(mask: np.ndarray) -> int:
-    """Longest run of True in a 1-D boolean array."""
-    if not mask.any():
-        return 0
-    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return int(np.max(np.flatnonzero(d == -1) - np.flatnonzero(d == 1)))
-
-
-def _check_found(vis: np.ndarray, path: Any, min_fraction: float, cal: calibrate.Calibration | None = None,
-                 meta: dict[str, Any] | None = None) -> None:
-    """Raise when a marker is never found, or visible in fewer than ``min_fraction`` of the frames.
-
-    The message names the likely footage problem (:func:`vision_motion.quality.describe_cause`)
-    when the calibration or the subject's span point to one.
-    """
-    if min_fraction <= 0:
-        return
-    from ..quality import describe_cause
-
-    cause = describe_cause(meta or {"calibration": cal.summary() if cal is not None else None})
-    n = vis.shape[0]
-    count = vis.sum(axis=0)
-    never = [MARKER_NAMES[m] for m in range(N_MARKERS) if count[m] == 0]
-    if never:
-        raise fail("video", f"all {N_MARKERS} coloured markers of the protocol",
-                   f"{N_MARKERS - len(never)} in {path}; missing in all {n} frames: {', '.join(never)}",
-                   cause or "Check that the subject wears every marker and that the colours match vision_motion.markers.")
-    rare = [m for m in range(N_MARKERS) if count[m] < min_fraction * n]
-    if rare:
-        listed = ", ".join(f"{MARKER_NAMES[m]} missing in {n - count[m]} of {n} frames" for m in rare)
-        raise fail("video", f"every marker visible in at least {min_fraction:.0%} of the frames", listed,
-                   cause or "Film the subject with every marker in view for most of the clip "
-                   "(a lower min_fraction_visible of the tracker accepts longer gaps).")
-
-
-_IMAGE_SIGNATURES: tuple[tuple[bytes, str], ...] = (
-    (b"\x89PNG\r\n\x1a\n", "PNG"),
-    (b"\xff\xd8\xff", "JPEG"),
-    (b"GIF87a", "GIF"),
-    (b"GIF89a", "GIF"),
-    (b"BM", "BMP"),
-    (b"II*\x00", "TIFF"),
-    (b"MM\x00*", "TIFF"),
-)
-
-
-def _check_not_image(path: Any) -> None:
-    """Refuse a still image (FFmpeg would decode it as a one-frame 'video')."""
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(16)
-    except OSError:
-        return
-    kind = next((name for sig, name in _IMAGE_SIGNATURES if head.startswith(sig)), None)
-    if kind is None and head[:4] == b"RIFF" and head[8:12] == b"WEBP":
-        kind = "WebP"
-    if kind is not None:
-        raise fail("video", "a video file", f"a {kind} image ({path})", "Pass the video clip, not a still image.")
 
 
 def track_video(path: str | os.PathLike, *, progress: bool = False, **options: Any) -> Trajectories:
@@ -792,7 +695,7 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
     skipped = 0
     try:
         source = iter(_progress(frames, enabled=progress, desc="tracking", total=info.n_frames, unit="frame"))
-        cal, buffer, skipped = _start(source, opt)
+        cal, buffer, skipped = calibrate.find_start(source, hue_tol_deg=opt.hue_tol_deg)
         for _ in range(skipped):             # the subject not in view yet
             pts.append(np.full((N_MARKERS, 2), np.nan))
             vis.append(np.zeros(N_MARKERS, bool))
@@ -822,7 +725,7 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
             points[a_:b_, m] = np.nan
             visible[a_:b_, m] = False
             filled[a_:b_, m] = False
-    span = subject_span(visible)
+    span = calibrate.subject_span(visible)
     a, b = span
     if (a, b) != (0, n) and b > a:
         points, visible, filled = points[a:b], visible[a:b], filled[a:b]
