@@ -8,6 +8,7 @@ import pytest
 
 from vision_motion.containers import Trajectories
 from vision_motion.markers import MARKER_INDEX, MARKER_NAMES, N_MARKERS
+from vision_motion import quality
 from vision_motion.quality import CAUSES, QualityReport, assess, describe_cause, likely_cause
 
 _BODY = np.array([(160, 28), (176, 60), (144, 60), (188, 96), (132, 96), (194, 132), (126, 132), (160, 122),
@@ -33,7 +34,7 @@ def test_clean_tracks_are_not_poor():
     assert q.frames_used == q.frames_decoded == 60 and q.subject_span == (0, 60) and q.trimmed == (0, 0)
     assert set(q.visible) == set(MARKER_NAMES) and all(v == 1.0 for v in q.visible.values())
     assert all(v == 0.0 for v in q.filled.values())
-    assert q.segment_cv < 0.25
+    assert q.segment_cv < quality.MAX_SEGMENT_CV
 
 
 def test_to_dict_is_json():
@@ -88,4 +89,4 @@ def test_identity_jumps_stretch_segments_and_make_the_tracks_poor(jump):
     pts = tr.points.copy()
     pts[::2, MARKER_INDEX["left_ankle"], 1] += jump              # the ankle flips between two blobs
     q = assess(tr.replace(points=pts))
-    assert q.poor and q.segment_cv > 0.25
+    assert q.poor and q.segment_cv > quality.MAX_SEGMENT_CV

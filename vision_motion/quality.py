@@ -27,9 +27,10 @@ MIN_MEAN_VISIBLE: float = 0.55
 MIN_MARKER_VISIBLE: float = 0.2
 """A marker seen in fewer than this share of the frames (and not rebuilt from its partner) makes the tracks poor."""
 
-MAX_SEGMENT_CV: float = 0.25
+MAX_SEGMENT_CV: float = 0.18
 """Largest coefficient of variation of a body segment's length (seen at both ends) over the clip;
-a marker held on the wrong blob stretches its segments."""
+a marker held on the wrong blob stretches its segments (the clean clips of synthetic_videos/ and
+scripts/bench_tracking.py stay below 0.14, oblique perspective views the highest)."""
 
 STILL_PX: float = 1.0
 """A marker whose seen positions stay within this many pixels (RMS about their mean) while the body moves
