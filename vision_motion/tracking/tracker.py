@@ -2,10 +2,20 @@
 
 :func:`track_video` follows every marker of the protocol through a clip:
 
-1. **Start.** The first frame is searched whole (HSV thresholds + connected
-   components, :func:`~vision_motion.tracking.detect.detect_full_frame`); the
-   largest blob of each marker's hue starts its track, measured again in a
-   window, and the median blob area sets the expected size.
+0. **Calibrate.** The first frames are calibrated
+   (:func:`~vision_motion.tracking.calibrate.calibrate`: white balance,
+   exposure, the marker hues of this clip, static and competing blobs);
+   frames without the subject are skipped until it comes into view
+   (:func:`~vision_motion.tracking.calibrate.find_start`), and the tracks are
+   trimmed to the frames that show it
+   (:func:`~vision_motion.tracking.calibrate.subject_span`).
+1. **Start.** On ideal footage (the calibration is the identity) the first
+   frame is searched whole (HSV thresholds + connected components,
+   :func:`~vision_motion.tracking.detect.detect_full_frame`) and the largest
+   blob of each marker's hue starts its track; otherwise the calibration's
+   adapted colour model and its body-plausible choice of blobs start it. Each
+   start is measured again in a window, and the median area of the blobs
+   inside the frame (not slivers at its edge) sets the expected size.
 2. **Predict and measure.** In every following frame each tracked marker is
    predicted with a constant-acceleration model, and its colour is measured
    only in a small window around the prediction (all markers in one compiled
@@ -27,6 +37,12 @@
    region (:func:`~vision_motion.tracking.detect.coarse_peaks`) proposes where
    it reappeared; it restarts when a window there shows its expected size.
 
+5. **Static objects.** A re-acquisition candidate that the calibration found
+   static, or that sat at the same place with the same size
+   :data:`STATIC_LAGS` frames earlier, is not taken; a visible marker that
+   stays put while the body moves (:data:`STILL_SECONDS`) sits on a static
+   object: its samples there are revoked and it is lost.
+
 Identity comes from the colour alone (one hue per marker), so two markers
 cannot swap. Frames are decoded in the calling thread
 (:func:`~vision_motion.tracking.video.open_video`), FFmpeg decoding ahead in
@@ -36,8 +52,10 @@ rarer paths (searching, re-acquiring) stay numpy.
 """
 from __future__ import annotations
 
+import itertools
 import os
 import time
+from collections import deque
 from dataclasses import asdict, dataclass, fields
 from typing import Any, NamedTuple
 
@@ -48,8 +66,9 @@ from .._log import get_logger, progress as _progress
 from .._validation import check_input_file, check_number, fail
 from ..containers import Trajectories
 from ..markers import MARKER_NAMES, N_MARKERS
-from . import detect
+from . import calibrate, detect
 from . import video as _video
+from ._checks import _check_found, _check_not_image, _longest_run
 
 log = get_logger(__name__)
 
@@ -60,6 +79,30 @@ the larger windows; accuracy measured by scripts/bench_tracking.py)."""
 
 SMALL_MARKER_PX: float = 3.5
 """Markers of a smaller radius (pixels) get a proportionally wider ``visible_area`` range."""
+
+STATIC_LAGS: tuple[int, ...] = (5, 10)
+"""A re-acquisition candidate at the same place and size these many frames earlier is a static object, not a marker ..."""
+
+STILL_PX: float = 0.5
+"""A marker seen within this (pixels) of where it was first seen since it last moved is still."""
+
+STILL_EVERY: int = 3
+"""Stillness is checked every this many frames (it lasts far longer; the check costs per frame otherwise)."""
+
+STILL_AWAY_FRAMES: int = 2
+"""Seen in this many checks away from its anchor, a marker has moved (fewer: a blob partly covered for a moment)."""
+
+STILL_BODY_PX: float = 0.5
+"""Stillness counts only while the median marker moves more than this per frame (the body is moving)."""
+
+STILL_SECONDS: float = 0.8
+"""A marker still for this long while the body moves sits on a static object (a planted foot is still for less)."""
+
+STILL_FRAMES_MIN: int = 10
+"""Fewest frames of stillness that count (for low frame rates)."""
+
+LAG_STATIC_PX: float = 0.25
+"""... within this many pixels (and 10 % of the area) in every one of those frames."""
 
 LONG_LOST_FRAMES: int = 30
 """A marker lost for this many frames is searched for four times less often."""
@@ -204,16 +247,25 @@ class _State(NamedTuple):
 class _Tracker:
     """Frame-by-frame marker tracker (see the module docstring)."""
 
-    def __init__(self, first: np.ndarray, opt: TrackerOptions) -> None:
+    def __init__(self, first: np.ndarray, opt: TrackerOptions, cal: calibrate.Calibration | None = None) -> None:
         self.opt = opt
-        self.model = detect.estimate_color_model(first, hue_tol_deg=opt.hue_tol_deg)
+        robust = cal is not None and not cal.identity and cal.model is not None
+        self.cal = cal
+        self.model = cal.model if robust else detect.estimate_color_model(first, hue_tol_deg=opt.hue_tol_deg)
         self.h, self.w = first.shape[:2]
         self.stats = {k: np.zeros(N_MARKERS, int) for k in ("lk", "reacquired", "recentred", "searched")}
         n = N_MARKERS
-        init_stride = 2 if first.shape[0] >= 360 else 1
-        blobs = detect.detect_full_frame(first, range(n), self.model, min_area=4.0, stride=init_stride)
-        found = np.array([m for m in range(n) if blobs[m]], int)
-        blob_r = np.sqrt(np.median([blobs[m][0].area for m in found]) / np.pi) if found.size else 4.0
+        if robust:
+            found = np.array(sorted(cal.start), int)
+            starts = [cal.start[m] for m in found]
+            areas = [cal.start_area[m] for m in found]
+        else:
+            init_stride = 2 if first.shape[0] >= 360 else 1
+            blobs = detect.detect_full_frame(first, range(n), self.model, min_area=4.0, stride=init_stride)
+            found = np.array([m for m in range(n) if blobs[m]], int)
+            starts = [blobs[m][0].center for m in found]
+            areas = [blobs[m][0].area for m in found]
+        blob_r = np.sqrt(np.median(areas) / np.pi) if found.size else 4.0
         self.radius = float(blob_r)
         self._set_window(int(opt.window) if opt.window is not None else int(np.ceil(1.5 * blob_r)) + 6)
         self.s = _State(pos=np.full((n, 2), np.nan), vel=np.zeros((n, 2)), acc=np.zeros((n, 2)), streak=np.ones(n, int),
@@ -223,11 +275,17 @@ class _Tracker:
         self.typical_area = np.nan
         self.radius_measured = np.nan
         self.lo, self.hi = opt.visible_area
+        self.static = (cal.static_centers, cal.static_markers) if cal is not None and len(cal.static_markers) else None
+        # a dark clip scaled up: its noise too, so measured areas scatter more (wider visible range)
+        gain = float(np.mean(self.model.gains)) if robust and self.model.gains is not None else 1.0
+        self.noise_widen = float(np.sqrt(max(gain, 1.0)))
         if found.size:
-            cen = np.array([blobs[m][0].center for m in found])
+            cen = np.array(starts, float).reshape(-1, 2)
             cen, area = self._measure(first, cen, found)
             cen, area = self._measure(first, cen, found)
-            self.typical_area = float(np.median(area))
+            # the reference size from whole markers: not from slivers at the edge of the view
+            inner = _inside(cen, self.w, self.h, 2.0 * blob_r + 2.0)
+            self.typical_area = float(np.median(area[inner] if inner.sum() >= 3 else area))
             self.radius = float(np.sqrt(self.typical_area / np.pi))
             # the window from the measured (not thresholded) size
             self._set_window(int(np.ceil(1.5 * self.radius)) + WINDOW_MARGIN_PX if opt.window is None else self.half)
@@ -241,16 +299,54 @@ class _Tracker:
         self.stride = opt.reacquire_stride or (2 if self.radius >= 3 else 1)
         self.lk = _LucasKanade(self.half, opt.fb_max_px)
         self.prev: np.ndarray | None = None
+        self.history: deque[np.ndarray] = deque(maxlen=max(STATIC_LAGS))   # recent frames, newest last
+        self.still_run = np.zeros(n, int)          # visible frames at the anchor while the body moves
+        self.anchor = np.full((n, 2), np.nan)
+        self.anchor_at = np.zeros(n, int)
+        self.away_run = np.zeros(n, int)
+        self.last_out = np.full((n, 2), np.nan)
+        self.still_frames = STILL_FRAMES_MIN
+        self.revoked: list[tuple[int, int, int]] = []   # (marker, first frame, one past last) found static
         self.prev_visible = np.zeros(n, bool)
         self.frame_index = 0
         self.lost_at = np.zeros(n, int)
         self.active = np.flatnonzero(np.isfinite(self.s.pos[:, 0]))   # markers with a position to search at
         self.n_lost = int(self.s.lost.sum())
 
+    def _is_static(self, markers: np.ndarray, centers: np.ndarray) -> np.ndarray:
+        """Which candidates (markers (k,), centres (k, 2)) sit on a blob that does not move, shape (k,), bool.
+
+        A blob the calibration found static, or one at the same place with the
+        same size :data:`STATIC_LAGS` frames ago (all of them) (a marker moves with the body;
+        a static object hidden behind the subject at the start shows up later).
+        """
+        out = np.zeros(len(markers), bool)
+        if not len(markers):
+            return out
+        if self.static is not None:
+            sc, sm = self.static
+            for j, (m, c) in enumerate(zip(markers, centers)):
+                same = sm == m
+                if same.any():
+                    out[j] = bool(np.min(np.hypot(*(sc[same] - c).T)) <= max(2.0, self.radius))
+        ok = np.isfinite(centers[:, 0]) & ~out
+        lags = [lag for lag in STATIC_LAGS if lag <= len(self.history)] or ([len(self.history)] if len(self.history) >= 2 else [])
+        if ok.any() and lags:
+            j = np.flatnonzero(ok)
+            mk = np.asarray(markers)[j]
+            ref = detect.detect_in_windows(self._current, centers[j], mk, self.half, self.model)
+            same = np.ones(j.size, bool)
+            for lag in lags:
+                old = detect.detect_in_windows(self.history[-lag], ref.centers, mk, self.half, self.model)
+                same &= ((np.hypot(*(old.centers - ref.centers).T) <= LAG_STATIC_PX)
+                         & (old.area >= 0.9 * ref.area) & (old.area <= 1.1 * ref.area))
+            out[j[same]] = True
+        return out
+
     def _set_area_range(self) -> None:
         """Visible-area range for the measured marker radius (wider for small markers)."""
         self.radius_measured = self.radius
-        widen = max(1.0, SMALL_MARKER_PX / max(self.radius, 1.0))
+        widen = max(1.0, SMALL_MARKER_PX / max(self.radius, 1.0)) * self.noise_widen
         lo, hi = self.opt.visible_area
         self.lo = max(0.3, 1 - (1 - lo) * widen)
         self.hi = 1 + (hi - 1) * widen
@@ -272,6 +368,7 @@ class _Tracker:
         out = np.full((N_MARKERS, 2), np.nan)
         vis = np.zeros(N_MARKERS, bool)
         self.bridged = np.zeros(N_MARKERS, bool)
+        self._current = frame
         idx = self.active
         if idx.size:
             # all markers active (the common case): slices instead of fancy indexing (much cheaper)
@@ -289,6 +386,15 @@ class _Tracker:
             gone = ~(area >= opt.min_area * typical)
             if gone.any():
                 cen, area = self._search_larger(frame, idx, pred, typical, gone, cen, area)
+            if any_lost:
+                # a lost marker coming back must move with the body: never onto a static object
+                back_j = np.flatnonzero(lost & (area >= self.lo * typical))
+                if back_j.size:
+                    still = self._is_static(idx[back_j], cen[back_j])
+                    if still.any():
+                        cen, area = cen.copy(), area.copy()
+                        cen[back_j[still]] = np.nan
+                        area[back_j[still]] = 0.0
             # all markers grow or shrink together when the subject's distance changes: each is judged
             # against the others (mean ratio of the plausible ones), not against its past alone
             ratio, good, back = _update_kernel()(s, idx.astype(np.int64), cen, area, typical, self.lo, self.hi,
@@ -302,6 +408,7 @@ class _Tracker:
                         s.pos[m] = pred[j]
                     else:
                         self._not_seen(frame, m, pred[j], ratio[j], out, vis)
+        self._check_still(out, vis)
         if self.n_lost:
             cand = s.lost & ~vis
             if cand.any():
@@ -310,8 +417,66 @@ class _Tracker:
                     self._reacquire(frame, out, vis, due)
         self.frame_index += 1
         self.prev = frame
+        self.history.append(frame)
         self.prev_visible = vis
         return out, vis
+
+    def _check_still(self, out: np.ndarray, vis: np.ndarray) -> None:
+        """Drop a marker held on something static: seen at one place while the body moves, for ``still_frames``.
+
+        Checked every :data:`STILL_EVERY` frames. Each marker has an anchor,
+        the place where it was first seen since it last moved more than
+        :data:`STILL_PX` away from it (in :data:`STILL_AWAY_FRAMES` checks);
+        checks in which it is not seen do not reset it. A marker seen at its
+        anchor in most checks of the last ``still_frames`` frames while the
+        other markers move is dropped: its samples since the anchor are revoked
+        (``self.revoked``), it is lost, and the place is remembered as static
+        (never taken again).
+        """
+        if self.frame_index % STILL_EVERY:
+            return
+        diff = out - self.last_out
+        d2 = np.einsum("ij,ij->i", diff, diff)             # NaN where either is missing
+        both = vis & (d2 == d2)
+        nb = int(np.count_nonzero(both))
+        moving_body = nb >= 3 and float(np.sort(d2[both])[nb // 2]) > (STILL_BODY_PX * STILL_EVERY) ** 2
+        np.copyto(self.last_out, out, where=vis[:, None])
+        diff = out - self.anchor
+        near = vis & (np.einsum("ij,ij->i", diff, diff) <= STILL_PX ** 2)
+        self.away_run[near] = 0
+        self.away_run[vis & ~near] += 1
+        # a new anchor where the marker is seen away from the old one for a few checks (or has none)
+        away = vis & ~near & ((self.away_run >= STILL_AWAY_FRAMES) | np.isnan(self.anchor[:, 0]))
+        if away.any():
+            self.away_run[away] = 0
+            self.anchor[away] = out[away]
+            self.anchor_at[away] = self.frame_index
+            self.still_run[away] = 1
+        if moving_body:
+            self.still_run[near] += 1
+        if not moving_body or not near.any():
+            return
+        stuck = np.flatnonzero(near & (self.still_run * STILL_EVERY >= 0.6 * self.still_frames)
+                               & (self.frame_index - self.anchor_at >= self.still_frames))
+        for m in stuck:
+            m = int(m)
+            self.revoked.append((m, int(self.anchor_at[m]), self.frame_index + 1))
+            centre = self.anchor[m].copy()
+            sc, sm = self.static if self.static is not None else (np.zeros((0, 2)), np.zeros(0, int))
+            self.static = (np.vstack([sc, centre[None]]), np.append(sm, m))
+            out[m] = np.nan
+            vis[m] = False
+            self.s.lost[m] = True
+            self.s.miss[m] = self.opt.coast_frames + 1
+            self.s.streak[m] = 0
+            if np.isfinite(self.typical_area):
+                self.s.area[m] = self.typical_area
+            self.lost_at[m] = self.frame_index
+            self.still_run[m] = 0
+            self.anchor[m] = np.nan
+            self.last_out[m] = np.nan
+        if stuck.size:
+            self.n_lost = int(self.s.lost.sum())
 
     def _due(self) -> np.ndarray:
         """Markers whose search is due in this frame if they are lost, shape (N_MARKERS,), bool.
@@ -347,6 +512,8 @@ class _Tracker:
                 centre, half = self._within_body(centre, half)
             big = detect.detect_in_windows(frame, centre, mj, half, self.model, step=step)
             hit = big.area >= 0.5 * self.lo * typical[jj]
+            if hit.any():
+                hit &= ~self._is_static(mj, big.centers)
             if hit.any():
                 c2, a2 = self._measure(frame, big.centers[hit], idx[jj[hit]])
                 cen[jj[hit]], area[jj[hit]] = c2, a2
@@ -462,6 +629,8 @@ class _Tracker:
             self.radius = float(np.sqrt(self.typical_area / np.pi))
             self._set_area_range()
         ok = (ratio >= self.lo) & (ratio <= self.hi)
+        if ok.any():
+            ok &= ~self._is_static(mk, cen)
         for j in np.flatnonzero(ok):
             m = mk[j]
             s.pos[m] = cen[j]
@@ -480,55 +649,10 @@ class _Tracker:
             self.n_lost = int(s.lost.sum())
 
 
-def _longest_run(mask: np.ndarray) -> int:
-    """Longest run of True in a 1-D boolean array."""
-    if not mask.any():
-        return 0
-    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return int(np.max(np.flatnonzero(d == -1) - np.flatnonzero(d == 1)))
-
-
-def _check_found(vis: np.ndarray, path: Any, min_fraction: float) -> None:
-    """Raise when a marker is never found, or visible in fewer than ``min_fraction`` of the frames."""
-    if min_fraction <= 0:
-        return
-    n = vis.shape[0]
-    count = vis.sum(axis=0)
-    never = [MARKER_NAMES[m] for m in range(N_MARKERS) if count[m] == 0]
-    if never:
-        raise fail("video", f"all {N_MARKERS} coloured markers of the protocol",
-                   f"{N_MARKERS - len(never)} in {path}; missing in all {n} frames: {', '.join(never)}",
-                   "Check that the subject wears every marker and that the colours match vision_motion.markers.")
-    rare = [m for m in range(N_MARKERS) if count[m] < min_fraction * n]
-    if rare:
-        listed = ", ".join(f"{MARKER_NAMES[m]} missing in {n - count[m]} of {n} frames" for m in rare)
-        raise fail("video", f"every marker visible in at least {min_fraction:.0%} of the frames", listed,
-                   "Film the subject with the markers in view, or pass min_fraction_visible=0 to accept long gaps.")
-
-
-_IMAGE_SIGNATURES: tuple[tuple[bytes, str], ...] = (
-    (b"\x89PNG\r\n\x1a\n", "PNG"),
-    (b"\xff\xd8\xff", "JPEG"),
-    (b"GIF87a", "GIF"),
-    (b"GIF89a", "GIF"),
-    (b"BM", "BMP"),
-    (b"II*\x00", "TIFF"),
-    (b"MM\x00*", "TIFF"),
-)
-
-
-def _check_not_image(path: Any) -> None:
-    """Refuse a still image (FFmpeg would decode it as a one-frame 'video')."""
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(16)
-    except OSError:
-        return
-    kind = next((name for sig, name in _IMAGE_SIGNATURES if head.startswith(sig)), None)
-    if kind is None and head[:4] == b"RIFF" and head[8:12] == b"WEBP":  # literal: RIFF header bytes
-        kind = "WebP"
-    if kind is not None:
-        raise fail("video", "a video file", f"a {kind} image ({path})", "Pass the video clip, not a still image.")
+def _inside(centers: np.ndarray, w: int, h: int, margin: float) -> np.ndarray:
+    """Which centres (k, 2) are at least ``margin`` pixels inside the frame, shape (k,), bool."""
+    x, y = centers[:, 0], centers[:, 1]
+    return (x >= margin) & (y >= margin) & (x <= w - 1 - margin) & (y <= h - 1 - margin)
 
 
 def track_video(path: str | os.PathLike, *, progress: bool = False, **options: Any) -> Trajectories:
@@ -568,10 +692,18 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
     vis: list[np.ndarray] = []
     bridged: list[np.ndarray] = []
     tracker: _Tracker | None = None
+    skipped = 0
     try:
-        for frame in _progress(frames, enabled=progress, desc="tracking", total=info.n_frames, unit="frame"):
+        source = iter(_progress(frames, enabled=progress, desc="tracking", total=info.n_frames, unit="frame"))
+        cal, buffer, skipped = calibrate.find_start(source, hue_tol_deg=opt.hue_tol_deg)
+        for _ in range(skipped):             # the subject not in view yet
+            pts.append(np.full((N_MARKERS, 2), np.nan))
+            vis.append(np.zeros(N_MARKERS, bool))
+            bridged.append(np.zeros(N_MARKERS, bool))
+        for frame in itertools.chain(buffer, source):
             if tracker is None:
-                tracker = _Tracker(frame, opt)
+                tracker = _Tracker(frame, opt, cal)
+                tracker.still_frames = max(STILL_FRAMES_MIN, int(round(STILL_SECONDS * info.fps)))
             p, v = tracker.step(frame)
             pts.append(p)
             vis.append(v)
@@ -586,7 +718,23 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
                    "The file is truncated or damaged; copy or export it again.")
     points = np.stack(pts)
     visible = np.stack(vis)
-    _check_found(visible, info.path, opt.min_fraction_visible)
+    filled = np.stack(bridged)
+    if tracker is not None:
+        for m, first, last in tracker.revoked:          # samples on a static object (frames of the tracker)
+            a_, b_ = skipped + first, skipped + last
+            points[a_:b_, m] = np.nan
+            visible[a_:b_, m] = False
+            filled[a_:b_, m] = False
+    span = calibrate.subject_span(visible)
+    a, b = span
+    if (a, b) != (0, n) and b > a:
+        points, visible, filled = points[a:b], visible[a:b], filled[a:b]
+        log.info("%s: subject in view in frames %d..%d of %d; the others are left out", info.path, a, b - 1, n)
+    if tracker is None:
+        raise fail("video", "a video with the subject in view", f"no marker in any of the {n} frames of {info.path}",
+                   "Check that the subject wears the markers and is in view.")
+    _check_found(visible, info.path, opt.min_fraction_visible, cal,
+                 {"calibration": cal.summary() if cal is not None else None, "subject_span": [a, b], "frames_decoded": n})
     elapsed = time.perf_counter() - t0
     assert tracker is not None
     per_marker = {
@@ -600,6 +748,9 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
     }
     meta = {
         "source": str(info.path),
+        "frames_decoded": n,
+        "subject_span": [int(a), int(b)],
+        "calibration": cal.summary() if cal is not None else None,
         "tracker": {k: v for k, v in asdict(opt).items()},
         "marker_radius_px": tracker.radius,
         "window_half_px": tracker.half,
@@ -610,7 +761,7 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
     }
     log.info("tracked %d frames of %s in %.2f s (%.0f frames/s)", n, info.path, elapsed, n / max(elapsed, 1e-9))
     return Trajectories(points=points, visible=visible, fps=info.fps, frame_size=(info.width, info.height),
-                        filled=np.stack(bridged), meta=meta)
+                        filled=filled, meta=meta)
 
 
 __all__ = ["TrackerOptions", "track_video"]
