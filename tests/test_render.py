@@ -660,3 +660,14 @@ def test_sigint_after_the_video_is_renamed_gives_the_whole_new_clip(old_clip):
     assert all(after[k] != before[k] for k in before)          # every file is the new clip's ...
     assert json.loads(after["c.json"])["style"] == "run"          # ... and they belong together
     assert render.load_clip_truth(folder / "c.mp4")["points2d"].shape[0] == json.loads(after["c.json"])["n_frames"]
+
+
+def test_render_refuses_outputs_that_name_its_recording(tmp_path, capsys):
+    """render --from-bvh never writes over the recording it reads (the video, sidecar or truth path)."""
+    from vision_motion import cli
+
+    src = tmp_path / "clip.json"
+    src.write_text("HIERARCHY")
+    assert cli.main(["render", "--from-bvh", str(src), "-o", str(tmp_path / "clip.mp4")]) == 2
+    assert capsys.readouterr().err.startswith("error: --output: expected a path other than the input")
+    assert src.read_text() == "HIERARCHY"

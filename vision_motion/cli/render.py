@@ -98,6 +98,11 @@ def run(args: argparse.Namespace) -> int:
     if bvh:  # the walker's options are not given: a frame-rate error is the file's, not --fps
         args._flag_names = {k: v for k, v in args._flag_names.items() if k not in render.WALKER_ONLY}
     render.check_clip_path(args.output)
+    if bvh:  # none of the clip's outputs may name the recording it is made from
+        from .._validation import check_not_input
+
+        for out in render.clip_paths(args.output).values():
+            check_not_input(out, [args.from_bvh])
     size = render.parse_size(args.size)
     plan = _plan_bvh(args, size) if bvh else _plan_walker(args, size)
     render.write_clip(args.output, plan, progress=progress_enabled(args))
