@@ -51,7 +51,7 @@ def test_default_model_classifies_and_estimates(default, style, seed):
     w = np.array(list(cls["weights"].values()))
     assert (w >= 0).all() and np.isclose(w.sum(), 1.0)
     est = default.estimate(pat)
-    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"}
+    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", *mm.INTERVAL_KEYS, "probability", "warnings"}
     # population members differ in body and cadence from the training walkers:
     # scripts/bench_recognition.py measures RMS 0.8-1.9 deg, max 5 deg over 120 of them
     assert abs(est["direction_deg"] - d) < 5.0
@@ -231,11 +231,12 @@ def _json_out(capsys):
 def test_cli_classify_and_estimate_pattern(run_pattern, capsys):
     assert cli.main(["classify", str(run_pattern), "--json"]) == 0
     res = _json_out(capsys)
-    assert set(res) == {"label", "scores", "weights"} and res["label"] == "run"
+    assert set(res) == {"label", "scores", "weights", "probability", "probabilities", "fit_residual", "correspondence_cost",
+                        "fit_quality", "warnings"} and res["label"] == "run"
     assert np.isclose(sum(res["scores"].values()), 1.0)
     assert cli.main(["estimate", str(run_pattern), "--json"]) == 0
     est = _json_out(capsys)
-    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"}
+    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", *mm.INTERVAL_KEYS, "probability", "warnings"}
     assert abs(est["direction_deg"] - 15) < 4 and abs(est["elevation_deg"] + 8) < 4
     assert est["azimuth_deg"] == pytest.approx(est["direction_deg"]) and est["march_degree"] is None
     assert cli.main(["classify", str(run_pattern)]) == 0
@@ -455,8 +456,8 @@ def test_cadence_prior_changes_nothing_without_period(small, style):
 
 @pytest.mark.parametrize("w", [None, 1.0, 0.0])
 def test_cadence_prior_formula_and_direction(small, w):
-    """A run-shaped pattern given a walk period (and vice versa): D'_k = D_k L_k^w / sum_j D_j L_j^w, checked numerically
-    (w = the default, plain Bayes, no prior)."""
+    """A run-shaped pattern given a walk period (and vice versa): D'_k = D_k L_k^w / sum_j D_j L_j^w with the ratios of
+    L_k^w capped at exp(cadence_cap), checked numerically (w = the default, plain Bayes, no prior)."""
     import copy
 
     if w is None:
@@ -474,7 +475,8 @@ def test_cadence_prior_formula_and_direction(small, w):
             got = np.array([small.analyse_batch(pats, periods=[T])[0]["scores"][k] for k in cls])
             mu = np.array([small.cadence_[k][0] for k in cls])
             sd = np.array([small.cadence_[k][1] for k in cls])
-            L = (np.exp(-((np.log(T) - mu) ** 2) / (2 * sd**2)) / sd) ** w
+            ll = w * (-((np.log(T) - mu) ** 2) / (2 * sd**2) - np.log(sd))
+            L = np.exp(np.maximum(ll - ll.max(), -small.cadence_cap))  # capped: at most exp(cap) between two classes
             want = D0 * L / (D0 * L).sum()
             if np.isfinite(want).all() and (D0 * L).sum() > 1e-300:
                 np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
@@ -650,12 +652,17 @@ def test_analysis_result_is_a_read_only_mapping_with_the_documented_dict(small):
     res = small.analyse(p)
     assert isinstance(res, mm.AnalysisResult)
     d = res.to_dict()
-    assert list(d) == ["label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"]
+    stable = ["label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"]
+    confidence = ["probability", "probabilities", "fit_residual", "correspondence_cost", "fit_quality", "warnings",
+                  "direction_deg_interval", "azimuth_deg_interval", "elevation_deg_interval", "march_degree_interval"]
+    assert list(d) == stable + confidence  # the stable keys first, unchanged; the confidence after them
     assert list(d) == list(mm.RESULT_KEYS) and list(res) == list(d) and len(res) == len(d)
+    assert list(mm.STABLE_KEYS) == stable and list(mm.CONFIDENCE_KEYS) == confidence
     assert dict(res) == d and res == d
     assert res["label"] == res.label == "walk" and res["scores"] == res.scores and res.get("nocad") is None
-    assert small.classify(p) == {k: d[k] for k in ("label", "scores", "weights")}
-    assert small.estimate(p) == {k: d[k] for k in ("label", *mm.ESTIMATED_PARAMS)}
+    assert small.classify(p) == {k: d[k] for k in ("label", "scores", "weights", "probability", "probabilities", "fit_residual",
+                                                   "correspondence_cost", "fit_quality", "warnings")}
+    assert small.estimate(p) == {k: d[k] for k in ("label", *mm.ESTIMATED_PARAMS, *mm.INTERVAL_KEYS, "probability", "warnings")}
     assert json.loads(json.dumps(d)) == d
     with pytest.raises(dataclasses.FrozenInstanceError):
         res.label = "run"
@@ -726,7 +733,8 @@ def test_cadence_prior_pure_functions(small):
     assert np.array_equal(ll[1], [0.0, 0.0]) and ll[0, 0] > ll[0, 1]
     Ds = np.array([[0.4, 0.6]])
     np.testing.assert_array_equal(small.combine_cadence(Ds, [0.8]),
-                                  mm.combine_cadence(Ds, mm.check_periods([0.8], 1), small.cadence_, small.classes_, small.cadence_weight))
+                                  mm.combine_cadence(Ds, mm.check_periods([0.8], 1), small.cadence_, small.classes_, small.cadence_weight,
+                                                     small.cadence_cap))
 
 
 def test_default_model_key_hashes_every_file_of_the_model_subpackage(monkeypatch):

@@ -368,3 +368,24 @@ def test_symmetry_given_the_period_estimates_none(monkeypatch):
     assert calls == []
     symmetry.fill_hip(far)
     assert len(calls) >= 1
+
+
+def test_gait_asymmetry_of_symmetric_and_time_warped_partners():
+    sym = gait(n=120)
+    a, pairs = symmetry.gait_asymmetry(sym, PERIOD)
+    assert a == pytest.approx(0.0, abs=1e-9) and pairs == len(symmetry.LATERAL)
+    # the left side shifted by a quarter cycle: not half a cycle after the right any more
+    pts = np.array(sym.points, copy=True)
+    left = [m for m in symmetry.LATERAL if MARKER_NAMES[m].startswith("left")]
+    pts[:, left] = np.roll(pts[:, left] - pts[:, HIP : HIP + 1], int(PERIOD // 4), axis=0) + pts[:, HIP : HIP + 1]
+    a2, _ = symmetry.gait_asymmetry(sym.replace(points=pts), PERIOD)
+    assert a2 > symmetry.ASYMMETRY_THRESHOLD
+    m = MARKER_INDEX["left_knee"]
+    raw = hide(sym, m, slice(None))
+    rec = symmetry.symmetry_check(raw, symmetry.fill_from_partner(raw, PERIOD))
+    assert rec["rebuilt"] == ["left_knee"] and rec["checked"] and not rec["asymmetric"] and rec["pairs"] == len(symmetry.LATERAL) - 2
+    hidden_all = raw
+    for k in left:
+        hidden_all = hide(hidden_all, k, slice(None))
+    rec = symmetry.symmetry_check(hidden_all, symmetry.fill_from_partner(hidden_all, PERIOD))
+    assert not rec["checked"] and rec["asymmetry"] is None and len(rec["rebuilt"]) == len(left)

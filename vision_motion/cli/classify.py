@@ -19,12 +19,19 @@ DESCRIPTION = (
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
     add_model_argument(p)
-    p.add_argument("--json", action="store_true", help='print {"label", "scores", "weights"} as JSON')
+    p.add_argument("--json", action="store_true", help='print {"label", "scores", "weights", "probability", "probabilities", "fit_residual", '
+                   '"correspondence_cost", "fit_quality", "warnings"} as JSON')
 
 
 def format_scores(res: dict[str, Any], top: int = 5) -> str:
     """A short human-readable report of a classification."""
-    lines = [f"label: {res['label']}", "scores (D_k):"]
+    lines = [f"label: {res['label']}"]
+    if res.get("probability") is not None:
+        lines.append(f"probability: {res['probability']:.3f} (calibrated)")
+    if res.get("fit_quality") is not None:
+        lines.append(f"fit quality: {res['fit_quality']:.2f} (above 1: outside the model's span)")
+    lines += [f"warning: {w}" for w in res.get("warnings") or ()]
+    lines.append("scores (D_k):")
     lines += [f"  {k:10s} {v:6.3f}" for k, v in sorted(res["scores"].items(), key=lambda kv: -kv[1])]
     w = sorted(res["weights"].items(), key=lambda kv: -abs(kv[1]))[:top]
     lines.append(f"largest weights (of {len(res['weights'])} prototypes):")

@@ -9,7 +9,8 @@ HELP = "estimate walking direction, view angles and degree of marching of a clip
 DESCRIPTION = (
     "Classify the movement, then map the least-squares weights over the recognised style's prototypes to each "
     "parameter with that style's RBF network. Prints label, direction_deg, azimuth_deg, elevation_deg and "
-    "march_degree (null where the model has no network for it)."
+    "march_degree (null where the model has no network for it), each with a 90 % interval, the calibrated "
+    "probability of the label and any warnings."
 )
 
 
@@ -17,7 +18,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
     add_model_argument(p)
     p.add_argument("--json", action="store_true",
-                   help='print {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"} as JSON')
+                   help='print {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", their "..._interval" '
+                   '[lo, hi] (90 %%), "probability", "warnings"} as JSON')
 
 
 def run(args: argparse.Namespace) -> int:

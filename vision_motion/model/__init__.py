@@ -4,18 +4,30 @@
   labelled patterns; ``analyse`` returns a typed :class:`AnalysisResult`
   (``classify`` / ``estimate`` return its documented parts as dicts).
 - the cadence prior as pure functions (``_cadence``): :func:`fit_cadence`,
-  :func:`cadence_log_likelihood`, :func:`combine_cadence`.
+  :func:`cadence_log_likelihood`, :func:`combine_cadence` (capped, so a period
+  never overturns a clear shape decision).
+- the confidence of every result (``_confidence`` formulas, ``_calibrate``
+  applied to a model): ``fit_quality`` against the training patterns' span,
+  a calibrated ``probability`` (:meth:`MorphableModel.calibrate` on held-out
+  patterns) and 90 % intervals of the estimates; the keys are
+  :data:`CONFIDENCE_KEYS`, after the stable :data:`STABLE_KEYS` (see
+  :class:`AnalysisResult`). Pure pieces shared with the scikit-learn
+  wrappers are in ``_pieces``.
 - persistence (``_persist``): :func:`save_model` / :func:`load_model`, a folder
   with ``model.json`` (schema version, hyper-parameters, names, labels,
   parameters) and ``model.npz`` (arrays); never pickle.
 - the built-in model (``_builtin``): the recipe :func:`default_training_set`
   from the synthetic walker and :func:`default_model`, built deterministically
-  on first use and cached in the process and on disk.
+  on first use and cached in the process and on disk; calibrated on
+  :func:`default_calibration_set` (unseen population members and the shipped
+  real patterns of CMU and biomechZoo, :data:`CALIBRATION_DATA`).
 """
 from __future__ import annotations
 
 from ._builtin import (
     CACHE_ENV,
+    CALIBRATION_DATA,
+    DEFAULT_CALIBRATION_POPULATION,
     DEFAULT_EXAMPLE_DIRECTION_DEG,
     DEFAULT_GRID,
     DEFAULT_MARCH_EXAMPLES,
@@ -24,11 +36,15 @@ from ._builtin import (
     DEFAULT_POPULATION,
     DEFAULT_PROTOTYPE_VIEWS,
     DEFAULT_SEED,
+    default_calibration_set,
     default_model,
     default_model_cache_dir,
     default_training_set,
+    real_calibration_patterns,
+    training_groups,
 )
 from ._cadence import (
+    DEFAULT_CADENCE_CAP,
     DEFAULT_CADENCE_SD_FLOOR,
     DEFAULT_CADENCE_WEIGHT,
     cadence_log_likelihood,
@@ -53,12 +69,17 @@ from ._core import (
     style_ls_operator,
 )
 from ._persist import JSON_NAME, MODEL_FORMAT, MODEL_SCHEMA_VERSION, NPZ_NAME, load_model, save_model
-from ._result import ESTIMATED_PARAMS, RESULT_KEYS, AnalysisResult
+from ._confidence import INTERVAL_LEVEL, SPAN_QUANTILE, expected_calibration_error
+from ._result import CONFIDENCE_KEYS, ESTIMATED_PARAMS, INTERVAL_KEYS, RESULT_KEYS, STABLE_KEYS, AnalysisResult
 
 __all__ = [
     "ANALYSIS_PARAMS",
     "AnalysisResult",
     "CACHE_ENV",
+    "CALIBRATION_DATA",
+    "CONFIDENCE_KEYS",
+    "DEFAULT_CADENCE_CAP",
+    "DEFAULT_CALIBRATION_POPULATION",
     "DEFAULT_CADENCE_SD_FLOOR",
     "DEFAULT_CADENCE_WEIGHT",
     "DEFAULT_EXAMPLE_DIRECTION_DEG",
@@ -71,6 +92,8 @@ __all__ = [
     "DEFAULT_SEED",
     "DEFAULT_SIGMA",
     "ESTIMATED_PARAMS",
+    "INTERVAL_KEYS",
+    "INTERVAL_LEVEL",
     "JSON_NAME",
     "MIRROR_SIGNS",
     "MODEL_FORMAT",
@@ -79,22 +102,28 @@ __all__ = [
     "NPZ_NAME",
     "PARAM_NAMES",
     "RESULT_KEYS",
+    "SPAN_QUANTILE",
+    "STABLE_KEYS",
     "VIEW_PARAMS",
     "cadence_log_likelihood",
     "check_analysis_params",
     "check_periods",
     "combine_cadence",
+    "default_calibration_set",
     "default_model",
     "default_model_cache_dir",
     "default_training_set",
+    "expected_calibration_error",
     "field_rows",
     "fit_cadence",
     "load_model",
     "mirror_body",
     "msrm_prototype_penalty",
     "pattern_periods",
+    "real_calibration_patterns",
     "resolve_correspondence",
     "resolve_params",
     "save_model",
     "style_ls_operator",
+    "training_groups",
 ]

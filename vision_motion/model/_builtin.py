@@ -58,6 +58,16 @@ offset that is largely the same in its mirror image and cancels (measured by
 DEFAULT_SEED: int = 20000
 """Seed of the built-in model's population examples."""
 
+DEFAULT_CALIBRATION_POPULATION: int = 12
+"""Held-out population members per style (seeds after the training ones) in the built-in model's calibration set."""
+
+CALIBRATION_SEED_OFFSET: int = 1000
+"""The calibration members' seeds start at ``DEFAULT_SEED + CALIBRATION_SEED_OFFSET`` (never a training seed)."""
+
+CALIBRATION_DATA: Path = Path(__file__).resolve().parent / "data" / "calibration_real.npz"
+"""Patterns of real people (CMU subjects 07 and 09, biomechZoo; licences that allow shipping them, credits in
+``data/NOTICE.md``) rendered to marker video and tracked, written by ``scripts/make_calibration_set.py``."""
+
 
 def _view_pattern(style: str, direction: float, elevation: float, march_degree: float, random_state: Any = None) -> Pattern:
     """:func:`vision_motion.walker.walker_pattern` at any direction in [-90, 90] (it accepts -45..45).
@@ -121,7 +131,7 @@ def default_training_set(example_direction_deg: float | None = None, population:
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
             p = _view_pattern(style, d, e, m, DEFAULT_SEED + k)
             params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
-            pats.append(p.replace(params=params))
+            pats.append(p.replace(params=params, meta={**p.meta, "subject": f"population-{DEFAULT_SEED + k}"}))
             proto.append(False)
     dirs = np.linspace(-dmax, dmax, DEFAULT_GRID[0])
     elevs = np.linspace(-25.0, 25.0, DEFAULT_GRID[1])
@@ -133,12 +143,54 @@ def default_training_set(example_direction_deg: float | None = None, population:
     return pats, np.array(proto)
 
 
+def training_groups(pats: list[Pattern]) -> list[str]:
+    """The subject of each training pattern: its ``meta["subject"]`` (population members), else the canonical walker."""
+    return [str(p.meta.get("subject", "canonical")) for p in pats]
+
+
+def real_calibration_patterns(path: Path | None = None) -> list[Pattern]:
+    """The shipped real patterns (:data:`CALIBRATION_DATA`; none when the file is absent), label, params and provenance in each."""
+    import json
+
+    p = CALIBRATION_DATA if path is None else Path(path)
+    if not p.is_file():
+        log.info("no real calibration patterns at %s", p)
+        return []
+    with np.load(p, allow_pickle=False) as z:
+        points, periods = np.asarray(z["points"], float), np.asarray(z["period_s"], float)
+        items = json.loads(str(z["items_json"]))
+    return [Pattern(points=points[i], label=it["label"], params=dict(it["params"]), period_s=float(periods[i]), meta=dict(it["meta"]))
+            for i, it in enumerate(items)]
+
+
+def default_calibration_set(population: int | None = None, real: bool = True) -> list[Pattern]:
+    """The built-in model's held-out calibration patterns: unseen population members and the shipped real patterns.
+
+    :data:`DEFAULT_CALIBRATION_POPULATION` members per style with seeds no
+    training pattern uses, at random views (directions -45..45, elevations
+    -25..25, marching degrees 0.25..1), then :func:`real_calibration_patterns`.
+    """
+    n_pop = DEFAULT_CALIBRATION_POPULATION if population is None else check_number(population, "population", low=0, integer=True)
+    rng = np.random.default_rng(DEFAULT_SEED + CALIBRATION_SEED_OFFSET)
+    out = []
+    for style in STYLES:
+        for k in range(n_pop):
+            d, e = (float(v) for v in rng.uniform([-DEFAULT_EXAMPLE_DIRECTION_DEG, -25.0], [DEFAULT_EXAMPLE_DIRECTION_DEG, 25.0]))
+            m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
+            seed = DEFAULT_SEED + CALIBRATION_SEED_OFFSET + k
+            p = _view_pattern(style, d, e, m, seed)
+            params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
+            out.append(p.replace(params=params, meta={**p.meta, "subject": f"population-{seed}"}))
+    return out + (real_calibration_patterns() if real else [])
+
+
 CACHE_ENV: str = "VISION_MOTION_CACHE_DIR"
 """Environment variable naming the cache folder; ``off`` (or empty) disables the disk cache."""
 
 _MODEL_SOURCES: tuple[str, ...] = ("walker", "camera", "containers", "markers", "correspondence", "_correspondence_kernel",
                                    "weights", "recognition", "model")
-"""Modules whose code shapes the built-in model: the source of each (every file of a subpackage) is part of the cache key.
+"""Modules whose code shapes the built-in model: the source of each (every file of a subpackage) is part of the cache key
+(with the shipped calibration patterns, :data:`CALIBRATION_DATA`).
 A name that is no longer a module (moved into one of the hashed subpackages) is skipped."""
 
 
@@ -172,6 +224,8 @@ def _default_model_key() -> str:
     for name in _MODEL_SOURCES:
         for path in _source_files(name):
             h.update(path.read_bytes())
+    if CALIBRATION_DATA.is_file():
+        h.update(CALIBRATION_DATA.read_bytes())
     return f"default-model-{__version__}-{h.hexdigest()[:16]}"
 
 
@@ -208,7 +262,8 @@ def default_model() -> MorphableModel:
         if model is not None:
             return model
     pats, proto = default_training_set()
-    model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto)
+    model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto, groups=training_groups(pats))
+    model.calibrate(default_calibration_set())
     if folder is not None:
         try:
             folder.parent.mkdir(parents=True, exist_ok=True)

@@ -10,7 +10,10 @@ patterns that carry a period: mean ``mu_k``, standard deviation
     D'_k = D_k L_k^w / sum_j D_j L_j^w        (w = the cadence weight)
 
 computed in log space, so no overflow or NaN for any finite ``T > 0``
-(:func:`combine_cadence`).
+(:func:`combine_cadence`). The weighted log-likelihoods are capped: no class
+falls more than ``cap`` nats below the best one, so the prior can change the
+odds of any two classes by at most ``exp(cap)`` and never turns a clear shape
+decision (``D_k`` odds above ``exp(cap)``) into another label.
 """
 from __future__ import annotations
 
@@ -46,6 +49,14 @@ transfer. Selected by nested leave-one-clip-out over the real straight walks
 and runs, maximising the mean log-probability of the true class on the other
 clips (measured by ``scripts/eval_real_motion.py`` section a3, whose held-out
 accuracy is the figure to quote)."""
+
+
+DEFAULT_CADENCE_CAP: float = 2.0
+"""Largest log-likelihood ratio (nats) the weighted cadence prior may put between two classes.
+
+``exp(2) = 7.4``: a shape decision with odds above 7.4 to 1 against every
+other class (``D_k`` above about 0.88) keeps its label whatever the period,
+while an ambiguous one follows the cadence (chosen by ``scripts/sweep_cadence.py``)."""
 
 
 def check_periods(periods: Any, n: int | None) -> np.ndarray:
@@ -97,10 +108,13 @@ def fit_cadence(labels: Sequence[str], periods: np.ndarray, classes: Sequence[st
     return out
 
 
-def cadence_log_likelihood(cadence: CadencePrior | None, periods: np.ndarray, classes: Sequence[str], weight: float) -> np.ndarray | None:
+def cadence_log_likelihood(cadence: CadencePrior | None, periods: np.ndarray, classes: Sequence[str], weight: float,
+                           cap: float | None = None) -> np.ndarray | None:
     """``w log L_k`` (B, K) for inputs with a period; rows of zeros (no change) where the period is unknown.
 
-    None when there is no prior or no input has a period.
+    With ``cap``, each row is shifted so that its best class is at 0 and
+    clipped below at ``-cap`` (see the module doc). None when there is no
+    prior or no input has a period.
     """
     if not cadence or not np.isfinite(periods).any():
         return None
@@ -110,10 +124,13 @@ def cadence_log_likelihood(cadence: CadencePrior | None, periods: np.ndarray, cl
         lt = np.log(periods)[:, None]
     ll = -((lt - mu) ** 2) / (2.0 * sd**2) - np.log(sd)
     ll = weight * ll
+    if cap is not None:
+        ll = np.maximum(ll - ll.max(axis=1, keepdims=True), -float(cap))
     return np.where(np.isfinite(periods)[:, None], ll, 0.0)
 
 
-def combine_cadence(D: np.ndarray, periods: np.ndarray, cadence: CadencePrior | None, classes: Sequence[str], weight: float) -> np.ndarray:
+def combine_cadence(D: np.ndarray, periods: np.ndarray, cadence: CadencePrior | None, classes: Sequence[str], weight: float,
+                    cap: float | None = None) -> np.ndarray:
     """``D_k L_k^w / sum_j D_j L_j^w`` per row with a known period; the row of ``D`` unchanged otherwise.
 
     Parameters
@@ -127,12 +144,14 @@ def combine_cadence(D: np.ndarray, periods: np.ndarray, cadence: CadencePrior | 
     classes : sequence of str
     weight : float
         The exponent ``w``.
+    cap : float, optional
+        Largest log-likelihood ratio between classes (nats); None = uncapped.
 
     Returns
     -------
     ndarray, shape (B, K)
     """
-    ll = cadence_log_likelihood(cadence, periods, classes, weight)
+    ll = cadence_log_likelihood(cadence, periods, classes, weight, cap)
     if ll is None:
         return D
     with np.errstate(divide="ignore"):

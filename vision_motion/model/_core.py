@@ -40,200 +40,21 @@ from sklearn.base import BaseEstimator
 from .._log import get_logger
 from .._validation import check_array, check_number, fail
 from ..containers import N_STEPS, Pattern
-from ..errors import InputError
-from ..markers import MIRROR_INDEX, N_MARKERS
+from ..markers import N_MARKERS
 from ..recognition import DEFAULT_THRESHOLD, UNKNOWN, RBFNetwork, decide, discrimination, mix_estimates
-from ..weights import DEFAULT_LAMBDA_A, MSRMSolver, convexify, field_features, fit_weights_ls, msrm_penalty, prototype_matrix
-from ._cadence import DEFAULT_CADENCE_SD_FLOOR, DEFAULT_CADENCE_WEIGHT, check_periods, combine_cadence, fit_cadence, pattern_periods
+from ..weights import DEFAULT_LAMBDA_A, MSRMSolver, fit_weights_ls, prototype_matrix
+from ._cadence import (DEFAULT_CADENCE_CAP, DEFAULT_CADENCE_SD_FLOOR, DEFAULT_CADENCE_WEIGHT, cadence_log_likelihood, check_periods,
+                       combine_cadence, fit_cadence, pattern_periods)
+from ._confidence import span_residuals
+from ._pieces import (ANALYSIS_PARAMS, DEFAULT_SIGMA, MIRROR_SIGNS, PARAM_NAMES, VIEW_PARAMS, _as_points, _default_names,
+                      _fit_network, _one_pattern, check_analysis_params, field_rows, mirror_body, msrm_prototype_penalty,
+                      resolve_correspondence, resolve_params, style_ls_operator)
 from ._result import ESTIMATED_PARAMS, AnalysisResult
 
+__all__ = ["ANALYSIS_PARAMS", "DEFAULT_SIGMA", "MIRROR_SIGNS", "PARAM_NAMES", "VIEW_PARAMS", "MorphableModel", "check_analysis_params",
+           "field_rows", "mirror_body", "msrm_prototype_penalty", "resolve_correspondence", "resolve_params", "style_ls_operator"]
+
 log = get_logger(__name__)
-
-VIEW_PARAMS: tuple[str, ...] = ("direction_deg", "azimuth_deg", "elevation_deg")
-"""Parameters (degrees) that place prototypes in view space for the MSRM incompatibility penalty."""
-
-DEFAULT_SIGMA: float = 0.1
-"""Default width of the discrimination functions (eq. 10), in weight units. The
-MSRM weights lie on the simplex, ``|c - c^r| <= sqrt(2)``; since
-``|c - e_r|^2 = |c|^2 - 2 c_r + 1``, ``D_k`` grows like ``exp(c_r / sigma^2)``
-with the weight on class-``k`` prototypes. Narrow enough that test patterns
-between the prototypes' views keep the true class's ``D_k`` near 1, where wider
-widths drift the scores toward the class shares of the prototypes (measured by
-``scripts/fig9_classification.py``)."""
-
-MIRROR_SIGNS: dict[str, float] = {"direction_deg": -1.0, "azimuth_deg": -1.0, "elevation_deg": -1.0, "march_degree": 1.0}
-"""How each estimated parameter maps under :func:`mirror_body` (see ``mirror_styles`` of :class:`MorphableModel`)."""
-
-PARAM_NAMES: tuple[str, ...] = ("lam", "upsample", "lambda_a", "sigma", "threshold", "incompat", "same_view", "view_scale_deg",
-                                "rbf_kernel", "rbf_smoothing", "rbf_epsilon", "solver", "cadence_prior", "cadence_sd_floor",
-                                "cadence_weight", "mirror_styles")
-"""The hyper-parameters of :class:`MorphableModel`, in the order model.json stores them."""
-
-ANALYSIS_PARAMS: tuple[str, ...] = ("sigma", "threshold", "cadence_weight", "mirror_styles")
-"""Hyper-parameters read at every analysis (``set_params`` changes a fitted model's results); the others shape the fit."""
-
-_SHORT = {"direction_deg": "dir", "azimuth_deg": "az", "elevation_deg": "el", "march_degree": "m"}
-
-
-def _as_points(patterns: Any, param: str = "patterns") -> np.ndarray:
-    if isinstance(patterns, Pattern):
-        patterns = [patterns]
-    if isinstance(patterns, (list, tuple)):
-        if not patterns:
-            raise fail(param, "at least one pattern", "an empty list")
-        arr = np.stack([p.points if isinstance(p, Pattern) else np.asarray(p, float) for p in patterns]) \
-            if all(np.shape(p.points if isinstance(p, Pattern) else p) == (N_STEPS, N_MARKERS, 2) for p in patterns) else None
-        if arr is None:
-            bad = next(np.shape(p.points if isinstance(p, Pattern) else p) for p in patterns
-                       if np.shape(p.points if isinstance(p, Pattern) else p) != (N_STEPS, N_MARKERS, 2))
-            raise fail(param, f"patterns of shape ({N_STEPS}, {N_MARKERS}, 2)", f"shape {bad}",
-                       "Make patterns with vision_motion.make_pattern or walker_pattern.")
-        return check_array(arr, param, (None, N_STEPS, N_MARKERS, 2))
-    return check_array(patterns, param, (None, N_STEPS, N_MARKERS, 2),
-                       fix="Make patterns with vision_motion.make_pattern or walker_pattern.")
-
-
-def mirror_body(points: Any) -> np.ndarray:
-    """The pattern of the left/right mirror-image body: partners swapped, shifted by half a cycle.
-
-    Under parallel projection a body at direction ``d`` and elevation ``e``
-    projects exactly like its mirror image (reflected through its sagittal
-    plane) at ``-d`` and ``-e``: the reflection only flips the depth
-    axis, which the projection drops. For a left/right symmetric gait the
-    mirror image is the same gait half a cycle later with left and right
-    exchanged, so ``mirror_body(pattern(d, e)) = pattern(-d, -e)``; a limp
-    (asymmetric in time) does not map to a limp.
-
-    Parameters
-    ----------
-    points : array_like, shape (..., N_STEPS, N_MARKERS, 2)
-        Closed cycles (the last step repeats the first posture).
-
-    Returns
-    -------
-    ndarray, same shape
-        Markers permuted by :data:`vision_motion.markers.MIRROR_INDEX`, steps
-        rotated by ``(N_STEPS - 1) // 2``, the last step again equal to the first.
-    """
-    pts = np.asarray(points, float)
-    if pts.ndim < 3 or pts.shape[-3:] != (N_STEPS, N_MARKERS, 2):
-        raise fail("points", f"patterns of shape (..., {N_STEPS}, {N_MARKERS}, 2)", f"shape {pts.shape}")
-    core = np.roll(pts[..., : N_STEPS - 1, list(MIRROR_INDEX), :], -((N_STEPS - 1) // 2), axis=-3)
-    return np.concatenate([core, core[..., :1, :, :]], axis=-3)
-
-
-def _one_pattern(pattern: Any) -> np.ndarray:
-    pts = pattern.points if isinstance(pattern, Pattern) else pattern
-    return check_array(pts, "pattern", (N_STEPS, N_MARKERS, 2), fix="Pass one normalised gait cycle (a Pattern).")
-
-
-def _default_names(labels: Sequence[str], params: Sequence[Mapping[str, float]]) -> list[str]:
-    names, seen = [], {}
-    for lab, par in zip(labels, params):
-        keys = [k for k in ESTIMATED_PARAMS if k in par and (k != "march_degree" or lab == "march")]
-        if "azimuth_deg" in keys and par.get("direction_deg") == par["azimuth_deg"]:
-            keys.remove("azimuth_deg")  # the built-in model's side rotation, named once
-        parts = [lab] + [f"{_SHORT[k]}{par[k]:+g}" for k in keys]
-        name = "_".join(parts).replace("+", "")
-        seen[name] = seen.get(name, 0) + 1
-        names.append(name if seen[name] == 1 else f"{name}_{seen[name]}")
-    return names
-
-
-# ---------------------------------------------------------------------- pure pieces (shared with the sklearn wrappers)
-
-
-def resolve_correspondence(lam: float | None, upsample: int | None) -> tuple[float, int]:
-    """``lam`` and ``upsample`` of the correspondence, checked, with None -> the correspondence module's defaults."""
-    from ..correspondence import DEFAULT_LAMBDA, DEFAULT_UPSAMPLE
-
-    lam = DEFAULT_LAMBDA if lam is None else check_number(lam, "lam", low=0.0)
-    upsample = DEFAULT_UPSAMPLE if upsample is None else check_number(upsample, "upsample", low=1, integer=True)
-    return lam, upsample
-
-
-def check_analysis_params(sigma: Any, threshold: Any, cadence_weight: Any, mirror_styles: Any) -> tuple[float, float, float, list[str]]:
-    """The checked :data:`ANALYSIS_PARAMS` (``mirror_styles`` as a sorted list of distinct names)."""
-    sigma = check_number(sigma, "sigma", low=0.0, low_inclusive=False)
-    threshold = check_number(threshold, "threshold", low=0.5, high=1.0, high_inclusive=False)
-    cadence_weight = check_number(cadence_weight, "cadence_weight", low=0.0)
-    ms = mirror_styles
-    if isinstance(ms, str) or not isinstance(ms, (list, tuple)) or not all(isinstance(k, str) for k in ms):
-        raise fail("mirror_styles", "a list of style names", repr(ms), "E.g. mirror_styles=('walk', 'run').")
-    return sigma, threshold, cadence_weight, sorted(set(ms))
-
-
-def resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
-    """The hyper-parameters checked and with their defaults resolved, in :data:`PARAM_NAMES` order (what model.json stores).
-
-    Parameters
-    ----------
-    params : mapping
-        Every name of :data:`PARAM_NAMES` (e.g. ``MorphableModel.get_params()``).
-    """
-    hp = {k: params[k] for k in PARAM_NAMES}
-    hp["lam"], hp["upsample"] = resolve_correspondence(hp["lam"], hp["upsample"])
-    hp["lambda_a"] = check_number(hp["lambda_a"], "lambda_a", low=0.0)
-    sigma, threshold, cadence_weight, mirror_styles = check_analysis_params(hp["sigma"], hp["threshold"], hp["cadence_weight"], hp["mirror_styles"])
-    hp["sigma"], hp["threshold"] = sigma, threshold
-    hp["incompat"] = check_number(hp["incompat"], "incompat", low=0.0)
-    if not isinstance(hp["cadence_prior"], (bool, np.bool_)):
-        raise fail("cadence_prior", "True or False", repr(hp["cadence_prior"]))
-    hp["cadence_prior"] = bool(hp["cadence_prior"])
-    hp["cadence_sd_floor"] = check_number(hp["cadence_sd_floor"], "cadence_sd_floor", low=0.0, low_inclusive=False)
-    hp["cadence_weight"] = cadence_weight
-    hp["mirror_styles"] = mirror_styles
-    return hp
-
-
-def field_rows(tau: Any, xi: Any, lambda_a: float) -> np.ndarray:
-    """Feature rows (n, F) of correspondence fields (:func:`vision_motion.weights.field_features`, always 2-D)."""
-    return np.atleast_2d(field_features(tau, xi, lambda_a))
-
-
-def style_ls_operator(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Affine least-squares weights over the columns of ``F``: ``c = M f + v`` (eq. 8 with ``sum(c) = 1``).
-
-    Parameters
-    ----------
-    F : ndarray, shape (n_features, p)
-        One column of features per prototype.
-
-    Returns
-    -------
-    M : ndarray, shape (p, n_features)
-    v : ndarray, shape (p,)
-    """
-    p = F.shape[1]
-    K = np.zeros((p + 1, p + 1))
-    K[:p, :p] = F.T @ F
-    K[:p, p] = K[p, :p] = 1.0
-    Kinv = np.linalg.pinv(K)[:p]
-    return Kinv[:, :p] @ F.T, Kinv[:, p]
-
-
-def msrm_prototype_penalty(gram: np.ndarray, labels: Sequence[str], views: Any, incompat: float, *, same_view: float = 0.25,
-                           view_scale_deg: float = 25.0, floor: float = 0.0) -> np.ndarray:
-    """The convexified MSRM penalty ``W`` (P, P) of prototypes with Gram matrix ``gram`` (eq. 9).
-
-    The incompatibility penalty (:func:`vision_motion.weights.msrm_penalty`) is
-    scaled by the mean diagonal of the Gram matrix, ``trace / P`` (raised to at
-    least ``floor``), and convexified with a margin of ``1e-6`` of that scale.
-
-    Parameters
-    ----------
-    gram : ndarray, shape (P, P)
-        ``F^T F`` of the prototypes' features.
-    labels : sequence of str, length P
-    views : array_like, shape (P, V)
-        View parameters of the prototypes (degrees).
-    incompat : float
-        Strength relative to the mean diagonal.
-    """
-    P = len(labels)
-    tr = max(float(np.trace(gram)), floor * P)
-    W = msrm_penalty(labels, views, incompat=incompat * tr / P, same_view=same_view, view_scale_deg=view_scale_deg)
-    return convexify(gram, W, margin=1e-6 * tr / P)
 
 
 class MorphableModel(BaseEstimator):
@@ -281,6 +102,10 @@ class MorphableModel(BaseEstimator):
         Floor of the classes' standard deviations (:data:`DEFAULT_CADENCE_SD_FLOOR`, log units).
     cadence_weight : float
         The exponent ``w`` (:data:`DEFAULT_CADENCE_WEIGHT`; 1 is plain Bayes).
+    cadence_cap : float or None
+        Largest log-likelihood ratio (nats) the weighted prior may put between
+        two classes (:data:`DEFAULT_CADENCE_CAP`; None = uncapped), so a period
+        never overturns a clear shape decision.
     mirror_styles : sequence of str
         Styles whose gait is left/right symmetric (default none). For an input
         recognised as one of them, every parameter network is also applied
@@ -314,7 +139,16 @@ class MorphableModel(BaseEstimator):
     networks_ : dict of str to dict of str to RBFNetwork
         ``{style: {parameter: network}}``.
     cadence_ : dict of str to (float, float) or None
-        ``{class: (mu, sd)}`` of ``log(period_s)``.
+        ``{class: (mu, sd)}`` of ``log(period_s)`` (refitted by :meth:`calibrate`).
+    span_thresholds_ : dict of str to float
+        The 99th percentiles of the training patterns' ``fit_residual`` and
+        ``correspondence_cost`` (``fit_quality`` 1, see :mod:`vision_motion.model._confidence`).
+    interval_halfwidths_ : dict of str to dict of str to float
+        ``{style: {parameter: h}}``: the 90 % quantile of the networks'
+        leave-one-subject-out residuals over the training examples (``groups`` of :meth:`fit`).
+    calibration_ : dict or None
+        The Platt coefficients of the class probability and the interval
+        scales fitted by :meth:`calibrate` (None: uncalibrated, ``probability`` None).
     lam_, upsample_, lambda_a_ : float, int, float
         The trade-offs the fields and weights were computed with (``lam`` and
         ``upsample`` resolved from None).
@@ -327,7 +161,7 @@ class MorphableModel(BaseEstimator):
                  same_view: float = 0.25, view_scale_deg: float = 25.0, rbf_kernel: str = "thin_plate_spline",
                  rbf_smoothing: float = 1e-3, rbf_epsilon: float = 1.0, solver: str = "CLARABEL", cadence_prior: bool = True,
                  cadence_sd_floor: float = DEFAULT_CADENCE_SD_FLOOR, cadence_weight: float = DEFAULT_CADENCE_WEIGHT,
-                 mirror_styles: Sequence[str] = ()) -> None:
+                 mirror_styles: Sequence[str] = (), cadence_cap: float | None = DEFAULT_CADENCE_CAP) -> None:
         self.lam = lam
         self.upsample = upsample
         self.lambda_a = lambda_a
@@ -344,6 +178,7 @@ class MorphableModel(BaseEstimator):
         self.cadence_sd_floor = cadence_sd_floor
         self.cadence_weight = cadence_weight
         self.mirror_styles = mirror_styles
+        self.cadence_cap = cadence_cap
 
     # ------------------------------------------------------------------ hyper-parameters
 
@@ -360,7 +195,7 @@ class MorphableModel(BaseEstimator):
     # ------------------------------------------------------------------ fitting
 
     def fit(self, patterns: Any, labels: Sequence[str] | None = None, params: Sequence[Mapping[str, float]] | None = None, *,
-            prototypes: Any = None, names: Sequence[str] | None = None, progress: bool = False) -> MorphableModel:
+            prototypes: Any = None, names: Sequence[str] | None = None, progress: bool = False, groups: Sequence[Any] | None = None) -> MorphableModel:
         """Build the model from labelled patterns.
 
         Parameters
@@ -377,6 +212,10 @@ class MorphableModel(BaseEstimator):
             the parameter networks.
         names : sequence of str, optional
             Prototype names (default from label and parameters, e.g. ``walk_az-25_el0``).
+        groups : sequence, optional
+            The subject of each pattern (default: each its own): the networks'
+            held-out residuals (``interval_halfwidths_``) leave out one group
+            without a prototype at a time.
 
         Returns
         -------
@@ -436,8 +275,58 @@ class MorphableModel(BaseEstimator):
         self.proto_weights_ = self.solver_.solve(self.proto_tau_, self.proto_xi_)
         self.networks_ = self._train_networks(tau, xi, labels, params, hp)
         self.cadence_ = fit_cadence(labels, pattern_periods(pats, n), self.classes_, hp["cadence_sd_floor"]) if hp["cadence_prior"] else None
+        groups = list(range(n)) if groups is None else list(groups)
+        if len(groups) != n:
+            raise fail("groups", f"{n} groups (one per pattern)", len(groups))
+        from ._calibrate import loso_residuals, span_of_training
+        from ._confidence import loso_halfwidths
+
+        cost = np.zeros(n)
+        cost[proto_idx] = pb.cost
+        if len(others):
+            cost[others] = ob.cost
+        self.span_thresholds_ = span_of_training(self, field_rows(tau, xi, self.lambda_a_), cost, mask)
+        self.interval_halfwidths_ = loso_halfwidths(loso_residuals(self, X, tau, xi, labels, params, groups, mask, hp))
+        self.calibration_ = None
         self._cache = None
         return self
+
+    def calibrate(self, patterns: Any, labels: Sequence[str] | None = None, params: Sequence[Mapping[str, float]] | None = None, *,
+                  periods: Any = None, refit_cadence: bool = True) -> MorphableModel:
+        """Fit the confidence on held-out patterns: the class probability, the interval scales and (optionally) the cadence prior.
+
+        Parameters
+        ----------
+        patterns : list of Pattern or ndarray, shape (n, N_STEPS, N_MARKERS, 2)
+            Patterns the model was not fitted on, with their true style
+            (``labels``, default ``pattern.label``) and, where known, true
+            parameters (``params``, default ``pattern.params``).
+        periods : array_like, shape (n,), optional
+            Gait periods (s), default the patterns' ``period_s``.
+        refit_cadence : bool
+            Refit the cadence prior of every style with periods here on these
+            patterns (the real variation of cadence), before the calibration.
+
+        Returns
+        -------
+        self
+        """
+        from ._calibrate import calibrate
+
+        self._check_fitted()
+        pats = [patterns] if isinstance(patterns, Pattern) else list(patterns) if isinstance(patterns, (list, tuple)) else None
+        X = _as_points(patterns)
+        labels = self._labels(pats, labels, len(X))
+        params = self._params(pats, params, len(X))
+        per = pattern_periods(pats, len(X)) if periods is None else check_periods(periods, len(X))
+        self.calibration_ = calibrate(self, pats, X, labels, params, per, bool(refit_cadence))
+        self._cache = None
+        return self
+
+    def span_residuals(self, f: Any) -> np.ndarray:
+        """``fit_residual`` (B,) of feature rows (:func:`field_rows`): the eq. 8 fit by all prototypes (:mod:`._confidence`)."""
+        F, M, v, scale = self.span_ls_
+        return span_residuals(np.atleast_2d(np.asarray(f, float)), F, M, v, scale)
 
     def combine_cadence(self, D: np.ndarray, periods: Any, classes: Sequence[str] | None = None) -> np.ndarray:
         """Discrimination functions combined with the cadence prior (:func:`vision_motion.model._cadence.combine_cadence`).
@@ -460,7 +349,11 @@ class MorphableModel(BaseEstimator):
         classes = self.classes_ if classes is None else list(classes)
         D = np.asarray(D, float)
         periods = check_periods(periods, len(D))
-        return combine_cadence(D, periods, getattr(self, "cadence_", None), classes, self._analysis_params()[2])
+        return combine_cadence(D, periods, getattr(self, "cadence_", None), classes, self._analysis_params()[2], self._cadence_cap())
+
+    def _cadence_cap(self) -> float | None:
+        cap = getattr(self, "cadence_cap", DEFAULT_CADENCE_CAP)
+        return None if cap is None else check_number(cap, "cadence_cap", low=0.0)
 
     @staticmethod
     def _labels(pats: list | None, labels: Sequence[str] | None, n: int) -> list[str]:
@@ -512,6 +405,7 @@ class MorphableModel(BaseEstimator):
         for k in self.classes_:
             idx = np.flatnonzero(labels == k)
             self.style_ls_[k] = (idx, *style_ls_operator(F[:, idx]))
+        self.span_ls_ = (F, *style_ls_operator(F), max(float(np.sqrt(np.mean(np.sum(F**2, axis=0)))), 1e-12))
 
     def _style_weights(self, style: str, f: np.ndarray) -> np.ndarray:
         _, M, v = self.style_ls_[style]
@@ -574,29 +468,48 @@ class MorphableModel(BaseEstimator):
         """
         self._check_fitted()
         per = check_periods(periods, None) if periods is not None else None
+        from ._calibrate import symmetry_flags
+
+        pats = [patterns] if isinstance(patterns, Pattern) else list(patterns) if isinstance(patterns, (list, tuple)) else None
+        points = _as_points(patterns)
+        per = pattern_periods(pats, len(points)) if per is None else check_periods(per, len(points))
+        r = self._analyse_arrays(points, per, symmetry_flags(pats, len(points)))
+        conf, out = r["confidence"], []
+        for i in range(len(points)):
+            P = conf["P"]
+            q = float(conf["quality"][i])
+            extra = {"probability": None if P is None else float(P[i].max()),
+                     "probabilities": None if P is None else {k: float(P[i, j]) for j, k in enumerate(r["classes"])},
+                     "fit_residual": float(conf["residual"][i]), "correspondence_cost": float(r["cost"][i]),
+                     "fit_quality": q if np.isfinite(q) else None, "warnings": conf["warnings"][i], **r["intervals"][i]}
+            out.append(AnalysisResult(label=r["labels"][i], scores=r["scores"][i], weights={n: float(c) for n, c in zip(self.names_, r["C"][i])},
+                                      **r["estimates"][i], **extra))
+        return out
+
+    def _analyse_arrays(self, points: np.ndarray, per: np.ndarray, records: list) -> dict[str, Any]:
+        """Everything of :meth:`analyse_batch` as arrays and lists (also what :meth:`calibrate` fits on)."""
         from ..correspondence import correspond_batch
+        from ._calibrate import confidence_rows, intervals
 
         sigma, threshold, weight, mirror_styles = self._analysis_params()
-        pats = [patterns] if isinstance(patterns, Pattern) else list(patterns) if isinstance(patterns, (list, tuple)) else None
-        cb_points = _as_points(patterns)
-        cb = correspond_batch(self.reference_, cb_points, self.lam_, upsample=self.upsample_)
-        per = pattern_periods(pats, len(cb)) if per is None else check_periods(per, len(cb))
+        cb = correspond_batch(self.reference_, points, self.lam_, upsample=self.upsample_)
         C = self.solver_.solve(cb.tau, cb.xi)
         D, classes = discrimination(C, self.proto_weights_, self.labels_, sigma, self.classes_)
-        D = combine_cadence(np.asarray(D, float), per, getattr(self, "cadence_", None), classes, weight)
+        cadence = getattr(self, "cadence_", None)
+        D = combine_cadence(np.asarray(D, float), per, cadence, classes, weight, self._cadence_cap())
         labels = decide(D, classes, threshold)
         f = field_rows(cb.tau, cb.xi, self.lambda_a_)
         mirror = [k for k in mirror_styles if k in self.networks_]
         fm = None
         if mirror:
-            cm = correspond_batch(self.reference_, mirror_body(cb_points), self.lam_, upsample=self.upsample_)
+            cm = correspond_batch(self.reference_, mirror_body(points), self.lam_, upsample=self.upsample_)
             fm = field_rows(cm.tau, cm.xi, self.lambda_a_)
-        out = []
-        for i in range(len(C)):
-            scores = {k: float(D[i, j]) for j, k in enumerate(classes)}
-            est = self._estimate(f[i], scores, None if fm is None else fm[i], threshold, mirror_styles)
-            out.append(AnalysisResult(label=labels[i], scores=scores, weights={n: float(c) for n, c in zip(self.names_, C[i])}, **est))
-        return out
+        conf = confidence_rows(self, D, f, np.asarray(cb.cost, float), cadence_log_likelihood(cadence, per, classes, weight), classes, records)
+        scores = [{k: float(D[i, j]) for j, k in enumerate(classes)} for i in range(len(C))]
+        est = [self._estimate(f[i], scores[i], None if fm is None else fm[i], threshold, mirror_styles) for i in range(len(C))]
+        ivs = [intervals(self, est[i], labels[i], float(conf["quality"][i])) for i in range(len(C))]
+        return {"C": C, "D": D, "classes": classes, "labels": labels, "scores": scores, "estimates": est, "intervals": ivs,
+                "confidence": conf, "cost": np.asarray(cb.cost, float)}
 
     def estimate_from_features(self, f: Any, scores: Mapping[str, float], f_mirror: Any = None) -> dict[str, float | None]:
         """The estimated parameters of one input from its feature row and its class scores.
@@ -650,11 +563,15 @@ class MorphableModel(BaseEstimator):
         """
         pts = _one_pattern(pattern)
         period = pattern_periods([pattern], 1)
-        key = hashlib.sha1(pts.tobytes() + period.tobytes() + repr((self._analysis_params(), getattr(self, "cadence_", None))).encode()).digest()
+        from ._calibrate import symmetry_flags
+
+        state = (self._analysis_params(), self._cadence_cap(), getattr(self, "cadence_", None), getattr(self, "calibration_", None),
+                 symmetry_flags([pattern], 1))
+        key = hashlib.sha1(pts.tobytes() + period.tobytes() + repr(state).encode()).digest()
         cache = getattr(self, "_cache", None)
         if cache is not None and cache[0] == key:
             return cache[1]
-        res = self.analyse_batch(pts[None], periods=period)[0]
+        res = self.analyse_batch([pattern] if isinstance(pattern, Pattern) else pts[None], periods=period)[0]
         self._cache = (key, res)
         return res
 
@@ -754,15 +671,3 @@ class MorphableModel(BaseEstimator):
         from ._persist import save_model
 
         return save_model(self, path)
-
-
-def _fit_network(X: np.ndarray, y: np.ndarray, style: str, name: str, hp: Mapping[str, Any]) -> RBFNetwork:
-    """An RBF network from style weights to one parameter; a gaussian network where the configured kernel cannot fit."""
-    net = RBFNetwork(kernel=hp["rbf_kernel"], smoothing=hp["rbf_smoothing"], epsilon=hp["rbf_epsilon"])
-    try:
-        return net.fit(X, y)
-    except InputError as exc:
-        log.info("network %s/%s: %s; using a gaussian network", style, name, exc)
-        d = np.sqrt(((X[:, None] - X[None]) ** 2).sum(-1))
-        eps = 1.0 / max(float(np.median(d[d > 0])) if (d > 0).any() else 1.0, 1e-12)
-        return RBFNetwork(kernel="gaussian", smoothing=hp["rbf_smoothing"], epsilon=eps, degree=-1).fit(X, y)

@@ -26,7 +26,10 @@ MODEL_SCHEMA_VERSION: int = 1
 """Version of the model folder layout written by :func:`save_model`.
 The cadence prior was added compatibly: ``"cadence"`` in model.json (per class
 ``mu_log_period_s``, ``sd_log_period_s``, or null) and its hyper-parameters; a
-folder written before it loads with no prior (``D_k`` exactly as in eq. 10)."""
+folder written before it loads with no prior (``D_k`` exactly as in eq. 10).
+So was the confidence: ``"confidence"`` in model.json (``span_thresholds``,
+``interval_halfwidths``, ``calibration``); a folder without it loads with
+no fit quality, intervals or probability."""
 
 MODEL_FORMAT = "vision_motion.model"
 JSON_NAME = "model.json"
@@ -72,6 +75,9 @@ def save_model(model: MorphableModel, path: str | os.PathLike) -> Path:
         "classes": model.classes_, "networks": nets, "reference_meta": dict(model.reference_.meta),
         "n_steps": N_STEPS, "n_markers": N_MARKERS,
         "cadence": None if model.cadence_ is None else {k: {"mu_log_period_s": m, "sd_log_period_s": sd} for k, (m, sd) in model.cadence_.items()},
+        "confidence": {"span_thresholds": getattr(model, "span_thresholds_", None),
+                       "interval_halfwidths": getattr(model, "interval_halfwidths_", None),
+                       "calibration": getattr(model, "calibration_", None)},
     }
     tmp = parent / f".{target.name}.partial-{uuid.uuid4().hex[:8]}"
     tmp.mkdir()
@@ -119,6 +125,12 @@ def _from_saved(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> 
                                        or not all(np.isfinite(m) and s > 0 for m, s in model.cadence_.values())):
         raise ValueError("cadence prior does not match the classes")
     model._build_operators(hp["solver"])
+    conf = header.get("confidence") or {}  # files from before the confidence have none: no fit quality, intervals or probability
+    thr = conf.get("span_thresholds")
+    model.span_thresholds_ = None if thr is None else {str(k): float(v) for k, v in thr.items()}
+    hw = conf.get("interval_halfwidths")
+    model.interval_halfwidths_ = {} if hw is None else {str(k): {str(n): float(h) for n, h in d.items()} for k, d in hw.items()}
+    model.calibration_ = conf.get("calibration")
     model.networks_ = {}
     for k, d in header["networks"].items():
         if k not in model.classes_:

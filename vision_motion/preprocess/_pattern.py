@@ -384,4 +384,6 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
         period (< ``MIN_CYCLES`` cycles), bad ``order``/``cycles``.
     """
     cf = fit_cycle(traj, order=order, cycles=cycles, period_frames=period_frames)
-    return pattern_from_cycle(cf, align_phase(cf.fit, reference))
+    pattern = pattern_from_cycle(cf, align_phase(cf.fit, reference))
+    check = traj.meta.get("symmetry_check")  # the symmetric rebuild's record (vision_motion.symmetry.symmetry_check), for the model
+    return pattern if check is None else pattern.replace(meta={**pattern.meta, "symmetry_check": check})

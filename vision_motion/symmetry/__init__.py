@@ -44,7 +44,9 @@ This stage uses :mod:`vision_motion.gaps` (interpolation) and
 :mod:`vision_motion.periodic` (the period); ``gaps`` never uses it.
 
 The relation assumes a symmetric gait; a limp (one leg slower) breaks it, so
-the reconstruction is only as good as the gait is symmetric.
+the reconstruction is only as good as the gait is symmetric:
+:func:`symmetry_check` measures the visible partners' asymmetry before the
+rebuild and records it (``meta[SYMMETRY_CHECK_KEY]``) for the model's confidence.
 """
 from __future__ import annotations
 
@@ -55,6 +57,7 @@ from ._common import (DELAY_GAIN, DELAY_ORDER, HIP_PREDICTORS, HIP_PRIOR, HIP_RI
                       SCALE_DEGREE, check_recoverable, estimate_period, lateral_half_widths, needs_partner, recoverable)
 from ._hip import (HIP_MAX_GAP_CYCLES, HIP_PROBES, fill_hip, fill_hip_and_period, hip_gaps, hip_predictors, regress_hip,
                    regression_validates)
+from ._check import ASYMMETRY_THRESHOLD, CHECK_MIN_CYCLES, SYMMETRY_CHECK_KEY, gait_asymmetry, symmetry_check
 from ._partner import delay_series, fill_from_partner, fit_delay, partner_prediction
 
 __all__ = ["HEAD", "HIP", "LATERAL", "MIN_FRACTION", "MAX_GAP_CYCLES", "INTERPOLATE_MAX_FRAMES", "MIN_OFFSET_FRAMES",
@@ -62,4 +65,5 @@ __all__ = ["HEAD", "HIP", "LATERAL", "MIN_FRACTION", "MAX_GAP_CYCLES", "INTERPOL
            "PERIOD_MIN_VISIBLE", "HIP_PREDICTORS", "HIP_PRIOR", "HIP_RIDGE", "HIP_WINDOW_CYCLES", "MIN_HIP_FRAMES",
            "SCALE_DEGREE", "HIP_MAX_GAP_CYCLES", "HIP_PROBES", "recoverable", "check_recoverable", "needs_partner",
            "estimate_period", "lateral_half_widths", "partner_prediction", "delay_series", "fit_delay", "fill_from_partner",
-           "hip_gaps", "hip_predictors", "regression_validates", "regress_hip", "fill_hip_and_period", "fill_hip"]
+           "hip_gaps", "hip_predictors", "regression_validates", "regress_hip", "fill_hip_and_period", "fill_hip",
+           "SYMMETRY_CHECK_KEY", "ASYMMETRY_THRESHOLD", "CHECK_MIN_CYCLES", "gait_asymmetry", "symmetry_check"]

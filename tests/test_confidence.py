@@ -1,0 +1,124 @@
+"""The confidence of a result: fit quality, calibrated probability, intervals, the capped cadence prior (model._confidence, _calibrate)."""
+import json
+
+import numpy as np
+import pytest
+
+from vision_motion import model as mm
+from vision_motion.model import _confidence as cf
+from vision_motion.walker import walker_pattern
+
+
+@pytest.fixture(scope="module")
+def small():
+    """Walk and run prototypes at three views; network examples on a grid and population members (own groups)."""
+    pats, proto, groups = [], [], []
+    for s in ("walk", "run"):
+        for d in (-30.0, 0.0, 30.0):
+            pats.append(walker_pattern(s, azimuth=d).replace(params={"direction_deg": d}))
+            proto.append(True)
+            groups.append("canonical")
+        for d in (-30.0, -15.0, 0.0, 15.0, 30.0):
+            pats.append(walker_pattern(s, azimuth=d).replace(params={"direction_deg": d}))
+            proto.append(False)
+            groups.append("canonical")
+        for k, d in enumerate((-25.0, -8.0, 8.0, 25.0)):
+            pats.append(walker_pattern(s, azimuth=d, random_state=50 + k).replace(params={"direction_deg": d}))
+            proto.append(False)
+            groups.append(f"seed{50 + k}")
+    return mm.MorphableModel(mirror_styles=("walk", "run")).fit(pats, prototypes=np.array(proto), groups=groups)
+
+
+def _held_out(n=3, seed=200):
+    return [walker_pattern(s, azimuth=d, random_state=seed + i).replace(label=s, params={"direction_deg": d})
+            for i, (s, d) in enumerate((s, d) for s in ("walk", "run") for d in np.linspace(-20.0, 20.0, n))]
+
+
+def test_fit_time_span_and_held_out_halfwidths(small):
+    assert set(small.span_thresholds_) == {"fit_residual", "correspondence_cost"}
+    assert all(v > 0 for v in small.span_thresholds_.values())
+    # only the population members (groups without a prototype) are left out
+    assert set(small.interval_halfwidths_) == {"walk", "run"}
+    assert 0 < small.interval_halfwidths_["walk"]["direction_deg"] < 10
+    assert small.calibration_ is None
+
+
+def test_uncalibrated_result_has_quality_and_intervals_but_no_probability(small):
+    res = small.analyse(walker_pattern("walk", azimuth=12.0, random_state=9))
+    assert res.probability is None and res.probabilities is None
+    assert res.fit_residual >= 0 and res.correspondence_cost >= 0 and res.fit_quality == pytest.approx(max(
+        res.fit_residual / small.span_thresholds_["fit_residual"], res.correspondence_cost / small.span_thresholds_["correspondence_cost"]))
+    lo, hi = res.direction_deg_interval
+    assert lo < res.direction_deg < hi
+    assert res.elevation_deg_interval is None and res.march_degree_interval is None  # no estimate, no interval
+    assert res.warnings == ()
+
+
+def test_calibrate_then_save_and_load(small, tmp_path):
+    import copy
+
+    m = copy.deepcopy(small).calibrate(_held_out())
+    cal = m.calibration_
+    assert len(cal["platt"]) == 1 + len(cf.FEATURES) and cal["features"] == list(cf.FEATURES)
+    assert set(cal["interval_scale"]) == {"direction_deg", "azimuth_deg"} or set(cal["interval_scale"]) == {"direction_deg"}
+    res = m.analyse(walker_pattern("run", azimuth=-10.0, random_state=7))
+    assert 0.5 < res.probability < 1.0  # Laplace's pseudo-counts: never exactly 1
+    assert sum(res.probabilities.values()) == pytest.approx(1.0) and res.probabilities["run"] == res.probability
+    d = res.to_dict()
+    assert json.loads(json.dumps(d)) == d
+    back = mm.load_model(m.save(tmp_path / "m"))
+    assert back.calibration_ == json.loads(json.dumps(cal)) and back.span_thresholds_ == m.span_thresholds_
+    assert back.interval_halfwidths_ == m.interval_halfwidths_
+    again = back.analyse(walker_pattern("run", azimuth=-10.0, random_state=7))
+    assert again.probability == pytest.approx(res.probability, abs=1e-9)
+    assert again.direction_deg_interval == pytest.approx(res.direction_deg_interval, abs=1e-6)
+
+
+def test_platt_learns_that_low_margins_are_wrong():
+    rng = np.random.default_rng(0)
+    x = rng.uniform(0, 4, 400)
+    correct = rng.uniform(size=400) < 1 / (1 + np.exp(-(2 * x - 3)))
+    X = np.column_stack([x, np.zeros((400, 3))])
+    th = cf.fit_platt(X, correct)
+    assert th[1] > 1.0 and th[0] < -1.0 and np.allclose(th[2:], 0.0, atol=1e-6)
+    D = np.array([[0.9, 0.1, 0.0], [0.2, 0.7, 0.1]])
+    P = cf.class_probabilities(D, X[:2], th)
+    np.testing.assert_allclose(P.sum(1), 1.0)
+    assert list(P.argmax(1)) == [0, 1]
+
+
+def test_interval_scale_reaches_the_nominal_coverage():
+    rng = np.random.default_rng(1)
+    err = rng.normal(0.0, 3.0, 2000)
+    s, g = cf.fit_interval_scale(err, np.full(2000, 1.0), np.full(2000, 0.5))
+    assert np.mean(np.abs(err) <= s) == pytest.approx(cf.INTERVAL_LEVEL, abs=0.01) and g == 0.0
+    assert cf.interval_halfwidth(2.0, 3.0, 1.5, 1.0) == pytest.approx(9.0)
+    assert cf.interval_halfwidth(2.0, 0.5, 1.5, 1.0) == pytest.approx(3.0)  # never narrowed inside the span
+
+
+def test_expected_calibration_error():
+    assert cf.expected_calibration_error([0.9] * 10, [1] * 9 + [0]) == pytest.approx(0.0)
+    assert cf.expected_calibration_error([1.0] * 4, [1, 0, 1, 0]) == pytest.approx(0.5)
+
+
+def test_capped_cadence_prior_never_overturns_a_clear_shape_decision():
+    cad = {"run": (np.log(0.71), 0.08), "walk": (np.log(1.1), 0.08)}
+    D = np.array([[0.05, 0.95], [0.5, 0.5]])  # walk clearly by shape; a tie
+    per = mm.check_periods([0.7, 0.7], 2)
+    free = mm.combine_cadence(D, per, cad, ["run", "walk"], 3.0)
+    capped = mm.combine_cadence(D, per, cad, ["run", "walk"], 3.0, cap=2.0)
+    assert free[0].argmax() == 0  # uncapped, a run's period overturns the clear walk
+    assert capped[0].argmax() == 1 and capped[0, 0] == pytest.approx(0.05 / (0.05 + 0.95 * np.exp(-2.0)))
+    assert capped[1].argmax() == 0  # an ambiguous shape still follows the cadence
+
+
+def test_symmetry_doubt_turns_into_a_warning(small):
+    from vision_motion.model import _calibrate
+
+    p = walker_pattern("walk", azimuth=12.0, random_state=9)
+    rec = {"rebuilt": ["left_knee"], "checked": False, "asymmetry": None, "asymmetric": False, "pairs": 0, "time_warped": False}
+    res = small.analyse(p.replace(meta={**p.meta, _calibrate.SYMMETRY_KEY: rec}))
+    assert len(res.warnings) == 1 and "left_knee" in res.warnings[0] and "symmetric" in res.warnings[0]
+    assert _calibrate.symmetry_doubt({**rec, "checked": True}) is None
+    assert "asymmetrically" in _calibrate.symmetry_doubt({**rec, "checked": True, "asymmetric": True, "asymmetry": 0.4})
+    assert _calibrate.symmetry_doubt({**rec, "time_warped": True}) is None

@@ -1,0 +1,204 @@
+"""The confidence stage of :class:`MorphableModel`: fit-time span and held-out residuals, calibration, per-result confidence.
+
+The pure formulas are in :mod:`._confidence`; this module applies them to a
+model's fitted attributes (``span_thresholds_``, ``interval_halfwidths_``,
+``calibration_``), see :meth:`MorphableModel.calibrate`.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .._log import get_logger
+from ._confidence import (FEATURES, class_probabilities, fit_interval_scale, fit_platt, fit_quality, interval_halfwidth,
+                          platt_features)
+from ._result import ESTIMATED_PARAMS
+
+log = get_logger(__name__)
+
+SYMMETRY_KEY: str = "symmetry_check"
+"""Key of ``Pattern.meta`` where the pipeline records whether a hidden side was rebuilt by symmetry
+(:func:`vision_motion.symmetry.symmetry_check`): ``rebuilt`` (markers), ``checked``, ``asymmetric``, ``asymmetry``."""
+
+SPAN_WARNING = ("outside the model's span: the prototypes explain this pattern worse than {share} of the training "
+                "patterns (fit quality {q:.2f} > 1); the label and estimates may be wrong")
+SYMMETRY_WARNING = ("the hidden side ({markers}) was rebuilt assuming a symmetric gait, but {why}: a limp may read as "
+                    "a walk; confidence lowered")
+
+
+def symmetry_flags(pats: list | None, n: int) -> list[dict[str, Any] | None]:
+    """The :data:`SYMMETRY_KEY` record of each Pattern input (None for arrays or patterns without one)."""
+    if pats is None:
+        return [None] * n
+    out = []
+    for p in pats:
+        meta = getattr(p, "meta", None)
+        rec = meta.get(SYMMETRY_KEY) if isinstance(meta, Mapping) else None
+        out.append(rec if isinstance(rec, Mapping) else None)
+    return out
+
+
+def symmetry_doubt(rec: Mapping[str, Any] | None) -> str | None:
+    """Why a symmetric rebuild is doubtful (the warning's reason), or None when nothing was rebuilt or the gait was found symmetric."""
+    if not rec or not rec.get("rebuilt"):
+        return None
+    if rec.get("asymmetric"):
+        return f"the visible partners move asymmetrically (asymmetry {float(rec.get('asymmetry', float('nan'))):.2f})"
+    if rec.get("time_warped"):
+        return None
+    if not rec.get("checked", True):
+        return "too few frames show both partners to check that the gait is symmetric"
+    return None
+
+
+def span_of_training(model: Any, f: np.ndarray, cost: np.ndarray, proto_mask: np.ndarray) -> dict[str, float]:
+    """``span_thresholds_`` from the training patterns' residuals and costs (the network examples; all when there are none)."""
+    from ._confidence import span_thresholds
+
+    use = ~proto_mask if (~proto_mask).any() else np.ones(len(f), bool)
+    res = model.span_residuals(f[use])
+    return span_thresholds(res, np.asarray(cost, float)[use])
+
+
+def loso_residuals(model: Any, X: np.ndarray, tau: np.ndarray, xi: np.ndarray, labels: Sequence[str],
+                   params: Sequence[Mapping[str, float]], groups: Sequence[Any], proto_mask: np.ndarray,
+                   hp: Mapping[str, Any]) -> dict[str, dict[str, list[float]]]:
+    """Held-out residuals of every style's networks: each group without a prototype left out, the network refitted, its patterns predicted.
+
+    The prediction is the model's own (the mirror-image average for ``mirror_styles``).
+    """
+    from ..correspondence import correspond_batch
+    from ._pieces import MIRROR_SIGNS, _fit_network, field_rows, mirror_body
+
+    f = field_rows(tau, xi, model.lambda_a_)
+    labels_a = np.asarray(labels)
+    groups_a = np.asarray([str(g) for g in groups])
+    proto_groups = set(groups_a[proto_mask])
+    held = np.array([g not in proto_groups for g in groups_a])
+    mirror = set(hp["mirror_styles"])
+    out: dict[str, dict[str, list[float]]] = {}
+    for k, nets in model.networks_.items():
+        rows = np.flatnonzero(labels_a == k)
+        test_rows = rows[held[rows]]
+        if not len(test_rows):
+            continue
+        Xk = model._style_weights(k, f[rows])
+        pos = {r: i for i, r in enumerate(rows)}
+        Xm = None
+        if k in mirror:
+            cm = correspond_batch(model.reference_, mirror_body(X[test_rows]), model.lam_, upsample=model.upsample_)
+            Xm = dict(zip(test_rows, model._style_weights(k, field_rows(cm.tau, cm.xi, model.lambda_a_))))
+        for name in nets:
+            have = np.array([name in params[r] for r in rows])
+            y = np.array([params[r].get(name, np.nan) for r in rows])
+            res = []
+            for g in sorted(set(groups_a[test_rows])):
+                out_g = np.array([groups_a[r] == g for r in rows])
+                train = have & ~out_g
+                if train.sum() < 3 or np.ptp(y[train]) <= 0:
+                    continue
+                net = _fit_network(Xk[train], y[train], k, name, hp)
+                for r in rows[out_g & have]:
+                    e = float(net.predict(Xk[pos[r]]))
+                    if Xm is not None:
+                        e = 0.5 * (e + MIRROR_SIGNS[name] * float(net.predict(Xm[r])))
+                    res.append(e - float(params[r][name]))
+            if res:
+                out.setdefault(k, {})[name] = res
+    return out
+
+
+def confidence_rows(model: Any, D: np.ndarray, f: np.ndarray, cost: np.ndarray, cad_ll: np.ndarray | None,
+                    classes: Sequence[str], records: Sequence[Mapping[str, Any] | None]) -> dict[str, Any]:
+    """Per-row arrays of the confidence: residual, quality, Platt features, probabilities, flags, warnings."""
+    thr = getattr(model, "span_thresholds_", None)
+    res = model.span_residuals(f)
+    quality = fit_quality(res, cost, thr) if thr else np.full(len(D), np.nan)
+    top = [classes[j] for j in D.argmax(axis=1)]
+    symmetric = set(model._analysis_params()[3])
+    doubts = [symmetry_doubt(r) for r in records]
+    flags = np.array([d is not None and t in symmetric for d, t in zip(doubts, top)])
+    X = platt_features(D, np.where(np.isfinite(quality), quality, 1.0), cad_ll, flags)
+    cal = getattr(model, "calibration_", None)
+    P = class_probabilities(D, X, None if not cal else cal["platt"]) if cal else None
+    warnings = []
+    for i in range(len(D)):
+        w = []
+        if np.isfinite(quality[i]) and quality[i] > 1.0:
+            w.append(SPAN_WARNING.format(share=f"{100 * 0.99:.0f} %", q=float(quality[i])))
+        if doubts[i] is not None:
+            rec = records[i] or {}
+            w.append(SYMMETRY_WARNING.format(markers=", ".join(rec.get("rebuilt", [])), why=doubts[i]))
+        warnings.append(tuple(w))
+    return {"residual": res, "quality": quality, "X": X, "P": P, "flags": flags, "warnings": warnings}
+
+
+def unscaled_halfwidth(model: Any, label: str, name: str) -> float | None:
+    """``h_kp`` of a label (the widest style's for ``"unknown"`` or a style without one)."""
+    hw = getattr(model, "interval_halfwidths_", None) or {}
+    if name in hw.get(label, {}):
+        return hw[label][name]
+    hs = [d[name] for d in hw.values() if name in d]
+    return max(hs) if hs else None
+
+
+def intervals(model: Any, est: Mapping[str, float | None], label: str, quality: float) -> dict[str, list[float] | None]:
+    """``{param_interval: [lo, hi] or None}`` of one result (see :mod:`._confidence`)."""
+    cal = getattr(model, "calibration_", None) or {}
+    scale, expo = cal.get("interval_scale", {}), cal.get("interval_exponent", {})
+    out: dict[str, list[float] | None] = {}
+    for name in ESTIMATED_PARAMS:
+        v = est.get(name)
+        half = None if v is None else interval_halfwidth(unscaled_halfwidth(model, label, name), quality,
+                                                         float(scale.get(name, 1.0)), float(expo.get(name, 1.0)))
+        out[f"{name}_interval"] = None if half is None else [float(v - half), float(v + half)]
+    return out
+
+
+def calibrate(model: Any, pats: list, points: np.ndarray, labels: Sequence[str], params: Sequence[Mapping[str, float]],
+              periods: np.ndarray, refit_cadence: bool) -> dict[str, Any]:
+    """Fit ``calibration_`` (and, with ``refit_cadence``, ``cadence_``) on held-out patterns; returns the calibration record."""
+    from ._cadence import fit_cadence
+
+    hp = model.hyper_
+    if refit_cadence and hp["cadence_prior"] and np.isfinite(periods).any():
+        old = dict(model.cadence_ or {})
+        new = fit_cadence_partial(labels, periods, model.classes_, hp["cadence_sd_floor"], fit_cadence)
+        model.cadence_ = {k: new.get(k, old.get(k)) for k in model.classes_} if all(k in new or k in old for k in model.classes_) else None
+    model.calibration_ = None
+    inner = model._analyse_arrays(points, periods, symmetry_flags(pats, len(points)))
+    D, classes, conf = inner["D"], inner["classes"], inner["confidence"]
+    truth = np.array([classes.index(s) if s in classes else -1 for s in labels])
+    correct = D.argmax(axis=1) == truth
+    theta = fit_platt(conf["X"], correct)
+    scale, expo = {}, {}
+    for name in ESTIMATED_PARAMS:
+        err, h, q = [], [], []
+        for i, est in enumerate(inner["estimates"]):
+            if est.get(name) is None or name not in params[i]:
+                continue
+            hh = unscaled_halfwidth(model, inner["labels"][i], name)
+            if hh is None:
+                continue
+            err.append(est[name] - params[i][name])
+            h.append(hh)
+            q.append(conf["quality"][i])
+        if err:
+            scale[name], expo[name] = fit_interval_scale(np.array(err), np.array(h), np.array(q))
+    rec = {"platt": [float(t) for t in theta], "features": list(FEATURES), "interval_scale": scale, "interval_exponent": expo,
+           "n_patterns": int(len(points)), "accuracy": float(correct.mean()) if len(correct) else None}
+    log.info("calibrated on %d patterns (top-class accuracy %.3f): platt %s", len(points), rec["accuracy"] or 0.0, rec["platt"])
+    return rec
+
+
+def fit_cadence_partial(labels: Sequence[str], periods: np.ndarray, classes: Sequence[str], sd_floor: float, fit_cadence: Any) -> dict[str, tuple[float, float]]:
+    """The cadence prior of every class that has a period in ``labels`` / ``periods`` (the others left out)."""
+    labels_a = np.asarray(labels)
+    out = {}
+    for k in classes:
+        sel = (labels_a == k) & np.isfinite(periods)
+        if sel.any():
+            out.update(fit_cadence(list(labels_a[sel]), periods[sel], [k], sd_floor) or {})
+    return out

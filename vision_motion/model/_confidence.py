@@ -1,0 +1,222 @@
+"""The confidence of a result as pure functions: fit quality, calibrated class probability, parameter intervals.
+
+Beyond the paper, whose ``D_k`` (eq. 10) are near 1 for most inputs, right or
+wrong. Three figures, each fitted on data the model was not built from:
+
+- *fit quality*: the relative residual of the eq. 8 fit (the pattern's
+  correspondence field against the affine span of the prototypes' fields,
+  divided by the prototypes' RMS field norm, :func:`span_residuals`) and the
+  correspondence cost against the reference; each divided by its
+  :data:`SPAN_QUANTILE` quantile over the training patterns
+  (:func:`span_thresholds`), the larger of the two ratios is ``fit_quality``
+  (above 1: outside the model's span, :func:`fit_quality`).
+- *class probability*: top-label Platt scaling on held-out patterns
+  (:func:`fit_platt`): the probability that the top class is right is
+  ``sigmoid(theta . x)`` of the features of :func:`platt_features` (the
+  log-odds of the top ``D_k``, ``log fit_quality``, how much the cadence
+  alone prefers another class, and a flag for a hidden side rebuilt by
+  symmetry on an asymmetric gait); the other classes share the rest in
+  proportion to ``D_k ** (1 / OTHERS_TEMPERATURE)`` (:func:`class_probabilities`).
+- *parameter intervals*: :data:`INTERVAL_LEVEL` intervals
+  ``estimate -+ s_p h_kp max(1, fit_quality) ** g`` with ``h_kp`` the
+  quantile of the leave-one-subject-out residuals of style ``k``'s network for
+  parameter ``p`` over the training population (:func:`loso_halfwidths`) and
+  ``s_p``, ``g`` fitted on held-out patterns so that the intervals cover the
+  truth at the nominal level (:func:`fit_interval_scale`).
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+SPAN_QUANTILE: float = 0.99
+"""Quantile of the training patterns' residual and correspondence cost that bounds the model's span."""
+
+INTERVAL_LEVEL: float = 0.9
+"""Nominal coverage of the parameter intervals."""
+
+OTHERS_TEMPERATURE: float = 10.0
+"""Temperature of the ``D_k`` that share the probability left by the top class."""
+
+FEATURES: tuple[str, ...] = ("log_odds", "log_fit_quality", "cadence_disagreement", "symmetry_assumed")
+"""Names of the Platt features (:func:`platt_features`), in order, after the intercept."""
+
+PLATT_RIDGE: float = 1e-2
+"""Ridge on the Platt coefficients (not the intercept): keeps an unused feature at 0."""
+
+INTERVAL_EXPONENTS: tuple[float, ...] = (0.0, 0.5, 1.0)
+"""Candidate exponents ``g`` of the fit-quality widening of the intervals."""
+
+_LOG_TINY = np.log(1e-300)
+
+
+def span_residuals(f: np.ndarray, F: np.ndarray, M: np.ndarray, v: np.ndarray, scale: float) -> np.ndarray:
+    """Relative residual (B,) of the affine least-squares fit (eq. 8, ``sum c = 1``) of feature rows by the prototypes.
+
+    Parameters
+    ----------
+    f : ndarray, shape (B, n_features)
+    F : ndarray, shape (n_features, P)
+        The prototypes' features.
+    M, v : ndarray
+        :func:`~vision_motion.model.style_ls_operator` of ``F``.
+    scale : float
+        RMS norm of the prototypes' features (the residual's unit).
+    """
+    c = f @ M.T + v
+    return np.linalg.norm(f - c @ F.T, axis=1) / scale
+
+
+def span_thresholds(residual: np.ndarray, cost: np.ndarray, quantile: float = SPAN_QUANTILE) -> dict[str, float]:
+    """``{"fit_residual": q_r, "correspondence_cost": q_c}``: the ``quantile`` of each over the training patterns (floored)."""
+    def q(x: np.ndarray) -> float:
+        x = np.asarray(x, float)
+        x = x[np.isfinite(x)]
+        return max(float(np.quantile(x, quantile)) if x.size else 1.0, 1e-9)
+
+    return {"fit_residual": q(residual), "correspondence_cost": q(cost)}
+
+
+def fit_quality(residual: np.ndarray, cost: np.ndarray, thresholds: Mapping[str, float]) -> np.ndarray:
+    """The larger of ``residual / threshold`` and ``cost / threshold`` (B,): above 1 = outside the model's span."""
+    return np.maximum(np.asarray(residual, float) / thresholds["fit_residual"], np.asarray(cost, float) / thresholds["correspondence_cost"])
+
+
+def platt_features(D: np.ndarray, quality: np.ndarray, cadence_ll: np.ndarray | None, flags: np.ndarray) -> np.ndarray:
+    """Features (B, len(FEATURES)) of the top class's probability of being right.
+
+    Parameters
+    ----------
+    D : ndarray, shape (B, K)
+        Discrimination functions with the (capped) cadence prior; rows sum to 1.
+    quality : ndarray, shape (B,)
+        :func:`fit_quality`.
+    cadence_ll : ndarray, shape (B, K) or None
+        Weighted, uncapped cadence log-likelihoods (None = no prior or no periods).
+    flags : ndarray of bool, shape (B,)
+        A hidden side rebuilt by symmetry on a gait found asymmetric (or not checkable).
+    """
+    from scipy.special import logsumexp
+
+    logD = np.log(np.clip(D, 1e-300, 1.0))
+    top = D.argmax(axis=1)
+    rows = np.arange(len(D))
+    others = np.where(np.arange(D.shape[1])[None] == top[:, None], -np.inf, logD)
+    lse = logsumexp(others, axis=1) if D.shape[1] > 1 else np.full(len(D), _LOG_TINY)
+    log_odds = np.clip(logD[rows, top] - np.maximum(lse, _LOG_TINY), -40.0, 40.0) / 10.0
+    lq = np.clip(np.log(np.maximum(np.asarray(quality, float), 1e-3)), -3.0, 3.0)
+    if cadence_ll is None:
+        dis = np.zeros(len(D))
+    else:
+        dis = np.clip(cadence_ll.max(axis=1) - cadence_ll[rows, top], 0.0, 20.0) / 10.0
+    return np.column_stack([log_odds, lq, dis, np.asarray(flags, float)])
+
+
+def _sigmoid(z: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + np.tanh(0.5 * z))
+
+
+def fit_platt(X: np.ndarray, correct: np.ndarray, ridge: float = PLATT_RIDGE) -> np.ndarray:
+    """Coefficients ``theta`` (1 + n_features,) of ``P(top class right) = sigmoid(theta_0 + theta . x)`` by penalised maximum likelihood."""
+    from scipy.optimize import minimize
+
+    # one pseudo-observation right and one wrong at the mean features (Laplace's rule): a calibration set
+    # without a wrong answer cannot give probability 1
+    X = np.asarray(X, float)
+    xm = X.mean(axis=0) if len(X) else np.zeros(X.shape[1])
+    X1 = np.column_stack([np.ones(len(X) + 2), np.vstack([X, xm, xm])])
+    y = np.r_[np.asarray(correct, float), 1.0, 0.0]
+    pen = np.r_[0.0, np.full(X.shape[1], ridge)]
+
+    def nll(th: np.ndarray) -> tuple[float, np.ndarray]:
+        z = X1 @ th
+        ll = y * -np.logaddexp(0.0, -z) + (1 - y) * -np.logaddexp(0.0, z)
+        g = X1.T @ (_sigmoid(z) - y)
+        return float(-ll.sum() + (pen * th**2).sum()), g + 2 * pen * th
+
+    th0 = np.zeros(X1.shape[1])
+    th0[0] = np.log(y.sum() / (len(y) - y.sum()))
+    res = minimize(nll, th0, jac=True, method="L-BFGS-B")
+    return np.asarray(res.x, float)
+
+
+def class_probabilities(D: np.ndarray, X: np.ndarray, theta: Sequence[float] | None) -> np.ndarray:
+    """Calibrated class probabilities (B, K): the top class gets ``sigmoid(theta . [1, x])``, the others share the rest.
+
+    With ``theta`` None (an uncalibrated model) the rows of ``D``.
+    """
+    if theta is None:
+        return np.array(D, float)
+    th = np.asarray(theta, float)
+    p_top = _sigmoid(th[0] + X @ th[1:])
+    top = D.argmax(axis=1)
+    rows = np.arange(len(D))
+    w = np.clip(D, 1e-300, 1.0) ** (1.0 / OTHERS_TEMPERATURE)
+    w[rows, top] = 0.0
+    tot = w.sum(axis=1, keepdims=True)
+    share = np.where(tot > 0, w / np.where(tot > 0, tot, 1.0), 0.0)
+    P = share * (1.0 - p_top)[:, None]
+    P[rows, top] = p_top
+    if D.shape[1] == 1:
+        P[:, 0] = 1.0
+    return P
+
+
+def loso_halfwidths(residuals: Mapping[str, Mapping[str, Sequence[float]]], level: float = INTERVAL_LEVEL) -> dict[str, dict[str, float]]:
+    """``{style: {param: h}}``: the ``level`` quantile of the absolute held-out residuals (styles/params with any)."""
+    out: dict[str, dict[str, float]] = {}
+    for k, d in residuals.items():
+        for name, r in d.items():
+            r = np.abs(np.asarray(r, float))
+            r = r[np.isfinite(r)]
+            if r.size:
+                out.setdefault(k, {})[name] = float(np.quantile(r, level))
+    return out
+
+
+def interval_halfwidth(h: float | None, quality: float, scale: float, exponent: float) -> float | None:
+    """``scale * h * max(1, quality) ** exponent`` (None when ``h`` is None)."""
+    if h is None or not np.isfinite(quality):
+        return None if h is None else float(scale * h)
+    return float(scale * h * max(1.0, float(quality)) ** exponent)
+
+
+def fit_interval_scale(errors: np.ndarray, h: np.ndarray, quality: np.ndarray, level: float = INTERVAL_LEVEL,
+                       exponents: Sequence[float] = INTERVAL_EXPONENTS) -> tuple[float, float]:
+    """``(scale, exponent)`` for which the intervals cover ``level`` of the held-out ``errors`` with the smallest median width.
+
+    Parameters
+    ----------
+    errors : ndarray, shape (n,)
+        Estimate minus truth on held-out patterns.
+    h : ndarray, shape (n,)
+        The unscaled half-widths ``h_kp`` of each pattern's style and parameter.
+    quality : ndarray, shape (n,)
+        Their :func:`fit_quality`.
+    """
+    e = np.abs(np.asarray(errors, float))
+    h = np.asarray(h, float)
+    qf = np.maximum(1.0, np.asarray(quality, float))
+    ok = np.isfinite(e) & np.isfinite(h) & (h > 0) & np.isfinite(qf)
+    if not ok.any():
+        return 1.0, 0.0
+    best = None
+    for g in exponents:
+        base = h[ok] * qf[ok] ** g
+        s = float(np.quantile(e[ok] / base, level))
+        width = float(np.median(s * base))
+        if best is None or width < best[0] - 1e-12:
+            best = (width, s, float(g))
+    return max(best[1], 1e-6), best[2]
+
+
+def expected_calibration_error(p: Any, correct: Any, bins: int = 10) -> float:
+    """Top-label expected calibration error: the |accuracy - mean probability| of equal-width bins, weighted by their share."""
+    p = np.asarray(p, float)
+    y = np.asarray(correct, float)
+    if not p.size:
+        return float("nan")
+    idx = np.minimum((p * bins).astype(int), bins - 1)
+    return float(sum(abs(y[idx == b].mean() - p[idx == b].mean()) * (idx == b).mean() for b in range(bins) if (idx == b).any()))
