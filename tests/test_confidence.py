@@ -84,7 +84,7 @@ def test_platt_learns_that_low_margins_are_wrong():
     D = np.array([[0.9, 0.1, 0.0], [0.2, 0.7, 0.1]])
     P = cf.class_probabilities(D, X[:2], th)
     np.testing.assert_allclose(P.sum(1), 1.0)
-    assert list(P.argmax(1)) == [0, 1]
+    assert np.all(P[[0, 1], [0, 1]] >= P.max(1) - 1e-12) and np.all(P[[0, 1], [0, 1]] >= 1 / 3 - 1e-12)  # the top stays the top
 
 
 def test_interval_scale_reaches_the_nominal_coverage():
@@ -112,13 +112,25 @@ def test_capped_cadence_prior_never_overturns_a_clear_shape_decision():
     assert capped[1].argmax() == 0  # an ambiguous shape still follows the cadence
 
 
-def test_symmetry_doubt_turns_into_a_warning(small):
+def test_symmetry_doubt_turns_into_a_warning_and_caps_a_symmetric_label(small):
+    import copy
+
     from vision_motion.model import _calibrate
 
     p = walker_pattern("walk", azimuth=12.0, random_state=9)
     rec = {"rebuilt": ["left_knee"], "checked": False, "asymmetry": None, "asymmetric": False, "pairs": 0, "time_warped": False}
     res = small.analyse(p.replace(meta={**p.meta, _calibrate.SYMMETRY_KEY: rec}))
     assert len(res.warnings) == 1 and "left_knee" in res.warnings[0] and "symmetric" in res.warnings[0]
-    assert _calibrate.symmetry_doubt({**rec, "checked": True}) is None
-    assert "asymmetrically" in _calibrate.symmetry_doubt({**rec, "checked": True, "asymmetric": True, "asymmetry": 0.4})
-    assert _calibrate.symmetry_doubt({**rec, "time_warped": True}) is None
+    sym = ("walk", "run")
+    assert _calibrate.symmetry_doubt({**rec, "checked": True}, "walk", sym) == (None, False)
+    why, lower = _calibrate.symmetry_doubt({**rec, "checked": True, "asymmetric": True, "asymmetry": 0.8}, "walk", sym)
+    assert "asymmetrically" in why and lower
+    assert _calibrate.symmetry_doubt({**rec, "time_warped": True}, "walk", sym) == (None, False)
+    # not rebuilt, but the partners are asymmetric: a symmetric label is doubted, a limp is not
+    plain = {**rec, "rebuilt": [], "checked": True, "asymmetric": True, "asymmetry": 0.8}
+    assert _calibrate.symmetry_doubt(plain, "walk", sym)[1] and _calibrate.symmetry_doubt(plain, "limp", sym) == (None, False)
+    m = copy.deepcopy(small).calibrate(_held_out())
+    free = m.analyse(p)
+    doubted = m.analyse(p.replace(meta={**p.meta, _calibrate.SYMMETRY_KEY: plain}))
+    assert free.probability > 0.5 and doubted.probability == pytest.approx(_calibrate.SYMMETRY_DOUBT_PROBABILITY)
+    assert sum(doubted.probabilities.values()) == pytest.approx(1.0) and doubted.label == free.label and doubted.warnings

@@ -382,10 +382,12 @@ def test_gait_asymmetry_of_symmetric_and_time_warped_partners():
     assert a2 > symmetry.ASYMMETRY_THRESHOLD
     m = MARKER_INDEX["left_knee"]
     raw = hide(sym, m, slice(None))
-    rec = symmetry.symmetry_check(raw, symmetry.fill_from_partner(raw, PERIOD))
+    rec = symmetry.symmetry_check(symmetry.fill_from_partner(raw, PERIOD))
     assert rec["rebuilt"] == ["left_knee"] and rec["checked"] and not rec["asymmetric"] and rec["pairs"] == len(symmetry.LATERAL) - 2
     hidden_all = raw
     for k in left:
         hidden_all = hide(hidden_all, k, slice(None))
-    rec = symmetry.symmetry_check(hidden_all, symmetry.fill_from_partner(hidden_all, PERIOD))
+    rec = symmetry.symmetry_check(symmetry.fill_from_partner(hidden_all, PERIOD))
     assert not rec["checked"] and rec["asymmetry"] is None and len(rec["rebuilt"]) == len(left)
+    assert symmetry.symmetry_check(sym)["asymmetry"] is None  # no rebuild and no period: nothing measured
+    assert symmetry.symmetry_check(sym, PERIOD)["asymmetry"] == pytest.approx(0.0, abs=1e-9)

@@ -143,20 +143,14 @@ def fill_trajectories(traj: Trajectories, *, max_gap: int | None = None, method:
     ``period_frames`` (frames) is used by every stage when given; None = each
     version of the tracks a stage sees gets its period estimated once
     (:func:`rebuild_hidden`; ``fill_gaps`` estimates it on the kinematically
-    filled tracks). When the rebuild filled markers from their partners,
-    ``meta["symmetry_check"]`` records whether the visible partners allowed it
-    (:func:`vision_motion.symmetry.symmetry_check`; the pattern carries it to the
-    model's confidence). Passing one period for the whole chain is not the default
+    filled tracks). Passing one period for the whole chain is not the default
     because the stages see the tracks at different stages of filling and their
     estimates differ slightly, which would change the results.
     """
     from .gaps import fill_gaps
-    from .symmetry import SYMMETRY_CHECK_KEY, symmetry_check
 
-    rebuilt = rebuild_hidden(traj, period_frames=period_frames)
-    if (rebuilt.meta.get("symmetry") or {}).get("markers"):
-        rebuilt = rebuilt.replace(meta={**rebuilt.meta, SYMMETRY_CHECK_KEY: symmetry_check(traj, rebuilt)})
-    return fill_gaps(rebuilt, max_gap=max_gap, method=FILL_METHOD if method is None else method, period=period_frames)
+    return fill_gaps(rebuild_hidden(traj, period_frames=period_frames), max_gap=max_gap,
+                     method=FILL_METHOD if method is None else method, period=period_frames)
 
 
 def clip_period(traj: Trajectories) -> float:

@@ -51,11 +51,11 @@ clips (measured by ``scripts/eval_real_motion.py`` section a3, whose held-out
 accuracy is the figure to quote)."""
 
 
-DEFAULT_CADENCE_CAP: float = 2.0
+DEFAULT_CADENCE_CAP: float = 3.0
 """Largest log-likelihood ratio (nats) the weighted cadence prior may put between two classes.
 
-``exp(2) = 7.4``: a shape decision with odds above 7.4 to 1 against every
-other class (``D_k`` above about 0.88) keeps its label whatever the period,
+``exp(3) = 20``: a shape decision with odds above 20 to 1 against every
+other class (``D_k`` above about 0.95) keeps its label whatever the period,
 while an ambiguous one follows the cadence (chosen by ``scripts/sweep_cadence.py``)."""
 
 

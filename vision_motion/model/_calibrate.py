@@ -12,20 +12,22 @@ from typing import Any
 import numpy as np
 
 from .._log import get_logger
+from ..symmetry import ASYMMETRY_THRESHOLD, SYMMETRY_CHECK_KEY
 from ._confidence import (FEATURES, class_probabilities, fit_interval_scale, fit_platt, fit_quality, interval_halfwidth,
-                          platt_features)
+                          platt_features, span_thresholds)
 from ._result import ESTIMATED_PARAMS
 
 log = get_logger(__name__)
 
-SYMMETRY_KEY: str = "symmetry_check"
-"""Key of ``Pattern.meta`` where the pipeline records whether a hidden side was rebuilt by symmetry
+SYMMETRY_KEY: str = SYMMETRY_CHECK_KEY
+"""Key of ``Pattern.meta`` where :func:`vision_motion.preprocess.make_pattern` records the clip's symmetry
 (:func:`vision_motion.symmetry.symmetry_check`): ``rebuilt`` (markers), ``checked``, ``asymmetric``, ``asymmetry``."""
 
-SPAN_WARNING = ("outside the model's span: the prototypes explain this pattern worse than {share} of the training "
-                "patterns (fit quality {q:.2f} > 1); the label and estimates may be wrong")
-SYMMETRY_WARNING = ("the hidden side ({markers}) was rebuilt assuming a symmetric gait, but {why}: a limp may read as "
-                    "a walk; confidence lowered")
+SPAN_WARNING = ("outside the model's span: the prototypes explain this pattern worse than 99 % of the patterns the model "
+                "was built and calibrated on (fit quality {q:.2f} > 1); the label and estimates may be wrong")
+SYMMETRY_DOUBT_PROBABILITY: float = 0.5
+"""Largest probability of a symmetric style (walk, run, march) when the visible partners move asymmetrically:
+the shape and the partners' timing cannot both be right."""
 
 
 def symmetry_flags(pats: list | None, n: int) -> list[dict[str, Any] | None]:
@@ -40,23 +42,29 @@ def symmetry_flags(pats: list | None, n: int) -> list[dict[str, Any] | None]:
     return out
 
 
-def symmetry_doubt(rec: Mapping[str, Any] | None) -> str | None:
-    """Why a symmetric rebuild is doubtful (the warning's reason), or None when nothing was rebuilt or the gait was found symmetric."""
-    if not rec or not rec.get("rebuilt"):
-        return None
-    if rec.get("asymmetric"):
-        return f"the visible partners move asymmetrically (asymmetry {float(rec.get('asymmetry', float('nan'))):.2f})"
-    if rec.get("time_warped"):
-        return None
-    if not rec.get("checked", True):
-        return "too few frames show both partners to check that the gait is symmetric"
-    return None
+def symmetry_doubt(rec: Mapping[str, Any] | None, top: str, symmetric: Sequence[str]) -> tuple[str | None, bool]:
+    """``(warning or None, lower)`` of a record: why the symmetric rebuild or a symmetric label is doubtful, and
+    whether the probability is capped (a symmetric top class on asymmetric partners)."""
+    if not rec:
+        return None, False
+    asym = rec.get("asymmetry")
+    how = "" if asym is None else f" (asymmetry {float(asym):.2f} > {ASYMMETRY_THRESHOLD:g})"
+    lower = bool(rec.get("asymmetric")) and top in symmetric
+    if rec.get("rebuilt") and not rec.get("time_warped"):
+        markers = ", ".join(rec["rebuilt"])
+        if rec.get("asymmetric"):
+            return (f"the hidden side ({markers}) was rebuilt assuming a symmetric gait, but the visible partners move "
+                    f"asymmetrically{how}: a limp may read as a walk; confidence lowered"), lower
+        if not rec.get("checked", True):
+            return (f"the hidden side ({markers}) was rebuilt assuming a symmetric gait, which too few frames showing "
+                    "both partners could check: a limp may read as a walk"), lower
+    if lower:
+        return f"the visible partners move asymmetrically{how}, unlike a {top}: it may be a limp; confidence lowered", True
+    return None, False
 
 
 def span_of_training(model: Any, f: np.ndarray, cost: np.ndarray, proto_mask: np.ndarray) -> dict[str, float]:
     """``span_thresholds_`` from the training patterns' residuals and costs (the network examples; all when there are none)."""
-    from ._confidence import span_thresholds
-
     use = ~proto_mask if (~proto_mask).any() else np.ones(len(f), bool)
     res = model.span_residuals(f[use])
     return span_thresholds(res, np.asarray(cost, float)[use])
@@ -113,24 +121,29 @@ def loso_residuals(model: Any, X: np.ndarray, tau: np.ndarray, xi: np.ndarray, l
 def confidence_rows(model: Any, D: np.ndarray, f: np.ndarray, cost: np.ndarray, cad_ll: np.ndarray | None,
                     classes: Sequence[str], records: Sequence[Mapping[str, Any] | None]) -> dict[str, Any]:
     """Per-row arrays of the confidence: residual, quality, Platt features, probabilities, flags, warnings."""
-    thr = getattr(model, "span_thresholds_", None)
+    cal = getattr(model, "calibration_", None)
+    thr = (cal or {}).get("span_thresholds") or getattr(model, "span_thresholds_", None)
     res = model.span_residuals(f)
     quality = fit_quality(res, cost, thr) if thr else np.full(len(D), np.nan)
     top = [classes[j] for j in D.argmax(axis=1)]
-    symmetric = set(model._analysis_params()[3])
-    doubts = [symmetry_doubt(r) for r in records]
-    flags = np.array([d is not None and t in symmetric for d, t in zip(doubts, top)])
+    symmetric = model._analysis_params()[3]
+    doubts = [symmetry_doubt(r, t, symmetric) for r, t in zip(records, top)]
+    flags = np.array([lower for _, lower in doubts])
     X = platt_features(D, np.where(np.isfinite(quality), quality, 1.0), cad_ll, flags)
-    cal = getattr(model, "calibration_", None)
-    P = class_probabilities(D, X, None if not cal else cal["platt"]) if cal else None
+    P = class_probabilities(D, X, cal["platt"]) if cal else None
+    if P is not None and flags.any():  # the partners contradict a symmetric label: at most SYMMETRY_DOUBT_PROBABILITY
+        for i in np.flatnonzero(flags):
+            j = int(D[i].argmax())
+            if P[i, j] > SYMMETRY_DOUBT_PROBABILITY:
+                rest = np.delete(P[i], j)
+                P[i] = np.insert(rest * (1.0 - SYMMETRY_DOUBT_PROBABILITY) / max(rest.sum(), 1e-300), j, SYMMETRY_DOUBT_PROBABILITY)
     warnings = []
     for i in range(len(D)):
         w = []
         if np.isfinite(quality[i]) and quality[i] > 1.0:
-            w.append(SPAN_WARNING.format(share=f"{100 * 0.99:.0f} %", q=float(quality[i])))
-        if doubts[i] is not None:
-            rec = records[i] or {}
-            w.append(SYMMETRY_WARNING.format(markers=", ".join(rec.get("rebuilt", [])), why=doubts[i]))
+            w.append(SPAN_WARNING.format(q=float(quality[i])))
+        if doubts[i][0] is not None:
+            w.append(doubts[i][0])
         warnings.append(tuple(w))
     return {"residual": res, "quality": quality, "X": X, "P": P, "flags": flags, "warnings": warnings}
 
@@ -170,6 +183,14 @@ def calibrate(model: Any, pats: list, points: np.ndarray, labels: Sequence[str],
     model.calibration_ = None
     inner = model._analyse_arrays(points, periods, symmetry_flags(pats, len(points)))
     D, classes, conf = inner["D"], inner["classes"], inner["confidence"]
+    span = getattr(model, "span_thresholds_", None)
+    if span:
+        # the declared span also holds the held-out people the model is calibrated on (real patterns lie
+        # outside the synthetic training span; measured by scripts/eval_confidence.py)
+        held = span_thresholds(conf["residual"], inner["cost"])
+        span = {k: max(v, held[k]) for k, v in model.span_thresholds_.items()}
+        conf["quality"] = fit_quality(conf["residual"], inner["cost"], span)
+        conf["X"][:, FEATURES.index("log_fit_quality")] = platt_features(D, conf["quality"], None, conf["flags"])[:, FEATURES.index("log_fit_quality")]
     truth = np.array([classes.index(s) if s in classes else -1 for s in labels])
     correct = D.argmax(axis=1) == truth
     theta = fit_platt(conf["X"], correct)
@@ -187,7 +208,7 @@ def calibrate(model: Any, pats: list, points: np.ndarray, labels: Sequence[str],
             q.append(conf["quality"][i])
         if err:
             scale[name], expo[name] = fit_interval_scale(np.array(err), np.array(h), np.array(q))
-    rec = {"platt": [float(t) for t in theta], "features": list(FEATURES), "interval_scale": scale, "interval_exponent": expo,
+    rec = {"platt": [float(t) for t in theta], "features": list(FEATURES), "span_thresholds": span, "interval_scale": scale, "interval_exponent": expo,
            "n_patterns": int(len(points)), "accuracy": float(correct.mean()) if len(correct) else None}
     log.info("calibrated on %d patterns (top-class accuracy %.3f): platt %s", len(points), rec["accuracy"] or 0.0, rec["platt"])
     return rec

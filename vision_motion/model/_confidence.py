@@ -145,22 +145,33 @@ def fit_platt(X: np.ndarray, correct: np.ndarray, ridge: float = PLATT_RIDGE) ->
 def class_probabilities(D: np.ndarray, X: np.ndarray, theta: Sequence[float] | None) -> np.ndarray:
     """Calibrated class probabilities (B, K): the top class gets ``sigmoid(theta . [1, x])``, the others share the rest.
 
-    With ``theta`` None (an uncalibrated model) the rows of ``D``.
+    The top class's probability is at least ``1 / K`` and stays the largest:
+    the others' shares (``D_k ** (1 / OTHERS_TEMPERATURE)``) are blended with
+    equal shares as far as needed. With ``theta`` None (an uncalibrated
+    model) the rows of ``D``.
     """
     if theta is None:
         return np.array(D, float)
     th = np.asarray(theta, float)
-    p_top = _sigmoid(th[0] + X @ th[1:])
-    top = D.argmax(axis=1)
+    K = D.shape[1]
     rows = np.arange(len(D))
+    top = D.argmax(axis=1)
+    p_top = np.maximum(_sigmoid(th[0] + X @ th[1:]), 1.0 / K)
+    P = np.zeros_like(D, dtype=float)
+    P[rows, top] = p_top
+    if K == 1:
+        return P
     w = np.clip(D, 1e-300, 1.0) ** (1.0 / OTHERS_TEMPERATURE)
     w[rows, top] = 0.0
-    tot = w.sum(axis=1, keepdims=True)
-    share = np.where(tot > 0, w / np.where(tot > 0, tot, 1.0), 0.0)
-    P = share * (1.0 - p_top)[:, None]
-    P[rows, top] = p_top
-    if D.shape[1] == 1:
-        P[:, 0] = 1.0
+    share = w / w.sum(axis=1, keepdims=True)
+    smax = share.max(axis=1)
+    rest = 1.0 - p_top
+    with np.errstate(divide="ignore", invalid="ignore"):
+        alpha = np.clip((smax * rest - p_top) / (rest * (smax - 1.0 / (K - 1))), 0.0, 1.0)
+    alpha = np.where(np.isfinite(alpha), alpha, 0.0)
+    even = np.where(np.arange(K)[None] == top[:, None], 0.0, 1.0 / (K - 1))
+    others = (1.0 - alpha)[:, None] * share + alpha[:, None] * even
+    P += rest[:, None] * others
     return P
 
 

@@ -14,8 +14,12 @@ A :class:`MorphableModel` holds (paper section 5.4)
   weights lose.
 
 :meth:`MorphableModel.analyse` returns an :class:`AnalysisResult`
-(``label``, ``scores``, ``weights`` and the estimated parameters);
-``classify`` and ``estimate`` return parts of it as dicts. The networks'
+(the stable keys ``label``, ``scores``, ``weights`` and the estimated
+parameters; beside them its confidence: ``probability`` and
+``probabilities`` calibrated on held-out patterns by :meth:`MorphableModel.calibrate`,
+``fit_residual``, ``correspondence_cost`` and ``fit_quality`` (above 1:
+outside the model's span), ``warnings``, and a 90 % ``<parameter>_interval``
+per estimate); ``classify`` and ``estimate`` return parts of it as dicts. The networks'
 outputs are mixed with the thresholded discrimination functions
 (:func:`vision_motion.recognition.mix_estimates`); for left/right symmetric
 styles (``mirror_styles``) each network output is averaged with the one of the
@@ -142,7 +146,8 @@ class MorphableModel(BaseEstimator):
         ``{class: (mu, sd)}`` of ``log(period_s)`` (refitted by :meth:`calibrate`).
     span_thresholds_ : dict of str to float
         The 99th percentiles of the training patterns' ``fit_residual`` and
-        ``correspondence_cost`` (``fit_quality`` 1, see :mod:`vision_motion.model._confidence`).
+        ``correspondence_cost`` (``fit_quality`` 1, see :mod:`vision_motion.model._confidence`); the
+        calibration (``calibration_["span_thresholds"]``) raises them to the calibration patterns' where those are larger.
     interval_halfwidths_ : dict of str to dict of str to float
         ``{style: {parameter: h}}``: the 90 % quantile of the networks'
         leave-one-subject-out residuals over the training examples (``groups`` of :meth:`fit`).
@@ -582,8 +587,11 @@ class MorphableModel(BaseEstimator):
         -------
         dict
             ``label`` (a style, or ``"unknown"`` when no ``D_k`` exceeds the
-            threshold), ``scores`` ({class: D_k}, summing to 1) and ``weights``
-            ({prototype name: MSRM weight c}).
+            threshold), ``scores`` ({class: D_k}, summing to 1), ``weights``
+            ({prototype name: MSRM weight c}), and the label's confidence:
+            ``probability``, ``probabilities``, ``fit_residual``,
+            ``correspondence_cost``, ``fit_quality``, ``warnings`` (see
+            :class:`AnalysisResult`).
         """
         return self.analyse(pattern).classification()
 
@@ -595,7 +603,8 @@ class MorphableModel(BaseEstimator):
         dict
             ``label`` and ``direction_deg``, ``azimuth_deg``, ``elevation_deg``,
             ``march_degree`` (float, or None where the model has no network for
-            it or the recognised style has none).
+            it or the recognised style has none), each with its 90 %
+            ``<name>_interval`` ``[lo, hi]``, and ``probability``, ``warnings``.
         """
         return self.analyse(pattern).estimates()
 

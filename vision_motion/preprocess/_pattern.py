@@ -375,7 +375,9 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
         ``[first, last]``, ``cycles_used``, ``scale_px``, ``scale_change``
         (relative change of the hip-head distance over the used frames),
         ``alignment_cost``, ``alignment_reference`` (index of the nearest
-        reference), ``alignment`` (the method).
+        reference), ``alignment`` (the method), ``symmetry_check`` (the
+        record of :func:`vision_motion.symmetry.symmetry_check`: markers
+        rebuilt by symmetry, asymmetry of the measured partners).
 
     Raises
     ------
@@ -385,5 +387,6 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
     """
     cf = fit_cycle(traj, order=order, cycles=cycles, period_frames=period_frames)
     pattern = pattern_from_cycle(cf, align_phase(cf.fit, reference))
-    check = traj.meta.get("symmetry_check")  # the symmetric rebuild's record (vision_motion.symmetry.symmetry_check), for the model
-    return pattern if check is None else pattern.replace(meta={**pattern.meta, "symmetry_check": check})
+    from ..symmetry import SYMMETRY_CHECK_KEY, symmetry_check  # the visible partners' symmetry, for the model's confidence
+
+    return pattern.replace(meta={**pattern.meta, SYMMETRY_CHECK_KEY: symmetry_check(traj, pattern.meta["period_frames"])})

@@ -46,7 +46,9 @@ This stage uses :mod:`vision_motion.gaps` (interpolation) and
 The relation assumes a symmetric gait; a limp (one leg slower) breaks it, so
 the reconstruction is only as good as the gait is symmetric:
 :func:`symmetry_check` measures the visible partners' asymmetry before the
-rebuild and records it (``meta[SYMMETRY_CHECK_KEY]``) for the model's confidence.
+rebuild (the samples ``visible`` and not ``filled``), for the record
+:func:`vision_motion.preprocess.make_pattern` keeps in ``meta[SYMMETRY_CHECK_KEY]``
+for the model's confidence.
 """
 from __future__ import annotations
 

@@ -30,9 +30,10 @@ SYMMETRY_CHECK_KEY: str = "symmetry_check"
 CHECK_MIN_CYCLES: float = 1.0
 """A pair counts when marker and partner are seen together (with the shifted partner) for this many cycles."""
 
-ASYMMETRY_THRESHOLD: float = 0.25
-"""Asymmetry above which the gait is called asymmetric (between the synthetic walks and limps at every
-direction; measured by ``scripts/bench_asymmetry.py``)."""
+ASYMMETRY_THRESHOLD: float = 0.6
+"""Asymmetry above which the gait is called asymmetric: above every walk of the synthetic walker (perspective,
+-40..45 deg) and of the real CMU and biomechZoo subjects, below their limps (measured by
+``scripts/bench_asymmetry.py``; markerless Kinect tracks are noisier on both sides of it)."""
 
 
 def gait_asymmetry(traj: Trajectories, period: float) -> tuple[float | None, int]:
@@ -64,16 +65,17 @@ def gait_asymmetry(traj: Trajectories, period: float) -> tuple[float | None, int
     return num / den, pairs
 
 
-def symmetry_check(raw: Trajectories, rebuilt: Trajectories, threshold: float = ASYMMETRY_THRESHOLD) -> dict[str, Any]:
-    """The record of a symmetric rebuild: which markers it filled, and whether the visible partners allowed it.
+def symmetry_check(traj: Trajectories, period_frames: float | None = None, threshold: float = ASYMMETRY_THRESHOLD) -> dict[str, Any]:
+    """The record of the symmetry of a clip: which markers the rebuild filled, and whether the visible partners allow it.
 
     Parameters
     ----------
-    raw : Trajectories
-        The tracks before the rebuild (NaN / invisible where unseen).
-    rebuilt : Trajectories
-        The tracks after :func:`~vision_motion.symmetry.fill_from_partner`
-        (its ``meta["symmetry"]`` lists the markers filled and the period).
+    traj : Trajectories
+        Tracks after (or without) :func:`~vision_motion.symmetry.fill_from_partner`:
+        the measured samples are those ``visible`` and not ``filled``;
+        ``meta["symmetry"]`` lists the markers the rebuild filled.
+    period_frames : float, optional
+        Gait period in frames (default the rebuild's; without either, no asymmetry is measured).
 
     Returns
     -------
@@ -84,11 +86,11 @@ def symmetry_check(raw: Trajectories, rebuilt: Trajectories, threshold: float = 
         ``pairs`` (pairs measured), ``time_warped`` (the rebuild fitted a
         varying left/right delay instead of half a cycle).
     """
-    info = dict(rebuilt.meta.get("symmetry") or {})
+    info = dict(traj.meta.get("symmetry") or {})
     markers = sorted((info.get("markers") or {}).keys(), key=MARKER_NAMES.index)
-    period = info.get("period_frames")
-    asym, pairs = (None, 0) if period is None else gait_asymmetry(raw, float(period))
+    period = info.get("period_frames") if period_frames is None else period_frames
+    asym, pairs = (None, 0) if period is None else gait_asymmetry(traj, float(period))
     gains = info.get("delay_gain") or {}
     return {"rebuilt": markers, "checked": asym is not None, "asymmetry": asym,
             "asymmetric": bool(asym is not None and asym > threshold), "pairs": pairs,
-            "time_warped": any(float(g) > 0 for g in gains.values())}
+            "time_warped": bool(markers) and any(float(g) > 0 for g in gains.values())}
