@@ -58,7 +58,7 @@ offset that is largely the same in its mirror image and cancels (measured by
 DEFAULT_SEED: int = 20000
 """Seed of the built-in model's population examples."""
 
-DEFAULT_CALIBRATION_POPULATION: int = 12
+DEFAULT_CALIBRATION_POPULATION: int = 10
 """Held-out population members per style (seeds after the training ones) in the built-in model's calibration set."""
 
 CALIBRATION_SEED_OFFSET: int = 1000
