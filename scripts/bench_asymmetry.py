@@ -62,9 +62,9 @@ def analyse(it: dict, model) -> dict:
     try:
         row["asymmetry_all"], row["pairs_all"] = gait_asymmetry(raw, estimate_period(raw))
         traj = fill_trajectories(raw) if np.isnan(raw.points).any() else raw
-        rec = traj.meta.get(SYMMETRY_CHECK_KEY)
-        row["check"] = rec
-        res = model.analyse(make_pattern(traj, reference=alignment_reference(model)))
+        pattern = make_pattern(traj, reference=alignment_reference(model))
+        row["check"] = pattern.meta.get(SYMMETRY_CHECK_KEY)
+        res = model.analyse(pattern)
         row.update(predicted=res.label, probability=res.probability, warnings=list(res.warnings), fit_quality=res.fit_quality)
     except VisionMotionError as exc:
         row["error"] = str(exc)

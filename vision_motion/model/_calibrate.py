@@ -25,6 +25,13 @@ SYMMETRY_KEY: str = SYMMETRY_CHECK_KEY
 
 SPAN_WARNING = ("outside the model's span: the prototypes explain this pattern worse than 99 % of the patterns the model "
                 "was built and calibrated on (fit quality {q:.2f} > 1); the label and estimates may be wrong")
+MIN_STYLE_INTERVAL: int = 15
+"""Calibration patterns of a style (with the parameter) needed for that style's own interval scale; fewer use the
+scale fitted over every style."""
+
+CADENCE_WARNING = ("the gait period suits a {best} better than a {top} by {nats:.1f} nats, more than the capped cadence "
+                   "prior may change (cadence_cap {cap:g}): the label may be wrong")
+
 SYMMETRY_DOUBT_PROBABILITY: float = 0.5
 """Largest probability of a symmetric style (walk, run, march) when the visible partners move asymmetrically:
 the shape and the partners' timing cannot both be right."""
@@ -127,6 +134,7 @@ def confidence_rows(model: Any, D: np.ndarray, f: np.ndarray, cost: np.ndarray, 
     quality = fit_quality(res, cost, thr) if thr else np.full(len(D), np.nan)
     top = [classes[j] for j in D.argmax(axis=1)]
     symmetric = model._analysis_params()[3]
+    cap = model._cadence_cap()
     doubts = [symmetry_doubt(r, t, symmetric) for r, t in zip(records, top)]
     flags = np.array([lower for _, lower in doubts])
     X = platt_features(D, np.where(np.isfinite(quality), quality, 1.0), cad_ll, flags)
@@ -142,6 +150,9 @@ def confidence_rows(model: Any, D: np.ndarray, f: np.ndarray, cost: np.ndarray, 
         w = []
         if np.isfinite(quality[i]) and quality[i] > 1.0:
             w.append(SPAN_WARNING.format(q=float(quality[i])))
+        if cad_ll is not None and cap is not None and cad_ll[i].max() - cad_ll[i, D[i].argmax()] > cap:
+            w.append(CADENCE_WARNING.format(best=classes[int(cad_ll[i].argmax())], top=top[i],
+                                            nats=float(cad_ll[i].max() - cad_ll[i, D[i].argmax()]), cap=cap))
         if doubts[i][0] is not None:
             w.append(doubts[i][0])
         warnings.append(tuple(w))
@@ -161,11 +172,12 @@ def intervals(model: Any, est: Mapping[str, float | None], label: str, quality: 
     """``{param_interval: [lo, hi] or None}`` of one result (see :mod:`._confidence`)."""
     cal = getattr(model, "calibration_", None) or {}
     scale, expo = cal.get("interval_scale", {}), cal.get("interval_exponent", {})
+    mine = (cal.get("interval_by_style") or {}).get(label, {})
     out: dict[str, list[float] | None] = {}
     for name in ESTIMATED_PARAMS:
         v = est.get(name)
-        half = None if v is None else interval_halfwidth(unscaled_halfwidth(model, label, name), quality,
-                                                         float(scale.get(name, 1.0)), float(expo.get(name, 1.0)))
+        s_, g_ = mine.get(name, (scale.get(name, 1.0), expo.get(name, 1.0)))
+        half = None if v is None else interval_halfwidth(unscaled_halfwidth(model, label, name), quality, float(s_), float(g_))
         out[f"{name}_interval"] = None if half is None else [float(v - half), float(v + half)]
     return out
 
@@ -194,9 +206,9 @@ def calibrate(model: Any, pats: list, points: np.ndarray, labels: Sequence[str],
     truth = np.array([classes.index(s) if s in classes else -1 for s in labels])
     correct = D.argmax(axis=1) == truth
     theta = fit_platt(conf["X"], correct)
-    scale, expo = {}, {}
+    scale, expo, by_style = {}, {}, {}
     for name in ESTIMATED_PARAMS:
-        err, h, q = [], [], []
+        err, h, q, st = [], [], [], []
         for i, est in enumerate(inner["estimates"]):
             if est.get(name) is None or name not in params[i]:
                 continue
@@ -206,9 +218,16 @@ def calibrate(model: Any, pats: list, points: np.ndarray, labels: Sequence[str],
             err.append(est[name] - params[i][name])
             h.append(hh)
             q.append(conf["quality"][i])
-        if err:
-            scale[name], expo[name] = fit_interval_scale(np.array(err), np.array(h), np.array(q))
+            st.append(inner["labels"][i])
+        if not err:
+            continue
+        err, h, q, st = np.array(err), np.array(h), np.array(q), np.array(st)
+        scale[name], expo[name] = fit_interval_scale(err, h, q)
+        for k in sorted(set(st)):
+            if (st == k).sum() >= MIN_STYLE_INTERVAL:
+                by_style.setdefault(k, {})[name] = list(fit_interval_scale(err[st == k], h[st == k], q[st == k]))
     rec = {"platt": [float(t) for t in theta], "features": list(FEATURES), "span_thresholds": span, "interval_scale": scale, "interval_exponent": expo,
+           "interval_by_style": by_style,
            "n_patterns": int(len(points)), "accuracy": float(correct.mean()) if len(correct) else None}
     log.info("calibrated on %d patterns (top-class accuracy %.3f): platt %s", len(points), rec["accuracy"] or 0.0, rec["platt"])
     return rec
