@@ -454,6 +454,12 @@ def test_cadence_prior_changes_nothing_without_period(small, style):
 
 
 
+def D_amb_odds(model, pattern):
+    """walk : run odds of ``pattern`` by shape alone (no period)."""
+    s = model.analyse_batch([pattern], periods=[None])[0]["scores"]
+    return s["walk"] / s["run"]
+
+
 @pytest.mark.parametrize("w", [None, 1.0, 0.0])
 def test_cadence_prior_formula_and_direction(small, w):
     """A run-shaped pattern given a walk period (and vice versa): D'_k = D_k L_k^w / sum_j D_j L_j^w with the ratios of
@@ -486,7 +492,9 @@ def test_cadence_prior_formula_and_direction(small, w):
     ia, ib = cls.index("walk"), cls.index("run")
     sw = small.analyse_batch([amb], periods=[1.0 / 0.9])[0]["scores"]
     sr = small.analyse_batch([amb], periods=[1.0 / 1.4])[0]["scores"]
-    assert sw["walk"] > 0.9 and sr["run"] > 0.9, (sw, sr, ia, ib)
+    # the period decides the ambiguous shape, by at most exp(cadence_cap) in odds (D of the morph: about 0.23 walk)
+    assert sw["walk"] > 0.5 and sr["run"] > 0.9, (sw, sr, ia, ib)
+    assert sw["walk"] / sw["run"] <= np.exp(small.cadence_cap) * (1 + 1e-9) * D_amb_odds(small, amb)
     # the period is read from Pattern meta by default, and by analyse / classify
     assert small.analyse(amb.replace(period_s=1.0 / 1.4))["label"] == "run"
     assert small.classify(amb.replace(period_s=1.0 / 0.9))["label"] == "walk"

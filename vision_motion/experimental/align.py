@@ -17,7 +17,7 @@ from .._validation import check_choice, check_number
 from ..containers import Pattern, Trajectories, step_phases
 from ..periodic import DEFAULT_ORDER, FourierFit
 from ..preprocess import (N_PHASE_CANDIDATES, CostFunction, PhaseAlignment, align_phase, fit_cycle, pattern_from_cycle,
-                          reference_cycles, search_phase)
+                          reference_cycles, search_phase, with_symmetry_check)
 
 __all__ = ["ALIGN_METHODS", "MAX_CORRESPONDENCE_REFERENCES", "correspondence_cost", "align_phase_by", "make_pattern"]
 
@@ -89,4 +89,4 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
                  cycles: int | str = "auto", align: str = "l2", period_frames: float | None = None) -> Pattern:
     """:func:`vision_motion.preprocess.make_pattern` with the alignment cost ``align`` (see :func:`align_phase_by`)."""
     cf = fit_cycle(traj, order=order, cycles=cycles, period_frames=period_frames)
-    return pattern_from_cycle(cf, align_phase_by(cf.fit, reference, method=align, lam=lam))
+    return with_symmetry_check(pattern_from_cycle(cf, align_phase_by(cf.fit, reference, method=align, lam=lam)), traj)

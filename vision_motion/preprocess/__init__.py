@@ -50,7 +50,7 @@ from ..periodic import (DEFAULT_ORDER, MIN_CYCLES, PERIOD_RANGE_S, FourierFit, e
                         hip_centre, to_y_up)
 from ._align import N_PHASE_CANDIDATES, CostFunction, PhaseAlignment, align_phase, l2_cost, reference_cycles, search_phase
 from ._pattern import (CYCLE_SLACK, FILLED_WEIGHT, RESIDUAL_WARNING, TRAVEL_MIN, CycleFit, fit_cycle, make_pattern,
-                       mirror, pattern_from_cycle, resample, select_cycles, walking_sense)
+                       mirror, pattern_from_cycle, resample, select_cycles, walking_sense, with_symmetry_check)
 
 __all__ = [
     "DEFAULT_ORDER",
@@ -80,5 +80,6 @@ __all__ = [
     "resample",
     "fit_cycle",
     "pattern_from_cycle",
+    "with_symmetry_check",
     "make_pattern",
 ]

@@ -386,7 +386,12 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
         period (< ``MIN_CYCLES`` cycles), bad ``order``/``cycles``.
     """
     cf = fit_cycle(traj, order=order, cycles=cycles, period_frames=period_frames)
-    pattern = pattern_from_cycle(cf, align_phase(cf.fit, reference))
-    from ..symmetry import SYMMETRY_CHECK_KEY, symmetry_check  # the visible partners' symmetry, for the model's confidence
+    return with_symmetry_check(pattern_from_cycle(cf, align_phase(cf.fit, reference)), traj)
+
+
+def with_symmetry_check(pattern: Pattern, traj: Trajectories) -> Pattern:
+    """``pattern`` with ``meta["symmetry_check"]``: :func:`vision_motion.symmetry.symmetry_check` of the clip's tracks at
+    the pattern's period (markers rebuilt by symmetry, asymmetry of the measured partners), for the model's confidence."""
+    from ..symmetry import SYMMETRY_CHECK_KEY, symmetry_check
 
     return pattern.replace(meta={**pattern.meta, SYMMETRY_CHECK_KEY: symmetry_check(traj, pattern.meta["period_frames"])})
