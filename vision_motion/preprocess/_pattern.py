@@ -581,7 +581,9 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
         ``[first, last]``, ``cycles_used``, ``scale_px``, ``scale_change``
         (relative change of the hip-head distance over the used frames),
         ``alignment_cost``, ``alignment_reference`` (index of the nearest
-        reference), ``alignment`` (the method).
+        reference), ``alignment`` (the method), ``symmetry_check`` (the
+        record of :func:`vision_motion.symmetry.symmetry_check`: markers
+        rebuilt by symmetry, asymmetry of the measured partners).
 
     Raises
     ------
@@ -590,4 +592,12 @@ def make_pattern(traj: Trajectories, *, reference: Any = None, order: int = DEFA
         period (< ``MIN_CYCLES`` cycles), bad ``order``/``cycles``.
     """
     cf = fit_cycle(traj, order=order, cycles=cycles, period_frames=period_frames, max_cycles=max_cycles)
-    return pattern_from_cycle(cf, align_phase(cf.fit, reference))
+    return with_symmetry_check(pattern_from_cycle(cf, align_phase(cf.fit, reference)), traj)
+
+
+def with_symmetry_check(pattern: Pattern, traj: Trajectories) -> Pattern:
+    """``pattern`` with ``meta["symmetry_check"]``: :func:`vision_motion.symmetry.symmetry_check` of the clip's tracks at
+    the pattern's period (markers rebuilt by symmetry, asymmetry of the measured partners), for the model's confidence."""
+    from ..symmetry import SYMMETRY_CHECK_KEY, symmetry_check
+
+    return pattern.replace(meta={**pattern.meta, SYMMETRY_CHECK_KEY: symmetry_check(traj, pattern.meta["period_frames"])})
