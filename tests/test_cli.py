@@ -291,3 +291,81 @@ def test_cli_analyse_is_classify_and_estimate_in_one_pass(tmp_path, capsys):
     assert "label: run" in out and "direction_deg" in out
     assert cli.main(["classify", str(run_pattern), "--max-cycles", "-1"]) == 2
     assert capsys.readouterr().err.startswith("error: --max-cycles: ")
+
+
+# ---------------------------------------------------------------------------- import-motion (alias import-bvh)
+
+import csv  # noqa: E402
+import json  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+
+
+def _table(path: Path, n: int = 6) -> np.ndarray:
+    from vision_motion.markers import MARKER_NAMES
+
+    j = np.random.default_rng(3).normal(size=(n, len(MARKER_NAMES), 3))
+    j[:, :, 0] += np.arange(n)[:, None] * 0.05  # moving along +x
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow([f"{m}_{a}" for m in MARKER_NAMES for a in "xyz"])
+        w.writerows(j.reshape(n, -1).tolist())
+    return j
+
+
+@pytest.mark.parametrize("command", ["import-motion", "import-bvh"])
+def test_import_motion_table_and_alias(tmp_path, capsys, command):
+    from vision_motion.motion import load_motion3d
+
+    j = _table(tmp_path / "t.csv")
+    out = tmp_path / "t.motion.npz"
+    assert cli.main([command, str(tmp_path / "t.csv"), "--fps", "40", "-o", str(out), "--json", "--quiet"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["format"] == "table" and info["skeleton"] == "markers" and info["frames"] == 6 and info["fps"] == 40.0
+    m = load_motion3d(out)
+    np.testing.assert_allclose(m.joints3d, j, atol=1e-12)
+    assert m.fps == 40.0 and m.meta["format"] == "table"
+
+
+def test_import_motion_overrides_and_errors(tmp_path, capsys):
+    from vision_motion.motion import load_motion3d
+
+    j = _table(tmp_path / "t.txt")
+    out = tmp_path / "t.motion.npz"
+    assert cli.main(["import-motion", str(tmp_path / "t.txt"), "--format", "table", "--skeleton", "markers", "--fps", "10",
+                     "--scale", "0.5", "-o", str(out)]) == 0
+    np.testing.assert_allclose(load_motion3d(out).joints3d, 0.5 * j, atol=1e-12)
+    for extra, pattern in ((["--skeleton", "BN"], "error: --skeleton: expected one of"),
+                           (["--format", "fbx"], "error: --format: expected one of"),
+                           ([], "error: --fps: expected the frame rate of the table"),  # a table without one
+                           ):
+        assert cli.main(["import-motion", str(tmp_path / "t.txt"), *extra, "-o", str(tmp_path / "x.npz")]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(pattern) and err.count("\n") == 1, err
+    assert cli.main(["import-motion", str(tmp_path / "none.c3d"), "-o", str(tmp_path / "x.npz")]) == 2
+    assert capsys.readouterr().err.startswith("error: FILE: expected an existing motion file")
+    assert not (tmp_path / "x.npz").exists()
+
+
+@pytest.mark.mocap
+@pytest.mark.parametrize("rel, fmt, skeleton, fps", [
+    ("mocap/cmu-amc/07/07_01.amc", "amc", "CMU-ASF", 120.0),
+    ("gait/biomechzoo/HC002D_Straight_HC002D06.c3d", "c3d", "PiG", 100.0),
+    ("gait/ucalgary/subject10_Seq_1_Gen_M_GeometricPositions_N.csv", "table", "kinect_v2", 30.0),
+    ("mocap/walk/dataset-2_walk_normal_001.bvh", "bvh", "BN", 30.0),
+])
+def test_import_motion_real_files(tmp_path, capsys, rel, fmt, skeleton, fps):
+    path = SHARED / rel
+    if not path.is_file():
+        pytest.skip(f"{path} is absent")
+    from vision_motion.motion import load_motion3d, read_motion
+
+    out = tmp_path / "r.motion.npz"
+    assert cli.main(["import-motion", str(path), "-o", str(out), "--json", "--quiet"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert (info["format"], info["skeleton"], info["fps"]) == (fmt, skeleton, fps)
+    m = load_motion3d(out)
+    np.testing.assert_array_equal(m.joints3d, read_motion(path).joints3d)

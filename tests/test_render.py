@@ -660,3 +660,106 @@ def test_sigint_after_the_video_is_renamed_gives_the_whole_new_clip(old_clip):
     assert all(after[k] != before[k] for k in before)          # every file is the new clip's ...
     assert json.loads(after["c.json"])["style"] == "run"          # ... and they belong together
     assert render.load_clip_truth(folder / "c.mp4")["points2d"].shape[0] == json.loads(after["c.json"])["n_frames"]
+
+
+# --------------------------------------------------------------------------- recorded motion of any format (--from-motion)
+
+SHARED_GAIT = ROOT.parent / "shared" / "gait"
+
+
+def _walker_table(path, fps=25.0, cycles=1.5):
+    """A CSV table of the walker's 12 points (the ``markers`` layout), header ``head X, head Y, head Z, ...``."""
+    from vision_motion.walker import simulate_walker
+
+    j = simulate_walker("walk", cycles=cycles, fps=fps).joints3d
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow([f"{n} {a}" for n in MARKER_NAMES for a in "XYZ"])
+        w.writerows(j.reshape(len(j), -1).tolist())
+    return path, j
+
+
+def test_plan_motion_file_clip_reads_any_format(tmp_path):
+    path, j = _walker_table(tmp_path / "w.csv")
+    plan = render.plan_motion_file_clip(path, label="walk", direction=10.0, size=(160, 120), read_kwargs={"fps": 25.0})
+    assert plan.info["kind"] == "table" and plan.info["skeleton"] == "markers" and plan.info["file"] == "w.csv"
+    assert plan.info["n_frames_in_file"] == len(j) and plan.params.fps == 25.0 and plan.info["head_offset_m"] == 0.0
+    # the same clip as planning the motion read by read_motion
+    from vision_motion.motion import read_motion
+
+    ref = render.plan_motion_clip(read_motion(path, fps=25.0), label="walk", direction=10.0, size=(160, 120))
+    np.testing.assert_array_equal(plan.motion.joints3d, ref.motion.joints3d)
+    # a frame rate given replaces the stored one and is recorded
+    npz = tmp_path / "w.motion.npz"
+    assert cli.main(["import-motion", str(path), "--fps", "25", "-o", str(npz), "--quiet"]) == 0
+    p2 = render.plan_motion_file_clip(npz, read_kwargs={"fps": 50.0}, size=(160, 120))
+    assert p2.params.fps == 50.0 and p2.info["fps_in_file"] == 25.0 and p2.info["kind"] == "motion3d"
+
+
+def test_cli_render_from_motion_table_and_npz(tmp_path, capsys):
+    path, j = _walker_table(tmp_path / "w.csv")
+    out = tmp_path / "t.mp4"
+    assert cli.main(["render", "--quiet", "--from-motion", str(path), "--fps", "25", "--style", "walk", "--direction", "-20",
+                     "--size", "160x120", "-o", str(out)]) == 0
+    sc = json.loads((tmp_path / "t.json").read_text())
+    assert sc["source"]["kind"] == "table" and sc["source"]["skeleton"] == "markers" and sc["fps"] == 25.0
+    assert sc["label"] == "walk" and sc["n_frames"] == len(j) and sc["source"]["head_offset_m"] == 0.0
+    truth = render.load_clip_truth(out)
+    hip = truth["joints3d"][:, I["hip"]]
+    assert math.degrees(math.atan2(*(hip[-1] - hip[0])[[2, 0]])) == pytest.approx(-20.0, abs=1e-6)
+    # --format and --skeleton override the detection: the same clip
+    out2 = tmp_path / "t2.mp4"
+    assert cli.main(["render", "--quiet", "--from-motion", str(path), "--format", "table", "--skeleton", "markers", "--fps", "25",
+                     "--direction", "-20", "--size", "160x120", "-o", str(out2)]) == 0
+    np.testing.assert_array_equal(render.load_clip_truth(out2)["points2d"], truth["points2d"])
+    # an import-motion NPZ renders the same clip (its frame rate stored)
+    npz = tmp_path / "w.motion.npz"
+    assert cli.main(["import-motion", str(path), "--fps", "25", "-o", str(npz), "--quiet"]) == 0
+    out3 = tmp_path / "t3.mp4"
+    assert cli.main(["render", "--quiet", "--from-bvh", str(npz), "--direction", "-20", "--size", "160x120", "-o", str(out3)]) == 0
+    np.testing.assert_allclose(render.load_clip_truth(out3)["points2d"], truth["points2d"], atol=1e-9)
+    assert json.loads((tmp_path / "t3.json").read_text())["source"]["kind"] == "motion3d"
+
+
+@pytest.mark.parametrize("extra, pattern", [
+    (["--cycles", "2"], r"error: --cycles: expected no --cycles with --from-motion"),
+    (["--azimuth", "10"], r"error: --azimuth: expected 0 with --from-motion"),
+    (["--head-offset", "0.1"], r"error: --head-offset: expected a BVH or AMC file with --head-offset \(this --from-motion file is table\)"),
+    (["--format", "fbx"], r"error: --format: expected one of 'bvh', 'amc', 'c3d', 'table', 'motion3d', got 'fbx'"),
+    (["--skeleton", "BN"], r"error: --skeleton: expected one of 'auto', 'markers', 'kinect_v2', got 'BN'"),
+])
+def test_cli_render_from_motion_bad_options(tmp_path, capsys, extra, pattern):
+    path, _ = _walker_table(tmp_path / "w.csv", cycles=0.5)
+    assert cli.main(["render", "--from-motion", str(path), "--fps", "25", *extra, "-o", str(tmp_path / "c.mp4")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re_match(pattern, err[0])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["w.csv"]
+
+
+def test_cli_render_motion_options_need_a_motion_file(tmp_path, capsys):
+    assert cli.main(["render", "--style", "walk", "--skeleton", "BN", "-o", str(tmp_path / "c.mp4")]) == 2
+    assert re_match(r"error: --skeleton: expected --skeleton with --from-motion only", capsys.readouterr().err)
+    with pytest.raises(SystemExit):  # argparse: one source only
+        cli.main(["render", "--from-bvh", "a.bvh", "--from-motion", "b.csv", "-o", str(tmp_path / "c.mp4")])
+
+
+REAL_MOTION = [p for p in (ROOT.parent / "shared" / "mocap" / "cmu-amc" / "09" / "09_06.amc",
+                           SHARED_GAIT / "biomechzoo" / "HC002D_Straight_HC002D06.c3d",
+                           SHARED_GAIT / "ucalgary" / "subject10_Seq_3_Gen_M_GeometricPositions_AR.csv")]
+
+
+@pytest.mark.mocap
+@pytest.mark.parametrize("path, kind, skeleton, head", [
+    (REAL_MOTION[0], "amc", "CMU-ASF", 0.1), (REAL_MOTION[1], "c3d", "PiG", 0.0), (REAL_MOTION[2], "table", "kinect_v2", 0.0)])
+def test_cli_render_from_motion_real_files(tmp_path, capsys, path, kind, skeleton, head):
+    if not path.is_file():
+        pytest.skip(f"{path} is absent")
+    out = tmp_path / "real.mp4"
+    assert cli.main(["render", "--quiet", "--from-motion", str(path), "--direction", "30", "--elevation", "10",
+                     "--size", "160x120", "-o", str(out)]) == 0
+    sc = json.loads((tmp_path / "real.json").read_text())
+    assert (sc["source"]["kind"], sc["source"]["skeleton"], sc["source"]["head_offset_m"]) == (kind, skeleton, head)
+    truth = render.load_clip_truth(out)
+    hip = truth["joints3d"][:, I["hip"]]
+    assert math.degrees(math.atan2(*(hip[-1] - hip[0])[[2, 0]])) == pytest.approx(30.0, abs=1e-6)
+    assert truth["points2d"].shape[0] == sc["n_frames"] == sc["source"]["n_frames_in_file"]

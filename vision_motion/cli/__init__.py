@@ -7,6 +7,8 @@ Each sub-command lives in its own module of this package (``render.py``,
 - ``add_arguments(parser)``: its options (argparse only; no heavy imports),
 - ``run(args) -> int``: calls one library function and saves or prints.
 
+A module may define ``ALIASES`` (older command names that keep working).
+
 A module may also define ``PARAM_NAMES`` (library parameter -> option name)
 for library parameters whose name differs from every option's ``dest``.
 Modules are discovered automatically, so adding a command is adding a file;
@@ -80,7 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     common = _common_options(defaults=False)
     for name, mod in _command_modules():
-        p = sub.add_parser(name, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP), parents=[common])
+        p = sub.add_parser(name, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP), parents=[common],
+                           aliases=list(getattr(mod, "ALIASES", ())))
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run, _flag_names=flag_names(p, getattr(mod, "PARAM_NAMES", None)))
     return parser

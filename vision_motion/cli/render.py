@@ -1,4 +1,4 @@
-"""``vision-motion render``: a marker video of the synthetic walker, with truth sidecars."""
+"""``vision-motion render``: a marker video of the synthetic walker or of recorded motion, with truth sidecars."""
 from __future__ import annotations
 
 import argparse
@@ -12,9 +12,12 @@ DESCRIPTION = (
     "(every parameter, the label, the software version) and clip.truth.npz (true 2-D marker centres, "
     "visibility, 3-D joints, phase). Parallel projection (the paper's simulated data): the walker walks on "
     "the spot, seen at --azimuth/--elevation. Perspective: it walks along --direction, so its image size "
-    "changes over time. --from-bvh FILE renders recorded motion capture instead (perspective, the subject "
-    "translating as recorded; --direction turns the whole clip so its mean travel heads toward the camera by D "
-    "degrees, default: the recorded heading; --style then only sets the label)."
+    "changes over time. --from-motion FILE renders recorded motion instead: BVH, CMU ASF/AMC (its .asf beside "
+    "it), C3D, a table of 3-D joints (CSV/NPZ, e.g. Kinect v2) or an import-motion NPZ; format and skeleton "
+    "detected from the file, overridable with --format and --skeleton, --fps overriding its frame rate "
+    "(perspective, the subject translating as recorded; --direction turns the whole clip so its mean travel "
+    "heads toward the camera by D degrees, default: the recorded heading; --style then only sets the label). "
+    "--from-bvh FILE is the same option under its older name."
 )
 
 PARAM_NAMES = {"background": "--no-background"}
@@ -23,7 +26,7 @@ PARAM_NAMES = {"background": "--no-background"}
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``vision-motion render`` (argparse only)."""
-    parser.add_argument("--style", help="walk, run, limp or march (with --from-bvh: only the label written to the sidecar)")
+    parser.add_argument("--style", help="walk, run, limp or march (with --from-motion: only the label written to the sidecar)")
     parser.add_argument("--march-degree", type=float, default=None, metavar="M",
                         help="style march only: 0 walking .. 0.5 medium marching .. 1 goose-step (default 1)")
     parser.add_argument("--direction", type=float, default=None, metavar="D",
@@ -32,9 +35,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="parallel: camera turned to see the walker partly from the front, degrees (-45..45)")
     parser.add_argument("--elevation", type=float, default=0.0, metavar="E",
                         help="camera above (+) or below (-) the walker, degrees (-30..30)")
-    parser.add_argument("--projection", default=None, help="parallel (default) or perspective (always with --from-bvh)")
+    parser.add_argument("--projection", default=None, help="parallel (default) or perspective (always with --from-motion)")
     parser.add_argument("--cycles", type=float, default=None, metavar="N", help="gait cycles in the clip (default 3)")
-    parser.add_argument("--fps", type=float, default=None, metavar="F", help="frames per second (default 30)")
+    parser.add_argument("--fps", type=float, default=None, metavar="F",
+                        help="frames per second (default 30); with --from-motion: the file's frame rate (default: "
+                             "the stored one; tables without one and AMC need or take it)")
     parser.add_argument("--size", default="640x480", metavar="WxH", help="frame size in pixels (default 640x480)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the background texture and noise")
     parser.add_argument("--walker-seed", type=int, default=None, metavar="S",
@@ -43,30 +48,72 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
                         help="Gaussian sensor noise, standard deviation in 8-bit levels (default 0)")
     parser.add_argument("--no-background", action="store_true", help="plain grey background instead of a texture")
-    parser.add_argument("--from-bvh", default=None, metavar="FILE.bvh",
-                        help="render this motion-capture file instead of the synthetic walker")
-    parser.add_argument("--head-offset", type=float, default=0.1, metavar="M",
-                        help="with --from-bvh: head marker M metres beyond the file's Head joint (skull base) along "
-                             "the neck-head bone, 0.1 reaches about the head centre like the walker's (default 0.1)")
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument("--from-motion", default=None, metavar="FILE",
+                        help="render this motion file (.bvh, .amc, .c3d, .csv/.npz joint table, import-motion .npz) "
+                             "instead of the synthetic walker")
+    source.add_argument("--from-bvh", default=None, metavar="FILE.bvh", help="the older name of --from-motion")
+    parser.add_argument("--format", default=None, metavar="FMT",
+                        help="with --from-motion: bvh, amc, c3d, table or motion3d (default: from the file)")
+    parser.add_argument("--skeleton", default=None, metavar="NAME",
+                        help="with --from-motion: layout of the file's joints, e.g. BN, CMU-MAX, CMU-MB, CMU-ASF, PiG, "
+                             "kinect_v2, markers (default: detected from the joint names)")
+    parser.add_argument("--head-offset", type=float, default=None, metavar="M",
+                        help="with --from-motion of a BVH or AMC file: head marker M metres beyond the file's head "
+                             "joint (skull base) along the neck-head bone, 0.1 reaches about the head centre like the "
+                             "walker's (default 0.1)")
     parser.add_argument("-o", "--output", required=True, metavar="CLIP.mp4", help="output video (must end in .mp4)")
 
 
-def _plan_bvh(args: argparse.Namespace, size):
+HEAD_OFFSET_FORMATS = ("bvh", "amc")
+"""Formats whose head point is a skeleton's head joint (the skull base), moved by ``--head-offset``."""
+
+DEFAULT_HEAD_OFFSET_M = 0.1
+"""``--head-offset`` default for those formats: about the head centre, like the walker's head marker."""
+
+
+def _motion_flag(args: argparse.Namespace) -> str:
+    return "--from-bvh" if args.from_bvh is not None else "--from-motion"
+
+
+def _motion_read_kwargs(args: argparse.Namespace, flag: str) -> dict:
+    """``read_motion`` options from --format, --skeleton, --fps and --head-offset."""
+    from .._validation import fail
+    from ..motion import detect_format
+
+    path = args.from_bvh if args.from_bvh is not None else args.from_motion
+    fmt = args.format if args.format is not None else detect_format(path)
+    kwargs: dict = {} if args.format is None else {"format": args.format}
+    if args.skeleton is not None:
+        kwargs["skeleton"] = args.skeleton
+    if args.fps is not None:
+        kwargs["fps"] = args.fps
+    if fmt in HEAD_OFFSET_FORMATS:
+        kwargs["head_offset_m"] = DEFAULT_HEAD_OFFSET_M if args.head_offset is None else args.head_offset
+    elif args.head_offset is not None:
+        raise fail("--head-offset", f"a BVH or AMC file with --head-offset (this {flag} file is {fmt})", args.head_offset,
+                   "Drop --head-offset: the head point of this format is already the head centre.")
+    return kwargs
+
+
+def _plan_motion(args: argparse.Namespace, size):
     from .. import render
     from .._validation import fail
 
+    flag = _motion_flag(args)
     for key in render.WALKER_ONLY:
-        if getattr(args, key) is not None:
-            flag = "--" + key.replace("_", "-")
-            raise fail(flag, f"no {flag} with --from-bvh", getattr(args, key),
-                       "It applies to the synthetic walker only; the file gives the motion and its frame rate.")
+        if key != "fps" and getattr(args, key) is not None:
+            opt = "--" + key.replace("_", "-")
+            raise fail(opt, f"no {opt} with {flag}", getattr(args, key),
+                       "It applies to the synthetic walker only; the file gives the motion (--fps: its frame rate).")
     if args.projection not in (None, "perspective"):
-        raise fail("--projection", "perspective with --from-bvh", repr(args.projection), "Drop --projection.")
+        raise fail("--projection", f"perspective with {flag}", repr(args.projection), "Drop --projection.")
     if args.azimuth:
-        raise fail("--azimuth", "0 with --from-bvh", args.azimuth, "Use --direction to turn the clip.")
+        raise fail("--azimuth", f"0 with {flag}", args.azimuth, "Use --direction to turn the clip.")
     params = render.ClipParams(style=args.style, direction=args.direction, elevation=args.elevation, size=size,
                                noise=args.noise, seed=args.seed, background=not args.no_background)
-    return render.plan_bvh_clip(args.from_bvh, params, read_kwargs={"head_offset_m": args.head_offset})
+    path = args.from_bvh if args.from_bvh is not None else args.from_motion
+    return render.plan_motion_file_clip(path, params, read_kwargs=_motion_read_kwargs(args, flag))
 
 
 def _plan_walker(args: argparse.Namespace, size):
@@ -92,14 +139,22 @@ def _plan_walker(args: argparse.Namespace, size):
 def run(args: argparse.Namespace) -> int:
     """Validate everything, render, write the three files and print where they are."""
     from .. import render
+    from .._validation import fail
     from . import progress_enabled
 
-    bvh = args.from_bvh is not None
-    if bvh:  # the walker's options are not given: a frame-rate error is the file's, not --fps
-        args._flag_names = {k: v for k, v in args._flag_names.items() if k not in render.WALKER_ONLY}
+    recorded = args.from_bvh is not None or args.from_motion is not None
+    if recorded:  # the walker's options are not given: a frame-rate error is the file's, unless --fps was given
+        keep = () if args.fps is None else ("fps",)
+        args._flag_names = {k: v for k, v in args._flag_names.items() if k not in render.WALKER_ONLY or k in keep}
+    else:
+        for opt in ("format", "skeleton", "head_offset"):
+            if getattr(args, opt) is not None:
+                flag = "--" + opt.replace("_", "-")
+                raise fail(flag, f"{flag} with --from-motion only", getattr(args, opt),
+                           "It describes a motion file; add --from-motion FILE or drop it.")
     render.check_clip_path(args.output)
     size = render.parse_size(args.size)
-    plan = _plan_bvh(args, size) if bvh else _plan_walker(args, size)
+    plan = _plan_motion(args, size) if recorded else _plan_walker(args, size)
     render.write_clip(args.output, plan, progress=progress_enabled(args))
     if not args.quiet:
         for path in render.clip_paths(args.output).values():

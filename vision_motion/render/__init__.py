@@ -18,7 +18,8 @@ Two layers:
 - :func:`render_clip` -- simulates the walker (:mod:`vision_motion.walker`)
   for a :class:`ClipParams`, renders it and writes ``clip.mp4``, ``clip.json``
   (every parameter, the label, the software version) and ``clip.truth.npz``,
-  atomically; :func:`plan_motion_clip` does the same for recorded motion.
+  atomically; :func:`plan_motion_clip` does the same for recorded motion
+  (:func:`plan_motion_file_clip`: for a motion file of any format).
 
 Conventions
 -----------
@@ -53,8 +54,8 @@ from ._body import (BACKGROUND_BGR, FAR_SIDE_SHADE, HEAD_RADIUS_M, LIMB_RADII_M,
                     SEE_THROUGH_PARTS, SHIRT_BGR, SKIN_BGR, TROUSERS_BGR, TRUNK_RADIUS_M)
 from ._clip import (CYCLES_RANGE, DIRECTION_RANGE_DEG, FPS_RANGE, PERSPECTIVE_FILL, PROJECTIONS, TRACKABLE_FRACTION,
                     TRUTH_KEYS, WALKER_ONLY, ClipParams, ClipPlan, check_clip_params, check_clip_path, check_video_size, clip_paths,
-                    load_clip_truth, parse_size, plan_bvh_clip, plan_clip, plan_motion_clip, render_clip,
-                    sidecar_text, truth_arrays, write_clip)
+                    load_clip_truth, parse_size, plan_bvh_clip, plan_clip, plan_motion_clip, plan_motion_file_clip,
+                    render_clip, sidecar_text, truth_arrays, write_clip)
 from ._clip_set import (CLIP_SET_COLUMNS, CLIP_SET_MANIFEST, check_clip_set, clip_set_labels, clip_set_specs,
                         plan_clip_spec, write_clip_set)
 from ._motion import (AZIMUTH_RANGE_DEG, ELEVATION_RANGE_DEG, NOISE_MAX, SIZE_RANGE, VISIBLE_THRESHOLD, RenderTruth,
@@ -69,6 +70,7 @@ __all__ = [
     "AZIMUTH_RANGE_DEG", "ELEVATION_RANGE_DEG", "SIZE_RANGE", "NOISE_MAX", "PARALLEL_FILL",
     # clips
     "ClipParams", "ClipPlan", "check_clip_params", "check_clip_path", "check_video_size", "plan_clip", "plan_motion_clip", "plan_bvh_clip",
+    "plan_motion_file_clip",
     "write_clip", "render_clip", "load_clip_truth", "truth_arrays", "sidecar_text", "clip_paths", "parse_size",
     "PROJECTIONS", "DIRECTION_RANGE_DEG", "FPS_RANGE", "CYCLES_RANGE", "PERSPECTIVE_FILL", "TRACKABLE_FRACTION",
     "TRUTH_KEYS", "WALKER_ONLY",

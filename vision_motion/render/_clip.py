@@ -510,6 +510,27 @@ def plan_bvh_clip(bvh_path: str | os.PathLike, params: ClipParams | None = None,
     return plan_motion_clip(motion, params, label=label, info=info, **fields)
 
 
+def plan_motion_file_clip(path: str | os.PathLike, params: ClipParams | None = None, *, label: str | None = None,
+                          read_kwargs: Mapping[str, Any] | None = None, **fields: Any) -> ClipPlan:
+    """Read any motion file (:func:`vision_motion.motion.read_motion` with ``read_kwargs``) and plan its clip.
+
+    ``read_kwargs`` holds ``format``, ``skeleton``, ``fps`` and the format's
+    own options (``head_offset_m``, ``scale``, ``up`` ...); ``params`` /
+    ``fields`` / ``label`` as in :func:`plan_motion_clip`. The sidecar's
+    ``source`` names the file, its format and skeleton.
+    """
+    from ..motion import read_motion
+
+    read_kwargs = dict(read_kwargs or {})
+    motion = read_motion(path, **read_kwargs)
+    info = {"kind": motion.meta.get("format", ""), "file": Path(os.fspath(path)).name, "skeleton": motion.skeleton,
+            "credit": motion.meta.get("credit", ""), "n_frames_in_file": motion.n_frames,
+            "head_offset_m": float(read_kwargs.get("head_offset_m", 0.0))}
+    if "fps_in_file" in motion.meta:
+        info["fps_in_file"] = motion.meta["fps_in_file"]
+    return plan_motion_clip(motion, params, label=label, info=info, **fields)
+
+
 # --------------------------------------------------------------------------- files
 
 def truth_arrays(plan: ClipPlan, truth: RenderTruth) -> dict[str, np.ndarray]:
