@@ -240,13 +240,13 @@ def make_tracks(job: tuple[dict, dict]) -> tuple[str, dict]:
                                 noise=args.noise, seed=_seed(it["tag"]))
         with tempfile.TemporaryDirectory(prefix="eval_gen_") as tmp:
             video = Path(tmp) / "clip.mp4"
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             write_clip(video, plan)
-            info["render_s"] = time.perf_counter() - t0
+            info["render_s"], info["render_cpu_s"] = time.perf_counter() - t0, time.process_time() - c0
             truth = load_clip_truth(video)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             traj = track_video(video, min_fraction_visible=0)
-            info["track_s"] = time.perf_counter() - t0
+            info["track_s"], info["track_cpu_s"] = time.perf_counter() - t0, time.process_time() - c0
         seen = traj.visible & truth["visible"]
         err = np.linalg.norm(traj.points - truth["points2d"], axis=2)[seen]
         info.update(n_frames=int(traj.points.shape[0]), track_median_px=float(np.median(err)) if err.size else None,
@@ -276,11 +276,11 @@ def analyse_item(job: tuple[dict, dict]) -> tuple[str, dict]:
     try:
         symmetry.check_recoverable(containers.load(npz, "trajectories"), source=it["tag"])
         model = default_model()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         pattern = load_pattern(npz, reference=alignment_reference(model))
         res = recognise(pattern, model)
         out["result"] = {**{k: v for k, v in res.items() if k != "weights"}, "period_s": pattern.period_s,
-                         "seconds": time.perf_counter() - t0}
+                         "seconds": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}
         if it["source"] == "ucalgary":
             out["pattern"] = pattern
     except VisionMotionError as exc:
@@ -485,6 +485,7 @@ def sweep_summary(items: list[dict]) -> dict:
     groups: dict[str, list[dict]] = {}
     for it in fac:
         groups.setdefault(it["factor"], []).append(it)
+    for it in fac:
         groups.setdefault(f"style {it['true']}", []).append(it)
     groups["all"] = fac
     for name, its in groups.items():
@@ -610,11 +611,12 @@ def plot(out: dict, items: list[dict], png: Path) -> None:
     fig, ax = plt.subplots(2, 3, figsize=(17, 9.5))
     real = {k: v for k, v in out["real"].items() if not k.startswith("all")}
     names = list(real)
-    ax[0, 0].bar(range(len(names)), [100 * real[k].get("accuracy", 0) for k in names], color="0.6")
-    ax[0, 0].bar(range(len(names)), [100 * real[k].get("rate", {}).get("march", 0) for k in names], color="tab:red", label="read as march")
+    x = np.arange(len(names))
+    ax[0, 0].bar(x - 0.2, [100 * real[k].get("accuracy", 0) for k in names], 0.4, color="0.6", label="right style")
+    ax[0, 0].bar(x + 0.2, [100 * real[k].get("rate", {}).get("march", 0) for k in names], 0.4, color="tab:red", label="read as march")
     ax[0, 0].axhline(97, color="k", lw=0.8, ls="--")
     ax[0, 0].set_xticks(range(len(names)), names, rotation=30, ha="right", fontsize=7)
-    ax[0, 0].set(ylabel="% of renderings with a pattern", title="1. four-style accuracy (grey), read as march (red)", ylim=(0, 100))
+    ax[0, 0].set(ylabel="% of renderings with a pattern", title="1. four-style accuracy and walks read as march", ylim=(0, 100))
     ax[0, 0].legend(fontsize=7)
     colors = {"bandai_namco": "tab:blue", "cmu": "tab:orange", "biomechzoo": "tab:green", "ucalgary": "tab:purple"}
     for src, c in colors.items():
@@ -734,12 +736,15 @@ def main(argv: list[str] | None = None) -> int:
     keep = ("tag", "source", "subject", "clip", "content", "true", "direction", "elevation", "kind", "factor_value", "march_degree", "error")
     out["renderings"] = [{**{k: it[k] for k in keep if k in it}, "result": it.get("result"), "info": it.get("info")} for it in real + sweep]
     out["seconds"] = time.perf_counter() - t_start
+    cpu = {k: float(sum((it.get("info") or {}).get(k, 0.0) for it in real + sweep)) for k in ("render_cpu_s", "track_cpu_s")}
+    cpu["analyse_cpu_s"] = float(sum(it.get("result", {}).get("cpu_s", 0.0) for it in real + sweep))
+    out["cpu_seconds_of_this_run"] = cpu  # render/track: 0 for renderings taken from the cache
     out["settings"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
     name = "eval_generalisation" + ("_quick" if args.quick else "")
     print("\nwrote", save_json(args.out / f"{name}.json", out))
     plot(out, real, args.out / f"{name}.png")
     print("wrote", args.out / f"{name}.png")
-    print(f"total {out['seconds']:.0f} s")
+    print(f"total {out['seconds']:.0f} s wall; CPU of the workers: " + ", ".join(f"{k} {v:.0f}" for k, v in cpu.items()))
     print("Data credits:\n  " + "\n  ".join(CREDITS.values()))
     return 0
 
