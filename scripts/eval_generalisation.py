@@ -8,7 +8,8 @@ camera elevation 0..20 deg (``vision_motion.render.plan_motion_clip``), rendered
 refused or analysed exactly as ``vision-motion classify/estimate`` do: ``symmetry.check_recoverable`` on the raw tracks
 (the video path of ``pipeline.load_trajectories``), then the calls of ``vision-motion classify/estimate`` (and of
 ``pipeline.analyse``): ``pipeline.load_pattern(tracks, reference=alignment_reference(default_model()))`` and
-``pipeline.recognise`` (the model's classification and estimation).
+``pipeline.recognise`` (the model's classification and estimation; the CLI also refuses a pattern that is not a
+moving gait cycle, which no tracked rendering here is).
 
 Sources (credits printed and stored in the JSON; Bandai-Namco and UCalgary are evaluation-only: never shipped):
 Bandai-Namco BVH walks and runs (../shared/mocap/walk, run), CMU subject 07 walks and 09 run (ASF/AMC), biomechZoo

@@ -34,11 +34,12 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_number, fail
-from .markers import MARKER_INDEX
+from .._validation import check_number, fail
+from ..markers import MARKER_INDEX
 
 __all__ = [
     "SOURCES",
+    "UCALGARY_LABELS",
     "ClipId",
     "identify",
     "ucalgary_trial",
@@ -397,8 +398,8 @@ def body_gait_stats(joints3d: Any, fps: float) -> dict[str, float]:
         Metres, y up, marker order.
     fps : float
     """
-    from ._validation import check_array
-    from .markers import N_MARKERS
+    from .._validation import check_array
+    from ..markers import N_MARKERS
 
     j = check_array(joints3d, "joints3d", (None, N_MARKERS, 3))
     if j.shape[0] < 2:
