@@ -739,13 +739,13 @@ def main(argv: list[str] | None = None) -> int:
     out["seconds"] = time.perf_counter() - t_start
     cpu = {k: float(sum((it.get("info") or {}).get(k, 0.0) for it in real + sweep)) for k in ("render_cpu_s", "track_cpu_s")}
     cpu["analyse_cpu_s"] = float(sum(it.get("result", {}).get("cpu_s", 0.0) for it in real + sweep))
-    out["cpu_seconds_of_this_run"] = cpu  # render/track: 0 for renderings taken from the cache
+    out["cpu_seconds"] = cpu  # render/track: as recorded in the cache when the tracks were made
     out["settings"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
     name = "eval_generalisation" + ("_quick" if args.quick else "")
     print("\nwrote", save_json(args.out / f"{name}.json", out))
     plot(out, real, args.out / f"{name}.png")
     print("wrote", args.out / f"{name}.png")
-    print(f"total {out['seconds']:.0f} s wall; CPU of the workers: " + ", ".join(f"{k} {v:.0f}" for k, v in cpu.items()))
+    print(f"total {out["seconds"]:.0f} s wall; CPU of the workers (render/track as recorded in the cache): " + ", ".join(f"{k} {v:.0f}" for k, v in cpu.items()))
     print("Data credits:\n  " + "\n  ".join(CREDITS.values()))
     return 0
 
