@@ -745,7 +745,7 @@ def main(argv: list[str] | None = None) -> int:
     print("\nwrote", save_json(args.out / f"{name}.json", out))
     plot(out, real, args.out / f"{name}.png")
     print("wrote", args.out / f"{name}.png")
-    print(f"total {out["seconds"]:.0f} s wall; CPU of the workers (render/track as recorded in the cache): " + ", ".join(f"{k} {v:.0f}" for k, v in cpu.items()))
+    print(f"total {out['seconds']:.0f} s wall; CPU of the workers (render/track as recorded in the cache): " + ", ".join(f"{k} {v:.0f}" for k, v in cpu.items()))
     print("Data credits:\n  " + "\n  ".join(CREDITS.values()))
     return 0
 
