@@ -28,7 +28,7 @@ Sections (printed tables; JSON + PNG in <out>):
    patterns as prototypes (N = walk, AR/AL = limp), beside the built-in model;
 4. robustness sweep of the synthetic walker (``WalkerParams``) outside its training range, one factor at a time:
    shoulder width x0.6/x1.4, segment lengths x0.85..1.15 each, arm swing x0.5/x2, cadence at the ends of each style's
-   real range (section 5; march: the walk range scaled by the walker's march/walk cadence), elevation 0/20; each at a
+   real range (5-95 % of the real clips, section 5; march: the walk range scaled by the walker's march/walk cadence), elevation 0/20; each at a
    seeded direction -45..45; march degree 0..1 from video (Spearman);
 5. body and gait statistics of the real subjects per source and style (hip-head units,
    ``evaluation.body_gait_stats``; cadence from the pipeline's period) beside the synthetic walker's (canonical and
@@ -123,15 +123,15 @@ def real_items(args: argparse.Namespace) -> list[dict]:
 
 
 def walker_ranges(body: dict) -> dict[str, tuple[float, float]]:
-    """Cadence range (Hz) of each style from the real subjects (section 5), march from walk by the walker's ratio."""
+    """Cadence range (Hz) of each style over the real clips (section 5): 5th to 95th percentile of all sources
+    pooled (one wrong period estimate does not set the range); march from walk by the walker's march/walk ratio."""
     from vision_motion.walker import sample_params
 
     out = {}
     for style in ("walk", "run", "limp"):
-        vals = [v["cadence_hz"]["min"] for k, v in body.get("real", {}).items() if k.endswith(f"/{style}") and "cadence_hz" in v]
-        his = [v["cadence_hz"]["max"] for k, v in body.get("real", {}).items() if k.endswith(f"/{style}") and "cadence_hz" in v]
+        vals = [c for k, v in body.get("cadence_hz_clips", {}).items() if k.endswith(f"/{style}") for c in v]
         if vals:
-            out[style] = (float(min(vals)), float(max(his)))
+            out[style] = (float(np.percentile(vals, 5)), float(np.percentile(vals, 95)))
     fallback = {"walk": (0.75, 1.05), "run": (1.15, 1.6), "limp": (0.7, 1.0)}
     for style in ("walk", "run", "limp"):
         out.setdefault(style, fallback[style])
@@ -158,8 +158,9 @@ def sweep_items(args: argparse.Namespace, cadence: dict[str, tuple[float, float]
             if "elevation" in f:
                 e = f["elevation"]
             spec = dict(f)
-            if "cadence" in spec:
-                spec["cadence_hz"] = float(cadence[style][spec.pop("cadence")])
+            if "cadence" in spec:  # the value is part of the tag: the cached tracks are of this cadence
+                spec["cadence_hz"] = round(float(cadence[style][spec.pop("cadence")]), 3)
+                tag += f"_{spec['cadence_hz']:.3f}Hz"
             items.append({"kind": "sweep", "tag": tag, "factor": factor, "factor_value": name, "spec": spec, "true": style, "march_degree": 1.0 if style == "march" else 0.0,
                           "direction": round(d, 2), "elevation": round(e, 2), "source": "walker", "subject": "walker", "clip": tag})
     for m in ((0.0, 0.5, 1.0) if args.quick else (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)):
@@ -536,6 +537,7 @@ def body_gait(items: list[dict], args: argparse.Namespace) -> dict:
             s["cadence_hz"] = 1.0 / float(np.median(c["periods"]))
         groups.setdefault(c["key"], []).append(s)
     real = {k: ev.summarise_stats(v) for k, v in sorted(groups.items())}
+    cadences = {k: [r["cadence_hz"] for r in v if "cadence_hz" in r] for k, v in sorted(groups.items())}
     walker: dict = {}
     for style in STYLES4:
         mdeg = 1.0 if style == "march" else 0.0
@@ -565,7 +567,7 @@ def body_gait(items: list[dict], args: argparse.Namespace) -> dict:
             else:
                 cells.append(f"{s[q]['mean']:.2f} {s[q]['min']:.2f}-{s[q]['max']:.2f}" if q in s else "-")
         print(f"   {q.replace('_hh', ''):16s}" + "".join(f"{c:>18s}" for c in cells))
-    return {"real": real, "walker": walker, "population_seeds": args.population}
+    return {"real": real, "walker": walker, "population_seeds": args.population, "cadence_hz_clips": cadences}
 
 
 def targets(real: dict, cal: dict, sweep: dict, loso: dict) -> dict:
@@ -726,7 +728,7 @@ def main(argv: list[str] | None = None) -> int:
     cad = walker_ranges(out["body_gait"])
     out["sweep_cadence_hz"] = cad
     sweep = sweep_items(args, cad)
-    print(f"\n{len(sweep)} walker sweep renderings (cadence ranges from section 5: "
+    print(f"\n{len(sweep)} walker sweep renderings (cadence ranges, 5-95 % of the real clips of section 5: "
           + ", ".join(f"{k} {a:.2f}-{b:.2f} Hz" for k, (a, b) in cad.items()) + ")", flush=True)
     process(sweep, args, "sweep")
     out["sweep"] = sweep_summary(sweep)
