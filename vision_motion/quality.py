@@ -116,11 +116,11 @@ def likely_cause(meta: dict[str, Any] | None) -> str | None:
     cal = meta.get("calibration") or {}
     if cal.get("static_blobs", 0) or cal.get("clutter_blobs", 0):
         return "clutter"
-    if abs(float(cal.get("exposure", 1.0)) - 1.0) > EXPOSURE_NOTED:
+    if cal.get("exposure_applied", abs(float(cal.get("exposure", 1.0)) - 1.0) > EXPOSURE_NOTED):
         return "lighting"
-    if float(cal.get("cast", 0.0)) > CAST_NOTED:
+    if cal.get("white_balance_applied", float(cal.get("cast", 0.0)) > CAST_NOTED):
         return "colour cast"
-    if float(cal.get("hue_shift_deg", 0.0)) > HUE_SHIFT_NOTED_DEG:
+    if cal.get("hues_adapted", float(cal.get("hue_shift_deg", 0.0)) > HUE_SHIFT_NOTED_DEG):
         return "lighting"
     span = meta.get("subject_span")
     n = meta.get("frames_decoded")
@@ -219,11 +219,11 @@ def assess(traj: Trajectories, raw: Trajectories | None = None) -> QualityReport
         warnings.append("markers that do not move with the body: " + ", ".join(still))
     cal = meta.get("calibration")
     if cal:
-        if cal.get("cast", 0) > CAST_NOTED:
+        if cal.get("white_balance_applied", cal.get("cast", 0) > CAST_NOTED):
             warnings.append(f"colour cast corrected (white-balance gains {cal.get('white_balance')})")
-        if abs(cal.get("exposure", 1.0) - 1.0) > EXPOSURE_NOTED:
+        if cal.get("exposure_applied", abs(cal.get("exposure", 1.0) - 1.0) > EXPOSURE_NOTED):
             warnings.append(f"exposure corrected (gain {cal.get('exposure'):.2f})")
-        if cal.get("hue_shift_deg", 0) > HUE_SHIFT_NOTED_DEG:
+        if cal.get("hues_adapted", cal.get("hue_shift_deg", 0) > HUE_SHIFT_NOTED_DEG):
             warnings.append(f"marker hues shifted by up to {cal.get('hue_shift_deg'):.0f} deg (adapted)")
         if cal.get("static_blobs", 0) or cal.get("clutter_blobs", 0):
             warnings.append(f"clutter: {cal.get('static_blobs', 0)} static and {cal.get('clutter_blobs', 0)} other "

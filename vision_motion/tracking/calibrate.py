@@ -17,9 +17,11 @@ frames of the clip:
    pixels in a fraction of a gait cycle).
 4. **Hues.** A moving blob may be any marker within :data:`HUE_MATCH_MAX_DEG`
    of its hue (:func:`hue_candidates`): clipping pushes the mixed colours
-   toward the primaries, into the neighbour's band, so each marker's own hue
-   in this clip is measured on the chosen blob, and the bands are narrowed to
-   half the gap to the next hue.
+   toward the secondaries, into the neighbour's band. The clip's hues are
+   those of the protocol colours clipped at the exposure level that fits the
+   chosen blobs' hues (:func:`fit_clip_level`, one parameter, robust to the
+   noise of single blobs), and the bands are narrowed to half the gap to the
+   next hue.
 5. **Exposure.** The peak chroma of the matched blobs against the protocol's
    full chroma (every protocol colour has one channel at 255 and one at 0):
    a dark clip is scaled up.
@@ -40,24 +42,30 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from ..markers import MARKER_HUES_DEG, MARKER_INDEX, N_MARKERS
+from ..markers import MARKER_COLORS_BGR, MARKER_HUES_DEG, MARKER_INDEX, N_MARKERS
 from . import detect
 
 CAST_MIN: float = 0.06
 """Largest relative deviation of the white-balance gains left uncorrected (a clean scene's own tint)."""
 
 EXPOSURE_TOL: float = 0.12
-"""Exposure gains within 1 +- this are left uncorrected."""
+"""Exposure gains within 1 +- this are reported as such (quality report)."""
+
+EXPOSURE_MIN_GAIN: float = 1.5
+"""The exposure is corrected when the markers reach less than 1 / this of their full chroma (blur and
+coarse coding also lower the peaks of small markers, by up to about a third)."""
 
 EXPOSURE_MAX: float = 4.0
 """Largest exposure gain applied (a quarter of the full brightness)."""
 
-HUE_SHIFT_MIN_DEG: float = 10.0
-"""Measured marker hues within this of the protocol's keep the protocol's bands (coding noise moves hues by a few degrees;
-clipping by more)."""
+HUE_SHIFT_MIN_DEG: float = 6.0
+"""When the fitted clip hues are all within this of the protocol's, the protocol's bands are kept."""
 
-HUE_MOVE_MIN_DEG: float = 6.0
-"""When the bands are adapted, only markers measured farther than this from the protocol's hue move."""
+HUE_FIT_CAP_DEG: float = 15.0
+"""Largest hue difference (degrees) one marker adds to the fit of the clipping level."""
+
+CLIP_LEVELS: np.ndarray = np.linspace(0.8, 3.0, 45)
+"""Exposure levels (1 = full brightness just reaches 255) tried when fitting the clipped marker hues."""
 
 HUE_MATCH_MAX_DEG: float = 25.0
 """Farthest a marker's hue in a clip may be from the protocol's."""
@@ -183,6 +191,10 @@ class Calibration:
         return {"white_balance": [round(float(g), 4) for g in self.white_balance], "cast": round(self.cast, 4),
                 "exposure": round(float(self.exposure), 4), "hue_shift_deg": round(self.hue_shift_deg, 2),
                 "hues_deg": [round(float(h), 2) for h in self.hues_deg], "identity": bool(self.identity),
+                "white_balance_applied": bool(self.model is not None and self.model.gains is not None
+                                              and self.cast > CAST_MIN),
+                "exposure_applied": bool(self.model is not None and self.exposure > EXPOSURE_MIN_GAIN),
+                "hues_adapted": bool(self.model is not None and self.model.hues_deg is not None),
                 "static_blobs": int(self.static_centers.shape[0]), "clutter_blobs": int(self.clutter),
                 "start_markers": len(self.start)}
 
@@ -267,6 +279,37 @@ def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None, stride: 
         return empty
     a = np.array(out, float)
     return Blobs(a[:, :2], a[:, 2], a[:, 3], a[:, 4])
+
+
+def clipped_hues(level: float, gains: np.ndarray | None = None) -> np.ndarray:
+    """Hues (degrees, shape (N_MARKERS,)) of the protocol colours scaled by ``level``, clipped at 255, then balanced.
+
+    Over-exposure clips the full channel of a mixed colour (e.g. orange, 255
+    red and 128 green) first, so its hue moves toward the neighbouring
+    secondary colour; ``gains`` (the white balance applied afterwards, the
+    camera's cast being its inverse) make the clipping per channel.
+    """
+    g = np.ones(3) if gains is None else np.asarray(gains, float)
+    col = np.minimum(255.0, np.asarray(MARKER_COLORS_BGR, float) * (level / g)[None, :]) * g[None, :]
+    b, gg, r = col[:, 0], col[:, 1], col[:, 2]
+    return np.degrees(np.arctan2(0.8660254 * (gg - b), r - 0.5 * (gg + b))) % 360.0
+
+
+def fit_clip_level(hue: np.ndarray, markers: np.ndarray, gains: np.ndarray | None = None) -> float:
+    """The exposure level whose clipped hues (:func:`clipped_hues`) fit measured marker hues best.
+
+    One parameter for all markers: a blob's own hue is noisy (coarse
+    coding, blur), the clipping pattern is not. The cost is the sum of the
+    squared hue differences, each capped at :data:`HUE_FIT_CAP_DEG` (a wrong
+    blob does not decide); ties go to the level nearest 1 (no clipping).
+    """
+    best, best_cost = 1.0, np.inf
+    for level in sorted(CLIP_LEVELS, key=lambda v: abs(v - 1.0)):
+        pred = clipped_hues(float(level), gains)[markers]
+        cost = float(np.sum(np.minimum(np.abs(_hue_diff(hue, pred)), HUE_FIT_CAP_DEG) ** 2))
+        if cost < best_cost - 1.0:
+            best, best_cost = float(level), cost
+    return best
 
 
 def hue_candidates(hue: np.ndarray) -> list[np.ndarray]:
@@ -473,23 +516,12 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
     extra = [j for j in {int(j) for c in cands for j in c} if j not in taken and moving.area[j] >= big]
     clutter = len(extra)
     # hues of the chosen blobs; markers not seen take the mean shift of their hue neighbours
+    # the marker hues of this clip: the colours clipped by the camera at the level that fits the measured hues
     hues = ref.copy()
-    if chosen:
-        seen = np.array(sorted(chosen))
-        shift = _hue_diff(moving.hue[[chosen[m] for m in seen]], ref[seen])
-        order = np.argsort(ref)
-        pos = {m: i for i, m in enumerate(order)}
-        for m in range(N_MARKERS):
-            if m in chosen:
-                shift_m = float(_hue_diff(moving.hue[chosen[m]], ref[m]))
-                hues[m] = ref[m] + (shift_m if abs(shift_m) > HUE_MOVE_MIN_DEG else 0.0)
-            else:
-                # nearest seen markers around the circle, both sides
-                dist = np.array([(pos[s] - pos[m]) % N_MARKERS for s in seen])
-                after = seen[np.argmin(dist)]
-                before = seen[np.argmax(dist)]
-                hues[m] = ref[m] + 0.5 * (_hue_diff(hues[after], ref[after]) + _hue_diff(hues[before], ref[before]))
-        del shift
+    if len(chosen) >= 3:
+        ms = np.array(sorted(chosen))
+        level = fit_clip_level(moving.hue[[chosen[m] for m in ms]], ms, gains)
+        hues = clipped_hues(level, gains)
     shift_max = float(np.max(np.abs(_hue_diff(hues, ref))))
     adapt_hues = shift_max > HUE_SHIFT_MIN_DEG
     # exposure from the peak chroma of the chosen blobs against the protocol's full chroma
@@ -498,7 +530,7 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
         ms = np.array(sorted(chosen))
         peaks = moving.peak[[chosen[m] for m in ms]]
         exposure = float(np.median(255.0 / np.maximum(peaks, 1.0)))
-    apply_exp = abs(exposure - 1.0) > EXPOSURE_TOL and exposure > 1.0
+    apply_exp = exposure > EXPOSURE_MIN_GAIN
     competing = clutter > 0 or bool(static.any())
     identity = not (apply_wb or apply_exp or adapt_hues or competing)
     static_c = blobs.centers[static]
@@ -592,6 +624,6 @@ def subject_span(visible: np.ndarray, min_markers: int = PRESENT_MIN_MARKERS) ->
     return int(ok[0]), int(ok[-1]) + 1
 
 
-__all__ = ["Blobs", "Calibration", "calibrate", "white_balance", "saturated_blobs", "hue_candidates", "choose_body",
+__all__ = ["Blobs", "Calibration", "calibrate", "white_balance", "saturated_blobs", "hue_candidates", "clipped_hues", "fit_clip_level", "choose_body",
            "static_blobs", "find_start", "subject_span", "BODY_EDGES", "CAST_MIN", "EXPOSURE_TOL",
            "MIN_START_MARKERS", "PRESENT_MIN_MARKERS"]
