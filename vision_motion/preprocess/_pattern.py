@@ -43,7 +43,7 @@ proportion to it (measured by ``scripts/bench_scaling.py``)."""
 _SCREEN_REL: float = 1e-6
 """Relative error bound of the fast window scores of :func:`window_scores` (far above the measured ~1e-10)."""
 
-_SCREEN_BATCH: int = 128
+_SCREEN_BATCH: int = 32
 """Windows whose sums are formed and solved together in :func:`window_scores` (bounds its memory)."""
 
 _SCREEN_ABS: float = 1e-9
@@ -112,16 +112,18 @@ def window_scores(body: np.ndarray, period: float, order: int, starts: np.ndarra
             w = weights[c0:c1]
             feats = [w[:, :, None] * xx[:, None], (w[:, :, None] * x[:, None, :])[..., None] * yc[:, :, None, :],
                      (w * (yc * yc).sum(axis=2)).sum(axis=1), w.sum(axis=1)]
-        cums = []
-        for f in feats:
-            c = np.empty((f.shape[0] + 1, *f.shape[1:]))
-            c[0] = 0.0
-            np.cumsum(f, axis=0, out=c[1:])
-            cums.append(c)
+        cums = [np.cumsum(f, axis=0, out=f) for f in feats]  # in place: cums[i][t] sums rows 0..t
         for part in np.array_split(sel, -(-sel.size // _SCREEN_BATCH)):  # windows in batches: bounded memory
-            a = starts[part] - c0
+            a = starts[part] - c0 - 1  # sums over rows a + 1 .. b
             b = a + lengths[part] + 1
-            upper, r, yy = (cums[i][b] - cums[i][a] for i in range(3))
+            at_start = a < 0  # the window starts at the chunk's first row: nothing to subtract
+
+            def window_sum(c: np.ndarray) -> np.ndarray:
+                before = c[np.maximum(a, 0)]
+                before[at_start] = 0.0
+                return c[b] - before
+
+            upper, r, yy = (window_sum(cums[i]) for i in range(3))
             G = np.empty((*upper.shape[:-1], p, p))
             G[..., iu, ju] = upper
             G[..., ju, iu] = upper
@@ -141,7 +143,7 @@ def window_scores(body: np.ndarray, period: float, order: int, starts: np.ndarra
             else:
                 coef = _spd_solve(G + 1e-9 * np.eye(p), r)
                 ssr = yy + ((np.matmul(G, coef) - 2.0 * r) * coef).sum(axis=(1, 2, 3))
-                count = 2.0 * (cums[3][b] - cums[3][a])
+                count = 2.0 * window_sum(cums[3])
             score[part] = ssr / count
             bound[part] = _SCREEN_REL * np.abs(score[part]) + _SCREEN_ABS * yy / count
     return score, bound
