@@ -176,6 +176,11 @@ def _naming_cause(traj: Trajectories, report: Any = None) -> Any:
                     f"({'; '.join(report.warnings)}), so no gait cycle could be measured")
             raise InputError(f"{lead}. {cause or 'Check the tracks (vision-motion track --json).'} (Details: {exc})",
                              param=exc.param) from exc
+        if report is not None:
+            seen = float(np.mean(list(report.visible.values()))) if report.visible else 0.0
+            note = (f" The tracks may be at fault rather than the clip (markers seen in {seen:.0%} of the frames on "
+                    "average): check them with 'vision-motion track --json'.")
+            raise InputError(f"{exc}{(' ' + cause) if cause else ''}{note}", param=exc.param) from exc
         if cause:
             raise InputError(f"{exc} {cause}", param=exc.param) from exc
         raise
