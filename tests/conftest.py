@@ -1,12 +1,18 @@
 """Shared fixtures."""
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+
+# A runner started in the background by a non-interactive shell inherits SIGINT ignored, and so would every
+# child process the signal tests start (an ignored SIGINT survives exec); give them Python's Ctrl-C as a user has it.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 SHARED_MOCAP = ROOT.parent / "shared" / "mocap"
 SYNTHETIC_VIDEOS = ROOT / "synthetic_videos"
 
