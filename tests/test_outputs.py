@@ -115,3 +115,19 @@ def test_sigint_during_the_rename_phase_is_delivered_after_it(tmp_path):
     assert rc == 130
     assert _contents(tmp_path) == {"x.json": "new b", "x.txt": "new a"}
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_temporaries_a_killed_run_left_are_cleaned_by_the_next_replace(tmp_path):
+    """replace_together names its temporaries as _io does, so a run killed before its renames leaves nothing
+    the next write of the same outputs does not remove."""
+    from vision_motion import _io
+
+    target = tmp_path / "clip.mp4"
+    stale = _io.temp_path(target)
+    stale.write_bytes(b"left by kill -9")
+    os.utime(stale, (1.0, 1.0))
+    with _outputs.replace_together({"video": target}) as tmp:
+        assert tmp["video"].name.startswith(_io.TEMP_PREFIX)
+        tmp["video"].write_bytes(b"new")
+    assert not stale.exists() and target.read_bytes() == b"new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["clip.mp4"]

@@ -117,6 +117,17 @@ def clean_stale_temps(target: str | os.PathLike) -> list[Path]:
     return removed
 
 
+def temp_path(target: Path) -> Path:
+    """A new temporary name beside ``target`` that :func:`clean_stale_temps` recognises (short, same suffix)."""
+    suffix = target.suffix if len(target.suffix) <= _MAX_TEMP_SUFFIX else ""
+    return target.with_name(f"{_temp_key(target)}{os.getpid()}-{uuid.uuid4().hex[:6]}{suffix}")
+
+
+def writing_into(folder: Path) -> contextlib.AbstractContextManager[bool]:
+    """Hold ``folder`` shared while writing temporaries into it, so :func:`clean_stale_temps` leaves them alone."""
+    return _folder_lock(folder if str(folder) else Path("."), exclusive=False)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, param: str = "output") -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
@@ -131,9 +142,8 @@ def atomic_path(path: str | os.PathLike, param: str = "output") -> Iterator[Path
     """
     target = check_output_path(path, param)
     clean_stale_temps(target)
-    suffix = target.suffix if len(target.suffix) <= _MAX_TEMP_SUFFIX else ""
-    tmp = target.with_name(f"{_temp_key(target)}{os.getpid()}-{uuid.uuid4().hex[:6]}{suffix}")
-    with _folder_lock(target.parent if str(target.parent) else Path("."), exclusive=False):
+    tmp = temp_path(target)
+    with writing_into(target.parent):
         try:
             yield tmp
             if not tmp.exists():

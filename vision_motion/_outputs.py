@@ -21,6 +21,7 @@ from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
+from ._io import clean_stale_temps, temp_path, writing_into
 from ._log import get_logger
 from ._validation import fail
 
@@ -110,7 +111,17 @@ def replace_together(targets: Mapping[str, Any], param: str = "output") -> Itera
     error there renames the backups back, so the old outputs are restored.
     """
     checked = check_targets(targets, param)
-    temps = {what: _side_name(p, "partial") for what, p in checked.items()}
+    for p in checked.values():
+        clean_stale_temps(p)
+    temps = {what: temp_path(p) for what, p in checked.items()}
+    with contextlib.ExitStack() as held:
+        for folder in {p.parent for p in checked.values()}:
+            held.enter_context(writing_into(folder))
+        yield from _write_then_commit(temps, checked, param)
+
+
+def _write_then_commit(temps: dict[str, Path], checked: dict[str, Path], param: str) -> Iterator[dict[str, Path]]:
+    """The body of :func:`replace_together`: yield the temporaries, then commit them or remove them."""
     try:
         yield dict(temps)
         missing = [what for what, t in temps.items() if not t.is_file()]
