@@ -49,6 +49,11 @@ the reconstruction is only as good as the gait is symmetric:
 rebuild (the samples ``visible`` and not ``filled``), for the record
 :func:`vision_motion.preprocess.make_pattern` keeps in ``meta[SYMMETRY_CHECK_KEY]``
 for the model's confidence.
+
+Beyond the rebuild: :func:`pattern_asymmetry` measures the left/right
+asymmetry of a normalised cycle (the seen pairs only) and :class:`LimpDetector`
+decides limp or walk on it (:func:`limp_decision`; the built-in one,
+:func:`default_limp_detector`, is fitted on shippable data only).
 """
 from __future__ import annotations
 
@@ -61,6 +66,9 @@ from ._hip import (HIP_MAX_GAP_CYCLES, HIP_PROBES, fill_hip, fill_hip_and_period
                    regression_validates)
 from ._check import ASYMMETRY_THRESHOLD, CHECK_MIN_CYCLES, SYMMETRY_CHECK_KEY, gait_asymmetry, symmetry_check
 from ._partner import delay_series, fill_from_partner, fit_delay, partner_prediction
+from ._features import ARM_PAIRS, FEATURE_NAMES, LEG_PAIRS, feature_vector, pattern_asymmetry
+from ._limp import (DEFAULT_FEATURES, LIMP_DECISION_STYLES, LIMP_FEATURES, LimpDetector, default_limp_detector, limp_decision,
+                    limp_features, shippable_limp_examples)
 
 __all__ = ["HEAD", "HIP", "LATERAL", "MIN_FRACTION", "MAX_GAP_CYCLES", "INTERPOLATE_MAX_FRAMES", "MIN_OFFSET_FRAMES",
            "OWN_OFFSET_CYCLES", "PARALLAX_RIDGE", "DELAY_ORDER", "DELAY_GAIN", "PARALLAX_MIN_TRAVEL", "PARALLAX_MAX",
@@ -68,4 +76,6 @@ __all__ = ["HEAD", "HIP", "LATERAL", "MIN_FRACTION", "MAX_GAP_CYCLES", "INTERPOL
            "SCALE_DEGREE", "HIP_MAX_GAP_CYCLES", "HIP_PROBES", "recoverable", "check_recoverable", "needs_partner",
            "estimate_period", "lateral_half_widths", "partner_prediction", "delay_series", "fit_delay", "fill_from_partner",
            "hip_gaps", "hip_predictors", "regression_validates", "regress_hip", "fill_hip_and_period", "fill_hip",
-           "SYMMETRY_CHECK_KEY", "ASYMMETRY_THRESHOLD", "CHECK_MIN_CYCLES", "gait_asymmetry", "symmetry_check"]
+           "SYMMETRY_CHECK_KEY", "ASYMMETRY_THRESHOLD", "CHECK_MIN_CYCLES", "gait_asymmetry", "symmetry_check",
+           "LEG_PAIRS", "ARM_PAIRS", "FEATURE_NAMES", "pattern_asymmetry", "feature_vector", "LIMP_FEATURES", "DEFAULT_FEATURES",
+           "LIMP_DECISION_STYLES", "LimpDetector", "limp_features", "limp_decision", "shippable_limp_examples", "default_limp_detector"]

@@ -1,0 +1,393 @@
+"""Real limps (UCalgary abnormal trials) read as limp, their normal trials as walk: the built-in model and an asymmetry cue (issue 12).
+
+UCalgary "Normal & Abnormal Gait" (Kinect v2 3-D joints, 20 subjects; research use only, evaluation only: nothing of
+it is written into vision_motion/; credit: P. Kozlow, N. Abid and S. Yanushkevich, "Utilizing gait traits to improve
+e-border watchlist performance", IEEE SSCI 2017). Normal trials (N) are walks, abnormal ones (AR, AL) limps.
+
+Two ways from a trial to a pattern:
+
+- ``tracked`` (the product's path): the renderings of ``scripts/eval_generalisation.py`` (same items, same tags: one
+  view per trial, directions -45..45 and elevations 0..20 cycled), their raw tracks read from its cache
+  (``--track-cache``; read only; a missing one is rendered and tracked into <out>/cache with ``--render-missing``),
+  then exactly its analysis (``symmetry.check_recoverable``, ``pipeline.load_pattern`` aligned to the built-in model,
+  ``pipeline.recognise``);
+- ``projected`` (``--projected``, fast, no video): the 3-D joints as rendered (``eval_generalisation.prepared_motion``,
+  ``render.plan_motion_clip``) projected by the clip's camera, every marker seen, ``preprocess.make_pattern``.
+
+For each pattern: the built-in model's label and ``D_k``, and :func:`vision_motion.symmetry.limp_features` (left/right
+asymmetry of the pattern, raw-track asymmetry, log D_limp/D_walk). Decisions compared (a detector only changes a
+walk/limp label, ``symmetry.limp_decision``):
+
+(i) the built-in model;
+(ii) the built-in model + ``symmetry.default_limp_detector()`` (fitted on shippable data only: walker walks and
+     limps, CMU/biomechZoo walks and their warped limps; nothing of UCalgary);
+(iii) the built-in model + a ``LimpDetector`` fitted leave-one-subject-out on the other UCalgary subjects; its
+     features, ridge and threshold chosen per held-out subject by an inner leave-one-subject-out over the other 19
+     (criterion: the larger of min(limp rate / 0.85, walk rate / 0.95)), never on the reported figures.
+
+Printed table + <out>/eval_limp.json + <out>/eval_limp.png (cue distributions and the three decisions).
+
+Usage: PYTHONPATH=$PWD .venv/bin/python scripts/eval_limp.py [--track-cache DIR] [--projected] [--jobs 2]
+"""
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import eval_generalisation as eg  # noqa: E402
+
+from vision_motion import evaluation as ev  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+CREDIT = eg.CREDITS["ucalgary"]
+TARGETS = {"limp_as_limp": 0.85, "normal_as_walk": 0.95}
+FEATURE_SETS: dict[str, tuple[str, ...]] = {
+    "pattern": ("shape_legs", "shape_arms", "timing_legs", "odd_head"),
+    "legs+head": ("shape_legs", "odd_head"),
+    "pattern+tracks": ("shape_legs", "shape_arms", "timing_legs", "odd_head", "track_asymmetry"),
+    "pattern+scores": ("shape_legs", "shape_arms", "timing_legs", "odd_head", "score_ratio"),
+    "all": ("shape_legs", "shape_arms", "timing_legs", "amplitude_legs", "odd_head", "track_asymmetry", "score_ratio"),
+}
+RIDGES = (0.1, 1.0, 10.0)
+THRESHOLDS = tuple(np.round(np.arange(0.2, 0.81, 0.05), 2))
+
+
+# --------------------------------------------------------------------------- patterns
+
+
+def tracked_rows(args: argparse.Namespace) -> tuple[list[dict], dict]:
+    """The UCalgary renderings of eval_generalisation analysed on their cached tracks (``pattern`` kept in each row)."""
+    from vision_motion._io import load_json
+
+    gen = eg.parse_args(["--shared", str(args.shared)])
+    items = [it for it in eg.real_items(gen) if it["source"] == "ucalgary"]
+    have, missing = [], []
+    for it in items:
+        js = args.track_cache / f"{it['tag']}.json"
+        (have if js.is_file() else missing).append(it)
+    gen.cache = args.track_cache
+    own = argparse.Namespace(**{**vars(gen), "cache": args.out / "cache"})
+    infos = {}
+    if missing and args.render_missing:
+        infos = eg.run_pool(eg.make_tracks, missing, own, "render+track (missing)")
+    rows = []
+    for what, its, a in (("cache", have, gen), ("own", missing if args.render_missing else [], own)):
+        ok = []
+        for it in its:
+            info = load_json(Path(a.cache) / f"{it['tag']}.json") if what == "cache" else infos[it["tag"]]
+            if "error" in info:
+                rows.append({**_row_base(it), "error": info["error"]})
+            else:
+                ok.append(it)
+        res = eg.run_pool(eg.analyse_item, ok, a, f"analyse ({what})") if ok else {}
+        for it in ok:
+            r = res[it["tag"]]
+            row = _row_base(it)
+            if "error" in r:
+                row["error"] = r["error"]
+            else:
+                row.update(builtin=r["result"]["label"], scores=r["result"]["scores"], pattern=r["pattern"], period_s=r["result"]["period_s"])
+            rows.append(row)
+    return rows, {"n_items": len(items), "n_cached": len(have), "n_missing": len(missing), "rendered_missing": bool(args.render_missing)}
+
+
+def _row_base(it: dict) -> dict:
+    return {"tag": it["tag"], "subject": it["subject"], "true": it["true"], "direction": it["direction"], "elevation": it["elevation"],
+            "clip": it["clip"]}
+
+
+def projected_rows(args: argparse.Namespace) -> list[dict]:
+    """Every UCalgary trial at --proj-views views, projected from 3-D by the rendering's camera (no video, every marker seen)."""
+    from vision_motion.containers import Trajectories
+    from vision_motion.errors import VisionMotionError
+    from vision_motion.model import default_model
+    from vision_motion.pipeline import alignment_reference, recognise
+    from vision_motion.preprocess import make_pattern
+    from vision_motion.render import plan_motion_clip
+    from vision_motion.symmetry import estimate_period
+
+    gen = eg.parse_args(["--shared", str(args.shared)])
+    model = default_model()
+    ref = alignment_reference(model)
+    views = [(d, e) for d in gen.directions for e in gen.elevations]
+    rows = []
+    files = [(p, lab) for p, lab in eg.real_files(gen) if ev.identify(p).source == "ucalgary"]
+    for i, (path, label) in enumerate(files):
+        cid = ev.identify(path)
+        m = eg.prepared_motion(str(path), gen)
+        for k in range(args.proj_views):
+            d, e = views[(i * args.proj_views + k) % len(views)]
+            row = {"tag": f"{cid.clip}_d{d:+03.0f}_e{e:02.0f}", "subject": cid.subject, "true": label, "direction": d, "elevation": e,
+                   "clip": cid.clip}
+            try:
+                plan = plan_motion_clip(m, label=label, direction=d, elevation=e, size=tuple(gen.size))
+                px, _ = plan.camera.project(np.asarray(plan.motion.joints3d))
+                traj = Trajectories(points=px, visible=np.isfinite(px).all(axis=2), fps=m.fps, frame_size=tuple(gen.size))
+                pat = make_pattern(traj, reference=ref, period_frames=estimate_period(traj))
+                res = recognise(pat, model)
+                row.update(builtin=res["label"], scores=res["scores"], pattern=pat, period_s=pat.period_s)
+            except VisionMotionError as exc:
+                row["error"] = f"refused: {exc}"
+            rows.append(row)
+        if (i + 1) % 20 == 0:
+            print(f"  projected [{i + 1}/{len(files)}]", flush=True)
+    return rows
+
+
+# --------------------------------------------------------------------------- decisions
+
+
+def _rates(labels: list[str], true: list[str]) -> dict:
+    lab, tr = np.asarray(labels, object), np.asarray(true, object)
+    out = {}
+    for style, key in (("limp", "limp_as_limp"), ("walk", "normal_as_walk")):
+        sel = tr == style
+        out[key] = float(np.mean(lab[sel] == style)) if sel.any() else float("nan")
+        out[f"{style}_labels"] = {k: int(np.sum(lab[sel] == k)) for k in sorted(set(lab[sel]))}
+    return out
+
+
+def _criterion(p: np.ndarray, y: np.ndarray, thr: float) -> float:
+    pred = p > thr
+    return min(pred[y].mean() / TARGETS["limp_as_limp"], (~pred[~y]).mean() / TARGETS["normal_as_walk"])
+
+
+def _loso_probs(F: list[dict], y: np.ndarray, subj: np.ndarray, features: tuple[str, ...], ridge: float) -> np.ndarray:
+    from vision_motion.symmetry import LimpDetector
+
+    p = np.full(len(y), np.nan)
+    for s in np.unique(subj):
+        tr = subj != s
+        if y[tr].all() or not y[tr].any():
+            continue
+        det = LimpDetector(features=features, ridge=ridge).fit([F[i] for i in np.flatnonzero(tr)], y[tr])
+        p[~tr] = det.predict_proba([F[i] for i in np.flatnonzero(~tr)])
+    return p
+
+
+def choose(F: list[dict], y: np.ndarray, subj: np.ndarray) -> tuple[str, float, float, float]:
+    """(feature set, ridge, threshold, criterion) of the best inner leave-one-subject-out decision."""
+    best = ("pattern", 1.0, 0.5, -1.0)
+    for name, feats in FEATURE_SETS.items():
+        for ridge in RIDGES:
+            p = _loso_probs(F, y, subj, feats, ridge)
+            ok = np.isfinite(p)
+            for thr in THRESHOLDS:
+                c = _criterion(p[ok], y[ok], float(thr))
+                if c > best[3] + 1e-12:
+                    best = (name, ridge, float(thr), c)
+    return best
+
+
+def nested_loso(rows: list[dict]) -> list[dict]:
+    """The LOSO detector's probability and choice for every row with a pattern (outer: held-out subject)."""
+    from vision_motion.symmetry import LimpDetector
+
+    F = [r["features"] for r in rows]
+    y = np.array([r["true"] == "limp" for r in rows])
+    subj = np.array([r["subject"] for r in rows])
+    out: list[dict] = [{} for _ in rows]
+    for s in sorted(set(subj)):
+        tr = subj != s
+        name, ridge, thr, crit = choose([F[i] for i in np.flatnonzero(tr)], y[tr], subj[tr])
+        det = LimpDetector(features=FEATURE_SETS[name], ridge=ridge, threshold=thr).fit([F[i] for i in np.flatnonzero(tr)], y[tr])
+        for i in np.flatnonzero(~tr):
+            p = float(det.predict_proba([F[i]])[0])
+            out[i] = {"p": p, "features": name, "ridge": ridge, "threshold": thr, "inner_criterion": crit}
+    return out
+
+
+def evaluate(rows: list[dict], what: str) -> dict:
+    """The three decisions on one set of rows, with the cue statistics."""
+    from vision_motion.symmetry import LIMP_DECISION_STYLES, default_limp_detector, limp_features
+
+    got = [r for r in rows if "pattern" in r]
+    for r in got:
+        r["features"] = limp_features(r["pattern"], r["scores"])
+    ship = default_limp_detector()
+    p_ship = ship.predict_proba([r["features"] for r in got]) if got else np.zeros(0)
+    loso = nested_loso(got)
+    t0 = time.perf_counter()
+
+    def relabel(r: dict, p: float, thr: float) -> str:
+        return ("limp" if p > thr else "walk") if r["builtin"] in LIMP_DECISION_STYLES else r["builtin"]
+
+    for r, ps, lo in zip(got, p_ship, loso):
+        r["shippable"], r["p_shippable"] = relabel(r, float(ps), float(ship.threshold)), float(ps)
+        r["loso"], r["p_loso"], r["loso_choice"] = relabel(r, lo["p"], lo["threshold"]), lo["p"], {k: lo[k] for k in ("features", "ridge", "threshold")}
+    true = [r["true"] for r in got]
+    out: dict = {"n": len(rows), "n_pattern": len(got), "n_refused": len(rows) - len(got), "n_subjects": len({r["subject"] for r in got}),
+                 "loso_seconds": time.perf_counter() - t0}
+    for key in ("builtin", "shippable", "loso"):
+        labels = [r[key] for r in got]
+        g = _rates(labels, true)
+        for style, k in (("limp", "limp_as_limp"), ("walk", "normal_as_walk")):
+            sel = [r for r in got if r["true"] == style]
+            g[f"{k}_ci95_subject_bootstrap"] = list(ev.cluster_bootstrap_ci([r[key] == style for r in sel], [r["subject"] for r in sel])) if sel else None
+        out[key] = g
+    out["shippable_detector"] = ship.to_dict()
+    choices = [r["loso_choice"] for r in got]
+    out["loso_choices"] = {f"{c['features']}/ridge {c['ridge']}/thr {c['threshold']}": sum(1 for d in choices if d == c) for c in
+                           {tuple(sorted(c.items())): c for c in choices}.values()}
+    out["cues"] = cue_stats(got)
+    out["rows"] = [{k: v for k, v in r.items() if k not in ("pattern",)} for r in rows]
+    print_eval(out, what)
+    return out
+
+
+def _auc(s: np.ndarray, y: np.ndarray) -> float:
+    ok = np.isfinite(s)
+    s, y = s[ok], y[ok]
+    pos, neg = s[y], s[~y]
+    if not len(pos) or not len(neg):
+        return float("nan")
+    return float(np.mean(pos[:, None] > neg[None]) + 0.5 * np.mean(pos[:, None] == neg[None]))
+
+
+def cue_stats(got: list[dict]) -> dict:
+    """Per cue: AUC of limp vs walk (0.5 = no separation), medians and quartiles per class, share measured."""
+    from vision_motion.symmetry import LIMP_FEATURES
+
+    y = np.array([r["true"] == "limp" for r in got])
+    cues = {**{f: np.array([r["features"][f] for r in got], float) for f in LIMP_FEATURES},
+            "D_limp": np.array([r["scores"].get("limp", np.nan) for r in got], float),
+            "D_walk": np.array([r["scores"].get("walk", np.nan) for r in got], float),
+            "period_s": np.array([r.get("period_s") or np.nan for r in got], float)}
+    out = {}
+    for k, v in cues.items():
+        q = {c: (np.nanpercentile(v[m], [25, 50, 75]).tolist() if np.isfinite(v[m]).any() else None) for c, m in (("walk", ~y), ("limp", y))}
+        out[k] = {"auc_limp_vs_walk": _auc(v, y), "measured": float(np.isfinite(v).mean()) if len(v) else float("nan"),
+                  "walk_quartiles": q["walk"], "limp_quartiles": q["limp"]}
+    return out
+
+
+def print_eval(out: dict, what: str) -> None:
+    f = lambda v: "-" if v is None or not np.isfinite(v) else f"{100 * v:.1f}"  # noqa: E731
+    ci = lambda c: "-" if not c else f"{100 * c[0]:.0f}-{100 * c[1]:.0f}"  # noqa: E731
+    print(f"\n{what}: {out['n']} renderings, {out['n_pattern']} with a pattern ({out['n_refused']} refused), {out['n_subjects']} subjects")
+    print(f"   {'decision':58s} {'limp->limp %':>12s} {'(95% CI)':>9s} {'normal->walk %':>14s} {'(95% CI)':>9s}  limp labels / normal labels")
+    names = {"builtin": "(i) built-in model", "shippable": "(ii) built-in + shippable asymmetry detector",
+             "loso": "(iii) built-in + LimpDetector LOSO on UCalgary (nested)"}
+    for k, name in names.items():
+        g = out[k]
+        print(f"   {name:58s} {f(g['limp_as_limp']):>12s} {ci(g['limp_as_limp_ci95_subject_bootstrap']):>9s} {f(g['normal_as_walk']):>14s} "
+              f"{ci(g['normal_as_walk_ci95_subject_bootstrap']):>9s}  {g['limp_labels']} / {g['walk_labels']}")
+    print(f"   targets: limp->limp >= {100 * TARGETS['limp_as_limp']:.0f} %, normal->walk >= {100 * TARGETS['normal_as_walk']:.0f} %; "
+          f"LOSO choices (per held-out subject): {out['loso_choices']}")
+    print(f"   cues ({what}): AUC limp vs walk, median walk / limp, share measured")
+    for k, c in out["cues"].items():
+        mw = c["walk_quartiles"][1] if c["walk_quartiles"] else float("nan")
+        ml = c["limp_quartiles"][1] if c["limp_quartiles"] else float("nan")
+        print(f"     {k:16s} AUC {c['auc_limp_vs_walk']:.3f}   {mw:8.3f} / {ml:8.3f}   {100 * c['measured']:5.1f} %")
+
+
+# --------------------------------------------------------------------------- figure
+
+
+def plot(results: dict, png: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from vision_motion.symmetry import LIMP_FEATURES
+
+    sets = [k for k in ("tracked", "projected") if k in results and results[k].get("n_pattern")]
+    cues = (*LIMP_FEATURES, "D_limp")
+    fig, ax = plt.subplots(len(sets), len(cues) + 1, figsize=(2.6 * (len(cues) + 1), 3.2 * len(sets)), squeeze=False)
+    for i, s in enumerate(sets):
+        rows = [r for r in results[s]["rows"] if "features" in r]
+        for j, c in enumerate(cues):
+            a = ax[i, j]
+            for style, col in (("walk", "tab:blue"), ("limp", "tab:red")):
+                v = np.array([(r["features"][c] if c in r["features"] else r["scores"].get("limp", np.nan)) for r in rows if r["true"] == style], float)
+                v = v[np.isfinite(v)]
+                if c not in ("score_ratio", "D_limp"):
+                    v = np.log10(np.maximum(v, 1e-4))
+                if len(v):
+                    a.hist(v, bins=20, alpha=0.55, color=col, label=f"{'AR/AL' if style == 'limp' else 'N'} ({len(v)})", density=True)
+            auc = results[s]["cues"][c]["auc_limp_vs_walk"]
+            a.set_title(f"{s}: {c}\nAUC {auc:.2f}", fontsize=8)
+            a.set_xlabel("log10" if c not in ("score_ratio", "D_limp") else "value", fontsize=7)
+            a.tick_params(labelsize=6)
+            if j == 0:
+                a.legend(fontsize=6)
+        a = ax[i, -1]
+        x = np.arange(2)
+        for k, (key, name) in enumerate((("builtin", "built-in"), ("shippable", "+ shippable detector"), ("loso", "+ LOSO detector"))):
+            g = results[s][key]
+            a.bar(x + 0.27 * (k - 1), [100 * g["limp_as_limp"], 100 * g["normal_as_walk"]], 0.27, label=name)
+        a.axhline(85, color="k", ls="--", lw=0.7)
+        a.axhline(95, color="k", ls=":", lw=0.7)
+        a.set_xticks(x, ["AR/AL -> limp", "N -> walk"], fontsize=7)
+        a.set(ylim=(0, 100), title=f"{s}: decisions (%)")
+        a.legend(fontsize=6)
+    fig.text(0.01, 0.003, "UCalgary Normal & Abnormal Gait Dataset (research use only): Kozlow, Abid, Yanushkevich, IEEE SSCI 2017.", fontsize=6)
+    fig.tight_layout(rect=(0, 0.02, 1, 1))
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- entry point
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--shared", type=Path, default=eg.SHARED, help="folder holding gait/ (default ../shared)")
+    ap.add_argument("--track-cache", type=Path, default=None,
+                    help="eval_generalisation's track cache folder (default <repo>/reports/eval_generalisation/cache/<its default settings>)")
+    ap.add_argument("--render-missing", action="store_true", help="render and track renderings missing from --track-cache into <out>/cache")
+    ap.add_argument("--projected", action="store_true", help="also the fast 3-D -> projected patterns (no video)")
+    ap.add_argument("--no-tracked", action="store_true", help="skip the tracked renderings")
+    ap.add_argument("--proj-views", type=int, default=5, help="views per trial of --projected (directions x elevations cycled)")
+    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "eval_limp")
+    ap.add_argument("--jobs", type=int, default=2)
+    a = ap.parse_args(argv)
+    if a.track_cache is None:
+        a.track_cache = eg.parse_args(["--shared", str(a.shared)]).cache
+    return a
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    if not (args.shared / "gait" / "ucalgary").is_dir():
+        print(f"error: UCalgary data not found in {args.shared / 'gait' / 'ucalgary'}", file=sys.stderr)
+        return 2
+    if not args.no_tracked and not args.track_cache.is_dir() and not args.render_missing:
+        print(f"error: track cache not found: {args.track_cache} (run scripts/eval_generalisation.py, or pass --render-missing)", file=sys.stderr)
+        return 2
+    from vision_motion._io import save_json
+    from vision_motion.model import default_model
+
+    eg._quiet_library()
+    t0 = time.perf_counter()
+    print("Data credit: " + CREDIT, flush=True)
+    default_model()
+    args.out.mkdir(parents=True, exist_ok=True)
+    results: dict = {"credit": CREDIT, "targets": TARGETS, "feature_sets": FEATURE_SETS, "ridges": RIDGES, "thresholds": list(THRESHOLDS)}
+    if not args.no_tracked:
+        rows, info = tracked_rows(args)
+        print(f"tracked: {info['n_cached']} of {info['n_items']} renderings in {args.track_cache}", flush=True)
+        results["tracked"] = {**evaluate(rows, "tracked (video, the product's path)"), "cache": info, "track_cache": str(args.track_cache)}
+    if args.projected:
+        results["projected"] = evaluate(projected_rows(args), "projected (3-D -> image, no video)")
+    results["seconds"] = time.perf_counter() - t0
+    print("\nwrote", save_json(args.out / "eval_limp.json", results))
+    plot(results, args.out / "eval_limp.png")
+    print("wrote", args.out / "eval_limp.png")
+    print(f"total {results['seconds']:.0f} s. Data credit: {CREDIT}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,245 @@
+"""Limp or walk? A small logistic decision on the pattern's left/right asymmetry and the model's scores.
+
+The morphable model tells a limp from a walk by the shape of the whole cycle
+(``D_k``); a real limp is a walk whose two sides differ, which the prototypes
+of the synthetic walker's one limp do not span. :class:`LimpDetector` is a
+scikit-learn-style logistic regression (L2, balanced classes, standardised
+inputs, no scikit-learn needed) on :func:`limp_features`: the asymmetry
+features of :func:`~vision_motion.symmetry.pattern_asymmetry`, the asymmetry
+of the raw tracks recorded before the symmetric rebuild
+(``meta["symmetry_check"]["asymmetry"]``) and ``log(D_limp / D_walk)``, each
+taken as a logarithm. A feature that could not be measured (its markers were
+rebuilt) is set to the training mean, so it does not move the decision.
+:func:`limp_decision` applies a fitted detector to a result the model read as
+a walk or a limp. Which features and how well: ``scripts/eval_limp.py``.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .._validation import check_array, check_number, fail
+from ..containers import Pattern
+from ._features import FEATURE_NAMES, pattern_asymmetry
+
+LIMP_FEATURES: tuple[str, ...] = (*FEATURE_NAMES, "track_asymmetry", "score_ratio")
+"""Every feature :func:`limp_features` gives, in order."""
+
+DEFAULT_FEATURES: tuple[str, ...] = ("shape_legs", "shape_arms", "timing_legs", "odd_head")
+"""Features of a :class:`LimpDetector` by default (the asymmetry of the seen pattern; ``scripts/eval_limp.py``)."""
+
+LIMP_DECISION_STYLES: tuple[str, ...] = ("walk", "limp")
+"""Labels :func:`limp_decision` may change (into each other); other labels are left alone."""
+
+_FLOOR: float = 1e-4
+"""Smallest value of a feature before its logarithm (an exactly symmetric synthetic cycle gives 0)."""
+
+
+def limp_features(pattern: Pattern, scores: Mapping[str, float] | None = None) -> dict[str, float]:
+    """Every feature of :data:`LIMP_FEATURES` of one pattern (NaN where not measured).
+
+    Parameters
+    ----------
+    pattern : Pattern
+        The analysed cycle; its ``meta["symmetry_check"]`` (if any) gives the
+        rebuilt markers and the raw tracks' asymmetry.
+    scores : mapping of str to float, optional
+        The model's ``{class: D_k}`` (for ``score_ratio``; NaN without ``walk`` and ``limp``).
+    """
+    if not isinstance(pattern, Pattern):
+        raise fail("pattern", "a Pattern", type(pattern).__name__, "Pass the Pattern the model analysed (pipeline.load_pattern).")
+    out = dict(pattern_asymmetry(pattern))
+    rec = pattern.meta.get("symmetry_check") or {}
+    a = rec.get("asymmetry")
+    out["track_asymmetry"] = float("nan") if a is None else float(a)
+    s = dict(scores or {})
+    if "walk" in s and "limp" in s:
+        out["score_ratio"] = float(np.log(max(float(s["limp"]), 1e-6)) - np.log(max(float(s["walk"]), 1e-6)))
+    else:
+        out["score_ratio"] = float("nan")
+    return out
+
+
+def _transform(name: str, values: np.ndarray) -> np.ndarray:
+    """The detector's input of one feature: the log of an asymmetry (floored), ``score_ratio`` as it is."""
+    if name == "score_ratio":
+        return values
+    return np.log(np.maximum(values, _FLOOR))
+
+
+class LimpDetector:
+    """Logistic regression of "limp" (1) against "walk" (0) on :func:`limp_features`.
+
+    Parameters (keyword-only; stored as given, used by :meth:`fit`)
+    ----------
+    features : sequence of str
+        Names from :data:`LIMP_FEATURES` (default :data:`DEFAULT_FEATURES`).
+    ridge : float
+        L2 penalty on the standardised coefficients (> 0).
+    threshold : float
+        Probability of a limp above which :meth:`predict` says limp (0..1).
+
+    Attributes (after :meth:`fit`)
+    ----------
+    mean_, scale_ : ndarray, shape (n_features,)
+        Standardisation of the transformed features (training mean and SD).
+    coef_ : ndarray, shape (n_features,)
+    intercept_ : float
+    """
+
+    def __init__(self, *, features: Sequence[str] = DEFAULT_FEATURES, ridge: float = 1.0, threshold: float = 0.5) -> None:
+        self.features = tuple(features)
+        self.ridge = ridge
+        self.threshold = threshold
+
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The constructor's keyword arguments."""
+        return {"features": self.features, "ridge": self.ridge, "threshold": self.threshold}
+
+    def set_params(self, **params: Any) -> LimpDetector:
+        """Change constructor arguments (``threshold`` acts at once, the others at the next :meth:`fit`)."""
+        for k, v in params.items():
+            if k not in self.get_params():
+                raise fail(k, f"one of {sorted(self.get_params())}", k)
+            setattr(self, k, tuple(v) if k == "features" else v)
+        return self
+
+    def _check(self) -> None:
+        bad = [f for f in self.features if f not in LIMP_FEATURES]
+        if not self.features or bad:
+            raise fail("features", f"names from {list(LIMP_FEATURES)}", bad or "none", "See vision_motion.symmetry.LIMP_FEATURES.")
+        check_number(self.ridge, "ridge", low=0, low_inclusive=False)
+        check_number(self.threshold, "threshold", low=0, high=1)
+
+    def matrix(self, rows: Sequence[Mapping[str, float]] | np.ndarray) -> np.ndarray:
+        """The transformed (not standardised) inputs, shape (n, n_features): from feature dicts or an array in ``features`` order."""
+        if isinstance(rows, np.ndarray):
+            X = check_array(rows, "X", (None, len(self.features)), allow_nan=True)
+        else:
+            X = np.array([[float(r.get(f, np.nan)) for f in self.features] for r in rows], float).reshape(-1, len(self.features))
+        return np.column_stack([_transform(f, X[:, j]) for j, f in enumerate(self.features)]) if len(X) else X
+
+    def fit(self, rows: Sequence[Mapping[str, float]] | np.ndarray, y: Sequence[bool]) -> LimpDetector:
+        """Fit on feature rows (dicts of :func:`limp_features`, or arrays in ``features`` order) and labels (True = limp)."""
+        self._check()
+        X = self.matrix(rows)
+        t = np.asarray(y, bool)
+        if t.shape != (len(X),) or t.all() or not t.any():
+            raise fail("y", f"{len(X)} labels with both limps and walks", f"{t.shape[0]} labels, {int(t.sum())} limps",
+                       "Give examples of both classes.")
+        mean = np.nanmean(X, axis=0)
+        mean = np.where(np.isfinite(mean), mean, 0.0)
+        Z = np.where(np.isfinite(X), X, mean)
+        scale = Z.std(axis=0)
+        scale = np.where(scale > 0, scale, 1.0)
+        Z = (Z - mean) / scale
+        w = np.where(t, 0.5 / t.mean(), 0.5 / (1 - t.mean()))  # balanced classes
+        A = np.column_stack([Z, np.ones(len(Z))])
+        beta = np.zeros(A.shape[1])
+        pen = np.full(A.shape[1], float(self.ridge))
+        pen[-1] = 0.0
+        for _ in range(100):  # Newton (IRLS) on the penalised, weighted log-likelihood
+            p = 1.0 / (1.0 + np.exp(-np.clip(A @ beta, -30, 30)))
+            g = A.T @ (w * (p - t)) + pen * beta
+            H = (A * (w * p * (1 - p))[:, None]).T @ A + np.diag(pen + 1e-9)
+            step = np.linalg.solve(H, g)
+            beta -= step
+            if np.abs(step).max() < 1e-10:
+                break
+        self.mean_, self.scale_, self.coef_, self.intercept_ = mean, scale, beta[:-1], float(beta[-1])
+        return self
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "coef_"):
+            raise fail("detector", "a fitted LimpDetector", "an unfitted one", "Call fit() first (or use default_limp_detector()).")
+
+    def decision_function(self, rows: Sequence[Mapping[str, float]] | np.ndarray) -> np.ndarray:
+        """Log-odds of a limp, shape (n,)."""
+        self._check_fitted()
+        X = self.matrix(rows)
+        Z = (np.where(np.isfinite(X), X, self.mean_) - self.mean_) / self.scale_
+        return Z @ self.coef_ + self.intercept_
+
+    def predict_proba(self, rows: Sequence[Mapping[str, float]] | np.ndarray) -> np.ndarray:
+        """Probability of a limp, shape (n,)."""
+        return 1.0 / (1.0 + np.exp(-np.clip(self.decision_function(rows), -30, 30)))
+
+    def predict(self, rows: Sequence[Mapping[str, float]] | np.ndarray) -> np.ndarray:
+        """True where the probability of a limp exceeds ``threshold``, shape (n,)."""
+        return self.predict_proba(rows) > float(self.threshold)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form of the fitted detector (:meth:`from_dict` reads it)."""
+        self._check_fitted()
+        return {**self.get_params(), "features": list(self.features), "mean": self.mean_.tolist(), "scale": self.scale_.tolist(),
+                "coef": self.coef_.tolist(), "intercept": self.intercept_}
+
+    @classmethod
+    def from_dict(cls, doc: Mapping[str, Any]) -> LimpDetector:
+        """A fitted detector from :meth:`to_dict`."""
+        d = cls(features=doc["features"], ridge=doc["ridge"], threshold=doc["threshold"])
+        d._check()
+        d.mean_, d.scale_, d.coef_ = (np.asarray(doc[k], float) for k in ("mean", "scale", "coef"))
+        d.intercept_ = float(doc["intercept"])
+        return d
+
+
+def limp_decision(result: Mapping[str, Any], pattern: Pattern, detector: LimpDetector) -> dict[str, Any]:
+    """The walk/limp decision of a fitted detector on one analysed pattern.
+
+    Parameters
+    ----------
+    result : mapping
+        The model's result for ``pattern`` (``label`` and ``scores``).
+    pattern : Pattern
+    detector : LimpDetector
+        Fitted.
+
+    Returns
+    -------
+    dict
+        ``label`` (the model's, or walk/limp by the detector when the model
+        said walk or limp), ``limp_probability`` (float), ``asymmetry``
+        (:func:`limp_features`, NaN as None) and ``changed`` (bool).
+    """
+    feats = limp_features(pattern, result.get("scores"))
+    p = float(detector.predict_proba([feats])[0])
+    label = result["label"]
+    new = ("limp" if p > float(detector.threshold) else "walk") if label in LIMP_DECISION_STYLES else label
+    return {"label": new, "limp_probability": p, "asymmetry": {k: (None if not np.isfinite(v) else float(v)) for k, v in feats.items()},
+            "changed": new != label}
+
+
+def shippable_limp_examples() -> tuple[list[Pattern], np.ndarray]:
+    """The walks and limps the built-in detector is fitted on: shippable data only.
+
+    The built-in model's synthetic training set and its held-out calibration
+    patterns (:func:`vision_motion.model.default_training_set`,
+    :func:`~vision_motion.model.default_calibration_set`: walker population
+    walks and limps, the shipped CMU and biomechZoo walks and their
+    time-warped limps).
+
+    Returns
+    -------
+    patterns : list of Pattern
+    is_limp : ndarray of bool, shape (n,)
+    """
+    from ..model import default_calibration_set, default_training_set
+
+    pats = [p for p in (*default_training_set()[0], *default_calibration_set()) if p.label in LIMP_DECISION_STYLES]
+    return pats, np.array([p.label == "limp" for p in pats], bool)
+
+
+def default_limp_detector(**params: Any) -> LimpDetector:
+    """A :class:`LimpDetector` (``params`` as its constructor's) fitted on :func:`shippable_limp_examples`.
+
+    Only pattern features are available there (no model scores), so
+    ``score_ratio`` must not be among ``features``.
+    """
+    det = LimpDetector(**params)
+    if "score_ratio" in det.features:
+        raise fail("features", "features without score_ratio (the shippable examples carry no model scores)", list(det.features))
+    pats, y = shippable_limp_examples()
+    return det.fit([limp_features(p) for p in pats], y)
