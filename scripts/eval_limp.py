@@ -52,12 +52,15 @@ ROOT = Path(__file__).resolve().parents[1]
 CREDIT = eg.CREDITS["ucalgary"]
 TARGETS = {"limp_as_limp": 0.85, "normal_as_walk": 0.95}
 FEATURE_SETS: dict[str, tuple[str, ...]] = {
-    "pattern": ("shape_legs", "shape_arms", "timing_legs", "odd_head"),
-    "legs+head": ("shape_legs", "odd_head"),
-    "pattern+tracks": ("shape_legs", "shape_arms", "timing_legs", "odd_head", "track_asymmetry"),
-    "pattern+scores": ("shape_legs", "shape_arms", "timing_legs", "odd_head", "score_ratio"),
-    "all": ("shape_legs", "shape_arms", "timing_legs", "amplitude_legs", "odd_head", "track_asymmetry", "score_ratio"),
+    "asymmetry": ("shape_legs", "shape_arms", "timing_legs", "amplitude_legs", "odd_head", "odd_knees", "odd_ankles", "odd_arms"),
+    "shapes": ("shape_legs", "shape_arms", "timing_legs", "odd_head"),
+    "sums": ("odd_knees", "odd_ankles", "odd_arms", "odd_head"),
+    "asymmetry+tracks": ("shape_legs", "shape_arms", "timing_legs", "amplitude_legs", "odd_head", "odd_knees", "odd_ankles", "odd_arms",
+                         "track_asymmetry"),
+    "all": ("shape_legs", "shape_arms", "timing_legs", "amplitude_legs", "odd_head", "odd_knees", "odd_ankles", "odd_arms",
+            "track_asymmetry", "score_ratio"),
 }
+"""Candidate inputs of the LOSO detector (chosen per held-out subject by the inner LOSO)."""
 RIDGES = (0.1, 1.0, 10.0)
 THRESHOLDS = tuple(np.round(np.arange(0.2, 0.81, 0.05), 2))
 
@@ -177,7 +180,7 @@ def _loso_probs(F: list[dict], y: np.ndarray, subj: np.ndarray, features: tuple[
 
 def choose(F: list[dict], y: np.ndarray, subj: np.ndarray) -> tuple[str, float, float, float]:
     """(feature set, ridge, threshold, criterion) of the best inner leave-one-subject-out decision."""
-    best = ("pattern", 1.0, 0.5, -1.0)
+    best = ("asymmetry", 1.0, 0.5, -1.0)
     for name, feats in FEATURE_SETS.items():
         for ridge in RIDGES:
             p = _loso_probs(F, y, subj, feats, ridge)

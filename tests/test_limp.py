@@ -46,7 +46,8 @@ def test_symmetric_cycle_has_no_asymmetry():
     assert set(f) == set(symmetry.FEATURE_NAMES)
     assert f["shape_legs"] < 1e-20 and f["shape_arms"] < 1e-20
     assert f["timing_legs"] <= 1.0 / 400 and f["amplitude_legs"] < 1e-10
-    assert f["odd_head"] < 1e-20
+    for k in ("odd_head", "odd_knees", "odd_ankles", "odd_arms"):
+        assert f[k] < 1e-20, k
 
 
 def test_delayed_partner_measured_as_timing():
@@ -61,7 +62,7 @@ def test_delayed_partner_measured_as_timing():
 
 def test_walker_limp_is_asymmetric_and_walk_is_not():
     walk, limp = symmetry.pattern_asymmetry(ref("walk")), symmetry.pattern_asymmetry(ref("limp"))
-    for k in ("shape_legs", "timing_legs", "odd_head"):
+    for k in ("shape_legs", "timing_legs", "odd_head", "odd_knees", "odd_ankles"):
         assert limp[k] > 10 * walk[k] + 0.01, k
 
 
@@ -69,6 +70,9 @@ def test_rebuilt_markers_left_out():
     p = ref("limp")
     f = symmetry.pattern_asymmetry(p, rebuilt=["left_knee", "right_ankle"])
     assert np.isnan(f["shape_legs"]) and np.isnan(f["timing_legs"]) and np.isfinite(f["shape_arms"])
+    assert np.isnan(f["odd_knees"]) and np.isnan(f["odd_ankles"]) and np.isfinite(f["odd_arms"])
+    h = symmetry.pattern_asymmetry(p, rebuilt=["left_knee"])
+    assert np.isnan(h["odd_knees"]) and np.isfinite(h["odd_ankles"]) and np.isfinite(h["shape_legs"])
     meta = Pattern(points=p.points, meta={"symmetry_check": {"rebuilt": ["left_knee"]}})
     g = symmetry.pattern_asymmetry(meta)
     assert g["shape_legs"] == pytest.approx(symmetry.pattern_asymmetry(p, rebuilt=["left_knee"])["shape_legs"])

@@ -15,7 +15,10 @@ Fourier phase:
 - ``amplitude_legs``: ``|log|`` of the ratio of the partners' RMS excursions
   (mean of knee and ankle);
 - ``odd_head``: the share of the head's (relative to the hip) excursion in
-  odd harmonics of the stride, which a symmetric gait does not have.
+  odd harmonics of the stride, which a symmetric gait does not have;
+- ``odd_knees`` / ``odd_ankles`` / ``odd_arms``: the same of the sum of the
+  two partners' tracks (knees, ankles, elbows and wrists): a partner half a
+  cycle later (plus a constant) cancels every odd harmonic of the sum.
 
 Markers the symmetric rebuild filled (``meta["symmetry_check"]["rebuilt"]``)
 are symmetric by construction: their pairs are left out (a group with no pair
@@ -38,7 +41,8 @@ LEG_PAIRS: tuple[tuple[int, int], ...] = tuple((MARKER_INDEX[f"left_{j}"], MARKE
 ARM_PAIRS: tuple[tuple[int, int], ...] = tuple((MARKER_INDEX[f"left_{j}"], MARKER_INDEX[f"right_{j}"]) for j in ("elbow", "wrist"))
 """(left, right) marker indices of the arms' pairs."""
 
-FEATURE_NAMES: tuple[str, ...] = ("shape_legs", "shape_arms", "timing_legs", "amplitude_legs", "odd_head")
+FEATURE_NAMES: tuple[str, ...] = ("shape_legs", "shape_arms", "timing_legs", "amplitude_legs", "odd_head", "odd_knees", "odd_ankles",
+                                   "odd_arms")
 """Keys of :func:`pattern_asymmetry`, in order (:func:`feature_vector`)."""
 
 _LAG_GRID: int = 400
@@ -71,6 +75,13 @@ def _shape(cyc: np.ndarray, pairs: list[tuple[int, int]]) -> float:
             num += float(((x - y) ** 2).sum())
             den += float((x**2).sum())
     return num / den if den > 0 else float("nan")
+
+
+def _odd_share(x: np.ndarray) -> float:
+    """Share of a periodic series' excursion (axis 0 = one cycle) in the odd harmonics; NaN without excursion."""
+    spec = np.abs(np.fft.rfft(x - x.mean(axis=0), axis=0)[1:]) ** 2
+    total = float(spec.sum())
+    return float(spec[0::2].sum()) / total if total > 0 else float("nan")
 
 
 def _lag(cyc: np.ndarray, a: int, b: int) -> float:
@@ -119,10 +130,10 @@ def pattern_asymmetry(pattern: Any, *, rebuilt: Any = None) -> dict[str, float]:
         out["amplitude_legs"] = float(np.mean(amp))
     else:
         out["timing_legs"] = out["amplitude_legs"] = nan
-    head = cyc[:, HEAD] - cyc[:, HEAD].mean(axis=0)
-    spec = np.abs(np.fft.rfft(head, axis=0)[1:]) ** 2
-    total = float(spec.sum())
-    out["odd_head"] = float(spec[0::2].sum()) / total if total > 0 else nan
+    out["odd_head"] = _odd_share(cyc[:, HEAD])
+    for key, pairs in (("odd_knees", [p for p in legs if p == LEG_PAIRS[0]]), ("odd_ankles", [p for p in legs if p == LEG_PAIRS[1]]),
+                       ("odd_arms", arms)):
+        out[key] = _odd_share(np.concatenate([cyc[:, a] + cyc[:, b] for a, b in pairs], axis=1)) if pairs else nan
     return {k: out[k] for k in FEATURE_NAMES}
 
 

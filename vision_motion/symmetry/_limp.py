@@ -27,8 +27,9 @@ from ._features import FEATURE_NAMES, pattern_asymmetry
 LIMP_FEATURES: tuple[str, ...] = (*FEATURE_NAMES, "track_asymmetry", "score_ratio")
 """Every feature :func:`limp_features` gives, in order."""
 
-DEFAULT_FEATURES: tuple[str, ...] = ("shape_legs", "shape_arms", "timing_legs", "odd_head")
-"""Features of a :class:`LimpDetector` by default (the asymmetry of the seen pattern; ``scripts/eval_limp.py``)."""
+DEFAULT_FEATURES: tuple[str, ...] = FEATURE_NAMES
+"""Features of a :class:`LimpDetector` by default: every asymmetry feature of the pattern (no selection; the raw-track
+asymmetry and the scores are not available for the synthetic examples of :func:`default_limp_detector`)."""
 
 LIMP_DECISION_STYLES: tuple[str, ...] = ("walk", "limp")
 """Labels :func:`limp_decision` may change (into each other); other labels are left alone."""
