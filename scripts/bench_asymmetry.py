@@ -2,8 +2,9 @@
 
 Synthetic: the walker's walk and limp rendered to video (perspective, ``--directions``, elevations 0 and 10, canonical
 walker and population members ``--seeds``), tracked (cached under --cache), filled by the product chain
-(``pipeline.fill_trajectories``), the record of ``symmetry.symmetry_check`` and the built-in model's label, probability
-and warnings. Real (optional, ``--real-cache``): the cached tracks of ``scripts/_real_renders.py`` (warped CMU and
+(``pipeline.fill_trajectories``), the record of ``symmetry.symmetry_check``, the pattern's asymmetry features
+(``symmetry.pattern_asymmetry``) with the shippable limp detector's probability (``symmetry.default_limp_detector``), and
+the built-in model's label, probability and warnings. Real (optional, ``--real-cache``): the cached tracks of ``scripts/_real_renders.py`` (warped CMU and
 biomechZoo limps, UCalgary normal and abnormal trials; credits in that script). Prints a table, writes JSON to --out.
 
 Usage: PYTHONPATH=$PWD .venv/bin/python scripts/bench_asymmetry.py [--quick] [--real-cache /tmp/confid_real]
@@ -50,12 +51,12 @@ def real_tracks(cache: Path):
     return out
 
 
-def analyse(it: dict, model) -> dict:
+def analyse(it: dict, model, detector=None) -> dict:
     from vision_motion import containers
     from vision_motion.errors import VisionMotionError
     from vision_motion.pipeline import alignment_reference, fill_trajectories
     from vision_motion.preprocess import make_pattern
-    from vision_motion.symmetry import SYMMETRY_CHECK_KEY, estimate_period, gait_asymmetry
+    from vision_motion.symmetry import SYMMETRY_CHECK_KEY, estimate_period, gait_asymmetry, limp_features
 
     raw = containers.load(it["tracks"], "trajectories")
     row = {k: it[k] for k in ("tag", "source", "label", "direction", "elevation")}
@@ -65,6 +66,10 @@ def analyse(it: dict, model) -> dict:
         pattern = make_pattern(traj, reference=alignment_reference(model))
         row["check"] = pattern.meta.get(SYMMETRY_CHECK_KEY)
         res = model.analyse(pattern)
+        feats = limp_features(pattern, res.scores)
+        row["pattern_asymmetry"] = {k: (None if not np.isfinite(v) else float(v)) for k, v in feats.items()}
+        if detector is not None:
+            row["limp_probability"] = float(detector.predict_proba([feats])[0])
         row.update(predicted=res.label, probability=res.probability, warnings=list(res.warnings), fit_quality=res.fit_quality)
     except VisionMotionError as exc:
         row["error"] = str(exc)
@@ -87,15 +92,20 @@ def main(argv=None) -> int:
     if a.quick:
         dirs, seeds = [0.0, 40.0], [-1]
     its = synthetic_tracks(a.cache, dirs, (0.0, 10.0), seeds) + (real_tracks(a.real_cache) if a.real_cache else [])
+    from vision_motion.symmetry import default_limp_detector
+
     model = default_model()
-    rows = [analyse(it, model) for it in its]
-    print(f"{'tag':70s} {'label':5s} {'pred':7s} {'p':>5s} {'asym':>6s} {'asymAll':>7s} rebuilt")
+    det = default_limp_detector()
+    rows = [analyse(it, model, det) for it in its]
+    print(f"{'tag':70s} {'label':5s} {'pred':7s} {'p':>5s} {'asym':>6s} {'asymAll':>7s} {'pLimp':>5s} rebuilt")
     for r in rows:
         c = r.get("check") or {}
         asym = c.get("asymmetry")
+        pl = "-" if r.get("limp_probability") is None else f"{r['limp_probability']:.2f}"
         print(f"{r['tag'][:70]:70s} {r['label']:5s} {r.get('predicted', 'ERR'):7s} "
               f"{r.get('probability') if r.get('probability') is None else round(r['probability'], 3)!s:>5s} "
               f"{'-' if asym is None else f'{asym:.3f}':>6s} {'-' if r.get('asymmetry_all') is None else round(r['asymmetry_all'], 3)!s:>7s} "
+              f"{pl:>5s} "
               f"{','.join(c.get('rebuilt', []))} {'W' if r.get('warnings') else ''}")
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(rows, indent=1, default=str))

@@ -192,35 +192,62 @@ def choose(F: list[dict], y: np.ndarray, subj: np.ndarray) -> tuple[str, float, 
     return best
 
 
-def nested_loso(rows: list[dict]) -> list[dict]:
-    """The LOSO detector's probability and choice for every row with a pattern (outer: held-out subject)."""
+def nested_loso(rows: list[dict], train_rows: list[dict] | None = None) -> list[dict]:
+    """The LOSO detector's probability and choice for every row (outer: held-out subject), trained on the other
+    subjects' ``train_rows`` (default ``rows`` themselves); the choice by an inner LOSO over those training subjects."""
     from vision_motion.symmetry import LimpDetector
 
-    F = [r["features"] for r in rows]
-    y = np.array([r["true"] == "limp" for r in rows])
-    subj = np.array([r["subject"] for r in rows])
+    train_rows = rows if train_rows is None else train_rows
+    F = [r["features"] for r in train_rows]
+    y = np.array([r["true"] == "limp" for r in train_rows])
+    subj = np.array([r["subject"] for r in train_rows])
+    test_subj = np.array([r["subject"] for r in rows])
     out: list[dict] = [{} for _ in rows]
-    for s in sorted(set(subj)):
+    for s in sorted(set(test_subj)):
         tr = subj != s
         name, ridge, thr, crit = choose([F[i] for i in np.flatnonzero(tr)], y[tr], subj[tr])
         det = LimpDetector(features=FEATURE_SETS[name], ridge=ridge, threshold=thr).fit([F[i] for i in np.flatnonzero(tr)], y[tr])
-        for i in np.flatnonzero(~tr):
-            p = float(det.predict_proba([F[i]])[0])
+        for i in np.flatnonzero(test_subj == s):
+            p = float(det.predict_proba([rows[i]["features"]])[0])
             out[i] = {"p": p, "features": name, "ridge": ridge, "threshold": thr, "inner_criterion": crit}
     return out
 
 
-def evaluate(rows: list[dict], what: str) -> dict:
-    """The three decisions on one set of rows, with the cue statistics."""
-    from vision_motion.symmetry import LIMP_DECISION_STYLES, default_limp_detector, limp_features
+def fitted_on_all(rows: list[dict]):
+    """A detector fitted on every row, its inputs, ridge and threshold chosen by LOSO over all their subjects."""
+    from vision_motion.symmetry import LimpDetector
+
+    F = [r["features"] for r in rows]
+    y = np.array([r["true"] == "limp" for r in rows])
+    name, ridge, thr, crit = choose(F, y, np.array([r["subject"] for r in rows]))
+    return LimpDetector(features=FEATURE_SETS[name], ridge=ridge, threshold=thr).fit(F, y), name
+
+
+DECISIONS = {"builtin": "(i) built-in model", "shippable": "(ii) built-in + shippable asymmetry detector",
+             "loso": "(iii) built-in + LimpDetector LOSO on UCalgary (nested)",
+             "loso_projected": "(iv) as (iii), trained on the others' projected patterns"}
+
+
+def add_features(rows: list[dict]) -> list[dict]:
+    """Rows with a pattern, each given its ``features`` (:func:`vision_motion.symmetry.limp_features`)."""
+    from vision_motion.symmetry import limp_features
 
     got = [r for r in rows if "pattern" in r]
     for r in got:
         r["features"] = limp_features(r["pattern"], r["scores"])
+    return got
+
+
+def evaluate(rows: list[dict], what: str, train_other: list[dict] | None = None) -> dict:
+    """The decisions on one set of rows, with the cue statistics (``train_other``: rows of another path for (iv))."""
+    from vision_motion.symmetry import LIMP_DECISION_STYLES, default_limp_detector
+
+    got = add_features(rows)
     ship = default_limp_detector()
     p_ship = ship.predict_proba([r["features"] for r in got]) if got else np.zeros(0)
-    loso = nested_loso(got)
     t0 = time.perf_counter()
+    loso = nested_loso(got)
+    keys = ["builtin", "shippable", "loso"]
 
     def relabel(r: dict, p: float, thr: float) -> str:
         return ("limp" if p > thr else "walk") if r["builtin"] in LIMP_DECISION_STYLES else r["builtin"]
@@ -228,10 +255,15 @@ def evaluate(rows: list[dict], what: str) -> dict:
     for r, ps, lo in zip(got, p_ship, loso):
         r["shippable"], r["p_shippable"] = relabel(r, float(ps), float(ship.threshold)), float(ps)
         r["loso"], r["p_loso"], r["loso_choice"] = relabel(r, lo["p"], lo["threshold"]), lo["p"], {k: lo[k] for k in ("features", "ridge", "threshold")}
+    if train_other:
+        keys.append("loso_projected")
+        for r, lo in zip(got, nested_loso(got, add_features(train_other))):
+            r["loso_projected"], r["p_loso_projected"] = relabel(r, lo["p"], lo["threshold"]), lo["p"]
     true = [r["true"] for r in got]
     out: dict = {"n": len(rows), "n_pattern": len(got), "n_refused": len(rows) - len(got), "n_subjects": len({r["subject"] for r in got}),
                  "loso_seconds": time.perf_counter() - t0}
-    for key in ("builtin", "shippable", "loso"):
+    out["decisions"] = keys
+    for key in keys:
         labels = [r[key] for r in got]
         g = _rates(labels, true)
         for style, k in (("limp", "limp_as_limp"), ("walk", "normal_as_walk")):
@@ -279,10 +311,8 @@ def print_eval(out: dict, what: str) -> None:
     ci = lambda c: "-" if not c else f"{100 * c[0]:.0f}-{100 * c[1]:.0f}"  # noqa: E731
     print(f"\n{what}: {out['n']} renderings, {out['n_pattern']} with a pattern ({out['n_refused']} refused), {out['n_subjects']} subjects")
     print(f"   {'decision':58s} {'limp->limp %':>12s} {'(95% CI)':>9s} {'normal->walk %':>14s} {'(95% CI)':>9s}  limp labels / normal labels")
-    names = {"builtin": "(i) built-in model", "shippable": "(ii) built-in + shippable asymmetry detector",
-             "loso": "(iii) built-in + LimpDetector LOSO on UCalgary (nested)"}
-    for k, name in names.items():
-        g = out[k]
+    for k in out["decisions"]:
+        g, name = out[k], DECISIONS[k]
         print(f"   {name:58s} {f(g['limp_as_limp']):>12s} {ci(g['limp_as_limp_ci95_subject_bootstrap']):>9s} {f(g['normal_as_walk']):>14s} "
               f"{ci(g['normal_as_walk_ci95_subject_bootstrap']):>9s}  {g['limp_labels']} / {g['walk_labels']}")
     print(f"   targets: limp->limp >= {100 * TARGETS['limp_as_limp']:.0f} %, normal->walk >= {100 * TARGETS['normal_as_walk']:.0f} %; "
@@ -292,6 +322,61 @@ def print_eval(out: dict, what: str) -> None:
         mw = c["walk_quartiles"][1] if c["walk_quartiles"] else float("nan")
         ml = c["limp_quartiles"][1] if c["limp_quartiles"] else float("nan")
         print(f"     {k:16s} AUC {c['auc_limp_vs_walk']:.3f}   {mw:8.3f} / {ml:8.3f}   {100 * c['measured']:5.1f} %")
+
+
+def analyse_keep_pattern(job: tuple[dict, dict]) -> tuple[str, dict]:
+    """``eval_generalisation.analyse_item`` of any source, keeping the pattern (worker)."""
+    it, a = job
+    return eg.analyse_item(({**it, "source": "ucalgary"}, a))
+
+
+def other_sources(args: argparse.Namespace, uc_rows: list[dict]) -> dict:
+    """The other real sources' walks and runs (cached renderings of eval_generalisation): how often each detector
+    turns them into a limp. Detectors: the shippable one, and one fitted on every UCalgary tracked pattern (inputs,
+    ridge and threshold by LOSO over the 20 subjects)."""
+    from vision_motion._io import load_json
+    from vision_motion.symmetry import LIMP_DECISION_STYLES, default_limp_detector
+
+    gen = eg.parse_args(["--shared", str(args.shared)])
+    gen.cache = args.track_cache
+    items = [it for it in eg.real_items(gen) if it["source"] != "ucalgary" and (args.track_cache / f"{it['tag']}.json").is_file()]
+    items = [it for it in items if "error" not in load_json(args.track_cache / f"{it['tag']}.json")]
+    res = eg.run_pool(analyse_keep_pattern, items, gen, "analyse (other sources)")
+    rows = []
+    for it in items:
+        r = res[it["tag"]]
+        row = {**_row_base(it), "source": it["source"]}
+        if "error" in r:
+            row["error"] = r["error"]
+        else:
+            row.update(builtin=r["result"]["label"], scores=r["result"]["scores"], pattern=r["pattern"])
+        rows.append(row)
+    got = add_features(rows)
+    ship = default_limp_detector()
+    uc, uc_name = fitted_on_all(uc_rows)
+    for key, det in (("shippable", ship), ("ucalgary_fitted", uc)):
+        p = det.predict_proba([r["features"] for r in got]) if got else []
+        for r, v in zip(got, p):
+            r[key] = ("limp" if v > det.threshold else "walk") if r["builtin"] in LIMP_DECISION_STYLES else r["builtin"]
+    groups: dict[str, list[dict]] = {}
+    for r in got:
+        groups.setdefault(f"{r['source']}/{r['true']}", []).append(r)
+        groups.setdefault(f"all/{r['true']}", []).append(r)
+    out: dict = {"ucalgary_fitted_detector": {**uc.to_dict(), "feature_set": uc_name}, "groups": {}}
+    print(f"\nother real sources (tracked, cached renderings): {len(items)} renderings, {len(got)} with a pattern; "
+          f"accuracy (label == true style) and share read as limp")
+    print(f"   {'group':22s} {'n':>4s} {'built-in acc%':>13s} {'limp%':>6s} | {'+shippable acc%':>15s} {'limp%':>6s} | "
+          f"{'+UCalgary-fitted acc%':>21s} {'limp%':>6s}")
+    for name, rs in sorted(groups.items()):
+        g = {"n": len(rs)}
+        for key in ("builtin", "shippable", "ucalgary_fitted"):
+            g[key] = {"accuracy": float(np.mean([r[key] == r["true"] for r in rs])), "as_limp": float(np.mean([r[key] == "limp" for r in rs]))}
+        out["groups"][name] = g
+        print(f"   {name:22s} {len(rs):4d} {100 * g['builtin']['accuracy']:13.1f} {100 * g['builtin']['as_limp']:6.1f} | "
+              f"{100 * g['shippable']['accuracy']:15.1f} {100 * g['shippable']['as_limp']:6.1f} | "
+              f"{100 * g['ucalgary_fitted']['accuracy']:21.1f} {100 * g['ucalgary_fitted']['as_limp']:6.1f}")
+    out["rows"] = [{k: v for k, v in r.items() if k != "pattern"} for r in rows]
+    return out
 
 
 # --------------------------------------------------------------------------- figure
@@ -307,11 +392,16 @@ def plot(results: dict, png: Path) -> None:
 
     sets = [k for k in ("tracked", "projected") if k in results and results[k].get("n_pattern")]
     cues = (*LIMP_FEATURES, "D_limp")
-    fig, ax = plt.subplots(len(sets), len(cues) + 1, figsize=(2.6 * (len(cues) + 1), 3.2 * len(sets)), squeeze=False)
+    ncol = 6
+    per = -(-(len(cues) + 1) // ncol)
+    fig, ax = plt.subplots(per * len(sets), ncol, figsize=(2.9 * ncol, 2.5 * per * len(sets)), squeeze=False)
+    for a in ax.flat:
+        a.set_visible(False)
     for i, s in enumerate(sets):
         rows = [r for r in results[s]["rows"] if "features" in r]
         for j, c in enumerate(cues):
-            a = ax[i, j]
+            a = ax[i * per + j // ncol, j % ncol]
+            a.set_visible(True)
             for style, col in (("walk", "tab:blue"), ("limp", "tab:red")):
                 v = np.array([(r["features"][c] if c in r["features"] else r["scores"].get("limp", np.nan)) for r in rows if r["true"] == style], float)
                 v = v[np.isfinite(v)]
@@ -320,16 +410,19 @@ def plot(results: dict, png: Path) -> None:
                 if len(v):
                     a.hist(v, bins=20, alpha=0.55, color=col, label=f"{'AR/AL' if style == 'limp' else 'N'} ({len(v)})", density=True)
             auc = results[s]["cues"][c]["auc_limp_vs_walk"]
-            a.set_title(f"{s}: {c}\nAUC {auc:.2f}", fontsize=8)
+            a.set_title(f"{s}: {c}, AUC {auc:.2f}", fontsize=8)
             a.set_xlabel("log10" if c not in ("score_ratio", "D_limp") else "value", fontsize=7)
             a.tick_params(labelsize=6)
             if j == 0:
                 a.legend(fontsize=6)
-        a = ax[i, -1]
+        a = ax[i * per + len(cues) // ncol, len(cues) % ncol]
+        a.set_visible(True)
         x = np.arange(2)
-        for k, (key, name) in enumerate((("builtin", "built-in"), ("shippable", "+ shippable detector"), ("loso", "+ LOSO detector"))):
+        keys = results[s]["decisions"]
+        wd = 0.8 / len(keys)
+        for k, key in enumerate(keys):
             g = results[s][key]
-            a.bar(x + 0.27 * (k - 1), [100 * g["limp_as_limp"], 100 * g["normal_as_walk"]], 0.27, label=name)
+            a.bar(x + wd * (k - (len(keys) - 1) / 2), [100 * g["limp_as_limp"], 100 * g["normal_as_walk"]], wd, label=DECISIONS[key][:4] + key)
         a.axhline(85, color="k", ls="--", lw=0.7)
         a.axhline(95, color="k", ls=":", lw=0.7)
         a.set_xticks(x, ["AR/AL -> limp", "N -> walk"], fontsize=7)
@@ -352,6 +445,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--render-missing", action="store_true", help="render and track renderings missing from --track-cache into <out>/cache")
     ap.add_argument("--projected", action="store_true", help="also the fast 3-D -> projected patterns (no video)")
     ap.add_argument("--no-tracked", action="store_true", help="skip the tracked renderings")
+    ap.add_argument("--no-other", action="store_true", help="skip the other real sources' walks and runs (tracked, from the same cache)")
     ap.add_argument("--proj-views", type=int, default=5, help="views per trial of --projected (directions x elevations cycled)")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "eval_limp")
     ap.add_argument("--jobs", type=int, default=2)
@@ -378,12 +472,16 @@ def main(argv: list[str] | None = None) -> int:
     default_model()
     args.out.mkdir(parents=True, exist_ok=True)
     results: dict = {"credit": CREDIT, "targets": TARGETS, "feature_sets": FEATURE_SETS, "ridges": RIDGES, "thresholds": list(THRESHOLDS)}
+    proj = projected_rows(args) if args.projected else None
+    if proj is not None:
+        results["projected"] = evaluate(proj, "projected (3-D -> image, no video)")
     if not args.no_tracked:
         rows, info = tracked_rows(args)
         print(f"tracked: {info['n_cached']} of {info['n_items']} renderings in {args.track_cache}", flush=True)
-        results["tracked"] = {**evaluate(rows, "tracked (video, the product's path)"), "cache": info, "track_cache": str(args.track_cache)}
-    if args.projected:
-        results["projected"] = evaluate(projected_rows(args), "projected (3-D -> image, no video)")
+        results["tracked"] = {**evaluate(rows, "tracked (video, the product's path)", train_other=proj), "cache": info,
+                              "track_cache": str(args.track_cache)}
+        if not args.no_other:
+            results["other_sources"] = other_sources(args, [r for r in rows if "features" in r])
     results["seconds"] = time.perf_counter() - t0
     print("\nwrote", save_json(args.out / "eval_limp.json", results))
     plot(results, args.out / "eval_limp.png")
