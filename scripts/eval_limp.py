@@ -23,7 +23,11 @@ walk/limp label, ``symmetry.limp_decision``):
      limps, CMU/biomechZoo walks and their warped limps; nothing of UCalgary);
 (iii) the built-in model + a ``LimpDetector`` fitted leave-one-subject-out on the other UCalgary subjects; its
      features, ridge and threshold chosen per held-out subject by an inner leave-one-subject-out over the other 19
-     (criterion: the larger of min(limp rate / 0.85, walk rate / 0.95)), never on the reported figures.
+     (criterion: the larger of min(limp rate / 0.85, walk rate / 0.95)), never on the reported figures;
+(iv) (tracked, with --projected) as (iii), but trained on the other subjects' projected patterns (more views per trial).
+
+Then the other real sources' walks and runs in the same cache (Bandai-Namco, CMU, biomechZoo; evaluation only): how
+often (ii) and a detector fitted on all UCalgary tracked patterns turn them into limps.
 
 Printed table + <out>/eval_limp.json + <out>/eval_limp.png (cue distributions and the three decisions).
 
