@@ -320,7 +320,7 @@ def print_eval(out: dict, what: str) -> None:
         print(f"   {name:58s} {f(g['limp_as_limp']):>12s} {ci(g['limp_as_limp_ci95_subject_bootstrap']):>9s} {f(g['normal_as_walk']):>14s} "
               f"{ci(g['normal_as_walk_ci95_subject_bootstrap']):>9s}  {g['limp_labels']} / {g['walk_labels']}")
     print(f"   targets: limp->limp >= {100 * TARGETS['limp_as_limp']:.0f} %, normal->walk >= {100 * TARGETS['normal_as_walk']:.0f} %; "
-          f"LOSO choices (per held-out subject): {out['loso_choices']}")
+          f"LOSO choices (features/ridge/threshold: patterns decided by each): {out['loso_choices']}")
     print(f"   cues ({what}): AUC limp vs walk, median walk / limp, share measured")
     for k, c in out["cues"].items():
         mw = c["walk_quartiles"][1] if c["walk_quartiles"] else float("nan")
