@@ -203,7 +203,7 @@ def test_second_run_on_the_same_csv_is_refused(clips, tmp_path):
     (lambda t: t.encode() + b"c9.mp4,walk\0,,,,,,,,,\n", r"line 9: a NUL byte \(binary data\)"),
     (lambda t: t.encode() + b"c9.mp4," + b"x" * 200_000 + b",,,,,,,,,\n", r"line 9: field larger than field limit"),
     (lambda t: t.encode() + b'"c9.mp4,walk,,,,,,,,,\nc8.mp4,walk,,,,,,,,,\n', r"line 9: unexpected end of data"),
-    (lambda t: t.encode() + b"c9.mp4,walk\n", r"line 9: 2 fields instead of 11"),
+    (lambda t: t.encode() + b"c9.mp4,walk\n", rf"line 9: 2 fields instead of {len(batch.COLUMNS)}"),
     (lambda t: t.encode() + b",walk,,,,,,,,,\n", r"line 9: no file name"),
 ])
 def test_damaged_results_csv_is_refused_naming_the_line(clips, tmp_path, damage, pattern):

@@ -4,6 +4,12 @@ One CSV row per clip (:data:`COLUMNS`). Rows are appended and flushed as each
 clip finishes, so a killed run loses nothing that was finished, and a re-run
 skips the clips already in the CSV. A clip that fails gives a row with the
 ``error`` column set instead of aborting the batch.
+
+The CSV is plain (one header row, any CSV reader or ``pandas.read_csv`` reads
+it); its format version is the ``csv_version`` column of every row
+(:data:`CSV_VERSION`). A results file of format 1 (:data:`V1_COLUMNS`, before
+the confidence and quality columns) is upgraded in place when a run resumes it:
+its rows are kept, with the new columns empty and ``csv_version`` 1.
 """
 from __future__ import annotations
 
@@ -22,7 +28,7 @@ from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any
 
-from ._io import VIDEO_EXTENSIONS
+from ._io import VIDEO_EXTENSIONS, atomic_path
 from ._log import get_logger, progress
 from ._validation import check_not_input, check_number, check_output_path, fail
 from .errors import VisionMotionError
@@ -30,11 +36,28 @@ from .preprocess import MAX_CYCLES
 
 log = get_logger(__name__)
 
-COLUMNS: tuple[str, ...] = (
+V1_COLUMNS: tuple[str, ...] = (
     "file", "label", "best_score", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree",
     "period_s", "seconds", "error", "scores",
 )
-"""Columns of the results CSV, in order (``scores`` is a JSON object class -> D_k)."""
+"""Columns of format 1 of the results CSV (``scores`` is a JSON object class -> D_k); the first columns of every format."""
+
+_ESTIMATES: tuple[str, ...] = ("direction_deg", "azimuth_deg", "elevation_deg", "march_degree")
+
+CSV_VERSION: int = 2
+"""Format of the results CSV this version writes (the ``csv_version`` column of each row)."""
+
+COLUMNS: tuple[str, ...] = (
+    *V1_COLUMNS, "probability", "fit_quality", *(f"{k}_{end}" for k in _ESTIMATES for end in ("lo", "hi")),
+    "n_warnings", "warnings", "quality_poor", "quality_cause", "frames_used", "frames_decoded", "min_visible_fraction",
+    "csv_version",
+)
+"""Columns of the results CSV, in order: :data:`V1_COLUMNS`, then the confidence (``probability``, ``fit_quality``,
+the bounds ``<param>_lo``, ``<param>_hi`` of each 90 % ``<param>_interval``), ``n_warnings`` and ``warnings`` (a
+JSON list: the model's warnings, then the quality report's), the quality report (``quality_poor`` true/false,
+``quality_cause``, ``frames_used``, ``frames_decoded``, ``min_visible_fraction``: the least visible marker's share of
+the frames used) and ``csv_version``. Empty where a value does not apply (an error row; a pattern file has no
+quality report)."""
 
 
 @dataclass(frozen=True)
@@ -80,15 +103,35 @@ def _damaged(output: Path, line: int, what: str) -> Exception:
 
 
 def read_done(output: Path) -> set[str]:
-    """Files already present in a results CSV (empty set if it does not exist or is empty).
+    """Files already present in a results CSV (empty set if it does not exist or is empty); see :func:`read_results`."""
+    return read_results(output)[1]
 
-    A last row cut off by a kill (no final newline) is ignored, so that clip is
-    processed again. A file that is not a results CSV of :data:`COLUMNS`, or
-    is damaged (not UTF-8, binary, an unclosed quote, a field over the csv
-    module's limit, a row of the wrong length), is refused naming the line.
+
+def _header_version(output: Path, header: list[str]) -> int:
+    if tuple(header) == COLUMNS:
+        return CSV_VERSION
+    if tuple(header) == V1_COLUMNS:
+        return 1
+    if header[:1] == ["file"] and "csv_version" in header:
+        raise fail("output", f"a results CSV of format {CSV_VERSION} or 1", f"{output} of another format (columns {','.join(header)})",
+                   "It was written by a newer vision_motion: use that version, or choose another output file.")
+    raise fail("output", f"a results CSV with columns {','.join(COLUMNS)}", f"{output} with columns {','.join(header)}",
+               "It was written by another program: choose another output file.")
+
+
+def read_results(output: Path) -> tuple[int | None, set[str]]:
+    """The format version of a results CSV and the files already in it.
+
+    Returns ``(None, set())`` if the file does not exist or is empty. The
+    version is :data:`CSV_VERSION` for :data:`COLUMNS`, 1 for
+    :data:`V1_COLUMNS`. A last row cut off by a kill (no final newline) is
+    ignored, so that clip is processed again. A file that is not a results CSV
+    of either format, or is damaged (not UTF-8, binary, an unclosed quote, a
+    field over the csv module's limit, a row of the wrong length), is refused
+    naming the line.
     """
     if not output.exists() or output.stat().st_size == 0:
-        return set()
+        return None, set()
     data = output.read_bytes()
     data = data[: data.rfind(b"\n") + 1]  # a row cut off by a kill: process that clip again
     try:
@@ -103,36 +146,68 @@ def read_done(output: Path) -> set[str]:
     try:
         header = next(reader, None)
         if header is None:
-            return done
-        if tuple(header) != COLUMNS:
-            raise fail("output", f"a results CSV with columns {','.join(COLUMNS)}", f"{output} with columns {','.join(header)}",
-                       "It was written by another program or version: choose another output file.")
+            return None, done
+        version = _header_version(output, header)
+        width = len(header)
         line = reader.line_num + 1
         for row in reader:
-            if row and (len(row) != len(COLUMNS) or not row[0]):
-                raise _damaged(output, line, f"{len(row)} fields instead of {len(COLUMNS)}" if row[0] else "no file name")
+            if row and (len(row) != width or not row[0]):
+                raise _damaged(output, line, f"{len(row)} fields instead of {width}" if row[0] else "no file name")
             if row:
                 done.add(row[0])
             line = reader.line_num + 1
     except csv.Error as exc:
         raise _damaged(output, line, str(exc)) from exc
-    return done
+    return version, done
 
 
-def _format_row(result: dict[str, Any]) -> str:
+def _number(value: Any) -> str:
+    return "" if value is None else f"{float(value):.6g}"
+
+
+def format_row(result: dict[str, Any]) -> str:
+    """One CSV line (with its newline) of :data:`COLUMNS` for the result of one clip (:func:`analyse_one`)."""
     scores = result.get("scores") or {}
-    row = {
+    row: dict[str, Any] = {
         "file": result["file"],
         "label": result.get("label", ""),
         "best_score": max(scores.values()) if scores else "",
         "scores": json.dumps(scores, sort_keys=True) if scores else "",
+        "csv_version": CSV_VERSION,
     }
-    for key in ("direction_deg", "azimuth_deg", "elevation_deg", "march_degree", "period_s", "seconds"):
-        value = result.get(key)
-        row[key] = "" if value is None else f"{float(value):.6g}"
-    row["error"] = result.get("error", "")
+    for key in (*_ESTIMATES, "period_s", "seconds", "probability", "fit_quality"):
+        row[key] = _number(result.get(key))
+    for key in _ESTIMATES:
+        bounds = result.get(f"{key}_interval")
+        if bounds is not None:
+            row[f"{key}_lo"], row[f"{key}_hi"] = (_number(b) for b in bounds)
+    error = result.get("error") or ""
+    row["error"] = error
+    quality = result.get("quality") or {}
+    if not error:
+        warnings = [*(result.get("warnings") or ()), *(quality.get("warnings") or ())]
+        row["n_warnings"] = len(warnings)
+        row["warnings"] = json.dumps([str(w) for w in warnings])
+    if quality:
+        visible = quality.get("visible") or {}
+        row.update(quality_poor="true" if quality.get("poor") else "false", quality_cause=quality.get("cause") or "",
+                   frames_used=quality.get("frames_used", ""), frames_decoded=quality.get("frames_decoded", ""),
+                   min_visible_fraction=_number(min(visible.values())) if visible else "")
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerow([row.get(c, "") for c in COLUMNS])
+    return buf.getvalue()
+
+
+def upgrade_v1(text: str) -> str:
+    """The rows of a format-1 results CSV (``text``, whole lines) as format :data:`CSV_VERSION` (new columns empty, ``csv_version`` 1)."""
+    rows = list(csv.reader(io.StringIO(text), strict=True))
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COLUMNS)
+    for row in rows[1:]:
+        if row:
+            old = dict(zip(V1_COLUMNS, row))
+            w.writerow([old.get(c, "1" if c == "csv_version" else "") for c in COLUMNS])
     return buf.getvalue()
 
 
@@ -140,20 +215,28 @@ class _RowWriter:
     """The results file, locked against a second batch run; appends whole rows with one ``write`` each, flushed to disk."""
 
     def __init__(self, path: Path) -> None:
-        self._fd = os.open(path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
+        self._path = path
+        self._fd = self._open_locked(path)
+
+    @staticmethod
+    def _open_locked(path: Path) -> int:
+        fd = os.open(path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
         try:
             import fcntl
         except ImportError:  # not POSIX: no lock
-            return
+            return fd
         try:
-            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            if os.fstat(fd).st_ino != os.stat(path).st_ino:  # replaced (upgraded) by another run meanwhile
+                raise OSError("replaced")
         except OSError as exc:
-            os.close(self._fd)
+            os.close(fd)
             raise fail("output", "a results file no other batch run is writing", f"{path} (another 'vision-motion batch' holds it)",
                        "Wait for that run to finish, or write to another file.") from exc
+        return fd
 
-    def start(self) -> None:
-        """Drop a row cut off by a kill, and write the header into an empty file."""
+    def start(self, upgrade: bool = False) -> None:
+        """Drop a row cut off by a kill, upgrade a format-1 file (``upgrade``), and write the header into an empty file."""
         size = os.fstat(self._fd).st_size
         if size:
             data = os.pread(self._fd, size, 0)
@@ -161,8 +244,26 @@ class _RowWriter:
             if keep != size:
                 os.ftruncate(self._fd, keep)
             size = keep
+            if upgrade:
+                self._upgrade(data[:keep].decode("utf-8"))
+                return
         if size == 0:
             self.write(",".join(COLUMNS) + "\n")
+
+    def _upgrade(self, text: str) -> None:
+        """Replace the format-1 file by its format-2 form (written aside and renamed), then hold the new file."""
+        new = upgrade_v1(text)
+        with atomic_path(self._path) as tmp:
+            with open(tmp, "w", encoding="utf-8", newline="") as fh:
+                fh.write(new)
+                fh.flush()
+                os.fsync(fh.fileno())
+        old, self._fd = self._fd, self._open_locked(self._path)
+        os.close(old)
+        n = new.count("\n") - 1
+        log.warning("%s: upgraded from results format 1 to %d; its %d rows keep their answers without the confidence and "
+                    "quality columns (csv_version 1): delete those rows to analyse their clips again", self._path,
+                    CSV_VERSION, n)
 
     def write(self, line: str) -> None:
         os.write(self._fd, line.encode("utf-8"))
@@ -179,8 +280,12 @@ def _model(model_dir: str | None) -> Any:
     return default_model() if model_dir is None else load_model(model_dir)
 
 
-def analyse_one(path: str, rel: str, model_dir: str | None, max_cycles: int | None = MAX_CYCLES) -> dict[str, Any]:
-    """Analyse one clip in a worker; never raises (errors become the ``error`` field)."""
+def analyse_one(path: str, rel: str, model_dir: str | None, max_cycles: int | None = MAX_CYCLES,
+                tracker_options: Any = None) -> dict[str, Any]:
+    """Analyse one clip in a worker; never raises (errors become the ``error`` field).
+
+    ``tracker_options``: a :class:`vision_motion.pipeline.TrackingOptions` (None = the defaults).
+    """
     from threadpoolctl import threadpool_limits
 
     from .pipeline import analyse
@@ -189,7 +294,7 @@ def analyse_one(path: str, rel: str, model_dir: str | None, max_cycles: int | No
     try:
         # parallelism is over clips: one BLAS thread per worker avoids oversubscribing the cores
         with threadpool_limits(limits=1):
-            result = analyse(path, model=_model(model_dir), max_cycles=max_cycles)
+            result = analyse(path, model=_model(model_dir), max_cycles=max_cycles, tracker_options=tracker_options)
     except VisionMotionError as exc:
         result = {"error": str(exc)}
     except OSError as exc:
@@ -300,6 +405,7 @@ def run_batch(
     show_progress: bool = False,
     analyse_fn: Callable[[str, str, str | None], dict[str, Any]] = analyse_one,
     max_cycles: int | None = MAX_CYCLES,
+    tracker_options: Any = None,
 ) -> BatchSummary:
     """Analyse every video below ``input_dir`` and append one row per clip to ``output``.
 
@@ -323,12 +429,19 @@ def run_batch(
     max_cycles : int or None
         Most gait cycles of a clip analysed (the default analysis only), see
         :func:`vision_motion.pipeline.load_pattern`.
+    tracker_options : TrackingOptions or mapping, optional
+        Tracker settings of every clip (the default analysis only), see
+        :class:`vision_motion.pipeline.TrackingOptions`; checked before anything is written.
     """
     t0 = time.perf_counter()
     workers = check_number(workers, "workers", low=1, integer=True)
     scheduler = check_scheduler(scheduler) if scheduler is not None else None
     if max_cycles is not None:
         max_cycles = check_number(max_cycles, "max_cycles", low=1, integer=True, fix="Use a positive whole number (0 on the command line: no bound).")
+    if tracker_options is not None:
+        from .pipeline import tracking_options
+
+        tracker_options = tracking_options(tracker_options)
     out = check_output_path(output)
     root = Path(os.fspath(input_dir))
     files = find_videos(root)
@@ -338,20 +451,20 @@ def run_batch(
     if mdir is not None:
         _model(mdir)  # fail fast on a bad model folder, before any row is written
     client, own = _connect(scheduler) if scheduler is not None else (None, False)
-    if analyse_fn is analyse_one and max_cycles != MAX_CYCLES:
-        analyse_fn = partial(analyse_one, max_cycles=max_cycles)  # picklable for the workers
+    if analyse_fn is analyse_one and (max_cycles != MAX_CYCLES or tracker_options is not None):
+        analyse_fn = partial(analyse_one, max_cycles=max_cycles, tracker_options=tracker_options)  # picklable for the workers
     try:
         writer = _RowWriter(out)  # locked: a second run on the same file is refused
         try:
-            done = read_done(out)
+            version, done = read_results(out)
             jobs = [(str(p), p.relative_to(root).as_posix()) for p in files]
             todo = [j for j in jobs if j[1] not in done]
             log.info("%d clips, %d already done, %d to run", len(jobs), len(jobs) - len(todo), len(todo))
-            writer.start()
+            writer.start(upgrade=version == 1)
             ok = failed = 0
             results = _dask(todo, mdir, client, analyse_fn) if client is not None else _local(todo, mdir, workers, analyse_fn)
             for result in progress(results, enabled=show_progress, desc="clips", total=len(todo), unit="clip"):
-                writer.write(_format_row(result))
+                writer.write(format_row(result))
                 if result.get("error"):
                     failed += 1
                 else:

@@ -10,8 +10,9 @@ from __future__ import annotations
 import contextlib
 import os
 import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields
 from pathlib import Path
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -26,6 +27,84 @@ from .preprocess import MAX_CYCLES
 log = get_logger(__name__)
 
 INPUT_KINDS = ("video", "trajectories", "pattern")
+
+HUE_TOL_RANGE_DEG: tuple[float, float] = (1.0, 15.0)
+"""Accepted hue band half-widths (degrees): the tracker's own bounds (the marker hues are 30 degrees apart)."""
+
+WINDOW_RANGE_PX: tuple[int, int] = (2, 512)
+"""Accepted search-window half-sizes (pixels): the tracker's own bounds."""
+
+
+@dataclass(frozen=True)
+class TrackingOptions:
+    """The tracker settings a user may need, for every command that tracks a clip (validated on construction).
+
+    None everywhere means the library's default, which needs no tuning on
+    ordinary footage: the per-clip calibration adapts the hue bands, the
+    exposure and the white balance itself (``scripts/bench_footage.py``).
+
+    Attributes
+    ----------
+    hue_tol_deg : float or None
+        Largest half-width of a marker's hue band (degrees, within
+        :data:`HUE_TOL_RANGE_DEG`); None = the tracker's
+        ``vision_motion.tracking.detect.HUE_TOL_DEG``. A wider band tolerates a
+        stronger colour cast, a narrower one rejects clutter in neighbouring hues.
+    min_fraction_visible : float or None
+        Share of the frames (0..1) every marker, or for a left/right marker
+        its partner, must be seen in before its gaps are filled; None =
+        :data:`vision_motion.symmetry.MIN_FRACTION`; 0 accepts any visibility
+        (the quality report then says how much was filled).
+    window : int or None
+        Half-size in pixels of the search window around each marker's
+        predicted position (within :data:`WINDOW_RANGE_PX`); None = from the
+        marker size of the first frame. Larger follows faster motion (low
+        frame rates), smaller rejects nearby clutter.
+    """
+
+    hue_tol_deg: float | None = None
+    min_fraction_visible: float | None = None
+    window: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.hue_tol_deg is not None:
+            lo, hi = HUE_TOL_RANGE_DEG
+            object.__setattr__(self, "hue_tol_deg", check_number(
+                self.hue_tol_deg, "hue_tol_deg", low=lo, high=hi,
+                fix=f"Choose hue_tol_deg within [{lo:g}, {hi:g}] degrees (the marker hues are 30 degrees apart)."))
+        if self.min_fraction_visible is not None:
+            object.__setattr__(self, "min_fraction_visible", check_number(
+                self.min_fraction_visible, "min_fraction_visible", low=0.0, high=1.0,
+                fix="Choose min_fraction_visible within [0, 1]: a share of the frames (0 accepts any visibility)."))
+        if self.window is not None:
+            lo, hi = WINDOW_RANGE_PX
+            object.__setattr__(self, "window", check_number(self.window, "window", low=lo, high=hi, integer=True))
+
+    def tracker_kwargs(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`vision_motion.tracking.track_video` these options set."""
+        return {k: getattr(self, k) for k in ("hue_tol_deg", "window") if getattr(self, k) is not None}
+
+    def visible_fraction(self) -> float:
+        """The visibility every marker (or its partner) needs: ``min_fraction_visible`` or the library's default."""
+        from .symmetry import MIN_FRACTION
+
+        return MIN_FRACTION if self.min_fraction_visible is None else float(self.min_fraction_visible)
+
+
+def tracking_options(options: TrackingOptions | Mapping[str, Any] | None, param: str = "tracker_options") -> TrackingOptions:
+    """``options`` as :class:`TrackingOptions` (None = the defaults; a mapping of its fields is checked)."""
+    if options is None:
+        return TrackingOptions()
+    if isinstance(options, TrackingOptions):
+        return options
+    if isinstance(options, Mapping):
+        names = [f.name for f in fields(TrackingOptions)]
+        unknown = [k for k in options if k not in names]
+        if unknown:
+            raise fail(param, f"settings among {', '.join(names)}", ", ".join(repr(k) for k in unknown),
+                       "See help(vision_motion.pipeline.TrackingOptions).")
+        return TrackingOptions(**options)
+    raise fail(param, "a TrackingOptions, a mapping of its fields or None", type(options).__name__)
 
 
 def input_kind(path: str | os.PathLike, param: str = "input") -> str:
@@ -60,7 +139,8 @@ HipFiller = Callable[..., "tuple[Trajectories, float | None]"]
 
 def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: bool = False, param: str = "input",
                       max_gap: int | None = None, method: str | None = None,
-                      period_frames: float | None = None) -> Trajectories:
+                      period_frames: float | None = None,
+                      tracker_options: TrackingOptions | Mapping[str, Any] | None = None) -> Trajectories:
     """Track a video, or load a ``.tracks.npz``; fill gaps unless ``fill=False``.
 
     ``max_gap``, ``method`` and ``period_frames`` are passed to
@@ -70,11 +150,14 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
     ``meta["period_frames"]``, so a saved ``.tracks.npz`` gives the pattern
     the video gives.
 
-    A video is tracked accepting markers seen rarely or never
-    (``min_fraction_visible=0``), then refused by
+    A video is tracked with ``tracker_options`` (:class:`TrackingOptions`,
+    None = the defaults) accepting markers seen rarely or never
+    (the tracker's ``min_fraction_visible=0``), then refused by
     :func:`vision_motion.symmetry.check_recoverable` unless every marker is
-    seen in half of the frames or, for a left/right marker, its partner is
-    (the tracker's messages). With ``fill``, a hip hidden for long stretches
+    seen in ``tracker_options.min_fraction_visible`` of the frames (default
+    half) or, for a left/right marker, its partner is (the tracker's
+    messages, with the lower setting that would accept the clip). The options
+    do not apply to a ``.tracks.npz``. With ``fill``, a hip hidden for long stretches
     (behind the swinging hand) is regressed on the head, shoulders and knees
     (:func:`vision_motion.symmetry.fill_hip`), markers hidden for long stretches
     (the far side in a side view) are reconstructed from their partner half a
@@ -83,17 +166,16 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
     """
     from . import containers
 
+    opts = tracking_options(tracker_options)
     kind = input_kind(path, param)
     if kind == "pattern":
         raise fail(param, "a video or a .tracks.npz", f"a pattern file ({path})", "Patterns have no frames; pass the clip or its tracks.")
-    from . import symmetry
-
     if kind == "video":
         from .tracking import track_video
 
-        traj = track_video(path, progress=progress, min_fraction_visible=0)
+        traj = track_video(path, progress=progress, **{**opts.tracker_kwargs(), "min_fraction_visible": 0})
         with _naming_cause(traj):
-            symmetry.check_recoverable(traj, source=traj.meta.get("source", path))
+            _check_visible(traj, opts.visible_fraction(), traj.meta.get("source", path))
     else:
         traj = containers.load(path, "trajectories")
     if fill and np.isnan(traj.points).any():
@@ -102,6 +184,28 @@ def load_trajectories(path: str | os.PathLike, *, fill: bool = True, progress: b
         if period is not None:
             traj = traj.replace(meta={**traj.meta, "period_frames": float(period)})
     return traj
+
+
+ADVICE_STEP: float = 0.05
+"""Step of the lower ``min_fraction_visible`` a visibility error suggests."""
+
+
+def _check_visible(traj: Trajectories, min_fraction: float, source: Any) -> None:
+    """:func:`vision_motion.symmetry.check_recoverable`; a refusal names the lower setting that accepts the clip, if one does."""
+    from .symmetry import check_recoverable
+
+    try:
+        check_recoverable(traj, min_fraction=min_fraction, source=source)
+    except InputError as exc:
+        k = int(np.ceil(min_fraction / ADVICE_STEP - 1e-9)) - 1
+        for v in (round(i * ADVICE_STEP, 6) for i in range(k, 0, -1)):
+            try:
+                check_recoverable(traj, min_fraction=v, source=source)
+            except InputError:
+                continue
+            raise InputError(f"{exc} Or accept markers seen this rarely with min_fraction_visible={v:g} (their gaps are "
+                             "then filled, and the quality report says how much).", param=exc.param) from exc
+        raise
 
 
 def rebuild_hidden(traj: Trajectories, *, period_frames: float | None = None,
@@ -171,7 +275,8 @@ def _clip_period_or_none(traj: Trajectories) -> float | None:
 
 
 def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, progress: bool = False, param: str = "input",
-                 period_frames: float | None = None, max_cycles: int | None = MAX_CYCLES) -> Pattern:
+                 period_frames: float | None = None, max_cycles: int | None = MAX_CYCLES,
+                 tracker_options: TrackingOptions | Mapping[str, Any] | None = None) -> Pattern:
     """Turn any supported input into the normalised pattern.
 
     Parameters
@@ -193,9 +298,13 @@ def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, p
         Most gait cycles the normalisation analyses (default
         :data:`vision_motion.preprocess.MAX_CYCLES`; None = no bound), see
         :func:`vision_motion.preprocess.select_cycles`. Not used for a pattern file.
+    tracker_options : TrackingOptions or mapping, optional
+        Tracker settings for a video (:class:`TrackingOptions`; None = the
+        defaults), see :func:`load_trajectories`. Checked for every input.
     """
     from . import containers
 
+    tracker_options = tracking_options(tracker_options)
     if max_cycles is not None:
         check_number(max_cycles, "max_cycles", low=1, integer=True, fix="Use a positive whole number of cycles (no bound: None, or 0 on the command line).")
     kind = input_kind(path, param)
@@ -203,7 +312,7 @@ def load_pattern(path: str | os.PathLike, *, reference: Pattern | None = None, p
         return containers.load(path, "pattern")
     from .preprocess import make_pattern
 
-    traj = load_trajectories(path, progress=progress, param=param, period_frames=period_frames)
+    traj = load_trajectories(path, progress=progress, param=param, period_frames=period_frames, tracker_options=tracker_options)
     report = clip_quality(traj)
     with _naming_cause(traj, report):
         if period_frames is None:
@@ -273,7 +382,8 @@ def recognise(pattern: Pattern, model: Any) -> dict[str, Any]:
 
 
 def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = False,
-            max_cycles: int | None = MAX_CYCLES) -> dict[str, Any]:
+            max_cycles: int | None = MAX_CYCLES,
+            tracker_options: TrackingOptions | Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Run the whole chain on one file: pattern, classification, estimation, timing.
 
     Parameters
@@ -283,6 +393,8 @@ def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = Fals
     model : MorphableModel, optional
         Defaults to :func:`vision_motion.default_model`.
     max_cycles : int or None
+        As :func:`load_pattern`.
+    tracker_options : TrackingOptions or mapping, optional
         As :func:`load_pattern`.
 
     Returns
@@ -298,7 +410,8 @@ def analyse(path: str | os.PathLike, *, model: Any = None, progress: bool = Fals
         from .model import default_model
 
         model = default_model()
-    pattern = load_pattern(path, reference=alignment_reference(model), progress=progress, max_cycles=max_cycles)
+    pattern = load_pattern(path, reference=alignment_reference(model), progress=progress, max_cycles=max_cycles,
+                           tracker_options=tracker_options)
     out = {"file": str(path), **recognise(pattern, model)}
     out["period_s"] = pattern.period_s
     out["quality"] = pattern.meta.get("quality")

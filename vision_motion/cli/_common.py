@@ -1,4 +1,4 @@
-"""Helpers shared by the command modules: the ``--model`` option, input loading and error naming.
+"""Helpers shared by the command modules: the ``--model`` and tracker options, input loading, progress and error naming.
 
 Command modules import from here, never from each other. Nothing heavy is
 imported at module level, so building the parser stays fast.
@@ -6,6 +6,8 @@ imported at module level, so building the parser stays fast.
 from __future__ import annotations
 
 import argparse
+import re
+import sys
 from collections.abc import Mapping
 from typing import Any
 
@@ -23,17 +25,56 @@ def load_model_arg(model_dir: str | None) -> Any:
     return default_model() if model_dir is None else load_model(model_dir)
 
 
-def load_input_pattern(path: str, model: Any, progress: bool, max_cycles: int | None = None) -> Any:
+def load_input_pattern(path: str, model: Any, progress: bool, max_cycles: int | None = None,
+                       tracker_options: Any = None) -> Any:
     """Any supported input -> Pattern (video: track, fill gaps, normalise), phase-aligned to the model's prototypes.
 
-    ``max_cycles``: the ``--max-cycles`` value (None = the library's default, 0 = no bound).
+    ``max_cycles``: the ``--max-cycles`` value (None = the library's default, 0 = no bound);
+    ``tracker_options``: :func:`tracker_options_arg` of the command's arguments (None = the defaults).
     """
     from .._checks_pattern import check_moving_cycle
     from ..pipeline import alignment_reference, load_pattern
 
     kw = {} if max_cycles is None else {"max_cycles": max_cycles or None}
-    pattern = load_pattern(path, reference=alignment_reference(model), progress=progress, **kw)
+    pattern = load_pattern(path, reference=alignment_reference(model), progress=progress,
+                           tracker_options=tracker_options, **kw)
     return check_moving_cycle(pattern, "input", source=path)
+
+
+HUE_TOL_DEFAULT_DEG = 12.0
+"""The tracker's default hue band half-width (``vision_motion.tracking.detect.HUE_TOL_DEG``), as text for --help
+(the parser imports no numpy; a test checks that they agree)."""
+
+MIN_VISIBLE_DEFAULT = 0.5
+"""The default visibility a marker or its partner needs (``vision_motion.symmetry.MIN_FRACTION``), for --help."""
+
+
+def add_tracker_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the tracker options of every command that tracks a clip (the fields of ``pipeline.TrackingOptions``).
+
+    Each option's ``dest`` is the library's parameter name, so the library's
+    messages about it name the option (:func:`flag_names`, :func:`error_message`).
+    """
+    g = p.add_argument_group("tracking a video", "defaults need no tuning on ordinary footage: each clip's colours, "
+                             "exposure and clutter are calibrated from the clip itself")
+    g.add_argument("--hue-tolerance", dest="hue_tol_deg", type=float, default=None, metavar="DEG",
+                   help=f"largest half-width of a marker's hue band, 1-15 degrees (default {HUE_TOL_DEFAULT_DEG:g}); "
+                        "wider accepts marker colours farther from the protocol's, narrower rejects objects in neighbouring hues")
+    g.add_argument("--min-visible", dest="min_fraction_visible", type=float, default=None, metavar="FRACTION",
+                   help=f"share of the frames every marker (or its left/right partner) must be seen in, 0-1 "
+                        f"(default {MIN_VISIBLE_DEFAULT:g}); lower accepts longer gaps, 0 any visibility")
+    g.add_argument("--search-window", dest="window", type=int, default=None, metavar="PX",
+                   help="half-size in pixels of the window searched around each marker's predicted position, 2-512 "
+                        "(default: from the marker size); larger follows faster motion")
+
+
+def tracker_options_arg(args: argparse.Namespace) -> Any:
+    """The command's tracker options as a checked ``pipeline.TrackingOptions`` (before any slow work)."""
+    from ..pipeline import TrackingOptions
+
+    return TrackingOptions(hue_tol_deg=getattr(args, "hue_tol_deg", None),
+                           min_fraction_visible=getattr(args, "min_fraction_visible", None),
+                           window=getattr(args, "window", None))
 
 
 def add_max_cycles_argument(p: argparse.ArgumentParser) -> None:
@@ -44,14 +85,25 @@ def add_max_cycles_argument(p: argparse.ArgumentParser) -> None:
 
 def analyse_input(args: argparse.Namespace) -> Any:
     """The one pass of ``analyse``, ``classify`` and ``estimate``: model, pattern, then its AnalysisResult."""
+    options = tracker_options_arg(args)
     model = load_model_arg(args.model)
-    pattern = load_input_pattern(args.input, model, progress_enabled(args), getattr(args, "max_cycles", None))
+    pattern = load_input_pattern(args.input, model, progress_enabled(args), getattr(args, "max_cycles", None), options)
     return model.analyse(pattern)
 
 
 def progress_enabled(args: argparse.Namespace) -> bool:
-    """Whether a command should show progress bars (not with ``--quiet``)."""
-    return not getattr(args, "quiet", False)
+    """Whether a command shows progress bars: on a terminal, unless ``--quiet``.
+
+    Like tqdm's ``disable=None``: stderr redirected to a file or a pipe (a log,
+    a CI job) gets no bars, whose carriage returns would litter it.
+    """
+    if getattr(args, "quiet", False):
+        return False
+    isatty = getattr(sys.stderr, "isatty", None)
+    try:
+        return bool(isatty and isatty())
+    except (OSError, ValueError):  # a closed or detached stream
+        return False
 
 
 def flag_names(parser: argparse.ArgumentParser, extra: Mapping[str, str] | None = None) -> dict[str, str]:
@@ -87,16 +139,23 @@ def flag_names(parser: argparse.ArgumentParser, extra: Mapping[str, str] | None 
     return names
 
 
+_ADVICE = re.compile(r"(?<![\w.-])([a-z_][a-z0-9_]*)=(?=[^\s=])")
+"""Advice of the form ``name=value`` in a library message (``Or accept ... with min_fraction_visible=0.35``)."""
+
+
 def error_message(exc: BaseException, names: Mapping[str, str]) -> str:
-    """The message of ``exc`` with its leading ``param:`` renamed to the command's option.
+    """The message of ``exc`` with its leading ``param:`` and advised settings renamed to the command's options.
 
     Only errors that carry the library's parameter name (``exc.param``, set by
-    :func:`vision_motion._validation.fail`) and start with it are renamed; a
-    parameter with a qualifier (``"size width"``) has its first word renamed,
-    and so has the default fix of :func:`~vision_motion._validation.check_number`
-    (``"Choose <param> within [lo, hi]."``), which names the parameter again.
+    :func:`vision_motion._validation.fail`) and start with it have that
+    renamed; a parameter with a qualifier (``"size width"``) has its first word
+    renamed, and so has the default fix of
+    :func:`~vision_motion._validation.check_number` (``"Choose <param> within
+    [lo, hi]."``), which names the parameter again. Advice to set a library
+    parameter (``name=value``) that is one of the command's options becomes
+    ``--option value``; other advice is left as it is.
     """
-    msg = str(exc)
+    msg = _rename_advice(str(exc), names)
     param = getattr(exc, "param", None)
     if not param or not msg.startswith(f"{param}:"):
         return msg
@@ -105,3 +164,11 @@ def error_message(exc: BaseException, names: Mapping[str, str]) -> str:
         return msg
     flag = names[head] + sep + rest
     return flag + msg[len(param):].replace(f" Choose {param} within ", f" Choose {flag} within ")
+
+
+def _rename_advice(msg: str, names: Mapping[str, str]) -> str:
+    def sub(m: re.Match[str]) -> str:
+        flag = names.get(m[1], "")
+        return f"{flag} " if flag.startswith("--") else m[0]
+
+    return _ADVICE.sub(sub, msg)

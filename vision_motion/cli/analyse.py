@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._common import add_max_cycles_argument, add_model_argument, analyse_input
+from ._common import add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input
 
 HELP = "classify a clip (.mp4), tracks or pattern and estimate its parameters in one pass"
 DESCRIPTION = (
@@ -18,6 +18,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
     add_model_argument(p)
     add_max_cycles_argument(p)
+    add_tracker_arguments(p)
     p.add_argument("--json", action="store_true",
                    help='print {"label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", '
                         '"march_degree", ...} as JSON')

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_max_cycles_argument
+from ._common import add_max_cycles_argument, add_tracker_arguments
 
 HELP = "analyse every video in a folder (recursively) into a results CSV; resumable, parallel, Dask-ready"
 DESCRIPTION = (
@@ -19,15 +19,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786")
     p.add_argument("--model", default=None, metavar="MODEL_DIR", help="saved model folder (default: built-in model)")
     add_max_cycles_argument(p)
+    add_tracker_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..batch import run_batch
-    from ._common import progress_enabled
+    from ._common import progress_enabled, tracker_options_arg
 
     kw = {} if args.max_cycles is None else {"max_cycles": args.max_cycles or None}
     s = run_batch(args.input_dir, args.output, model_dir=args.model, workers=args.workers,
-                  scheduler=args.scheduler, show_progress=progress_enabled(args), **kw)
+                  scheduler=args.scheduler, show_progress=progress_enabled(args),
+                  tracker_options=tracker_options_arg(args), **kw)
     if not args.quiet:
         print(f"{s.succeeded} ok, {s.failed} failed, {s.skipped} skipped of {s.total} clips in {s.seconds:.1f} s -> {s.output}")
     return 0

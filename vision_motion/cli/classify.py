@@ -6,7 +6,7 @@ from typing import Any
 
 # add_model_argument, load_model_arg and load_input_pattern live in _common; they stay importable from here
 # for command modules that still import them from classify (cli/morph.py, cli/render.py)
-from ._common import add_max_cycles_argument, add_model_argument, analyse_input, load_input_pattern, load_model_arg, progress_enabled
+from ._common import add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input, load_input_pattern, load_model_arg, progress_enabled
 
 HELP = "classify the locomotion style of a clip (.mp4), tracks (.tracks.npz) or pattern (.pattern.npz)"
 DESCRIPTION = (
@@ -20,6 +20,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
     add_model_argument(p)
     add_max_cycles_argument(p)
+    add_tracker_arguments(p)
     p.add_argument("--json", action="store_true", help='print {"label", "scores", "weights", "probability", "probabilities", "fit_residual", '
                    '"correspondence_cost", "fit_quality", "warnings"} as JSON')
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_max_cycles_argument, add_model_argument, analyse_input
+from ._common import add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input
 
 HELP = "estimate walking direction, view angles and degree of marching of a clip, tracks or pattern"
 DESCRIPTION = (
@@ -18,6 +18,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
     add_model_argument(p)
     add_max_cycles_argument(p)
+    add_tracker_arguments(p)
     p.add_argument("--json", action="store_true",
                    help='print {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", their "..._interval" '
                    '[lo, hi] (90 %%), "probability", "warnings"} as JSON')

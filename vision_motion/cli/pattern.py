@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 
+from ._common import add_tracker_arguments
+
 HELP = "normalise a clip (video or .tracks.npz) into one 21-step gait cycle (.pattern.npz)"
 DESCRIPTION = (
     "Estimate the gait period, choose the steadiest whole cycles, fit a Fourier series to every marker, centre on the "
@@ -31,13 +33,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cycles", type=_cycles, default="auto", help="'auto' (steadiest whole cycles, default), 'all' or a number")
     p.add_argument("--reference", default=None, metavar="PATTERN",
                    help="a .pattern.npz whose phase 0 defines the start (default: the synthetic walker's styles)")
+    add_tracker_arguments(p)
 
 
-def _trajectories(path: str, progress: bool):
-    """Tracks of a video (tracked, gaps filled) or of a .tracks.npz (filled if saved with --no-fill)."""
+def _trajectories(path: str, progress: bool, options: object = None):
+    """Tracks of a video (tracked with ``options``, gaps filled) or of a .tracks.npz (filled if saved with --no-fill)."""
     from ..pipeline import load_trajectories
 
-    return load_trajectories(path, progress=progress)
+    return load_trajectories(path, progress=progress, tracker_options=options)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -48,12 +51,13 @@ def run(args: argparse.Namespace) -> int:
     from .._validation import check_not_input, check_output_path
     from ..containers import load, save
     from ..preprocess import DEFAULT_ORDER, make_pattern
-    from ._common import progress_enabled
+    from ._common import progress_enabled, tracker_options_arg
 
+    options = tracker_options_arg(args)
     check_output_path(args.output)
     check_not_input(args.output, [args.input, args.reference])
     reference = check_moving_cycle(load(args.reference, "pattern"), "reference", source=args.reference) if args.reference else None
-    traj = _trajectories(args.input, progress_enabled(args))
+    traj = _trajectories(args.input, progress_enabled(args), options)
     pattern = make_pattern(traj, reference=reference, order=DEFAULT_ORDER if args.order is None else args.order,
                            cycles=args.cycles)
     pattern = pattern.replace(meta={**pattern.meta, "source": str(args.input)})

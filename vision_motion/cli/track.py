@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 
+from ._common import add_tracker_arguments
+
 HELP = "track the 12 coloured markers of a video into a .tracks.npz"
 DESCRIPTION = (
     "Track the 12 coloured markers of the marker protocol through a video (colour detection in small windows "
@@ -30,6 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "by their Fourier series over the gait cycle where that fits (periodic, the default), the splines "
                              "alone (kinematic), of each marker's position, or low-rank completion across markers "
                              "(see vision_motion.gaps)")
+    add_tracker_arguments(parser)
 
 
 def _default_output(video: str) -> str:
@@ -47,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from .._validation import check_choice, check_not_input, check_output_path, fail
     from ..gaps import METHODS, gap_summary
     from ..pipeline import input_kind, load_trajectories
-    from ._common import progress_enabled
+    from ._common import progress_enabled, tracker_options_arg
 
     out = args.output or _default_output(args.video)
     if not str(out).endswith(".npz"):
@@ -55,12 +58,13 @@ def run(args: argparse.Namespace) -> int:
     check_output_path(out)
     check_not_input(out, [args.video])
     check_choice(args.fill, "method", METHODS)  # before tracking, which is slow
+    options = tracker_options_arg(args)
     if input_kind(args.video, "video") != "video":
         raise fail("video", "a video file", str(args.video), "Pass the clip; 'vision-motion pattern' takes tracks files.")
     # tracking, the marker check with gait symmetry, far-side reconstruction and gap filling: the same chain as
     # 'pattern', 'classify' and 'batch' (vision_motion.pipeline.load_trajectories)
     traj = load_trajectories(args.video, fill=not args.no_fill, progress=progress_enabled(args), param="video",
-                             max_gap=args.max_gap, method=args.fill)
+                             max_gap=args.max_gap, method=args.fill, tracker_options=options)
     summary = gap_summary(traj)
     containers.save(out, traj)
     if args.json:
