@@ -1,5 +1,6 @@
 import csv
 import hashlib
+import re
 from pathlib import Path
 
 import pytest
@@ -162,6 +163,16 @@ def test_real_pipeline_rows(tmp_path):
     assert rows["07_run_par_azm20_elp15.mp4"]["label"] == "run"
     assert abs(float(rows["07_run_par_azm20_elp15.mp4"]["azimuth_deg"]) + 20) < 3
     assert "expected a video file OpenCV can decode" in rows["broken.mp4"]["error"]
+    import json
+
+    for name in ("02_walk_par_azp25_elp00.mp4", "07_run_par_azm20_elp15.mp4"):
+        r = rows[name]
+        assert 0.5 < float(r["probability"]) <= 1 and float(r["fit_quality"]) > 0
+        assert float(r["azimuth_deg_lo"]) < float(r["azimuth_deg"]) < float(r["azimuth_deg_hi"])
+        assert int(r["n_warnings"]) == len(json.loads(r["warnings"]))
+        assert r["quality_poor"] == "false" and 0 < int(r["frames_used"]) <= int(r["frames_decoded"])
+        assert 0 < float(r["min_visible_fraction"]) <= 1 and r["csv_version"] == "2"
+    assert rows["broken.mp4"]["probability"] == rows["broken.mp4"]["frames_used"] == ""
 
 
 # ---------------------------------------------------------------------------- concurrent runs, damaged CSVs, workers
@@ -289,3 +300,137 @@ def test_workers_exit_when_the_batch_process_is_killed(clips, tmp_path):
     for pid in left:
         os.kill(pid, signal.SIGKILL)
     assert left == []
+
+
+# ---------------------------------------------------------------------------- CSV format 2: confidence and quality columns
+
+FULL = {
+    "file": "a/clip.mp4", "label": "walk", "scores": {"walk": 0.9, "run": 0.1}, "weights": {"w0": 1.0},
+    "direction_deg": 12.5, "azimuth_deg": 12.5, "elevation_deg": None, "march_degree": 0.0,
+    "probability": 0.97, "probabilities": {"walk": 0.97, "run": 0.03}, "fit_residual": 0.2, "correspondence_cost": 0.1,
+    "fit_quality": 0.45, "warnings": ["outside the model's span, \"quoted\""],
+    "direction_deg_interval": [9.25, 15.75], "azimuth_deg_interval": [9.25, 15.75], "elevation_deg_interval": None,
+    "march_degree_interval": [-0.1, 0.125], "period_s": 1.1, "seconds": 0.5,
+    "quality": {"frames_decoded": 120, "frames_used": 100, "subject_span": [10, 110], "trimmed": [10, 10],
+                "visible": {"head": 1.0, "hip": 0.75, "left_knee": 0.8}, "filled": {}, "segment_cv": 0.05,
+                "calibration": None, "warnings": ["subject in view in frames 10..109 of 120; 10 before and 10 after left out"],
+                "poor": False, "cause": "subject out of view"},
+}
+
+
+def full_analyse(path, rel, model_dir):
+    """A stand-in returning every key of pipeline.analyse (a quality report, intervals, warnings); 'bad' files fail."""
+    if b"bad" in Path(path).read_bytes():
+        return {"file": rel, "error": f"{rel}: cannot decode"}
+    return {**FULL, "file": rel}
+
+
+def test_format_row_writes_every_confidence_and_quality_column():
+    import io
+    import json
+
+    row = next(csv.DictReader(io.StringIO(",".join(batch.COLUMNS) + "\n" + batch.format_row(FULL))))
+    assert tuple(row) == batch.COLUMNS and batch.COLUMNS[:len(batch.V1_COLUMNS)] == batch.V1_COLUMNS
+    assert (row["probability"], row["fit_quality"]) == ("0.97", "0.45")
+    assert (row["direction_deg_lo"], row["direction_deg_hi"], row["march_degree_lo"], row["march_degree_hi"]) == ("9.25", "15.75", "-0.1", "0.125")
+    assert row["elevation_deg"] == row["elevation_deg_lo"] == row["elevation_deg_hi"] == ""
+    warnings = json.loads(row["warnings"])
+    assert warnings == [*FULL["warnings"], *FULL["quality"]["warnings"]] and row["n_warnings"] == "2"
+    assert (row["quality_poor"], row["quality_cause"], row["frames_used"], row["frames_decoded"], row["min_visible_fraction"]) == (
+        "false", "subject out of view", "100", "120", "0.75")
+    assert row["csv_version"] == str(batch.CSV_VERSION) == "2"
+    # an error row: no confidence, no quality, no warnings count; a pattern file (no quality report): warnings only
+    err = next(csv.DictReader(io.StringIO(",".join(batch.COLUMNS) + "\n" + batch.format_row({"file": "x.mp4", "error": "boom"}))))
+    assert err["error"] == "boom" and err["csv_version"] == "2"
+    assert all(err[c] == "" for c in batch.COLUMNS if c not in ("file", "error", "csv_version"))
+    pat = next(csv.DictReader(io.StringIO(",".join(batch.COLUMNS) + "\n" + batch.format_row({**FULL, "quality": None, "warnings": []}))))
+    assert (pat["n_warnings"], pat["warnings"], pat["frames_used"], pat["quality_poor"]) == ("0", "[]", "", "")
+
+
+def test_results_csv_reads_with_pandas(clips, tmp_path):
+    pd = pytest.importorskip("pandas")
+    out = tmp_path / "results.csv"
+    batch.run_batch(clips, out, analyse_fn=full_analyse)
+    df = pd.read_csv(out)
+    assert tuple(df.columns) == batch.COLUMNS and len(df) == 7
+    assert set(df["csv_version"]) == {batch.CSV_VERSION}
+    ok = df[df["error"].isna()]
+    assert (ok["probability"] == 0.97).all() and (ok["frames_used"] == 100).all() and (ok["direction_deg_hi"] == 15.75).all()
+    assert df.loc[df["file"] == "sub/broken.avi", "probability"].isna().all()
+
+
+def _v1_file(path, rows):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(batch.V1_COLUMNS)
+        w.writerows(rows)
+    return path.read_text()
+
+
+V1_ROWS = [
+    ["c0.mp4", "walk", "0.8", "-3", "", "0", "", "1.1", "0.01", "", '{"run": 0.2, "walk": 0.8}'],
+    ["c1.mp4", "run", "0.7", "12", "", "0", "", "0.7", "0.02", "", '{"run": 0.7, "walk": 0.3}'],
+    ["sub/broken.avi", "", "", "", "", "", "", "", "0.01", "sub/broken.avi: cannot decode", ""],
+]
+
+
+def test_format_1_file_is_upgraded_and_resumed(clips, tmp_path, caplog):
+    """A results CSV of the previous format keeps its rows (new columns empty, csv_version 1) and gets format-2 rows."""
+    import logging
+
+    out = tmp_path / "results.csv"
+    _v1_file(out, V1_ROWS)
+    with caplog.at_level(logging.WARNING, logger="vision_motion"):
+        s = batch.run_batch(clips, out, analyse_fn=full_analyse)
+    assert (s.total, s.skipped, s.succeeded, s.failed) == (7, 3, 4, 0)
+    assert re.search(r"results\.csv: upgraded from results format 1 to 2; its 3 rows keep their answers .* delete those rows",
+                     caplog.text)
+    rows = _rows(out)
+    assert tuple(rows[0]) == batch.COLUMNS and len(rows) == 7
+    for old, new in zip(V1_ROWS, rows[:3]):
+        assert [new[c] for c in batch.V1_COLUMNS] == old and new["csv_version"] == "1"
+        assert all(new[c] == "" for c in batch.COLUMNS[len(batch.V1_COLUMNS):-1])
+    assert {r["csv_version"] for r in rows[3:]} == {"2"} and all(r["probability"] == "0.97" for r in rows[3:])
+    # resumed again: nothing to do, nothing rewritten
+    before = out.read_bytes()
+    assert batch.run_batch(clips, out, analyse_fn=full_analyse).skipped == 7 and out.read_bytes() == before
+
+
+def test_format_1_file_with_a_cut_row_is_upgraded_without_it(clips, tmp_path):
+    out = tmp_path / "results.csv"
+    text = _v1_file(out, V1_ROWS)
+    out.write_text(text + "c2.mp4,walk,0.")  # killed while writing c2
+    s = batch.run_batch(clips, out, analyse_fn=full_analyse)
+    assert s.skipped == 3 and sorted(r["file"] for r in _rows(out)) == sorted(
+        p.relative_to(clips).as_posix() for p in batch.find_videos(clips))
+
+
+def test_damaged_format_1_file_is_refused_and_untouched(clips, tmp_path):
+    out = tmp_path / "results.csv"
+    _v1_file(out, [*V1_ROWS, ["c3.mp4", "walk"]])
+    before = out.read_bytes()
+    with pytest.raises(InputError, match=rf"results\.csv, line 5: 2 fields instead of {len(batch.V1_COLUMNS)}\. Repair or delete"):
+        batch.run_batch(clips, out, analyse_fn=full_analyse)
+    assert out.read_bytes() == before
+
+
+def test_a_newer_format_is_refused_naming_the_fix(clips, tmp_path):
+    out = tmp_path / "results.csv"
+    out.write_text(",".join([*batch.COLUMNS, "something_new"]) + "\n")
+    with pytest.raises(InputError, match=r"^output: expected a results CSV of format 2 or 1, got .*results\.csv of another format "
+                                         r".*written by a newer vision_motion: use that version, or choose another output file\.$"):
+        batch.run_batch(clips, out, analyse_fn=full_analyse)
+
+
+def test_tracker_options_reach_every_clip_and_are_checked_first(clips, tmp_path, monkeypatch):
+    from vision_motion import pipeline
+
+    seen = []
+    monkeypatch.setattr(pipeline, "analyse", lambda path, **kw: seen.append(kw["tracker_options"]) or {**FULL, "file": path})
+    s = batch.run_batch(clips, tmp_path / "r.csv", tracker_options={"hue_tol_deg": 9, "min_fraction_visible": 0.25})
+    assert s.succeeded == 7 and seen == [pipeline.TrackingOptions(hue_tol_deg=9.0, min_fraction_visible=0.25)] * 7
+    with pytest.raises(InputError, match=r"^tracker_options: expected settings among hue_tol_deg, min_fraction_visible, window, got 'hue'"):
+        batch.run_batch(clips, tmp_path / "r2.csv", tracker_options={"hue": 9})
+    with pytest.raises(InputError, match=r"^window: expected a whole number, got 2\.5"):
+        batch.run_batch(clips, tmp_path / "r2.csv", tracker_options={"window": 2.5})
+    assert not (tmp_path / "r2.csv").exists()

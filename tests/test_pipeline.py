@@ -166,3 +166,53 @@ def test_max_cycles_reaches_the_normalisation(tmp_path, monkeypatch):
     assert seen == [preprocess.MAX_CYCLES, 1, None]
     with pytest.raises(InputError, match="^max_cycles: "):
         pipeline.load_pattern(path, max_cycles=0)
+
+
+# ---------------------------------------------------------------------------- tracker options
+
+@pytest.mark.parametrize("field, ok, bad", [
+    ("hue_tol_deg", (1, 15), (0.5, 15.5)),
+    ("window", (2, 512), (1, 513)),
+])
+def test_tracking_options_bounds_are_the_trackers(tmp_path, field, ok, bad):
+    """TrackingOptions accepts exactly what track_video accepts (it checks its options before opening the file)."""
+    from vision_motion.tracking import track_video
+
+    missing = tmp_path / "none.mp4"
+    for v in ok:
+        assert getattr(pipeline.TrackingOptions(**{field: v}), field) == v
+        with pytest.raises(InputError, match=r"^video: expected an existing video file"):
+            track_video(missing, **{field: v})
+    for v in bad:
+        with pytest.raises(InputError, match=rf"^{field}: expected a value in"):
+            pipeline.TrackingOptions(**{field: v})
+        with pytest.raises(InputError, match=rf"^{field}: expected a value in"):
+            track_video(missing, **{field: v})
+
+
+@pytest.mark.parametrize("options, pattern", [
+    ({"min_fraction_visible": 2}, r"^min_fraction_visible: expected a value in \[0, 1\], got 2\.0\. Choose min_fraction_visible within \[0, 1\]"),
+    ({"min_fraction_visible": "half"}, r"^min_fraction_visible: expected a finite number, got 'half'"),
+    ({"window": 10.5}, r"^window: expected a whole number, got 10\.5"),
+    ({"hue_tol_deg": True}, r"^hue_tol_deg: expected a finite number, got True"),
+    ({"hue": 10}, r"^tracker_options: expected settings among hue_tol_deg, min_fraction_visible, window, got 'hue'\. See help"),
+    ([("window", 10)], r"^tracker_options: expected a TrackingOptions, a mapping of its fields or None, got list"),
+])
+def test_tracking_options_are_checked_before_tracking(monkeypatch, options, pattern):
+    from vision_motion import tracking
+
+    monkeypatch.setattr(tracking, "track_video", lambda *a, **k: pytest.fail("tracked with bad options"))
+    for load in (pipeline.load_trajectories, pipeline.load_pattern):
+        with pytest.raises(InputError, match=pattern):
+            load(WALK, tracker_options=options)
+
+
+def test_tracking_options_change_the_tracking():
+    """The options are the tracker's: a narrower search window and hue band give other tracks of the same clip."""
+    default = pipeline.load_trajectories(WALK, fill=False)
+    narrow = pipeline.load_trajectories(WALK, fill=False, tracker_options=pipeline.TrackingOptions(hue_tol_deg=6, window=8))
+    assert narrow.meta["tracker"]["hue_tol_deg"] == 6 and narrow.meta["tracker"]["window"] == 8
+    assert default.meta["tracker"]["window"] is None
+    assert not np.array_equal(narrow.points, default.points, equal_nan=True)
+    assert narrow.visible.sum() < default.visible.sum()  # the narrower band loses a marker's paler frames
+    assert pipeline.TrackingOptions().tracker_kwargs() == {}
