@@ -214,5 +214,5 @@ def test_tracking_options_change_the_tracking():
     assert narrow.meta["tracker"]["hue_tol_deg"] == 6 and narrow.meta["tracker"]["window"] == 8
     assert default.meta["tracker"]["window"] is None
     assert not np.array_equal(narrow.points, default.points, equal_nan=True)
-    assert narrow.visible.sum() < default.visible.sum()  # the narrower band loses a marker's paler frames
+    assert narrow.visible.sum() < default.visible.sum()  # on this clip the narrower band sees the markers in fewer frames
     assert pipeline.TrackingOptions().tracker_kwargs() == {}
