@@ -143,6 +143,20 @@ def test_visibility_refusal_advises_the_flag_that_accepts_the_clip(tmp_path, mon
     assert cli.main(["track", str(WALK), "-o", str(out), "--no-fill", "--min-visible", m[1]]) == 0 and out.exists()
 
 
+def test_batch_error_rows_advise_the_flag(tmp_path, monkeypatch, capsys):
+    import csv
+
+    _spy_tracker(monkeypatch, _rare_head_tracks())
+    clips = tmp_path / "clips"
+    clips.mkdir()
+    (clips / WALK.name).symlink_to(WALK)
+    assert cli.main(["batch", str(clips), "-o", str(tmp_path / "r.csv"), "-q"]) == 0
+    with open(tmp_path / "r.csv", newline="") as fh:
+        (row,) = list(csv.DictReader(fh))
+    assert "head missing in 67 of 100 frames" in row["error"] and "with --min-visible 0.3 (their gaps" in row["error"]
+    assert "min_fraction_visible" not in row["error"]
+
+
 def test_library_advice_names_the_library_parameter(monkeypatch):
     _spy_tracker(monkeypatch, _rare_head_tracks())
     with pytest.raises(vm.InputError, match=r"Or accept markers seen this rarely with min_fraction_visible=0\.3 \(their gaps"):
@@ -163,12 +177,17 @@ def test_error_message_renames_advised_settings():
     p.add_argument("input")
     p.add_argument("--min-visible", dest="min_fraction_visible")
     p.add_argument("--fps", type=float)
+    p.add_argument("--skeleton")
+    p.add_argument("--cycles")
     names = flag_names(p)
     err = fail("video", "every marker seen", "head missing", "Or accept it with min_fraction_visible=0.3 (gaps filled).")
     assert error_message(err, names) == "video: expected every marker seen, got head missing. Or accept it with --min-visible 0.3 (gaps filled)."
     assert error_message(ValueError("Pass fps=25 or max_gap_s=2."), names) == "Pass --fps 25 or max_gap_s=2."
-    # positionals, names inside other words, and names without a value are left alone
-    for text in ("use input=clip.mp4", "see a.min_fraction_visible=1", "set fps= later", "x_fps=3"):
+    assert error_message(ValueError("Use cycles='auto' or fewer."), names) == "Use --cycles 'auto' or fewer."
+    assert error_message(ValueError("Pass fps=... or a clip."), names) == "Pass --fps ... or a clip."
+    # positionals, names inside other words, names without a value and values with no option form are left alone
+    for text in ("use input=clip.mp4", "see a.min_fraction_visible=1", "set fps= later", "x_fps=3",
+                 "Pass skeleton={marker point: joint name}.", "skeleton=dict(a=1)", "fps==3"):
         assert error_message(ValueError(text), names) == text
 
 

@@ -406,6 +406,7 @@ def run_batch(
     analyse_fn: Callable[[str, str, str | None], dict[str, Any]] = analyse_one,
     max_cycles: int | None = MAX_CYCLES,
     tracker_options: Any = None,
+    format_error: Callable[[str], str] | None = None,
 ) -> BatchSummary:
     """Analyse every video below ``input_dir`` and append one row per clip to ``output``.
 
@@ -432,6 +433,9 @@ def run_batch(
     tracker_options : TrackingOptions or mapping, optional
         Tracker settings of every clip (the default analysis only), see
         :class:`vision_motion.pipeline.TrackingOptions`; checked before anything is written.
+    format_error : callable, optional
+        ``message -> message`` applied to each error row's message before it is
+        written (the command line names its options in the advice this way).
     """
     t0 = time.perf_counter()
     workers = check_number(workers, "workers", low=1, integer=True)
@@ -464,6 +468,8 @@ def run_batch(
             ok = failed = 0
             results = _dask(todo, mdir, client, analyse_fn) if client is not None else _local(todo, mdir, workers, analyse_fn)
             for result in progress(results, enabled=show_progress, desc="clips", total=len(todo), unit="clip"):
+                if format_error is not None and result.get("error"):
+                    result = {**result, "error": format_error(str(result["error"]))}
                 writer.write(format_row(result))
                 if result.get("error"):
                     failed += 1

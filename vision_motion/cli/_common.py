@@ -139,8 +139,9 @@ def flag_names(parser: argparse.ArgumentParser, extra: Mapping[str, str] | None 
     return names
 
 
-_ADVICE = re.compile(r"(?<![\w.-])([a-z_][a-z0-9_]*)=(?=[^\s=])")
-"""Advice of the form ``name=value`` in a library message (``Or accept ... with min_fraction_visible=0.35``)."""
+_ADVICE = re.compile(r"(?<![\w.-])([a-z_][a-z0-9_]*)=([-+]?[\w.]+|'[^'\s]*'|\"[^\"\s]*\")(?![\w{\[(=])")
+"""Advice of the form ``name=value`` with a plain value (a number, a word, a quoted word) in a library message
+(``Or accept ... with min_fraction_visible=0.35``); a mapping or a call (``skeleton={...}``) has no option form."""
 
 
 def error_message(exc: BaseException, names: Mapping[str, str]) -> str:
@@ -152,10 +153,10 @@ def error_message(exc: BaseException, names: Mapping[str, str]) -> str:
     renamed, and so has the default fix of
     :func:`~vision_motion._validation.check_number` (``"Choose <param> within
     [lo, hi]."``), which names the parameter again. Advice to set a library
-    parameter (``name=value``) that is one of the command's options becomes
-    ``--option value``; other advice is left as it is.
+    parameter to a plain value (``name=0.3``, ``name='auto'``) that is one of
+    the command's options becomes ``--option value``; other advice is left as it is.
     """
-    msg = _rename_advice(str(exc), names)
+    msg = rename_advice(str(exc), names)
     param = getattr(exc, "param", None)
     if not param or not msg.startswith(f"{param}:"):
         return msg
@@ -166,9 +167,10 @@ def error_message(exc: BaseException, names: Mapping[str, str]) -> str:
     return flag + msg[len(param):].replace(f" Choose {param} within ", f" Choose {flag} within ")
 
 
-def _rename_advice(msg: str, names: Mapping[str, str]) -> str:
+def rename_advice(msg: str, names: Mapping[str, str]) -> str:
+    """``msg`` with advice to set a library parameter to a plain value (``name=0.3``) as ``--option 0.3`` (see :func:`error_message`)."""
     def sub(m: re.Match[str]) -> str:
         flag = names.get(m[1], "")
-        return f"{flag} " if flag.startswith("--") else m[0]
+        return f"{flag} {m[2]}" if flag.startswith("--") else m[0]
 
     return _ADVICE.sub(sub, msg)

@@ -24,12 +24,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..batch import run_batch
-    from ._common import progress_enabled, tracker_options_arg
+    from functools import partial
+
+    from ._common import progress_enabled, rename_advice, tracker_options_arg
 
     kw = {} if args.max_cycles is None else {"max_cycles": args.max_cycles or None}
     s = run_batch(args.input_dir, args.output, model_dir=args.model, workers=args.workers,
                   scheduler=args.scheduler, show_progress=progress_enabled(args),
-                  tracker_options=tracker_options_arg(args), **kw)
+                  tracker_options=tracker_options_arg(args), format_error=partial(rename_advice, names=args._flag_names), **kw)
     if not args.quiet:
         print(f"{s.succeeded} ok, {s.failed} failed, {s.skipped} skipped of {s.total} clips in {s.seconds:.1f} s -> {s.output}")
     return 0
