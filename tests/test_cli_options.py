@@ -224,3 +224,45 @@ def test_tracking_a_clip_shows_a_bar_on_a_terminal_and_quiet_silences_it(tmp_pat
     capsys.readouterr()
     assert cli.main(_argv(command, tmp_path)) == 0  # stderr captured (not a terminal): no bar
     assert capsys.readouterr().err == ""
+
+
+# ---------------------------------------------------------------------------- the quality report in the commands' outputs
+
+
+def test_quality_report_in_every_result(tmp_path, capsys):
+    """analyse, classify and estimate print the tracks' quality report (JSON key "quality"; a line in the text)."""
+    import json
+
+    from vision_motion.quality import QualityReport
+
+    docs = {}
+    for command in ("analyse", "classify", "estimate"):
+        assert cli.main([command, str(WALK), "--json"]) == 0
+        docs[command] = json.loads(capsys.readouterr().out)
+        assert cli.main([command, str(WALK)]) == 0
+        text = capsys.readouterr().out
+        q = docs[command]["quality"]
+        worst = min(q["visible"], key=q["visible"].get)
+        assert f"quality: {q['frames_used']} of {q['frames_decoded']} frames used, least visible marker {worst} " in text
+        if command != "classify":  # the intervals to 2 decimals
+            assert re.search(r"direction_deg_interval \[-?\d+\.\d{2}, -?\d+\.\d{2}\]\n", text), text
+    q = docs["analyse"]["quality"]
+    assert set(q) == set(QualityReport.__dataclass_fields__) and q["poor"] is False and q["frames_used"] > 0
+    assert docs["classify"]["quality"] == docs["estimate"]["quality"] == q
+    assert list(docs["analyse"])[-1] == "quality"
+    # a pattern file has no tracks: null
+    pat = tmp_path / "w.pattern.npz"
+    vm.save(pat, vm.walker_pattern("walk"))
+    assert cli.main(["analyse", str(pat), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["quality"] is None
+
+
+def test_format_quality_names_poor_tracks_and_their_warnings():
+    from vision_motion.cli._common import format_field, format_quality
+
+    q = {"frames_used": 80, "frames_decoded": 100, "visible": {"head": 0.9, "hip": 0.3}, "poor": True, "cause": "clutter",
+         "warnings": ["markers that do not move with the body: hip"]}
+    assert format_quality(q) == ["quality: POOR, 80 of 100 frames used, least visible marker hip (30%), likely cause: clutter",
+                                 "warning: markers that do not move with the body: hip"]
+    assert format_quality(None) == []
+    assert (format_field(None), format_field(1.234), format_field([1.0, -2.5]), format_field("walk")) == ("-", "1.23", "[1.00, -2.50]", "walk")

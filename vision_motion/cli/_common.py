@@ -83,12 +83,41 @@ def add_max_cycles_argument(p: argparse.ArgumentParser) -> None:
                    help="most gait cycles of a clip analysed (default 8; 0 = all; bounds the time of long clips)")
 
 
-def analyse_input(args: argparse.Namespace) -> Any:
-    """The one pass of ``analyse``, ``classify`` and ``estimate``: model, pattern, then its AnalysisResult."""
+def analyse_input(args: argparse.Namespace) -> tuple[Any, dict[str, Any] | None]:
+    """The one pass of ``analyse``, ``classify`` and ``estimate``: model, pattern, then its AnalysisResult.
+
+    Returns the result and the quality report of the clip's tracks
+    (:meth:`vision_motion.quality.QualityReport.to_dict`; None for a pattern file).
+    """
     options = tracker_options_arg(args)
     model = load_model_arg(args.model)
     pattern = load_input_pattern(args.input, model, progress_enabled(args), getattr(args, "max_cycles", None), options)
-    return model.analyse(pattern)
+    return model.analyse(pattern), pattern.meta.get("quality")
+
+
+def format_field(value: Any) -> str:
+    """A result value for the human-readable outputs: '-' for None, floats (also in ``[lo, hi]``) to 2 decimals."""
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.2f}"
+    if isinstance(value, (list, tuple)) and value and all(isinstance(v, float) for v in value):
+        return "[" + ", ".join(f"{v:.2f}" for v in value) + "]"
+    return str(value)
+
+
+def format_quality(quality: dict[str, Any] | None) -> list[str]:
+    """Text lines of a quality report for the human-readable outputs (none for a pattern file)."""
+    if not quality:
+        return []
+    visible = quality.get("visible") or {}
+    worst = min(visible, key=visible.get) if visible else None
+    line = f"quality: {'POOR, ' if quality.get('poor') else ''}{quality.get('frames_used')} of {quality.get('frames_decoded')} frames used"
+    if worst is not None:
+        line += f", least visible marker {worst} ({visible[worst]:.0%})"
+    if quality.get("cause"):
+        line += f", likely cause: {quality['cause']}"
+    return [line, *(f"warning: {w}" for w in quality.get("warnings") or ())]
 
 
 def progress_enabled(args: argparse.Namespace) -> bool:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._common import add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input
+from ._common import add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input, format_field, format_quality
 
 HELP = "classify a clip (.mp4), tracks or pattern and estimate its parameters in one pass"
 DESCRIPTION = (
@@ -21,11 +21,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_tracker_arguments(p)
     p.add_argument("--json", action="store_true",
                    help='print {"label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", '
-                        '"march_degree", ...} as JSON')
+                        '"march_degree", ..., "quality"} as JSON ("quality": the tracks\' quality report, null for a '
+                        'pattern file)')
 
 
-def format_result(res: dict[str, Any], top: int = 5) -> str:
-    """A short human-readable report: label, scores, the largest weights and the parameters."""
+def format_result(res: dict[str, Any], top: int = 5, quality: dict[str, Any] | None = None) -> str:
+    """A short human-readable report: label, scores, the largest weights, the parameters and the tracks' ``quality``."""
     lines = [f"label: {res['label']}", "scores (D_k):"]
     lines += [f"  {k:10s} {v:6.3f}" for k, v in sorted(res["scores"].items(), key=lambda kv: -kv[1])]
     w = sorted(res["weights"].items(), key=lambda kv: -abs(kv[1]))[:top]
@@ -33,8 +34,10 @@ def format_result(res: dict[str, Any], top: int = 5) -> str:
     lines += [f"  {k:28s} {v:6.3f}" for k, v in w]
     lines.append("parameters:")
     for k, v in res.items():
-        if k not in ("label", "scores", "weights") and not isinstance(v, dict):
-            lines.append(f"  {k:14s} {'-' if v is None else (f'{v:.2f}' if isinstance(v, float) else v)}")
+        if k not in ("label", "scores", "weights", "warnings") and not isinstance(v, dict):
+            lines.append(f"  {k:14s} {format_field(v)}")
+    lines += [f"warning: {w}" for w in res.get("warnings") or ()]
+    lines += format_quality(quality)
     return "\n".join(lines)
 
 
@@ -43,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
 
     from .._io import to_jsonable
 
-    res = analyse_input(args).to_dict()
-    print(json.dumps(to_jsonable(res), indent=2) if args.json else format_result(res))
+    result, quality = analyse_input(args)
+    res = result.to_dict()
+    print(json.dumps(to_jsonable({**res, "quality": quality}), indent=2) if args.json else format_result(res, quality=quality))
     return 0

@@ -6,7 +6,8 @@ from typing import Any
 
 # add_model_argument, load_model_arg and load_input_pattern live in _common; they stay importable from here
 # for command modules that still import them from classify (cli/morph.py, cli/render.py)
-from ._common import add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input, load_input_pattern, load_model_arg, progress_enabled
+from ._common import (add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input, format_quality,
+                      load_input_pattern, load_model_arg, progress_enabled)
 
 HELP = "classify the locomotion style of a clip (.mp4), tracks (.tracks.npz) or pattern (.pattern.npz)"
 DESCRIPTION = (
@@ -22,17 +23,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_max_cycles_argument(p)
     add_tracker_arguments(p)
     p.add_argument("--json", action="store_true", help='print {"label", "scores", "weights", "probability", "probabilities", "fit_residual", '
-                   '"correspondence_cost", "fit_quality", "warnings"} as JSON')
+                   '"correspondence_cost", "fit_quality", "warnings", "quality"} as JSON ("quality": the tracks\' quality report, '
+                   'null for a pattern file)')
 
 
-def format_scores(res: dict[str, Any], top: int = 5) -> str:
-    """A short human-readable report of a classification."""
+def format_scores(res: dict[str, Any], top: int = 5, quality: dict[str, Any] | None = None) -> str:
+    """A short human-readable report of a classification (and of the tracks' ``quality`` report)."""
     lines = [f"label: {res['label']}"]
     if res.get("probability") is not None:
         lines.append(f"probability: {res['probability']:.3f} (calibrated)")
     if res.get("fit_quality") is not None:
         lines.append(f"fit quality: {res['fit_quality']:.2f} (above 1: outside the model's span)")
     lines += [f"warning: {w}" for w in res.get("warnings") or ()]
+    lines += format_quality(quality)
     lines.append("scores (D_k):")
     lines += [f"  {k:10s} {v:6.3f}" for k, v in sorted(res["scores"].items(), key=lambda kv: -kv[1])]
     w = sorted(res["weights"].items(), key=lambda kv: -abs(kv[1]))[:top]
@@ -46,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
 
     from .._io import to_jsonable
 
-    res = analyse_input(args).classification()  # the classification part of the one pass (cli/analyse.py)
-    print(json.dumps(to_jsonable(res), indent=2) if args.json else format_scores(res))
+    result, quality = analyse_input(args)
+    res = result.classification()  # the classification part of the one pass (cli/analyse.py)
+    print(json.dumps(to_jsonable({**res, "quality": quality}), indent=2) if args.json else format_scores(res, quality=quality))
     return 0

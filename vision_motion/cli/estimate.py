@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input
+from ._common import add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input, format_field, format_quality
 
 HELP = "estimate walking direction, view angles and degree of marching of a clip, tracks or pattern"
 DESCRIPTION = (
@@ -21,7 +21,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_tracker_arguments(p)
     p.add_argument("--json", action="store_true",
                    help='print {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", their "..._interval" '
-                   '[lo, hi] (90 %%), "probability", "warnings"} as JSON')
+                   '[lo, hi] (90 %%), "probability", "warnings", "quality"} as JSON ("quality": the tracks\' quality report, '
+                   'null for a pattern file)')
 
 
 def run(args: argparse.Namespace) -> int:
@@ -29,9 +30,11 @@ def run(args: argparse.Namespace) -> int:
 
     from .._io import to_jsonable
 
-    res = analyse_input(args).estimates()  # the estimation part of the one pass (cli/analyse.py)
+    result, quality = analyse_input(args)
+    res = result.estimates()  # the estimation part of the one pass (cli/analyse.py)
     if args.json:
-        print(json.dumps(to_jsonable(res), indent=2))
+        print(json.dumps(to_jsonable({**res, "quality": quality}), indent=2))
     else:
-        print("\n".join(f"{k:14s} {'-' if v is None else (f'{v:.2f}' if isinstance(v, float) else v)}" for k, v in res.items()))
+        print("\n".join([*(f"{k:14s} {format_field(v)}" for k, v in res.items()),
+                         *format_quality(quality)]))
     return 0
