@@ -53,7 +53,8 @@ def _common_options(defaults: bool) -> argparse.ArgumentParser:
     """-q, -v, --debug; a command's copy has no defaults, so the same option given before the command is kept."""
     common = argparse.ArgumentParser(add_help=False)
     kw = {} if defaults else {"default": argparse.SUPPRESS}
-    common.add_argument("-q", "--quiet", action="store_true", help="no progress bars (shown only when stderr is a terminal), only warnings and errors", **kw)
+    common.add_argument("-q", "--quiet", action="store_true",
+                        help="no progress bars (shown only when stderr is a terminal), only warnings and errors", **kw)
     common.add_argument("-v", "--verbose", action="store_true", help="log progress messages (INFO)", **kw)
     common.add_argument("--debug", action="store_true", help="show the full traceback on errors", **kw)
     return common

@@ -8,7 +8,9 @@ from ._common import add_max_cycles_argument, add_tracker_arguments
 HELP = "analyse every video in a folder (recursively) into a results CSV; resumable, parallel, Dask-ready"
 DESCRIPTION = (
     "Track, normalise, classify and estimate every video below INPUT_DIR. One row per clip is appended to the "
-    "CSV as soon as it finishes; re-running skips clips already in the CSV; a failing clip gives an error row."
+    "CSV as soon as it finishes (label, scores, parameters, their confidence and the tracks' quality; format in "
+    "the csv_version column); re-running skips clips already in the CSV (a file of the previous format is "
+    "upgraded, its rows kept); a failing clip gives an error row."
 )
 
 
@@ -23,15 +25,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..batch import run_batch
     from functools import partial
 
+    from ..batch import run_batch
     from ._common import progress_enabled, rename_advice, tracker_options_arg
 
     kw = {} if args.max_cycles is None else {"max_cycles": args.max_cycles or None}
     s = run_batch(args.input_dir, args.output, model_dir=args.model, workers=args.workers,
                   scheduler=args.scheduler, show_progress=progress_enabled(args),
-                  tracker_options=tracker_options_arg(args), format_error=partial(rename_advice, names=args._flag_names), **kw)
+                  tracker_options=tracker_options_arg(args),
+                  format_error=partial(rename_advice, names=args._flag_names), **kw)  # error rows name the options
     if not args.quiet:
         print(f"{s.succeeded} ok, {s.failed} failed, {s.skipped} skipped of {s.total} clips in {s.seconds:.1f} s -> {s.output}")
     return 0
