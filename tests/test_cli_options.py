@@ -230,26 +230,28 @@ def test_tracking_a_clip_shows_a_bar_on_a_terminal_and_quiet_silences_it(tmp_pat
 
 
 def test_quality_report_in_every_result(tmp_path, capsys):
-    """analyse, classify and estimate print the tracks' quality report (JSON key "quality"; a line in the text)."""
+    """analyse --json ends with the tracks' quality report ("quality"); the text of analyse, classify and estimate has its line.
+
+    The JSON of classify and estimate keeps its documented keys (tests/test_model.py pins them)."""
     import json
 
     from vision_motion.quality import QualityReport
 
     docs = {}
+    assert cli.main(["analyse", str(WALK), "--json"]) == 0
+    q = json.loads(capsys.readouterr().out)["quality"]
     for command in ("analyse", "classify", "estimate"):
         assert cli.main([command, str(WALK), "--json"]) == 0
         docs[command] = json.loads(capsys.readouterr().out)
         assert cli.main([command, str(WALK)]) == 0
         text = capsys.readouterr().out
-        q = docs[command]["quality"]
         worst = min(q["visible"], key=q["visible"].get)
         assert f"quality: {q['frames_used']} of {q['frames_decoded']} frames used, least visible marker {worst} " in text
         if command != "classify":  # the intervals to 2 decimals
             assert re.search(r"direction_deg_interval \[-?\d+\.\d{2}, -?\d+\.\d{2}\]\n", text), text
-    q = docs["analyse"]["quality"]
+    assert docs["analyse"]["quality"] == q and list(docs["analyse"])[-1] == "quality"
     assert set(q) == set(QualityReport.__dataclass_fields__) and q["poor"] is False and q["frames_used"] > 0
-    assert docs["classify"]["quality"] == docs["estimate"]["quality"] == q
-    assert list(docs["analyse"])[-1] == "quality"
+    assert "quality" not in docs["classify"] and "quality" not in docs["estimate"]
     # a pattern file has no tracks: null
     pat = tmp_path / "w.pattern.npz"
     vm.save(pat, vm.walker_pattern("walk"))
