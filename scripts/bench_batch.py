@@ -82,7 +82,7 @@ def main() -> int:
         except ImportError:
             print("dask.distributed not installed: skipping the LocalCluster row")
         else:
-            with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
+            with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, Client(cluster) as client:
                 client.run(lambda: __import__("vision_motion.batch").batch._model(None))  # warm the workers' model cache
                 rows.append(run("Dask LocalCluster, 2 workers", clips, tmp / "dask.csv", scheduler=client))
     ref = machine_parallelism()

@@ -138,7 +138,7 @@ def test_dask_local_cluster_same_rows(clips, tmp_path):
     distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed")
     ref, out = tmp_path / "ref.csv", tmp_path / "dask.csv"
     batch.run_batch(clips, ref, analyse_fn=fake_analyse)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster:
         with distributed.Client(cluster) as client:
             s = batch.run_batch(clips, out, analyse_fn=fake_analyse, scheduler=client)
     assert (s.succeeded, s.failed) == (6, 1)
