@@ -230,9 +230,7 @@ def test_tracking_a_clip_shows_a_bar_on_a_terminal_and_quiet_silences_it(tmp_pat
 
 
 def test_quality_report_in_every_result(tmp_path, capsys):
-    """analyse --json ends with the tracks' quality report ("quality"); the text of analyse, classify and estimate has its line.
-
-    The JSON of classify and estimate keeps its documented keys (tests/test_model.py pins them)."""
+    """The JSON of analyse, classify and estimate ends with the tracks' quality report ("quality"); their text has its line."""
     import json
 
     from vision_motion.quality import QualityReport
@@ -251,7 +249,8 @@ def test_quality_report_in_every_result(tmp_path, capsys):
             assert re.search(r"direction_deg_interval \[-?\d+\.\d{2}, -?\d+\.\d{2}\]\n", text), text
     assert docs["analyse"]["quality"] == q and list(docs["analyse"])[-1] == "quality"
     assert set(q) == set(QualityReport.__dataclass_fields__) and q["poor"] is False and q["frames_used"] > 0
-    assert "quality" not in docs["classify"] and "quality" not in docs["estimate"]
+    for command in ("classify", "estimate"):  # the model's keys first (tests/test_model.py pins them), then the report
+        assert docs[command]["quality"] == q and list(docs[command])[-1] == "quality"
     # a pattern file has no tracks: null
     pat = tmp_path / "w.pattern.npz"
     vm.save(pat, vm.walker_pattern("walk"))

@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_max_cycles_argument(p)
     add_tracker_arguments(p)
     p.add_argument("--json", action="store_true", help='print {"label", "scores", "weights", "probability", "probabilities", "fit_residual", '
-                   '"correspondence_cost", "fit_quality", "warnings"} as JSON (with the tracks\' quality report: analyse --json)')
+                   '"correspondence_cost", "fit_quality", "warnings"} as JSON, with "quality" (the tracks\' quality report, null for a .pattern.npz)')
 
 
 def format_scores(res: dict[str, Any], top: int = 5, quality: dict[str, Any] | None = None) -> str:
@@ -50,5 +50,5 @@ def run(args: argparse.Namespace) -> int:
 
     result, quality = analyse_input(args)
     res = result.classification()  # the classification part of the one pass (cli/analyse.py)
-    print(json.dumps(to_jsonable(res), indent=2) if args.json else format_scores(res, quality=quality))
+    print(json.dumps(to_jsonable({**res, "quality": quality}), indent=2) if args.json else format_scores(res, quality=quality))
     return 0

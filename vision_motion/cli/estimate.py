@@ -21,7 +21,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_tracker_arguments(p)
     p.add_argument("--json", action="store_true",
                    help='print {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", their "..._interval" '
-                   '[lo, hi] (90 %%), "probability", "warnings"} as JSON (with the tracks\' quality report: analyse --json)')
+                   '[lo, hi] (90 %%), "probability", "warnings"} as JSON, with "quality" (the tracks\' quality report, null for a .pattern.npz)')
 
 
 def run(args: argparse.Namespace) -> int:
@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     result, quality = analyse_input(args)
     res = result.estimates()  # the estimation part of the one pass (cli/analyse.py)
     if args.json:
-        print(json.dumps(to_jsonable(res), indent=2))
+        print(json.dumps(to_jsonable({**res, "quality": quality}), indent=2))
     else:
         print("\n".join([*(f"{k:14s} {format_field(v)}" for k, v in res.items()),
                          *format_quality(quality)]))
