@@ -175,6 +175,38 @@ def test_real_pipeline_rows(tmp_path):
     assert rows["broken.mp4"]["probability"] == rows["broken.mp4"]["frames_used"] == ""
 
 
+def test_two_warm_workers_give_the_serial_rows(tmp_path):
+    """Workers forked from the warmed-up parent (model, kernels loaded) give exactly the rows of one worker."""
+    import shutil
+
+    src = Path(__file__).resolve().parents[1] / "synthetic_videos"
+    d = tmp_path / "clips"
+    d.mkdir()
+    for name in ("02_walk_par_azp25_elp00.mp4", "07_run_par_azm20_elp15.mp4", "01_walk_par_azp00_elp10.mp4"):
+        shutil.copyfile(src / name, d / name)
+    batch.run_batch(d, tmp_path / "one.csv")
+    batch.run_batch(d, tmp_path / "two.csv", workers=2)
+    one, two = ({r["file"]: {k: v for k, v in r.items() if k != "seconds"} for r in _rows(tmp_path / f)} for f in ("one.csv", "two.csv"))
+    assert len(one) == 3 and all(r["label"] and not r["error"] for r in one.values())
+    assert one == two
+
+
+def test_warm_up_loads_the_model_and_kernels_in_the_parent():
+    from vision_motion._compiled import compiled
+
+    batch._model.cache_clear()
+    batch.warm_up(None)
+    assert batch._model.cache_info().currsize == 1
+    assert compiled("correspondence._kernel", "solve_local").signatures  # compiled (or loaded) for the real argument types
+
+
+def test_only_the_default_analysis_loads_the_model_in_workers():
+    from functools import partial
+
+    assert batch._uses_model(batch.analyse_one) and batch._uses_model(partial(batch.analyse_one, max_cycles=3))
+    assert not batch._uses_model(fake_analyse)
+
+
 # ---------------------------------------------------------------------------- concurrent runs, damaged CSVs, workers
 
 _GATE = {}

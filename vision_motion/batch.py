@@ -318,11 +318,13 @@ def _watch_parent(parent: int) -> None:
             os._exit(1)
 
 
-def _worker_init(parent: int) -> None:
-    """Make a local worker exit when the batch process dies, even by SIGKILL.
+def _worker_init(parent: int, model_dir: str | None = None, load: bool = False) -> None:
+    """Make a local worker exit when the batch process dies, even by SIGKILL, and load the model before the first clip.
 
     On Linux the kernel sends the worker SIGTERM (``prctl(PR_SET_PDEATHSIG)``);
-    everywhere a daemon thread also polls the parent's pid.
+    everywhere a daemon thread also polls the parent's pid. A forked worker
+    finds the model in the cache it inherited; a spawned one loads it here
+    (``load``: the default analysis, which uses it).
     """
     if sys.platform.startswith("linux"):
         try:
@@ -335,14 +337,60 @@ def _worker_init(parent: int) -> None:
     if os.getppid() != parent:  # the parent died before the signal was armed
         os._exit(1)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="vision-motion-parent-watch").start()
+    if not load:
+        return
+    try:
+        _model(model_dir)
+    except VisionMotionError:  # reported by the first clip's row, as without the warm start
+        pass
+
+
+def _uses_model(fn: Callable) -> bool:
+    """Whether ``fn`` is the default analysis (possibly with bound options), which loads the model."""
+    return (fn.func if isinstance(fn, partial) else fn) is analyse_one
+
+
+def _pool_context() -> Any:
+    """``fork`` where the OS has it (workers start warm: a copy of the parent's imports, model and loaded kernels), else the default."""
+    import multiprocessing
+
+    return multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
+
+
+def warm_up(model_dir: str | None) -> None:
+    """Load the model and the compiled kernels of the default analysis in this process (analysing one of the model's prototypes).
+
+    Workers forked afterwards inherit them, instead of each paying the
+    imports, the model load and the kernels' load from the disk cache before
+    its first clip (measured by ``scripts/bench_batch.py``). A failure is
+    logged and left to the clips' rows.
+    """
+    from threadpoolctl import threadpool_limits
+
+    from ._compiled import compiled
+    from .pipeline import analyse  # noqa: F401 - the stage modules a clip imports
+
+    try:
+        with threadpool_limits(limits=1):
+            model = _model(model_dir)
+            model.analyse(model.prototype_points_[0])
+        for name in ("measure_windows", "coarse_peaks", "judge_and_update"):
+            compiled("tracking._kernel", name)
+    except Exception as exc:  # noqa: BLE001 - the warm start is an optimisation; each clip still reports its own error
+        log.debug("warm-up failed (%s: %s); workers start cold", type(exc).__name__, exc)
 
 
 def _local(jobs: list[tuple[str, str]], model_dir: str | None, workers: int, fn: Callable) -> Iterator[dict[str, Any]]:
-    if workers == 1:
+    """Results of ``fn`` on every job, in the order they finish; with several workers they are forked from a warm parent (:func:`warm_up`)."""
+    if workers == 1 or len(jobs) <= 1:
         for path, rel in jobs:
             yield fn(path, rel, model_dir)
         return
-    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),)) as pool:
+    load = _uses_model(fn)
+    if load and _pool_context() is not None:
+        warm_up(model_dir)
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=_pool_context(), initializer=_worker_init,
+                             initargs=(os.getpid(), model_dir, load)) as pool:
         futures = [pool.submit(fn, path, rel, model_dir) for path, rel in jobs]
         for fut in as_completed(futures):
             yield fut.result()
