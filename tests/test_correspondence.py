@@ -436,6 +436,26 @@ def test_centroid_is_centred(upsample):
 # ---------------------------------------------------------------- bad input
 
 
+def test_fast_paths_of_a_single_call_check_what_changed():
+    """The last reference is recognised by its bytes (an in-place change is checked again); Patterns, Fortran-ordered
+    and read-only arrays give the same result; the caller's arrays keep their flags."""
+    ref, pat, _ = cycle_pair(0)
+    want = correspond(ref, pat)
+    ref2 = ref.copy()
+    assert np.array_equal(correspond(ref2, pat).tau, want.tau)  # equal bytes, another object: the prepared reference
+    ref2[4, 1, 0] = np.inf
+    with pytest.raises(InputError, match=r"^reference: expected finite values, got infinite values"):
+        correspond(ref2, pat)
+    ref2[4, 1, 0] = np.nan
+    with pytest.raises(InputError, match=r"^reference: expected no NaN values"):
+        correspond(ref2, pat)
+    for p in (Pattern(points=pat), np.asfortranarray(pat), pat[::-1][::-1]):
+        got = correspond(Pattern(points=ref), p)
+        assert np.array_equal(got.tau, want.tau) and np.array_equal(got.xi, want.xi) and got.cost == want.cost
+    assert pat.flags.writeable and ref.flags.writeable
+    assert not (want.tau.flags.writeable or want.xi.flags.writeable or want.path.flags.writeable)
+
+
 def test_bad_inputs_have_clear_messages():
     ref, pat, _ = cycle_pair(0)
     with pytest.raises(InputError, match=r"pattern: expected an array of shape \(21, 12, 2\), got shape \(20, 12, 2\)"):

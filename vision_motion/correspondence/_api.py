@@ -26,7 +26,7 @@ from ._checks import (
     points_batch,
 )
 from ._interp import reference_at, time_map_at
-from ._solve import solve
+from ._solve import last_reference, solve, solve_one
 
 log = get_logger(__name__)
 
@@ -75,10 +75,17 @@ def correspond(reference: Pattern | np.ndarray, pattern: Pattern | np.ndarray, l
         upsample = check_upsample(upsample)
     if not (type(tau_modes) is int and 0 <= tau_modes <= N_STEPS - 2):
         tau_modes = check_tau_modes(tau_modes)
-    ref = points(reference, "reference").reshape(N_STEPS, DIM)
-    pat = points(pattern, "pattern").reshape(1, N_STEPS, DIM)
-    tau, xi, cost, path = solve(ref, pat, lam, upsample, tau_modes=tau_modes)
-    return _kernel_result(tau[0], xi[0].reshape(N_STEPS, N_MARKERS, 2), cost[0], path[0], lam)
+    ref = reference.points if isinstance(reference, Pattern) else reference
+    if not (type(ref) is np.ndarray and ref.dtype == np.float64 and ref.shape == _SHAPE and (key := ref.tobytes()) == last_reference()):
+        key = points(reference, "reference").tobytes()  # not the reference of the last call (checked then): check it
+    pat = pattern.points if isinstance(pattern, Pattern) else pattern  # a Pattern's points are checked and frozen
+    if not (type(pat) is np.ndarray and pat.dtype == np.float64 and pat.shape == _SHAPE and (isinstance(pattern, Pattern) or math.isfinite(pat.sum()))):
+        pat = points(pattern, "pattern")  # the full check, for what is not plainly valid
+    tau, xi, cost, path = solve_one(key, pat.reshape(N_STEPS, DIM), lam, upsample, tau_modes)
+    return _kernel_result(tau[0], xi[0].reshape(_SHAPE), cost[0], path[0], lam)
+
+
+_SHAPE = (N_STEPS, N_MARKERS, 2)
 
 
 def _kernel_result(tau: np.ndarray, xi: np.ndarray, cost: float, path: np.ndarray, lam: float) -> Correspondence:

@@ -78,12 +78,43 @@ def solve(ref: np.ndarray, pats: np.ndarray, lam: float, u: int, tau_modes: int 
         inputs = last[2]
     else:
         inputs = _reference_inputs(key, *opts)
-        _LAST[0] = (key, opts, inputs)
+        _LAST[0] = (key, opts, inputs, _kernel())
     return _kernel()(read_only(pats), *inputs)
 
 
-_LAST: list[tuple[Any, ...]] = [(None, None, None)]
-"""``(key, options, inputs)`` of the last reference :func:`solve` prepared (a model corresponds pattern after
+def solve_one(ref_key: bytes, pat: np.ndarray, lam: float, u: int, tau_modes: int) -> tuple[np.ndarray, ...]:
+    """:func:`solve` of one checked pattern, for :func:`~vision_motion.correspondence.correspond`, with a small overhead per call.
+
+    Parameters
+    ----------
+    ref_key : bytes
+        The checked reference's (N_STEPS, D) float64 bytes (C order).
+    pat : ndarray, shape (N_STEPS, D), float64
+        The checked pattern (not modified).
+    lam, u, tau_modes : see :func:`solve`.
+
+    Returns
+    -------
+    tau (1, N), xi (1, N, D), cost (1,), path (1, N) int64
+    """
+    opts = (pat.shape[-1], u, lam, tau_modes)
+    last = _LAST[0]
+    if last[0] != ref_key or last[1] != opts:
+        last = _LAST[0] = (ref_key, opts, _reference_inputs(ref_key, *opts), _kernel())
+    view = pat.reshape(1, *pat.shape)  # a new view (or a copy): the caller's array keeps its flags
+    if not view.flags.c_contiguous:
+        view = np.ascontiguousarray(view)
+    view.setflags(write=False)
+    return last[3](view, *last[2])
+
+
+def last_reference() -> bytes | None:
+    """The bytes of the last reference prepared by :func:`solve` (it passed the checks), or None."""
+    return _LAST[0][0]
+
+
+_LAST: list[tuple[Any, ...]] = [(None, None, None, None)]
+"""``(key, options, inputs, kernel)`` of the last reference :func:`solve` prepared (a model corresponds pattern after
 pattern to one reference)."""
 
 
