@@ -12,7 +12,11 @@ when other jobs share the machine), and the ratio to the bare import.
   loaded, not built: one untimed run first); target <= 3x the bare import;
 - ``vision-motion --help`` and ``<command> --help``; target <= 0.5 s.
 
-    .venv/bin/python scripts/bench_startup.py [--repeat 7] [--cache reports/bench_clips] [--out reports/bench_startup]
+With ``--compare TREE`` the clip commands also run with another checkout of
+the package first on ``PYTHONPATH`` (e.g. the previous version), in the same
+rounds.
+
+    .venv/bin/python scripts/bench_startup.py [--repeat 7] [--compare TREE] [--cache reports/bench_clips] [--out reports/bench_startup]
 """
 from __future__ import annotations
 
@@ -43,11 +47,15 @@ def clip(cache: Path) -> Path:
     return path
 
 
-def run_once(argv: list[str]) -> tuple[float, float]:
-    """(wall s, CPU s) of one child process."""
+def run_once(argv: list[str] | tuple[list[str], str]) -> tuple[float, float]:
+    """(wall s, CPU s) of one child process; ``(argv, tree)``: with ``tree`` first on PYTHONPATH."""
+    env = None
+    if isinstance(argv, tuple):
+        argv, tree = argv
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([tree, *filter(None, [os.environ.get("PYTHONPATH")])])}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run(argv, check=True, capture_output=True)
+    subprocess.run(argv, check=True, capture_output=True, env=env)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -58,12 +66,16 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--cache", default="reports/bench_clips", help="folder of the rendered clip")
     ap.add_argument("--out", default="reports/bench_startup")
+    ap.add_argument("--compare", default=None, metavar="TREE", help="also run the clip commands of another checkout")
     args = ap.parse_args()
     video = str(clip(Path(args.cache)))
     vm = [sys.executable, "-m", "vision_motion"]
     commands = {"python -c 'import numpy, cv2'": BARE,
                 "classify CLIP --json": [*vm, "classify", video, "--json", "-q"],
                 "analyse CLIP --json": [*vm, "analyse", video, "--json", "-q"]}
+    if args.compare:
+        tag = Path(args.compare).name
+        commands.update({f"{name} [{tag}]": (commands[name], args.compare) for name in ("classify CLIP --json", "analyse CLIP --json")})
     commands.update({"vision-motion " + " ".join(c): [*vm, *c] for c in HELP_COMMANDS})
     for name, argv in commands.items():  # warm: file cache, the model's disk cache, the compiled kernels
         try:
@@ -79,7 +91,7 @@ def main() -> int:
     bare_cpu = statistics.median(c for _, c in times[next(iter(commands))])
     load = os.getloadavg()
     print(f"whole processes, {args.repeat} interleaved rounds; load average {load[0]:.2f} on {os.cpu_count()} cores")
-    print(f"{'command':36s} {'median s':>9s} {'best s':>7s} {'CPU s':>7s} {'x bare':>7s} {'x bare CPU':>10s} {'target':>12s}")
+    print(f"{'command':50s} {'median s':>9s} {'best s':>7s} {'CPU s':>7s} {'x bare':>7s} {'x bare CPU':>10s} {'target':>12s}")
     rows = []
     for name, ts in times.items():
         wall = statistics.median(w for w, _ in ts)
@@ -94,7 +106,7 @@ def main() -> int:
             row["pass"] = row["ratio_wall"] <= RATIO_TARGET
         rows.append(row)
         verdict = "" if "target" not in row else f"{row['target']} {'PASS' if row['pass'] else 'MISS'}"
-        print(f"{name:36s} {wall:9.3f} {row['best_s']:7.3f} {cpu:7.3f} {row['ratio_wall']:7.2f} {row['ratio_cpu']:10.2f} {verdict:>12s}")
+        print(f"{name:50s} {wall:9.3f} {row['best_s']:7.3f} {cpu:7.3f} {row['ratio_wall']:7.2f} {row['ratio_cpu']:10.2f} {verdict:>12s}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_startup.json").write_text(json.dumps({"load_average": load, "repeat": args.repeat, "clip": video,
