@@ -9,7 +9,10 @@ refused or analysed exactly as ``vision-motion classify/estimate`` do: ``symmetr
 (the video path of ``pipeline.load_trajectories``), then the calls of ``vision-motion classify/estimate`` (and of
 ``pipeline.analyse``): ``pipeline.load_pattern(tracks, reference=alignment_reference(default_model()))`` and
 ``pipeline.recognise`` (the model's classification and estimation; the CLI also refuses a pattern that is not a
-moving gait cycle, which no tracked rendering here is).
+moving gait cycle, which no tracked rendering here is). Leave one subject out: a real subject the built-in model
+contains (its real training examples or calibration patterns, CMU and biomechZoo) is scored by
+``model.builtin_model(exclude_subjects={subject})``, the same recipe without that subject; Bandai-Namco and UCalgary
+(never in the model) by the built-in model as shipped.
 
 Sources (credits printed and stored in the JSON; Bandai-Namco and UCalgary are evaluation-only: never shipped):
 Bandai-Namco BVH walks and runs (../shared/mocap/walk, run), CMU subject 07 walks and 09 run (ASF/AMC), biomechZoo
@@ -269,7 +272,7 @@ def analyse_item(job: tuple[dict, dict]) -> tuple[str, dict]:
     args = argparse.Namespace(**a)
     from vision_motion import containers, symmetry
     from vision_motion.errors import VisionMotionError
-    from vision_motion.model import default_model
+    from vision_motion.model import builtin_model
     from vision_motion.pipeline import alignment_reference, load_pattern, recognise
 
     _quiet_library()
@@ -277,7 +280,7 @@ def analyse_item(job: tuple[dict, dict]) -> tuple[str, dict]:
     out: dict = {}
     try:
         symmetry.check_recoverable(containers.load(npz, "trajectories"), source=it["tag"])
-        model = default_model()
+        model = builtin_model(exclude_subjects=it.get("held_out", ()))
         t0, c0 = time.perf_counter(), time.process_time()
         pattern = load_pattern(npz, reference=alignment_reference(model))
         res = recognise(pattern, model)
@@ -288,6 +291,39 @@ def analyse_item(job: tuple[dict, dict]) -> tuple[str, dict]:
     except VisionMotionError as exc:
         out["error"] = f"refused: {exc}"
     return it["tag"], out
+
+
+def builtin_subjects() -> set[str]:
+    """The real subjects the built-in model contains: they train its networks or calibrate it."""
+    from vision_motion.model import real_calibration_patterns, real_training_patterns
+
+    return {str(p.meta["subject"]) for p in real_training_patterns(subjects=None) + real_calibration_patterns()}
+
+
+def build_model(exclude: tuple[str, ...]) -> tuple[tuple[str, ...], float]:
+    """Build (and cache on disk) the built-in model without ``exclude`` (worker); returns the seconds it took."""
+    _quiet_library()
+    from vision_motion.model import builtin_model
+
+    t0 = time.perf_counter()
+    builtin_model(exclude_subjects=exclude)
+    return exclude, time.perf_counter() - t0
+
+
+def hold_out(items: list[dict], args: argparse.Namespace) -> None:
+    """Leave one subject out: every item of a subject the built-in model contains is scored by the model built
+    without that subject (``it["held_out"]``); those models are built (and disk-cached) here, before the workers."""
+    inside = builtin_subjects()
+    for it in items:
+        if it["subject"] in inside:
+            it["held_out"] = (it["subject"],)
+    need = sorted({it["held_out"] for it in items if "held_out" in it})
+    t0 = time.perf_counter()
+    pool = ProcessPoolExecutor(args.jobs).map(build_model, need) if args.jobs > 1 else map(build_model, need)
+    for ex, sec in pool:
+        print(f"  held-out model without {', '.join(ex)}: {sec:.0f} s", flush=True)
+    print(f"{len(need)} leave-one-subject-out models ready in {time.perf_counter() - t0:.0f} s "
+          f"({sum('held_out' in it for it in items)} renderings scored by them)", flush=True)
 
 
 def _quiet_library() -> None:
@@ -386,7 +422,8 @@ def _fmt(v, pct: bool = False, nd: int = 1) -> str:
 
 
 def print_real(stats: dict) -> None:
-    print("\n1. real sources through the product's path (built-in model), per source and true style")
+    print("\n1. real sources through the product's path (built-in model; a subject it contains: the model built without it), "
+          "per source and true style")
     print(f"   {'group':24s} {'n':>4s} {'subj':>4s} {'refus':>5s} {'r@45':>4s} {'acc%':>6s} {'95% CI (subj)':>13s} "
           f"{'walk%':>6s} {'run%':>6s} {'limp%':>6s} {'march%':>6s} {'unk%':>5s} {'headRMS':>7s} {'bias':>6s} {'gain45':>6s} {'slope':>5s}")
     for k, s in stats.items():
@@ -718,6 +755,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"built-in model ready in {time.perf_counter() - t0:.1f} s", flush=True)
     real = real_items(args)
     print(f"{len(real)} real renderings ({len({it['clip'] for it in real})} clips, {len({it['subject'] for it in real})} subjects)", flush=True)
+    hold_out(real, args)
     process(real, args, "real")
     out: dict = {"credits": CREDITS, "targets_issue_12": TARGETS}
     out["real"] = section_real(real)
@@ -736,7 +774,8 @@ def main(argv: list[str] | None = None) -> int:
                                    "per-joint curves (only the overall leg_amplitude / arm_amplitude scales)",
                                    "head size, foot length, body mass distribution (not modelled)")
     out["targets_measured"] = targets(out["real"], out["calibration"], out["sweep"], out["loso"])
-    keep = ("tag", "source", "subject", "clip", "content", "true", "direction", "elevation", "kind", "factor_value", "march_degree", "error")
+    keep = ("tag", "source", "subject", "clip", "content", "true", "direction", "elevation", "kind", "factor_value", "march_degree", "error",
+            "held_out")
     out["renderings"] = [{**{k: it[k] for k in keep if k in it}, "result": it.get("result"), "info": it.get("info")} for it in real + sweep]
     out["seconds"] = time.perf_counter() - t_start
     cpu = {k: float(sum((it.get("info") or {}).get(k, 0.0) for it in real + sweep)) for k in ("render_cpu_s", "track_cpu_s")}

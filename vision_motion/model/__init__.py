@@ -17,10 +17,14 @@
   with ``model.json`` (schema version, hyper-parameters, names, labels,
   parameters) and ``model.npz`` (arrays); never pickle.
 - the built-in model (``_builtin``): the recipe :func:`default_training_set`
-  from the synthetic walker and :func:`default_model`, built deterministically
-  on first use and cached in the process and on disk; calibrated on
-  :func:`default_calibration_set` (unseen population members and the shipped
-  real patterns of CMU and biomechZoo, :data:`CALIBRATION_DATA`).
+  from the synthetic walker plus the shipped real examples of CMU and
+  biomechZoo subjects (``_real_training``: :func:`real_training_patterns`,
+  :data:`REAL_TRAINING_SUBJECTS`) and :func:`default_model`, built
+  deterministically on first use and cached in the process and on disk;
+  calibrated on :func:`default_calibration_set` (unseen population members and
+  the shipped real patterns of the other CMU and biomechZoo subjects,
+  :data:`CALIBRATION_DATA`); :func:`builtin_model` builds it without chosen
+  subjects (leave-one-subject-out evaluation).
 """
 from __future__ import annotations
 
@@ -36,6 +40,7 @@ from ._builtin import (
     DEFAULT_POPULATION,
     DEFAULT_PROTOTYPE_VIEWS,
     DEFAULT_SEED,
+    builtin_model,
     default_calibration_set,
     default_model,
     default_model_cache_dir,
@@ -43,6 +48,7 @@ from ._builtin import (
     real_calibration_patterns,
     training_groups,
 )
+from ._real_training import REAL_TRAINING_DATA, REAL_TRAINING_SUBJECTS, load_patterns, real_training_patterns
 from ._cadence import (
     DEFAULT_CADENCE_CAP,
     DEFAULT_CADENCE_SD_FLOOR,
@@ -101,11 +107,14 @@ __all__ = [
     "MorphableModel",
     "NPZ_NAME",
     "PARAM_NAMES",
+    "REAL_TRAINING_DATA",
+    "REAL_TRAINING_SUBJECTS",
     "RESULT_KEYS",
     "SPAN_QUANTILE",
     "STABLE_KEYS",
     "VIEW_PARAMS",
     "cadence_log_likelihood",
+    "builtin_model",
     "check_analysis_params",
     "check_periods",
     "combine_cadence",
@@ -117,10 +126,12 @@ __all__ = [
     "field_rows",
     "fit_cadence",
     "load_model",
+    "load_patterns",
     "mirror_body",
     "msrm_prototype_penalty",
     "pattern_periods",
     "real_calibration_patterns",
+    "real_training_patterns",
     "resolve_correspondence",
     "resolve_params",
     "save_model",

@@ -11,6 +11,7 @@ import importlib.util
 import os
 import shutil
 from pathlib import Path
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -24,6 +25,7 @@ from ..errors import InputError
 from ..walker import STYLES, projected_pattern
 from ._core import MorphableModel
 from ._persist import JSON_NAME, load_model
+from ._real_training import REAL_TRAINING_DATA, REAL_TRAINING_SUBJECTS, check_subjects, load_patterns, real_training_patterns
 
 log = get_logger(__name__)
 
@@ -67,7 +69,8 @@ CALIBRATION_SEED_OFFSET: int = 1000
 
 CALIBRATION_DATA: Path = Path(__file__).resolve().parent / "data" / "calibration_real.npz"
 """Patterns of real people (CMU subjects 07 and 09, biomechZoo; licences that allow shipping them, credits in
-``data/NOTICE.md``) rendered to marker video and tracked, written by ``scripts/make_calibration_set.py``."""
+``data/NOTICE.md``) rendered to marker video and tracked, written by ``scripts/make_calibration_set.py``; those of
+the subjects outside :data:`REAL_TRAINING_SUBJECTS` calibrate the built-in model."""
 
 
 def _view_pattern(style: str, direction: float, elevation: float, march_degree: float, random_state: Any = None) -> Pattern:
@@ -81,7 +84,8 @@ def _view_pattern(style: str, direction: float, elevation: float, march_degree: 
     return projected_pattern(style, direction, elevation, march_degree, random_state)
 
 
-def default_training_set(example_direction_deg: float | None = None, population: int | None = None) -> tuple[list[Pattern], np.ndarray]:
+def default_training_set(example_direction_deg: float | None = None, population: int | None = None, *, real: bool = True,
+                         exclude_subjects: Iterable[str] | None = None) -> tuple[list[Pattern], np.ndarray]:
     """The synthetic training set of :func:`default_model` and its prototype mask.
 
     Prototypes: every style at the views of :data:`DEFAULT_PROTOTYPE_VIEWS`
@@ -102,6 +106,10 @@ def default_training_set(example_direction_deg: float | None = None, population:
         -this..this degrees (default :data:`DEFAULT_EXAMPLE_DIRECTION_DEG`).
     population : int, optional
         Population members per style (default :data:`DEFAULT_POPULATION`).
+    real : bool
+        Append the shipped real training patterns (:func:`real_training_patterns`) as network examples.
+    exclude_subjects : collection of str, optional
+        Real subjects (``meta["subject"]``) left out, e.g. to evaluate the model on them.
 
     Returns
     -------
@@ -141,6 +149,12 @@ def default_training_set(example_direction_deg: float | None = None, population:
             for d in dirs:
                 for e in elevs:
                     add(style, float(d), float(e), m, False)
+    if real:  # the real examples (a hook kept apart from the synthetic recipe above)
+        extra = real_training_patterns(exclude_subjects)
+        pats += extra
+        proto += [False] * len(extra)
+    else:
+        check_subjects(exclude_subjects)
     return pats, np.array(proto)
 
 
@@ -151,26 +165,19 @@ def training_groups(pats: list[Pattern]) -> list[str]:
 
 def real_calibration_patterns(path: Path | None = None) -> list[Pattern]:
     """The shipped real patterns (:data:`CALIBRATION_DATA`; none when the file is absent), label, params and provenance in each."""
-    import json
-
-    p = CALIBRATION_DATA if path is None else Path(path)
-    if not p.is_file():
-        log.info("no real calibration patterns at %s", p)
-        return []
-    with np.load(p, allow_pickle=False) as z:
-        points, periods = np.asarray(z["points"], float), np.asarray(z["period_s"], float)
-        items = json.loads(str(z["items_json"]))
-    return [Pattern(points=points[i], label=it["label"], params=dict(it["params"]), period_s=float(periods[i]), meta=dict(it["meta"]))
-            for i, it in enumerate(items)]
+    return load_patterns(CALIBRATION_DATA if path is None else path)
 
 
-def default_calibration_set(population: int | None = None, real: bool = True) -> list[Pattern]:
+def default_calibration_set(population: int | None = None, real: bool = True, *, exclude_subjects: Iterable[str] | None = None) -> list[Pattern]:
     """The built-in model's held-out calibration patterns: unseen population members and the shipped real patterns.
 
     :data:`DEFAULT_CALIBRATION_POPULATION` members per style with seeds no
     training pattern uses, at random views (directions -45..45, elevations
-    -25..25, marching degrees 0.25..1), then :func:`real_calibration_patterns`.
+    -25..25, marching degrees 0.25..1), then :func:`real_calibration_patterns`
+    of the subjects that do not train the model (not in
+    :data:`REAL_TRAINING_SUBJECTS`) and not in ``exclude_subjects``.
     """
+    skip = REAL_TRAINING_SUBJECTS | check_subjects(exclude_subjects)
     n_pop = DEFAULT_CALIBRATION_POPULATION if population is None else check_number(population, "population", low=0, integer=True)
     rng = np.random.default_rng(DEFAULT_SEED + CALIBRATION_SEED_OFFSET)
     out = []
@@ -182,7 +189,7 @@ def default_calibration_set(population: int | None = None, real: bool = True) ->
             p = _view_pattern(style, d, e, m, seed)
             params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
             out.append(p.replace(params=params, meta={**p.meta, "subject": f"population-{seed}"}))
-    return out + (real_calibration_patterns() if real else [])
+    return out + ([p for p in real_calibration_patterns() if p.meta.get("subject") not in skip] if real else [])
 
 
 CACHE_ENV: str = "VISION_MOTION_CACHE_DIR"
@@ -191,7 +198,7 @@ CACHE_ENV: str = "VISION_MOTION_CACHE_DIR"
 _MODEL_SOURCES: tuple[str, ...] = ("walker", "camera", "containers", "markers", "correspondence", "_correspondence_kernel",
                                    "weights", "recognition", "model")
 """Modules whose code shapes the built-in model: the source of each (every file of a subpackage) is part of the cache key
-(with the shipped calibration patterns, :data:`CALIBRATION_DATA`).
+(with the shipped real patterns, :data:`CALIBRATION_DATA` and :data:`REAL_TRAINING_DATA`).
 A name that is no longer a module (moved into one of the hashed subpackages) is skipped."""
 
 
@@ -220,14 +227,18 @@ def _source_files(name: str) -> list[Path]:
     return [Path(spec.origin)]
 
 
-def _default_model_key() -> str:
+def _default_model_key(exclude_subjects: frozenset[str] = frozenset()) -> str:
     h = hashlib.sha1(__version__.encode())
     for name in _MODEL_SOURCES:
         for path in _source_files(name):
             h.update(path.read_bytes())
-    if CALIBRATION_DATA.is_file():
-        h.update(CALIBRATION_DATA.read_bytes())
-    return f"default-model-{__version__}-{h.hexdigest()[:16]}"
+    for data in (CALIBRATION_DATA, REAL_TRAINING_DATA):
+        if data.is_file():
+            h.update(data.read_bytes())
+    key = f"default-model-{__version__}-{h.hexdigest()[:16]}"
+    if exclude_subjects:
+        key += "-without-" + hashlib.sha1("\n".join(sorted(exclude_subjects)).encode()).hexdigest()[:10]
+    return key
 
 
 def _cached_default_model(folder: Path) -> MorphableModel | None:
@@ -267,7 +278,7 @@ def _write_cache(model: MorphableModel, folder: Path) -> None:
 
 @functools.lru_cache(maxsize=1)
 def default_model() -> MorphableModel:
-    """The built-in model, built deterministically from the synthetic walker on first use.
+    """The built-in model, built deterministically from the synthetic walker and the shipped real examples on first use.
 
     It recognises ``walk``, ``run``, ``limp`` and ``march`` and estimates
     ``direction_deg`` (-45..45, + = toward the camera) and ``elevation_deg``
@@ -277,19 +288,53 @@ def default_model() -> MorphableModel:
     rotation: read ``direction_deg`` for a walker heading obliquely past a fixed
     camera, ``azimuth_deg`` for a walker crossing the view of a rotated camera.
     Its walk, run and march estimates average the input with its mirror image
-    (:data:`DEFAULT_MIRROR_STYLES`).
+    (:data:`DEFAULT_MIRROR_STYLES`). Its networks also learn from real people
+    (:func:`real_training_patterns`); it is calibrated on other real people
+    (:func:`default_calibration_set`).
     Cached per process and on disk (see :func:`default_model_cache_dir`), so
     a command after the first one loads it instead of building it.
+    Same as ``builtin_model()``.
     """
+    return _load_or_build(frozenset())
+
+
+@functools.lru_cache(maxsize=16)
+def _held_out_model(exclude: frozenset[str]) -> MorphableModel:
+    return _load_or_build(exclude)
+
+
+def builtin_model(exclude_subjects: Iterable[str] | None = None) -> MorphableModel:
+    """The built-in model built without the real subjects ``exclude_subjects`` (e.g. to evaluate it on them).
+
+    Without exclusion it is :func:`default_model`. A subject left out trains
+    none of the networks and calibrates nothing (:func:`default_training_set`,
+    :func:`default_calibration_set`), so its clips are scored as a stranger's
+    (leave-one-subject-out, ``scripts/eval_generalisation.py``). Cached per
+    exclusion set, in the process and on disk.
+
+    Parameters
+    ----------
+    exclude_subjects : collection of str, optional
+        Subjects as in ``meta["subject"]`` of the shipped patterns (``"cmu07"``, ``"cmu09"``, ``"HC002D"`` ...).
+
+    Returns
+    -------
+    MorphableModel
+    """
+    exclude = check_subjects(exclude_subjects)
+    return default_model() if not exclude else _held_out_model(exclude)
+
+
+def _load_or_build(exclude: frozenset[str]) -> MorphableModel:
     cache = default_model_cache_dir()
-    folder = None if cache is None else cache / _default_model_key()
+    folder = None if cache is None else cache / _default_model_key(exclude)
     if folder is not None:
         model = _cached_default_model(folder)
         if model is not None:
             return model
-    pats, proto = default_training_set()
+    pats, proto = default_training_set(exclude_subjects=exclude)
     model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto, groups=training_groups(pats))
-    model.calibrate(default_calibration_set())
+    model.calibrate(default_calibration_set(exclude_subjects=exclude))
     if folder is not None:
         _write_cache(model, folder)
     return model
