@@ -3,9 +3,9 @@
 Input: the patterns of ``scripts/make_calibration_set.py --all-out FILE`` (real motion rendered to marker video,
 tracked and normalised through the product chain; sources and credits in ``scripts/_real_renders.py``).
 
-- shippable sources (CMU 07/09, biomechZoo and their warped limps): leave-subject-out folds (--folds): the model's
-  calibration (``MorphableModel.calibrate`` on the synthetic calibration members + the shippable patterns of the
-  OTHER folds) is refitted, then the held-out fold is analysed;
+- shippable sources (CMU 07/09, biomechZoo and their warped limps): leave-subject-out folds (--folds): each fold is
+  analysed by ``model.builtin_model(exclude_subjects=fold)``, the built-in recipe without the fold's subjects (neither
+  its real training examples nor its calibration patterns);
 - evaluation-only sources (Bandai-Namco, UCalgary): analysed by the built-in model as shipped (calibrated on every
   shippable pattern, never on these);
 - ``before``: the same patterns with the model as it was (``D_k`` of eq. 10 with the uncapped training-set cadence
@@ -93,7 +93,6 @@ def main(argv=None) -> int:
     ship = [p for p in pats if p.meta["source"] in SHIPPABLE]
     evalonly = [p for p in pats if p.meta["source"] not in SHIPPABLE]
     model = mm.default_model()
-    syn = mm.default_calibration_set(real=False)
     rows = []
     rows += rows_of(evalonly, model.analyse_batch(evalonly), "after")
     old = before_model(model)
@@ -103,10 +102,10 @@ def main(argv=None) -> int:
         test = [p for p in ship if p.meta["subject"] in subjects]
         if not test:
             continue
-        train = [p for p in ship if p.meta["subject"] not in subjects]
-        m = copy.deepcopy(model).calibrate(syn + train)
+        m = mm.builtin_model(exclude_subjects=subjects)
         rows += rows_of(test, m.analyse_batch(test), "after")
-        print(f"fold {fold}: calibrated on {len(syn)} synthetic + {len(train)} real, tested on {len(test)}", flush=True)
+        n_cal = len(mm.default_calibration_set(exclude_subjects=subjects))
+        print(f"fold {fold}: the built-in model without it (calibrated on {n_cal} patterns), tested on {len(test)}", flush=True)
     groups = {}
     for variant in ("before", "after"):
         for src in ("cmu", "biomechzoo", "bandai", "ucalgary"):

@@ -716,8 +716,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--shared", type=Path, default=SHARED, help="folder holding mocap/ and gait/ (default ../shared)")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "eval_generalisation")
     ap.add_argument("--quick", action="store_true", help="2 clips per mocap source, 3 UCalgary subjects, 3 directions, a small sweep")
-    ap.add_argument("--directions", type=float, nargs="+", default=[-45.0, -20.0, 0.0, 20.0, 45.0],
-                    help="directions of every mocap clip (UCalgary: cycled over its trials, --ucal-views per trial)")
+    ap.add_argument("--directions", type=float, nargs="+", default=None,
+                    help="directions of every mocap clip (UCalgary: cycled over its trials, --ucal-views per trial); "
+                         "default -45 -20 0 20 45 (--quick: -45 0 45)")
     ap.add_argument("--elevations", type=float, nargs="+", default=[0.0, 10.0, 20.0])
     ap.add_argument("--ucal-views", type=int, default=1, help="renderings per UCalgary trial (directions and elevations cycled)")
     ap.add_argument("--fps", type=float, default=30.0, help="frame rate of the renderings (every k-th recorded frame)")
@@ -729,8 +730,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--seed", type=int, default=0, help="bootstrap seed")
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args(argv)
+    if args.directions is None:
+        args.directions = [-45.0, 0.0, 45.0] if args.quick else [-45.0, -20.0, 0.0, 20.0, 45.0]
     if args.quick:
-        args.directions = [-45.0, 0.0, 45.0]
         args.population = 8
     w, h = args.size
     args.cache = args.out / "cache" / f"s{w}x{h}_n{args.noise:g}_f{args.fps:g}_t{args.max_seconds:g}_w{args.sweep_seconds:g}"

@@ -28,7 +28,8 @@ SHIPPABLE = ("cmu", "biomechzoo")
 NOTICE = """# Real calibration patterns (vision_motion/model/data/calibration_real.npz)
 
 21-step gait patterns (12 projected markers) of real people, rendered to marker video from their motion capture
-and tracked, used only to calibrate the built-in model's confidence (`MorphableModel.calibrate`). Written by
+and tracked, used to calibrate the built-in model's confidence (`MorphableModel.calibrate`; the subjects that do not
+train it, see `vision_motion.model.REAL_TRAINING_SUBJECTS`) and to measure it. Written by
 `scripts/make_calibration_set.py`.
 
 - CMU Graphics Lab Motion Capture Database, subjects 07 (walks) and 09 (run): "The data used in this project was
@@ -46,7 +47,7 @@ def prototype_reference() -> np.ndarray:
     """The built-in model's prototypes (what ``pipeline.alignment_reference`` returns), without building the model."""
     from vision_motion.model import default_training_set
 
-    pats, proto = default_training_set()
+    pats, proto = default_training_set(real=False)
     return np.stack([p.points for p, q in zip(pats, proto) if q])
 
 
@@ -99,7 +100,9 @@ def main(argv=None) -> int:
         write(a.all_out, collect(a.cache, SHIPPABLE + ("bandai", "ucalgary")), np.float64)
     pats = collect(a.cache, SHIPPABLE)
     write(a.out, pats)
-    (a.out.parent / "NOTICE.md").write_text(NOTICE)
+    from make_real_training_set import NOTICE_ENTRY
+
+    (a.out.parent / "NOTICE.md").write_text(NOTICE + NOTICE_ENTRY)  # the training file's credit (same sources) kept
     return 0
 
 
