@@ -34,7 +34,7 @@ def _script():
 
 def test_shipped_training_patterns_are_labelled_real_gaits_of_the_training_subjects():
     pats = M.real_training_patterns()
-    assert len(pats) >= 100
+    assert len(pats) >= 40
     assert {p.meta["subject"] for p in pats} == set(M.REAL_TRAINING_SUBJECTS)
     assert {p.meta["source"] for p in pats} <= SHIPPABLE  # never an evaluation-only source
     assert {p.label for p in pats} == {"walk", "run"}
@@ -50,15 +50,16 @@ def test_shipped_training_patterns_are_labelled_real_gaits_of_the_training_subje
     dirs = {p.params["direction_deg"] for p in pats}
     elevs = {p.params["elevation_deg"] for p in pats}
     assert min(dirs) == -45.0 and max(dirs) == 45.0 and min(elevs) == 0.0 and max(elevs) == 20.0
+    assert {p.meta["kind"] for p in pats} == {"tracked"}  # the product's path (rendered, tracked)
     size = M.REAL_TRAINING_DATA.stat().st_size
     assert size < 400_000, size  # package data stays small
 
 
 def test_exclude_subjects_leaves_out_exactly_those_subjects():
     every = M.real_training_patterns()
-    less = M.real_training_patterns(exclude_subjects={"cmu07", "HC002D"})
-    assert {p.meta["subject"] for p in less} == set(M.REAL_TRAINING_SUBJECTS) - {"cmu07", "HC002D"}
-    assert len(every) - len(less) == sum(p.meta["subject"] in ("cmu07", "HC002D") for p in every)
+    less = M.real_training_patterns(exclude_subjects={"cmu09", "HC002D"})
+    assert {p.meta["subject"] for p in less} == set(M.REAL_TRAINING_SUBJECTS) - {"cmu09", "HC002D"}
+    assert len(every) - len(less) == sum(p.meta["subject"] in ("cmu09", "HC002D") for p in every) > 0
     assert [p.meta["tag"] for p in M.real_training_patterns(subjects={"cmu09"})] == [p.meta["tag"] for p in every if p.meta["subject"] == "cmu09"]
     with pytest.raises(InputError, match="exclude_subjects: expected a collection of subject names"):
         M.real_training_patterns(exclude_subjects="cmu07")
@@ -135,14 +136,27 @@ def test_script_refuses_a_folder_without_the_data(tmp_path, capsys):
     assert not (tmp_path / "x.npz").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not (SHARED / "mocap" / "cmu-amc" / "09").is_dir(), reason="../shared motion capture not found")
-def test_script_reproduces_the_shipped_patterns_of_a_subject():
-    """The shipped file is what the script writes from ../shared (CMU subject 09's run)."""
+def test_script_reproduces_a_shipped_pattern(tmp_path):
+    """A shipped pattern is what the script writes from ../shared: CMU subject 09's run rendered, tracked, normalised."""
     mod = _script()
-    new = mod.collect(SHARED, {"cmu09"})
     old = M.real_training_patterns(subjects={"cmu09"})
-    assert [p.meta["tag"] for p in new] == [p.meta["tag"] for p in old]
-    for a, b in zip(new, old):
-        assert a.label == b.label == "run" and a.params == b.params
-        assert np.allclose(a.points, b.points, atol=2e-3)  # float16 storage
-        assert a.period_s == pytest.approx(b.period_s)
+    assert len(old) >= 5
+    want = next(p for p in old if p.params["direction_deg"] == 15.0)
+    clip = next(c for c in mod.real_clips(SHARED) if c["subject"] == "cmu09")
+    e = want.params["elevation_deg"]
+    tag, pat = mod.tracked_pattern((str(clip["path"]), "run", 15.0, e, mod.prototype_reference(), str(tmp_path), want.meta["tag"]))
+    assert tag == want.meta["tag"] == f"cmu_{clip['path'].stem}_tracked_d+15_e{e:.0f}"
+    assert np.allclose(pat.points, want.points, atol=2e-3)  # float16 storage
+    assert pat.period_s == pytest.approx(want.period_s, rel=1e-6)
+
+
+@pytest.mark.skipif(not (SHARED / "mocap" / "cmu-amc" / "09").is_dir(), reason="../shared motion capture not found")
+def test_projected_patterns_are_labelled_views_of_the_clip():
+    """--kind projected: every direction of CMU subject 09's run, each a moving cycle with the clip's period."""
+    pats = _script().collect(SHARED, {"cmu09"})
+    assert [p.params["direction_deg"] for p in pats[::3]] == list(_script().DIRECTIONS)
+    assert {p.label for p in pats} == {"run"} and {p.meta["kind"] for p in pats} == {"projected"}
+    periods = np.array([p.period_s for p in pats])
+    assert np.ptp(periods) < 0.05 * periods.mean()  # one clip: one gait period whatever the view

@@ -20,12 +20,14 @@ from ..containers import Pattern
 log = get_logger(__name__)
 
 REAL_TRAINING_DATA: Path = Path(__file__).resolve().parent / "data" / "training_real.npz"
-"""Patterns of real people (CMU 07/09, biomechZoo) projected from their motion capture at directions -45..45 and
-elevations 0..20, written by ``scripts/make_real_training_set.py``."""
+"""Patterns of real people (CMU 09, biomechZoo) rendered from their motion capture to marker video at directions
+-45..45 and elevations 0..20 and tracked, written by ``scripts/make_real_training_set.py``."""
 
-REAL_TRAINING_SUBJECTS: frozenset[str] = frozenset({"cmu07", "cmu09", "HC002D", "HC030A", "HC032A", "HC036A", "HC039A", "HC044A"})
-"""Subjects whose patterns train the built-in model; the other shipped subjects only calibrate it
-(``default_calibration_set``), so no calibration pattern is of a subject the model was built from."""
+REAL_TRAINING_SUBJECTS: frozenset[str] = frozenset({"cmu09", "HC002D", "HC030A", "HC032A", "HC036A", "HC039A", "HC044A"})
+"""Subjects whose patterns train the built-in model; the other shipped subjects (CMU 07 and the other biomechZoo
+subjects) only calibrate it (``default_calibration_set``), so no calibration pattern is of a subject the model was
+built from. CMU 07's eleven walks as training examples outweighed the other subjects and made their headings worse
+(``scripts/eval_real_training.py``)."""
 
 
 def load_patterns(path: Path | str) -> list[Pattern]:
