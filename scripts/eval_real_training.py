@@ -12,7 +12,8 @@ folds' subjects, in each variant:
 - ``tracked``: the tracked renders as network examples;
 - ``projected+tracked``: both;
 - ``projected+prototypes``: the projected patterns as examples and each subject's side view (0, 0) as a prototype;
-- ``tracked-no-cmu07``: ``tracked`` without CMU subject 07 (whose clips could calibrate instead of train).
+- ``tracked-no-cmu07``: ``tracked`` without CMU subject 07 (whose clips could calibrate instead of train);
+- ``shipped``: ``tracked`` of the built-in model's training subjects only (``model.REAL_TRAINING_SUBJECTS``).
 
 Per variant and group (CMU walks, CMU run, biomechZoo walks, warped limps, all walks and runs): four-style accuracy,
 walks read as march, heading RMS and the estimate-vs-truth slope. No calibration (it changes no label or estimate).
@@ -36,7 +37,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 SHIPPABLE = ("cmu", "biomechzoo")
-VARIANTS = ("synthetic", "projected", "tracked", "projected+tracked", "projected+prototypes", "tracked-no-cmu07")
+VARIANTS = ("synthetic", "projected", "tracked", "projected+tracked", "projected+prototypes", "tracked-no-cmu07", "shipped")
 GROUPS = {
     "cmu/walk": lambda r: r["source"] == "cmu" and r["truth"] == "walk",
     "cmu/run": lambda r: r["truth"] == "run",
@@ -53,6 +54,11 @@ def extra_of(variant: str, projected: list, tracked: list) -> tuple[list, list]:
         return projected, [False] * len(projected)
     if variant == "tracked":
         return tracked, [False] * len(tracked)
+    if variant == "shipped":
+        from vision_motion.model import REAL_TRAINING_SUBJECTS
+
+        keep = [p for p in tracked if p.meta["subject"] in REAL_TRAINING_SUBJECTS]
+        return keep, [False] * len(keep)
     if variant == "tracked-no-cmu07":
         keep = [p for p in tracked if p.meta["subject"] != "cmu07"]
         return keep, [False] * len(keep)
