@@ -73,24 +73,32 @@ def test_missing_file_gives_no_patterns(tmp_path):
 
 def test_default_training_set_appends_the_real_examples_as_network_examples():
     syn, syn_proto = M.default_training_set(real=False)
-    pats, proto = M.default_training_set()
+    pats, proto = M.default_training_set(real=True)
     real = M.real_training_patterns()
     assert len(pats) == len(syn) + len(real)
     assert proto.sum() == syn_proto.sum() and not proto[len(syn):].any()  # examples, never prototypes
     assert [p.meta["tag"] for p in pats[len(syn):]] == [p.meta["tag"] for p in real]
-    held, _ = M.default_training_set(exclude_subjects={"cmu09"})
+    held, _ = M.default_training_set(real=True, exclude_subjects={"cmu09"})
     assert len(held) == len(pats) - sum(p.meta["subject"] == "cmu09" for p in real)
     assert "cmu09" not in M.training_groups(held) and "cmu09" in M.training_groups(pats)
+    default, _ = M.default_training_set()
+    assert len(default) == (len(pats) if M.DEFAULT_REAL_EXAMPLES else len(syn))
 
 
-def test_calibration_patterns_are_never_of_a_training_subject():
+@pytest.mark.parametrize("real_examples", [False, True])
+def test_calibration_patterns_are_never_of_a_training_subject(monkeypatch, real_examples):
+    from vision_motion.model import _builtin
+
+    monkeypatch.setattr(_builtin, "DEFAULT_REAL_EXAMPLES", real_examples)
+    pats, _ = M.default_training_set()
+    trained = {p.meta.get("subject") for p in pats}
     cal = M.default_calibration_set()
     real = [p for p in cal if p.meta.get("source") in SHIPPABLE]
     assert real, "the built-in model is calibrated on real people too"
     subjects = {p.meta["subject"] for p in real}
-    assert not subjects & set(M.REAL_TRAINING_SUBJECTS)
+    assert not subjects & trained
     shipped = {p.meta["subject"] for p in M.real_calibration_patterns()}
-    assert subjects == shipped - set(M.REAL_TRAINING_SUBJECTS)
+    assert subjects == (shipped - set(M.REAL_TRAINING_SUBJECTS) if real_examples else shipped)
     one = sorted(subjects)[0]
     less = M.default_calibration_set(exclude_subjects={one})
     assert len(less) == len(cal) - sum(p.meta["subject"] == one for p in real)
@@ -126,8 +134,9 @@ def test_held_out_model_differs_and_is_cached(tmp_path, monkeypatch):
     held = M.builtin_model(exclude_subjects={"cmu07"})
     assert M.builtin_model(exclude_subjects=["cmu07"]) is held
     full = M.default_model()
+    assert held.calibration_ != full.calibration_  # calibrated without CMU 07's patterns
     probe = [walker_pattern("walk", azimuth=30.0, elevation=10.0)]
-    assert held.analyse_batch(probe)[0]["direction_deg"] != full.analyse_batch(probe)[0]["direction_deg"]
+    assert held.analyse_batch(probe)[0]["label"] == full.analyse_batch(probe)[0]["label"] == "walk"
 
 
 def test_script_refuses_a_folder_without_the_data(tmp_path, capsys):

@@ -17,12 +17,12 @@
   with ``model.json`` (schema version, hyper-parameters, names, labels,
   parameters) and ``model.npz`` (arrays); never pickle.
 - the built-in model (``_builtin``): the recipe :func:`default_training_set`
-  from the synthetic walker plus the shipped real examples of CMU and
-  biomechZoo subjects (``_real_training``: :func:`real_training_patterns`,
-  :data:`REAL_TRAINING_SUBJECTS`) and :func:`default_model`, built
-  deterministically on first use and cached in the process and on disk;
+  from the synthetic walker (the shipped real examples of CMU and biomechZoo
+  subjects, ``_real_training``: :func:`real_training_patterns`, only with
+  ``real=True`` / :data:`DEFAULT_REAL_EXAMPLES`) and :func:`default_model`,
+  built deterministically on first use and cached in the process and on disk;
   calibrated on :func:`default_calibration_set` (unseen population members and
-  the shipped real patterns of the other CMU and biomechZoo subjects,
+  the shipped real patterns of CMU and biomechZoo that do not train it,
   :data:`CALIBRATION_DATA`); :func:`builtin_model` builds it without chosen
   subjects (leave-one-subject-out evaluation).
 """
@@ -48,7 +48,7 @@ from ._builtin import (
     real_calibration_patterns,
     training_groups,
 )
-from ._real_training import REAL_TRAINING_DATA, REAL_TRAINING_SUBJECTS, load_patterns, real_training_patterns
+from ._real_training import DEFAULT_REAL_EXAMPLES, REAL_TRAINING_DATA, REAL_TRAINING_SUBJECTS, load_patterns, real_training_patterns
 from ._cadence import (
     DEFAULT_CADENCE_CAP,
     DEFAULT_CADENCE_SD_FLOOR,
@@ -95,6 +95,7 @@ __all__ = [
     "DEFAULT_MIRROR_STYLES",
     "DEFAULT_POPULATION",
     "DEFAULT_PROTOTYPE_VIEWS",
+    "DEFAULT_REAL_EXAMPLES",
     "DEFAULT_SEED",
     "DEFAULT_SIGMA",
     "ESTIMATED_PARAMS",

@@ -25,7 +25,8 @@ from ..errors import InputError
 from ..walker import STYLES, projected_pattern
 from ._core import MorphableModel
 from ._persist import JSON_NAME, load_model
-from ._real_training import REAL_TRAINING_DATA, REAL_TRAINING_SUBJECTS, check_subjects, load_patterns, real_training_patterns
+from ._real_training import (DEFAULT_REAL_EXAMPLES, REAL_TRAINING_DATA, REAL_TRAINING_SUBJECTS, check_subjects, load_patterns,
+                             real_training_patterns)
 
 log = get_logger(__name__)
 
@@ -84,7 +85,7 @@ def _view_pattern(style: str, direction: float, elevation: float, march_degree: 
     return projected_pattern(style, direction, elevation, march_degree, random_state)
 
 
-def default_training_set(example_direction_deg: float | None = None, population: int | None = None, *, real: bool = True,
+def default_training_set(example_direction_deg: float | None = None, population: int | None = None, *, real: bool | None = None,
                          exclude_subjects: Iterable[str] | None = None) -> tuple[list[Pattern], np.ndarray]:
     """The synthetic training set of :func:`default_model` and its prototype mask.
 
@@ -106,8 +107,9 @@ def default_training_set(example_direction_deg: float | None = None, population:
         -this..this degrees (default :data:`DEFAULT_EXAMPLE_DIRECTION_DEG`).
     population : int, optional
         Population members per style (default :data:`DEFAULT_POPULATION`).
-    real : bool
-        Append the shipped real training patterns (:func:`real_training_patterns`) as network examples.
+    real : bool, optional
+        Append the shipped real training patterns (:func:`real_training_patterns`) as network examples
+        (default :data:`DEFAULT_REAL_EXAMPLES`).
     exclude_subjects : collection of str, optional
         Real subjects (``meta["subject"]``) left out, e.g. to evaluate the model on them.
 
@@ -149,7 +151,7 @@ def default_training_set(example_direction_deg: float | None = None, population:
             for d in dirs:
                 for e in elevs:
                     add(style, float(d), float(e), m, False)
-    if real:  # the real examples (a hook kept apart from the synthetic recipe above)
+    if DEFAULT_REAL_EXAMPLES if real is None else real:  # the real examples (a hook kept apart from the synthetic recipe above)
         extra = real_training_patterns(exclude_subjects)
         pats += extra
         proto += [False] * len(extra)
@@ -175,9 +177,10 @@ def default_calibration_set(population: int | None = None, real: bool = True, *,
     training pattern uses, at random views (directions -45..45, elevations
     -25..25, marching degrees 0.25..1), then :func:`real_calibration_patterns`
     of the subjects that do not train the model (not in
-    :data:`REAL_TRAINING_SUBJECTS`) and not in ``exclude_subjects``.
+    :data:`REAL_TRAINING_SUBJECTS` when :data:`DEFAULT_REAL_EXAMPLES` is on)
+    and not in ``exclude_subjects``.
     """
-    skip = REAL_TRAINING_SUBJECTS | check_subjects(exclude_subjects)
+    skip = (REAL_TRAINING_SUBJECTS if DEFAULT_REAL_EXAMPLES else frozenset()) | check_subjects(exclude_subjects)
     n_pop = DEFAULT_CALIBRATION_POPULATION if population is None else check_number(population, "population", low=0, integer=True)
     rng = np.random.default_rng(DEFAULT_SEED + CALIBRATION_SEED_OFFSET)
     out = []
@@ -278,7 +281,7 @@ def _write_cache(model: MorphableModel, folder: Path) -> None:
 
 @functools.lru_cache(maxsize=1)
 def default_model() -> MorphableModel:
-    """The built-in model, built deterministically from the synthetic walker and the shipped real examples on first use.
+    """The built-in model, built deterministically from the synthetic walker on first use.
 
     It recognises ``walk``, ``run``, ``limp`` and ``march`` and estimates
     ``direction_deg`` (-45..45, + = toward the camera) and ``elevation_deg``
@@ -288,9 +291,9 @@ def default_model() -> MorphableModel:
     rotation: read ``direction_deg`` for a walker heading obliquely past a fixed
     camera, ``azimuth_deg`` for a walker crossing the view of a rotated camera.
     Its walk, run and march estimates average the input with its mirror image
-    (:data:`DEFAULT_MIRROR_STYLES`). Its networks also learn from real people
-    (:func:`real_training_patterns`); it is calibrated on other real people
-    (:func:`default_calibration_set`).
+    (:data:`DEFAULT_MIRROR_STYLES`). It is calibrated on real people
+    (:func:`default_calibration_set`); its networks learn from real people
+    (:func:`real_training_patterns`) only with :data:`DEFAULT_REAL_EXAMPLES` on.
     Cached per process and on disk (see :func:`default_model_cache_dir`), so
     a command after the first one loads it instead of building it.
     Same as ``builtin_model()``.

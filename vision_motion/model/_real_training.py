@@ -1,9 +1,10 @@
 """The shipped real patterns of the built-in model: its real training examples and the loader of every shipped pattern file.
 
 Real people's gaits (CMU subjects 07 and 09, biomechZoo; licences that allow shipping them, credits in
-``data/NOTICE.md``) widen what the built-in networks have seen beyond the synthetic walker; the subjects are split
-between training (:data:`REAL_TRAINING_SUBJECTS`) and calibration, so that the class probability is calibrated on
-people the model was not built from (measured leave-one-subject-out by ``scripts/eval_real_training.py``).
+``data/NOTICE.md``) can widen what the built-in networks have seen beyond the synthetic walker; the subjects are then
+split between training (:data:`REAL_TRAINING_SUBJECTS`) and calibration, so that the class probability is calibrated
+on people the model was not built from. The built-in recipe leaves them out (:data:`DEFAULT_REAL_EXAMPLES`, measured
+leave-one-subject-out by ``scripts/eval_real_training.py``).
 """
 from __future__ import annotations
 
@@ -23,10 +24,16 @@ REAL_TRAINING_DATA: Path = Path(__file__).resolve().parent / "data" / "training_
 """Patterns of real people (CMU 09, biomechZoo) rendered from their motion capture to marker video at directions
 -45..45 and elevations 0..20 and tracked, written by ``scripts/make_real_training_set.py``."""
 
+DEFAULT_REAL_EXAMPLES: bool = False
+"""Whether the built-in recipe (``default_training_set``) adds the real training examples. Off: trained on
+biomechZoo and CMU 09, the networks read CMU 07's walks worse (the errors of one source's bodies do not carry over to
+another's, measured leave-one-subject-out by ``scripts/eval_real_training.py`` and across every real source by
+``scripts/eval_generalisation.py``); the shipped subjects all calibrate the model instead."""
+
 REAL_TRAINING_SUBJECTS: frozenset[str] = frozenset({"cmu09", "HC002D", "HC030A", "HC032A", "HC036A", "HC039A", "HC044A"})
-"""Subjects whose patterns train the built-in model; the other shipped subjects (CMU 07 and the other biomechZoo
-subjects) only calibrate it (``default_calibration_set``), so no calibration pattern is of a subject the model was
-built from. CMU 07's eleven walks as training examples outweighed the other subjects and made their headings worse
+"""Subjects whose patterns train the built-in model with the real examples on (:data:`DEFAULT_REAL_EXAMPLES` or
+``default_training_set(real=True)``); the other shipped subjects (CMU 07 and the other biomechZoo subjects) then only
+calibrate it (``default_calibration_set``), so no calibration pattern is of a subject the model was built from. CMU 07's eleven walks as training examples outweighed the other subjects and made their headings worse
 (``scripts/eval_real_training.py``)."""
 
 
