@@ -232,11 +232,13 @@ def test_cli_classify_and_estimate_pattern(run_pattern, capsys):
     assert cli.main(["classify", str(run_pattern), "--json"]) == 0
     res = _json_out(capsys)
     assert set(res) == {"label", "scores", "weights", "probability", "probabilities", "fit_residual", "correspondence_cost",
-                        "fit_quality", "warnings"} and res["label"] == "run"
+                        "fit_quality", "warnings", "quality"} and res["label"] == "run"
+    assert res["quality"] is None  # a pattern file has no tracks, hence no quality report
     assert np.isclose(sum(res["scores"].values()), 1.0)
     assert cli.main(["estimate", str(run_pattern), "--json"]) == 0
     est = _json_out(capsys)
-    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", *mm.INTERVAL_KEYS, "probability", "warnings"}
+    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", *mm.INTERVAL_KEYS, "probability", "warnings",
+                        "quality"} and est["quality"] is None
     assert abs(est["direction_deg"] - 15) < 4 and abs(est["elevation_deg"] + 8) < 4
     assert est["azimuth_deg"] == pytest.approx(est["direction_deg"]) and est["march_degree"] is None
     assert cli.main(["classify", str(run_pattern)]) == 0
