@@ -18,10 +18,12 @@ For each pattern: the built-in model's label and ``D_k``, and :func:`vision_moti
 asymmetry of the pattern, raw-track asymmetry, log D_limp/D_walk). Decisions compared (a detector only changes a
 walk/limp label, ``symmetry.limp_decision``):
 
-(i) the built-in model;
-(ii) the built-in model + ``symmetry.default_limp_detector()`` (fitted on shippable data only: walker walks and
+(o) the built-in model's shapes alone (``D_k`` above the threshold: the label before it had a limp detector);
+(i) the built-in model as shipped (its ``limp_detector_`` and bands, :func:`vision_motion.model.limp_adjust`), with its
+    confidence: wrong answers given with probability >= 0.9, limp warnings;
+(ii) the shapes + ``symmetry.default_limp_detector()`` (fitted on shippable data only: walker walks and
      limps, CMU/biomechZoo walks and their warped limps; nothing of UCalgary);
-(iii) the built-in model + a ``LimpDetector`` fitted leave-one-subject-out on the other UCalgary subjects; its
+(iii) the shapes + a ``LimpDetector`` fitted leave-one-subject-out on the other UCalgary subjects; its
      features, ridge and threshold chosen per held-out subject by an inner leave-one-subject-out over the other 19
      (criterion: the larger of min(limp rate / 0.85, walk rate / 0.95)), never on the reported figures;
 (iv) (tracked, with --projected) as (iii), but trained on the other subjects' projected patterns (more views per trial).
@@ -103,9 +105,21 @@ def tracked_rows(args: argparse.Namespace) -> tuple[list[dict], dict]:
             if "error" in r:
                 row["error"] = r["error"]
             else:
-                row.update(builtin=r["result"]["label"], scores=r["result"]["scores"], pattern=r["pattern"], period_s=r["result"]["period_s"])
+                row.update(builtin=r["result"]["label"], scores=r["result"]["scores"], pattern=r["pattern"], period_s=r["result"]["period_s"],
+                           **_confidence(r["result"]))
             rows.append(row)
     return rows, {"n_items": len(items), "n_cached": len(have), "n_missing": len(missing), "rendered_missing": bool(args.render_missing)}
+
+
+def _confidence(res: dict) -> dict:
+    """The result's probability, limp probability, warnings and its shapes-only label (``D_k`` above the threshold, before the
+    model's limp decision: what the built-in model said before it had a limp detector)."""
+    from vision_motion.model import default_model
+
+    sc = res["scores"]
+    top = max(sc, key=sc.get)
+    return {"probability": res.get("probability"), "limp_probability": res.get("limp_probability"), "warnings": list(res.get("warnings") or []),
+            "shapes_only": top if sc[top] > default_model().threshold else "unknown"}
 
 
 def _row_base(it: dict) -> dict:
@@ -142,7 +156,7 @@ def projected_rows(args: argparse.Namespace) -> list[dict]:
                 traj = Trajectories(points=px, visible=np.isfinite(px).all(axis=2), fps=m.fps, frame_size=tuple(gen.size))
                 pat = make_pattern(traj, reference=ref, period_frames=estimate_period(traj))
                 res = recognise(pat, model)
-                row.update(builtin=res["label"], scores=res["scores"], pattern=pat, period_s=pat.period_s)
+                row.update(builtin=res["label"], scores=res["scores"], pattern=pat, period_s=pat.period_s, **_confidence(res))
             except VisionMotionError as exc:
                 row["error"] = f"refused: {exc}"
             rows.append(row)
@@ -227,7 +241,7 @@ def fitted_on_all(rows: list[dict]):
     return LimpDetector(features=FEATURE_SETS[name], ridge=ridge, threshold=thr).fit(F, y), name
 
 
-DECISIONS = {"builtin": "(i) built-in model", "shippable": "(ii) built-in + shippable asymmetry detector",
+DECISIONS = {"shapes_only": "(o) built-in model's shapes only (no limp detector)", "builtin": "(i) built-in model (as shipped)", "shippable": "(ii) built-in + shippable asymmetry detector",
              "loso": "(iii) built-in + LimpDetector LOSO on UCalgary (nested)",
              "loso_projected": "(iv) as (iii), trained on the others' projected patterns"}
 
@@ -251,10 +265,11 @@ def evaluate(rows: list[dict], what: str, train_other: list[dict] | None = None)
     p_ship = ship.predict_proba([r["features"] for r in got]) if got else np.zeros(0)
     t0 = time.perf_counter()
     loso = nested_loso(got)
-    keys = ["builtin", "shippable", "loso"]
+    keys = ["shapes_only", "builtin", "shippable", "loso"]
 
     def relabel(r: dict, p: float, thr: float) -> str:
-        return ("limp" if p > thr else "walk") if r["builtin"] in LIMP_DECISION_STYLES else r["builtin"]
+        base = r.get("shapes_only", r["builtin"])  # a detector as a label changer of the shapes-only label
+        return ("limp" if p > thr else "walk") if base in LIMP_DECISION_STYLES else base
 
     for r, ps, lo in zip(got, p_ship, loso):
         r["shippable"], r["p_shippable"] = relabel(r, float(ps), float(ship.threshold)), float(ps)
@@ -274,6 +289,7 @@ def evaluate(rows: list[dict], what: str, train_other: list[dict] | None = None)
             sel = [r for r in got if r["true"] == style]
             g[f"{k}_ci95_subject_bootstrap"] = list(ev.cluster_bootstrap_ci([r[key] == style for r in sel], [r["subject"] for r in sel])) if sel else None
         out[key] = g
+    out["confidence"] = confidence_stats(got)
     out["shippable_detector"] = ship.to_dict()
     choices = [r["loso_choice"] for r in got]
     out["loso_choices"] = {f"{c['features']}/ridge {c['ridge']}/thr {c['threshold']}": sum(1 for d in choices if d == c) for c in
@@ -281,6 +297,22 @@ def evaluate(rows: list[dict], what: str, train_other: list[dict] | None = None)
     out["cues"] = cue_stats(got)
     out["rows"] = [{k: v for k, v in r.items() if k not in ("pattern",)} for r in rows]
     print_eval(out, what)
+    return out
+
+
+def confidence_stats(got: list[dict]) -> dict:
+    """The built-in (wired) model's probability: share of wrong answers given with probability >= 0.9, mean probability right /
+    wrong, share of walk labels whose probability was lowered by the limp detector, labels it changed (per true style)."""
+    out = {}
+    for style in ("all", "walk", "limp"):
+        rs = [r for r in got if style == "all" or r["true"] == style]
+        pr = np.array([np.nan if r.get("probability") is None else r["probability"] for r in rs], float)
+        ok = np.array([r["builtin"] == r["true"] for r in rs], bool)
+        out[style] = {"n": len(rs), "wrong_p_ge_0.9": float(np.mean(~ok & (pr >= 0.9))) if rs else None,
+                      "mean_p_right": float(np.nanmean(pr[ok])) if ok.any() and np.isfinite(pr[ok]).any() else None,
+                      "mean_p_wrong": float(np.nanmean(pr[~ok])) if (~ok).any() and np.isfinite(pr[~ok]).any() else None,
+                      "limp_warned": float(np.mean([any(w.startswith(("asymmetric gait", "symmetric gait")) for w in r.get("warnings", [])) for r in rs])) if rs else None,
+                      "changed_by_detector": int(sum(r["builtin"] != r["shapes_only"] for r in rs))}
     return out
 
 
@@ -321,6 +353,10 @@ def print_eval(out: dict, what: str) -> None:
               f"{ci(g['normal_as_walk_ci95_subject_bootstrap']):>9s}  {g['limp_labels']} / {g['walk_labels']}")
     print(f"   targets: limp->limp >= {100 * TARGETS['limp_as_limp']:.0f} %, normal->walk >= {100 * TARGETS['normal_as_walk']:.0f} %; "
           f"LOSO choices (features/ridge/threshold: patterns decided by each): {out['loso_choices']}")
+    for k, c in out["confidence"].items():
+        fm = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
+        print(f"   (i) confidence, true {k:4s}: n {c['n']:3d}, wrong with p>=0.9 {f(c['wrong_p_ge_0.9'])} %, mean p right {fm(c['mean_p_right'])} "
+              f"/ wrong {fm(c['mean_p_wrong'])}, limp warning {f(c['limp_warned'])} %, labels changed by the detector {c['changed_by_detector']}")
     print(f"   cues ({what}): AUC limp vs walk, median walk / limp, share measured")
     for k, c in out["cues"].items():
         mw = c["walk_quartiles"][1] if c["walk_quartiles"] else float("nan")
@@ -353,7 +389,7 @@ def other_sources(args: argparse.Namespace, uc_rows: list[dict]) -> dict:
         if "error" in r:
             row["error"] = r["error"]
         else:
-            row.update(builtin=r["result"]["label"], scores=r["result"]["scores"], pattern=r["pattern"])
+            row.update(builtin=r["result"]["label"], scores=r["result"]["scores"], pattern=r["pattern"], **_confidence(r["result"]))
         rows.append(row)
     got = add_features(rows)
     ship = default_limp_detector()
@@ -361,7 +397,8 @@ def other_sources(args: argparse.Namespace, uc_rows: list[dict]) -> dict:
     for key, det in (("shippable", ship), ("ucalgary_fitted", uc)):
         p = det.predict_proba([r["features"] for r in got]) if got else []
         for r, v in zip(got, p):
-            r[key] = ("limp" if v > det.threshold else "walk") if r["builtin"] in LIMP_DECISION_STYLES else r["builtin"]
+            base = r.get("shapes_only", r["builtin"])
+            r[key] = ("limp" if v > det.threshold else "walk") if base in LIMP_DECISION_STYLES else base
     groups: dict[str, list[dict]] = {}
     for r in got:
         groups.setdefault(f"{r['source']}/{r['true']}", []).append(r)
@@ -369,14 +406,15 @@ def other_sources(args: argparse.Namespace, uc_rows: list[dict]) -> dict:
     out: dict = {"ucalgary_fitted_detector": {**uc.to_dict(), "feature_set": uc_name}, "groups": {}}
     print(f"\nother real sources (tracked, cached renderings): {len(items)} renderings, {len(got)} with a pattern; "
           f"accuracy (label == true style) and share read as limp")
-    print(f"   {'group':22s} {'n':>4s} {'built-in acc%':>13s} {'limp%':>6s} | {'+shippable acc%':>15s} {'limp%':>6s} | "
+    print(f"   {'group':22s} {'n':>4s} {'shapes acc%':>11s} {'limp%':>6s} | {'built-in acc%':>13s} {'limp%':>6s} | {'+shippable acc%':>15s} {'limp%':>6s} | "
           f"{'+UCalgary-fitted acc%':>21s} {'limp%':>6s}")
     for name, rs in sorted(groups.items()):
         g = {"n": len(rs)}
-        for key in ("builtin", "shippable", "ucalgary_fitted"):
+        for key in ("shapes_only", "builtin", "shippable", "ucalgary_fitted"):
             g[key] = {"accuracy": float(np.mean([r[key] == r["true"] for r in rs])), "as_limp": float(np.mean([r[key] == "limp" for r in rs]))}
         out["groups"][name] = g
-        print(f"   {name:22s} {len(rs):4d} {100 * g['builtin']['accuracy']:13.1f} {100 * g['builtin']['as_limp']:6.1f} | "
+        print(f"   {name:22s} {len(rs):4d} {100 * g['shapes_only']['accuracy']:11.1f} {100 * g['shapes_only']['as_limp']:6.1f} | "
+              f"{100 * g['builtin']['accuracy']:13.1f} {100 * g['builtin']['as_limp']:6.1f} | "
               f"{100 * g['shippable']['accuracy']:15.1f} {100 * g['shippable']['as_limp']:6.1f} | "
               f"{100 * g['ucalgary_fitted']['accuracy']:21.1f} {100 * g['ucalgary_fitted']['as_limp']:6.1f}")
     out["rows"] = [{k: v for k, v in r.items() if k != "pattern"} for r in rows]

@@ -662,14 +662,15 @@ def test_analysis_result_is_a_read_only_mapping_with_the_documented_dict(small):
     d = res.to_dict()
     stable = ["label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree"]
     confidence = ["probability", "probabilities", "fit_residual", "correspondence_cost", "fit_quality", "warnings",
-                  "direction_deg_interval", "azimuth_deg_interval", "elevation_deg_interval", "march_degree_interval"]
+                  "direction_deg_interval", "azimuth_deg_interval", "elevation_deg_interval", "march_degree_interval",
+                  "limp_probability", "asymmetry"]
     assert list(d) == stable + confidence  # the stable keys first, unchanged; the confidence after them
     assert list(d) == list(mm.RESULT_KEYS) and list(res) == list(d) and len(res) == len(d)
     assert list(mm.STABLE_KEYS) == stable and list(mm.CONFIDENCE_KEYS) == confidence
     assert dict(res) == d and res == d
     assert res["label"] == res.label == "walk" and res["scores"] == res.scores and res.get("nocad") is None
     assert small.classify(p) == {k: d[k] for k in ("label", "scores", "weights", "probability", "probabilities", "fit_residual",
-                                                   "correspondence_cost", "fit_quality", "warnings")}
+                                                   "correspondence_cost", "fit_quality", "warnings", "limp_probability", "asymmetry")}
     assert small.estimate(p) == {k: d[k] for k in ("label", *mm.ESTIMATED_PARAMS, *mm.INTERVAL_KEYS, "probability", "warnings")}
     assert json.loads(json.dumps(d)) == d
     with pytest.raises(dataclasses.FrozenInstanceError):

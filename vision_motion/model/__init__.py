@@ -69,7 +69,7 @@ from ._core import (
     style_ls_operator,
 )
 from ._persist import JSON_NAME, MODEL_FORMAT, MODEL_SCHEMA_VERSION, NPZ_NAME, load_model, save_model
-from ._confidence import INTERVAL_LEVEL, SPAN_QUANTILE, expected_calibration_error
+from ._confidence import INTERVAL_LEVEL, SPAN_QUANTILE, cap_probability, expected_calibration_error, limp_adjust
 from ._result import CONFIDENCE_KEYS, ESTIMATED_PARAMS, INTERVAL_KEYS, RESULT_KEYS, STABLE_KEYS, AnalysisResult
 
 __all__ = [
@@ -106,6 +106,7 @@ __all__ = [
     "STABLE_KEYS",
     "VIEW_PARAMS",
     "cadence_log_likelihood",
+    "cap_probability",
     "check_analysis_params",
     "check_periods",
     "combine_cadence",
@@ -116,6 +117,7 @@ __all__ = [
     "expected_calibration_error",
     "field_rows",
     "fit_cadence",
+    "limp_adjust",
     "load_model",
     "mirror_body",
     "msrm_prototype_penalty",

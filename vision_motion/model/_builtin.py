@@ -189,7 +189,7 @@ CACHE_ENV: str = "VISION_MOTION_CACHE_DIR"
 """Environment variable naming the cache folder; ``off`` (or empty) disables the disk cache."""
 
 _MODEL_SOURCES: tuple[str, ...] = ("walker", "camera", "containers", "markers", "correspondence", "_correspondence_kernel",
-                                   "weights", "recognition", "model")
+                                   "weights", "recognition", "model", "symmetry")
 """Modules whose code shapes the built-in model: the source of each (every file of a subpackage) is part of the cache key
 (with the shipped calibration patterns, :data:`CALIBRATION_DATA`).
 A name that is no longer a module (moved into one of the hashed subpackages) is skipped."""
@@ -289,7 +289,11 @@ def default_model() -> MorphableModel:
             return model
     pats, proto = default_training_set()
     model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto, groups=training_groups(pats))
-    model.calibrate(default_calibration_set())
+    cal = default_calibration_set()
+    model.calibrate(cal)
+    from ..symmetry import default_limp_detector  # fitted on the same shippable patterns, never on evaluation data
+
+    model.limp_detector_ = default_limp_detector([*pats, *cal])
     if folder is not None:
         _write_cache(model, folder)
     return model

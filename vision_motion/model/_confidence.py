@@ -231,3 +231,79 @@ def expected_calibration_error(p: Any, correct: Any, bins: int = 10) -> float:
         return float("nan")
     idx = np.minimum((p * bins).astype(int), bins - 1)
     return float(sum(abs(y[idx == b].mean() - p[idx == b].mean()) * (idx == b).mean() for b in range(bins) if (idx == b).any()))
+
+
+LIMP_CHANGE_WARNING = ("asymmetric gait: limp probability {p:.2f} (at least {t:.2f}); the model read a walk, but the hidden "
+                       "side may have been rebuilt as if the gait were symmetric: label changed to limp")
+LIMP_DOUBT_WARNING = ("asymmetric gait: limp probability {p:.2f}; the hidden side may be rebuilt wrongly and a limp read as a "
+                      "walk: probability of walk at most {cap:.2f}")
+SYMMETRIC_LIMP_WARNING = ("symmetric gait: limp probability {p:.2f} (below {t:.2f}), unlike a limp: probability of limp at most {cap:.2f}")
+
+
+def cap_probability(P: np.ndarray, j: int, cap: float, favour: int | None = None) -> np.ndarray:
+    """A copy of the distribution ``P`` (K,) with ``P[j]`` at most ``cap``: the excess goes to ``favour`` first (up to ``cap``), the rest
+    to the other classes in proportion to their probabilities (evenly where they are 0), none above ``cap`` (``cap >= 1 / K``)."""
+    P = np.array(P, float)
+    K = len(P)
+    cap = max(float(cap), 1.0 / K)
+    extra = P[j] - cap
+    if extra <= 0:
+        return P
+    P[j] = cap
+    if favour is not None and favour != j:
+        give = min(extra, max(cap - P[favour], 0.0))
+        P[favour] += give
+        extra -= give
+    free = np.ones(K, bool)
+    free[j] = False
+    while extra > 1e-15 and free.any():  # water-filling below the cap
+        w = P[free] + 1e-12
+        room = cap - P[free]
+        add = np.minimum(extra * w / w.sum(), room)
+        P[free] += add
+        extra -= add.sum()
+        free &= P < cap - 1e-15
+    return P / P.sum()
+
+
+def limp_adjust(label: str, P: np.ndarray | None, classes: Sequence[str], p: float,
+                bands: Mapping[str, float]) -> tuple[str, np.ndarray | None, str | None]:
+    """The walk/limp decision of a limp probability ``p`` on a result: ``(label, probabilities, warning or None)``.
+
+    A ``walk`` with ``p >= bands["change"]`` becomes ``limp`` (the walk and limp
+    probabilities, summed, shared as ``1 - p`` and ``p``); a ``walk`` with
+    ``p >= bands["doubt"]`` keeps its label at probability at most ``1 - p``; a
+    ``limp`` with ``p < bands["symmetric"]`` keeps its label at probability at
+    most ``p`` (caps never below ``1 / K``; :func:`cap_probability`). Other
+    labels, and models without both classes, are left alone. The bands are
+    chosen on shippable data (:func:`vision_motion.symmetry.choose_limp_bands`);
+    how they do on real limps: ``scripts/eval_limp.py``.
+
+    Parameters
+    ----------
+    label : str
+    P : ndarray, shape (K,) or None
+        Calibrated probabilities over ``classes`` (None: uncalibrated, only the label changes).
+    classes : sequence of str
+    p : float
+        The detector's probability of a limp.
+    bands : mapping
+        ``change``, ``doubt``, ``symmetric``.
+    """
+    if "walk" not in classes or "limp" not in classes or not np.isfinite(p) or label not in ("walk", "limp"):
+        return label, P, None
+    w, lm = list(classes).index("walk"), list(classes).index("limp")
+    if label == "walk" and p >= bands["change"]:
+        if P is not None:
+            P = np.array(P, float)
+            m = P[w] + P[lm]
+            P[w], P[lm] = m * (1.0 - p), m * p
+        return "limp", P, LIMP_CHANGE_WARNING.format(p=p, t=bands["change"])
+    if label == "walk" and p >= bands["doubt"]:
+        cap = max(1.0 - p, 1.0 / len(classes))
+        return label, None if P is None else cap_probability(P, w, cap, favour=lm), LIMP_DOUBT_WARNING.format(p=p, cap=cap)
+    if label == "limp" and p < bands["symmetric"]:
+        cap = max(p, 1.0 / len(classes))
+        return label, None if P is None else cap_probability(P, lm, cap, favour=w), SYMMETRIC_LIMP_WARNING.format(
+            p=p, t=bands["symmetric"], cap=cap)
+    return label, P, None

@@ -49,7 +49,7 @@ from ..recognition import DEFAULT_THRESHOLD, UNKNOWN, RBFNetwork, decide, discri
 from ..weights import DEFAULT_LAMBDA_A, MSRMSolver, fit_weights_ls, prototype_matrix
 from ._cadence import (DEFAULT_CADENCE_CAP, DEFAULT_CADENCE_SD_FLOOR, DEFAULT_CADENCE_WEIGHT, cadence_log_likelihood, check_periods,
                        combine_cadence, fit_cadence, pattern_periods)
-from ._confidence import span_residuals
+from ._confidence import limp_adjust, span_residuals
 from ._params import ParamsMixin
 from ._pieces import (ANALYSIS_PARAMS, DEFAULT_SIGMA, MIRROR_SIGNS, PARAM_NAMES, VIEW_PARAMS, _as_points, _default_names,
                       _fit_network, _one_pattern, check_analysis_params, field_rows, mirror_body, msrm_prototype_penalty,
@@ -486,7 +486,9 @@ class MorphableModel(ParamsMixin):
         for i in range(len(points)):
             P = conf["P"]
             q = float(conf["quality"][i])
-            extra = {"probability": None if P is None else float(P[i].max()),
+            j = r["classes"].index(r["labels"][i]) if r["labels"][i] in r["classes"] else None
+            extra = {"probability": None if P is None else float(P[i].max() if j is None else P[i, j]),
+                     "limp_probability": r["limp"][i][0], "asymmetry": r["limp"][i][1],
                      "probabilities": None if P is None else {k: float(P[i, j]) for j, k in enumerate(r["classes"])},
                      "fit_residual": float(conf["residual"][i]), "correspondence_cost": float(r["cost"][i]),
                      "fit_quality": q if np.isfinite(q) else None, "warnings": conf["warnings"][i], **r["intervals"][i]}
@@ -513,11 +515,35 @@ class MorphableModel(ParamsMixin):
             cm = correspond_batch(self.reference_, mirror_body(points), self.lam_, upsample=self.upsample_)
             fm = field_rows(cm.tau, cm.xi, self.lambda_a_)
         conf = confidence_rows(self, D, f, np.asarray(cb.cost, float), cadence_log_likelihood(cadence, per, classes, weight), classes, records)
+        limp = self._limp_decisions(points, records, labels, conf, classes)
         scores = [{k: float(D[i, j]) for j, k in enumerate(classes)} for i in range(len(C))]
         est = [self._estimate(f[i], scores[i], None if fm is None else fm[i], threshold, mirror_styles) for i in range(len(C))]
         ivs = [intervals(self, est[i], labels[i], float(conf["quality"][i])) for i in range(len(C))]
         return {"C": C, "D": D, "classes": classes, "labels": labels, "scores": scores, "estimates": est, "intervals": ivs,
-                "confidence": conf, "cost": np.asarray(cb.cost, float)}
+                "confidence": conf, "cost": np.asarray(cb.cost, float), "limp": limp}
+
+    def _limp_decisions(self, points: np.ndarray, records: list, labels: list[str], conf: dict[str, Any],
+                        classes: list[str]) -> list[tuple[float | None, dict[str, float | None] | None]]:
+        """``(limp_probability, asymmetry cues)`` per row from ``limp_detector_`` (None without one); changes ``labels``, ``conf["P"]``
+        and ``conf["warnings"]`` in place by :func:`~vision_motion.model.limp_adjust` (when the detector has its bands)."""
+        from ..symmetry import pattern_asymmetry
+
+        det = getattr(self, "limp_detector_", None)
+        if det is None:
+            return [(None, None)] * len(points)
+        cues = [pattern_asymmetry(points[i], rebuilt=(records[i] or {}).get("rebuilt") or ()) for i in range(len(points))]
+        p = det.predict_proba(cues)
+        bands = getattr(det, "bands_", None)
+        for i in range(len(points)):
+            if bands is None:
+                continue
+            P = None if conf["P"] is None else conf["P"][i]
+            labels[i], P, why = limp_adjust(labels[i], P, classes, float(p[i]), bands)
+            if P is not None:
+                conf["P"][i] = P
+            if why is not None:
+                conf["warnings"][i] = (*conf["warnings"][i], why)
+        return [(float(p[i]), {k: (float(v) if np.isfinite(v) else None) for k, v in c.items()}) for i, c in enumerate(cues)]
 
     def estimate_from_features(self, f: Any, scores: Mapping[str, float], f_mirror: Any = None) -> dict[str, float | None]:
         """The estimated parameters of one input from its feature row and its class scores.
@@ -573,8 +599,9 @@ class MorphableModel(ParamsMixin):
         period = pattern_periods([pattern], 1)
         from ._calibrate import symmetry_flags
 
+        det = getattr(self, "limp_detector_", None)
         state = (self._analysis_params(), self._cadence_cap(), getattr(self, "cadence_", None), getattr(self, "calibration_", None),
-                 symmetry_flags([pattern], 1))
+                 symmetry_flags([pattern], 1), None if det is None else det.to_dict())
         key = hashlib.sha1(pts.tobytes() + period.tobytes() + repr(state).encode()).digest()
         cache = getattr(self, "_cache", None)
         if cache is not None and cache[0] == key:

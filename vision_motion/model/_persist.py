@@ -19,6 +19,7 @@ from ..errors import InputError
 from ..markers import N_MARKERS
 from ..recognition import RBF_KERNELS, UNKNOWN, RBFNetwork
 from ._core import PARAM_NAMES, VIEW_PARAMS, MorphableModel, resolve_params
+from ..symmetry import LimpDetector
 from ._result import ESTIMATED_PARAMS
 
 log = get_logger(__name__)
@@ -30,7 +31,9 @@ The cadence prior was added compatibly: ``"cadence"`` in model.json (per class
 folder written before it loads with no prior (``D_k`` exactly as in eq. 10).
 So was the confidence: ``"confidence"`` in model.json (``span_thresholds``,
 ``interval_halfwidths``, ``calibration``); a folder without it loads with
-no fit quality, intervals or probability."""
+no fit quality, intervals or probability. So was the limp detector: ``"limp_detector"`` in model.json
+(:meth:`vision_motion.symmetry.LimpDetector.to_dict`, or null); a folder without it loads without one
+(no ``limp_probability``, the walk/limp labels of the shapes alone)."""
 
 MODEL_FORMAT = "vision_motion.model"
 JSON_NAME = "model.json"
@@ -80,6 +83,7 @@ def save_model(model: MorphableModel, path: str | os.PathLike) -> Path:
         "confidence": {"span_thresholds": getattr(model, "span_thresholds_", None),
                        "interval_halfwidths": getattr(model, "interval_halfwidths_", None),
                        "calibration": getattr(model, "calibration_", None)},
+        "limp_detector": None if getattr(model, "limp_detector_", None) is None else model.limp_detector_.to_dict(),
     }
     tmp = parent / f".{target.name}.partial-{uuid.uuid4().hex[:8]}"
     tmp.mkdir()
@@ -198,6 +202,8 @@ def _from_saved(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray], hp:
     hw = conf.get("interval_halfwidths")
     model.interval_halfwidths_ = {} if hw is None else {str(k): {str(n): float(h) for n, h in d.items()} for k, d in hw.items()}
     model.calibration_ = conf.get("calibration")
+    det = header.get("limp_detector")  # files from before the limp detector have none: no limp_probability, no limp decision
+    model.limp_detector_ = None if det is None else LimpDetector.from_dict(det)
     model.networks_ = {}
     for k, d in header["networks"].items():
         if k not in model.classes_:

@@ -15,7 +15,7 @@ STABLE_KEYS: tuple[str, ...] = ("label", "scores", "weights", *ESTIMATED_PARAMS)
 """The keys the JSON of ``analyse`` has always had, first in :data:`RESULT_KEYS`."""
 
 CONFIDENCE_KEYS: tuple[str, ...] = ("probability", "probabilities", "fit_residual", "correspondence_cost", "fit_quality",
-                                    "warnings", *INTERVAL_KEYS)
+                                    "warnings", *INTERVAL_KEYS, "limp_probability", "asymmetry")
 """The keys of the confidence of a result, after the stable ones (see :class:`AnalysisResult`)."""
 
 RESULT_KEYS: tuple[str, ...] = (*STABLE_KEYS, *CONFIDENCE_KEYS)
@@ -62,6 +62,15 @@ class AnalysisResult(Mapping):
     direction_deg_interval, azimuth_deg_interval, elevation_deg_interval, march_degree_interval : list of float or None
         ``[lo, hi]``: nominal 90 % interval of the estimate (None where the
         estimate is None or the model has no held-out residuals for it).
+    limp_probability : float or None
+        Probability of a limp by the model's ``limp_detector_`` on the
+        pattern's left/right asymmetry (None: the model has no detector). A
+        walk with a high one is relabelled limp, an intermediate one lowers
+        the probability of walk, a low one that of limp, each with a warning
+        (:func:`~vision_motion.model.limp_adjust`).
+    asymmetry : dict of str to float or None, or None
+        The cues the detector read (:func:`vision_motion.symmetry.pattern_asymmetry`;
+        None for a cue whose markers were rebuilt); None without a detector.
     """
 
     label: str
@@ -81,6 +90,8 @@ class AnalysisResult(Mapping):
     azimuth_deg_interval: list[float] | None = None
     elevation_deg_interval: list[float] | None = None
     march_degree_interval: list[float] | None = None
+    limp_probability: float | None = None
+    asymmetry: dict[str, float | None] | None = None
 
     def __getitem__(self, key: str) -> Any:
         if key not in RESULT_KEYS:
@@ -106,9 +117,9 @@ class AnalysisResult(Mapping):
         return {k: self._value(k) for k in RESULT_KEYS}
 
     def classification(self) -> dict[str, Any]:
-        """``label``, ``scores``, ``weights`` and the confidence of the label (what :meth:`MorphableModel.classify` returns)."""
+        """``label``, ``scores``, ``weights`` and the confidence of the label, with ``limp_probability`` and ``asymmetry`` (what :meth:`MorphableModel.classify` returns)."""
         return {k: self._value(k) for k in ("label", "scores", "weights", "probability", "probabilities", "fit_residual",
-                                            "correspondence_cost", "fit_quality", "warnings")}
+                                            "correspondence_cost", "fit_quality", "warnings", "limp_probability", "asymmetry")}
 
     def estimates(self) -> dict[str, Any]:
         """``label``, the estimated parameters, their intervals, ``probability`` and ``warnings`` (what :meth:`MorphableModel.estimate` returns)."""

@@ -34,6 +34,9 @@ asymmetry and the scores are not available for the synthetic examples of :func:`
 LIMP_DECISION_STYLES: tuple[str, ...] = ("walk", "limp")
 """Labels :func:`limp_decision` may change (into each other); other labels are left alone."""
 
+LIMP_BANDS: tuple[str, ...] = ("change", "doubt", "symmetric")
+"""Keys of a detector's ``bands_`` (:func:`choose_limp_bands`)."""
+
 _FLOOR: float = 1e-4
 """Smallest value of a feature before its logarithm (an exactly symmetric synthetic cycle gives 0)."""
 
@@ -61,6 +64,12 @@ def limp_features(pattern: Pattern, scores: Mapping[str, float] | None = None) -
     else:
         out["score_ratio"] = float("nan")
     return out
+
+
+def _nanmean_or_zero(X: np.ndarray) -> np.ndarray:
+    """Column means over the finite entries, 0 for a column never measured."""
+    ok = np.isfinite(X)
+    return np.where(ok.any(axis=0), np.where(ok, X, 0.0).sum(axis=0) / np.maximum(ok.sum(axis=0), 1), 0.0)
 
 
 def _transform(name: str, values: np.ndarray) -> np.ndarray:
@@ -130,26 +139,16 @@ class LimpDetector:
         if t.shape != (len(X),) or t.all() or not t.any():
             raise fail("y", f"{len(X)} labels with both limps and walks", f"{t.shape[0]} labels, {int(t.sum())} limps",
                        "Give examples of both classes.")
-        mean = np.nanmean(X, axis=0)
-        mean = np.where(np.isfinite(mean), mean, 0.0)
-        Z = np.where(np.isfinite(X), X, mean)
-        scale = Z.std(axis=0)
-        scale = np.where(scale > 0, scale, 1.0)
-        Z = (Z - mean) / scale
-        w = np.where(t, 0.5 / t.mean(), 0.5 / (1 - t.mean()))  # balanced classes
-        A = np.column_stack([Z, np.ones(len(Z))])
-        beta = np.zeros(A.shape[1])
-        pen = np.full(A.shape[1], float(self.ridge))
-        pen[-1] = 0.0
-        for _ in range(100):  # Newton (IRLS) on the penalised, weighted log-likelihood
-            p = 1.0 / (1.0 + np.exp(-np.clip(A @ beta, -30, 30)))
-            g = A.T @ (w * (p - t)) + pen * beta
-            H = (A * (w * p * (1 - p))[:, None]).T @ A + np.diag(pen + 1e-9)
-            step = np.linalg.solve(H, g)
-            beta -= step
-            if np.abs(step).max() < 1e-10:
-                break
-        self.mean_, self.scale_, self.coef_, self.intercept_ = mean, scale, beta[:-1], float(beta[-1])
+        from sklearn.linear_model import LogisticRegression  # fitting only: prediction is numpy on the stored coefficients
+        from sklearn.preprocessing import StandardScaler
+
+        mean = _nanmean_or_zero(X)
+        Z = np.where(np.isfinite(X), X, mean)  # mean imputation: an unmeasured feature does not move the decision
+        scaler = StandardScaler().fit(Z)
+        lr = LogisticRegression(C=1.0 / float(self.ridge), class_weight="balanced", solver="newton-cholesky", tol=1e-10, max_iter=1000)
+        lr.fit(scaler.transform(Z), t)
+        self.mean_, self.scale_ = np.asarray(scaler.mean_, float), np.asarray(scaler.scale_, float)
+        self.coef_, self.intercept_ = np.asarray(lr.coef_[0], float), float(lr.intercept_[0])
         return self
 
     def _check_fitted(self) -> None:
@@ -175,7 +174,7 @@ class LimpDetector:
         """JSON form of the fitted detector (:meth:`from_dict` reads it)."""
         self._check_fitted()
         return {**self.get_params(), "features": list(self.features), "mean": self.mean_.tolist(), "scale": self.scale_.tolist(),
-                "coef": self.coef_.tolist(), "intercept": self.intercept_}
+                "coef": self.coef_.tolist(), "intercept": self.intercept_, "bands": getattr(self, "bands_", None)}
 
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any]) -> LimpDetector:
@@ -184,6 +183,11 @@ class LimpDetector:
         d._check()
         d.mean_, d.scale_, d.coef_ = (np.asarray(doc[k], float) for k in ("mean", "scale", "coef"))
         d.intercept_ = float(doc["intercept"])
+        n = len(d.features)
+        if any(a.shape != (n,) or not np.isfinite(a).all() for a in (d.mean_, d.scale_, d.coef_)) or not np.isfinite(d.intercept_):
+            raise fail("detector", f"finite mean, scale and coef of {n} features", [np.shape(doc[k]) for k in ("mean", "scale", "coef")])
+        bands = doc.get("bands")
+        d.bands_ = None if bands is None else {k: float(bands[k]) for k in LIMP_BANDS}
         return d
 
 
@@ -213,34 +217,109 @@ def limp_decision(result: Mapping[str, Any], pattern: Pattern, detector: LimpDet
             "changed": new != label}
 
 
-def shippable_limp_examples() -> tuple[list[Pattern], np.ndarray]:
+def shippable_limp_examples(patterns: Sequence[Pattern] | None = None) -> tuple[list[Pattern], np.ndarray]:
     """The walks and limps the built-in detector is fitted on: shippable data only.
 
     The built-in model's synthetic training set and its held-out calibration
     patterns (:func:`vision_motion.model.default_training_set`,
     :func:`~vision_motion.model.default_calibration_set`: walker population
     walks and limps, the shipped CMU and biomechZoo walks and their
-    time-warped limps).
+    time-warped limps), or the walks and limps of ``patterns``.
 
     Returns
     -------
     patterns : list of Pattern
     is_limp : ndarray of bool, shape (n,)
     """
-    from ..model import default_calibration_set, default_training_set
+    if patterns is None:
+        from ..model import default_calibration_set, default_training_set
 
-    pats = [p for p in (*default_training_set()[0], *default_calibration_set()) if p.label in LIMP_DECISION_STYLES]
+        patterns = (*default_training_set()[0], *default_calibration_set())
+    pats = [p for p in patterns if p.label in LIMP_DECISION_STYLES]
     return pats, np.array([p.label == "limp" for p in pats], bool)
 
 
-def default_limp_detector(**params: Any) -> LimpDetector:
-    """A :class:`LimpDetector` (``params`` as its constructor's) fitted on :func:`shippable_limp_examples`.
+BAND_QUANTILES: dict[str, float] = {"change": 0.99, "doubt": 0.90, "symmetric": 0.01}
+"""Where :func:`choose_limp_bands` puts the bands, as quantiles of a normal fitted to out-of-fold log-odds: ``change``
+and ``doubt`` of the real (not walker) walks (1 % of them changed into a limp, 10 % doubted), ``symmetric`` of all
+limps (1 % of them doubted as symmetric)."""
 
-    Only pattern features are available there (no model scores), so
-    ``score_ratio`` must not be among ``features``.
+LIMP_FOLDS: int = 10
+"""Folds (by subject) of the out-of-fold probabilities that :func:`default_limp_detector` chooses its bands on."""
+
+
+def choose_limp_bands(p: Any, is_limp: Any, is_real: Any) -> dict[str, float]:
+    """The decision bands of :func:`vision_motion.model.limp_adjust` from out-of-fold limp probabilities.
+
+    ``change`` (a walk label becomes limp at or above it) and ``doubt`` (a walk
+    label keeps its name, its probability at most ``1 - p``): the
+    :data:`BAND_QUANTILES` of a normal fitted to the real walks' log-odds
+    (``change`` at least 0.5, ``doubt`` at most ``change``); ``symmetric`` (a
+    limp label's probability at most ``p`` below it): the same of every
+    limp's, at most 0.5. A normal fit, not the empirical quantile, because
+    a few dozen real walks say little about their top 1 %.
+
+    Parameters
+    ----------
+    p : array_like, shape (n,)
+        Out-of-fold probabilities of a limp.
+    is_limp, is_real : array_like of bool, shape (n,)
+    """
+    from scipy.stats import norm
+
+    p = np.clip(np.asarray(p, float), 1e-9, 1 - 1e-9)
+    y, real = np.asarray(is_limp, bool), np.asarray(is_real, bool)
+    z = np.log(p) - np.log1p(-p)
+    if not (real & ~y).sum() >= 2 or not y.sum() >= 2:
+        raise fail("examples", "at least 2 real walks and 2 limps", f"{int((real & ~y).sum())} real walks, {int(y.sum())} limps",
+                   "Add real walks (the shipped calibration patterns) to the examples.")
+
+    def q(sel: np.ndarray, level: float) -> float:
+        m, sd = float(z[sel].mean()), float(z[sel].std(ddof=1))
+        return float(1.0 / (1.0 + np.exp(-(m + norm.ppf(level) * sd))))
+
+    change = max(0.5, q(real & ~y, BAND_QUANTILES["change"]))
+    return {"change": change, "doubt": min(change, q(real & ~y, BAND_QUANTILES["doubt"])),
+            "symmetric": min(0.5, q(y, BAND_QUANTILES["symmetric"]))}
+
+
+def _subject(p: Pattern) -> str:
+    return str(p.meta.get("subject", "canonical"))
+
+
+def default_limp_detector(patterns: Sequence[Pattern] | None = None, **params: Any) -> LimpDetector:
+    """A :class:`LimpDetector` (``params`` as its constructor's) fitted on :func:`shippable_limp_examples`, with its bands.
+
+    ``bands_`` (:func:`choose_limp_bands`) come from out-of-fold
+    probabilities: :data:`LIMP_FOLDS` folds of the subjects
+    (``meta["subject"]``); real patterns are those of subjects other than the
+    walker's (``population-*`` and the canonical one). Only pattern features
+    are available there (no model scores), so ``score_ratio`` must not be
+    among ``features``.
+
+    Parameters
+    ----------
+    patterns : sequence of Pattern, optional
+        The examples (their walks and limps are used); default the built-in
+        model's training and calibration patterns.
     """
     det = LimpDetector(**params)
     if "score_ratio" in det.features:
         raise fail("features", "features without score_ratio (the shippable examples carry no model scores)", list(det.features))
-    pats, y = shippable_limp_examples()
-    return det.fit([limp_features(p) for p in pats], y)
+    pats, y = shippable_limp_examples(patterns)
+    feats = [limp_features(p) for p in pats]
+    X = np.array([[f[name] for name in det.features] for f in feats], float).reshape(len(pats), len(det.features))
+    subj = np.array([_subject(p) for p in pats])
+    real = np.array([not (s.startswith("population-") or s == "canonical") for s in subj])
+    fold = {s: i % LIMP_FOLDS for i, s in enumerate(sorted(set(subj)))}
+    folds = np.array([fold[s] for s in subj])
+    oof = np.zeros(len(pats))
+    inner = LimpDetector(**params)
+    for k in range(LIMP_FOLDS):
+        m = folds == k
+        if m.any():
+            oof[m] = inner.fit(X[~m], y[~m]).predict_proba(X[m])
+    det.fit(X, y)
+    det.bands_ = choose_limp_bands(oof, y, real)
+    return det
+
