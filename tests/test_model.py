@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from vision_motion import model as mm
+from vision_motion import symmetry
 from vision_motion.containers import N_STEPS, Pattern
 from vision_motion.correspondence import correspond
 from vision_motion.errors import InputError
@@ -51,7 +52,13 @@ def test_default_model_classifies_and_estimates(default, style, seed):
     w = np.array(list(cls["weights"].values()))
     assert (w >= 0).all() and np.isclose(w.sum(), 1.0)
     est = default.estimate(pat)
-    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", *mm.INTERVAL_KEYS, "probability", "warnings"}
+    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", *mm.INTERVAL_KEYS, "probability", "warnings",
+                        "limp_probability"}
+    # the built-in limp detector (fitted on walks and limps): the walker's limp is clearly asymmetric, its walk clearly not
+    assert 0.0 <= cls["limp_probability"] <= 1.0 and set(cls["asymmetry"]) == set(symmetry.FEATURE_NAMES)
+    if style in ("walk", "limp"):
+        assert (cls["limp_probability"] > 0.9) if style == "limp" else (cls["limp_probability"] < 0.1)
+        assert not any("gait: limp probability" in w for w in cls["warnings"])
     # population members differ in body and cadence from the training walkers:
     # scripts/bench_recognition.py measures RMS 0.8-1.9 deg, max 5 deg over 120 of them
     assert abs(est["direction_deg"] - d) < 5.0
@@ -232,11 +239,13 @@ def test_cli_classify_and_estimate_pattern(run_pattern, capsys):
     assert cli.main(["classify", str(run_pattern), "--json"]) == 0
     res = _json_out(capsys)
     assert set(res) == {"label", "scores", "weights", "probability", "probabilities", "fit_residual", "correspondence_cost",
-                        "fit_quality", "warnings"} and res["label"] == "run"
+                        "fit_quality", "warnings", "limp_probability", "asymmetry"} and res["label"] == "run"
     assert np.isclose(sum(res["scores"].values()), 1.0)
     assert cli.main(["estimate", str(run_pattern), "--json"]) == 0
     est = _json_out(capsys)
-    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", *mm.INTERVAL_KEYS, "probability", "warnings"}
+    assert set(est) == {"label", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", *mm.INTERVAL_KEYS, "probability", "warnings",
+                        "limp_probability"}
+    assert est["limp_probability"] == res["limp_probability"] and 0.0 <= res["limp_probability"] <= 1.0
     assert abs(est["direction_deg"] - 15) < 4 and abs(est["elevation_deg"] + 8) < 4
     assert est["azimuth_deg"] == pytest.approx(est["direction_deg"]) and est["march_degree"] is None
     assert cli.main(["classify", str(run_pattern)]) == 0
@@ -671,7 +680,8 @@ def test_analysis_result_is_a_read_only_mapping_with_the_documented_dict(small):
     assert res["label"] == res.label == "walk" and res["scores"] == res.scores and res.get("nocad") is None
     assert small.classify(p) == {k: d[k] for k in ("label", "scores", "weights", "probability", "probabilities", "fit_residual",
                                                    "correspondence_cost", "fit_quality", "warnings", "limp_probability", "asymmetry")}
-    assert small.estimate(p) == {k: d[k] for k in ("label", *mm.ESTIMATED_PARAMS, *mm.INTERVAL_KEYS, "probability", "warnings")}
+    assert small.estimate(p) == {k: d[k] for k in ("label", *mm.ESTIMATED_PARAMS, *mm.INTERVAL_KEYS, "probability", "warnings",
+                                                   "limp_probability")}
     assert json.loads(json.dumps(d)) == d
     with pytest.raises(dataclasses.FrozenInstanceError):
         res.label = "run"

@@ -18,8 +18,9 @@ A :class:`MorphableModel` holds (paper section 5.4)
 parameters; beside them its confidence: ``probability`` and
 ``probabilities`` calibrated on held-out patterns by :meth:`MorphableModel.calibrate`,
 ``fit_residual``, ``correspondence_cost`` and ``fit_quality`` (above 1:
-outside the model's span), ``warnings``, and a 90 % ``<parameter>_interval``
-per estimate); ``classify`` and ``estimate`` return parts of it as dicts. The networks'
+outside the model's span), ``warnings``, a 90 % ``<parameter>_interval``
+per estimate, and ``limp_probability`` and ``asymmetry`` of the model's optional
+``limp_detector_``, which also decides walk or limp); ``classify`` and ``estimate`` return parts of it as dicts. The networks'
 outputs are mixed with the thresholded discrimination functions
 (:func:`vision_motion.recognition.mix_estimates`); for left/right symmetric
 styles (``mirror_styles``) each network output is averaged with the one of the
@@ -153,6 +154,13 @@ class MorphableModel(ParamsMixin):
     interval_halfwidths_ : dict of str to dict of str to float
         ``{style: {parameter: h}}``: the 90 % quantile of the networks'
         leave-one-subject-out residuals over the training examples (``groups`` of :meth:`fit`).
+    limp_detector_ : LimpDetector or None
+        Optional (set it after :meth:`fit`; absent = None): a fitted
+        :class:`vision_motion.symmetry.LimpDetector` whose probability of a limp
+        every result reports (``limp_probability``) and, with its ``bands_``,
+        turns a walk into a limp or lowers the probability of a doubtful walk
+        or limp (:func:`~vision_motion.model.limp_adjust`). The built-in model's
+        is :func:`vision_motion.symmetry.default_limp_detector`.
     calibration_ : dict or None
         The Platt coefficients of the class probability and the interval
         scales fitted by :meth:`calibrate` (None: uncalibrated, ``probability`` None).
@@ -620,8 +628,8 @@ class MorphableModel(ParamsMixin):
             threshold), ``scores`` ({class: D_k}, summing to 1), ``weights``
             ({prototype name: MSRM weight c}), and the label's confidence:
             ``probability``, ``probabilities``, ``fit_residual``,
-            ``correspondence_cost``, ``fit_quality``, ``warnings`` (see
-            :class:`AnalysisResult`).
+            ``correspondence_cost``, ``fit_quality``, ``warnings``,
+            ``limp_probability``, ``asymmetry`` (see :class:`AnalysisResult`).
         """
         return self.analyse(pattern).classification()
 
@@ -634,7 +642,7 @@ class MorphableModel(ParamsMixin):
             ``label`` and ``direction_deg``, ``azimuth_deg``, ``elevation_deg``,
             ``march_degree`` (float, or None where the model has no network for
             it or the recognised style has none), each with its 90 %
-            ``<name>_interval`` ``[lo, hi]``, and ``probability``, ``warnings``.
+            ``<name>_interval`` ``[lo, hi]``, and ``probability``, ``warnings``, ``limp_probability``.
         """
         return self.analyse(pattern).estimates()
 

@@ -122,6 +122,6 @@ class AnalysisResult(Mapping):
                                             "correspondence_cost", "fit_quality", "warnings", "limp_probability", "asymmetry")}
 
     def estimates(self) -> dict[str, Any]:
-        """``label``, the estimated parameters, their intervals, ``probability`` and ``warnings`` (what :meth:`MorphableModel.estimate` returns)."""
+        """``label``, the estimated parameters, their intervals, ``probability``, ``warnings`` and ``limp_probability`` (what :meth:`MorphableModel.estimate` returns)."""
         return {"label": self.label, **{k: getattr(self, k) for k in ESTIMATED_PARAMS},
-                **{k: self._value(k) for k in (*INTERVAL_KEYS, "probability", "warnings")}}
+                **{k: self._value(k) for k in (*INTERVAL_KEYS, "probability", "warnings", "limp_probability")}}

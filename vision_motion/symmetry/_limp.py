@@ -3,15 +3,19 @@
 The morphable model tells a limp from a walk by the shape of the whole cycle
 (``D_k``); a real limp is a walk whose two sides differ, which the prototypes
 of the synthetic walker's one limp do not span. :class:`LimpDetector` is a
-scikit-learn-style logistic regression (L2, balanced classes, standardised
-inputs, no scikit-learn needed) on :func:`limp_features`: the asymmetry
+logistic regression (L2, balanced classes, mean-imputed standardised inputs)
+fitted by scikit-learn and applied in numpy from its stored coefficients (the
+analysis never imports scikit-learn) on :func:`limp_features`: the asymmetry
 features of :func:`~vision_motion.symmetry.pattern_asymmetry`, the asymmetry
 of the raw tracks recorded before the symmetric rebuild
 (``meta["symmetry_check"]["asymmetry"]``) and ``log(D_limp / D_walk)``, each
 taken as a logarithm. A feature that could not be measured (its markers were
 rebuilt) is set to the training mean, so it does not move the decision.
 :func:`limp_decision` applies a fitted detector to a result the model read as
-a walk or a limp. Which features and how well: ``scripts/eval_limp.py``.
+a walk or a limp at its ``threshold``; :func:`default_limp_detector` also
+chooses the bands (:func:`choose_limp_bands`) with which a model holding it
+decides (:func:`vision_motion.model.limp_adjust`). Which features and how well:
+``scripts/eval_limp.py``.
 """
 from __future__ import annotations
 
@@ -97,12 +101,18 @@ class LimpDetector:
         Standardisation of the transformed features (training mean and SD).
     coef_ : ndarray, shape (n_features,)
     intercept_ : float
+        Of :class:`sklearn.linear_model.LogisticRegression` (``C = 1 / ridge``,
+        ``class_weight="balanced"``) on the standardised inputs.
+    bands_ : dict of str to float or None
+        Set by :func:`default_limp_detector` (:func:`choose_limp_bands`): how a
+        model holding the detector decides; None: it only reports.
     """
 
     def __init__(self, *, features: Sequence[str] = DEFAULT_FEATURES, ridge: float = 1.0, threshold: float = 0.5) -> None:
         self.features = tuple(features)
         self.ridge = ridge
         self.threshold = threshold
+        self.bands_: dict[str, float] | None = None
 
     def get_params(self, deep: bool = True) -> dict[str, Any]:
         """The constructor's keyword arguments."""
@@ -149,6 +159,7 @@ class LimpDetector:
         lr.fit(scaler.transform(Z), t)
         self.mean_, self.scale_ = np.asarray(scaler.mean_, float), np.asarray(scaler.scale_, float)
         self.coef_, self.intercept_ = np.asarray(lr.coef_[0], float), float(lr.intercept_[0])
+        self.bands_ = None  # chosen for a fit (default_limp_detector), not kept across one
         return self
 
     def _check_fitted(self) -> None:
