@@ -199,7 +199,7 @@ CACHE_ENV: str = "VISION_MOTION_CACHE_DIR"
 """Environment variable naming the cache folder; ``off`` (or empty) disables the disk cache."""
 
 _MODEL_SOURCES: tuple[str, ...] = ("walker", "camera", "containers", "markers", "correspondence", "_correspondence_kernel",
-                                   "weights", "recognition", "model")
+                                   "weights", "recognition", "model", "symmetry")
 """Modules whose code shapes the built-in model: the source of each (every file of a subpackage) is part of the cache key
 (with the shipped real patterns, :data:`CALIBRATION_DATA` and :data:`REAL_TRAINING_DATA`).
 A name that is no longer a module (moved into one of the hashed subpackages) is skipped."""
@@ -337,7 +337,11 @@ def _load_or_build(exclude: frozenset[str]) -> MorphableModel:
             return model
     pats, proto = default_training_set(exclude_subjects=exclude)
     model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto, groups=training_groups(pats))
-    model.calibrate(default_calibration_set(exclude_subjects=exclude))
+    cal = default_calibration_set(exclude_subjects=exclude)
+    model.calibrate(cal)
+    from ..symmetry import default_limp_detector  # fitted on the same shippable patterns, never on evaluation data
+
+    model.limp_detector_ = default_limp_detector([*pats, *cal])
     if folder is not None:
         _write_cache(model, folder)
     return model
