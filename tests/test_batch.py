@@ -340,7 +340,7 @@ FULL = {
     "file": "a/clip.mp4", "label": "walk", "scores": {"walk": 0.9, "run": 0.1}, "weights": {"w0": 1.0},
     "direction_deg": 12.5, "azimuth_deg": 12.5, "elevation_deg": None, "march_degree": 0.0,
     "probability": 0.97, "probabilities": {"walk": 0.97, "run": 0.03}, "fit_residual": 0.2, "correspondence_cost": 0.1,
-    "fit_quality": 0.45, "warnings": ["outside the model's span, \"quoted\""],
+    "fit_quality": 0.45, "limp_probability": 0.125, "warnings": ["outside the model's span, \"quoted\""],
     "direction_deg_interval": [9.25, 15.75], "azimuth_deg_interval": [9.25, 15.75], "elevation_deg_interval": None,
     "march_degree_interval": [-0.1, 0.125], "period_s": 1.1, "seconds": 0.5,
     "quality": {"frames_decoded": 120, "frames_used": 100, "subject_span": [10, 110], "trimmed": [10, 10],
@@ -363,7 +363,7 @@ def test_format_row_writes_every_confidence_and_quality_column():
 
     row = next(csv.DictReader(io.StringIO(",".join(batch.COLUMNS) + "\n" + batch.format_row(FULL))))
     assert tuple(row) == batch.COLUMNS and batch.COLUMNS[:len(batch.V1_COLUMNS)] == batch.V1_COLUMNS
-    assert (row["probability"], row["fit_quality"]) == ("0.97", "0.45")
+    assert (row["probability"], row["fit_quality"], row["limp_probability"]) == ("0.97", "0.45", "0.125")
     assert (row["direction_deg_lo"], row["direction_deg_hi"], row["march_degree_lo"], row["march_degree_hi"]) == ("9.25", "15.75", "-0.1", "0.125")
     assert row["elevation_deg"] == row["elevation_deg_lo"] == row["elevation_deg_hi"] == ""
     warnings = json.loads(row["warnings"])

@@ -48,12 +48,12 @@ CSV_VERSION: int = 2
 """Format of the results CSV this version writes (the ``csv_version`` column of each row)."""
 
 COLUMNS: tuple[str, ...] = (
-    *V1_COLUMNS, "probability", "fit_quality", *(f"{k}_{end}" for k in _ESTIMATES for end in ("lo", "hi")),
+    *V1_COLUMNS, "probability", "fit_quality", "limp_probability", *(f"{k}_{end}" for k in _ESTIMATES for end in ("lo", "hi")),
     "n_warnings", "warnings", "quality_poor", "quality_cause", "frames_used", "frames_decoded", "min_visible_fraction",
     "csv_version",
 )
 """Columns of the results CSV, in order: :data:`V1_COLUMNS`, then the confidence (``probability``, ``fit_quality``,
-the bounds ``<param>_lo``, ``<param>_hi`` of each 90 % ``<param>_interval``), ``n_warnings`` and ``warnings`` (a
+``limp_probability``: the asymmetric-gait detector's, the bounds ``<param>_lo``, ``<param>_hi`` of each 90 % ``<param>_interval``), ``n_warnings`` and ``warnings`` (a
 JSON list: the model's warnings, then the quality report's), the quality report (``quality_poor`` true/false,
 ``quality_cause``, ``frames_used``, ``frames_decoded``, ``min_visible_fraction``: the least visible marker's share of
 the frames used) and ``csv_version``. Empty where a value does not apply (an error row; a pattern file has no
@@ -175,7 +175,7 @@ def format_row(result: dict[str, Any]) -> str:
         "scores": json.dumps(scores, sort_keys=True) if scores else "",
         "csv_version": CSV_VERSION,
     }
-    for key in (*_ESTIMATES, "period_s", "seconds", "probability", "fit_quality"):
+    for key in (*_ESTIMATES, "period_s", "seconds", "probability", "fit_quality", "limp_probability"):
         row[key] = _number(result.get(key))
     for key in _ESTIMATES:
         bounds = result.get(f"{key}_interval")
