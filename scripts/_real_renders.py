@@ -33,13 +33,9 @@ EVALUATION_ONLY = ("bandai", "ucalgary")
 
 def _sources() -> list[dict]:
     """Every real clip: path, source, subject, label."""
-    out = []
-    for p in sorted((SHARED / "mocap" / "cmu-amc" / "07").glob("*.amc")):
-        out.append({"path": p, "source": "cmu", "subject": "cmu07", "label": "walk"})
-    for p in sorted((SHARED / "mocap" / "cmu-amc" / "09").glob("*.amc")):
-        out.append({"path": p, "source": "cmu", "subject": "cmu09", "label": "run"})
-    for p in sorted((SHARED / "gait" / "biomechzoo").glob("*_Straight_*.c3d")):
-        out.append({"path": p, "source": "biomechzoo", "subject": p.name.split("_")[0], "label": "walk"})
+    from vision_motion import evaluation as ev
+
+    out = ev.shippable_clips(SHARED)
     for sub in ("walk", "run"):
         for p in sorted((SHARED / "mocap" / sub).glob("*.bvh")):
             out.append({"path": p, "source": "bandai", "subject": p.name.split("_")[0] + "_" + p.name.split("_")[2], "label": sub})

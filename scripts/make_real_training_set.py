@@ -44,15 +44,10 @@ changes: joint centres reduced to 12 markers, turned, rendered, tracked, normali
 
 
 def real_clips(shared: Path) -> list[dict]:
-    """The shippable clips: path, source, subject, label."""
-    out = []
-    for p in sorted((shared / "mocap" / "cmu-amc" / "07").glob("*.amc")):
-        out.append({"path": p, "source": "cmu", "subject": "cmu07", "label": "walk"})
-    for p in sorted((shared / "mocap" / "cmu-amc" / "09").glob("*.amc")):
-        out.append({"path": p, "source": "cmu", "subject": "cmu09", "label": "run"})
-    for p in sorted((shared / "gait" / "biomechzoo").glob("*_Straight_*.c3d")):
-        out.append({"path": p, "source": "biomechzoo", "subject": p.name.split("_")[0].upper(), "label": "walk"})
-    return out
+    """The shippable clips: path, source, subject, label (``vision_motion.evaluation.shippable_clips``)."""
+    from vision_motion import evaluation as ev
+
+    return ev.shippable_clips(shared)
 
 
 def prepared_motion(path: Path, fps: float = 30.0, max_seconds: float = 4.0):

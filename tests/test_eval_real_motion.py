@@ -19,6 +19,7 @@ from vision_motion.evaluation import (
     limp_motion,
     real_motion_args,
     real_motion_items,
+    shippable_clips,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,3 +99,14 @@ def test_heading_floor_recovers_per_clip_lines_and_removes_per_direction_errors(
     assert flat["rms_deg"] > 3.0
     assert flat["per_direction_bias_removed_rms_deg"] == pytest.approx(0.0, abs=1e-9)
     assert flat["affine_recalibration_loo_rms_deg"] == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.skipif(not (MOCAP.parent / "gait" / "biomechzoo").is_dir(), reason="shared gait data not found")
+def test_shippable_clips_list_only_the_licensed_sources():
+    clips = shippable_clips(MOCAP.parent)
+    assert {c["source"] for c in clips} == {"cmu", "biomechzoo"}
+    assert all(c["path"].is_file() for c in clips)
+    assert {c["subject"] for c in clips if c["source"] == "cmu"} == {"cmu07", "cmu09"}
+    assert all(c["label"] == ("run" if c["subject"] == "cmu09" else "walk") for c in clips)
+    assert all(c["subject"] == c["path"].name.split("_")[0].upper() for c in clips if c["source"] == "biomechzoo")
+    assert shippable_clips(MOCAP.parent / "absent") == []

@@ -46,6 +46,7 @@ from ._generalisation import (
 )
 from ._paper import PAPER_STYLES, PAPER_VIEWS, clip_pattern, paper_model, paper_prototypes, paper_test_patterns, paper_view_grid
 from ._real_motion import (
+    shippable_clips,
     REAL_CLASSES,
     REAL_CREDITS,
     REAL_MORPH_CLIPS,
@@ -67,6 +68,7 @@ from ._real_motion import (
 from ._report import pyplot, report_parser, save_figure, write_report_json
 
 __all__ = [
+    "shippable_clips",
     "PAPER_STYLES",
     "PAPER_VIEWS",
     "REAL_CLASSES",

@@ -33,6 +33,22 @@ OTHER_SKIP = ("walk-back",)  # walking backwards is not a heading test
 # --------------------------------------------------------------------------- settings and renderings
 
 
+def shippable_clips(shared: Path) -> list[dict]:
+    """The real clips whose licences allow shipping what is derived from them: path, source, subject, label.
+
+    CMU subject 07 walks and 09 run (ASF/AMC) and the biomechZoo straight walks (C3D) under ``shared``
+    (``../shared``); credits in :data:`REAL_CREDITS`.
+    """
+    shared = Path(shared)
+    out = [{"path": p, "source": "cmu", "subject": "cmu07", "label": "walk"}
+           for p in sorted((shared / "mocap" / "cmu-amc" / "07").glob("*.amc"))]
+    out += [{"path": p, "source": "cmu", "subject": "cmu09", "label": "run"}
+            for p in sorted((shared / "mocap" / "cmu-amc" / "09").glob("*.amc"))]
+    out += [{"path": p, "source": "biomechzoo", "subject": p.name.split("_")[0].upper(), "label": "walk"}
+            for p in sorted((shared / "gait" / "biomechzoo").glob("*_Straight_*.c3d"))]
+    return out
+
+
 def real_motion_items(args: argparse.Namespace) -> list[dict]:
     """Every rendering of the evaluation.
 
