@@ -83,6 +83,27 @@ def add_max_cycles_argument(p: argparse.ArgumentParser) -> None:
                    help="most gait cycles of a clip analysed (default 8; 0 = all; bounds the time of long clips)")
 
 
+def add_analysis_arguments(p: argparse.ArgumentParser, json_keys: str) -> None:
+    """The arguments of ``analyse``, ``classify`` and ``estimate``: the input, ``--model``, ``--max-cycles``, the tracker
+    options and ``--json`` (whose help lists ``json_keys``, then the ``quality`` report every one of them ends with)."""
+    p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
+    add_model_argument(p)
+    add_max_cycles_argument(p)
+    add_tracker_arguments(p)
+    p.add_argument("--json", action="store_true",
+                   help=f"print {json_keys} as JSON, ending with \"quality\" (the tracks' quality report, null for a .pattern.npz)")
+
+
+def print_result(args: argparse.Namespace, res: Mapping[str, Any], quality: dict[str, Any] | None, text: str) -> int:
+    """Print a result of :func:`analyse_input`: with ``--json`` its keys, then ``quality``; else ``text``. Returns 0."""
+    import json
+
+    from .._io import to_jsonable
+
+    print(json.dumps(to_jsonable({**res, "quality": quality}), indent=2) if args.json else text)
+    return 0
+
+
 def analyse_input(args: argparse.Namespace) -> tuple[Any, dict[str, Any] | None]:
     """The one pass of ``analyse``, ``classify`` and ``estimate``: model, pattern, then its AnalysisResult.
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._common import add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input, format_field, format_quality
+from ._common import add_analysis_arguments, analyse_input, format_field, format_quality, print_result
 
 HELP = "classify a clip (.mp4), tracks or pattern and estimate its parameters in one pass"
 DESCRIPTION = (
@@ -15,14 +15,7 @@ DESCRIPTION = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
-    add_model_argument(p)
-    add_max_cycles_argument(p)
-    add_tracker_arguments(p)
-    p.add_argument("--json", action="store_true",
-                   help='print {"label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", '
-                        '"march_degree", ..., "quality"} as JSON ("quality": the tracks\' quality report, null for a '
-                        'pattern file)')
+    add_analysis_arguments(p, '{"label", "scores", "weights", "direction_deg", "azimuth_deg", "elevation_deg", "march_degree", ...}')
 
 
 def format_result(res: dict[str, Any], top: int = 5, quality: dict[str, Any] | None = None) -> str:
@@ -42,11 +35,6 @@ def format_result(res: dict[str, Any], top: int = 5, quality: dict[str, Any] | N
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
-
-    from .._io import to_jsonable
-
     result, quality = analyse_input(args)
     res = result.to_dict()
-    print(json.dumps(to_jsonable({**res, "quality": quality}), indent=2) if args.json else format_result(res, quality=quality))
-    return 0
+    return print_result(args, res, quality, format_result(res, quality=quality))

@@ -4,10 +4,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-# add_model_argument, load_model_arg and load_input_pattern live in _common; they stay importable from here
-# for command modules that still import them from classify (cli/morph.py, cli/render.py)
-from ._common import (add_max_cycles_argument, add_model_argument, add_tracker_arguments, analyse_input, format_quality,
-                      load_input_pattern, load_model_arg, progress_enabled)
+from ._common import add_analysis_arguments, analyse_input, format_quality, print_result
 
 HELP = "classify the locomotion style of a clip (.mp4), tracks (.tracks.npz) or pattern (.pattern.npz)"
 DESCRIPTION = (
@@ -18,12 +15,8 @@ DESCRIPTION = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("input", metavar="INPUT", help="a marker video, a .tracks.npz or a .pattern.npz")
-    add_model_argument(p)
-    add_max_cycles_argument(p)
-    add_tracker_arguments(p)
-    p.add_argument("--json", action="store_true", help='print {"label", "scores", "weights", "probability", "probabilities", "fit_residual", '
-                   '"correspondence_cost", "fit_quality", "warnings"} as JSON, with "quality" (the tracks\' quality report, null for a .pattern.npz)')
+    add_analysis_arguments(p, '{"label", "scores", "weights", "probability", "probabilities", "fit_residual", "correspondence_cost", '
+                              '"fit_quality", "warnings", "limp_probability", "asymmetry"}')
 
 
 def format_scores(res: dict[str, Any], top: int = 5, quality: dict[str, Any] | None = None) -> str:
@@ -44,11 +37,6 @@ def format_scores(res: dict[str, Any], top: int = 5, quality: dict[str, Any] | N
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
-
-    from .._io import to_jsonable
-
     result, quality = analyse_input(args)
     res = result.classification()  # the classification part of the one pass (cli/analyse.py)
-    print(json.dumps(to_jsonable({**res, "quality": quality}), indent=2) if args.json else format_scores(res, quality=quality))
-    return 0
+    return print_result(args, res, quality, format_scores(res, quality=quality))
