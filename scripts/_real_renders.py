@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 from pathlib import Path
 
@@ -84,8 +83,7 @@ def render_track(it: dict, cache: Path) -> dict:
             motion = motion.replace(joints3d=np.asarray(motion.joints3d)[::step], fps=motion.fps / step)
             info["decimated_by"] = step
         if it["kind"] == "warped_limp":
-            sys.path.insert(0, str(Path(__file__).resolve().parent))
-            from eval_real_motion import limp_motion
+            from vision_motion.evaluation import limp_motion
 
             motion, li = limp_motion(motion, argparse.Namespace(elevation=0.0, size=(640, 480), noise=0.0, seed=0))
             info.update(li)

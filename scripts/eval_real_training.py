@@ -35,7 +35,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 SHIPPABLE = ("cmu", "biomechzoo")
 VARIANTS = ("synthetic", "projected", "tracked", "projected+tracked", "projected+prototypes", "tracked-no-cmu07", "shipped")
 GROUPS = {

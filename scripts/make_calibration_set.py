@@ -23,7 +23,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 SHIPPABLE = ("cmu", "biomechzoo")
 NOTICE = """# Real calibration patterns (vision_motion/model/data/calibration_real.npz)
 
@@ -100,9 +99,10 @@ def main(argv=None) -> int:
         write(a.all_out, collect(a.cache, SHIPPABLE + ("bandai", "ucalgary")), np.float64)
     pats = collect(a.cache, SHIPPABLE)
     write(a.out, pats)
-    from make_real_training_set import NOTICE_ENTRY
-
-    (a.out.parent / "NOTICE.md").write_text(NOTICE + NOTICE_ENTRY)  # the training file's credit (same sources) kept
+    notice = a.out.parent / "NOTICE.md"
+    old = notice.read_text() if notice.is_file() else ""
+    others = old[old.find("\n# ") + 1:] if "\n# " in old else ""  # the other files' credits (make_real_training_set.py) kept
+    notice.write_text(NOTICE + ("\n" + others if others else ""))
     return 0
 
 
