@@ -486,3 +486,18 @@ def test_track_cli_eye_level_side_view_reconstructs_far_shoulder(tmp_path):
     truth = np.load(tmp_path / "side.truth.npz")["points2d"]
     err = np.linalg.norm(traj.points[:, ls] - truth[:, ls], axis=-1)
     assert np.sqrt((err**2).mean()) < 3.0  # px, at 320x240
+
+
+def test_load_kernels_names_every_kernel_the_tracker_calls():
+    """KERNELS (what batch.warm_up loads before forking) lists every compiled function the tracking code calls."""
+    import re
+    from pathlib import Path
+
+    from vision_motion._compiled import compiled
+    from vision_motion.tracking import detect
+
+    src = "".join(p.read_text() for p in Path(detect.__file__).parent.glob("*.py"))
+    called = set(re.findall(r'_kernel\("(\w+)"\)', src))
+    assert called and called == set(detect.KERNELS)
+    detect.load_kernels()
+    assert all(callable(compiled("tracking._kernel", name)) for name in detect.KERNELS)

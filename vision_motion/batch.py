@@ -367,15 +367,14 @@ def warm_up(model_dir: str | None) -> None:
     """
     from threadpoolctl import threadpool_limits
 
-    from ._compiled import compiled
     from .pipeline import analyse  # noqa: F401 - the stage modules a clip imports
+    from .tracking import load_kernels
 
     try:
         with threadpool_limits(limits=1):
             model = _model(model_dir)
             model.analyse(model.prototype_points_[0])
-        for name in ("measure_windows", "coarse_peaks", "judge_and_update"):
-            compiled("tracking._kernel", name)
+        load_kernels()
     except Exception as exc:  # noqa: BLE001 - the warm start is an optimisation; each clip still reports its own error
         log.debug("warm-up failed (%s: %s); workers start cold", type(exc).__name__, exc)
 

@@ -216,9 +216,19 @@ class WindowResult:
     clipped: np.ndarray
 
 
+KERNELS: tuple[str, ...] = ("measure_windows", "coarse_peaks", "judge_and_update")
+"""The compiled functions of :mod:`vision_motion.tracking._kernel` that tracking uses (:func:`load_kernels`)."""
+
+
 def _kernel(name: str) -> Any:
     """The compiled function ``name`` of :mod:`vision_motion.tracking._kernel` (numba, loaded on first use)."""
     return compiled("tracking._kernel", name)
+
+
+def load_kernels() -> None:
+    """Load (from numba's cache, or compile) every kernel of :data:`KERNELS` now, e.g. before forking workers."""
+    for name in KERNELS:
+        _kernel(name)
 
 
 def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel,
@@ -386,6 +396,8 @@ def detect_full_frame(frame: np.ndarray, markers: np.ndarray | list[int], model:
 
 __all__ = [
     "HUE_TOL_DEG",
+    "KERNELS",
+    "load_kernels",
     "ColorModel",
     "estimate_color_model",
     "WindowResult",
