@@ -134,3 +134,77 @@ def test_symmetry_doubt_turns_into_a_warning_and_caps_a_symmetric_label(small):
     doubted = m.analyse(p.replace(meta={**p.meta, _calibrate.SYMMETRY_KEY: plain}))
     assert free.probability > 0.5 and doubted.probability == pytest.approx(_calibrate.SYMMETRY_DOUBT_PROBABILITY)
     assert sum(doubted.probabilities.values()) == pytest.approx(1.0) and doubted.label == free.label and doubted.warnings
+
+
+MARCH_CLASSES = ["limp", "march", "run", "walk"]
+
+
+def test_march_adjust_turns_a_march_below_its_trained_degrees_into_a_walk():
+    from scipy.stats import norm
+
+    P = np.array([0.01, 0.9, 0.02, 0.07])
+    lab, Q, why = cf.march_adjust("march", P, MARCH_CLASSES, 0.06, [0.015, 0.105], 0.25)
+    s = norm.cdf((0.06 - 0.25) / (0.045 / norm.ppf(0.95)))  # the interval as a Gaussian's central 90 %
+    assert lab == "walk" and "0.25, the lowest degree the march class was trained on" in why and "label changed to walk" in why
+    assert Q[3] == pytest.approx(0.07 + 0.9 * (1 - s)) and Q[1] == pytest.approx(0.9 * s) and Q.sum() == pytest.approx(1.0)
+    assert Q[[0, 2]].tolist() == [0.01, 0.02] and P[1] == 0.9  # the others untouched, the input not changed
+    assert cf.march_span_share(0.25, [0.2, 0.3], 0.25) == pytest.approx(0.5)
+    assert cf.march_adjust("march", None, MARCH_CLASSES, 0.06, [0.015, 0.105], 0.25)[:2] == ("walk", None)
+
+
+def test_march_adjust_only_warns_when_the_interval_reaches_the_trained_degrees_and_leaves_the_rest_alone():
+    P = np.array([0.01, 0.9, 0.02, 0.07])
+    lab, Q, why = cf.march_adjust("march", P, MARCH_CLASSES, 0.22, [0.175, 0.265], 0.25)
+    assert lab == "march" and Q is P and "0.22 below 0.25" in why and "reaches 0.27" in why
+    for args in (("march", 0.3, [0.25, 0.35], 0.25), ("march", 0.06, [0.015, 0.105], None), ("march", 0.06, None, 0.25),
+                 ("march", None, None, 0.25), ("walk", 0.06, [0.015, 0.105], 0.25), ("run", 0.06, [0.015, 0.105], 0.25)):
+        lab, Q, why = cf.march_adjust(args[0], P, MARCH_CLASSES, *args[1:])
+        assert (lab, why) == (args[0], None) and Q is P
+    assert cf.march_adjust("march", P[:3], ["limp", "march", "run"], 0.06, [0.015, 0.105], 0.25)[0] == "march"  # no walk class
+
+
+@pytest.fixture(scope="module")
+def walk_march():
+    """Walk and march (degrees 0.5, 1) prototypes at three views; march examples at degrees 0.25..1, population members (own groups)."""
+    pats, proto, groups = [], [], []
+    for d in (-20.0, 0.0, 20.0):
+        pats.append(walker_pattern("walk", azimuth=d).replace(params={"direction_deg": d}))
+        pats += [walker_pattern("march", azimuth=d, march_degree=m).replace(params={"direction_deg": d, "march_degree": m}) for m in (0.5, 1.0)]
+        proto += [True] * 3
+        groups += ["canonical"] * 3
+        for m in (0.25, 0.75):
+            pats.append(walker_pattern("march", azimuth=d, march_degree=m).replace(params={"direction_deg": d, "march_degree": m}))
+            proto.append(False)
+            groups.append("canonical")
+    for k, (d, m) in enumerate(((-15.0, 0.3), (-5.0, 0.6), (5.0, 0.9), (15.0, 0.45))):
+        pats.append(walker_pattern("march", azimuth=d, march_degree=m, random_state=60 + k).replace(params={"direction_deg": d, "march_degree": m}))
+        pats.append(walker_pattern("walk", azimuth=d, random_state=60 + k).replace(params={"direction_deg": d}))
+        proto += [False, False]
+        groups += [f"seed{60 + k}"] * 2
+    return mm.MorphableModel().fit(pats, prototypes=np.array(proto), groups=groups)
+
+
+def test_a_march_whose_interval_lies_below_the_trained_degrees_reads_as_walk(walk_march):
+    import copy
+
+    assert walk_march.trained_ranges_ == cf.trained_ranges(walk_march.networks_)
+    assert walk_march.trained_ranges_["march"]["march_degree"] == [0.25, 1.0]  # the march training patterns' degrees
+    assert "march_degree" not in walk_march.trained_ranges_["walk"] and walk_march.trained_ranges_["walk"]["direction_deg"] == [-20.0, 20.0]
+    pats = [walker_pattern("march", azimuth=10.0, march_degree=0.7, random_state=5), walker_pattern("walk", azimuth=10.0, random_state=5)]
+    march, walk = walk_march.analyse_batch(pats)
+    assert (march.label, walk.label) == ("march", "walk")
+    assert not any("march class" in w for w in march.warnings + walk.warnings)
+    lo, hi = march.march_degree_interval
+    assert 0.25 < lo < march.march_degree < hi
+    # the same model trained (as declared) on marches of degree above this one's whole interval: the march is a walk
+    m = copy.deepcopy(walk_march)
+    m.trained_ranges_ = {**m.trained_ranges_, "march": {**m.trained_ranges_["march"], "march_degree": [hi + 0.05, 1.0]}}
+    moved, walk2 = m.analyse_batch(pats)
+    assert moved.label == "walk" and moved.warnings[:-1] == march.warnings and "label changed to walk" in moved.warnings[-1]
+    assert moved.scores == march.scores and moved.march_degree == march.march_degree  # the estimates stay the march networks'
+    assert moved.march_degree_interval == march.march_degree_interval and moved.direction_deg_interval == march.direction_deg_interval
+    assert walk2 == walk
+    # only the estimate below: a warning, the label kept
+    m.trained_ranges_ = {**m.trained_ranges_, "march": {"march_degree": [0.5 * (march.march_degree + hi), 1.0]}}
+    kept = m.analyse_batch(pats[:1])[0]
+    assert kept.label == "march" and kept.warnings[:-1] == march.warnings and "a slight march, or a walk" in kept.warnings[-1]

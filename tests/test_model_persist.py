@@ -136,3 +136,28 @@ def test_a_damaged_default_model_cache_is_rebuilt_with_a_warning(tmp_path, monke
         assert not [p for p in folder.parent.iterdir() if p.name.startswith(".")]
     finally:
         M.default_model.cache_clear()
+
+
+def test_trained_ranges_round_trip_and_old_folders_take_them_from_the_networks(tmp_path, small):
+    path = small.save(tmp_path / "m")
+    h = json.loads((path / "model.json").read_text())
+    assert h["trained_ranges"] == small.trained_ranges_ == {s: {"direction_deg": [-30.0, 30.0], "elevation_deg": [-10.0, 10.0]}
+                                                             for s in ("run", "walk")}
+    assert mm.load_model(path).trained_ranges_ == small.trained_ranges_
+    del h["trained_ranges"]  # a folder written before them
+    (path / "model.json").write_text(json.dumps(h))
+    assert mm.load_model(path).trained_ranges_ == small.trained_ranges_
+
+
+@pytest.mark.parametrize("ranges, match", [
+    ({"swim": {"direction_deg": [0.0, 1.0]}}, "trained range of unknown style 'swim'"),
+    ({"walk": {"direction_deg": [1.0, 0.0]}}, r"trained range walk/direction_deg \[1.0, 0.0\]"),
+    ({"walk": {"speed": [0.0, 1.0]}}, r"trained range walk/speed"),
+])
+def test_load_refuses_broken_trained_ranges(tmp_path, small, ranges, match):
+    path = small.save(tmp_path / "m")
+    h = json.loads((path / "model.json").read_text())
+    h["trained_ranges"] = ranges
+    (path / "model.json").write_text(json.dumps(h))
+    with pytest.raises(InputError, match=r"a consistent model folder, got .*\(ValueError: " + match):
+        mm.load_model(path)

@@ -75,7 +75,7 @@ from ._core import (
     style_ls_operator,
 )
 from ._persist import JSON_NAME, MODEL_FORMAT, MODEL_SCHEMA_VERSION, NPZ_NAME, load_model, save_model
-from ._confidence import INTERVAL_LEVEL, SPAN_QUANTILE, cap_probability, expected_calibration_error, limp_adjust
+from ._confidence import INTERVAL_LEVEL, SPAN_QUANTILE, cap_probability, expected_calibration_error, limp_adjust, march_adjust
 from ._result import CONFIDENCE_KEYS, ESTIMATED_PARAMS, INTERVAL_KEYS, RESULT_KEYS, STABLE_KEYS, AnalysisResult
 
 __all__ = [
@@ -128,6 +128,7 @@ __all__ = [
     "field_rows",
     "fit_cadence",
     "limp_adjust",
+    "march_adjust",
     "load_model",
     "load_patterns",
     "mirror_body",

@@ -13,8 +13,8 @@ import numpy as np
 
 from .._log import get_logger
 from ..symmetry import ASYMMETRY_THRESHOLD, SYMMETRY_CHECK_KEY
-from ._confidence import (FEATURES, class_probabilities, fit_interval_scale, fit_platt, fit_quality, interval_halfwidth,
-                          platt_features, span_thresholds)
+from ._confidence import (FEATURES, MARCH_PARAM, MARCH_STYLE, class_probabilities, fit_interval_scale, fit_platt, fit_quality,
+                          interval_halfwidth, march_adjust, platt_features, span_thresholds)
 from ._result import ESTIMATED_PARAMS
 
 log = get_logger(__name__)
@@ -180,6 +180,36 @@ def intervals(model: Any, est: Mapping[str, float | None], label: str, quality: 
         half = None if v is None else interval_halfwidth(unscaled_halfwidth(model, label, name), quality, float(s_), float(g_))
         out[f"{name}_interval"] = None if half is None else [float(v - half), float(v + half)]
     return out
+
+
+def lowest_march_degree(model: Any) -> float | None:
+    """The lowest :data:`~vision_motion.model._confidence.MARCH_PARAM` the march class was trained on (``trained_ranges_``; None without it)."""
+    rng = (getattr(model, "trained_ranges_", None) or {}).get(MARCH_STYLE, {}).get(MARCH_PARAM)
+    return None if rng is None else float(rng[0])
+
+
+def march_decisions(model: Any, labels: list[str], conf: dict[str, Any], classes: Sequence[str],
+                    estimates: Sequence[Mapping[str, float | None]]) -> set[int]:
+    """Apply :func:`~vision_motion.model._confidence.march_adjust` to every march: changes ``labels``, ``conf["P"]`` and
+    ``conf["warnings"]`` in place; returns the rows relabelled (their estimates and intervals stay the march networks')."""
+    lowest = lowest_march_degree(model)
+    changed: set[int] = set()
+    if lowest is None:
+        return changed
+    for i, lab in enumerate(labels):
+        if lab != MARCH_STYLE:
+            continue
+        degree = estimates[i].get(MARCH_PARAM)
+        iv = intervals(model, estimates[i], lab, float(conf["quality"][i])).get(f"{MARCH_PARAM}_interval")
+        P = None if conf["P"] is None else conf["P"][i]
+        labels[i], P, why = march_adjust(lab, P, classes, degree, iv, lowest)
+        if P is not None:
+            conf["P"][i] = P
+        if why is not None:
+            conf["warnings"][i] = (*conf["warnings"][i], why)
+        if labels[i] != lab:
+            changed.add(i)
+    return changed
 
 
 def calibrate(model: Any, pats: list, points: np.ndarray, labels: Sequence[str], params: Sequence[Mapping[str, float]],

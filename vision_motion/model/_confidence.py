@@ -23,6 +23,10 @@ wrong. Three figures, each fitted on data the model was not built from:
   parameter ``p`` over the training population (:func:`loso_halfwidths`) and
   ``s_p``, ``g`` fitted on held-out patterns so that the intervals cover the
   truth at the nominal level (:func:`fit_interval_scale`).
+
+Two decisions on a result use them: the walk/limp decision of the limp
+detector (:func:`limp_adjust`) and the march/walk decision of the march
+degree (:func:`march_adjust`).
 """
 from __future__ import annotations
 
@@ -307,3 +311,84 @@ def limp_adjust(label: str, P: np.ndarray | None, classes: Sequence[str], p: flo
         return label, None if P is None else cap_probability(P, lm, cap, favour=w), SYMMETRIC_LIMP_WARNING.format(
             p=p, t=bands["symmetric"], cap=cap)
     return label, P, None
+
+
+MARCH_STYLE: str = "march"
+"""The style whose networks estimate :data:`MARCH_PARAM` (the walker's march, :mod:`vision_motion.walker`)."""
+
+WALK_STYLE: str = "walk"
+"""The style at degree 0 of the march continuum (the walker's walk anchor)."""
+
+MARCH_PARAM: str = "march_degree"
+"""The parameter of the march continuum."""
+
+MARCH_BELOW_SPAN_WARNING = ("march degree {m:.2f} (90 % interval {lo:.2f}..{hi:.2f}) below {low:.2f}, the lowest degree the march "
+                            "class was trained on; marching continues to walking at degree 0: label changed to walk")
+MARCH_LOW_WARNING = ("march degree {m:.2f} below {low:.2f}, the lowest degree the march class was trained on (its 90 % interval "
+                     "reaches {hi:.2f}): a slight march, or a walk")
+
+
+def trained_ranges(networks: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, list[float]]]:
+    """``{style: {param: [lo, hi]}}``: the range of the training targets of each parameter network (its ``y_``).
+
+    The networks learn from every training pattern of the style with the
+    parameter, so these are the values the model was trained on.
+    """
+    return {k: {name: [float(np.min(net.y_)), float(np.max(net.y_))] for name, net in nets.items()} for k, nets in networks.items()}
+
+
+def march_span_share(degree: float, interval: Sequence[float], lowest: float, level: float = INTERVAL_LEVEL) -> float:
+    """Probability that the true degree is at least ``lowest``: the ``level`` interval read as a Gaussian's central interval."""
+    from scipy.stats import norm
+
+    sd = (float(interval[1]) - float(interval[0])) / (2.0 * float(norm.ppf(0.5 + level / 2.0)))
+    if not sd > 0:
+        return float(degree >= lowest)
+    return float(norm.cdf((float(degree) - lowest) / sd))
+
+
+def march_adjust(label: str, P: np.ndarray | None, classes: Sequence[str], degree: float | None, interval: Sequence[float] | None,
+                 lowest: float | None) -> tuple[str, np.ndarray | None, str | None]:
+    """The march/walk decision of a march's estimated degree: ``(label, probabilities, warning or None)``.
+
+    The model treats marching as a continuum that ends in walking at degree 0
+    and learns the march class from degrees of at least ``lowest``, so a march
+    whose own :data:`INTERVAL_LEVEL` interval lies entirely below ``lowest``
+    contradicts itself: it becomes a walk, and the march's probability is
+    split between the two as the interval's Gaussian puts the degree above or
+    below ``lowest`` (:func:`march_span_share`). A march whose estimate, but
+    not its whole interval, lies below ``lowest`` keeps its label and
+    probability with a warning (on synthetic marches of degree ``lowest`` and
+    above the point estimate alone turns true marches into walks). Other
+    labels, models without a walk class or without the range, and results
+    without an interval are left alone. Measured by
+    ``scripts/eval_generalisation.py`` (real walks read as march, the march
+    degree series).
+
+    Parameters
+    ----------
+    label : str
+    P : ndarray, shape (K,) or None
+        Calibrated probabilities over ``classes`` (None: uncalibrated, only the label changes).
+    classes : sequence of str
+    degree : float or None
+        The estimated :data:`MARCH_PARAM`.
+    interval : sequence of 2 float or None
+        Its ``[lo, hi]`` interval.
+    lowest : float or None
+        The lowest degree the march class was trained on (:func:`trained_ranges`).
+    """
+    if (label != MARCH_STYLE or WALK_STYLE not in classes or MARCH_STYLE not in classes or degree is None or interval is None
+            or lowest is None or not np.isfinite(degree)):
+        return label, P, None
+    lo, hi = float(interval[0]), float(interval[1])
+    if degree >= lowest:
+        return label, P, None
+    if hi >= lowest:
+        return label, P, MARCH_LOW_WARNING.format(m=degree, low=lowest, hi=hi)
+    if P is not None:
+        s = march_span_share(degree, interval, lowest)
+        w, m = list(classes).index(WALK_STYLE), list(classes).index(MARCH_STYLE)
+        P = np.array(P, float)
+        P[w], P[m] = P[w] + (1.0 - s) * P[m], s * P[m]
+    return WALK_STYLE, P, MARCH_BELOW_SPAN_WARNING.format(m=degree, lo=lo, hi=hi, low=lowest)

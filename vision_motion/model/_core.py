@@ -50,7 +50,7 @@ from ..recognition import DEFAULT_THRESHOLD, UNKNOWN, RBFNetwork, decide, discri
 from ..weights import DEFAULT_LAMBDA_A, MSRMSolver, fit_weights_ls, prototype_matrix
 from ._cadence import (DEFAULT_CADENCE_CAP, DEFAULT_CADENCE_SD_FLOOR, DEFAULT_CADENCE_WEIGHT, cadence_log_likelihood, check_periods,
                        combine_cadence, fit_cadence, pattern_periods)
-from ._confidence import limp_adjust, span_residuals
+from ._confidence import MARCH_STYLE, limp_adjust, span_residuals, trained_ranges
 from ._params import ParamsMixin
 from ._pieces import (ANALYSIS_PARAMS, DEFAULT_SIGMA, MIRROR_SIGNS, PARAM_NAMES, VIEW_PARAMS, _as_points, _default_names,
                       _fit_network, _one_pattern, check_analysis_params, field_rows, mirror_body, msrm_prototype_penalty,
@@ -154,6 +154,10 @@ class MorphableModel(ParamsMixin):
     interval_halfwidths_ : dict of str to dict of str to float
         ``{style: {parameter: h}}``: the 90 % quantile of the networks'
         leave-one-subject-out residuals over the training examples (``groups`` of :meth:`fit`).
+    trained_ranges_ : dict of str to dict of str to list of float
+        ``{style: {parameter: [lo, hi]}}`` of the networks' training values; a
+        march whose march-degree interval lies below the march's ``lo`` is a
+        walk (:func:`~vision_motion.model.march_adjust`).
     limp_detector_ : LimpDetector or None
         Optional (set it after :meth:`fit`; absent = None): a fitted
         :class:`vision_motion.symmetry.LimpDetector` whose probability of a limp
@@ -290,6 +294,7 @@ class MorphableModel(ParamsMixin):
         self._build_operators(hp["solver"])
         self.proto_weights_ = self.solver_.solve(self.proto_tau_, self.proto_xi_)
         self.networks_ = self._train_networks(tau, xi, labels, params, hp)
+        self.trained_ranges_ = trained_ranges(self.networks_)
         self.cadence_ = fit_cadence(labels, pattern_periods(pats, n), self.classes_, hp["cadence_sd_floor"]) if hp["cadence_prior"] else None
         groups = list(range(n)) if groups is None else list(groups)
         if len(groups) != n:
@@ -507,7 +512,7 @@ class MorphableModel(ParamsMixin):
     def _analyse_arrays(self, points: np.ndarray, per: np.ndarray, records: list) -> dict[str, Any]:
         """Everything of :meth:`analyse_batch` as arrays and lists (also what :meth:`calibrate` fits on)."""
         from ..correspondence import correspond_batch
-        from ._calibrate import confidence_rows, intervals
+        from ._calibrate import confidence_rows, intervals, march_decisions
 
         sigma, threshold, weight, mirror_styles = self._analysis_params()
         cb = correspond_batch(self.reference_, points, self.lam_, upsample=self.upsample_)
@@ -523,10 +528,11 @@ class MorphableModel(ParamsMixin):
             cm = correspond_batch(self.reference_, mirror_body(points), self.lam_, upsample=self.upsample_)
             fm = field_rows(cm.tau, cm.xi, self.lambda_a_)
         conf = confidence_rows(self, D, f, np.asarray(cb.cost, float), cadence_log_likelihood(cadence, per, classes, weight), classes, records)
-        limp = self._limp_decisions(points, records, labels, conf, classes)
         scores = [{k: float(D[i, j]) for j, k in enumerate(classes)} for i in range(len(C))]
         est = [self._estimate(f[i], scores[i], None if fm is None else fm[i], threshold, mirror_styles) for i in range(len(C))]
-        ivs = [intervals(self, est[i], labels[i], float(conf["quality"][i])) for i in range(len(C))]
+        walks = march_decisions(self, labels, conf, classes, est)  # a march below its trained degrees is a walk, before the limp decision
+        limp = self._limp_decisions(points, records, labels, conf, classes)
+        ivs = [intervals(self, est[i], MARCH_STYLE if i in walks else labels[i], float(conf["quality"][i])) for i in range(len(C))]
         return {"C": C, "D": D, "classes": classes, "labels": labels, "scores": scores, "estimates": est, "intervals": ivs,
                 "confidence": conf, "cost": np.asarray(cb.cost, float), "limp": limp}
 
@@ -609,7 +615,7 @@ class MorphableModel(ParamsMixin):
 
         det = getattr(self, "limp_detector_", None)
         state = (self._analysis_params(), self._cadence_cap(), getattr(self, "cadence_", None), getattr(self, "calibration_", None),
-                 symmetry_flags([pattern], 1), None if det is None else det.to_dict())
+                 symmetry_flags([pattern], 1), None if det is None else det.to_dict(), getattr(self, "trained_ranges_", None))
         key = hashlib.sha1(pts.tobytes() + period.tobytes() + repr(state).encode()).digest()
         cache = getattr(self, "_cache", None)
         if cache is not None and cache[0] == key:

@@ -18,6 +18,7 @@ from ..containers import N_STEPS, Pattern
 from ..errors import InputError
 from ..markers import N_MARKERS
 from ..recognition import RBF_KERNELS, UNKNOWN, RBFNetwork
+from ._confidence import trained_ranges
 from ._core import PARAM_NAMES, VIEW_PARAMS, MorphableModel, resolve_params
 from ..symmetry import LimpDetector
 from ._result import ESTIMATED_PARAMS
@@ -33,7 +34,9 @@ So was the confidence: ``"confidence"`` in model.json (``span_thresholds``,
 ``interval_halfwidths``, ``calibration``); a folder without it loads with
 no fit quality, intervals or probability. So was the limp detector: ``"limp_detector"`` in model.json
 (:meth:`vision_motion.symmetry.LimpDetector.to_dict`, or null); a folder without it loads without one
-(no ``limp_probability``, the walk/limp labels of the shapes alone)."""
+(no ``limp_probability``, the walk/limp labels of the shapes alone). So were the networks' training ranges:
+``"trained_ranges"`` in model.json (``{style: {parameter: [lo, hi]}}``, ``trained_ranges_``); a folder without it
+takes them from its networks' training values, which are the same."""
 
 MODEL_FORMAT = "vision_motion.model"
 JSON_NAME = "model.json"
@@ -84,6 +87,7 @@ def save_model(model: MorphableModel, path: str | os.PathLike) -> Path:
                        "interval_halfwidths": getattr(model, "interval_halfwidths_", None),
                        "calibration": getattr(model, "calibration_", None)},
         "limp_detector": None if getattr(model, "limp_detector_", None) is None else model.limp_detector_.to_dict(),
+        "trained_ranges": getattr(model, "trained_ranges_", None) or trained_ranges(model.networks_),
     }
     tmp = parent / f".{target.name}.partial-{uuid.uuid4().hex[:8]}"
     tmp.mkdir()
@@ -210,7 +214,22 @@ def _from_saved(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray], hp:
             raise ValueError(f"network for unknown style {k!r}")
         for name, spec in d.items():
             model.networks_.setdefault(k, {})[name] = _network(model, k, name, spec, arrays)
+    rng = header.get("trained_ranges")  # files from before it: the networks' training values give the same ranges
+    model.trained_ranges_ = trained_ranges(model.networks_) if rng is None else _ranges(rng, model.classes_)
     return model
+
+
+def _ranges(saved: Mapping[str, Any], classes: list[str]) -> dict[str, dict[str, list[float]]]:
+    """The ``trained_ranges`` of model.json checked: styles of the model, known parameters, finite ``lo <= hi``."""
+    out: dict[str, dict[str, list[float]]] = {}
+    for k, d in saved.items():
+        if k not in classes:
+            raise ValueError(f"trained range of unknown style {k!r}")
+        for name, (lo, hi) in d.items():
+            if name not in ESTIMATED_PARAMS or not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+                raise ValueError(f"trained range {k}/{name} {[lo, hi]!r}")
+            out.setdefault(str(k), {})[str(name)] = [float(lo), float(hi)]
+    return out
 
 
 def _saved_hyper(header: Mapping[str, Any], folder: Path, fix: str) -> dict[str, Any]:
