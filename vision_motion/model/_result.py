@@ -33,7 +33,9 @@ class AnalysisResult(Mapping):
     Attributes
     ----------
     label : str
-        A style, or ``"unknown"`` when no ``D_k`` exceeds the threshold.
+        A style, or ``"unknown"`` when no ``D_k`` exceeds the threshold; a
+        march whose ``march_degree_interval`` lies below the degrees the march
+        class was trained on is a walk (:func:`~vision_motion.model.march_adjust`).
     scores : dict of str to float
         ``{class: D_k}``, summing to 1 (eq. 10, with the cadence prior).
     weights : dict of str to float
