@@ -2,7 +2,8 @@
 
 ``scipy.optimize.least_squares`` differentiating a per-marker loop of
 :func:`vision_motion.symmetry.partner_prediction` numerically; the tests check that the shipped fit (analytic
-Jacobian, vectorised residual) gives the same delays and the same filled tracks.
+Jacobian, vectorised residual) reaches the same optimum where this one finds it, and never a higher cost on
+noise-free time warps.
 """
 from __future__ import annotations
 
@@ -37,8 +38,16 @@ def fit_delay_fd(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray,
     gain : float
         Share of the squared residual removed by the fit (0 when kept constant).
     """
-    from scipy.optimize import least_squares
+    n = rel.shape[0]
+    coef, c0, c1 = fit_delay_coef_fd(rel, period, side)
+    gain = 1.0 - c1 / c0 if c0 > 0 else 0.0
+    if coef is None or gain < DELAY_GAIN:
+        return delay_series(np.zeros(2 * DELAY_ORDER), period, n), 0.0
+    return delay_series(coef, period, n), gain
 
+
+def loop_residual(rel: np.ndarray, period: float, side: str):
+    """The residual of the fit as a function of the delay coefficients, one marker at a time."""
     n = rel.shape[0]
     ms = [m for m in LATERAL if MARKER_NAMES[m].startswith(side)]
     own = np.isfinite(rel[:, ms]).all(axis=-1)
@@ -56,14 +65,17 @@ def fit_delay_fd(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray,
             out.append(r)
         return np.concatenate(out).ravel()
 
+    return resid, own
+
+
+def fit_delay_coef_fd(rel: np.ndarray, period: float, side: str):
+    """``(coef or None, c0, c1)`` as :func:`vision_motion.symmetry._partner._fit_delay_coef`, by finite differences."""
+    from scipy.optimize import least_squares
+
+    resid, own = loop_residual(rel, period, side)
     x0 = np.zeros(2 * DELAY_ORDER)
     c0 = float(np.sum(resid(x0) ** 2))
     if c0 <= 0 or own.sum() < period:
-        return delay_series(x0, period, n), 0.0
+        return None, c0, c0
     sol = least_squares(resid, x0, bounds=(-period / 4, period / 4), diff_step=0.5 / period)
-    c1 = float(np.sum(resid(sol.x) ** 2))
-    gain = 1.0 - c1 / c0
-    if gain < DELAY_GAIN:
-        return delay_series(x0, period, n), 0.0
-    return delay_series(sol.x, period, n), gain
-
+    return sol.x, c0, float(np.sum(resid(sol.x) ** 2))

@@ -391,28 +391,82 @@ def _warped_rel(seed, period=25.3, n=110, hidden=((10, 40), (70, 95))):
     return rel, period
 
 
+def _exact_warp_rel(seed, n=120, period=PERIOD, hidden=((10, 40), (70, 95))):
+    """Hip-relative tracks where each left marker is its right partner (a 2-harmonic cycle) evaluated exactly at
+    ``t + delay(t)``, the delay a random Fourier series of order DELAY_ORDER; long hidden stretches on both sides."""
+    rng = np.random.default_rng(seed)
+    coef = rng.normal(size=2 * symmetry.DELAY_ORDER) * 0.8
+    delay = symmetry.delay_series(coef, period, n)
+    base = gait(n=n, period=period, seed=seed)
+    rel = (base.points - base.points[:, HIP : HIP + 1]) / 80.0
+    ph, ph2 = 2 * np.pi * np.arange(n) / period, 2 * np.pi * (np.arange(n) + delay) / period
+    A, A2 = (np.stack([np.ones(n), np.cos(p), np.sin(p), np.cos(2 * p), np.sin(2 * p)], axis=1) for p in (ph, ph2))
+    for m in symmetry.LATERAL:
+        if MARKER_NAMES[m].startswith("left"):
+            c, *_ = np.linalg.lstsq(A, rel[:, MIRROR_INDEX[m]], rcond=None)  # the partner's own 2-harmonic formula
+            rel[:, m] = A2 @ c
+    for a, b in hidden:
+        rel[a:b, MARKER_INDEX["left_elbow"]] = np.nan
+        rel[a + 5 : b + 5, MARKER_INDEX["right_wrist"]] = np.nan
+    return rel, period, coef
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_fit_delay_equals_the_finite_difference_loop(seed):
-    """The vectorised residual and its one-pass Jacobian give the per-marker loop's values and fit to the last digit."""
-    from _reference_symmetry import fit_delay_fd
+def test_delay_residual_equals_the_loop_and_its_jacobian_the_differences(seed):
+    """The vectorised residual gives the per-marker loop's values to the last digit; its analytic Jacobian
+    matches central differences of the loop (away from the partner's samples, where the residual has kinks)."""
+    from _reference_symmetry import loop_residual
     from vision_motion.symmetry._partner import _delay_residuals
 
     rel, period = _warped_rel(seed)
     for side in ("left", "right"):
         batch, _ = _delay_residuals(rel, period, side)
+        loop, _ = loop_residual(rel, period, side)
         coefs = np.random.default_rng(seed).normal(size=(4, 2 * symmetry.DELAY_ORDER))
-        for c, row in zip(coefs, batch(coefs)):
-            ms = [m for m in symmetry.LATERAL if MARKER_NAMES[m].startswith(side)]
-            d = symmetry.delay_series(c, period, rel.shape[0])
-            loop = []
-            for m in ms:  # the residual as the reference's loop forms it
-                r = rel[:, m] - symmetry.partner_prediction(rel, MIRROR_INDEX[m], period, d)
-                ok = np.isfinite(rel[:, m]).all(axis=1) & np.isfinite(r).all(axis=1)
-                loop.append(np.where(ok[:, None], r - r[ok].mean(axis=0), 0.0) if ok.sum() >= symmetry.MIN_OFFSET_FRAMES
-                            else np.zeros_like(r))
-            assert np.array_equal(row, np.concatenate(loop).ravel())
-        got, want = symmetry.fit_delay(rel, period, side), fit_delay_fd(rel, period, side)
-        assert np.array_equal(got[0], want[0]) and got[1] == want[1]
+        rows, jacs = batch(coefs, jac=True)
+        assert np.array_equal(rows, batch(coefs))
+        h = 1e-6
+        for c, row, jac in zip(coefs, rows, jacs):
+            assert np.array_equal(row, loop(c))
+            diff = np.stack([(loop(c + h * e) - loop(c - h * e)) / (2 * h) for e in np.eye(c.size)], axis=1)
+            assert np.abs(jac).max() > 0.1
+            assert np.abs(jac - diff).max() <= 1e-6 * np.abs(diff).max()
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_fit_delay_reaches_the_finite_difference_optimum_on_exact_time_warps(seed):
+    """Noise-free time warps: the analytic fit finds the true delay, at a cost never above scipy's finite-difference
+    fit, and the same coefficients (to 1e-3 frames) wherever that one finds the true delay too."""
+    from _reference_symmetry import fit_delay_coef_fd
+    from vision_motion.symmetry._partner import _fit_delay_coef
+
+    rel, period, true = _exact_warp_rel(seed)
+    n = rel.shape[0]
+    coef, c0, c1 = _fit_delay_coef(rel, period, "left")
+    ref, r0, r1 = fit_delay_coef_fd(rel, period, "left")
+    assert c0 == r0 and c1 < 0.01 * c0
+    assert c1 <= r1 * (1 + 1e-9)
+    err = lambda x: np.abs(symmetry.delay_series(x, period, n) - symmetry.delay_series(true, period, n)).max()  # noqa: E731
+    assert err(coef) < 0.05
+    if err(ref) < 0.05:
+        np.testing.assert_allclose(coef, ref, rtol=0, atol=1e-3)
+    got = symmetry.fit_delay(rel, period, "left")
+    assert np.array_equal(got[0], symmetry.delay_series(coef, period, n)) and got[1] == 1 - c1 / c0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fit_delay_cost_not_above_the_finite_difference_fit_on_noisy_warps(seed):
+    """Noisy linear-interpolated warps: the residual is piecewise linear, the two fits may settle in neighbouring
+    kinks; the analytic one's cost stays within 1e-3 of the finite-difference one's (or below)."""
+    from _reference_symmetry import fit_delay_coef_fd
+    from vision_motion.symmetry._partner import _fit_delay_coef
+
+    rel, period = _warped_rel(seed)
+    for side in ("left", "right"):
+        coef, c0, c1 = _fit_delay_coef(rel, period, side)
+        ref, r0, r1 = fit_delay_coef_fd(rel, period, side)
+        assert c0 == r0 and c1 < 0.8 * c0
+        assert c1 <= r1 * (1 + 1e-3)
 
 
 def test_side_view_chain_equals_the_finite_difference_fit(side_clip, monkeypatch):

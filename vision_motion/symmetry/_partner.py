@@ -84,16 +84,21 @@ def delay_series(coef: np.ndarray, period: float, n: int) -> np.ndarray:
     return out
 
 
-def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray]:
-    """The residual of :func:`fit_delay` for a batch of delay coefficients at once.
+def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callable[..., Any], np.ndarray]:
+    """The residual of :func:`fit_delay` and its Jacobian, for a batch of delay coefficients at once.
 
     Returns ``(f, own)``: ``f(coefs)`` with ``coefs`` (B, 2 DELAY_ORDER) gives
     (B, L), row ``b`` the residual of ``coefs[b]``: for each ``side`` marker,
     its seen frames minus :func:`partner_prediction` (the marker's mean
     removed there, zero elsewhere), markers then frames then coordinates.
     Every element is computed by the same operations as the per-marker loop
-    (so the values are the same to the last digit); ``own`` (n, M) marks the
-    frames where each marker is seen.
+    (so the values are the same to the last digit). ``f(coefs, jac=True)``
+    also gives the Jacobian (B, L, 2 DELAY_ORDER): the partner's track is
+    linear between its samples, so the derivative of a shifted sample by the
+    shift is the slope of its segment (the one to the right at a sample),
+    times the delay's Fourier basis; the mean removal and the average of the
+    two shifted samples are linear. ``own`` (n, M) marks the frames where
+    each marker is seen.
     """
     n = rel.shape[0]
     ms = [m for m in LATERAL if MARKER_NAMES[m].startswith(side)]
@@ -103,9 +108,10 @@ def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callabl
     frames = np.arange(n, dtype=float)
     ph = 2 * np.pi * np.arange(n) / period  # as delay_series
     harmonics = [(np.cos((k + 1) * ph), np.sin((k + 1) * ph)) for k in range(DELAY_ORDER)]
+    basis = np.stack([h for pair in harmonics for h in pair], axis=1)  # (n, 2 DELAY_ORDER): d delay / d coef
 
-    def shifted(shift: np.ndarray) -> np.ndarray:
-        # _shifted of every partner track at once, shift (B, n) -> (B, M, n, 2)
+    def shifted(shift: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # _shifted of every partner track at once, shift (B, n) -> (B, M, n, 2); and the slope of each sample's segment
         q = frames + shift
         i0 = np.floor(q).astype(int)
         w = (q - i0)[:, None, :, None]
@@ -114,15 +120,16 @@ def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callabl
         hi = np.take(track, np.clip(i0 + 1, 0, n - 1), axis=1).transpose(1, 0, 2, 3)
         out = (1 - w) * lo + w * hi
         out[np.broadcast_to(~ok[:, None, :], out.shape[:3])] = np.nan
-        return out
+        return out, hi - lo
 
-    def f(coefs: np.ndarray) -> np.ndarray:
+    def f(coefs: np.ndarray, jac: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         coefs = np.atleast_2d(coefs)
         d = np.full((coefs.shape[0], n), period / 2)  # delay_series of every row
         for k in range(coefs.shape[1] // 2):
             d += coefs[:, 2 * k, None] * harmonics[k][0] + coefs[:, 2 * k + 1, None] * harmonics[k][1]
+        (a, sa), (b, sb) = shifted(d - period), shifted(d)
         with np.errstate(invalid="ignore"):
-            both = np.stack([shifted(d - period), shifted(d)], axis=1)  # (B, 2, M, n, 2), as partner_prediction
+            both = np.stack([a, b], axis=1)  # (B, 2, M, n, 2), as partner_prediction
             fin = np.isfinite(both)
             cnt = fin.all(axis=4).sum(axis=1)
             total = np.where(fin[:, 0], both[:, 0], 0.0) + np.where(fin[:, 1], both[:, 1], 0.0)  # nansum of two
@@ -134,8 +141,16 @@ def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callabl
         # each marker's mean over its seen frames, summed in frame order as ``r[ok].mean(axis=0)`` sums
         mean = np.cumsum(np.where(ok[..., None], r, 0.0), axis=2)[:, :, -1] / np.maximum(k, 1)[..., None]
         keep = ok & (k >= MIN_OFFSET_FRAMES)[..., None]
-        out = np.where(keep[..., None], r - mean[:, :, None, :], 0.0)
-        return out.reshape(r.shape[0], -1)
+        out = np.where(keep[..., None], r - mean[:, :, None, :], 0.0).reshape(r.shape[0], -1)
+        if not jac:
+            return out
+        with np.errstate(invalid="ignore"):  # d r / d delay (B, M, n, 2) where the marker is kept: minus d pred
+            g = np.where(ok[..., None], -(np.where(fin[:, 0], sa, 0.0) + np.where(fin[:, 1], sb, 0.0)), 0.0)
+        g = g / np.maximum(cnt, 1)[..., None]
+        dr = g[..., None] * basis[:, None, :]  # (B, M, n, 2, P)
+        dmean = np.einsum("bmtc,tp->bmcp", g, basis) / np.maximum(k, 1)[..., None, None]
+        J = np.where(keep[..., None, None], dr - dmean[:, :, None], 0.0)
+        return out, J.reshape(r.shape[0], -1, coefs.shape[1])
 
     return f, own
 
@@ -149,11 +164,9 @@ def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, fl
     markers of ``side`` that are seen together with their partner (each
     marker's constant offset removed); it is kept only when it explains the
     measured samples clearly better (:data:`DELAY_GAIN`) than a constant.
-    The partner's track is linear between samples, so the residual has kinks;
-    its finite-difference Jacobian is evaluated for all parameters in one
-    vectorised pass (:func:`_delay_residuals`, scipy's ``workers``), which
-    keeps scipy's steps and results (an analytic Jacobian settles in other
-    minima; measured by ``scripts/bench_scaling.py --part hidden``).
+    The fit (:func:`_fit_delay_coef`) uses the residual's analytic Jacobian,
+    exact between the partner's samples, instead of finite differences
+    (measured by ``scripts/bench_scaling.py --part hidden``).
 
     Parameters
     ----------
@@ -170,29 +183,49 @@ def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, fl
     gain : float
         Share of the squared residual removed by the fit (0 when kept constant).
     """
-    import inspect
+    n = rel.shape[0]
+    coef, c0, c1 = _fit_delay_coef(rel, period, side)
+    gain = 1.0 - c1 / c0 if c0 > 0 else 0.0
+    if coef is None or gain < DELAY_GAIN:
+        return delay_series(np.zeros(2 * DELAY_ORDER), period, n), 0.0
+    return delay_series(coef, period, n), gain
 
+
+def _fit_delay_coef(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray | None, float, float]:
+    """The least-squares delay coefficients of :func:`fit_delay` and the squared residual before and after.
+
+    ``scipy.optimize.least_squares`` (trust region, bounds ``+-period/4``)
+    from a constant delay, given the Jacobian of :func:`_delay_residuals`
+    computed in the same pass as the residual. Returns ``(None, c0, c0)``
+    when there is nothing to fit.
+
+    Returns
+    -------
+    coef : ndarray, shape (2 DELAY_ORDER,) or None
+    c0, c1 : float
+        Sum of squared residuals at the constant delay and at ``coef``.
+    """
     from scipy.optimize import least_squares
 
-    n = rel.shape[0]
     batch, own = _delay_residuals(rel, period, side)
+    x0 = np.zeros(2 * DELAY_ORDER)
+    c0 = float(np.sum(batch(x0[None])[0] ** 2))
+    if c0 <= 0 or own.sum() < period:
+        return None, c0, c0
+    last: dict[str, np.ndarray] = {}
 
     def resid(coef: np.ndarray) -> np.ndarray:
-        return batch(coef[None])[0]
+        r, jac = batch(coef[None], jac=True)
+        last["x"], last["jac"] = coef.copy(), jac[0]
+        return r[0]
 
-    x0 = np.zeros(2 * DELAY_ORDER)
-    c0 = float(np.sum(resid(x0) ** 2))
-    if c0 <= 0 or own.sum() < period:
-        return delay_series(x0, period, n), 0.0
-    kw: dict[str, Any] = {}
-    if "workers" in inspect.signature(least_squares).parameters:  # scipy >= 1.16: the Jacobian's columns in one pass
-        kw["workers"] = lambda _fun, xs: list(batch(np.array(list(xs))))
-    sol = least_squares(resid, x0, bounds=(-period / 4, period / 4), diff_step=0.5 / period, **kw)
-    c1 = float(np.sum(resid(sol.x) ** 2))
-    gain = 1.0 - c1 / c0
-    if gain < DELAY_GAIN:
-        return delay_series(x0, period, n), 0.0
-    return delay_series(sol.x, period, n), gain
+    def jac(coef: np.ndarray) -> np.ndarray:  # least_squares asks at the point it evaluated last
+        if "x" not in last or not np.array_equal(last["x"], coef):
+            resid(coef)
+        return last["jac"]
+
+    sol = least_squares(resid, x0, jac=jac, bounds=(-period / 4, period / 4))
+    return sol.x, c0, float(np.sum(batch(sol.x[None])[0] ** 2))
 
 
 def _parallax(rel_p: np.ndarray, partner: int, period: float, hc: np.ndarray, pred: np.ndarray,
