@@ -433,6 +433,51 @@ def test_delay_residual_equals_the_loop_and_its_jacobian_the_differences(seed):
             assert np.abs(jac - diff).max() <= 1e-6 * np.abs(diff).max()
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_compiled_delay_residual_equals_the_numpy_one(seed):
+    """The compiled one-point residual gives the vectorised numpy one's values to the last digit, and its Jacobian."""
+    from vision_motion.symmetry._partner import _delay_residuals
+
+    rel, period = _warped_rel(seed)
+    for side in ("left", "right"):
+        batch, _ = _delay_residuals(rel, period, side)
+        assert batch.point is not None
+        for c in np.random.default_rng(seed).normal(size=(4, 2 * symmetry.DELAY_ORDER)) * 3:
+            (row,), (jac,) = batch(c[None], jac=True)
+            r, J = batch.point(c, jac=True)
+            assert np.array_equal(r, row) and np.array_equal(batch.point(c), row)
+            np.testing.assert_allclose(J, jac, rtol=0, atol=1e-12 * np.abs(jac).max())
+
+
+def test_fit_delay_without_numba_uses_the_numpy_residual(monkeypatch):
+    from vision_motion.symmetry import _partner
+
+    rel, period = _warped_rel(0)
+    want = _partner._fit_delay_coef(rel, period, "left")
+    monkeypatch.setattr(_partner, "compiled", lambda module, name: None)
+    batch, _ = _partner._delay_residuals(rel, period, "left")
+    assert not hasattr(batch, "point")
+    got = _partner._fit_delay_coef(rel, period, "left")
+    assert got[1] == want[1]
+    np.testing.assert_allclose(got[0], want[0], rtol=0, atol=1e-6)
+    assert got[2] == pytest.approx(want[2], rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_levenberg_marquardt_solves_a_bounded_linear_least_squares(seed):
+    """On a linear residual the box-constrained minimum is known: scipy's lsq_linear, some bounds active."""
+    from scipy.optimize import lsq_linear
+    from vision_motion.symmetry._partner import _levenberg_marquardt
+
+    rng = np.random.default_rng(seed)
+    A, b = rng.normal(size=(40, 6)), rng.normal(size=40) * 3
+    ref = lsq_linear(A, b, bounds=(-0.3, 0.3), tol=1e-12)
+    assert np.sum(np.isclose(np.abs(ref.x), 0.3)) >= 1
+    x, cost = _levenberg_marquardt(lambda z: (A @ z - b, A), np.zeros(6), -0.3, 0.3)
+    np.testing.assert_allclose(x, ref.x, atol=1e-6)
+    assert cost == pytest.approx(float(np.sum((A @ ref.x - b) ** 2)), rel=1e-9)
+
+
 @pytest.mark.parametrize("seed", range(10))
 def test_fit_delay_reaches_the_finite_difference_optimum_on_exact_time_warps(seed):
     """Noise-free time warps: the analytic fit finds the true delay, at a cost never above scipy's finite-difference

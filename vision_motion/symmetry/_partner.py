@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._compiled import compiled
 from .._validation import check_number, fail
 from ..containers import Trajectories
 from ..errors import InputError
@@ -152,6 +153,19 @@ def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callabl
         J = np.where(keep[..., None, None], dr - dmean[:, :, None], 0.0)
         return out, J.reshape(r.shape[0], -1, coefs.shape[1])
 
+    kernel = compiled("symmetry._kernel", "delay_residual")
+    if kernel is not None:
+        own_m = np.ascontiguousarray(own.T)
+
+        def f_point(coef: np.ndarray, jac: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+            # f of one row, compiled: the same operations element by element
+            d = np.full(n, period / 2)
+            for k in range(coef.size // 2):
+                d += coef[2 * k] * harmonics[k][0] + coef[2 * k + 1] * harmonics[k][1]
+            r, J = kernel(target, track, own_m, basis[:, :coef.size], d, float(period), MIN_OFFSET_FRAMES, jac)
+            return (r.ravel(), J.reshape(-1, coef.size)) if jac else r.ravel()
+
+        f.point = f_point  # type: ignore[attr-defined]
     return f, own
 
 
@@ -165,8 +179,11 @@ def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, fl
     marker's constant offset removed); it is kept only when it explains the
     measured samples clearly better (:data:`DELAY_GAIN`) than a constant.
     The fit (:func:`_fit_delay_coef`) uses the residual's analytic Jacobian,
-    exact between the partner's samples, instead of finite differences
-    (measured by ``scripts/bench_scaling.py --part hidden``).
+    exact between the partner's samples (the residual is piecewise linear in
+    the coefficients), compiled, instead of finite differences, and keeps the
+    better of two starts, since that residual has many local minima: a limp's
+    large warps are found coarse to fine (measured by
+    ``scripts/bench_scaling.py --part hidden``).
 
     Parameters
     ----------
@@ -194,10 +211,13 @@ def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, fl
 def _fit_delay_coef(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray | None, float, float]:
     """The least-squares delay coefficients of :func:`fit_delay` and the squared residual before and after.
 
-    ``scipy.optimize.least_squares`` (trust region, bounds ``+-period/4``)
-    from a constant delay, given the Jacobian of :func:`_delay_residuals`
-    computed in the same pass as the residual. Returns ``(None, c0, c0)``
-    when there is nothing to fit.
+    Levenberg-Marquardt (:func:`_levenberg_marquardt`, bounds ``+-period/4``)
+    on the residual of :func:`_delay_residuals` and its analytic Jacobian
+    computed in the same pass (compiled where numba is there), twice: from a
+    constant delay with every coefficient free, and coarse to fine (the first
+    harmonic alone, then each next one added, from the previous answer); the
+    lower cost is kept. Returns ``(None, c0, c0)`` when there is nothing to
+    fit.
 
     Returns
     -------
@@ -205,27 +225,82 @@ def _fit_delay_coef(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarr
     c0, c1 : float
         Sum of squared residuals at the constant delay and at ``coef``.
     """
-    from scipy.optimize import least_squares
-
     batch, own = _delay_residuals(rel, period, side)
     x0 = np.zeros(2 * DELAY_ORDER)
     c0 = float(np.sum(batch(x0[None])[0] ** 2))
     if c0 <= 0 or own.sum() < period:
         return None, c0, c0
-    last: dict[str, np.ndarray] = {}
+    point = getattr(batch, "point", None)
 
-    def resid(coef: np.ndarray) -> np.ndarray:
-        r, jac = batch(coef[None], jac=True)
-        last["x"], last["jac"] = coef.copy(), jac[0]
-        return r[0]
+    def resid_jac(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if point is not None:
+            return point(coef, jac=True)
+        rs, js = batch(coef[None], jac=True)
+        return rs[0], js[0]
 
-    def jac(coef: np.ndarray) -> np.ndarray:  # least_squares asks at the point it evaluated last
-        if "x" not in last or not np.array_equal(last["x"], coef):
-            resid(coef)
-        return last["jac"]
+    lo, hi = -period / 4, period / 4
+    best = _levenberg_marquardt(resid_jac, x0, lo, hi)
+    x = x0.copy()  # coarse to fine: the first harmonic alone, then each next one added (a limp's large warps)
+    for order in range(1, DELAY_ORDER + 1):
+        p = 2 * order
 
-    sol = least_squares(resid, x0, jac=jac, bounds=(-period / 4, period / 4))
-    return sol.x, c0, float(np.sum(batch(sol.x[None])[0] ** 2))
+        def sub(z: np.ndarray, p: int = p) -> tuple[np.ndarray, np.ndarray]:
+            full = np.zeros_like(x0)
+            full[:p] = z
+            r, J = resid_jac(full)
+            return r, J[:, :p]
+
+        z, cost = _levenberg_marquardt(sub, x[:p], lo, hi)
+        x[:p] = z
+    if cost < best[1]:
+        best = (x, cost)
+    return best[0], c0, best[1]
+
+
+def _levenberg_marquardt(resid_jac: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], x0: np.ndarray, lo: float,
+                         hi: float, *, tol: float = 1e-8, max_evals: int = 200) -> tuple[np.ndarray, float]:
+    """Minimise ``|r(x)|^2`` in the box ``[lo, hi]``: damped Gauss-Newton steps on the normal equations.
+
+    ``resid_jac(x)`` gives ``(r, J)``. Each step solves
+    ``(J'J + lam diag(J'J)) p = -J'r`` for the parameters not held at a bound
+    by their gradient, clipped into the box; ``lam`` shrinks after a step that
+    lowers the cost and grows until one does. Stops when a step changes the
+    cost by at most ``tol`` of it or ``x`` by at most ``tol`` (relative), or
+    no step lowers the cost. Returns ``x`` and ``|r(x)|^2``.
+    """
+    x = np.array(x0, dtype=float)
+    r, J = resid_jac(x)
+    cost = float(r @ r)
+    lam, evals = 1e-3, 1
+    while evals < max_evals:
+        g = J.T @ r
+        H = J.T @ J
+        free = ~(((x <= lo) & (g > 0)) | ((x >= hi) & (g < 0)))
+        scale = np.diag(H)[free]
+        scale = np.where(scale > 0, scale, 1.0)
+        if not free.any() or not np.any(g[free]):
+            break
+        Hf, gf = H[np.ix_(free, free)], g[free]
+        while evals < max_evals:
+            step = np.zeros_like(x)
+            step[free] = np.linalg.solve(Hf + lam * np.diag(scale), -gf)
+            xn = np.clip(x + step, lo, hi)
+            rn, Jn = resid_jac(xn)
+            evals += 1
+            cn = float(rn @ rn)
+            if cn < cost:
+                break
+            lam *= 4.0
+            if lam > 1e10:
+                return x, cost
+        else:
+            break
+        small = cost - cn <= tol * cost or np.abs(xn - x).max() <= tol * (tol + np.abs(x).max())
+        x, r, J, cost = xn, rn, Jn, cn
+        lam = max(lam / 3.0, 1e-12)
+        if small:
+            break
+    return x, cost
 
 
 def _parallax(rel_p: np.ndarray, partner: int, period: float, hc: np.ndarray, pred: np.ndarray,
