@@ -226,10 +226,6 @@ def _fit_delay_coef(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarr
         Sum of squared residuals at the constant delay and at ``coef``.
     """
     batch, own = _delay_residuals(rel, period, side)
-    x0 = np.zeros(2 * DELAY_ORDER)
-    c0 = float(np.sum(batch(x0[None])[0] ** 2))
-    if c0 <= 0 or own.sum() < period:
-        return None, c0, c0
     point = getattr(batch, "point", None)
 
     def resid_jac(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -237,6 +233,11 @@ def _fit_delay_coef(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarr
             return point(coef, jac=True)
         rs, js = batch(coef[None], jac=True)
         return rs[0], js[0]
+
+    x0 = np.zeros(2 * DELAY_ORDER)
+    c0 = float(np.sum(resid_jac(x0)[0] ** 2))
+    if c0 <= 0 or own.sum() < period:
+        return None, c0, c0
 
     lo, hi = -period / 4, period / 4
     best = _levenberg_marquardt(resid_jac, x0, lo, hi)
