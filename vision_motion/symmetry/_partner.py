@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._compiled import compiled
 from .._validation import check_number, fail
 from ..containers import Trajectories
 from ..errors import InputError
@@ -84,16 +85,21 @@ def delay_series(coef: np.ndarray, period: float, n: int) -> np.ndarray:
     return out
 
 
-def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray]:
-    """The residual of :func:`fit_delay` for a batch of delay coefficients at once.
+def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callable[..., Any], np.ndarray]:
+    """The residual of :func:`fit_delay` and its Jacobian, for a batch of delay coefficients at once.
 
     Returns ``(f, own)``: ``f(coefs)`` with ``coefs`` (B, 2 DELAY_ORDER) gives
     (B, L), row ``b`` the residual of ``coefs[b]``: for each ``side`` marker,
     its seen frames minus :func:`partner_prediction` (the marker's mean
     removed there, zero elsewhere), markers then frames then coordinates.
     Every element is computed by the same operations as the per-marker loop
-    (so the values are the same to the last digit); ``own`` (n, M) marks the
-    frames where each marker is seen.
+    (so the values are the same to the last digit). ``f(coefs, jac=True)``
+    also gives the Jacobian (B, L, 2 DELAY_ORDER): the partner's track is
+    linear between its samples, so the derivative of a shifted sample by the
+    shift is the slope of its segment (the one to the right at a sample),
+    times the delay's Fourier basis; the mean removal and the average of the
+    two shifted samples are linear. ``own`` (n, M) marks the frames where
+    each marker is seen.
     """
     n = rel.shape[0]
     ms = [m for m in LATERAL if MARKER_NAMES[m].startswith(side)]
@@ -103,9 +109,10 @@ def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callabl
     frames = np.arange(n, dtype=float)
     ph = 2 * np.pi * np.arange(n) / period  # as delay_series
     harmonics = [(np.cos((k + 1) * ph), np.sin((k + 1) * ph)) for k in range(DELAY_ORDER)]
+    basis = np.stack([h for pair in harmonics for h in pair], axis=1)  # (n, 2 DELAY_ORDER): d delay / d coef
 
-    def shifted(shift: np.ndarray) -> np.ndarray:
-        # _shifted of every partner track at once, shift (B, n) -> (B, M, n, 2)
+    def shifted(shift: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # _shifted of every partner track at once, shift (B, n) -> (B, M, n, 2); and the slope of each sample's segment
         q = frames + shift
         i0 = np.floor(q).astype(int)
         w = (q - i0)[:, None, :, None]
@@ -114,15 +121,16 @@ def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callabl
         hi = np.take(track, np.clip(i0 + 1, 0, n - 1), axis=1).transpose(1, 0, 2, 3)
         out = (1 - w) * lo + w * hi
         out[np.broadcast_to(~ok[:, None, :], out.shape[:3])] = np.nan
-        return out
+        return out, hi - lo
 
-    def f(coefs: np.ndarray) -> np.ndarray:
+    def f(coefs: np.ndarray, jac: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         coefs = np.atleast_2d(coefs)
         d = np.full((coefs.shape[0], n), period / 2)  # delay_series of every row
         for k in range(coefs.shape[1] // 2):
             d += coefs[:, 2 * k, None] * harmonics[k][0] + coefs[:, 2 * k + 1, None] * harmonics[k][1]
+        (a, sa), (b, sb) = shifted(d - period), shifted(d)
         with np.errstate(invalid="ignore"):
-            both = np.stack([shifted(d - period), shifted(d)], axis=1)  # (B, 2, M, n, 2), as partner_prediction
+            both = np.stack([a, b], axis=1)  # (B, 2, M, n, 2), as partner_prediction
             fin = np.isfinite(both)
             cnt = fin.all(axis=4).sum(axis=1)
             total = np.where(fin[:, 0], both[:, 0], 0.0) + np.where(fin[:, 1], both[:, 1], 0.0)  # nansum of two
@@ -134,9 +142,30 @@ def _delay_residuals(rel: np.ndarray, period: float, side: str) -> tuple[Callabl
         # each marker's mean over its seen frames, summed in frame order as ``r[ok].mean(axis=0)`` sums
         mean = np.cumsum(np.where(ok[..., None], r, 0.0), axis=2)[:, :, -1] / np.maximum(k, 1)[..., None]
         keep = ok & (k >= MIN_OFFSET_FRAMES)[..., None]
-        out = np.where(keep[..., None], r - mean[:, :, None, :], 0.0)
-        return out.reshape(r.shape[0], -1)
+        out = np.where(keep[..., None], r - mean[:, :, None, :], 0.0).reshape(r.shape[0], -1)
+        if not jac:
+            return out
+        with np.errstate(invalid="ignore"):  # d r / d delay (B, M, n, 2) where the marker is kept: minus d pred
+            g = np.where(ok[..., None], -(np.where(fin[:, 0], sa, 0.0) + np.where(fin[:, 1], sb, 0.0)), 0.0)
+        g = g / np.maximum(cnt, 1)[..., None]
+        dr = g[..., None] * basis[:, None, :]  # (B, M, n, 2, P)
+        dmean = np.einsum("bmtc,tp->bmcp", g, basis) / np.maximum(k, 1)[..., None, None]
+        J = np.where(keep[..., None, None], dr - dmean[:, :, None], 0.0)
+        return out, J.reshape(r.shape[0], -1, coefs.shape[1])
 
+    kernel = compiled("symmetry._kernel", "delay_residual")
+    if kernel is not None:
+        own_m = np.ascontiguousarray(own.T)
+
+        def f_point(coef: np.ndarray, jac: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+            # f of one row, compiled: the same operations element by element
+            d = np.full(n, period / 2)
+            for k in range(coef.size // 2):
+                d += coef[2 * k] * harmonics[k][0] + coef[2 * k + 1] * harmonics[k][1]
+            r, J = kernel(target, track, own_m, basis[:, :coef.size], d, float(period), MIN_OFFSET_FRAMES, jac)
+            return (r.ravel(), J.reshape(-1, coef.size)) if jac else r.ravel()
+
+        f.point = f_point  # type: ignore[attr-defined]
     return f, own
 
 
@@ -149,11 +178,12 @@ def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, fl
     markers of ``side`` that are seen together with their partner (each
     marker's constant offset removed); it is kept only when it explains the
     measured samples clearly better (:data:`DELAY_GAIN`) than a constant.
-    The partner's track is linear between samples, so the residual has kinks;
-    its finite-difference Jacobian is evaluated for all parameters in one
-    vectorised pass (:func:`_delay_residuals`, scipy's ``workers``), which
-    keeps scipy's steps and results (an analytic Jacobian settles in other
-    minima; measured by ``scripts/bench_scaling.py --part hidden``).
+    The fit (:func:`_fit_delay_coef`) uses the residual's analytic Jacobian,
+    exact between the partner's samples (the residual is piecewise linear in
+    the coefficients), compiled, instead of finite differences, and keeps the
+    better of two starts, since that residual has many local minima: a limp's
+    large warps are found coarse to fine (measured by
+    ``scripts/bench_scaling.py --part hidden``).
 
     Parameters
     ----------
@@ -170,29 +200,108 @@ def fit_delay(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray, fl
     gain : float
         Share of the squared residual removed by the fit (0 when kept constant).
     """
-    import inspect
-
-    from scipy.optimize import least_squares
-
     n = rel.shape[0]
-    batch, own = _delay_residuals(rel, period, side)
+    coef, c0, c1 = _fit_delay_coef(rel, period, side)
+    gain = 1.0 - c1 / c0 if c0 > 0 else 0.0
+    if coef is None or gain < DELAY_GAIN:
+        return delay_series(np.zeros(2 * DELAY_ORDER), period, n), 0.0
+    return delay_series(coef, period, n), gain
 
-    def resid(coef: np.ndarray) -> np.ndarray:
-        return batch(coef[None])[0]
+
+def _fit_delay_coef(rel: np.ndarray, period: float, side: str) -> tuple[np.ndarray | None, float, float]:
+    """The least-squares delay coefficients of :func:`fit_delay` and the squared residual before and after.
+
+    Levenberg-Marquardt (:func:`_levenberg_marquardt`, bounds ``+-period/4``)
+    on the residual of :func:`_delay_residuals` and its analytic Jacobian
+    computed in the same pass (compiled where numba is there), twice: from a
+    constant delay with every coefficient free, and coarse to fine (the first
+    harmonic alone, then each next one added, from the previous answer); the
+    lower cost is kept. Returns ``(None, c0, c0)`` when there is nothing to
+    fit.
+
+    Returns
+    -------
+    coef : ndarray, shape (2 DELAY_ORDER,) or None
+    c0, c1 : float
+        Sum of squared residuals at the constant delay and at ``coef``.
+    """
+    batch, own = _delay_residuals(rel, period, side)
+    point = getattr(batch, "point", None)
+
+    def resid_jac(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if point is not None:
+            return point(coef, jac=True)
+        rs, js = batch(coef[None], jac=True)
+        return rs[0], js[0]
 
     x0 = np.zeros(2 * DELAY_ORDER)
-    c0 = float(np.sum(resid(x0) ** 2))
+    c0 = float(np.sum(resid_jac(x0)[0] ** 2))
     if c0 <= 0 or own.sum() < period:
-        return delay_series(x0, period, n), 0.0
-    kw: dict[str, Any] = {}
-    if "workers" in inspect.signature(least_squares).parameters:  # scipy >= 1.16: the Jacobian's columns in one pass
-        kw["workers"] = lambda _fun, xs: list(batch(np.array(list(xs))))
-    sol = least_squares(resid, x0, bounds=(-period / 4, period / 4), diff_step=0.5 / period, **kw)
-    c1 = float(np.sum(resid(sol.x) ** 2))
-    gain = 1.0 - c1 / c0
-    if gain < DELAY_GAIN:
-        return delay_series(x0, period, n), 0.0
-    return delay_series(sol.x, period, n), gain
+        return None, c0, c0
+
+    lo, hi = -period / 4, period / 4
+    best = _levenberg_marquardt(resid_jac, x0, lo, hi)
+    x = x0.copy()  # coarse to fine: the first harmonic alone, then each next one added (a limp's large warps)
+    for order in range(1, DELAY_ORDER + 1):
+        p = 2 * order
+
+        def sub(z: np.ndarray, p: int = p) -> tuple[np.ndarray, np.ndarray]:
+            full = np.zeros_like(x0)
+            full[:p] = z
+            r, J = resid_jac(full)
+            return r, J[:, :p]
+
+        z, cost = _levenberg_marquardt(sub, x[:p], lo, hi)
+        x[:p] = z
+    if cost < best[1]:
+        best = (x, cost)
+    return best[0], c0, best[1]
+
+
+def _levenberg_marquardt(resid_jac: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], x0: np.ndarray, lo: float,
+                         hi: float, *, tol: float = 1e-8, max_evals: int = 200) -> tuple[np.ndarray, float]:
+    """Minimise ``|r(x)|^2`` in the box ``[lo, hi]``: damped Gauss-Newton steps on the normal equations.
+
+    ``resid_jac(x)`` gives ``(r, J)``. Each step solves
+    ``(J'J + lam diag(J'J)) p = -J'r`` for the parameters not held at a bound
+    by their gradient, clipped into the box; ``lam`` shrinks after a step that
+    lowers the cost and grows until one does. Stops when a step changes the
+    cost by at most ``tol`` of it or ``x`` by at most ``tol`` (relative), or
+    no step lowers the cost. Returns ``x`` and ``|r(x)|^2``.
+    """
+    x = np.array(x0, dtype=float)
+    r, J = resid_jac(x)
+    cost = float(r @ r)
+    lam, evals = 1e-3, 1
+    while evals < max_evals:
+        g = J.T @ r
+        H = J.T @ J
+        free = ~(((x <= lo) & (g > 0)) | ((x >= hi) & (g < 0)))
+        scale = np.diag(H)[free]
+        scale = np.where(scale > 0, scale, 1.0)
+        if not free.any() or not np.any(g[free]):
+            break
+        Hf, gf = H[np.ix_(free, free)], g[free]
+        while evals < max_evals:
+            step = np.zeros_like(x)
+            step[free] = np.linalg.solve(Hf + lam * np.diag(scale), -gf)
+            xn = np.clip(x + step, lo, hi)
+            rn, Jn = resid_jac(xn)
+            evals += 1
+            cn = float(rn @ rn)
+            if cn < cost:
+                break
+            lam *= 4.0
+            if lam > 1e10:
+                return x, cost
+        else:
+            break
+        small = cost - cn <= tol * cost or np.abs(xn - x).max() <= tol * (tol + np.abs(x).max())
+        x, r, J, cost = xn, rn, Jn, cn
+        lam = max(lam / 3.0, 1e-12)
+        if small:
+            break
+    return x, cost
 
 
 def _parallax(rel_p: np.ndarray, partner: int, period: float, hc: np.ndarray, pred: np.ndarray,
