@@ -12,8 +12,10 @@ patterns that carry a period: mean ``mu_k``, standard deviation
 computed in log space, so no overflow or NaN for any finite ``T > 0``
 (:func:`combine_cadence`). The weighted log-likelihoods are capped: no class
 falls more than ``cap`` nats below the best one, so the prior can change the
-odds of any two classes by at most ``exp(cap)`` and never turns a clear shape
-decision (``D_k`` odds above ``exp(cap)``) into another label.
+odds of any two classes by at most ``exp(cap)``: it never turns a clear shape
+decision (``D_k`` odds above ``exp(cap)``) into another label, and a label it
+does overturn has odds at most ``exp(cap)`` divided by the shape's odds against
+it (:data:`DEFAULT_CADENCE_CAP`).
 """
 from __future__ import annotations
 
@@ -31,11 +33,14 @@ log = get_logger(__name__)
 CadencePrior = Mapping[str, tuple[float, float]]
 """``{class: (mu_k, s_k)}`` of ``log(period_s)``."""
 
-DEFAULT_CADENCE_SD_FLOOR: float = 0.08
-"""Smallest standard deviation of a class's cadence prior, on ``log(period_s)``
-(about the spread of the synthetic walker's population cadence, see
-:func:`vision_motion.walker.sample_params`). It keeps a class trained on one
-period, or on identical periods, from vetoing every other one."""
+DEFAULT_CADENCE_SD_FLOOR: float = 0.146
+"""Smallest standard deviation of a class's cadence prior, on ``log(period_s)``: the spread of real people's walking
+cadence (the shipped real walks of CMU 07 and biomechZoo, :func:`vision_motion.model.real_calibration_patterns`;
+printed by ``scripts/sweep_cadence.py``). A style seen on too few real people to measure its spread (the run: one
+CMU subject; the march: none) takes the walk's, not the synthetic population's, whose spread (about 0.08) is narrower
+than real people's and made real runs and walks at the edges of their ranges look impossible. It also keeps a class
+trained on one period, or on identical periods, from vetoing every other one."""
+
 
 DEFAULT_CADENCE_WEIGHT: float = 3.0
 """Exponent ``w`` of the cadence likelihood in the combined discrimination
@@ -51,12 +56,19 @@ clips (measured by ``scripts/eval_real_motion.py`` section a3, whose held-out
 accuracy is the figure to quote)."""
 
 
-DEFAULT_CADENCE_CAP: float = 3.0
+DEFAULT_CADENCE_CAP: float = 8.0
 """Largest log-likelihood ratio (nats) the weighted cadence prior may put between two classes.
 
-``exp(3) = 20``: a shape decision with odds above 20 to 1 against every
-other class (``D_k`` above about 0.95) keeps its label whatever the period,
-while an ambiguous one follows the cadence (chosen by ``scripts/sweep_cadence.py``)."""
+A shape decision with log-odds ``m`` against every other class keeps its label
+whenever ``m > cap``, and a label the prior does overturn has log-odds at most
+``cap - m`` (``D_k`` below 0.9 when ``m > cap - log 9``): the prior decides
+between shapes the model finds close and cannot make a confident label out of a
+clear shape decision. The synthetic walker's shapes are separated by more than
+this (8.5 nats and more between a march of degree 0.5 and a walk at +-45 deg;
+about 20 and more between walk, run and limp), so its cadence sweep changes no
+label, while a real run whose shape reads 3.5-7 nats walk-like (CMU 09) follows
+its cadence (the smallest cap to read every CMU 09 rendering as run, chosen by
+``scripts/sweep_cadence.py`` on the walker and the shipped real clips)."""
 
 
 def check_periods(periods: Any, n: int | None) -> np.ndarray:

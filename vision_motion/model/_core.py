@@ -112,7 +112,8 @@ class MorphableModel(ParamsMixin):
     cadence_cap : float or None
         Largest log-likelihood ratio (nats) the weighted prior may put between
         two classes (:data:`DEFAULT_CADENCE_CAP`; None = uncapped), so a period
-        never overturns a clear shape decision.
+        never overturns a shape decision with log-odds above the cap, and a
+        label it overturns has log-odds at most the cap minus the shape's.
     mirror_styles : sequence of str
         Styles whose gait is left/right symmetric (default none). For an input
         recognised as one of them, every parameter network is also applied
