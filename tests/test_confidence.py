@@ -112,6 +112,44 @@ def test_capped_cadence_prior_never_overturns_a_clear_shape_decision():
     assert capped[1].argmax() == 0  # an ambiguous shape still follows the cadence
 
 
+def test_a_label_held_against_its_period_beyond_the_cap_is_doubted(small):
+    """A clear walk shape at a run's period keeps its label (the cap), with the cadence warning and a probability of
+    CADENCE_DOUBT_PROBABILITY; at a walk's period neither. ``cadence_against`` is the uncapped preference beyond the cap."""
+    import copy
+
+    from vision_motion.model import _calibrate
+
+    m = copy.deepcopy(small).calibrate(_held_out())
+    p = walker_pattern("walk", azimuth=12.0, random_state=9)
+    mu = {k: v[0] for k, v in m.cadence_.items()}
+    sd = {k: v[1] for k, v in m.cadence_.items()}
+    w = m.cadence_weight
+
+    def ll(k, T):
+        return w * (-((np.log(T) - mu[k]) ** 2) / (2 * sd[k] ** 2) - np.log(sd[k]))
+
+    fast = float(np.exp(mu["run"]))
+    beyond = ll("run", fast) - ll("walk", fast) - m.cadence_cap
+    assert beyond > 0  # the run's period argues against a walk by more than the cap
+    own, doubted = m.analyse(p.replace(period_s=float(np.exp(mu["walk"])))), m.analyse(p.replace(period_s=fast))
+    assert own.label == doubted.label == "walk"
+    assert own.probability > _calibrate.CADENCE_DOUBT_PROBABILITY and not any("gait period" in x for x in own.warnings)
+    assert doubted.probability == pytest.approx(_calibrate.CADENCE_DOUBT_PROBABILITY)
+    assert sum(doubted.probabilities.values()) == pytest.approx(1.0)
+    assert any("suits a run better than a walk" in x and "confidence lowered" in x for x in doubted.warnings)
+    D = np.array([[0.02, 0.98], [0.6, 0.4]])
+    cad_ll = np.array([[ll(k, fast) for k in m.classes_]] * 2)
+    got = _calibrate.cadence_against(D, cad_ll, m.cadence_cap)
+    iw = m.classes_.index("walk")
+    ref0 = max(cad_ll[0].max() - cad_ll[0, int(D[0].argmax())] - m.cadence_cap, 0.0)
+    assert int(D[0].argmax()) == iw and got[0] == pytest.approx(ref0) and got[0] == pytest.approx(beyond) and got[1] == 0.0
+    assert np.array_equal(_calibrate.cadence_against(D, None, 3.0), [0.0, 0.0]) and np.array_equal(_calibrate.cadence_against(D, cad_ll, None), [0.0, 0.0])
+    q = _calibrate.capped_probability(np.array([0.1, 0.2, 0.7]), 2, 0.5)
+    np.testing.assert_allclose(q, [0.5 / 3, 1.0 / 3, 0.5])
+    r = np.array([0.3, 0.3, 0.4])
+    assert _calibrate.capped_probability(r, 2, 0.5) is r
+
+
 def test_symmetry_doubt_turns_into_a_warning_and_caps_a_symmetric_label(small):
     import copy
 

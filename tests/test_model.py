@@ -784,6 +784,77 @@ def test_cadence_prior_pure_functions(small):
                                                      small.cadence_cap))
 
 
+def _reference_capped_prior(D, T, cad, classes, w, cap):
+    """combine_cadence written out for one row: D_k L_k^w with the log-ratios to the best class clipped at -cap."""
+    mu = np.array([cad[k][0] for k in classes])
+    sd = np.array([cad[k][1] for k in classes])
+    ll = w * (-((np.log(T) - mu) ** 2) / (2 * sd**2) - np.log(sd))
+    L = np.exp(np.maximum(ll - ll.max(), -cap))
+    return D * L / (D * L).sum()
+
+
+@pytest.mark.parametrize("cap", [3.0, mm.DEFAULT_CADENCE_CAP])
+def test_capped_prior_cannot_make_a_confident_label_out_of_a_clear_shape_decision(rng, cap):
+    """Random shape scores and periods 0.3-3 s: the capped prior equals the reference formula, keeps every label whose
+    shape log-odds exceed the cap, and a label it overturns has log-odds against the shape's label at most
+    cap - (the shape's log-odds), so below 0.9 whenever the shape's log-odds are above cap - log 9."""
+    classes = ["limp", "march", "run", "walk"]
+    cad = {"limp": (np.log(1.08), 0.146), "march": (np.log(1.15), 0.146), "run": (np.log(0.70), 0.146), "walk": (np.log(1.08), 0.146)}
+    w = mm.DEFAULT_CADENCE_WEIGHT
+    n = 4000
+    logits = rng.normal(0.0, 6.0, (n, 4))
+    D = np.exp(logits - logits.max(axis=1, keepdims=True))
+    D /= D.sum(axis=1, keepdims=True)
+    T = np.exp(rng.uniform(np.log(0.3), np.log(3.0), n))
+    out = mm.combine_cadence(D, mm.check_periods(T, n), cad, classes, w, cap)
+    ref = np.array([_reference_capped_prior(D[i], T[i], cad, classes, w, cap) for i in range(n)])
+    np.testing.assert_allclose(out, ref, rtol=1e-9, atol=1e-15)
+    j0, j1 = D.argmax(axis=1), out.argmax(axis=1)
+    rows = np.arange(n)
+    logD = np.log(D)
+    margin = logD[rows, j0] - np.max(np.where(np.eye(4, dtype=bool)[j0], -np.inf, logD), axis=1)  # shape log-odds vs the runner-up
+    assert (j1[margin > cap] == j0[margin > cap]).all()
+    flipped = j1 != j0
+    assert flipped.sum() > 50 and (margin[flipped] <= cap).all()  # the prior does decide the ambiguous ones
+    lo = np.log(out[rows, j1]) - np.log(out[rows, j0])
+    shape_lo = logD[rows, j0] - logD[rows, j1]
+    assert (lo[flipped] <= cap - shape_lo[flipped] + 1e-9).all()
+    clear = flipped & (margin >= cap - np.log(9.0))
+    assert clear.any() and (out[rows, j1][clear] < 0.9).all()
+
+
+def test_default_cadence_spread_is_the_real_walks_spread():
+    """The floor of the prior's spread is what it says: the spread of the shipped real walks' log period (CMU 07 and
+    biomechZoo), wider than the synthetic population's, and it is what the built-in recipe fits with."""
+    lw = np.log([p.period_s for p in mm.real_calibration_patterns() if p.label == "walk"])
+    assert len(lw) >= 20
+    assert mm.DEFAULT_CADENCE_SD_FLOOR == pytest.approx(lw.std(ddof=1), abs=5e-4)
+    pop, _ = mm.default_training_set(population=10)
+    synthetic = np.log([q.period_s for q in pop if q.label == "walk" and "subject" in q.meta])
+    assert synthetic.std(ddof=1) < mm.DEFAULT_CADENCE_SD_FLOOR
+    assert mm.MorphableModel().get_params()["cadence_sd_floor"] == mm.DEFAULT_CADENCE_SD_FLOOR
+
+
+@pytest.mark.parametrize("style, degree", [("walk", 0.0), ("run", 0.0), ("limp", 0.0), ("march", 1.0), ("march", 0.5)])
+def test_default_model_keeps_a_clear_shape_label_at_any_period(default, style, degree):
+    """The built-in model's capped prior: an unseen walker (clear shape) keeps its label from 0.5 to 2 s per cycle, while
+    an ambiguous walk/run morph follows the period, with D_k at most the cap's exp(cap) times its shape odds."""
+    p = walker_pattern(style, azimuth=-30.0, elevation=8.0, march_degree=degree, random_state=4242)
+    periods = np.linspace(0.5, 2.0, 16)
+    res = default.analyse_batch([p.replace(period_s=float(T)) for T in periods])
+    assert {r.label for r in res} == {style}
+    if style != "walk":
+        return
+    amb = default.synthesize({"walk": 0.5, "run": 0.5})
+    shape = default.analyse_batch([amb], periods=[None])[0].scores
+    odds0 = shape["run"] / shape["walk"]
+    for T, want in ((0.70, "run"), (1.10, "walk")):
+        s = default.analyse_batch([amb], periods=[T])[0].scores
+        assert max(s, key=s.get) == want
+        odds = s["run"] / s["walk"]
+        assert np.exp(-default.cadence_cap) * odds0 * (1 - 1e-9) <= odds <= np.exp(default.cadence_cap) * odds0 * (1 + 1e-9)
+
+
 def test_default_model_key_hashes_every_file_of_the_model_subpackage(monkeypatch):
     from pathlib import Path
 

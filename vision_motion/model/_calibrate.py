@@ -30,7 +30,13 @@ MIN_STYLE_INTERVAL: int = 15
 scale fitted over every style."""
 
 CADENCE_WARNING = ("the gait period suits a {best} better than a {top} by {nats:.1f} nats, more than the capped cadence "
-                   "prior may change (cadence_cap {cap:g}): the label may be wrong")
+                   "prior may change (cadence_cap {cap:g}): the label may be wrong; confidence lowered")
+
+CADENCE_DOUBT_PROBABILITY: float = 0.5
+"""Largest probability of a label held against its gait period by more than the cadence cap (:data:`CADENCE_WARNING`):
+the shape and the period cannot both be right. The cap keeps a clear shape label, and without this bound the
+calibrated probability of such a label would rest on the few calibration patterns in that case (cadence sweep:
+``scripts/sweep_cadence.py``)."""
 
 SYMMETRY_DOUBT_PROBABILITY: float = 0.5
 """Largest probability of a symmetric style (walk, run, march) when the visible partners move asymmetrically:
@@ -139,24 +145,41 @@ def confidence_rows(model: Any, D: np.ndarray, f: np.ndarray, cost: np.ndarray, 
     flags = np.array([lower for _, lower in doubts])
     X = platt_features(D, np.where(np.isfinite(quality), quality, 1.0), cad_ll, flags)
     P = class_probabilities(D, X, cal["platt"]) if cal else None
-    if P is not None and flags.any():  # the partners contradict a symmetric label: at most SYMMETRY_DOUBT_PROBABILITY
+    against = cadence_against(D, cad_ll, cap)
+    if P is not None:  # the partners contradict a symmetric label, or the period its label: at most the doubt's probability
         for i in np.flatnonzero(flags):
-            j = int(D[i].argmax())
-            if P[i, j] > SYMMETRY_DOUBT_PROBABILITY:
-                rest = np.delete(P[i], j)
-                P[i] = np.insert(rest * (1.0 - SYMMETRY_DOUBT_PROBABILITY) / max(rest.sum(), 1e-300), j, SYMMETRY_DOUBT_PROBABILITY)
+            P[i] = capped_probability(P[i], int(D[i].argmax()), SYMMETRY_DOUBT_PROBABILITY)
+        for i in np.flatnonzero(against > 0):
+            P[i] = capped_probability(P[i], int(D[i].argmax()), CADENCE_DOUBT_PROBABILITY)
     warnings = []
     for i in range(len(D)):
         w = []
         if np.isfinite(quality[i]) and quality[i] > 1.0:
             w.append(SPAN_WARNING.format(q=float(quality[i])))
-        if cad_ll is not None and cap is not None and cad_ll[i].max() - cad_ll[i, D[i].argmax()] > cap:
+        if against[i] > 0:
             w.append(CADENCE_WARNING.format(best=classes[int(cad_ll[i].argmax())], top=top[i],
                                             nats=float(cad_ll[i].max() - cad_ll[i, D[i].argmax()]), cap=cap))
         if doubts[i][0] is not None:
             w.append(doubts[i][0])
         warnings.append(tuple(w))
     return {"residual": res, "quality": quality, "X": X, "P": P, "flags": flags, "warnings": warnings}
+
+
+def cadence_against(D: np.ndarray, cad_ll: np.ndarray | None, cap: float | None) -> np.ndarray:
+    """Nats (B,) by which the weighted, uncapped cadence log-likelihoods prefer another class to the top one beyond ``cap``
+    (0 where they do not, with no prior, no period or no cap): what the capped prior left out."""
+    if cad_ll is None or cap is None:
+        return np.zeros(len(D))
+    top = D.argmax(axis=1)
+    return np.maximum(cad_ll.max(axis=1) - cad_ll[np.arange(len(D)), top] - float(cap), 0.0)
+
+
+def capped_probability(p: np.ndarray, j: int, pmax: float) -> np.ndarray:
+    """Class probabilities (K,) with class ``j`` lowered to at most ``pmax``, the others scaled up in proportion (sum kept)."""
+    if p[j] <= pmax:
+        return p
+    rest = np.delete(p, j)
+    return np.insert(rest * (1.0 - pmax) / max(rest.sum(), 1e-300), j, pmax)
 
 
 def unscaled_halfwidth(model: Any, label: str, name: str) -> float | None:
