@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from vision_motion import model as mm
+from vision_motion.errors import InputError
 from vision_motion.model import _confidence as cf
 from vision_motion.walker import walker_pattern
 
@@ -85,6 +86,23 @@ def test_platt_learns_that_low_margins_are_wrong():
     P = cf.class_probabilities(D, X[:2], th)
     np.testing.assert_allclose(P.sum(1), 1.0)
     assert np.all(P[[0, 1], [0, 1]] >= P.max(1) - 1e-12) and np.all(P[[0, 1], [0, 1]] >= 1 / 3 - 1e-12)  # the top stays the top
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_platt_keeps_each_coefficient_to_its_sign(seed):
+    """A calibration set in which cadence disagreement goes with right answers (noise) cannot make disagreement raise confidence."""
+    rng = np.random.default_rng(seed)
+    n = 300
+    margin = rng.uniform(0, 4, n)
+    dis = rng.uniform(0, 1, n)
+    correct = rng.uniform(size=n) < 1 / (1 + np.exp(-(2 * margin - 3 + 3 * dis)))
+    X = np.column_stack([margin, np.zeros(n), dis, np.zeros(n)])
+    free = cf.fit_platt(X, correct, signs=None)
+    bound = cf.fit_platt(X, correct)
+    assert free[3] > 1.0  # the unconstrained fit learns the spurious sign
+    assert bound[3] == pytest.approx(0.0, abs=1e-8) and bound[1] > 1.0
+    with pytest.raises(InputError, match="signs: expected 4 entries"):
+        cf.fit_platt(X, correct, signs=(1, -1))
 
 
 def test_interval_scale_reaches_the_nominal_coverage():

@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from .._validation import fail
+
 SPAN_QUANTILE: float = 0.99
 """Quantile of the training patterns' residual and correspondence cost that bounds the model's span."""
 
@@ -49,6 +51,16 @@ FEATURES: tuple[str, ...] = ("log_odds", "log_fit_quality", "cadence_disagreemen
 
 PLATT_RIDGE: float = 1e-2
 """Ridge on the Platt coefficients (not the intercept): keeps an unused feature at 0."""
+
+FEATURE_SIGNS: tuple[int, ...] = (1, -1, -1, -1)
+"""Sign each Platt coefficient may take (0 = either), in the order of :data:`FEATURES`.
+
+A larger shape margin never makes the top class less likely right; a worse
+fit, a cadence against the label and a symmetry assumed on an asymmetric gait
+never make it more likely right. Without the constraints a calibration set
+with few examples of a feature fits its coefficient to noise: a label the
+cadence argues against came out *more* confident (``scripts/eval_generalisation.py``).
+"""
 
 INTERVAL_EXPONENTS: tuple[float, ...] = (0.0, 0.5, 1.0)
 """Candidate exponents ``g`` of the fit-quality widening of the intervals."""
@@ -122,8 +134,14 @@ def _sigmoid(z: np.ndarray) -> np.ndarray:
     return 0.5 * (1.0 + np.tanh(0.5 * z))
 
 
-def fit_platt(X: np.ndarray, correct: np.ndarray, ridge: float = PLATT_RIDGE) -> np.ndarray:
-    """Coefficients ``theta`` (1 + n_features,) of ``P(top class right) = sigmoid(theta_0 + theta . x)`` by penalised maximum likelihood."""
+def fit_platt(X: np.ndarray, correct: np.ndarray, ridge: float = PLATT_RIDGE,
+              signs: Sequence[int] | None = FEATURE_SIGNS) -> np.ndarray:
+    """Coefficients ``theta`` (1 + n_features,) of ``P(top class right) = sigmoid(theta_0 + theta . x)`` by penalised maximum likelihood.
+
+    ``signs`` (one per feature, +1 / -1 / 0, default :data:`FEATURE_SIGNS`)
+    bounds each coefficient to that sign (a monotone calibration); None
+    leaves them free.
+    """
     from scipy.optimize import minimize
 
     # one pseudo-observation right and one wrong at the mean features (Laplace's rule): a calibration set
@@ -142,7 +160,11 @@ def fit_platt(X: np.ndarray, correct: np.ndarray, ridge: float = PLATT_RIDGE) ->
 
     th0 = np.zeros(X1.shape[1])
     th0[0] = np.log(y.sum() / (len(y) - y.sum()))
-    res = minimize(nll, th0, jac=True, method="L-BFGS-B")
+    bounds = [(None, None)] + [((0.0, None) if sg > 0 else (None, 0.0) if sg < 0 else (None, None))
+                               for sg in (signs if signs is not None else [0] * X.shape[1])]
+    if len(bounds) != X1.shape[1]:
+        raise fail("signs", f"{X.shape[1]} entries (one per feature)", len(bounds) - 1, "Give one sign per column of X.")
+    res = minimize(nll, th0, jac=True, method="L-BFGS-B", bounds=bounds)
     return np.asarray(res.x, float)
 
 
