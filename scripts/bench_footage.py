@@ -270,20 +270,31 @@ def degrade(condition: str, frames, spec: dict, base: np.ndarray, seed: int):
 
 # --------------------------------------------------------------------------- running
 
-def run_clip(path: Path, model) -> dict:
+def run_clip(path: Path, model, keep: Path | None = None) -> dict:
+    """One clip through :func:`vision_motion.pipeline.analyse`; with ``keep``, the tracks it analysed are saved there
+    (``<clip>.tracks.npz``, captured at :func:`vision_motion.pipeline.clip_quality`, so the answer is unchanged)."""
+    from vision_motion import containers, pipeline
     from vision_motion.errors import InputError
-    from vision_motion.pipeline import analyse
 
+    original = pipeline.clip_quality
+    if keep is not None:
+        def capture(traj):
+            containers.save(keep / (path.stem + ".tracks.npz"), traj)
+            return original(traj)
+        pipeline.clip_quality = capture
     try:
-        res = analyse(path, model=model)
+        res = pipeline.analyse(path, model=model)
     except InputError as exc:
         return {"refused": True, "error": str(exc)}
+    finally:
+        pipeline.clip_quality = original
     q = res.get("quality")
     q = q if isinstance(q, dict) else (q.to_dict() if hasattr(q, "to_dict") else None)
     return {"refused": False, "label": res["label"], "direction_deg": float(res["direction_deg"]),
             "elevation_deg": float(res["elevation_deg"]), "poor": bool(q and q.get("poor")),
             "quality_cause": (q or {}).get("cause"), "warnings": (q or {}).get("warnings", []),
-            "segment_cv": (q or {}).get("segment_cv"),
+            "segment_cv": (q or {}).get("segment_cv"), "fit_quality": res.get("fit_quality"),
+            "probability": res.get("probability"), "model_warnings": list(res.get("warnings") or []),
             "mean_visible": float(np.mean(list((q or {}).get("visible", {}).values()))) if q else None}
 
 
@@ -384,6 +395,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cache", type=Path, default=ROOT / "reports" / "bench_footage" / "clips", help="rendered clip cache")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "bench_footage")
     ap.add_argument("--tag", default="", help="suffix of the output files (e.g. _before)")
+    ap.add_argument("--keep-tracks", type=Path, default=None,
+                    help="save the analysed tracks of every clip here (<clip>_<condition>.tracks.npz)")
     args = ap.parse_args(argv)
     conditions = [c for c in args.conditions.split(",") if c]
     for c in conditions:
@@ -396,6 +409,8 @@ def main(argv: list[str] | None = None) -> int:
     from vision_motion.tracking import write_video
 
     model = default_model()
+    if args.keep_tracks is not None:
+        args.keep_tracks.mkdir(parents=True, exist_ok=True)
     specs = clip_specs(n_per, args.seed)
     rows = []
     t0 = time.perf_counter()
@@ -408,7 +423,7 @@ def main(argv: list[str] | None = None) -> int:
                 path = Path(tmp) / f"{spec['name']}_{cond.replace('+', '_')}.mp4"
                 write_video(path, deg, FPS)
                 row = {"clip": spec["name"], "condition": cond, "style": spec["style"], "projection": spec["projection"],
-                       "truth": truth, "params": info, **run_clip(path, model)}
+                       "truth": truth, "params": info, **run_clip(path, model, args.keep_tracks)}
                 rows.append(judge(row, truth))
                 path.unlink()
             print(f"[{i + 1}/{len(specs)}] {spec['name']}: "

@@ -84,9 +84,131 @@ def test_likely_cause_order_and_messages():
 
 
 @pytest.mark.parametrize("jump", [35.0, 60.0])
-def test_identity_jumps_stretch_segments_and_make_the_tracks_poor(jump):
-    tr = _tracks()
+def test_identity_jumps_stretch_segments_and_make_the_tracks_poor_among_clutter(jump):
+    tr = _tracks(meta={"calibration": {"static_blobs": 4, "clutter_blobs": 0}})
     pts = tr.points.copy()
     pts[::2, MARKER_INDEX["left_ankle"], 1] += jump              # the ankle flips between two blobs
     q = assess(tr.replace(points=pts))
-    assert q.poor and q.segment_cv > quality.MAX_SEGMENT_CV
+    assert q.poor and q.cause == "clutter" and q.segment_cv > quality.MAX_SEGMENT_CV
+    assert any(w.startswith("limb segment lengths vary by") and "marker colours in view" in w for w in q.warnings)
+
+
+def test_segment_variation_without_blobs_in_view_is_no_evidence():
+    """Real limbs foreshorten far more than the walker's: without other blobs, a varying length is reported, not poor."""
+    tr = _tracks()
+    pts = tr.points.copy()
+    pts[::2, MARKER_INDEX["left_ankle"], 1] += 35.0
+    q = assess(tr.replace(points=pts))
+    assert q.segment_cv > quality.MAX_SEGMENT_CV and not q.poor and q.warnings == ()
+
+
+def test_limb_ratios_follow_the_walker_body():
+    from vision_motion.walker import WalkerParams
+
+    w = WalkerParams()
+    r = quality.limb_ratios()
+    assert set(r) == set(quality._SEGMENTS)
+    assert r[("left_elbow", "left_wrist")] == pytest.approx(w.forearm / (w.trunk + w.neck_head))
+    assert r[("hip", "right_knee")] == pytest.approx(np.hypot(w.thigh, w.pelvis_half_width) / (w.trunk + w.neck_head))
+    assert all(0.3 < v < 0.8 for v in r.values())                 # limbs are shorter than the head-hip line
+
+
+def _on_blob(tr, marker, blob):
+    """``marker`` seen on a blob at ``blob`` (pixels, (n, 2) or (2,)) instead of on the body."""
+    pts = tr.points.copy()
+    pts[:, MARKER_INDEX[marker]] = blob
+    return tr.replace(points=pts)
+
+
+@pytest.mark.parametrize("calibration, label, cause", [({"clutter_blobs": 5}, "clutter", "clutter"),
+                                                       (None, "tracking", "tracking")])
+def test_marker_on_a_drifting_blob_far_from_the_body_is_poor(calibration, label, cause):
+    tr = _tracks(meta={"calibration": calibration} if calibration else None)
+    drift = np.array([420.0, 300.0]) + np.arange(tr.n_frames)[:, None] * np.array([-1.5, 0.5])
+    q = assess(_on_blob(tr, "left_wrist", drift))
+    assert q.poor and q.cause == cause
+    text = [w for w in q.warnings if "did not move with the body" in w]
+    assert len(text) == 1 and text[0].startswith(f"{label}: marker 'left_wrist' ")   # the elbow keeps its upper arm
+    assert "segment left_elbow-left_wrist" in text[0] and "a limb projects to at most 0.68" in text[0]
+
+
+def test_two_segments_over_long_blame_their_shared_marker():
+    tr = _tracks()
+    drift = np.array([60.0, 250.0]) + np.arange(tr.n_frames)[:, None] * np.array([3.0, 0.0])
+    q = assess(_on_blob(tr, "left_knee", drift))
+    text = [w for w in q.warnings if "did not move with the body" in w]
+    assert q.poor and len(text) == 2 and all("marker 'left_knee' did not move" in w for w in text)
+
+
+def test_limb_just_inside_the_rigid_bound_is_not_flagged():
+    tr = _tracks(n=60)
+    pts = tr.points.copy()
+    trunk = np.linalg.norm(pts[:, MARKER_INDEX["head"]] - pts[:, MARKER_INDEX["hip"]], axis=-1)
+    bound = quality.SEGMENT_SLACK * quality.limb_ratios()[("left_knee", "left_ankle")]
+    knee = pts[:, MARKER_INDEX["left_knee"]]
+    for f, scale in ((0.97, False), (1.03, True)):
+        p = pts.copy()
+        p[:, MARKER_INDEX["left_ankle"]] = knee + np.array([0.0, 1.0]) * (f * bound * trunk)[:, None]
+        q = assess(tr.replace(points=p))
+        assert q.poor is scale, f
+
+
+def test_marker_held_still_for_a_stretch_is_poor_clutter():
+    tr = _tracks()
+    pts = tr.points.copy()
+    k = int(np.ceil(quality.STILL_RUN_S * tr.fps)) + 1
+    pts[20:20 + k, MARKER_INDEX["left_elbow"]] = pts[20, MARKER_INDEX["left_elbow"]]    # stuck on a static blob
+    q = assess(tr.replace(points=pts))
+    assert q.poor and q.cause == "clutter"
+    assert "clutter: marker 'left_elbow' held still in the image for 0.25 s while the body moved (on a static object)" in q.warnings
+    short = tr.points.copy()
+    short[20:20 + k - 3, MARKER_INDEX["left_elbow"]] = short[20, MARKER_INDEX["left_elbow"]]
+    assert not assess(tr.replace(points=short)).poor
+
+
+def test_subject_coming_to_a_stop_is_not_held_still():
+    tr = _tracks(n=60)
+    pts = tr.points.copy()
+    pts[40:] = pts[40]                                             # everybody stands still: no marker is on a blob
+    q = assess(tr.replace(points=pts))
+    assert not q.poor and not any("held still" in w for w in q.warnings)
+
+
+def test_gap_filled_off_the_body_is_poor_but_an_extrapolated_end_only_warned():
+    tr = _tracks()
+    m = MARKER_INDEX["right_wrist"]
+    vis = tr.visible.copy()
+    pts = tr.points.copy()
+    vis[25:35, m] = False                                          # a gap, filled 60 px off the forearm
+    pts[25:35, m] += (-60.0, 0.0)
+    fil = ~vis
+    q = assess(tr.replace(points=pts, visible=vis, filled=fil))
+    assert q.poor and q.cause == "tracking"
+    assert any(w.startswith("gap filling filled a gap of marker 'right_wrist' off the body in 10 frames") for w in q.warnings)
+    vis, pts = tr.visible.copy(), tr.points.copy()
+    vis[:8, m] = False                                             # before the first seen frame: extrapolated
+    pts[:8, m] += (-60.0, 0.0)
+    q = assess(tr.replace(points=pts, visible=vis, filled=~vis))
+    assert not q.poor and q.cause is None
+    assert any(w.startswith("gap filling extrapolated marker 'right_wrist' off the body in 8 frames") for w in q.warnings)
+
+
+@pytest.mark.parametrize("spec", [
+    {"style": "walk", "azimuth": 0.0, "elevation": 30.0}, {"style": "run", "azimuth": 45.0, "elevation": -30.0},
+    {"style": "march", "azimuth": -45.0, "elevation": 15.0, "march_degree": 1.0},
+    {"style": "limp", "projection": "perspective", "direction": 45.0, "elevation": 30.0},
+    {"style": "run", "projection": "perspective", "direction": -45.0, "elevation": -20.0},
+    {"style": "walk", "projection": "perspective", "direction": 0.0, "elevation": 10.0},
+])
+def test_a_rendered_walker_is_never_poor(spec):
+    """The true markers of the walker at the extremes of the supported views pass every body check (hidden samples
+    filled with the truth, as a perfect filling would)."""
+    from vision_motion.render import plan_clip
+
+    plan = plan_clip(cycles=2.0, fps=30.0, size=(640, 480), walker_seed=7, **spec)
+    _, truth = plan.render()
+    tr = Trajectories(points=truth.points2d, visible=truth.visible, fps=30.0, frame_size=(640, 480),
+                      filled=~truth.visible)
+    q = assess(tr)
+    assert not q.poor, q.warnings
+    assert not any("body" in w or "held still" in w for w in q.warnings), q.warnings

@@ -5,8 +5,13 @@ recorded about the footage (its calibration: white balance, exposure, marker
 hues, clutter, the frames in which the subject was in view) and returns a
 :class:`QualityReport`: frames used, the subject's span, per-marker visible
 and filled fractions, warnings, and a ``poor`` flag with the likely cause.
-The thresholds are set on the clips of ``scripts/bench_footage.py`` (clean
-clips are never poor; tracks broken by the conditions it applies mostly are).
+Besides visibility, the report checks that the tracks describe a body: no
+limb segment longer than a rigid limb can project (a marker held on clutter),
+no marker held still in the image while the body moves (a static blob), no
+gap filled off the body. The thresholds follow from what a rigid projected
+body can do; ``scripts/eval_quality_flags.py`` measures how often they flag
+clean clips (bundled, rendered, rendered from recorded motion) and
+``scripts/bench_footage.py`` what they catch.
 """
 from __future__ import annotations
 
@@ -28,9 +33,11 @@ MIN_MARKER_VISIBLE: float = 0.2
 """A marker seen in fewer than this share of the frames (and not rebuilt from its partner) makes the tracks poor."""
 
 MAX_SEGMENT_CV: float = 0.18
-"""Largest coefficient of variation of a body segment's length (seen at both ends) over the clip;
-a marker held on the wrong blob stretches its segments (the clean clips of synthetic_videos/ and
-scripts/bench_tracking.py stay below 0.14, oblique perspective views the highest)."""
+"""Largest coefficient of variation of a body segment's length (seen at both ends) over the clip when the
+tracker saw saturated blobs in marker colours besides the markers: a marker that flips between its blob
+and another stretches its segments (the clean renders of the walker stay below 0.14; real motion, whose
+limbs foreshorten more, reaches 0.5 with every marker right, so without such blobs the variation is no
+evidence; measured by ``scripts/eval_quality_flags.py``)."""
 
 STILL_PX: float = 1.0
 """A marker whose seen positions stay within this many pixels (RMS about their mean) while the body moves
@@ -44,6 +51,31 @@ EXPOSURE_NOTED: float = 0.12
 
 HUE_SHIFT_NOTED_DEG: float = 8.0
 """Marker hues shifted by more than this point to the lighting (clipped over-exposure)."""
+
+SEGMENT_SLACK: float = 1.3 / float(np.cos(np.radians(45.0)))
+"""A limb segment (shoulder-elbow, elbow-wrist, hip-knee, knee-ankle) seen longer than this times its length
+in head-hip lengths (:func:`limb_ratios`) cannot be a rigid limb: projection only shortens a limb, the
+head-hip line is shortened by at most cos 45 deg (camera elevation up to 30 deg and trunk lean), and
+bodies differ from the walker's proportions by up to 30 %. Clean clips stay below (measured by
+``scripts/eval_quality_flags.py``)."""
+
+OVERLONG_MIN_FRAMES: int = 3
+"""Frames in which a segment must be over-long (:data:`SEGMENT_SLACK`) before its marker is reported."""
+
+OVERLONG_MIN_SHARE: float = 0.05
+"""... and at least this share of the frames that see both of its ends."""
+
+STILL_RUN_S: float = 0.25
+"""A marker (other than an ankle, which stands still in stance) whose seen position holds within
+:data:`STILL_RUN_PX` for this long while the head or the hip moves sits on something static."""
+
+STILL_RUN_PX: float = 0.25
+"""Largest distance (pixels) from its mean of a still run's positions (tracking noise is about 0.1 px)."""
+
+STILL_BODY_SHARE: float = 0.08
+"""The other markers move by a median of at least this many head-hip lengths over a still run for the run
+to count (a body walking or running on the spot swings its limbs by more than 0.15 in a quarter of a
+second; a subject slowing to a stop moves less)."""
 
 _SEGMENTS: tuple[tuple[str, str], ...] = (
     ("left_shoulder", "left_elbow"), ("right_shoulder", "right_elbow"), ("left_elbow", "left_wrist"),
@@ -163,6 +195,108 @@ def _segment_cv(traj: Trajectories) -> float:
     return worst
 
 
+def limb_ratios() -> dict[tuple[str, str], float]:
+    """Length of each limb segment of :data:`_SEGMENTS` in head-hip lengths, for the walker's canonical body.
+
+    From :class:`vision_motion.walker.WalkerParams` (the hip marker sits at
+    the pelvis centre, so the thigh segment includes half the pelvis width).
+    """
+    from .walker import WalkerParams
+
+    w = WalkerParams()
+    trunk = w.trunk + w.neck_head
+    thigh = float(np.hypot(w.thigh, w.pelvis_half_width))
+    lengths = {"shoulder": w.upper_arm, "elbow": w.forearm, "hip": thigh, "knee": w.shank}
+    return {(a, b): float(lengths[a.split("_")[-1]] / trunk) for a, b in _SEGMENTS}
+
+
+def _seen_span(vis: np.ndarray) -> np.ndarray:
+    """Per frame and marker, whether the frame lies between the marker's first and last seen frame, (n, N_MARKERS)."""
+    idx = np.arange(vis.shape[0])[:, None]
+    first = np.where(vis.any(axis=0), vis.argmax(axis=0), vis.shape[0])
+    last = vis.shape[0] - 1 - vis[::-1].argmax(axis=0)
+    return (idx >= first) & (idx <= last)
+
+
+def _overlong_markers(traj: Trajectories, *, filled: str | None = None) -> list[tuple[tuple[str, ...], str, float, int]]:
+    """Over-long limb segments: (the markers to blame, segment, largest length in head-hip lengths, frames).
+
+    A segment is over-long where it is longer than :data:`SEGMENT_SLACK` times
+    its :func:`limb_ratios` head-hip lengths (the head-hip length of the same
+    frame); it counts when that happens in :data:`OVERLONG_MIN_FRAMES` frames
+    and :data:`OVERLONG_MIN_SHARE` of the frames looked at. ``filled=None``
+    looks at the frames that see both ends and blames the end shared by two
+    over-long segments, else both ends: first the one without another measured
+    segment of plausible length, then the one seen less often (a marker on the
+    wrong blob is often lost). ``filled="inside"`` looks at the frames
+    in which the gap filling placed an end between its seen frames
+    (interpolated), ``filled="outside"`` before its first or after its last
+    seen frame (extrapolated), and blames the filled end(s).
+    """
+    pts, vis = traj.points, traj.visible
+    trunk = np.linalg.norm(pts[:, MARKER_INDEX["head"]] - pts[:, MARKER_INDEX["hip"]], axis=-1)
+    ok = np.isfinite(trunk) & (trunk > 0)
+    span = _seen_span(vis)
+    ratios = limb_ratios()
+    bad: dict[tuple[str, str], tuple[float, int, np.ndarray]] = {}
+    fine: set[str] = set()                                       # ends of measured segments that are not over-long
+    for (a, b), ratio in ratios.items():
+        i, j = MARKER_INDEX[a], MARKER_INDEX[b]
+        both = ok & np.isfinite(pts[:, [i, j]]).all(axis=(1, 2))
+        if filled is None:
+            both &= vis[:, i] & vis[:, j]
+        else:
+            placed = ~vis[:, [i, j]]
+            within = (~placed | span[:, [i, j]]).all(axis=1) if filled == "inside" else (placed & ~span[:, [i, j]]).any(axis=1)
+            both &= placed.any(axis=1) & within
+        if not both.any():
+            continue
+        rel = np.linalg.norm(pts[both, i] - pts[both, j], axis=-1) / trunk[both]
+        over = rel > SEGMENT_SLACK * ratio
+        if over.sum() >= max(OVERLONG_MIN_FRAMES, OVERLONG_MIN_SHARE * both.sum()):
+            bad[(a, b)] = (float(rel.max()), int(over.sum()), np.flatnonzero(both)[over])
+        else:
+            fine.update((a, b))
+    seen = vis.mean(axis=0)
+    out = []
+    for (a, b), (worst, count, frames) in bad.items():
+        if filled:
+            hidden = {m: int((~vis[frames, MARKER_INDEX[m]]).sum()) for m in (a, b)}
+            ends = sorted((m for m in (a, b) if hidden[m]), key=lambda m: -hidden[m])
+        else:
+            shared = [m for m in (a, b) if sum(m in seg for seg in bad) > 1]
+            ends = shared[:1] or sorted((a, b), key=lambda m: (m in fine, seen[MARKER_INDEX[m]]))
+        out.append((tuple(ends), f"{a}-{b}", worst, count))
+    return out
+
+
+def _still_runs(traj: Trajectories) -> list[str]:
+    """Markers (not the ankles) held still in the image for :data:`STILL_RUN_S` while the body moves (:data:`STILL_BODY_SHARE`)."""
+    pts, vis = traj.points, traj.visible
+    run = max(3, int(round(STILL_RUN_S * traj.fps)))
+    n = traj.n_frames
+    trunk = np.linalg.norm(pts[:, MARKER_INDEX["head"]] - pts[:, MARKER_INDEX["hip"]], axis=-1)
+    if n < run or not np.isfinite(trunk).any():
+        return []
+    scale = float(np.nanmedian(trunk))
+    found = []
+    for m in range(N_MARKERS):
+        if MARKER_NAMES[m].endswith("ankle"):
+            continue
+        for s in range(0, n - run + 1):
+            if not vis[s:s + run, m].all():
+                continue
+            p = pts[s:s + run, m]
+            if np.linalg.norm(p - p.mean(axis=0), axis=-1).max() > STILL_RUN_PX:
+                continue
+            others = np.delete(pts[[s, s + run - 1]], m, axis=1)
+            moved = np.linalg.norm(others[1] - others[0], axis=-1)
+            if np.nanmedian(moved) >= STILL_BODY_SHARE * scale:
+                found.append(MARKER_NAMES[m])
+                break
+    return found
+
+
 def _still_markers(traj: Trajectories) -> list[str]:
     """Markers whose seen positions barely move while the others do (held on a static blob)."""
     spread = np.full(N_MARKERS, np.nan)
@@ -189,6 +323,7 @@ def assess(traj: Trajectories, raw: Trajectories | None = None) -> QualityReport
         The tracks before filling, when ``traj`` does not keep ``visible``.
     """
     src = raw if raw is not None else traj
+    body = traj if raw is None else traj.replace(visible=raw.visible)     # analysed points, seen flags
     meta = dict(src.meta or {})
     n = traj.n_frames
     decoded = int(meta.get("frames_decoded", n))
@@ -211,13 +346,36 @@ def assess(traj: Trajectories, raw: Trajectories | None = None) -> QualityReport
     if rare:
         poor = True
         warnings.append("seen rarely and not rebuilt: " + ", ".join(rare))
-    if np.isfinite(cv) and cv > MAX_SEGMENT_CV:
+    cal = meta.get("calibration")
+    cluttered = bool(cal and (cal.get("static_blobs", 0) or cal.get("clutter_blobs", 0)))
+    if cluttered and np.isfinite(cv) and cv > MAX_SEGMENT_CV:
         poor = True
-        warnings.append(f"limb segment lengths vary by {cv:.0%} (a marker may be held on the wrong blob)")
+        warnings.append(f"limb segment lengths vary by {cv:.0%} with saturated blobs in marker colours in view (a marker "
+                        "may be held on the wrong blob)")
     if still:
         poor = True
         warnings.append("markers that do not move with the body: " + ", ".join(still))
-    cal = meta.get("calibration")
+    label = "clutter" if cluttered else "tracking"
+    ratios = limb_ratios()
+    overlong = _overlong_markers(src)
+    for ends, seg, worst, _ in overlong:
+        poor = True
+        a, b = seg.split("-")
+        who = f"marker '{ends[0]}'" + (f" (or '{ends[1]}')" if len(ends) > 1 else "")
+        warnings.append(f"{label}: {who} did not move with the body (segment {seg} up to {worst:.2f} head-hip "
+                        f"lengths; a limb projects to at most {SEGMENT_SLACK * ratios[(a, b)]:.2f})")
+    for where in ("inside", "outside"):
+        for ends, seg, worst, count in _overlong_markers(body, filled=where):
+            a, b = seg.split("-")
+            poor = poor or where == "inside"
+            what = "filled a gap of" if where == "inside" else "extrapolated"
+            warnings.append(f"gap filling {what} marker '{ends[0]}' off the body in {count} frames (segment {seg} up to "
+                            f"{worst:.2f} head-hip lengths; a limb projects to at most {SEGMENT_SLACK * ratios[(a, b)]:.2f})")
+    held = [m for m in _still_runs(src) if m not in still]
+    for marker in held:
+        poor = True
+        warnings.append(f"clutter: marker '{marker}' held still in the image for {STILL_RUN_S:g} s while the body moved "
+                        "(on a static object)")
     if cal:
         if cal.get("white_balance_applied", cal.get("cast", 0) > CAST_NOTED):
             warnings.append(f"colour cast corrected (white-balance gains {cal.get('white_balance')})")
@@ -230,7 +388,7 @@ def assess(traj: Trajectories, raw: Trajectories | None = None) -> QualityReport
                             "saturated blobs in marker colours ignored")
     cause = likely_cause(meta)
     if poor and cause is None:
-        cause = "clutter" if still else "tracking"
+        cause = "clutter" if still or held else "tracking"
     return QualityReport(frames_decoded=decoded, frames_used=n, subject_span=(span[0], span[1]), trimmed=trimmed,
                          visible={MARKER_NAMES[m]: round(float(vis[m]), 4) for m in range(N_MARKERS)},
                          filled={MARKER_NAMES[m]: round(float(fil[m]), 4) for m in range(N_MARKERS)},
