@@ -174,7 +174,7 @@ def test_subject_coming_to_a_stop_is_not_held_still():
     assert not q.poor and not any("held still" in w for w in q.warnings)
 
 
-def test_gap_filled_off_the_body_is_poor_but_an_extrapolated_end_only_warned():
+def test_gap_filled_off_the_body_is_poor_an_extrapolated_end_only_among_clutter():
     tr = _tracks()
     m = MARKER_INDEX["right_wrist"]
     vis = tr.visible.copy()
@@ -191,6 +191,10 @@ def test_gap_filled_off_the_body_is_poor_but_an_extrapolated_end_only_warned():
     q = assess(tr.replace(points=pts, visible=vis, filled=~vis))
     assert not q.poor and q.cause is None
     assert any(w.startswith("gap filling extrapolated marker 'right_wrist' off the body in 8 frames") for w in q.warnings)
+    q = assess(tr.replace(points=pts, visible=vis, filled=~vis, meta={"calibration": {"clutter_blobs": 2}}))
+    assert q.poor and q.cause == "clutter"                           # with blobs in view the lost end is evidence
+    assert any(w.startswith("gap filling extrapolated marker 'right_wrist'") and w.endswith("marker colours in view")
+               for w in q.warnings)
 
 
 @pytest.mark.parametrize("spec", [

@@ -8,7 +8,10 @@ and filled fractions, warnings, and a ``poor`` flag with the likely cause.
 Besides visibility, the report checks that the tracks describe a body: no
 limb segment longer than a rigid limb can project (a marker held on clutter),
 no marker held still in the image while the body moves (a static blob), no
-gap filled off the body. The thresholds follow from what a rigid projected
+gap filled off the body (a marker extrapolated off the body before its first
+or after its last seen frame is poor only with blobs in marker colours in
+view: on clean clips the extrapolation at the clip's ends strays now and then
+while the answer stays right). The thresholds follow from what a rigid projected
 body can do; ``scripts/eval_quality_flags.py`` measures how often they flag
 clean clips (bundled, rendered, rendered from recorded motion) and
 ``scripts/bench_footage.py`` what they catch.
@@ -367,10 +370,11 @@ def assess(traj: Trajectories, raw: Trajectories | None = None) -> QualityReport
     for where in ("inside", "outside"):
         for ends, seg, worst, count in _overlong_markers(body, filled=where):
             a, b = seg.split("-")
-            poor = poor or where == "inside"
+            poor = poor or where == "inside" or cluttered
             what = "filled a gap of" if where == "inside" else "extrapolated"
             warnings.append(f"gap filling {what} marker '{ends[0]}' off the body in {count} frames (segment {seg} up to "
-                            f"{worst:.2f} head-hip lengths; a limb projects to at most {SEGMENT_SLACK * ratios[(a, b)]:.2f})")
+                            f"{worst:.2f} head-hip lengths; a limb projects to at most {SEGMENT_SLACK * ratios[(a, b)]:.2f})"
+                            + (" with saturated blobs in marker colours in view" if cluttered and where == "outside" else ""))
     held = [m for m in _still_runs(src) if m not in still]
     for marker in held:
         poor = True
