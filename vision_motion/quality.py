@@ -70,7 +70,7 @@ OVERLONG_MIN_SHARE: float = 0.05
 
 STILL_RUN_S: float = 0.25
 """A marker (other than an ankle, which stands still in stance) whose seen position holds within
-:data:`STILL_RUN_PX` for this long while the head or the hip moves sits on something static."""
+:data:`STILL_RUN_PX` for this long while the body moves (:data:`STILL_BODY_SHARE`) sits on something static."""
 
 STILL_RUN_PX: float = 0.25
 """Largest distance (pixels) from its mean of a still run's positions (tracking noise is about 0.1 px)."""
