@@ -107,6 +107,7 @@ def test_sample_params_reproducible_and_in_range(style):
         assert W.LEG_AMPLITUDE_RANGE[0] <= m.leg_amplitude <= W.LEG_AMPLITUDE_RANGE[1]
         assert W.ARM_AMPLITUDE_RANGE[0] <= m.arm_amplitude <= W.ARM_AMPLITUDE_RANGE[1]
         assert W.TRUNK_LEAN_RANGE_DEG[0] <= m.trunk_lean_offset <= W.TRUNK_LEAN_RANGE_DEG[1]
+        assert (W.RUN_HIP_AMPLITUDE_RANGE[0] <= m.hip_amplitude <= W.RUN_HIP_AMPLITUDE_RANGE[1]) if style == "run" else m.hip_amplitude == 1.0
         assert abs(m.ankle_height / base.ankle_height - 1) <= W.BODY_VARIATION
         # the stride is the no-slip stride of this body
         assert m.stride_m == pytest.approx(W.pelvis_path(style, march_degree=0.5 if style == "march" else 0.0, params=m).stride)
@@ -115,6 +116,33 @@ def test_sample_params_reproducible_and_in_range(style):
     assert cad.min() < 0.96 and cad.max() > 1.04
     thigh = np.array([m.thigh / base.thigh for m in members])
     assert thigh.min() < 0.97 and thigh.max() > 1.03
+
+
+def test_sampled_runs_span_the_hip_amplitude_range_and_other_styles_keep_theirs():
+    base = W.sample_params("run")
+    assert base.hip_amplitude == 1.0  # the canonical run is unchanged
+    runs = [W.sample_params("run", s) for s in range(30)]
+    hip = np.array([m.hip_amplitude for m in runs])
+    low, high = W.RUN_HIP_AMPLITUDE_RANGE
+    assert np.all((hip >= low) & (hip <= high))
+    assert hip.min() < low + 0.1 * (high - low) and hip.max() > high - 0.1 * (high - low)
+    # the run's other draws are those of the same seed as before the hip amplitude was added (drawn last)
+    rng = np.random.default_rng(7)
+    scale = rng.uniform(0.95, 1.05)
+    thigh = W.WalkerParams().thigh * scale * rng.uniform(0.972, 1.028)
+    assert W.sample_params("run", 7).thigh == pytest.approx(thigh, rel=1e-12)
+    for style in ("walk", "limp", "march"):
+        assert all(W.sample_params(style, s).hip_amplitude == 1.0 for s in range(10))
+    # a wider thigh sweep gives a longer no-slip stride and a wider ankle excursion, the knee curve unchanged
+    wide = base.replace(hip_amplitude=high)
+    ph = np.linspace(0, 1, 201)
+    a0, a1 = W.joint_angles("run", ph, params=base), W.joint_angles("run", ph, params=wide)
+    np.testing.assert_allclose(a1["knee_flexion"], a0["knee_flexion"])
+    np.testing.assert_allclose(a1["hip_flexion"] - a1["hip_flexion"].mean(), high * (a0["hip_flexion"] - a0["hip_flexion"].mean()), atol=1e-9)
+    # ... and the sampled runs' no-slip strides (per leg length) follow their hip amplitude
+    stride = np.array([m.stride_m / (m.thigh + m.shank) for m in runs])
+    assert np.corrcoef(hip, stride)[0, 1] > 0.9
+    assert stride[hip.argmax()] > 1.3 * stride[hip.argmin()]
 
 
 def test_default_cadences():

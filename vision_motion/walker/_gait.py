@@ -139,6 +139,10 @@ class WalkerParams:
         :func:`sample_params` sets it so that the stance foot does not slide.
     leg_amplitude, arm_amplitude : float
         Scales of the oscillating part of the leg / arm angles (1 = canonical).
+    hip_amplitude : float
+        Further scale of the oscillating part of the hip flexion alone (1 =
+        canonical): a longer stride without more knee flexion, as real runners
+        sweep the thigh further than the canonical run does.
     trunk_lean_offset : float
         Added to the trunk lean (degrees).
     """
@@ -156,6 +160,7 @@ class WalkerParams:
     stride_m: float = 1.4
     leg_amplitude: float = 1.0
     arm_amplitude: float = 1.0
+    hip_amplitude: float = 1.0
     trunk_lean_offset: float = 0.0
 
     def __post_init__(self) -> None:
@@ -183,6 +188,9 @@ CADENCE_VARIATION: float = 0.10
 LEG_AMPLITUDE_RANGE: tuple[float, float] = (0.9, 1.1)
 ARM_AMPLITUDE_RANGE: tuple[float, float] = (0.8, 1.2)
 TRUNK_LEAN_RANGE_DEG: tuple[float, float] = (-2.0, 2.0)
+RUN_HIP_AMPLITUDE_RANGE: tuple[float, float] = (1.0, 1.5)
+"""Hip amplitude (:attr:`WalkerParams.hip_amplitude`) of a sampled run: from the canonical run's stride up to a real
+runner's thigh sweep (CMU subject 09's ankle excursion, measured by ``scripts/eval_generalisation.py`` section 5)."""
 
 
 @dataclass(frozen=True)
@@ -307,7 +315,7 @@ def _scaled_coefficients(style: str, march_degree: float, params: WalkerParams) 
     coef = _anchor_coefficients(style, march_degree).copy()
     j = {name: i for i, name in enumerate(JOINTS)}
     for name in ("hip_flexion", "shoulder_flexion"):
-        amp = params.leg_amplitude if name == "hip_flexion" else params.arm_amplitude
+        amp = params.leg_amplitude * params.hip_amplitude if name == "hip_flexion" else params.arm_amplitude
         coef[j[name], 1:] *= amp
     coef[j["knee_flexion"]] *= params.leg_amplitude
     coef[j["elbow_flexion"], 1:] *= params.arm_amplitude

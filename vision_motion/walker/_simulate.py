@@ -11,7 +11,7 @@ from ..camera import parallel_project
 from ..containers import Pattern, step_phases
 from ..markers import HEAD, HIP
 from ._body import _fit_pelvis, _harmonic2, _pelvis, _reference_degree, _skeleton
-from ._gait import (ARM_AMPLITUDE_RANGE, LEG_AMPLITUDE_RANGE, TRUNK_LEAN_RANGE_DEG, WalkerMotion, WalkerParams, _DEFAULT_CADENCE,
+from ._gait import (ARM_AMPLITUDE_RANGE, LEG_AMPLITUDE_RANGE, RUN_HIP_AMPLITUDE_RANGE, TRUNK_LEAN_RANGE_DEG, WalkerMotion, WalkerParams, _DEFAULT_CADENCE,
                     _DEFAULT_SEGMENTS, _SEGMENTS, _angles, _check_march, _check_params, _check_style, limp_warp)
 
 def sample_params(style: str, random_state: Any = None) -> WalkerParams:
@@ -30,8 +30,11 @@ def sample_params(style: str, random_state: Any = None) -> WalkerParams:
         cadence within +-10 % -- the pendulum scaling ``scale ** -0.5`` times a
         factor in [0.93, 1.07], so taller walkers step a little slower; leg
         amplitude in [0.9, 1.1] and arm amplitude in [0.8, 1.2] (scales of the
-        joint oscillations); trunk lean offset in [-2, 2] degrees. The stride
-        follows from legs and amplitude. The same seed gives the same walker.
+        joint oscillations); trunk lean offset in [-2, 2] degrees; for ``run``
+        also the hip amplitude in :data:`RUN_HIP_AMPLITUDE_RANGE` (drawn last,
+        so the other draws of a seed are those of the other styles), as real
+        runners stride further than the canonical run. The stride follows from
+        legs and amplitudes. The same seed gives the same walker.
 
     Returns
     -------
@@ -54,6 +57,8 @@ def sample_params(style: str, random_state: Any = None) -> WalkerParams:
         arm_amplitude=float(rng.uniform(*ARM_AMPLITUDE_RANGE)),
         trunk_lean_offset=float(rng.uniform(*TRUNK_LEAN_RANGE_DEG)),
     )
+    if style == "run":  # drawn last, so that the other styles' (and the run's other) draws are those of the same seed before
+        base = base.replace(hip_amplitude=float(rng.uniform(*RUN_HIP_AMPLITUDE_RANGE)))
     return _with_stride(style, base)
 
 
