@@ -555,6 +555,7 @@ def sweep_summary(items: list[dict]) -> dict:
 
 def body_gait(items: list[dict], args: argparse.Namespace) -> dict:
     """Section 5: body and gait of every real clip (3-D, as rendered) and of the walker, in hip-head units."""
+    from vision_motion.model import DEFAULT_HIP_AMPLITUDES
     from vision_motion.walker import sample_params, simulate_walker
 
     per_clip: dict[str, dict] = {}
@@ -580,7 +581,7 @@ def body_gait(items: list[dict], args: argparse.Namespace) -> dict:
         mdeg = 1.0 if style == "march" else 0.0
         rows = []
         for seed in range(args.population):
-            p = sample_params(style, seed)
+            p = sample_params(style, seed, hip_amplitude=DEFAULT_HIP_AMPLITUDES.get(style))  # as the built-in model's population
             mo = simulate_walker(style, cycles=3.0, fps=args.fps, march_degree=mdeg, params=p)
             rows.append({**ev.body_gait_stats(mo.joints3d, mo.fps), "cadence_hz": p.cadence_hz})
         p = sample_params(style)

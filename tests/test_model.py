@@ -896,3 +896,28 @@ def test_fit_refuses_patterns_that_are_not_a_moving_cycle():
     with pytest.raises(InputError, match=r"^patterns\[0\]: .*upside down"):
         mm.MorphableModel().fit(-np.stack([p.points for p in pats]), labels=["walk", "run", "run"])
 
+
+
+def test_default_population_runs_draw_the_wider_strides():
+    """The recipe's run members (training and calibration) are the seeded walkers with the hip amplitude drawn from
+    DEFAULT_HIP_AMPLITUDES["run"]; the other styles' members keep the canonical thigh sweep."""
+    from vision_motion.walker import projected_pattern, sample_params
+
+    assert set(mm.DEFAULT_HIP_AMPLITUDES) == {"run"}
+    low, high = mm.DEFAULT_HIP_AMPLITUDES["run"]
+    assert low == 1.0 and high > low
+    pats, proto = mm.default_training_set(population=3)
+    cal = mm.default_calibration_set(population=2, real=False)
+    for style in ("run", "walk"):
+        members = [p for p, q in zip(pats, proto) if p.label == style and "subject" in p.meta] + [p for p in cal if p.label == style]
+        assert len(members) == 5
+        for p in members:
+            seed = int(p.meta["subject"].split("-")[1])
+            d, e = p.params["direction_deg"], p.params["elevation_deg"]
+            want = projected_pattern(style, d, e, 0.0, seed, mm.DEFAULT_HIP_AMPLITUDES.get(style))
+            np.testing.assert_allclose(p.points, want.points, atol=1e-12)
+            plain = projected_pattern(style, d, e, 0.0, seed)
+            differs = not np.allclose(p.points, plain.points, atol=1e-6)
+            hip = sample_params(style, seed, hip_amplitude=mm.DEFAULT_HIP_AMPLITUDES.get(style)).hip_amplitude
+            assert differs == (style == "run" and hip > low + 1e-3)
+            assert (low <= hip <= high) if style == "run" else hip == 1.0

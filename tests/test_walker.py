@@ -107,7 +107,6 @@ def test_sample_params_reproducible_and_in_range(style):
         assert W.LEG_AMPLITUDE_RANGE[0] <= m.leg_amplitude <= W.LEG_AMPLITUDE_RANGE[1]
         assert W.ARM_AMPLITUDE_RANGE[0] <= m.arm_amplitude <= W.ARM_AMPLITUDE_RANGE[1]
         assert W.TRUNK_LEAN_RANGE_DEG[0] <= m.trunk_lean_offset <= W.TRUNK_LEAN_RANGE_DEG[1]
-        assert (W.RUN_HIP_AMPLITUDE_RANGE[0] <= m.hip_amplitude <= W.RUN_HIP_AMPLITUDE_RANGE[1]) if style == "run" else m.hip_amplitude == 1.0
         assert abs(m.ankle_height / base.ankle_height - 1) <= W.BODY_VARIATION
         # the stride is the no-slip stride of this body
         assert m.stride_m == pytest.approx(W.pelvis_path(style, march_degree=0.5 if style == "march" else 0.0, params=m).stride)
@@ -118,31 +117,51 @@ def test_sample_params_reproducible_and_in_range(style):
     assert thigh.min() < 0.97 and thigh.max() > 1.03
 
 
-def test_sampled_runs_span_the_hip_amplitude_range_and_other_styles_keep_theirs():
-    base = W.sample_params("run")
-    assert base.hip_amplitude == 1.0  # the canonical run is unchanged
-    runs = [W.sample_params("run", s) for s in range(30)]
-    hip = np.array([m.hip_amplitude for m in runs])
-    low, high = W.RUN_HIP_AMPLITUDE_RANGE
+@pytest.mark.parametrize("style", W.STYLES)
+def test_sample_params_hip_amplitude_drawn_last_from_its_range(style):
+    low, high = 1.0, 1.5
+    plain = [W.sample_params(style, s) for s in range(30)]
+    wide = [W.sample_params(style, s, hip_amplitude=(low, high)) for s in range(30)]
+    assert all(m.hip_amplitude == 1.0 for m in plain)  # default: the canonical thigh sweep
+    assert W.sample_params(style).hip_amplitude == 1.0
+    hip = np.array([m.hip_amplitude for m in wide])
     assert np.all((hip >= low) & (hip <= high))
     assert hip.min() < low + 0.1 * (high - low) and hip.max() > high - 0.1 * (high - low)
-    # the run's other draws are those of the same seed as before the hip amplitude was added (drawn last)
-    rng = np.random.default_rng(7)
-    scale = rng.uniform(0.95, 1.05)
-    thigh = W.WalkerParams().thigh * scale * rng.uniform(0.972, 1.028)
-    assert W.sample_params("run", 7).thigh == pytest.approx(thigh, rel=1e-12)
-    for style in ("walk", "limp", "march"):
-        assert all(W.sample_params(style, s).hip_amplitude == 1.0 for s in range(10))
-    # a wider thigh sweep gives a longer no-slip stride and a wider ankle excursion, the knee curve unchanged
-    wide = base.replace(hip_amplitude=high)
-    ph = np.linspace(0, 1, 201)
-    a0, a1 = W.joint_angles("run", ph, params=base), W.joint_angles("run", ph, params=wide)
-    np.testing.assert_allclose(a1["knee_flexion"], a0["knee_flexion"])
-    np.testing.assert_allclose(a1["hip_flexion"] - a1["hip_flexion"].mean(), high * (a0["hip_flexion"] - a0["hip_flexion"].mean()), atol=1e-9)
-    # ... and the sampled runs' no-slip strides (per leg length) follow their hip amplitude
-    stride = np.array([m.stride_m / (m.thigh + m.shank) for m in runs])
+    assert W.sample_params(style, 5, hip_amplitude=(low, high)) == wide[5]  # seeded
+    # drawn after every other draw: the rest of the walker is that of the same seed without it
+    for a, b in zip(plain, wide):
+        assert b.replace(hip_amplitude=1.0, stride_m=a.stride_m) == a
+    # a value sets it; for the canonical walker too
+    assert W.sample_params(style, 3, hip_amplitude=1.2).hip_amplitude == 1.2
+    assert W.sample_params(style, hip_amplitude=1.2) == W.sample_params(style, hip_amplitude=1.2)
+    # the no-slip stride follows the thigh sweep (per leg length)
+    stride = np.array([m.stride_m / (m.thigh + m.shank) for m in wide])
     assert np.corrcoef(hip, stride)[0, 1] > 0.9
-    assert stride[hip.argmax()] > 1.3 * stride[hip.argmin()]
+    canon, canon_wide = W.sample_params(style), W.sample_params(style, hip_amplitude=high)
+    assert canon_wide.stride_m > 1.25 * canon.stride_m
+
+
+def test_hip_amplitude_scales_the_hip_sweep_alone():
+    base = W.sample_params("run")
+    wide = base.replace(hip_amplitude=1.5)
+    ph = np.arange(200) / 200  # one whole cycle: the mean is the constant Fourier term
+    a0, a1 = W.joint_angles("run", ph, params=base), W.joint_angles("run", ph, params=wide)
+    for name in W.JOINTS:
+        if name != "hip_flexion":
+            np.testing.assert_allclose(a1[name], a0[name], err_msg=name)
+    np.testing.assert_allclose(a1["hip_flexion"].mean(), a0["hip_flexion"].mean(), atol=1e-9)
+    np.testing.assert_allclose(a1["hip_flexion"] - a1["hip_flexion"].mean(), 1.5 * (a0["hip_flexion"] - a0["hip_flexion"].mean()), atol=1e-9)
+
+
+def test_sample_params_hip_amplitude_errors():
+    with pytest.raises(InputError, match="hip_amplitude"):
+        W.sample_params("run", hip_amplitude=(1.0, 1.5))  # a range needs a seed
+    with pytest.raises(InputError, match="hip_amplitude"):
+        W.sample_params("run", 1, hip_amplitude=(1.0, 1.2, 1.5))
+    with pytest.raises(InputError, match="hip_amplitude"):
+        W.sample_params("run", 1, hip_amplitude=(1.5, 1.0))
+    with pytest.raises(InputError, match="hip_amplitude"):
+        W.sample_params("run", 1, hip_amplitude=0.0)
 
 
 def test_default_cadences():

@@ -59,6 +59,12 @@ are left/right symmetric, its limp is not. A real subject's gait reads as a view
 offset that is largely the same in its mirror image and cancels (measured by
 ``scripts/eval_real_motion.py`` section b and ``scripts/bench_recognition.py``)."""
 
+DEFAULT_HIP_AMPLITUDES: dict[str, tuple[float, float]] = {"run": (1.0, 1.5)}
+"""Range of ``WalkerParams.hip_amplitude`` the population members of a style draw (``sample_params(hip_amplitude=)``;
+other styles: the canonical 1): the canonical run strides like a walk, a real runner sweeps the thigh further
+(a shippable real run's ankle excursion), so the run networks see real strides (the held-out real run's heading:
+``scripts/eval_generalisation.py`` section 1; the population's speeds beside the real runs': section 5)."""
+
 DEFAULT_SEED: int = 20000
 """Seed of the built-in model's population examples."""
 
@@ -74,7 +80,8 @@ CALIBRATION_DATA: Path = Path(__file__).resolve().parent / "data" / "calibration
 the subjects outside :data:`REAL_TRAINING_SUBJECTS` calibrate the built-in model."""
 
 
-def _view_pattern(style: str, direction: float, elevation: float, march_degree: float, random_state: Any = None) -> Pattern:
+def _view_pattern(style: str, direction: float, elevation: float, march_degree: float, random_state: Any = None,
+                  hip_amplitude: Any = None) -> Pattern:
     """:func:`vision_motion.walker.walker_pattern` at any direction in [-90, 90] (it accepts -45..45).
 
     Same construction (parallel projection of the body joints at the step
@@ -82,7 +89,7 @@ def _view_pattern(style: str, direction: float, elevation: float, march_degree: 
     ``walker_pattern`` inside its range.
     """
     direction = check_number(direction, "direction", low=-MAX_VIEW_ANGLE, high=MAX_VIEW_ANGLE)
-    return projected_pattern(style, direction, elevation, march_degree, random_state)
+    return projected_pattern(style, direction, elevation, march_degree, random_state, hip_amplitude)
 
 
 def default_training_set(example_direction_deg: float | None = None, population: int | None = None, *, real: bool | None = None,
@@ -94,7 +101,8 @@ def default_training_set(example_direction_deg: float | None = None, population:
     Network examples: every style on a regular grid of directions and
     elevations (:data:`DEFAULT_GRID`; marching at
     :data:`DEFAULT_MARCH_EXAMPLES`) and :data:`DEFAULT_POPULATION` seeded
-    population members per style at random views. Under parallel projection a walk heading
+    population members per style at random views (runs with the wider strides
+    of :data:`DEFAULT_HIP_AMPLITUDES`). Under parallel projection a walk heading
     ``d`` degrees toward the camera is the same pattern as a camera at azimuth
     ``d``, so every pattern carries both ``direction_deg = azimuth_deg = d``.
     Denser prototype sets classify no better, estimate worse and cost more per
@@ -140,7 +148,7 @@ def default_training_set(example_direction_deg: float | None = None, population:
         for k in range(n_pop):
             d, e = (float(v) for v in rng.uniform([-dmax, -25.0], [dmax, 25.0]))
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
-            p = _view_pattern(style, d, e, m, DEFAULT_SEED + k)
+            p = _view_pattern(style, d, e, m, DEFAULT_SEED + k, DEFAULT_HIP_AMPLITUDES.get(style))
             params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
             pats.append(p.replace(params=params, meta={**p.meta, "subject": f"population-{DEFAULT_SEED + k}"}))
             proto.append(False)
@@ -174,7 +182,7 @@ def default_calibration_set(population: int | None = None, real: bool = True, *,
     """The built-in model's held-out calibration patterns: unseen population members and the shipped real patterns.
 
     :data:`DEFAULT_CALIBRATION_POPULATION` members per style with seeds no
-    training pattern uses, at random views (directions -45..45, elevations
+    training pattern uses (drawn as the training ones, :data:`DEFAULT_HIP_AMPLITUDES`), at random views (directions -45..45, elevations
     -25..25, marching degrees 0.25..1), then :func:`real_calibration_patterns`
     of the subjects that do not train the model (not in
     :data:`REAL_TRAINING_SUBJECTS` when :data:`DEFAULT_REAL_EXAMPLES` is on)
@@ -189,7 +197,7 @@ def default_calibration_set(population: int | None = None, real: bool = True, *,
             d, e = (float(v) for v in rng.uniform([-DEFAULT_EXAMPLE_DIRECTION_DEG, -25.0], [DEFAULT_EXAMPLE_DIRECTION_DEG, 25.0]))
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
             seed = DEFAULT_SEED + CALIBRATION_SEED_OFFSET + k
-            p = _view_pattern(style, d, e, m, seed)
+            p = _view_pattern(style, d, e, m, seed, DEFAULT_HIP_AMPLITUDES.get(style))
             params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
             out.append(p.replace(params=params, meta={**p.meta, "subject": f"population-{seed}"}))
     return out + ([p for p in real_calibration_patterns() if p.meta.get("subject") not in skip] if real else [])

@@ -71,7 +71,6 @@ __all__ = [
 
 from ._body import RIGID_PAIRS, PelvisPath, body_joints, bone_lengths, pelvis_path
 from ._gait import (ARM_AMPLITUDE_RANGE, BODY_VARIATION, CADENCE_VARIATION, COEFFICIENTS, DUTY_FACTOR, FLAT_FOOT_SHARE,
-                    FLIGHT_CLEARANCE_M, FLIGHT_WEIGHT, JOINTS, LEG_AMPLITUDE_RANGE, NO_SLIP_SHARE, RUN_HIP_AMPLITUDE_RANGE, STYLES,
-                    TRUNK_LEAN_RANGE_DEG,
+                    FLIGHT_CLEARANCE_M, FLIGHT_WEIGHT, JOINTS, LEG_AMPLITUDE_RANGE, NO_SLIP_SHARE, STYLES, TRUNK_LEAN_RANGE_DEG,
                     WalkerMotion, WalkerParams, joint_angles, limp_warp)
 from ._simulate import projected_pattern, sample_params, simulate_walker, walker_pattern

@@ -188,11 +188,6 @@ CADENCE_VARIATION: float = 0.10
 LEG_AMPLITUDE_RANGE: tuple[float, float] = (0.9, 1.1)
 ARM_AMPLITUDE_RANGE: tuple[float, float] = (0.8, 1.2)
 TRUNK_LEAN_RANGE_DEG: tuple[float, float] = (-2.0, 2.0)
-RUN_HIP_AMPLITUDE_RANGE: tuple[float, float] = (1.0, 1.5)
-"""Hip amplitude (:attr:`WalkerParams.hip_amplitude`) of a sampled run: from the canonical run's stride up to a real
-runner's thigh sweep (a shippable real run's ankle excursion), so that the built-in run networks see real strides
-(run headings of the held-out real run: ``scripts/eval_generalisation.py`` section 1; strides as speed per cadence
-beside the real runs': section 5)."""
 
 
 @dataclass(frozen=True)

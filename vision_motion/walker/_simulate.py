@@ -6,15 +6,15 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_rng, check_number
+from .._validation import as_rng, check_number, fail
 from ..camera import parallel_project
 from ..containers import Pattern, step_phases
 from ..markers import HEAD, HIP
 from ._body import _fit_pelvis, _harmonic2, _pelvis, _reference_degree, _skeleton
-from ._gait import (ARM_AMPLITUDE_RANGE, LEG_AMPLITUDE_RANGE, RUN_HIP_AMPLITUDE_RANGE, TRUNK_LEAN_RANGE_DEG, WalkerMotion, WalkerParams, _DEFAULT_CADENCE,
+from ._gait import (ARM_AMPLITUDE_RANGE, LEG_AMPLITUDE_RANGE, TRUNK_LEAN_RANGE_DEG, WalkerMotion, WalkerParams, _DEFAULT_CADENCE,
                     _DEFAULT_SEGMENTS, _SEGMENTS, _angles, _check_march, _check_params, _check_style, limp_warp)
 
-def sample_params(style: str, random_state: Any = None) -> WalkerParams:
+def sample_params(style: str, random_state: Any = None, *, hip_amplitude: Any = None) -> WalkerParams:
     """Body and gait parameters of one walker.
 
     Parameters
@@ -30,11 +30,13 @@ def sample_params(style: str, random_state: Any = None) -> WalkerParams:
         cadence within +-10 % -- the pendulum scaling ``scale ** -0.5`` times a
         factor in [0.93, 1.07], so taller walkers step a little slower; leg
         amplitude in [0.9, 1.1] and arm amplitude in [0.8, 1.2] (scales of the
-        joint oscillations); trunk lean offset in [-2, 2] degrees; for ``run``
-        also the hip amplitude in :data:`RUN_HIP_AMPLITUDE_RANGE` (drawn last,
-        so the other draws of a seed are those of the other styles), as real
-        runners stride further than the canonical run. The stride follows from
-        legs and amplitudes. The same seed gives the same walker.
+        joint oscillations); trunk lean offset in [-2, 2] degrees. The stride
+        follows from legs and amplitudes. The same seed gives the same walker.
+    hip_amplitude : float or (low, high), optional
+        :attr:`WalkerParams.hip_amplitude` (default 1, the canonical thigh
+        sweep): a value, or with a seed a range it is drawn from, after every
+        other draw, so the rest of the walker is that of the same seed without
+        it (the built-in model widens its runs' strides so).
 
     Returns
     -------
@@ -45,7 +47,12 @@ def sample_params(style: str, random_state: Any = None) -> WalkerParams:
     """
     style = _check_style(style)
     if random_state is None:
-        return _canonical_params(style)
+        if hip_amplitude is None:
+            return _canonical_params(style)
+        if np.ndim(hip_amplitude) != 0:
+            raise fail("hip_amplitude", "a number for the canonical walker (random_state=None)", hip_amplitude,
+                       "Pass a seed to draw it from a range, or one value.")
+        return _with_stride(style, _canonical_params(style).replace(hip_amplitude=hip_amplitude))
     rng = as_rng(random_state)
     scale = rng.uniform(0.95, 1.05)
     seg = {name: float(_DEFAULT_SEGMENTS[name] * scale * rng.uniform(0.972, 1.028)) for name in _SEGMENTS}
@@ -57,9 +64,19 @@ def sample_params(style: str, random_state: Any = None) -> WalkerParams:
         arm_amplitude=float(rng.uniform(*ARM_AMPLITUDE_RANGE)),
         trunk_lean_offset=float(rng.uniform(*TRUNK_LEAN_RANGE_DEG)),
     )
-    if style == "run":  # drawn last, so that the other styles' (and the run's other) draws are those of the same seed before
-        base = base.replace(hip_amplitude=float(rng.uniform(*RUN_HIP_AMPLITUDE_RANGE)))
+    if hip_amplitude is not None:  # drawn last: the other draws are those of the same seed without it
+        base = base.replace(hip_amplitude=_hip_amplitude(hip_amplitude, rng))
     return _with_stride(style, base)
+
+
+def _hip_amplitude(value: Any, rng: np.random.Generator) -> float:
+    if np.ndim(value) == 0:
+        return check_number(value, "hip_amplitude", low=0.0, low_inclusive=False)
+    if np.shape(value) != (2,):
+        raise fail("hip_amplitude", "a number or a (low, high) range", value, "E.g. hip_amplitude=(1.0, 1.5).")
+    low = check_number(value[0], "hip_amplitude", low=0.0, low_inclusive=False)
+    high = check_number(value[1], "hip_amplitude", low=low)
+    return float(rng.uniform(low, high))
 
 
 def _with_stride(style: str, base: WalkerParams) -> WalkerParams:
@@ -190,12 +207,12 @@ def walker_pattern(
     return projected_pattern(style, azimuth, elevation, m, random_state)
 
 
-def projected_pattern(style: str, azimuth: float, elevation: float, m: float, random_state: Any) -> Pattern:
+def projected_pattern(style: str, azimuth: float, elevation: float, m: float, random_state: Any, hip_amplitude: Any = None) -> Pattern:
     """:func:`walker_pattern` for arguments already checked, at any view angle :func:`~vision_motion.camera.parallel_project` takes.
 
     The built-in model's recipe builds its training views beyond +-45 deg with it; it does not validate
-    (``walker_pattern`` is the checked public entry)."""
-    params = sample_params(style, random_state)
+    (``walker_pattern`` is the checked public entry). ``hip_amplitude`` as in :func:`sample_params`."""
+    params = sample_params(style, random_state, hip_amplitude=hip_amplitude)
     joints = _skeleton(_angles(style, step_phases(), m, params), params)
     pts = parallel_project(joints, azimuth=azimuth, elevation=elevation)
     pts = pts - pts[:, HIP : HIP + 1]
