@@ -117,6 +117,53 @@ def test_sample_params_reproducible_and_in_range(style):
     assert thigh.min() < 0.97 and thigh.max() > 1.03
 
 
+@pytest.mark.parametrize("style", W.STYLES)
+def test_sample_params_hip_amplitude_drawn_last_from_its_range(style):
+    low, high = 1.0, 1.5
+    plain = [W.sample_params(style, s) for s in range(30)]
+    wide = [W.sample_params(style, s, hip_amplitude=(low, high)) for s in range(30)]
+    assert all(m.hip_amplitude == 1.0 for m in plain)  # default: the canonical thigh sweep
+    assert W.sample_params(style).hip_amplitude == 1.0
+    hip = np.array([m.hip_amplitude for m in wide])
+    assert np.all((hip >= low) & (hip <= high))
+    assert hip.min() < low + 0.1 * (high - low) and hip.max() > high - 0.1 * (high - low)
+    assert W.sample_params(style, 5, hip_amplitude=(low, high)) == wide[5]  # seeded
+    # drawn after every other draw: the rest of the walker is that of the same seed without it
+    for a, b in zip(plain, wide):
+        assert b.replace(hip_amplitude=1.0, stride_m=a.stride_m) == a
+    # a value sets it; for the canonical walker too
+    assert W.sample_params(style, 3, hip_amplitude=1.2).hip_amplitude == 1.2
+    assert W.sample_params(style, hip_amplitude=1.2) == W.sample_params(style, hip_amplitude=1.2)
+    # the no-slip stride follows the thigh sweep (per leg length)
+    stride = np.array([m.stride_m / (m.thigh + m.shank) for m in wide])
+    assert np.corrcoef(hip, stride)[0, 1] > 0.9
+    canon, canon_wide = W.sample_params(style), W.sample_params(style, hip_amplitude=high)
+    assert canon_wide.stride_m > 1.25 * canon.stride_m
+
+
+def test_hip_amplitude_scales_the_hip_sweep_alone():
+    base = W.sample_params("run")
+    wide = base.replace(hip_amplitude=1.5)
+    ph = np.arange(200) / 200  # one whole cycle: the mean is the constant Fourier term
+    a0, a1 = W.joint_angles("run", ph, params=base), W.joint_angles("run", ph, params=wide)
+    for name in W.JOINTS:
+        if name != "hip_flexion":
+            np.testing.assert_allclose(a1[name], a0[name], err_msg=name)
+    np.testing.assert_allclose(a1["hip_flexion"].mean(), a0["hip_flexion"].mean(), atol=1e-9)
+    np.testing.assert_allclose(a1["hip_flexion"] - a1["hip_flexion"].mean(), 1.5 * (a0["hip_flexion"] - a0["hip_flexion"].mean()), atol=1e-9)
+
+
+def test_sample_params_hip_amplitude_errors():
+    with pytest.raises(InputError, match="hip_amplitude"):
+        W.sample_params("run", hip_amplitude=(1.0, 1.5))  # a range needs a seed
+    with pytest.raises(InputError, match="hip_amplitude"):
+        W.sample_params("run", 1, hip_amplitude=(1.0, 1.2, 1.5))
+    with pytest.raises(InputError, match="hip_amplitude"):
+        W.sample_params("run", 1, hip_amplitude=(1.5, 1.0))
+    with pytest.raises(InputError, match="hip_amplitude"):
+        W.sample_params("run", 1, hip_amplitude=0.0)
+
+
 def test_default_cadences():
     c = {s: W.sample_params(s).cadence_hz for s in W.STYLES}
     assert 0.85 <= c["walk"] <= 0.95 and 1.3 <= c["run"] <= 1.5
