@@ -161,3 +161,54 @@ def test_load_refuses_broken_trained_ranges(tmp_path, small, ranges, match):
     (path / "model.json").write_text(json.dumps(h))
     with pytest.raises(InputError, match=r"a consistent model folder, got .*\(ValueError: " + match):
         mm.load_model(path)
+
+
+def _network_outputs(model, C):
+    return {(k, n): net.predict(C[:, : net.X_.shape[1]]) for k, d in model.networks_.items() for n, net in d.items()}
+
+
+def test_saved_networks_load_without_a_refit_and_folders_without_coefficients_refit(tmp_path, small, monkeypatch):
+    """The networks' coefficients round-trip exactly; a folder written before they were saved still loads (refitted)."""
+    from vision_motion import recognition as rec
+
+    path = small.save(tmp_path / "m")
+    C = np.random.default_rng(5).dirichlet(np.ones(len(small.names_)), size=20)
+    want = _network_outputs(small, C)
+    with monkeypatch.context() as m:
+        m.setattr(rec.RBFNetwork, "fit", lambda *a: pytest.fail("a saved network was refitted on loading"))
+        loaded = mm.load_model(path)
+    got = _network_outputs(loaded, C)
+    assert list(got) == list(want) and len(want) >= 2
+    for key in want:
+        np.testing.assert_array_equal(got[key], want[key])
+    h = json.loads((path / "model.json").read_text())
+    for d in h["networks"].values():
+        for spec in d.values():
+            spec.pop("degree_used")
+    (path / "model.json").write_text(json.dumps(h))
+    data = {k: v for k, v in np.load(path / "model.npz").items() if not k.endswith(tuple(f"_{a}" for a in rec.FITTED_ARRAYS))}
+    np.savez(path / "model.npz", **data)
+    old = mm.load_model(path)
+    for key, value in _network_outputs(old, C).items():
+        np.testing.assert_array_equal(value, want[key])
+
+
+def test_classifying_a_pattern_with_the_builtin_model_imports_no_scipy_interpolate(tmp_path, default):
+    """Loading the cached built-in model restores its networks: no refit, so no scipy.interpolate (issue 15)."""
+    import os
+    import subprocess
+    import sys
+
+    from vision_motion.containers import save
+    from vision_motion.model import _builtin
+    from vision_motion.walker import walker_pattern
+
+    assert mm.load_model(mm.default_model_cache_dir() / _builtin._default_model_key()).names_ == default.names_  # cached
+    path = save(tmp_path / "walk.pattern.npz", walker_pattern("walk", azimuth=10.0, random_state=3))
+    code = ("import json, sys\nfrom vision_motion.cli import main\n"
+            f"assert main(['classify', {str(path)!r}, '--json', '-q']) == 0\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.startswith('scipy.interpolate'))))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=dict(os.environ)).stdout
+    result, modules = out.strip().rsplit("\n", 1)
+    assert json.loads(result)["label"] == "walk"
+    assert json.loads(modules) == []

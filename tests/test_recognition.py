@@ -109,6 +109,62 @@ def test_rbf_errors():
         rec.RBFNetwork().fit(np.eye(3), np.arange(3.0))
 
 
+# the kernels and tail degrees a network can be fitted with (the tail degree of the scale-invariant kernels is at
+# least their minimum; gaussian at -1 is the model's fallback, thin-plate at 1 its default)
+SCIPY_CASES = [(k, d) for k in rec.RBF_KERNELS for d in (-1, 0, 1, 2)
+               if (d >= 1 or k not in ("thin_plate_spline", "cubic", "linear", "quintic")) and not -1 < d < rec._MIN_DEGREE.get(k, -1)]
+
+
+@pytest.mark.parametrize("kernel,degree", SCIPY_CASES)
+@pytest.mark.parametrize("inputs", ["box", "simplex"])
+def test_rbf_predictions_equal_scipys_interpolator(rng, kernel, degree, inputs):
+    """The numpy network is scipy's RBFInterpolator on the same projected inputs (the reference), within 1e-10."""
+    from scipy.interpolate import RBFInterpolator
+
+    n, d = 40, 4
+    X = rng.uniform(-1, 1, (n, d)) if inputs == "box" else rng.dirichlet(np.ones(d), size=n)
+    y = np.sin(3 * X[:, 0]) + X[:, 1] * X[:, 2] + 0.1 * rng.normal(size=n)
+    Xt = np.vstack([rng.uniform(-1.5, 1.5, (30, d)) if inputs == "box" else rng.dirichlet(np.ones(d), size=30), X[:5]])
+    for epsilon, smoothing in [(1.0, 1e-3), (2.5, 0.0), (0.4, 0.1)]:
+        net = rec.RBFNetwork(kernel=kernel, degree=degree, epsilon=epsilon, smoothing=smoothing, extrapolate=float("inf")).fit(X, y)
+        assert net.degree_used_ == degree and net.basis_.shape == (d, d if inputs == "box" else d - 1)
+        project = lambda A: (A - net.mean_) @ net.basis_  # noqa: E731
+        ref = RBFInterpolator(project(X), y, kernel=kernel, degree=degree, epsilon=epsilon, smoothing=smoothing)(project(Xt))
+        np.testing.assert_allclose(net.predict(Xt), ref, rtol=0, atol=1e-10 * (1 + np.abs(ref).max()))
+        assert np.abs(ref - ref.mean()).max() > 0.1  # not a constant, so the comparison has teeth
+
+
+def test_rbf_save_load_restores_without_refit_and_old_arrays_refit(rng, monkeypatch):
+    C = rng.dirichlet(np.ones(5), size=30)
+    y = C @ np.array([1.0, -2.0, 0.5, 3.0, 0.0]) + np.sin(4 * C[:, 0])
+    Ct = rng.dirichlet(np.ones(5), size=25)
+    for net in (rec.RBFNetwork(smoothing=1e-3).fit(C, y), rec.RBFNetwork(kernel="gaussian", degree=-1, epsilon=2.0).fit(C, y)):
+        data = net.to_arrays()
+        assert set(rec.FITTED_ARRAYS) <= set(data) and data["degree_used"] == net.degree
+        old = {k: v for k, v in data.items() if k not in (*rec.FITTED_ARRAYS, "degree_used")}  # a network saved before them
+        refit = rec.RBFNetwork.from_arrays(old)
+        np.testing.assert_array_equal(refit.predict(Ct), net.predict(Ct))
+        with monkeypatch.context() as m:
+            m.setattr(rec.RBFNetwork, "fit", lambda *a: pytest.fail("refitted a network saved with its coefficients"))
+            again = rec.RBFNetwork.from_arrays({k: (np.array(v) if isinstance(v, np.ndarray) else v) for k, v in data.items()})
+        np.testing.assert_array_equal(again.predict(Ct), net.predict(Ct))
+        np.testing.assert_array_equal(again.predict(Ct[0]), net.predict(Ct[0]))
+
+
+@pytest.mark.parametrize("part,change,match", [
+    ("coefficients", lambda a: a[:-1], r"coefficients: expected an array of shape \(33,\)"),
+    ("basis", lambda a: a[:, :2], r"shift: expected an array of shape \(2,\)"),
+    ("shift", lambda a: a[:-1], r"shift: expected an array of shape \(4,\)"),
+    ("mean", lambda a: np.r_[a, 0.0], r"mean: expected an array of shape \(5,\)"),
+    ("degree_used", lambda a: 3, r"degree_used: expected a value in \[-1, 1\], got 3"),
+])
+def test_rbf_from_arrays_refuses_inconsistent_coefficients(rng, part, change, match):
+    C = rng.dirichlet(np.ones(5), size=28)
+    data = rec.RBFNetwork().fit(C, C[:, 0] ** 2).to_arrays()
+    with pytest.raises(InputError, match=match):
+        rec.RBFNetwork.from_arrays({**data, part: change(data[part])})
+
+
 def test_mix_estimates_follows_thresholded_scores():
     est = {"walk": 10.0, "run": 20.0}
     assert rec.mix_estimates(est, {"walk": 0.9, "run": 0.1}) == 10.0

@@ -17,7 +17,7 @@ from .._validation import check_array, check_choice, check_number, fail
 from ..containers import N_STEPS, Pattern
 from ..errors import InputError
 from ..markers import N_MARKERS
-from ..recognition import RBF_KERNELS, UNKNOWN, RBFNetwork
+from ..recognition import FITTED_ARRAYS, RBF_KERNELS, UNKNOWN, RBFNetwork
 from ._confidence import trained_ranges
 from ._core import PARAM_NAMES, VIEW_PARAMS, MorphableModel, resolve_params
 from ..symmetry import LimpDetector
@@ -36,13 +36,18 @@ no fit quality, intervals or probability. So was the limp detector: ``"limp_dete
 (:meth:`vision_motion.symmetry.LimpDetector.to_dict`, or null); a folder without it loads without one
 (no ``limp_probability``, the walk/limp labels of the shapes alone). So were the networks' training ranges:
 ``"trained_ranges"`` in model.json (``{style: {parameter: [lo, hi]}}``, ``trained_ranges_``); a folder without it
-takes them from its networks' training values, which are the same."""
+takes them from its networks' training values, which are the same. So were the networks' fitted coefficients:
+``net<i>_mean``, ``_basis``, ``_shift``, ``_scale``, ``_coefficients`` in model.npz and ``degree_used`` in model.json
+(:meth:`vision_motion.recognition.RBFNetwork.to_arrays`); a network without them is fitted again on its ``X`` and ``y``
+when the folder loads."""
 
 MODEL_FORMAT = "vision_motion.model"
 JSON_NAME = "model.json"
 NPZ_NAME = "model.npz"
 
 _REQUIRED_ARRAYS = ("reference", "prototype_points", "proto_tau", "proto_xi", "W", "proto_weights")
+_NETWORK_ARRAYS = ("X", "y", *FITTED_ARRAYS)
+"""The arrays of each parameter network in model.npz, as ``net<i>_<part>`` (``X``, ``y`` and the fitted coefficients)."""
 
 
 def save_model(model: MorphableModel, path: str | os.PathLike) -> Path:
@@ -75,7 +80,8 @@ def save_model(model: MorphableModel, path: str | os.PathLike) -> Path:
         for name, net in d.items():
             a = net.to_arrays()
             key = f"net{len(arrays)}"
-            arrays[f"{key}_X"], arrays[f"{key}_y"] = a.pop("X"), a.pop("y")
+            for part in _NETWORK_ARRAYS:
+                arrays[f"{key}_{part}"] = a.pop(part)
             nets.setdefault(k, {})[name] = {**a, "arrays": key}
     header = {
         "format": MODEL_FORMAT, "schema_version": MODEL_SCHEMA_VERSION, "vision_motion_version": __version__,
@@ -173,7 +179,8 @@ def _network(model: MorphableModel, style: str, name: str, spec: Mapping[str, An
     y = check_array(arrays[f"{key}_y"], f"network {style}/{name} y", (X.shape[0],))
     if width < 2 or X.shape[0] < 2:
         raise ValueError(f"network {style}/{name} of {X.shape[0]} examples over {width} prototypes (fit needs 2 of each)")
-    return RBFNetwork.from_arrays({**spec, "X": X, "y": y})
+    fitted = {part: arrays[f"{key}_{part}"] for part in FITTED_ARRAYS if f"{key}_{part}" in arrays}
+    return RBFNetwork.from_arrays({**spec, **fitted, "X": X, "y": y})
 
 
 def _from_saved(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray], hp: Mapping[str, Any]) -> MorphableModel:
