@@ -10,13 +10,22 @@ when other jobs share the machine), and the ratio to the bare import.
   on a 3-cycle 640x480 clip rendered by the package (cached in ``--cache``),
   with a warm disk cache (the built-in model and the compiled kernels are
   loaded, not built: one untimed run first); target <= 3x the bare import;
+- ``vision-motion classify TRACKS --json`` and ``classify PATTERN --json`` on the
+  clip's tracks and pattern (made once by ``track`` / ``pattern``): the same
+  classification without decoding and tracking (PATTERN: nor gap filling and
+  period estimation), to show what each stage's imports cost;
 - ``vision-motion --help`` and ``<command> --help``; target <= 0.5 s.
+
+With ``--breakdown`` bare imports of what the classify path needs run too
+(``numba`` for the kernels, ``scipy.interpolate`` for gap filling,
+``scipy.optimize`` for the period, ``scipy.special`` for the probability, and
+all of them): the floor of a whole process that imports them.
 
 With ``--compare TREE`` the clip commands also run with another checkout of
 the package first on ``PYTHONPATH`` (e.g. the previous version), in the same
 rounds.
 
-    .venv/bin/python scripts/bench_startup.py [--repeat 7] [--compare TREE] [--cache reports/bench_clips] [--out reports/bench_startup]
+    .venv/bin/python scripts/bench_startup.py [--repeat 7] [--compare TREE] [--breakdown] [--cache reports/bench_clips] [--out reports/bench_startup]
 """
 from __future__ import annotations
 
@@ -32,6 +41,9 @@ from pathlib import Path
 
 HELP_COMMANDS = (["--help"], ["render", "--help"], ["track", "--help"], ["classify", "--help"], ["batch", "--help"])
 BARE = [sys.executable, "-c", "import numpy, cv2"]
+BREAKDOWN = ("numba", "scipy.interpolate", "scipy.optimize", "scipy.special", "numba, scipy.interpolate, scipy.optimize, scipy.special")
+CLIP_COMMANDS = ("classify CLIP --json", "analyse CLIP --json", "classify TRACKS --json", "classify PATTERN --json")
+TARGET_COMMANDS = ("classify CLIP --json", "analyse CLIP --json")
 HELP_TARGET_S = 0.5
 RATIO_TARGET = 3.0
 
@@ -45,6 +57,17 @@ def clip(cache: Path) -> Path:
         cache.mkdir(parents=True, exist_ok=True)
         vm.render_clip(path, "walk", cycles=3.0, size=(640, 480), elevation=10.0, noise=2.0, seed=1)
     return path
+
+
+def derived(cache: Path, video: str, vm: list[str]) -> tuple[str, str]:
+    """The clip's tracks and pattern, made once (into ``cache``) by this checkout's ``track`` and ``pattern`` commands."""
+    out = []
+    for command, suffix in (("track", ".tracks.npz"), ("pattern", ".pattern.npz")):
+        path = cache / (Path(video).stem + suffix)
+        if not path.is_file():
+            subprocess.run([*vm, command, video, "-o", str(path), "-q"], check=True, capture_output=True)
+        out.append(str(path))
+    return out[0], out[1]
 
 
 def run_once(argv: list[str] | tuple[list[str], str]) -> tuple[float, float]:
@@ -67,15 +90,22 @@ def main() -> int:
     ap.add_argument("--cache", default="reports/bench_clips", help="folder of the rendered clip")
     ap.add_argument("--out", default="reports/bench_startup")
     ap.add_argument("--compare", default=None, metavar="TREE", help="also run the clip commands of another checkout")
+    ap.add_argument("--breakdown", action="store_true", help="also time bare imports of the classify path's dependencies")
     args = ap.parse_args()
     video = str(clip(Path(args.cache)))
     vm = [sys.executable, "-m", "vision_motion"]
+    tracks, pattern = derived(Path(args.cache), video, vm)
     commands = {"python -c 'import numpy, cv2'": BARE,
                 "classify CLIP --json": [*vm, "classify", video, "--json", "-q"],
-                "analyse CLIP --json": [*vm, "analyse", video, "--json", "-q"]}
+                "analyse CLIP --json": [*vm, "analyse", video, "--json", "-q"],
+                "classify TRACKS --json": [*vm, "classify", tracks, "--json", "-q"],
+                "classify PATTERN --json": [*vm, "classify", pattern, "--json", "-q"]}
     if args.compare:
         tag = Path(args.compare).name
-        commands.update({f"{name} [{tag}]": (commands[name], args.compare) for name in ("classify CLIP --json", "analyse CLIP --json")})
+        commands.update({f"{name} [{tag}]": (commands[name], args.compare) for name in CLIP_COMMANDS})
+    if args.breakdown:
+        commands.update({f"python -c 'import numpy, cv2, {mods}'": [sys.executable, "-c", f"import numpy, cv2, {mods}"]
+                         for mods in BREAKDOWN})
     commands.update({"vision-motion " + " ".join(c): [*vm, *c] for c in HELP_COMMANDS})
     for name, argv in commands.items():  # warm: file cache, the model's disk cache, the compiled kernels
         try:
@@ -91,7 +121,7 @@ def main() -> int:
     bare_cpu = statistics.median(c for _, c in times[next(iter(commands))])
     load = os.getloadavg()
     print(f"whole processes, {args.repeat} interleaved rounds; load average {load[0]:.2f} on {os.cpu_count()} cores")
-    print(f"{'command':50s} {'median s':>9s} {'best s':>7s} {'CPU s':>7s} {'x bare':>7s} {'x bare CPU':>10s} {'target':>12s}")
+    print(f"{'command':62s} {'median s':>9s} {'best s':>7s} {'CPU s':>7s} {'x bare':>7s} {'x bare CPU':>10s} {'target':>12s}")
     rows = []
     for name, ts in times.items():
         wall = statistics.median(w for w, _ in ts)
@@ -101,16 +131,16 @@ def main() -> int:
         if "--help" in name:
             row["target"] = f"<= {HELP_TARGET_S:g} s"
             row["pass"] = wall <= HELP_TARGET_S
-        elif "CLIP" in name:
+        elif name.split(" [")[0] in TARGET_COMMANDS:
             row["target"] = f"<= {RATIO_TARGET:g}x bare"
             row["pass"] = row["ratio_wall"] <= RATIO_TARGET
         rows.append(row)
         verdict = "" if "target" not in row else f"{row['target']} {'PASS' if row['pass'] else 'MISS'}"
-        print(f"{name:50s} {wall:9.3f} {row['best_s']:7.3f} {cpu:7.3f} {row['ratio_wall']:7.2f} {row['ratio_cpu']:10.2f} {verdict:>12s}")
+        print(f"{name:62s} {wall:9.3f} {row['best_s']:7.3f} {cpu:7.3f} {row['ratio_wall']:7.2f} {row['ratio_cpu']:10.2f} {verdict:>12s}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_startup.json").write_text(json.dumps({"load_average": load, "repeat": args.repeat, "clip": video,
-                                                       "rows": rows}, indent=2) + "\n")
+                                                       "tracks": tracks, "pattern": pattern, "rows": rows}, indent=2) + "\n")
     return 0
 
 

@@ -140,10 +140,10 @@ def linear_interpolant(t: np.ndarray, y: np.ndarray) -> Any:
 
 def spline_interpolant(t: np.ndarray, y: np.ndarray) -> Any:
     """Not-a-knot cubic spline through samples ``(t, y)``, y of shape (k, 2); lines with fewer than 4 samples."""
-    from scipy.interpolate import CubicSpline
-
     if t.size < 4:
         return linear_interpolant(t, y)
+    from scipy.interpolate import CubicSpline  # here, not at the top: a track without gaps never imports scipy.interpolate
+
     return CubicSpline(t, y, axis=0, bc_type="not-a-knot", extrapolate=False)
 
 
@@ -195,8 +195,6 @@ def fill_track(p: np.ndarray, max_gap: int | None = None, edges: str = "hold",
 
 def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndarray:
     """Fill each marker relative to its parent in the body tree (angle and length splines)."""
-    from scipy.interpolate import CubicSpline
-
     out = pts.copy()
     for m in KINEMATIC_ORDER:
         known = np.isfinite(pts[:, m]).all(axis=1)
@@ -213,6 +211,8 @@ def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndar
         t = np.flatnonzero(ok)
         angle = np.unwrap(np.arctan2(rel[t, 1], rel[t, 0]))
         length = np.hypot(rel[t, 0], rel[t, 1])
+        from scipy.interpolate import CubicSpline  # only for a marker with gaps: its import dominates a short clip (bench_startup.py)
+
         f = CubicSpline(t.astype(float), np.stack([angle, length], axis=1), axis=0, extrapolate=False)
         col = fill_track(pts[:, m], max_gap, edges)      # edges and gaps the parent cannot serve
         for a, b in runs(~known):
