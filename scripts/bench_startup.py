@@ -23,7 +23,11 @@ all of them): the floor of a whole process that imports them.
 
 With ``--compare TREE`` the clip commands also run with another checkout of
 the package first on ``PYTHONPATH`` (e.g. the previous version), in the same
-rounds.
+rounds. Every ``vision-motion`` child runs as ``python -P -m vision_motion``
+with its checkout (this script's, or TREE) first on ``PYTHONPATH``: without
+``-P``, ``-m`` would put the working directory first and run whichever
+checkout the script is started in; the table's header names the package
+file each one imports.
 
     .venv/bin/python scripts/bench_startup.py [--repeat 7] [--compare TREE] [--breakdown] [--cache reports/bench_clips] [--out reports/bench_startup]
 """
@@ -38,9 +42,11 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 HELP_COMMANDS = (["--help"], ["render", "--help"], ["track", "--help"], ["classify", "--help"], ["batch", "--help"])
 BARE = [sys.executable, "-c", "import numpy, cv2"]
+ROOT = Path(__file__).resolve().parents[1]
 BREAKDOWN = ("numba", "scipy.interpolate", "scipy.optimize", "scipy.special", "numba, scipy.interpolate, scipy.optimize, scipy.special")
 CLIP_COMMANDS = ("classify CLIP --json", "analyse CLIP --json", "classify TRACKS --json", "classify PATTERN --json")
 TARGET_COMMANDS = ("classify CLIP --json", "analyse CLIP --json")
@@ -65,9 +71,19 @@ def derived(cache: Path, video: str, vm: list[str]) -> tuple[str, str]:
     for command, suffix in (("track", ".tracks.npz"), ("pattern", ".pattern.npz")):
         path = cache / (Path(video).stem + suffix)
         if not path.is_file():
-            subprocess.run([*vm, command, video, "-o", str(path), "-q"], check=True, capture_output=True)
+            subprocess.run([*vm, command, video, "-o", str(path), "-q"], check=True, capture_output=True, env=_env(str(ROOT)))
         out.append(str(path))
     return out[0], out[1]
+
+
+def package_file(tree: str) -> str:
+    """The ``vision_motion/__init__.py`` a child with ``tree`` first on PYTHONPATH imports (to show which code ran)."""
+    argv = [sys.executable, "-P", "-c", "import vision_motion; print(vision_motion.__file__)"]
+    return subprocess.run(argv, check=True, capture_output=True, text=True, env=_env(tree)).stdout.strip()
+
+
+def _env(tree: str) -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([tree, *filter(None, [os.environ.get("PYTHONPATH")])])}
 
 
 def run_once(argv: list[str] | tuple[list[str], str]) -> tuple[float, float]:
@@ -75,7 +91,7 @@ def run_once(argv: list[str] | tuple[list[str], str]) -> tuple[float, float]:
     env = None
     if isinstance(argv, tuple):
         argv, tree = argv
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join([tree, *filter(None, [os.environ.get("PYTHONPATH")])])}
+        env = _env(tree)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(argv, check=True, capture_output=True, env=env)
@@ -93,20 +109,23 @@ def main() -> int:
     ap.add_argument("--breakdown", action="store_true", help="also time bare imports of the classify path's dependencies")
     args = ap.parse_args()
     video = str(clip(Path(args.cache)))
-    vm = [sys.executable, "-m", "vision_motion"]
+    vm = [sys.executable, "-P", "-m", "vision_motion"]
     tracks, pattern = derived(Path(args.cache), video, vm)
-    commands = {"python -c 'import numpy, cv2'": BARE,
-                "classify CLIP --json": [*vm, "classify", video, "--json", "-q"],
-                "analyse CLIP --json": [*vm, "analyse", video, "--json", "-q"],
-                "classify TRACKS --json": [*vm, "classify", tracks, "--json", "-q"],
-                "classify PATTERN --json": [*vm, "classify", pattern, "--json", "-q"]}
+    own = str(ROOT)
+    clip_argv = {"classify CLIP --json": [*vm, "classify", video, "--json", "-q"],
+                 "analyse CLIP --json": [*vm, "analyse", video, "--json", "-q"],
+                 "classify TRACKS --json": [*vm, "classify", tracks, "--json", "-q"],
+                 "classify PATTERN --json": [*vm, "classify", pattern, "--json", "-q"]}
+    commands: dict[str, Any] = {"python -c 'import numpy, cv2'": BARE, **{k: (v, own) for k, v in clip_argv.items()}}
+    packages = {"": package_file(own)}
     if args.compare:
         tag = Path(args.compare).name
-        commands.update({f"{name} [{tag}]": (commands[name], args.compare) for name in CLIP_COMMANDS})
+        packages[tag] = package_file(args.compare)
+        commands.update({f"{name} [{tag}]": (clip_argv[name], args.compare) for name in CLIP_COMMANDS})
     if args.breakdown:
         commands.update({f"python -c 'import numpy, cv2, {mods}'": [sys.executable, "-c", f"import numpy, cv2, {mods}"]
                          for mods in BREAKDOWN})
-    commands.update({"vision-motion " + " ".join(c): [*vm, *c] for c in HELP_COMMANDS})
+    commands.update({"vision-motion " + " ".join(c): ([*vm, *c], own) for c in HELP_COMMANDS})
     for name, argv in commands.items():  # warm: file cache, the model's disk cache, the compiled kernels
         try:
             run_once(argv)
@@ -121,6 +140,8 @@ def main() -> int:
     bare_cpu = statistics.median(c for _, c in times[next(iter(commands))])
     load = os.getloadavg()
     print(f"whole processes, {args.repeat} interleaved rounds; load average {load[0]:.2f} on {os.cpu_count()} cores")
+    for tag, path in packages.items():
+        print(f"  {'[' + tag + '] ' if tag else ''}vision_motion from {path}")
     print(f"{'command':62s} {'median s':>9s} {'best s':>7s} {'CPU s':>7s} {'x bare':>7s} {'x bare CPU':>10s} {'target':>12s}")
     rows = []
     for name, ts in times.items():
@@ -140,7 +161,8 @@ def main() -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_startup.json").write_text(json.dumps({"load_average": load, "repeat": args.repeat, "clip": video,
-                                                       "tracks": tracks, "pattern": pattern, "rows": rows}, indent=2) + "\n")
+                                                       "tracks": tracks, "pattern": pattern, "packages": packages, "rows": rows},
+                                                      indent=2) + "\n")
     return 0
 
 
