@@ -9,7 +9,7 @@ from vision_motion.containers import N_STEPS, Pattern
 from vision_motion.correspondence import correspond
 from vision_motion.errors import InputError
 from vision_motion.markers import N_MARKERS
-from vision_motion.walker import walker_pattern
+from vision_motion.walker import projected_pattern, walker_pattern
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +72,8 @@ def test_default_model_classifies_and_estimates(default, style, seed):
 
 def test_default_model_is_cached_and_deterministic(default):
     assert mm.default_model() is default
-    again = mm.MorphableModel().fit(*mm.default_training_set()[:1], prototypes=mm.default_training_set()[1])
+    pats, proto = mm.default_training_set()
+    again = mm.MorphableModel().fit(pats, prototypes=proto, reference_prototypes=mm.reference_prototypes(pats, proto))
     np.testing.assert_array_equal(again.proto_weights_, default.proto_weights_)
     assert again.names_ == default.names_
 
@@ -921,3 +922,62 @@ def test_default_population_runs_draw_the_wider_strides():
             hip = sample_params(style, seed, hip_amplitude=mm.DEFAULT_HIP_AMPLITUDES.get(style)).hip_amplitude
             assert differs == (style == "run" and hip > low + 1e-3)
             assert (low <= hip <= high) if style == "run" else hip == 1.0
+
+
+def _with_wide_arm_walks():
+    """The small training set plus two walk prototypes with a wide arm swing, kept out of the reference."""
+    (pats,), kw = _small_training()
+    extra = [projected_pattern("walk", d, 0.0, 0.0, None, arm_amplitude=1.8).replace(params={"direction_deg": d}) for d in (-30.0, 30.0)]
+    proto = np.r_[kw["prototypes"], True, True]
+    return pats + extra, proto, np.r_[kw["prototypes"], False, False]
+
+
+def test_reference_prototypes_keep_the_reference_and_the_networks_of_the_others(tmp_path, small):
+    pats, proto, ref = _with_wide_arm_walks()
+    m = mm.MorphableModel().fit(pats, prototypes=proto, reference_prototypes=ref)
+    np.testing.assert_allclose(m.reference_.points, small.reference_.points, atol=1e-12)
+    assert len(m.names_) == len(small.names_) + 2 and m.reference_mask_.tolist() == [True] * len(small.names_) + [False, False]
+    np.testing.assert_allclose(m.proto_tau_[: len(small.names_)], small.proto_tau_, atol=1e-9)
+    np.testing.assert_allclose(m.proto_xi_[: len(small.names_)], small.proto_xi_, atol=1e-9)
+    assert [len(m.style_ls_[k][0]) for k in m.classes_] == [len(small.style_ls_[k][0]) for k in small.classes_]  # networks: 3 inputs each
+    moved = mm.MorphableModel().fit(pats, prototypes=proto)  # default: every prototype makes the reference
+    assert moved.reference_mask_.all() and not np.allclose(moved.reference_.points, small.reference_.points, atol=1e-3)
+    loaded = mm.load_model(m.save(tmp_path / "m"))
+    np.testing.assert_array_equal(loaded.reference_mask_, m.reference_mask_)
+    test = [walker_pattern(s, azimuth=d, random_state=5) for s, d in (("walk", 12.0), ("run", -20.0))]
+    for a, b in zip(loaded.analyse_batch(test), m.analyse_batch(test)):
+        assert a["label"] == b["label"] and a["direction_deg"] == pytest.approx(b["direction_deg"], abs=1e-9)
+
+
+def test_reference_prototypes_must_be_prototypes():
+    pats, proto, ref = _with_wide_arm_walks()
+    with pytest.raises(InputError, match="reference_prototypes"):
+        mm.MorphableModel().fit(pats, prototypes=proto, reference_prototypes=~proto)
+    with pytest.raises(InputError, match="reference_prototypes"):
+        mm.MorphableModel().fit(pats, prototypes=proto, reference_prototypes=np.zeros(len(pats), bool))
+
+
+def test_default_model_reference_is_the_centroid_of_the_canonical_prototypes(default):
+    from vision_motion.correspondence import centroid_reference
+
+    pats, proto = mm.default_training_set()
+    ref = mm.reference_prototypes(pats, proto)
+    extra = sum(len(v) * len(mm.DEFAULT_PROTOTYPE_VIEWS) * (len(mm.DEFAULT_MARCH_PROTOTYPES) if k == "march" else 1)
+                for k, v in mm.DEFAULT_ARM_PROTOTYPES.items())
+    assert extra > 0 and proto.sum() - ref.sum() == extra == (~default.reference_mask_).sum()
+    scales = {a for v in mm.DEFAULT_ARM_PROTOTYPES.values() for a in v}
+    assert all(p.meta["arm_scale"] in scales for p, q, r in zip(pats, proto, ref) if q and not r)
+    want, _ = centroid_reference([p for p, r in zip(pats, ref) if r], default.lam_, upsample=default.upsample_)
+    np.testing.assert_allclose(default.reference_.points, want.points, atol=1e-12)
+
+
+@pytest.mark.parametrize("style, arm", [("walk", 2.0), ("walk", 2.3), ("run", 2.0), ("march", 2.0)])
+def test_default_model_keeps_the_style_of_unseen_walkers_with_a_wide_arm_swing(default, style, arm):
+    """Arm swing outside the population's range (x0.8-1.2) must not turn a walk into a march
+    (with canonical-arm prototypes only, 3 of these 24 walks were read as march)."""
+    rng = np.random.default_rng(31)
+    for k in range(12):
+        d, e = (float(v) for v in rng.uniform([-45.0, -25.0], [45.0, 25.0]))
+        m = float(rng.uniform(0.5, 1.0)) if style == "march" else 0.0
+        r = default.analyse(projected_pattern(style, d, e, m, 910000 + k, arm_amplitude=arm))
+        assert r["label"] == style, (k, d, e, m, r["label"])

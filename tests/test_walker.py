@@ -391,3 +391,19 @@ def test_start_phase(style, start):
     ref = simulate_walker(style, march_degree=m, cycles=3.0, fps=fps)
     shift = np.array([1.0, 0.0, 0.0])
     np.testing.assert_allclose(mot.joints3d - mot.joints3d[0, HIP] * shift, ref.joints3d[k : k + 20] - ref.joints3d[k, HIP] * shift, atol=1e-9)
+
+
+def test_projected_pattern_arm_amplitude_scales_the_arm_swing_alone():
+    """The built-in model's wide-arm prototypes: ``arm_amplitude`` widens the elbow and wrist swing, nothing else moves."""
+    base = W.projected_pattern("walk", 20.0, 5.0, 0.0, None)
+    np.testing.assert_array_equal(W.projected_pattern("walk", 20.0, 5.0, 0.0, None, arm_amplitude=1.0).points, base.points)
+    wide = W.projected_pattern("walk", 20.0, 5.0, 0.0, None, arm_amplitude=1.8)
+    arms = [MARKER_INDEX[f"{s}_{j}"] for s in ("left", "right") for j in ("elbow", "wrist")]
+    rest = [i for i in range(N_MARKERS) if i not in arms]
+    np.testing.assert_allclose(wide.points[:, rest], base.points[:, rest], atol=1e-12)
+    wrist, shoulder = MARKER_INDEX["left_wrist"], MARKER_INDEX["left_shoulder"]
+    swing = [np.ptp(p.points[:, wrist, 0] - p.points[:, shoulder, 0]) for p in (base, wide)]
+    assert 1.5 * swing[0] < swing[1] < 2.1 * swing[0]
+    seeded = W.projected_pattern("run", -10.0, 0.0, 0.0, 7, 1.2, arm_amplitude=0.5)
+    want = W.sample_params("run", 7, hip_amplitude=1.2)
+    assert seeded.meta["stride_m"] == pytest.approx(want.stride_m)  # the arms do not change the stride

@@ -35,6 +35,7 @@ from ._builtin import (
     DEFAULT_EXAMPLE_DIRECTION_DEG,
     DEFAULT_GRID,
     DEFAULT_MARCH_EXAMPLES,
+    DEFAULT_ARM_PROTOTYPES,
     DEFAULT_MARCH_PROTOTYPES,
     DEFAULT_MIRROR_STYLES,
     DEFAULT_HIP_AMPLITUDES,
@@ -47,6 +48,7 @@ from ._builtin import (
     default_model_cache_dir,
     default_training_set,
     real_calibration_patterns,
+    reference_prototypes,
     training_groups,
 )
 from ._real_training import DEFAULT_REAL_EXAMPLES, REAL_TRAINING_DATA, REAL_TRAINING_SUBJECTS, load_patterns, real_training_patterns
@@ -92,6 +94,7 @@ __all__ = [
     "DEFAULT_EXAMPLE_DIRECTION_DEG",
     "DEFAULT_GRID",
     "DEFAULT_MARCH_EXAMPLES",
+    "DEFAULT_ARM_PROTOTYPES",
     "DEFAULT_MARCH_PROTOTYPES",
     "DEFAULT_MIRROR_STYLES",
     "DEFAULT_HIP_AMPLITUDES",
@@ -142,5 +145,6 @@ __all__ = [
     "resolve_params",
     "save_model",
     "style_ls_operator",
+    "reference_prototypes",
     "training_groups",
 ]

@@ -43,6 +43,12 @@ DEFAULT_GRID: tuple[int, int] = (5, 5)
 DEFAULT_MARCH_PROTOTYPES: tuple[float, ...] = (0.5, 1.0)
 """Degrees of marching of the built-in "march" prototypes (a slight march is hard to tell from a walk)."""
 
+DEFAULT_ARM_PROTOTYPES: dict[str, tuple[float, ...]] = {"walk": (1.8,)}
+"""Arm-swing scales (:attr:`~vision_motion.walker.WalkerParams.arm_amplitude` x this) of extra prototypes of a style at
+:data:`DEFAULT_PROTOTYPE_VIEWS` (march: at :data:`DEFAULT_MARCH_PROTOTYPES`), so that the class spans wide arm swings (a
+wide-arm walk read as march otherwise: ``scripts/eval_generalisation.py`` section 4); they stay out of the centroid
+reference (:func:`reference_prototypes`)."""
+
 DEFAULT_MARCH_EXAMPLES: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)
 """Degrees of marching of the examples that train the built-in march networks."""
 
@@ -131,18 +137,23 @@ def default_training_set(example_direction_deg: float | None = None, population:
     n_pop = DEFAULT_POPULATION if population is None else check_number(population, "population", low=0, integer=True)
     pats, proto = [], []
 
-    def add(style: str, d: float, e: float, m: float, is_proto: bool) -> None:
-        p = _view_pattern(style, d, e, m)
+    def add(style: str, d: float, e: float, m: float, is_proto: bool, arm: float = 1.0) -> None:
+        p = _view_pattern(style, d, e, m) if arm == 1.0 else projected_pattern(style, d, e, m, None, arm_amplitude=arm)
         params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e}
         if style == "march":
             params["march_degree"] = m
-        pats.append(p.replace(params=params))
+        pats.append(p.replace(params=params, meta={**p.meta, **({"arm_scale": arm} if arm != 1.0 else {})}))
         proto.append(is_proto)
 
     for style in STYLES:
         for m in (DEFAULT_MARCH_PROTOTYPES if style == "march" else (0.0,)):
             for d, e in DEFAULT_PROTOTYPE_VIEWS:
                 add(style, d, e, m, True)
+    for style in STYLES:
+        for arm in DEFAULT_ARM_PROTOTYPES.get(style, ()):
+            for m in (DEFAULT_MARCH_PROTOTYPES if style == "march" else (0.0,)):
+                for d, e in DEFAULT_PROTOTYPE_VIEWS:
+                    add(style, d, e, m, True, arm)
     rng = np.random.default_rng(DEFAULT_SEED)
     for style in STYLES:
         for k in range(n_pop):
@@ -166,6 +177,16 @@ def default_training_set(example_direction_deg: float | None = None, population:
     else:
         check_subjects(exclude_subjects)
     return pats, np.array(proto)
+
+
+def reference_prototypes(pats: list[Pattern], prototypes: Any) -> np.ndarray:
+    """Mask (len(pats),) of the prototypes that make the built-in centroid reference: all but the wide-arm walks.
+
+    The extra prototypes of :data:`DEFAULT_ARM_PROTOTYPES` (``meta["arm_scale"]``) widen the walk class without
+    moving the reference every pattern is put in correspondence with (``reference_prototypes`` of
+    :meth:`MorphableModel.fit`).
+    """
+    return np.asarray(prototypes, bool) & np.array(["arm_scale" not in p.meta for p in pats])
 
 
 def training_groups(pats: list[Pattern]) -> list[str]:
@@ -344,7 +365,8 @@ def _load_or_build(exclude: frozenset[str]) -> MorphableModel:
         if model is not None:
             return model
     pats, proto = default_training_set(exclude_subjects=exclude)
-    model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto, groups=training_groups(pats))
+    model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto, groups=training_groups(pats),
+                                                                    reference_prototypes=reference_prototypes(pats, proto))
     cal = default_calibration_set(exclude_subjects=exclude)
     model.calibrate(cal)
     from ..symmetry import default_limp_detector  # fitted on the same shippable patterns, never on evaluation data

@@ -142,8 +142,11 @@ class MorphableModel(ParamsMixin):
         MSRM weights of every prototype as input (``c^r`` of eq. 10).
     solver_ : MSRMSolver
         The MSRM programme (eq. 9) over the prototypes.
+    reference_mask_ : ndarray of bool, shape (P,)
+        The prototypes of the centroid reference (``reference_prototypes`` of :meth:`fit`); the others widen
+        their classes only (the parameter networks read the weights of these).
     style_ls_ : dict of str to (ndarray, ndarray, ndarray)
-        Per style: prototype indices, ``M`` and ``v`` of :func:`style_ls_operator`.
+        Per style: indices of its prototypes in :attr:`reference_mask_`, ``M`` and ``v`` of :func:`style_ls_operator`.
     networks_ : dict of str to dict of str to RBFNetwork
         ``{style: {parameter: network}}``.
     cadence_ : dict of str to (float, float) or None
@@ -215,7 +218,8 @@ class MorphableModel(ParamsMixin):
     # ------------------------------------------------------------------ fitting
 
     def fit(self, patterns: Any, labels: Sequence[str] | None = None, params: Sequence[Mapping[str, float]] | None = None, *,
-            prototypes: Any = None, names: Sequence[str] | None = None, progress: bool = False, groups: Sequence[Any] | None = None) -> MorphableModel:
+            prototypes: Any = None, names: Sequence[str] | None = None, progress: bool = False, groups: Sequence[Any] | None = None,
+            reference_prototypes: Any = None) -> MorphableModel:
         """Build the model from labelled patterns.
 
         Parameters
@@ -236,6 +240,11 @@ class MorphableModel(ParamsMixin):
             The subject of each pattern (default: each its own): the networks'
             held-out residuals (``interval_halfwidths_``) leave out one group
             without a prototype at a time.
+        reference_prototypes : array_like of int or bool, optional
+            Which prototypes make the centroid reference (default: all): extra
+            prototypes that widen a class can be added without moving the
+            reference the others are expressed against; the parameter networks
+            read the weights of these prototypes only.
 
         Returns
         -------
@@ -269,7 +278,13 @@ class MorphableModel(ParamsMixin):
             raise fail("names", "prototype names without '=' or ','", repr(bad[0]), "They are used in --weights name=value lists.")
 
         log.info("fitting a morphable model: %d prototypes, %d examples", P, n)
-        reference, pb = centroid_reference(X[proto_idx], hp["lam"], upsample=hp["upsample"])
+        ref_mask = mask if reference_prototypes is None else self._mask(reference_prototypes, n)
+        if not ref_mask.any() or (ref_mask & ~mask).any():
+            raise fail("reference_prototypes", "a non-empty subset of the prototypes", f"{int(ref_mask.sum())} patterns, "
+                       f"{int((ref_mask & ~mask).sum())} of them not prototypes", "Pick the reference among the prototypes.")
+        reference, pb = centroid_reference(X[ref_mask], hp["lam"], upsample=hp["upsample"])
+        if not ref_mask[mask].all():
+            pb = correspond_batch(reference, X[proto_idx], hp["lam"], upsample=hp["upsample"])
         others = np.flatnonzero(~mask)
         tau = np.zeros((n, N_STEPS))
         xi = np.zeros((n, N_STEPS, N_MARKERS, 2))
@@ -287,6 +302,7 @@ class MorphableModel(ParamsMixin):
         self.classes_ = sorted(set(plabels))
         self.proto_tau_ = np.array(pb.tau)
         self.proto_xi_ = np.array(pb.xi)
+        self.reference_mask_ = ref_mask[proto_idx]
         F = self._design()
         gram = F.T @ F
         views = np.array([[p.get(k, 0.0) for k in VIEW_PARAMS] for p in pparams], float)
@@ -425,7 +441,7 @@ class MorphableModel(ParamsMixin):
         labels = np.asarray(self.labels_)
         self.style_ls_ = {}
         for k in self.classes_:
-            idx = np.flatnonzero(labels == k)
+            idx = np.flatnonzero((labels == k) & self.reference_mask_)
             self.style_ls_[k] = (idx, *style_ls_operator(F[:, idx]))
         self.span_ls_ = (F, *style_ls_operator(F), max(float(np.sqrt(np.mean(np.sum(F**2, axis=0)))), 1e-12))
 

@@ -87,6 +87,7 @@ def save_model(model: MorphableModel, path: str | os.PathLike) -> Path:
         "format": MODEL_FORMAT, "schema_version": MODEL_SCHEMA_VERSION, "vision_motion_version": __version__,
         "hyper_parameters": model.hyper_, "names": model.names_, "labels": model.labels_, "params": model.proto_params_,
         "classes": model.classes_, "networks": nets, "reference_meta": dict(model.reference_.meta),
+        "reference_prototypes": [bool(v) for v in model.reference_mask_],
         "n_steps": N_STEPS, "n_markers": N_MARKERS,
         "cadence": None if model.cadence_ is None else {k: {"mu_log_period_s": m, "sd_log_period_s": sd} for k, (m, sd) in model.cadence_.items()},
         "confidence": {"span_thresholds": getattr(model, "span_thresholds_", None),
@@ -206,6 +207,8 @@ def _from_saved(header: Mapping[str, Any], arrays: Mapping[str, np.ndarray], hp:
     if model.cadence_ is not None and (sorted(model.cadence_) != model.classes_
                                        or not all(np.isfinite(m) and s > 0 for m, s in model.cadence_.values())):
         raise ValueError("cadence prior does not match the classes")
+    ref = header.get("reference_prototypes")  # files from before it: every prototype makes the reference
+    model.reference_mask_ = np.ones(P, bool) if ref is None else check_array(np.array(ref, bool), "reference_prototypes", (P,), dtype=bool)
     model._build_operators(hp["solver"])
     conf = header.get("confidence") or {}  # files from before the confidence have none: no fit quality, intervals or probability
     thr = conf.get("span_thresholds")

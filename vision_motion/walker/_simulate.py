@@ -207,12 +207,16 @@ def walker_pattern(
     return projected_pattern(style, azimuth, elevation, m, random_state)
 
 
-def projected_pattern(style: str, azimuth: float, elevation: float, m: float, random_state: Any, hip_amplitude: Any = None) -> Pattern:
+def projected_pattern(style: str, azimuth: float, elevation: float, m: float, random_state: Any, hip_amplitude: Any = None,
+                      arm_amplitude: float = 1.0) -> Pattern:
     """:func:`walker_pattern` for arguments already checked, at any view angle :func:`~vision_motion.camera.parallel_project` takes.
 
     The built-in model's recipe builds its training views beyond +-45 deg with it; it does not validate
-    (``walker_pattern`` is the checked public entry). ``hip_amplitude`` as in :func:`sample_params`."""
+    (``walker_pattern`` is the checked public entry). ``hip_amplitude`` as in :func:`sample_params`; ``arm_amplitude``
+    scales the walker's :attr:`WalkerParams.arm_amplitude` (the built-in model's wide-arm walk prototypes)."""
     params = sample_params(style, random_state, hip_amplitude=hip_amplitude)
+    if arm_amplitude != 1.0:
+        params = params.replace(arm_amplitude=params.arm_amplitude * float(arm_amplitude))
     joints = _skeleton(_angles(style, step_phases(), m, params), params)
     pts = parallel_project(joints, azimuth=azimuth, elevation=elevation)
     pts = pts - pts[:, HIP : HIP + 1]
