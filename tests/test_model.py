@@ -9,7 +9,7 @@ from vision_motion.containers import N_STEPS, Pattern
 from vision_motion.correspondence import correspond
 from vision_motion.errors import InputError
 from vision_motion.markers import N_MARKERS
-from vision_motion.walker import projected_pattern, walker_pattern
+from vision_motion.walker import STYLES, projected_pattern, walker_pattern
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,8 @@ def test_default_model_classifies_and_estimates(default, style, seed):
 def test_default_model_is_cached_and_deterministic(default):
     assert mm.default_model() is default
     pats, proto = mm.default_training_set()
-    again = mm.MorphableModel().fit(pats, prototypes=proto, reference_prototypes=mm.reference_prototypes(pats, proto))
+    again = mm.MorphableModel().fit(pats, prototypes=proto, reference_prototypes=mm.reference_prototypes(pats, proto),
+                                    names=mm.prototype_names(pats, proto))
     np.testing.assert_array_equal(again.proto_weights_, default.proto_weights_)
     assert again.names_ == default.names_
 
@@ -210,7 +211,7 @@ def test_synthesize_one_hot_and_names(default):
     assert default.classify(mix)["label"] in ("walk", "run")
     with pytest.raises(InputError, match="weights: expected prototype names or styles of the model, got 'skip'"):
         default.synthesize({"skip": 1.0})
-    with pytest.raises(InputError, match=r"weights: expected an array of shape \(25,\)"):
+    with pytest.raises(InputError, match=rf"weights: expected an array of shape \({len(default.names_)},\)"):
         default.synthesize(np.ones(3))
 
 
@@ -951,10 +952,12 @@ def test_reference_prototypes_keep_the_reference_and_the_networks_of_the_others(
 
 def test_reference_prototypes_must_be_prototypes():
     pats, proto, ref = _with_wide_arm_walks()
-    with pytest.raises(InputError, match="reference_prototypes"):
+    with pytest.raises(InputError, match="reference_prototypes: expected a subset of the prototypes, got 30 patterns that are not"):
         mm.MorphableModel().fit(pats, prototypes=proto, reference_prototypes=~proto)
-    with pytest.raises(InputError, match="reference_prototypes"):
+    with pytest.raises(InputError, match="reference_prototypes: expected at least 1 prototype, got 0"):
         mm.MorphableModel().fit(pats, prototypes=proto, reference_prototypes=np.zeros(len(pats), bool))
+    with pytest.raises(InputError, match=r"reference_prototypes: expected indices in \[0, 37\], got 0\.\.38"):
+        mm.MorphableModel().fit(pats, prototypes=proto, reference_prototypes=[0, 38])
 
 
 def test_default_model_reference_is_the_centroid_of_the_canonical_prototypes(default):
@@ -967,6 +970,11 @@ def test_default_model_reference_is_the_centroid_of_the_canonical_prototypes(def
     assert extra > 0 and proto.sum() - ref.sum() == extra == (~default.reference_mask_).sum()
     scales = {a for v in mm.DEFAULT_ARM_PROTOTYPES.values() for a in v}
     assert all(p.meta["arm_scale"] in scales for p, q, r in zip(pats, proto, ref) if q and not r)
+    assert "march" not in mm.DEFAULT_ARM_PROTOTYPES  # (march prototypes would carry their degree in the name)
+    assert [n for n, r in zip(default.names_, default.reference_mask_) if not r] == [
+        f"{s}_dir{d:g}_el{e:g}_arm{a:g}" for s in STYLES if s in mm.DEFAULT_ARM_PROTOTYPES
+        for a in mm.DEFAULT_ARM_PROTOTYPES[s] for d, e in mm.DEFAULT_PROTOTYPE_VIEWS]
+    assert default.resolve_weights({"walk": 1.0})[default.names_.index("walk_dir0_el0")] == 1.0  # a style: its canonical prototype
     want, _ = centroid_reference([p for p, r in zip(pats, ref) if r], default.lam_, upsample=default.upsample_)
     np.testing.assert_allclose(default.reference_.points, want.points, atol=1e-12)
 

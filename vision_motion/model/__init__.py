@@ -48,6 +48,7 @@ from ._builtin import (
     default_model_cache_dir,
     default_training_set,
     real_calibration_patterns,
+    prototype_names,
     reference_prototypes,
     training_groups,
 )
@@ -145,6 +146,7 @@ __all__ = [
     "resolve_params",
     "save_model",
     "style_ls_operator",
+    "prototype_names",
     "reference_prototypes",
     "training_groups",
 ]

@@ -25,6 +25,7 @@ from ..errors import InputError
 from ..walker import STYLES, projected_pattern
 from ._core import MorphableModel
 from ._persist import JSON_NAME, load_model
+from ._pieces import _default_names
 from ._real_training import (DEFAULT_REAL_EXAMPLES, REAL_TRAINING_DATA, REAL_TRAINING_SUBJECTS, check_subjects, load_patterns,
                              real_training_patterns)
 
@@ -43,11 +44,11 @@ DEFAULT_GRID: tuple[int, int] = (5, 5)
 DEFAULT_MARCH_PROTOTYPES: tuple[float, ...] = (0.5, 1.0)
 """Degrees of marching of the built-in "march" prototypes (a slight march is hard to tell from a walk)."""
 
-DEFAULT_ARM_PROTOTYPES: dict[str, tuple[float, ...]] = {"walk": (1.8,)}
+DEFAULT_ARM_PROTOTYPES: dict[str, tuple[float, ...]] = {"walk": (1.8,), "run": (1.8,)}
 """Arm-swing scales (:attr:`~vision_motion.walker.WalkerParams.arm_amplitude` x this) of extra prototypes of a style at
 :data:`DEFAULT_PROTOTYPE_VIEWS` (march: at :data:`DEFAULT_MARCH_PROTOTYPES`), so that the class spans wide arm swings (a
-wide-arm walk read as march otherwise: ``scripts/eval_generalisation.py`` section 4); they stay out of the centroid
-reference (:func:`reference_prototypes`)."""
+wide-arm walk read as march otherwise: ``scripts/eval_generalisation.py`` section 4; the runs' keep the held-out real
+runs' and walks' probabilities calibrated, section 2); they stay out of the centroid reference (:func:`reference_prototypes`)."""
 
 DEFAULT_MARCH_EXAMPLES: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)
 """Degrees of marching of the examples that train the built-in march networks."""
@@ -187,6 +188,15 @@ def reference_prototypes(pats: list[Pattern], prototypes: Any) -> np.ndarray:
     :meth:`MorphableModel.fit`).
     """
     return np.asarray(prototypes, bool) & np.array(["arm_scale" not in p.meta for p in pats])
+
+
+def prototype_names(pats: list[Pattern], prototypes: Any) -> list[str]:
+    """Names of the prototypes among ``pats``: :meth:`MorphableModel.fit`'s defaults, a wide-arm one suffixed ``_arm<scale>``."""
+    out = []
+    for p in (p for p, q in zip(pats, np.asarray(prototypes, bool)) if q):
+        name = _default_names([p.label], [p.params])[0]
+        out.append(name + (f"_arm{p.meta['arm_scale']:g}" if "arm_scale" in p.meta else ""))
+    return out
 
 
 def training_groups(pats: list[Pattern]) -> list[str]:
@@ -366,7 +376,8 @@ def _load_or_build(exclude: frozenset[str]) -> MorphableModel:
             return model
     pats, proto = default_training_set(exclude_subjects=exclude)
     model = MorphableModel(mirror_styles=DEFAULT_MIRROR_STYLES).fit(pats, prototypes=proto, groups=training_groups(pats),
-                                                                    reference_prototypes=reference_prototypes(pats, proto))
+                                                                    reference_prototypes=reference_prototypes(pats, proto),
+                                                                    names=prototype_names(pats, proto))
     cal = default_calibration_set(exclude_subjects=exclude)
     model.calibrate(cal)
     from ..symmetry import default_limp_detector  # fitted on the same shippable patterns, never on evaluation data

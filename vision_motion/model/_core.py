@@ -278,10 +278,10 @@ class MorphableModel(ParamsMixin):
             raise fail("names", "prototype names without '=' or ','", repr(bad[0]), "They are used in --weights name=value lists.")
 
         log.info("fitting a morphable model: %d prototypes, %d examples", P, n)
-        ref_mask = mask if reference_prototypes is None else self._mask(reference_prototypes, n)
-        if not ref_mask.any() or (ref_mask & ~mask).any():
-            raise fail("reference_prototypes", "a non-empty subset of the prototypes", f"{int(ref_mask.sum())} patterns, "
-                       f"{int((ref_mask & ~mask).sum())} of them not prototypes", "Pick the reference among the prototypes.")
+        ref_mask = mask if reference_prototypes is None else self._mask(reference_prototypes, n, "reference_prototypes", 1)
+        if (ref_mask & ~mask).any():
+            raise fail("reference_prototypes", "a subset of the prototypes", f"{int((ref_mask & ~mask).sum())} patterns that are not prototypes",
+                       "Pick the reference among the prototypes.")
         reference, pb = centroid_reference(X[ref_mask], hp["lam"], upsample=hp["upsample"])
         if not ref_mask[mask].all():
             pb = correspond_batch(reference, X[proto_idx], hp["lam"], upsample=hp["upsample"])
@@ -417,18 +417,18 @@ class MorphableModel(ParamsMixin):
         return [{k: check_number(v, f"params[{i}][{k!r}]") for k, v in p.items()} for i, p in enumerate(params)]
 
     @staticmethod
-    def _mask(prototypes: Any, n: int) -> np.ndarray:
+    def _mask(prototypes: Any, n: int, param: str = "prototypes", least: int = 2) -> np.ndarray:
         arr = np.asarray(prototypes)
         if arr.dtype == bool:
-            mask = check_array(arr, "prototypes", (n,), dtype=bool)
+            mask = check_array(arr, param, (n,), dtype=bool)
         else:
-            idx = check_array(arr, "prototypes", (None,), dtype=np.int64)
+            idx = check_array(arr, param, (None,), dtype=np.int64)
             if len(idx) and (idx.min() < 0 or idx.max() >= n):
-                raise fail("prototypes", f"indices in [0, {n - 1}]", f"{idx.min()}..{idx.max()}")
+                raise fail(param, f"indices in [0, {n - 1}]", f"{idx.min()}..{idx.max()}")
             mask = np.zeros(n, bool)
             mask[idx] = True
-        if mask.sum() < 2:
-            raise fail("prototypes", "at least 2 prototypes", int(mask.sum()))
+        if mask.sum() < least:
+            raise fail(param, f"at least {least} prototype{'s' if least > 1 else ''}", int(mask.sum()))
         return mask
 
     def _design(self) -> np.ndarray:
@@ -693,8 +693,8 @@ class MorphableModel(ParamsMixin):
         """Turn ``{prototype name or style: weight}`` into a weight vector (P,).
 
         A style name spreads its weight over the style's prototypes at the
-        reference-most view (the prototypes whose view parameters are closest
-        to zero; several of them share it equally).
+        reference-most view (the prototypes of the reference, :attr:`reference_mask_`,
+        whose view parameters are closest to zero; several of them share it equally).
         """
         self._check_fitted()
         if not weights:
@@ -705,7 +705,7 @@ class MorphableModel(ParamsMixin):
             if key in self.names_:
                 c[self.names_.index(key)] += v
             elif key in self.classes_:
-                idx = [i for i, lab in enumerate(self.labels_) if lab == key]
+                idx = [i for i, lab in enumerate(self.labels_) if lab == key and self.reference_mask_[i]]
                 dist = np.array([np.linalg.norm([self.proto_params_[i].get(k, 0.0) for k in VIEW_PARAMS]) for i in idx])
                 sel = [i for i, d in zip(idx, dist) if d <= dist.min() + 1e-9]
                 c[sel] += v / len(sel)
