@@ -142,8 +142,11 @@ class MorphableModel(ParamsMixin):
         MSRM weights of every prototype as input (``c^r`` of eq. 10).
     solver_ : MSRMSolver
         The MSRM programme (eq. 9) over the prototypes.
+    reference_mask_ : ndarray of bool, shape (P,)
+        The prototypes of the centroid reference (``reference_prototypes`` of :meth:`fit`); the others widen
+        their classes only (the parameter networks read the weights of these).
     style_ls_ : dict of str to (ndarray, ndarray, ndarray)
-        Per style: prototype indices, ``M`` and ``v`` of :func:`style_ls_operator`.
+        Per style: indices of its prototypes in :attr:`reference_mask_`, ``M`` and ``v`` of :func:`style_ls_operator`.
     networks_ : dict of str to dict of str to RBFNetwork
         ``{style: {parameter: network}}``.
     cadence_ : dict of str to (float, float) or None
@@ -215,7 +218,8 @@ class MorphableModel(ParamsMixin):
     # ------------------------------------------------------------------ fitting
 
     def fit(self, patterns: Any, labels: Sequence[str] | None = None, params: Sequence[Mapping[str, float]] | None = None, *,
-            prototypes: Any = None, names: Sequence[str] | None = None, progress: bool = False, groups: Sequence[Any] | None = None) -> MorphableModel:
+            prototypes: Any = None, names: Sequence[str] | None = None, progress: bool = False, groups: Sequence[Any] | None = None,
+            reference_prototypes: Any = None) -> MorphableModel:
         """Build the model from labelled patterns.
 
         Parameters
@@ -236,6 +240,11 @@ class MorphableModel(ParamsMixin):
             The subject of each pattern (default: each its own): the networks'
             held-out residuals (``interval_halfwidths_``) leave out one group
             without a prototype at a time.
+        reference_prototypes : array_like of int or bool, optional
+            Which prototypes make the centroid reference (default: all): extra
+            prototypes that widen a class can be added without moving the
+            reference the others are expressed against; the parameter networks
+            read the weights of these prototypes only.
 
         Returns
         -------
@@ -269,7 +278,13 @@ class MorphableModel(ParamsMixin):
             raise fail("names", "prototype names without '=' or ','", repr(bad[0]), "They are used in --weights name=value lists.")
 
         log.info("fitting a morphable model: %d prototypes, %d examples", P, n)
-        reference, pb = centroid_reference(X[proto_idx], hp["lam"], upsample=hp["upsample"])
+        ref_mask = mask if reference_prototypes is None else self._mask(reference_prototypes, n, "reference_prototypes", 1)
+        if (ref_mask & ~mask).any():
+            raise fail("reference_prototypes", "a subset of the prototypes", f"{int((ref_mask & ~mask).sum())} patterns that are not prototypes",
+                       "Pick the reference among the prototypes.")
+        reference, pb = centroid_reference(X[ref_mask], hp["lam"], upsample=hp["upsample"])
+        if not ref_mask[mask].all():
+            pb = correspond_batch(reference, X[proto_idx], hp["lam"], upsample=hp["upsample"])
         others = np.flatnonzero(~mask)
         tau = np.zeros((n, N_STEPS))
         xi = np.zeros((n, N_STEPS, N_MARKERS, 2))
@@ -287,6 +302,7 @@ class MorphableModel(ParamsMixin):
         self.classes_ = sorted(set(plabels))
         self.proto_tau_ = np.array(pb.tau)
         self.proto_xi_ = np.array(pb.xi)
+        self.reference_mask_ = ref_mask[proto_idx]
         F = self._design()
         gram = F.T @ F
         views = np.array([[p.get(k, 0.0) for k in VIEW_PARAMS] for p in pparams], float)
@@ -401,18 +417,18 @@ class MorphableModel(ParamsMixin):
         return [{k: check_number(v, f"params[{i}][{k!r}]") for k, v in p.items()} for i, p in enumerate(params)]
 
     @staticmethod
-    def _mask(prototypes: Any, n: int) -> np.ndarray:
+    def _mask(prototypes: Any, n: int, param: str = "prototypes", least: int = 2) -> np.ndarray:
         arr = np.asarray(prototypes)
         if arr.dtype == bool:
-            mask = check_array(arr, "prototypes", (n,), dtype=bool)
+            mask = check_array(arr, param, (n,), dtype=bool)
         else:
-            idx = check_array(arr, "prototypes", (None,), dtype=np.int64)
+            idx = check_array(arr, param, (None,), dtype=np.int64)
             if len(idx) and (idx.min() < 0 or idx.max() >= n):
-                raise fail("prototypes", f"indices in [0, {n - 1}]", f"{idx.min()}..{idx.max()}")
+                raise fail(param, f"indices in [0, {n - 1}]", f"{idx.min()}..{idx.max()}")
             mask = np.zeros(n, bool)
             mask[idx] = True
-        if mask.sum() < 2:
-            raise fail("prototypes", "at least 2 prototypes", int(mask.sum()))
+        if mask.sum() < least:
+            raise fail(param, f"at least {least} prototype{'s' if least > 1 else ''}", int(mask.sum()))
         return mask
 
     def _design(self) -> np.ndarray:
@@ -425,7 +441,7 @@ class MorphableModel(ParamsMixin):
         labels = np.asarray(self.labels_)
         self.style_ls_ = {}
         for k in self.classes_:
-            idx = np.flatnonzero(labels == k)
+            idx = np.flatnonzero((labels == k) & self.reference_mask_)
             self.style_ls_[k] = (idx, *style_ls_operator(F[:, idx]))
         self.span_ls_ = (F, *style_ls_operator(F), max(float(np.sqrt(np.mean(np.sum(F**2, axis=0)))), 1e-12))
 
@@ -677,8 +693,8 @@ class MorphableModel(ParamsMixin):
         """Turn ``{prototype name or style: weight}`` into a weight vector (P,).
 
         A style name spreads its weight over the style's prototypes at the
-        reference-most view (the prototypes whose view parameters are closest
-        to zero; several of them share it equally).
+        reference-most view (the prototypes of the reference, :attr:`reference_mask_`,
+        whose view parameters are closest to zero; several of them share it equally).
         """
         self._check_fitted()
         if not weights:
@@ -689,7 +705,7 @@ class MorphableModel(ParamsMixin):
             if key in self.names_:
                 c[self.names_.index(key)] += v
             elif key in self.classes_:
-                idx = [i for i, lab in enumerate(self.labels_) if lab == key]
+                idx = [i for i, lab in enumerate(self.labels_) if lab == key and self.reference_mask_[i]]
                 dist = np.array([np.linalg.norm([self.proto_params_[i].get(k, 0.0) for k in VIEW_PARAMS]) for i in idx])
                 sel = [i for i, d in zip(idx, dist) if d <= dist.min() + 1e-9]
                 c[sel] += v / len(sel)
