@@ -162,10 +162,10 @@ def test_a_label_held_against_its_period_beyond_the_cap_is_doubted(small):
     ref0 = max(cad_ll[0].max() - cad_ll[0, int(D[0].argmax())] - m.cadence_cap, 0.0)
     assert int(D[0].argmax()) == iw and got[0] == pytest.approx(ref0) and got[0] == pytest.approx(beyond) and got[1] == 0.0
     assert np.array_equal(_calibrate.cadence_against(D, None, 3.0), [0.0, 0.0]) and np.array_equal(_calibrate.cadence_against(D, cad_ll, None), [0.0, 0.0])
-    q = _calibrate.capped_probability(np.array([0.1, 0.2, 0.7]), 2, 0.5)
+    q = mm.cap_probability(np.array([0.1, 0.2, 0.7]), 2, 0.5)  # the doubt's cap: the others in proportion
     np.testing.assert_allclose(q, [0.5 / 3, 1.0 / 3, 0.5])
     r = np.array([0.3, 0.3, 0.4])
-    assert _calibrate.capped_probability(r, 2, 0.5) is r
+    np.testing.assert_array_equal(mm.cap_probability(r, 2, 0.5), r)
 
 
 def test_symmetry_doubt_turns_into_a_warning_and_caps_a_symmetric_label(small):

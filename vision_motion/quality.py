@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from .containers import Trajectories
 from .markers import MARKER_INDEX, MARKER_NAMES, N_MARKERS
@@ -282,21 +283,17 @@ def _still_runs(traj: Trajectories) -> list[str]:
     if n < run or not np.isfinite(trunk).any():
         return []
     scale = float(np.nanmedian(trunk))
+    seen = sliding_window_view(vis, run, axis=0).all(axis=-1)                  # (W, N_MARKERS): seen the whole run
+    step = np.linalg.norm(pts[run - 1:] - pts[:n - run + 1], axis=-1)         # (W, N_MARKERS): moved over the run
     found = []
     for m in range(N_MARKERS):
-        if MARKER_NAMES[m].endswith("ankle"):
+        if MARKER_NAMES[m].endswith("ankle") or not seen[:, m].any():
             continue
-        for s in range(0, n - run + 1):
-            if not vis[s:s + run, m].all():
-                continue
-            p = pts[s:s + run, m]
-            if np.linalg.norm(p - p.mean(axis=0), axis=-1).max() > STILL_RUN_PX:
-                continue
-            others = np.delete(pts[[s, s + run - 1]], m, axis=1)
-            moved = np.linalg.norm(others[1] - others[0], axis=-1)
-            if np.nanmedian(moved) >= STILL_BODY_SHARE * scale:
-                found.append(MARKER_NAMES[m])
-                break
+        win = sliding_window_view(np.where(vis[:, m, None], pts[:, m], 0.0), run, axis=0)  # (W, 2, run)
+        dev = np.linalg.norm(win - win.mean(axis=-1, keepdims=True), axis=1).max(axis=-1)
+        cand = seen[:, m] & (dev <= STILL_RUN_PX)
+        if cand.any() and (np.nanmedian(np.delete(step[cand], m, axis=1), axis=1) >= STILL_BODY_SHARE * scale).any():
+            found.append(MARKER_NAMES[m])
     return found
 
 

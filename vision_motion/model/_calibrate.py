@@ -13,8 +13,8 @@ import numpy as np
 
 from .._log import get_logger
 from ..symmetry import ASYMMETRY_THRESHOLD, SYMMETRY_CHECK_KEY
-from ._confidence import (FEATURES, MARCH_PARAM, MARCH_STYLE, class_probabilities, fit_interval_scale, fit_platt, fit_quality,
-                          interval_halfwidth, march_adjust, platt_features, span_thresholds)
+from ._confidence import (FEATURES, MARCH_PARAM, MARCH_STYLE, cap_probability, class_probabilities, fit_interval_scale, fit_platt,
+                          fit_quality, interval_halfwidth, march_adjust, platt_features, span_thresholds)
 from ._result import ESTIMATED_PARAMS
 
 log = get_logger(__name__)
@@ -148,9 +148,9 @@ def confidence_rows(model: Any, D: np.ndarray, f: np.ndarray, cost: np.ndarray, 
     against = cadence_against(D, cad_ll, cap)
     if P is not None:  # the partners contradict a symmetric label, or the period its label: at most the doubt's probability
         for i in np.flatnonzero(flags):
-            P[i] = capped_probability(P[i], int(D[i].argmax()), SYMMETRY_DOUBT_PROBABILITY)
+            P[i] = cap_probability(P[i], int(D[i].argmax()), SYMMETRY_DOUBT_PROBABILITY)
         for i in np.flatnonzero(against > 0):
-            P[i] = capped_probability(P[i], int(D[i].argmax()), CADENCE_DOUBT_PROBABILITY)
+            P[i] = cap_probability(P[i], int(D[i].argmax()), CADENCE_DOUBT_PROBABILITY)
     warnings = []
     for i in range(len(D)):
         w = []
@@ -172,14 +172,6 @@ def cadence_against(D: np.ndarray, cad_ll: np.ndarray | None, cap: float | None)
         return np.zeros(len(D))
     top = D.argmax(axis=1)
     return np.maximum(cad_ll.max(axis=1) - cad_ll[np.arange(len(D)), top] - float(cap), 0.0)
-
-
-def capped_probability(p: np.ndarray, j: int, pmax: float) -> np.ndarray:
-    """Class probabilities (K,) with class ``j`` lowered to at most ``pmax``, the others scaled up in proportion (sum kept)."""
-    if p[j] <= pmax:
-        return p
-    rest = np.delete(p, j)
-    return np.insert(rest * (1.0 - pmax) / max(rest.sum(), 1e-300), j, pmax)
 
 
 def unscaled_halfwidth(model: Any, label: str, name: str) -> float | None:

@@ -361,12 +361,13 @@ def trained_ranges(networks: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[
 
 def march_span_share(degree: float, interval: Sequence[float], lowest: float, level: float = INTERVAL_LEVEL) -> float:
     """Probability that the true degree is at least ``lowest``: the ``level`` interval read as a Gaussian's central interval."""
-    from scipy.stats import norm
+    from statistics import NormalDist
 
-    sd = (float(interval[1]) - float(interval[0])) / (2.0 * float(norm.ppf(0.5 + level / 2.0)))
+    unit = NormalDist()
+    sd = (float(interval[1]) - float(interval[0])) / (2.0 * unit.inv_cdf(0.5 + level / 2.0))
     if not sd > 0:
         return float(degree >= lowest)
-    return float(norm.cdf((float(degree) - lowest) / sd))
+    return float(unit.cdf((float(degree) - lowest) / sd))
 
 
 def march_adjust(label: str, P: np.ndarray | None, classes: Sequence[str], degree: float | None, interval: Sequence[float] | None,
