@@ -88,7 +88,7 @@ the subjects outside :data:`REAL_TRAINING_SUBJECTS` calibrate the built-in model
 
 
 def _view_pattern(style: str, direction: float, elevation: float, march_degree: float, random_state: Any = None,
-                  hip_amplitude: Any = None) -> Pattern:
+                  hip_amplitude: Any = None, arm_amplitude: float = 1.0) -> Pattern:
     """:func:`vision_motion.walker.walker_pattern` at any direction in [-90, 90] (it accepts -45..45).
 
     Same construction (parallel projection of the body joints at the step
@@ -96,7 +96,7 @@ def _view_pattern(style: str, direction: float, elevation: float, march_degree: 
     ``walker_pattern`` inside its range.
     """
     direction = check_number(direction, "direction", low=-MAX_VIEW_ANGLE, high=MAX_VIEW_ANGLE)
-    return projected_pattern(style, direction, elevation, march_degree, random_state, hip_amplitude)
+    return projected_pattern(style, direction, elevation, march_degree, random_state, hip_amplitude, arm_amplitude)
 
 
 def default_training_set(example_direction_deg: float | None = None, population: int | None = None, *, real: bool | None = None,
@@ -139,7 +139,7 @@ def default_training_set(example_direction_deg: float | None = None, population:
     pats, proto = [], []
 
     def add(style: str, d: float, e: float, m: float, is_proto: bool, arm: float = 1.0) -> None:
-        p = _view_pattern(style, d, e, m) if arm == 1.0 else projected_pattern(style, d, e, m, None, arm_amplitude=arm)
+        p = _view_pattern(style, d, e, m, arm_amplitude=arm)
         params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e}
         if style == "march":
             params["march_degree"] = m
@@ -181,9 +181,9 @@ def default_training_set(example_direction_deg: float | None = None, population:
 
 
 def reference_prototypes(pats: list[Pattern], prototypes: Any) -> np.ndarray:
-    """Mask (len(pats),) of the prototypes that make the built-in centroid reference: all but the wide-arm walks.
+    """Mask (len(pats),) of the prototypes that make the built-in centroid reference: all but the wide-arm ones.
 
-    The extra prototypes of :data:`DEFAULT_ARM_PROTOTYPES` (``meta["arm_scale"]``) widen the walk class without
+    The extra prototypes of :data:`DEFAULT_ARM_PROTOTYPES` (``meta["arm_scale"]``) widen their classes without
     moving the reference every pattern is put in correspondence with (``reference_prototypes`` of
     :meth:`MorphableModel.fit`).
     """
