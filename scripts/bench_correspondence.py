@@ -27,11 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from vision_motion import correspond, correspond_batch, walker_pattern
-from vision_motion.correspondence import DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE
+from vision_motion import Pattern, correspond, correspond_batch, walker_pattern
+from vision_motion.correspondence import DEFAULT_LAMBDA, DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE
 from vision_motion.evaluation import pyplot, report_parser, save_figure, write_report_json
 
 BATCHES = (1, 15, 100, 1000)
+KERNEL = "kernel alone (solve_one, ready arrays)"
+"""The compiled call correspond() makes, on prepared inputs and output arrays: the floor of a single call."""
 TARGETS = {1: 150.0, 1000: 20.0}
 
 
@@ -70,17 +72,18 @@ def single_pair(flat_ref: np.ndarray, flat: np.ndarray, ref: np.ndarray, pats: n
     from vision_motion.correspondence import _solve
     from vision_motion.correspondence._checks import DIM
 
+    ref_pattern, pattern_objs = Pattern(points=ref), [Pattern(points=p) for p in pats[:50]]
+
     flat_ref_c = np.ascontiguousarray(ref.reshape(ref.shape[0], DIM))
-    key, u, lam = flat_ref_c.tobytes(), DEFAULT_UPSAMPLE, 0.01
-    grid, coef = _solve._reference_grid(key, u)  # the kernel's inputs, prepared as solve() prepares them
-    coarse, dense = _solve._tables(key, u, lam)
-    arrays = (flat_ref_c, grid.rows, grid.norm, grid.cross, grid.diff2, coarse, dense, np.ascontiguousarray(coef.real),
-              np.ascontiguousarray(coef.imag), _solve.sine_projector(DEFAULT_TAU_MODES))
-    inputs = (*map(_solve.read_only, arrays), *_solve._step_rule(), lam, u, True)
-    kernel = _solve._kernel()
+    # the kernel and its inputs, prepared exactly as correspond() prepares them (default options)
+    *_, inputs, kernel, kernel_one = _solve.prepare(flat_ref_c.tobytes(), DEFAULT_LAMBDA, DEFAULT_UPSAMPLE, DEFAULT_TAU_MODES, DIM)
     ready = [_solve.read_only(pats[i % 50].reshape(1, ref.shape[0], DIM)) for i in range(50)]
+    ready_one = [_solve.read_only(pats[i % 50]) for i in range(50)]
+    tau, xi, path = np.empty(ref.shape[0]), np.empty(ref.shape), np.empty(ref.shape[0], np.int64)
     fns = {"correspond() (default)": lambda: [correspond(ref, pats[i % 50]) for i in range(n)],
-           "kernel alone (prepared inputs)": lambda: [kernel(ready[i % 50], *inputs) for i in range(n)]}
+           "correspond() on Patterns": lambda: [correspond(ref_pattern, pattern_objs[i % 50]) for i in range(n)],
+           KERNEL: lambda: [kernel_one(ready_one[i % 50], *inputs, tau, xi, path) for i in range(n)],
+           "kernel solve_local, batch of one": lambda: [kernel(ready[i % 50], *inputs) for i in range(n)]}
     try:
         from tslearn.metrics import dtw_path
 
@@ -166,7 +169,7 @@ def main() -> int:
     print("single pair, interleaved rounds, microseconds per pair: best wall (best process CPU)")
     for name, (wall, cpu) in single.items():
         print(f"  {name:44s} {wall:8.1f} ({cpu:6.1f})")
-    k, c = single["correspond() (default)"], single["kernel alone (prepared inputs)"]
+    k, c = single["correspond() (default)"], single[KERNEL]
     print(f"  correspond() / kernel: {k[0] / c[0]:.2f} wall, {k[1] / c[1]:.2f} CPU  [{'PASS' if k[1] <= 2 * c[1] else 'MISS'} <= 2]")
     for other in ("tslearn dtw_path", "dtaidistance dtw_ndim.warping_path (C)"):
         if other in single:

@@ -26,7 +26,7 @@ from vision_motion.correspondence import (
     warp_at,
 )
 from vision_motion.correspondence._interp import reference_at, time_map_at
-from vision_motion.correspondence._solve import read_only
+from vision_motion.correspondence._solve import read_only, solve
 from vision_motion.correspondence._steps import ADVANCES, band
 from vision_motion.markers import N_MARKERS
 
@@ -706,3 +706,84 @@ def test_single_call_result_is_a_frozen_container_like_the_checked_one():
     with pytest.raises(Exception):
         c.tau = c.tau
     assert correspond(walker_pattern("walk"), walker_pattern("limp"), 0.01).tau.tolist() == c.tau.tolist()
+
+
+def _full_path(ref, pat, lam, upsample, tau_modes) -> Correspondence:
+    """The checked path of one correspondence: copies checked by check_array, the batch engine, a checked container."""
+    from vision_motion._validation import check_array
+
+    r = check_array(ref.points if isinstance(ref, Pattern) else ref, "reference", (N_STEPS, N_MARKERS, 2))
+    p = check_array(pat.points if isinstance(pat, Pattern) else pat, "pattern", (N_STEPS, N_MARKERS, 2))
+    b = correspond_batch(r, p[None].copy(), lam=lam, upsample=upsample, tau_modes=tau_modes)
+    return Correspondence(tau=b.tau[0], xi=b.xi[0], cost=float(b.cost[0]), path=b.path[0], lam=lam)
+
+
+def _same_bits(a: Correspondence, b: Correspondence) -> bool:
+    return (a.tau.tobytes() == b.tau.tobytes() and a.xi.tobytes() == b.xi.tobytes() and a.path.tobytes() == b.path.tobytes()
+            and a.path.dtype == b.path.dtype and np.float64(a.cost).tobytes() == np.float64(b.cost).tobytes() and a.lam == b.lam)
+
+
+@pytest.mark.parametrize("upsample,tau_modes", [(1, 0), (2, 2), (DEFAULT_UPSAMPLE, DEFAULT_TAU_MODES)])
+@pytest.mark.parametrize("lam", [0.0, DEFAULT_LAMBDA, 0.5])
+def test_single_call_fast_path_is_bit_identical_to_the_checked_path(upsample, tau_modes, lam):
+    """correspond() with every shortcut (prepared reference recognised by its bytes, cheap pattern check, output frozen
+    in place) gives the same bits as the checked batch path, on seeded random cycles, walker styles and real (CMU,
+    biomechZoo) patterns, in every kind of input; alternating references and options re-prepare correctly."""
+    from vision_motion import walker_pattern
+    from vision_motion.model import real_training_patterns
+
+    rng = np.random.default_rng(11)
+    real = real_training_patterns(subjects=None)[:6]
+    assert len(real) == 6
+    walkers = [walker_pattern(s, random_state=k) for k, s in enumerate(("walk", "run", "limp", "march"))]
+    randoms = [smooth_cycle(rng, limp_like(step_phases())) + rng.normal(scale=0.02, size=(N_STEPS, N_MARKERS, 2)) for _ in range(4)]
+    refs = [walker_pattern("walk"), real[0], smooth_cycle(rng, step_phases())]
+    pats = [*real[1:], *walkers, *randoms]
+    n_checked = 0
+    for _ in range(2):  # the second pass finds each reference prepared (or re-prepares it after another)
+        for ref in refs:
+            for pat in pats:
+                points = pat.points if isinstance(pat, Pattern) else pat
+                want = _full_path(ref, pat, lam, upsample, tau_modes)
+                for r in (ref, np.array(ref.points if isinstance(ref, Pattern) else ref)):
+                    for p in (pat, np.array(points), np.asfortranarray(points), np.repeat(points, 2, axis=0)[::2]):
+                        got = correspond(r, p, lam, upsample=upsample, tau_modes=tau_modes)
+                        assert _same_bits(got, want)
+                        n_checked += 1
+    assert n_checked == 2 * len(refs) * len(pats) * 2 * 4
+
+
+def test_single_call_rechecks_a_reference_changed_in_place():
+    """The prepared reference is recognised by its bytes: an in-place change of the caller's array prepares it again."""
+    ref, pat, _ = cycle_pair(2)
+    first, row = correspond(ref, pat), ref[7].copy()
+    ref[7] += 0.1
+    second = correspond(ref, pat)
+    assert _same_bits(second, _full_path(ref, pat, DEFAULT_LAMBDA, DEFAULT_UPSAMPLE, DEFAULT_TAU_MODES))
+    assert not np.array_equal(first.xi, second.xi)
+    ref[7] = row
+    assert _same_bits(correspond(ref, pat), first)
+
+
+def test_single_call_pattern_check_catches_every_non_finite_value():
+    """The cheap finiteness test of a clean pattern (its dot product with zeros) sends NaN and both infinities to the
+    full check and its messages; huge finite values (whose sum overflows) are accepted like the checked path does."""
+    ref, pat, _ = cycle_pair(3)
+    for bad, message in ((np.nan, "no NaN values, got 1 NaN entries"), (np.inf, "finite values, got infinite values"),
+                         (-np.inf, "finite values, got infinite values")):
+        p = pat.copy()
+        p[N_STEPS - 1, N_MARKERS - 1, 1] = bad
+        with pytest.raises(InputError, match=rf"^pattern: expected {message}"):
+            correspond(ref, p)
+        with pytest.raises(InputError, match=rf"^pattern: expected {message}"):
+            correspond(ref, np.asfortranarray(p))
+    both = pat.copy()
+    both[0, 0, 0], both[1, 0, 0] = np.inf, -np.inf  # their sum is NaN, with a warning: the check does not sum
+    for call in (lambda: correspond(ref, both), lambda: correspond_batch(ref, both[None])):
+        with pytest.raises(InputError, match=r"^pattern(s)?: expected finite values, got infinite values"):
+            call()
+    huge = np.full_like(pat, 1e308)  # finite, but its sum overflows (with a warning)
+    with np.errstate(over="ignore", invalid="ignore"):  # the kernel's own arithmetic overflows on it
+        got = correspond(ref, huge)
+        tau, xi, _, path = solve(ref.reshape(N_STEPS, -1), huge.reshape(1, N_STEPS, -1), DEFAULT_LAMBDA, DEFAULT_UPSAMPLE, DEFAULT_TAU_MODES)
+    assert got.tau.tobytes() == tau.tobytes() and got.xi.tobytes() == xi.tobytes() and got.path.tobytes() == path.tobytes()

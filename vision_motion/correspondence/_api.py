@@ -26,7 +26,7 @@ from ._checks import (
     points_batch,
 )
 from ._interp import reference_at, time_map_at
-from ._solve import last_reference, solve, solve_one
+from ._solve import LAST, prepare, solve
 
 log = get_logger(__name__)
 
@@ -75,28 +75,42 @@ def correspond(reference: Pattern | np.ndarray, pattern: Pattern | np.ndarray, l
         upsample = check_upsample(upsample)
     if not (type(tau_modes) is int and 0 <= tau_modes <= N_STEPS - 2):
         tau_modes = check_tau_modes(tau_modes)
+    # the reference: its bytes equal to the last prepared reference's (checked then) -> the prepared kernel inputs
     ref = reference.points if isinstance(reference, Pattern) else reference
-    if not (type(ref) is np.ndarray and ref.dtype == np.float64 and ref.shape == _SHAPE and (key := ref.tobytes()) == last_reference()):
-        key = points(reference, "reference").tobytes()  # not the reference of the last call (checked then): check it
-    pat = pattern.points if isinstance(pattern, Pattern) else pattern  # a Pattern's points are checked and frozen
-    if not (type(pat) is np.ndarray and pat.dtype == np.float64 and pat.shape == _SHAPE and (isinstance(pattern, Pattern) or math.isfinite(pat.sum()))):
-        pat = points(pattern, "pattern")  # the full check, for what is not plainly valid
-    tau, xi, cost, path = solve_one(key, pat.reshape(N_STEPS, DIM), lam, upsample, tau_modes)
-    return _kernel_result(tau[0], xi[0].reshape(_SHAPE), cost[0], path[0], lam)
-
-
-_SHAPE = (N_STEPS, N_MARKERS, 2)
-
-
-def _kernel_result(tau: np.ndarray, xi: np.ndarray, cost: float, path: np.ndarray, lam: float) -> Correspondence:
-    """A Correspondence of the kernel's fresh output (float64 tau and xi, int64 path, of the container's shapes),
-    frozen in place: ``Correspondence(...)`` would check and copy it again, which costs more than the kernel."""
+    last = LAST[0]  # one read of an immutable tuple: consistent across threads
+    if not (type(ref) is np.ndarray and ref.dtype is _F64 and ref.shape == _SHAPE and ref.tobytes() == last[0]
+            and lam == last[1] and upsample == last[2] and tau_modes == last[3]):
+        last = prepare(points(reference, "reference").tobytes(), lam, upsample, tau_modes, DIM)
+    # the pattern: the compiled call checks that it is finite (the full check below gives the message)
+    pat = pattern.points if isinstance(pattern, Pattern) else pattern
+    if not (type(pat) is np.ndarray and pat.dtype is _F64 and pat.shape == _SHAPE):
+        pat = points(pattern, "pattern")
+    if not pat.flags.c_contiguous:
+        pat = np.ascontiguousarray(pat)
+    if pat.flags.writeable:  # a read-only view: one compiled signature, the caller's array keeps its flags
+        pat = pat.view()
+        pat.setflags(write=False)
+    tau, xi, path = np.empty(N_STEPS), np.empty(_SHAPE), np.empty(N_STEPS, np.int64)
+    finite, cost = last[7](pat, *last[5], tau, xi, path)
+    if not finite:
+        points(pattern, "pattern")  # raises the full check's message
+        raise AssertionError("a pattern that is not finite passed the checks")  # pragma: no cover - unreachable
+    # the fresh output, frozen in place: Correspondence(...) would check and copy it again
     tau.setflags(write=False)
     xi.setflags(write=False)
     path.setflags(write=False)
     out = object.__new__(Correspondence)
-    out.__dict__.update(tau=tau, xi=xi, cost=float(cost), path=path, lam=float(lam))  # the fields, as __init__ sets them
+    fields = out.__dict__  # the fields as __init__ sets them
+    fields["tau"] = tau
+    fields["xi"] = xi
+    fields["cost"] = cost
+    fields["path"] = path
+    fields["lam"] = lam
     return out
+
+
+_SHAPE = (N_STEPS, N_MARKERS, 2)
+_F64 = np.dtype(np.float64)
 
 
 def correspond_batch(reference: Pattern | np.ndarray, patterns: Sequence[Pattern] | np.ndarray,

@@ -46,12 +46,9 @@ def points(obj: Any, name: str) -> np.ndarray:
 
 
 def _clean(obj: Any, shape: tuple[int, ...]) -> bool:
-    """Fast path of the input check: a finite float64 array of exactly this shape.
-
-    A finite sum means every element is finite (NaN and infinities propagate
-    through a sum); a sum that overflows sends a finite input to the full check.
-    """
-    return isinstance(obj, np.ndarray) and obj.dtype == np.float64 and obj.shape == shape and math.isfinite(obj.sum())
+    """Fast path of the input check: a finite float64 array of exactly this shape (no copy; exact, and silent for
+    infinities of both signs and huge values, where a sum would warn)."""
+    return isinstance(obj, np.ndarray) and obj.dtype == np.float64 and obj.shape == shape and bool(np.isfinite(obj).all())
 
 
 def points_batch(obj: Any, name: str) -> np.ndarray:

@@ -183,37 +183,90 @@ def solve_local(pats, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coe
     s = np.empty(n)
     t = np.empty(n)
     at = np.empty(dim)
-    lam_g = lam / (u * u)
     for b in range(b_len):
-        p = pats[b]
-        for m in range(n):
-            pn[m] = _dot(p, m, p, m)
-        total[b] = _dp_path(p, pn, rows, u, coarse, advances, lo, hi, acc, path[b])
-        for m in range(n):
-            j = path[b, m] if u == 1 else _best_dense(p, m, path[b, m] * u, rows, u, dense)
-            s[m] = _continuous(p, m, j, rows, norm, cross, diff2, lam_g, float(m * u)) / u
-        # eq. 6-7: fixed ends, non-decreasing t + tau
-        s[0] = 0.0
-        s[n - 1] = n - 1.0
-        for m in range(1, n):
-            s[m] = max(s[m], s[m - 1])
+        total[b] = _one(pats[b], ref, rows, norm, cross, diff2, coarse, dense, coef_re, coef_im, proj, advances, lo, hi,
+                        lam, u, smooth, tau[b], xi[b], path[b], acc, pn, s, t, at)
+    return tau, xi, total, path
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def solve_one(pat, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coef_im, proj, advances, lo, hi,
+              lam, u, smooth, tau, xi, path):  # pragma: no cover - compiled
+    """Correspondence of one pattern into the caller's arrays, after checking that the pattern is finite.
+
+    :func:`solve_local` for a batch of one, with the finiteness check of the
+    input and without new output arrays (a single call then costs little more
+    than the computation; ``scripts/bench_correspondence.py`` measures it).
+
+    Parameters
+    ----------
+    pat : ndarray, shape (N, M, 2), C-contiguous
+        The pattern (``M * 2 = D``).
+    ref, rows, norm, cross, diff2, coarse, dense, coef_re, coef_im, proj, advances, lo, hi, lam, u, smooth
+        As :func:`solve_local`.
+    tau : ndarray, shape (N,)
+    xi : ndarray, shape (N, M, 2), C-contiguous
+    path : ndarray, shape (N,), int64
+        Filled with the results (untouched when the pattern is not finite).
+
+    Returns
+    -------
+    finite : bool
+        Whether every entry of ``pat`` is finite (otherwise nothing is computed).
+    cost : float
+        The path cost (0 when not finite).
+    """
+    n, dim = ref.shape
+    p = pat.reshape(n, dim)
+    for m in range(n):
+        for d in range(dim):
+            if not math.isfinite(p[m, d]):
+                return False, 0.0
+    acc = np.empty((n, n))
+    pn = np.empty(n)
+    s = np.empty(n)
+    t = np.empty(n)
+    at = np.empty(dim)
+    cost = _one(p, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coef_im, proj, advances, lo, hi,
+                lam, u, smooth, tau, xi.reshape(n, dim), path, acc, pn, s, t, at)
+    return True, cost
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _one(p, ref, rows, norm, cross, diff2, coarse, dense, coef_re, coef_im, proj, advances, lo, hi,
+         lam, u, smooth, tau, xi, path, acc, pn, s, t, at):  # pragma: no cover - compiled
+    """The correspondence of one pattern ``p (N, D)`` into ``tau (N,)``, ``xi (N, D)``, ``path (N,)``; returns the
+    path cost. ``acc (N, N)``, ``pn, s, t (N,)`` and ``at (D,)`` are scratch."""
+    n, dim = p.shape
+    lam_g = lam / (u * u)
+    for m in range(n):
+        pn[m] = _dot(p, m, p, m)
+    total = _dp_path(p, pn, rows, u, coarse, advances, lo, hi, acc, path)
+    for m in range(n):
+        j = path[m] if u == 1 else _best_dense(p, m, path[m] * u, rows, u, dense)
+        s[m] = _continuous(p, m, j, rows, norm, cross, diff2, lam_g, float(m * u)) / u
+    # eq. 6-7: fixed ends, non-decreasing t + tau
+    s[0] = 0.0
+    s[n - 1] = n - 1.0
+    for m in range(1, n):
+        s[m] = max(s[m], s[m - 1])
+    for m in range(n):
+        t[m] = s[m] - m
+    if smooth:
+        for k in range(n):
+            acc_k = 0.0
+            for m in range(n):
+                acc_k += t[m] * proj[m, k]
+            s[k] = min(max(k + acc_k, 0.0), n - 1.0)
+            if k > 0:
+                s[k] = max(s[k], s[k - 1])
         for m in range(n):
             t[m] = s[m] - m
-        if smooth:
-            for k in range(n):
-                acc_k = 0.0
-                for m in range(n):
-                    acc_k += t[m] * proj[m, k]
-                s[k] = min(max(k + acc_k, 0.0), n - 1.0)
-                if k > 0:
-                    s[k] = max(s[k], s[k - 1])
-            for m in range(n):
-                t[m] = s[m] - m
-        t[0] = 0.0
-        t[n - 1] = 0.0
-        for m in range(n):
-            tau[b, m] = t[m]
-            _reference_at(ref, coef_re, coef_im, s[m], u, at)
-            for d in range(dim):
-                xi[b, m, d] = p[m, d] - at[d]
-    return tau, xi, total, path
+    t[0] = 0.0
+    t[n - 1] = 0.0
+    for m in range(n):
+        tau[m] = t[m]
+        _reference_at(ref, coef_re, coef_im, s[m], u, at)
+        for d in range(dim):
+            xi[m, d] = p[m, d] - at[d]
+    return total

@@ -44,9 +44,9 @@ class Grid:
         return cls(rows, norm, cross, norm[1:] - 2.0 * cross + norm[:-1], factor)
 
 
-def _kernel() -> Any:
-    """The compiled :func:`vision_motion.correspondence._kernel.solve_local` (numba, a dependency)."""
-    fn = compiled("correspondence._kernel", "solve_local")
+def _kernel(name: str = "solve_local") -> Any:
+    """The compiled :func:`vision_motion.correspondence._kernel.solve_local` (or ``solve_one``; numba, a dependency)."""
+    fn = compiled("correspondence._kernel", name)
     if fn is None:  # pragma: no cover - numba is a dependency
         raise ImportError("vision_motion.correspondence needs numba (pip install numba)")
     return fn
@@ -70,52 +70,41 @@ def solve(ref: np.ndarray, pats: np.ndarray, lam: float, u: int, tau_modes: int 
     -------
     tau (B, N), xi (B, N, D), cost (B,), path (B, N) int64
     """
-    ref = np.ascontiguousarray(ref, dtype=np.float64)
-    key = ref.tobytes()
-    opts = (ref.shape[1], int(u), float(lam), int(tau_modes))
-    last = _LAST[0]  # one read of an immutable tuple: consistent across threads
-    if last[0] == key and last[1] == opts:  # the same reference again: compare, do not hash, its bytes
-        inputs = last[2]
-    else:
-        inputs = _reference_inputs(key, *opts)
-        _LAST[0] = (key, opts, inputs, _kernel())
-    return _kernel()(read_only(pats), *inputs)
+    key = np.ascontiguousarray(ref, dtype=np.float64).tobytes()
+    last = LAST[0]  # one read of an immutable tuple: consistent across threads
+    if not (last[0] == key and last[1] == lam and last[2] == u and last[3] == tau_modes and last[4] == ref.shape[1]):
+        last = prepare(key, lam, u, tau_modes, ref.shape[1])  # the same reference again: compared, not hashed
+    return last[6](read_only(pats), *last[5])
 
 
-def solve_one(ref_key: bytes, pat: np.ndarray, lam: float, u: int, tau_modes: int) -> tuple[np.ndarray, ...]:
-    """:func:`solve` of one checked pattern, for :func:`~vision_motion.correspondence.correspond`, with a small overhead per call.
+def prepare(key: bytes, lam: float, u: int, tau_modes: int, dim: int) -> tuple[Any, ...]:
+    """Prepare (or take from the cache) the kernel's inputs for a checked reference and remember them in :data:`LAST`.
 
     Parameters
     ----------
-    ref_key : bytes
-        The checked reference's (N_STEPS, D) float64 bytes (C order).
-    pat : ndarray, shape (N_STEPS, D), float64
-        The checked pattern (not modified).
+    key : bytes
+        The checked reference's (N_STEPS, dim) float64 bytes (C order).
     lam, u, tau_modes : see :func:`solve`.
+    dim : int
+        Flattened spatial dimension.
 
     Returns
     -------
-    tau (1, N), xi (1, N, D), cost (1,), path (1, N) int64
+    tuple
+        The new value of ``LAST[0]``: ``(key, lam, u, tau_modes, dim, inputs, kernel, kernel_one)``, where
+        ``kernel(pats, *inputs)`` runs the compiled correspondence of ``pats (B, N_STEPS, dim)`` (read-only,
+        C-contiguous float64) and ``kernel_one(pat, *inputs, tau, xi, path)`` that of one pattern into the
+        given arrays (:func:`vision_motion.correspondence._kernel.solve_one`).
     """
-    opts = (pat.shape[-1], u, lam, tau_modes)
-    last = _LAST[0]
-    if last[0] != ref_key or last[1] != opts:
-        last = _LAST[0] = (ref_key, opts, _reference_inputs(ref_key, *opts), _kernel())
-    view = pat.reshape(1, *pat.shape)  # a new view (or a copy): the caller's array keeps its flags
-    if not view.flags.c_contiguous:
-        view = np.ascontiguousarray(view)
-    view.setflags(write=False)
-    return last[3](view, *last[2])
+    inputs = _reference_inputs(key, dim, int(u), float(lam), int(tau_modes))
+    last = LAST[0] = (key, lam, u, tau_modes, dim, inputs, _kernel(), _kernel("solve_one"))
+    return last
 
 
-def last_reference() -> bytes | None:
-    """The bytes of the last reference prepared by :func:`solve` (it passed the checks), or None."""
-    return _LAST[0][0]
-
-
-_LAST: list[tuple[Any, ...]] = [(None, None, None, None)]
-"""``(key, options, inputs, kernel)`` of the last reference :func:`solve` prepared (a model corresponds pattern after
-pattern to one reference)."""
+LAST: list[tuple[Any, ...]] = [(None,) * 8]
+"""``[(key, lam, u, tau_modes, dim, inputs, kernel, kernel_one)]`` of the last reference :func:`prepare` prepared (a model
+corresponds pattern after pattern to one reference); ``key`` is its float64 bytes, so a reference equal to it
+passed the checks when it was prepared, and an in-place change of the caller's array gives other bytes."""
 
 
 @functools.lru_cache(maxsize=64)
