@@ -13,9 +13,14 @@ jobs share the machine -- the load average is printed).
 Targets: <= 150 us for a single pair, <= 20 us per pair in a batch of 1000.
 
 The single-pair section times, interleaved round by round on the same pairs,
-one ``correspond()`` call, the compiled kernel alone on prepared inputs (the
-wrapper's overhead: target <= 2x the kernel), tslearn's ``dtw_path`` and
-dtaidistance's C ``warping_path`` (target: ``correspond()`` faster than both).
+one ``correspond()`` call on arrays (as the batches above) and on Patterns, the
+compiled call it makes alone on prepared inputs and ready output arrays
+(``solve_one``: the wrapper's overhead, target <= 2x this kernel), the batch
+kernel on a batch of one (for reference), tslearn's ``dtw_path`` (its numpy
+backend, the default) and dtaidistance's C ``warping_path`` (target:
+``correspond()`` faster than both). Every method gets the same pairs: the
+competitors the flattened (21, 24) C-contiguous float64 copies, correspond()
+the (21, 12, 2) arrays, with its defaults.
 
     .venv/bin/python scripts/bench_correspondence.py [--quick] [--out reports/bench_correspondence]
 """

@@ -751,6 +751,7 @@ def test_single_call_fast_path_is_bit_identical_to_the_checked_path(upsample, ta
                         assert _same_bits(got, want)
                         n_checked += 1
     assert n_checked == 2 * len(refs) * len(pats) * 2 * 4
+    assert len(compiled("correspondence._kernel", "solve_one").signatures) == 1  # every kind of input: one compiled signature
 
 
 def test_single_call_rechecks_a_reference_changed_in_place():

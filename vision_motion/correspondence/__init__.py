@@ -58,11 +58,15 @@ identity still holds exactly, and the 21-step fields then describe the motion
 
 Engine
 ------
-One compiled loop over the batch (``_kernel.py``, numba, loaded on the first
+One compiled per-pattern routine (``_kernel.py``, numba, loaded on the first
 call and cached on disk) computes every correspondence; only the dot products
-the path can use are formed. The tests check it against a deliberately naive
-implementation of the same equations; ``scripts/bench_correspondence.py``
-times it.
+the path can use are formed. Batches run it in one compiled loop; a single
+:func:`correspond` makes one compiled call that also checks the pattern, on
+the inputs prepared for the last reference (recognised by its bytes, so an
+in-place change is seen), so that its overhead stays small next to the
+computation. The tests check the engine against a deliberately naive
+implementation of the same equations and the single call against the batch;
+``scripts/bench_correspondence.py`` times both.
 
 Examples
 --------

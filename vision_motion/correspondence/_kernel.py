@@ -1,13 +1,18 @@
 """Compiled correspondence of a batch of patterns to one reference (numba): the shipped engine.
 
-One function, :func:`solve_local`, runs for every pattern of a batch the
-dynamic programming of eq. 11-14 on the 21 steps (transitions and band from
+One routine, ``_one``, runs for one pattern the dynamic programming of
+eq. 11-14 on the 21 steps (transitions and band from
 :mod:`vision_motion.correspondence._steps`, passed in as arrays), the best
 sample of the denser reference around the path, the closed-form continuous
 step of eq. 15-17 on both intervals, the fixed ends and monotonicity (eq. 6-7),
-the optional smooth time map, and the spatial shifts (eq. 15). The tests check
-it against a deliberately naive implementation of the same equations
-(``tests/_reference_correspondence.py``).
+the optional smooth time map, and the spatial shifts (eq. 15). Two entry
+points call it: :func:`solve_local` for every pattern of a batch (new output
+arrays), :func:`solve_one` for a single pattern (finiteness check, the
+caller's output arrays: the single call of
+:func:`vision_motion.correspondence.correspond`). The tests check it against
+a deliberately naive implementation of the same equations
+(``tests/_reference_correspondence.py``) and the two entry points against
+each other bit for bit.
 
 Only dot products that the path can use are formed (the DP band of eq. 14 and
 the few dense samples around the path), and the loop over the batch is plain
