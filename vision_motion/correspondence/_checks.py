@@ -1,7 +1,6 @@
 """Defaults and input checks of the correspondence stage."""
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 

@@ -72,8 +72,9 @@ def solve(ref: np.ndarray, pats: np.ndarray, lam: float, u: int, tau_modes: int 
     """
     key = np.ascontiguousarray(ref, dtype=np.float64).tobytes()
     last = LAST[0]  # one read of an immutable tuple: consistent across threads
+    # the same reference again: its bytes compared (not hashed) with the last one's
     if not (last[0] == key and last[1] == lam and last[2] == u and last[3] == tau_modes and last[4] == ref.shape[1]):
-        last = prepare(key, lam, u, tau_modes, ref.shape[1])  # the same reference again: compared, not hashed
+        last = prepare(key, lam, u, tau_modes, ref.shape[1])
     return last[6](read_only(pats), *last[5])
 
 
