@@ -17,8 +17,10 @@ one ``correspond()`` call on arrays (as the batches above) and on Patterns, the
 compiled call it makes alone on prepared inputs and ready output arrays
 (``solve_one``: the wrapper's overhead, target <= 2x this kernel), the batch
 kernel on a batch of one (for reference), tslearn's ``dtw_path`` (its numpy
-backend, the default) and dtaidistance's C ``warping_path`` (target:
-``correspond()`` faster than both). Every method gets the same pairs: the
+backend, the default) and dtaidistance's C warping path, both as
+``dtw_ndim.warping_path(use_c=True)`` and as the ``dtw.warping_path_fast``
+that it forwards to (its fastest public path; target: ``correspond()`` faster
+than all). Every method gets the same pairs: the
 competitors the flattened (21, 24) C-contiguous float64 copies, correspond()
 the (21, 12, 2) arrays, with its defaults.
 
@@ -37,6 +39,7 @@ from vision_motion.correspondence import DEFAULT_LAMBDA, DEFAULT_TAU_MODES, DEFA
 from vision_motion.evaluation import pyplot, report_parser, save_figure, write_report_json
 
 BATCHES = (1, 15, 100, 1000)
+DTAI = ("dtaidistance dtw_ndim.warping_path (C)", "dtaidistance dtw.warping_path_fast (C, ndim)")
 KERNEL = "kernel alone (solve_one, ready arrays)"
 """The compiled call correspond() makes, on prepared inputs and output arrays: the floor of a single call."""
 TARGETS = {1: 150.0, 1000: 20.0}
@@ -96,10 +99,11 @@ def single_pair(flat_ref: np.ndarray, flat: np.ndarray, ref: np.ndarray, pats: n
     except ImportError:  # pragma: no cover - test-only dependency
         pass
     try:
-        from dtaidistance import dtw_ndim
+        from dtaidistance import dtw, dtw_ndim
 
-        fns["dtaidistance dtw_ndim.warping_path (C)"] = lambda: [dtw_ndim.warping_path(flat_ref, flat[i % 50], use_c=True)
-                                                                  for i in range(n)]
+        fns[DTAI[0]] = lambda: [dtw_ndim.warping_path(flat_ref, flat[i % 50], use_c=True) for i in range(n)]
+        # the C function that call forwards to, without its settings wrapper: dtaidistance's fastest public path
+        fns[DTAI[1]] = lambda: [dtw.warping_path_fast(flat_ref, flat[i % 50], use_ndim=True) for i in range(n)]
     except ImportError:  # pragma: no cover
         pass
     for fn in fns.values():
@@ -176,7 +180,7 @@ def main() -> int:
         print(f"  {name:44s} {wall:8.1f} ({cpu:6.1f})")
     k, c = single["correspond() (default)"], single[KERNEL]
     print(f"  correspond() / kernel: {k[0] / c[0]:.2f} wall, {k[1] / c[1]:.2f} CPU  [{'PASS' if k[1] <= 2 * c[1] else 'MISS'} <= 2]")
-    for other in ("tslearn dtw_path", "dtaidistance dtw_ndim.warping_path (C)"):
+    for other in ("tslearn dtw_path", *DTAI):
         if other in single:
             print(f"  correspond() vs {other}: {single[other][1] / k[1]:.2f}x faster (CPU)  "
                   f"[{'PASS' if k[1] < single[other][1] else 'MISS'}]")
