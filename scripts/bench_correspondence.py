@@ -13,9 +13,16 @@ jobs share the machine -- the load average is printed).
 Targets: <= 150 us for a single pair, <= 20 us per pair in a batch of 1000.
 
 The single-pair section times, interleaved round by round on the same pairs,
-one ``correspond()`` call, the compiled kernel alone on prepared inputs (the
-wrapper's overhead: target <= 2x the kernel), tslearn's ``dtw_path`` and
-dtaidistance's C ``warping_path`` (target: ``correspond()`` faster than both).
+one ``correspond()`` call on arrays (as the batches above) and on Patterns, the
+compiled call it makes alone on prepared inputs and ready output arrays
+(``solve_one``: the wrapper's overhead, target <= 2x this kernel), the batch
+kernel on a batch of one (for reference), tslearn's ``dtw_path`` (its numpy
+backend, the default) and dtaidistance's C warping path, both as
+``dtw_ndim.warping_path(use_c=True)`` and as the ``dtw.warping_path_fast``
+that it forwards to (its fastest public path; target: ``correspond()`` faster
+than all). Every method gets the same pairs: the
+competitors the flattened (21, 24) C-contiguous float64 copies, correspond()
+the (21, 12, 2) arrays, with its defaults.
 
     .venv/bin/python scripts/bench_correspondence.py [--quick] [--out reports/bench_correspondence]
 """
@@ -27,11 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
-from vision_motion import correspond, correspond_batch, walker_pattern
-from vision_motion.correspondence import DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE
+from vision_motion import Pattern, correspond, correspond_batch, walker_pattern
+from vision_motion.correspondence import DEFAULT_LAMBDA, DEFAULT_TAU_MODES, DEFAULT_UPSAMPLE
 from vision_motion.evaluation import pyplot, report_parser, save_figure, write_report_json
 
 BATCHES = (1, 15, 100, 1000)
+DTAI = ("dtaidistance dtw_ndim.warping_path (C)", "dtaidistance dtw.warping_path_fast (C, ndim)")
+KERNEL = "kernel alone (solve_one, ready arrays)"
+"""The compiled call correspond() makes, on prepared inputs and output arrays: the floor of a single call."""
 TARGETS = {1: 150.0, 1000: 20.0}
 
 
@@ -70,17 +80,18 @@ def single_pair(flat_ref: np.ndarray, flat: np.ndarray, ref: np.ndarray, pats: n
     from vision_motion.correspondence import _solve
     from vision_motion.correspondence._checks import DIM
 
+    ref_pattern, pattern_objs = Pattern(points=ref), [Pattern(points=p) for p in pats[:50]]
+
     flat_ref_c = np.ascontiguousarray(ref.reshape(ref.shape[0], DIM))
-    key, u, lam = flat_ref_c.tobytes(), DEFAULT_UPSAMPLE, 0.01
-    grid, coef = _solve._reference_grid(key, u)  # the kernel's inputs, prepared as solve() prepares them
-    coarse, dense = _solve._tables(key, u, lam)
-    arrays = (flat_ref_c, grid.rows, grid.norm, grid.cross, grid.diff2, coarse, dense, np.ascontiguousarray(coef.real),
-              np.ascontiguousarray(coef.imag), _solve.sine_projector(DEFAULT_TAU_MODES))
-    inputs = (*map(_solve.read_only, arrays), *_solve._step_rule(), lam, u, True)
-    kernel = _solve._kernel()
+    # the kernel and its inputs, prepared exactly as correspond() prepares them (default options)
+    *_, inputs, kernel, kernel_one = _solve.prepare(flat_ref_c.tobytes(), DEFAULT_LAMBDA, DEFAULT_UPSAMPLE, DEFAULT_TAU_MODES, DIM)
     ready = [_solve.read_only(pats[i % 50].reshape(1, ref.shape[0], DIM)) for i in range(50)]
+    ready_one = [_solve.read_only(pats[i % 50]) for i in range(50)]
+    tau, xi, path = np.empty(ref.shape[0]), np.empty(ref.shape), np.empty(ref.shape[0], np.int64)
     fns = {"correspond() (default)": lambda: [correspond(ref, pats[i % 50]) for i in range(n)],
-           "kernel alone (prepared inputs)": lambda: [kernel(ready[i % 50], *inputs) for i in range(n)]}
+           "correspond() on Patterns": lambda: [correspond(ref_pattern, pattern_objs[i % 50]) for i in range(n)],
+           KERNEL: lambda: [kernel_one(ready_one[i % 50], *inputs, tau, xi, path) for i in range(n)],
+           "kernel solve_local, batch of one": lambda: [kernel(ready[i % 50], *inputs) for i in range(n)]}
     try:
         from tslearn.metrics import dtw_path
 
@@ -88,10 +99,11 @@ def single_pair(flat_ref: np.ndarray, flat: np.ndarray, ref: np.ndarray, pats: n
     except ImportError:  # pragma: no cover - test-only dependency
         pass
     try:
-        from dtaidistance import dtw_ndim
+        from dtaidistance import dtw, dtw_ndim
 
-        fns["dtaidistance dtw_ndim.warping_path (C)"] = lambda: [dtw_ndim.warping_path(flat_ref, flat[i % 50], use_c=True)
-                                                                  for i in range(n)]
+        fns[DTAI[0]] = lambda: [dtw_ndim.warping_path(flat_ref, flat[i % 50], use_c=True) for i in range(n)]
+        # the C function that call forwards to, without its settings wrapper: dtaidistance's fastest public path
+        fns[DTAI[1]] = lambda: [dtw.warping_path_fast(flat_ref, flat[i % 50], use_ndim=True) for i in range(n)]
     except ImportError:  # pragma: no cover
         pass
     for fn in fns.values():
@@ -166,9 +178,9 @@ def main() -> int:
     print("single pair, interleaved rounds, microseconds per pair: best wall (best process CPU)")
     for name, (wall, cpu) in single.items():
         print(f"  {name:44s} {wall:8.1f} ({cpu:6.1f})")
-    k, c = single["correspond() (default)"], single["kernel alone (prepared inputs)"]
+    k, c = single["correspond() (default)"], single[KERNEL]
     print(f"  correspond() / kernel: {k[0] / c[0]:.2f} wall, {k[1] / c[1]:.2f} CPU  [{'PASS' if k[1] <= 2 * c[1] else 'MISS'} <= 2]")
-    for other in ("tslearn dtw_path", "dtaidistance dtw_ndim.warping_path (C)"):
+    for other in ("tslearn dtw_path", *DTAI):
         if other in single:
             print(f"  correspond() vs {other}: {single[other][1] / k[1]:.2f}x faster (CPU)  "
                   f"[{'PASS' if k[1] < single[other][1] else 'MISS'}]")
