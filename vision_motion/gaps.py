@@ -32,7 +32,8 @@ markers:
   :data:`PERIODIC_MAX_HOLE` of the cycle unseen; the whole clip does where no
   period is found (measured by ``scripts/bench_tracking.py``, columns kin10
   and gap10);
-- ``"spline"``: :class:`scipy.interpolate.CubicSpline` (not-a-knot) through
+- ``"spline"``: the not-a-knot cubic spline (:func:`vision_motion._numeric.cubic_spline`,
+  scipy's :class:`~scipy.interpolate.CubicSpline` without importing scipy) through
   every known sample of each marker (:func:`spline_interpolant`), smooth (C2)
   across the gap, exact on polynomials up to degree 3.
 
@@ -58,6 +59,7 @@ from typing import Any
 import numpy as np
 
 from . import periodic
+from ._numeric import cubic_spline
 from ._log import get_logger
 from ._validation import check_choice, check_number, fail
 from .containers import Trajectories
@@ -142,9 +144,7 @@ def spline_interpolant(t: np.ndarray, y: np.ndarray) -> Any:
     """Not-a-knot cubic spline through samples ``(t, y)``, y of shape (k, 2); lines with fewer than 4 samples."""
     if t.size < 4:
         return linear_interpolant(t, y)
-    from scipy.interpolate import CubicSpline  # here, not at the top: a track without gaps never imports scipy.interpolate
-
-    return CubicSpline(t, y, axis=0, bc_type="not-a-knot", extrapolate=False)
+    return cubic_spline(t, y, extrapolate=False)
 
 
 def fill_track(p: np.ndarray, max_gap: int | None = None, edges: str = "hold",
@@ -211,9 +211,7 @@ def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndar
         t = np.flatnonzero(ok)
         angle = np.unwrap(np.arctan2(rel[t, 1], rel[t, 0]))
         length = np.hypot(rel[t, 0], rel[t, 1])
-        from scipy.interpolate import CubicSpline  # only for a marker with gaps: its import dominates a short clip (bench_startup.py)
-
-        f = CubicSpline(t.astype(float), np.stack([angle, length], axis=1), axis=0, extrapolate=False)
+        f = cubic_spline(t.astype(float), np.stack([angle, length], axis=1), extrapolate=False)
         col = fill_track(pts[:, m], max_gap, edges)      # edges and gaps the parent cannot serve
         for a, b in runs(~known):
             if a == 0 or b == pts.shape[0] or (max_gap is not None and b - a > max_gap):

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from ._log import get_logger
+from ._numeric import minimize_bounded
 from ._validation import check_array, check_number, fail
 from .containers import Trajectories
 from .markers import HEAD, HIP, MARKER_NAMES, N_MARKERS
@@ -368,16 +369,13 @@ def fit_residual(body: np.ndarray, frames: np.ndarray, period: float, order: int
 
 def refine_period(body: np.ndarray, period: float, frames: np.ndarray, order: int = DEFAULT_ORDER) -> float:
     """Period (frames) minimising the Fourier-fit residual within +-1.5 % (or +-1 frame) of ``period``."""
-    from scipy.optimize import minimize_scalar
-
     span = frames[-1] - frames[0]
     if span < 1.5 * period:  # one cycle cannot tell its own length from its shape
         return period
     order = cap_order(order, period, frames.size)
     half = max(1.0, 0.015 * period)
-    res = minimize_scalar(lambda p: fit_residual(body, frames, p, order), bounds=(period - half, period + half),
-                          method="bounded", options={"xatol": 1e-3})
-    return float(res.x)
+    best, _, _ = minimize_bounded(lambda p: fit_residual(body, frames, p, order), period - half, period + half, xatol=1e-3)
+    return best
 
 
 # ----------------------------------------------------------------------------- the Fourier fit

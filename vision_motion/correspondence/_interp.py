@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._numeric import pchip
 from .._trig import trig_coefficients, trig_eval
 from ..containers import N_STEPS
 
@@ -42,6 +43,4 @@ def time_map_at(tau: np.ndarray, t: np.ndarray, upsample: int) -> np.ndarray:
     grid = np.arange(N_STEPS, dtype=np.float64)
     if upsample == 1:
         return np.interp(t, grid, grid + tau)
-    from scipy.interpolate import PchipInterpolator
-
-    return PchipInterpolator(grid, np.maximum.accumulate(grid + tau))(t)
+    return pchip(grid, np.maximum.accumulate(grid + tau))(t)

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from .._numeric import logsumexp
 from .._validation import fail
 
 SPAN_QUANTILE: float = 0.99
@@ -114,8 +115,6 @@ def platt_features(D: np.ndarray, quality: np.ndarray, cadence_ll: np.ndarray | 
     flags : ndarray of bool, shape (B,)
         A hidden side rebuilt by symmetry on a gait found asymmetric (or not checkable).
     """
-    from scipy.special import logsumexp
-
     logD = np.log(np.clip(D, 1e-300, 1.0))
     top = D.argmax(axis=1)
     rows = np.arange(len(D))

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from .._numeric import find_peaks
 from .._validation import check_array, check_number
 from ..markers import HIP, MARKER_INDEX, N_MARKERS
 from ._bvh import axis_rotation
@@ -164,8 +165,6 @@ def rotate_yaw(joints3d: np.ndarray, yaw_deg: float, *, about: np.ndarray | None
 
 
 def _cadence_steps_per_min(pts: np.ndarray, fps: float) -> float:
-    from scipy.signal import find_peaks
-
     d = pts[:, MARKER_INDEX["left_ankle"]] - pts[:, MARKER_INDEX["right_ankle"]]
     dist = np.hypot(d[:, 0], d[:, 2])
     if dist.size < 3:
