@@ -292,6 +292,24 @@ def test_find_peaks_is_scipys(name, x, distance, prominence):
     assert ours.dtype.kind == "i" and np.array_equal(ours, ref)
 
 
+@pytest.mark.parametrize("style, fps", [("walk", 30.0), ("run", 60.0), ("limp", 25.0)])
+def test_motion_cadence_is_from_scipys_peaks(style, fps):
+    from vision_motion.markers import MARKER_INDEX
+    from vision_motion.motion import Motion3D, motion_summary
+    from vision_motion.walker import body_joints
+
+    rng = np.random.default_rng(len(style))
+    phase = np.arange(int(4.3 * fps)) / (fps * (0.7 if style == "run" else 1.1))
+    joints = body_joints(style, phase) + rng.normal(0.0, 0.004, (phase.size, N_MARKERS, 3))
+    d = joints[:, MARKER_INDEX["left_ankle"]] - joints[:, MARKER_INDEX["right_ankle"]]
+    dist = np.hypot(d[:, 0], d[:, 2])
+    peaks, _ = scipy_find_peaks(dist, distance=max(1, int(0.2 * fps)),
+                                prominence=0.3 * (np.percentile(dist, 95) - np.percentile(dist, 5)))
+    assert peaks.size >= 4
+    got = motion_summary(Motion3D(joints3d=joints, fps=fps, skeleton="BN"))["cadence_steps_per_min"]
+    assert got == 60.0 * fps / np.median(np.diff(peaks))
+
+
 def test_find_peaks_rejects_bad_arguments():
     with pytest.raises(InputError, match="distance: expected at least 1"):
         _numeric.find_peaks(np.zeros(5), distance=0.5)

@@ -59,8 +59,8 @@ from typing import Any
 import numpy as np
 
 from . import periodic
-from ._numeric import cubic_spline
 from ._log import get_logger
+from ._numeric import cubic_spline
 from ._validation import check_choice, check_number, fail
 from .containers import Trajectories
 from .markers import MARKER_INDEX, MARKER_NAMES, N_MARKERS

@@ -170,7 +170,7 @@ def _cadence_steps_per_min(pts: np.ndarray, fps: float) -> float:
     if dist.size < 3:
         return float("nan")
     prominence = 0.3 * (np.percentile(dist, 95) - np.percentile(dist, 5))
-    peaks, _ = find_peaks(dist, distance=max(1, int(0.2 * fps)), prominence=max(prominence, 1e-6))
+    peaks = find_peaks(dist, distance=max(1, int(0.2 * fps)), prominence=max(prominence, 1e-6))
     if peaks.size < 2:
         return float("nan")
     return float(60.0 * fps / np.median(np.diff(peaks)))
