@@ -118,37 +118,42 @@ def solve_tridiagonal(dl: np.ndarray, d: np.ndarray, du: np.ndarray, b: np.ndarr
     """
     n = len(d)
     d, dl, du = [float(v) for v in d], [float(v) for v in dl] + [0.0], [float(v) for v in du] + [0.0]
-    cols = [list(col) for col in np.asarray(b, dtype=np.float64).T.tolist()]
-    for i in range(n - 1):
+    fact, swap = [0.0] * n, [False] * n
+    for i in range(n - 1):  # the factorisation (the matrix only); row operations recorded for the right-hand sides
         if abs(d[i]) >= abs(dl[i]):
             if d[i] == 0.0:
                 raise fail("a", "a non-singular tridiagonal matrix", f"a zero pivot in row {i}")
-            fact = dl[i] / d[i]
-            d[i + 1] -= fact * du[i]
-            for bj in cols:
-                bj[i + 1] -= fact * bj[i]
+            f = fact[i] = dl[i] / d[i]
+            d[i + 1] -= f * du[i]
             dl[i] = 0.0
         else:
-            fact = d[i] / dl[i]
+            f = fact[i] = d[i] / dl[i]
+            swap[i] = True
             d[i] = dl[i]
             temp = d[i + 1]
-            d[i + 1] = du[i] - fact * temp
+            d[i + 1] = du[i] - f * temp
             if i < n - 2:
                 dl[i] = du[i + 1]
-                du[i + 1] = -fact * dl[i]
+                du[i + 1] = -f * dl[i]
             du[i] = temp
-            for bj in cols:
-                temp = bj[i]
-                bj[i] = bj[i + 1]
-                bj[i + 1] = temp - fact * bj[i + 1]
     if d[n - 1] == 0.0:
         raise fail("a", "a non-singular tridiagonal matrix", f"a zero pivot in row {n - 1}")
+    cols = np.asarray(b, dtype=np.float64).reshape(n, -1).T.tolist()
     for bj in cols:
-        bj[n - 1] /= d[n - 1]
+        prev = bj[0]
+        for i in range(n - 1):  # forward: the recorded row operations
+            nxt = bj[i + 1]
+            if swap[i]:
+                bj[i] = nxt
+                prev = bj[i + 1] = prev - fact[i] * nxt
+            else:
+                prev = bj[i + 1] = nxt - fact[i] * prev
+        x1 = bj[n - 1] = bj[n - 1] / d[n - 1]
         if n > 1:
-            bj[n - 2] = (bj[n - 2] - du[n - 2] * bj[n - 1]) / d[n - 2]
-        for i in range(n - 3, -1, -1):
-            bj[i] = (bj[i] - du[i] * bj[i + 1] - dl[i] * bj[i + 2]) / d[i]
+            x0 = bj[n - 2] = (bj[n - 2] - du[n - 2] * x1) / d[n - 2]
+            for i in range(n - 3, -1, -1):  # back substitution with U (two super-diagonals)
+                x0, x1 = (bj[i] - du[i] * x0 - dl[i] * x1) / d[i], x0
+                bj[i] = x0
     return np.array(cols, dtype=np.float64).T.reshape(np.shape(b))
 
 
