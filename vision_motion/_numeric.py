@@ -103,18 +103,21 @@ def _hermite(x: np.ndarray, dx: np.ndarray, y: np.ndarray, dydx: np.ndarray, ext
 def solve_tridiagonal(dl: np.ndarray, d: np.ndarray, du: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Solve a tridiagonal system by Gaussian elimination with partial pivoting (LAPACK's ``gtsv``).
 
+    The slopes of :func:`cubic_spline`; the row interchanges of ``gtsv``
+    (behind scipy's ``solve_banded``), so a spline's slopes are scipy's to rounding.
+
     Parameters
     ----------
     dl, du : ndarray, shape (n - 1,)
         Sub- and super-diagonal.
     d : ndarray, shape (n,)
         Diagonal.
-    b : ndarray, shape (n, m)
+    b : ndarray, shape (n,) or (n, m)
         Right-hand sides.
 
     Returns
     -------
-    ndarray, shape (n, m)
+    ndarray, shape of ``b``
     """
     n = len(d)
     d, dl, du = [float(v) for v in d], [float(v) for v in dl] + [0.0], [float(v) for v in du] + [0.0]
