@@ -370,3 +370,16 @@ def test_the_classification_path_imports_no_scipy(derived, command, source):
     assert not not_numba
     if not report["numba"]:
         assert not any(m.startswith("scipy") for m in report["scipy"])
+
+
+def test_the_builtin_model_key_hashes_this_module(monkeypatch):
+    """The built-in model is calibrated through these routines (logsumexp, PCHIP): a change must rebuild its cache."""
+    from pathlib import Path
+
+    from vision_motion.model import _builtin
+
+    key = _builtin._default_model_key()
+    read = Path.read_bytes
+    target = Path(_numeric.__file__)
+    monkeypatch.setattr(Path, "read_bytes", lambda self: read(self) + (b"#" if self == target else b""))
+    assert _builtin._default_model_key() != key

@@ -237,7 +237,7 @@ def default_calibration_set(population: int | None = None, real: bool = True, *,
 CACHE_ENV: str = "VISION_MOTION_CACHE_DIR"
 """Environment variable naming the cache folder; ``off`` (or empty) disables the disk cache."""
 
-_MODEL_SOURCES: tuple[str, ...] = ("walker", "camera", "containers", "markers", "correspondence", "_correspondence_kernel",
+_MODEL_SOURCES: tuple[str, ...] = ("walker", "camera", "containers", "markers", "correspondence", "_correspondence_kernel", "_numeric",
                                    "weights", "recognition", "model", "symmetry")
 """Modules whose code shapes the built-in model: the source of each (every file of a subpackage) is part of the cache key
 (with the shipped real patterns, :data:`CALIBRATION_DATA` and :data:`REAL_TRAINING_DATA`).
