@@ -53,6 +53,7 @@ rarer paths (searching, re-acquiring) stay numpy.
 from __future__ import annotations
 
 import itertools
+import math
 import os
 import time
 from collections import deque
@@ -402,17 +403,18 @@ class _Tracker:
             if back:
                 self.n_lost = int(s.lost.sum())
             if not good.all():
-                for j in np.flatnonzero(~good):
-                    m = int(idx[j])
-                    if s.lost[m]:
-                        s.pos[m] = pred[j]
-                    else:
-                        self._not_seen(frame, m, pred[j], ratio[j], out, vis)
+                bad = np.flatnonzero(~good)
+                was_lost = s.lost[idx[bad]]
+                if was_lost.any():        # lost markers coast at their prediction
+                    s.pos[idx[bad[was_lost]]] = pred[bad[was_lost]]
+                for j in bad[~was_lost]:
+                    self._not_seen(frame, int(idx[j]), pred[j], ratio[j], out, vis)
         self._check_still(out, vis)
-        if self.n_lost:
-            cand = s.lost & ~vis
-            if cand.any():
-                due = cand & self._due()
+        # the search periods are multiples of reacquire_every: no search is due in the other frames
+        if self.n_lost and self.frame_index % opt.reacquire_every == 0:
+            due = s.lost & ~vis
+            if due.any():
+                due &= self._due()
                 if due.any():
                     self._reacquire(frame, out, vis, due)
         self.frame_index += 1
@@ -496,28 +498,41 @@ class _Tracker:
         one step from where it was last measured (a coasted prediction drifts
         away when the motion turns sharply, e.g. a foot at toe-off).
         """
-        s, opt = self.s, self.opt
+        s = self.s
         j = np.flatnonzero(gone)
         cen, area = cen.copy(), area.copy()
         # tracked markers: the window grows over the first misses (3, 6, 9, 12 window sizes); lost ones
         # (coasting with the body, also found by the periodic region search) a fixed 9 window sizes
-        missed = np.where(s.lost[idx[j]], 2, np.minimum(s.miss[idx[j]], 3))
-        for k in sorted(set(missed.tolist())):
-            jj = j[missed == k] if len(j) > 1 else j
-            half = int(min(3 * self.half * (1 + k), max(self.w, self.h) // 4))
-            step = int(np.clip(np.ceil(half / 16), 2, max(2, np.floor(self.radius))))
-            mj = idx[jj]
-            centre = np.where(s.lost[mj][:, None], pred[jj], s.seen[mj] + s.vel[mj])
+        mj_all = idx[j]
+        lost_all = s.lost[mj_all]
+        missed = np.where(lost_all, 2, np.minimum(s.miss[mj_all], 3))
+        groups = [int(missed[0])] if len(j) == 1 else sorted(set(missed.tolist()))
+        cap = max(self.w, self.h) // 4
+        coarsest = max(2, math.floor(self.radius))
+        for k in groups:
+            one = len(groups) == 1
+            jj = j if one else j[missed == k]
+            lost_k = lost_all if one else lost_all[missed == k]
+            half = int(min(3 * self.half * (1 + k), cap))
+            step = int(min(max(math.ceil(half / 16), 2), coarsest))
+            mj = mj_all if one else idx[jj]
+            if lost_k.all():                   # coasting: around the prediction
+                centre = pred[jj]
+            elif not lost_k.any():             # one step from the last measurement
+                centre = s.seen[mj] + s.vel[mj]
+            else:
+                centre = np.where(lost_k[:, None], pred[jj], s.seen[mj] + s.vel[mj])
             if k == 2:
                 centre, half = self._within_body(centre, half)
             big = detect.detect_in_windows(frame, centre, mj, half, self.model, step=step)
             hit = big.area >= 0.5 * self.lo * typical[jj]
+            if not hit.any():
+                continue
+            hit &= ~self._is_static(mj, big.centers)
             if hit.any():
-                hit &= ~self._is_static(mj, big.centers)
-            if hit.any():
-                c2, a2 = self._measure(frame, big.centers[hit], idx[jj[hit]])
+                c2, a2 = self._measure(frame, big.centers[hit], mj[hit])
                 cen[jj[hit]], area[jj[hit]] = c2, a2
-                self.stats["searched"][idx[jj[hit]]] += 1
+                self.stats["searched"][mj[hit]] += 1
         return cen, area
 
     def _within_body(self, centre: np.ndarray, half: int) -> tuple[np.ndarray, int]:
@@ -532,10 +547,11 @@ class _Tracker:
         if region is None:
             return centre, half
         lo = np.maximum(centre - half, region[:2])
-        hi = np.minimum(centre + half, np.array(region[2:]) - 1)
-        if np.any(hi < lo):
+        hi = np.minimum(centre + half, (region[2] - 1, region[3] - 1))
+        span = hi - lo
+        if (span < 0).any():
             return centre, half
-        new_half = int(np.ceil(np.max(hi - lo) / 2))
+        new_half = math.ceil(float(span.max()) / 2)
         return (lo + hi) / 2, min(half, new_half)
 
     def _measure(self, frame: np.ndarray, pred: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -582,14 +598,13 @@ class _Tracker:
     def _search_region(self) -> tuple[int, int, int, int] | None:
         """Box where a lost marker can be: around the tracked body, else the whole frame."""
         tracked = ~self.s.lost
-        if tracked.sum() < 2:
+        if np.count_nonzero(tracked) < 2:
             return None
         pts = self.s.pos[tracked]
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        pad = 0.25 * (hi - lo).max() + 2 * self.half
-        x0, y0 = np.floor(lo - pad).astype(int)
-        x1, y1 = np.ceil(hi + pad).astype(int)
-        return max(0, x0), max(0, y0), min(self.w, x1), min(self.h, y1)
+        (lx, ly), (hx, hy) = pts.min(axis=0).tolist(), pts.max(axis=0).tolist()
+        pad = 0.25 * max(hx - lx, hy - ly) + 2 * self.half
+        return (max(0, math.floor(lx - pad)), max(0, math.floor(ly - pad)),
+                min(self.w, math.ceil(hx + pad)), min(self.h, math.ceil(hy + pad)))
 
     def _reacquire(self, frame: np.ndarray, out: np.ndarray, vis: np.ndarray, due: np.ndarray) -> None:
         """Search the body region for the lost markers ``due``; restart those found at their expected size."""
