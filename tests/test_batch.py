@@ -200,6 +200,56 @@ def test_warm_up_loads_the_model_and_kernels_in_the_parent():
     assert compiled("correspondence._kernel", "solve_local").signatures  # compiled (or loaded) for the real argument types
 
 
+def test_warm_up_loads_every_kernel_with_the_argument_types_of_a_clip():
+    """After warm_up a clip with hidden markers (symmetry fill) adds no kernel signature: the parent loaded them all before forking."""
+    from vision_motion._compiled import compiled
+    from vision_motion.tracking import detect
+
+    batch.warm_up(None)
+    kernels = [compiled("tracking._kernel", k) for k in detect.KERNELS] + [compiled("symmetry._kernel", "delay_residual")]
+    before = [list(k.signatures) for k in kernels]
+    assert all(len(sig) >= 1 for sig in before)
+    clip = Path(__file__).resolve().parents[1] / "synthetic_videos" / "20_limp_per_dirp20_elp10.mp4"
+    result = batch.analyse_one(str(clip), clip.name, None)
+    assert not result.get("error") and result["label"]
+    assert [list(k.signatures) for k in kernels] == before
+
+
+def test_largest_first_orders_by_size_keeping_ties_and_missing_files_last(tmp_path):
+    sizes = {"a.mp4": 5, "b.mp4": 30, "c.mp4": 5, "d.mp4": 12}
+    for name, n in sizes.items():
+        (tmp_path / name).write_bytes(b"x" * n)
+    jobs = [(str(tmp_path / n), n) for n in ("gone.mp4", *sizes)]
+    assert [rel for _, rel in batch.largest_first(jobs)] == ["b.mp4", "d.mp4", "a.mp4", "c.mp4", "gone.mp4"]
+
+
+def test_decoder_threads_share_out_the_cores():
+    cores = batch._cores()
+    assert batch.decoder_threads(1) == cores
+    assert batch.decoder_threads(2) == max(1, cores // 2)
+    assert batch.decoder_threads(4 * cores) == 1
+
+
+def env_analyse(path, rel, model_dir):
+    """fake_analyse whose label is the FFmpeg decoder-thread setting the worker sees."""
+    import os
+
+    return {**fake_analyse(path, rel, model_dir), "label": os.environ.get(batch.DECODER_THREADS_ENV, "unset")}
+
+
+@pytest.mark.parametrize("user", [None, "3"])
+def test_workers_set_the_decoder_threads_unless_the_user_did(clips, tmp_path, monkeypatch, user):
+    if user is None:
+        monkeypatch.delenv(batch.DECODER_THREADS_ENV, raising=False)
+    else:
+        monkeypatch.setenv(batch.DECODER_THREADS_ENV, user)
+    batch.run_batch(clips, tmp_path / "two.csv", analyse_fn=env_analyse, workers=2)
+    labels = {r["label"] for r in _rows(tmp_path / "two.csv") if not r["error"]}
+    assert labels == {user or str(batch.decoder_threads(2))}
+    batch.run_batch(clips, tmp_path / "one.csv", analyse_fn=env_analyse)  # one worker: FFmpeg's own default
+    assert {r["label"] for r in _rows(tmp_path / "one.csv") if not r["error"]} == {user or "unset"}
+
+
 def test_only_the_default_analysis_loads_the_model_in_workers():
     from functools import partial
 

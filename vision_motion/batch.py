@@ -318,14 +318,39 @@ def _watch_parent(parent: int) -> None:
             os._exit(1)
 
 
-def _worker_init(parent: int, model_dir: str | None = None, load: bool = False) -> None:
+DECODER_THREADS_ENV: str = "OPENCV_FFMPEG_THREADS"
+"""OpenCV's variable for FFmpeg's decoding threads per video; a local worker sets it (:func:`decoder_threads`) unless the user did."""
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not Linux
+        return os.cpu_count() or 1
+
+
+def decoder_threads(workers: int) -> int:
+    """FFmpeg decoding threads per video for ``workers`` local workers: the cores shared out, at least one.
+
+    FFmpeg's default is one thread per core in every worker, so that several
+    workers oversubscribe the cores and pay for the threads' hand-overs; one
+    worker keeps the default (decoding then overlaps its tracking). Measured
+    by ``scripts/bench_batch.py``.
+    """
+    return max(1, _cores() // max(1, workers))
+
+
+def _worker_init(parent: int, model_dir: str | None = None, load: bool = False, decoders: int | None = None) -> None:
     """Make a local worker exit when the batch process dies, even by SIGKILL, and load the model before the first clip.
 
     On Linux the kernel sends the worker SIGTERM (``prctl(PR_SET_PDEATHSIG)``);
     everywhere a daemon thread also polls the parent's pid. A forked worker
     finds the model in the cache it inherited; a spawned one loads it here
-    (``load``: the default analysis, which uses it).
+    (``load``: the default analysis, which uses it). ``decoders``: FFmpeg
+    decoding threads per video (:data:`DECODER_THREADS_ENV`, unless the user set it).
     """
+    if decoders is not None:
+        os.environ.setdefault(DECODER_THREADS_ENV, str(decoders))
     if sys.platform.startswith("linux"):
         try:
             import ctypes
@@ -374,9 +399,40 @@ def warm_up(model_dir: str | None) -> None:
         with threadpool_limits(limits=1):
             model = _model(model_dir)
             model.analyse(model.prototype_points_[0])
-        load_kernels()
+            load_kernels()
+            _warm_filling()
     except Exception as exc:  # noqa: BLE001 - the warm start is an optimisation; each clip still reports its own error
         log.debug("warm-up failed (%s: %s); workers start cold", type(exc).__name__, exc)
+
+
+def _warm_filling() -> None:
+    """Import what filling a clip's gaps imports lazily and load the symmetry kernel (a delay fit on a synthetic gait)."""
+    import numpy as np
+    from scipy.interpolate import CubicSpline  # noqa: F401 - gaps.fill_gaps imports it for any clip with a gap
+
+    from .markers import N_MARKERS
+    from .symmetry import fit_delay
+
+    period = 20.0
+    t = np.arange(3 * int(period))[:, None, None]
+    phase = np.linspace(0.0, np.pi, N_MARKERS)[None, :, None] + np.array([0.0, 1.0])
+    fit_delay(0.3 * np.sin(2 * np.pi * t / period + phase), period, "left")
+
+
+def largest_first(jobs: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    """The jobs ``(path, relative name)`` by decreasing file size (the order of ``jobs`` on ties; a missing file last).
+
+    Handed out to the workers in this order, the long clips start first and
+    the last clips to finish are short ones, so no worker is left alone with a
+    long clip at the end (measured by ``scripts/bench_batch.py``).
+    """
+    def size(job: tuple[str, str]) -> int:
+        try:
+            return os.stat(job[0]).st_size
+        except OSError:
+            return -1
+
+    return sorted(jobs, key=size, reverse=True)
 
 
 def _local(jobs: list[tuple[str, str]], model_dir: str | None, workers: int, fn: Callable) -> Iterator[dict[str, Any]]:
@@ -388,9 +444,10 @@ def _local(jobs: list[tuple[str, str]], model_dir: str | None, workers: int, fn:
     load = _uses_model(fn)
     if load and _pool_context() is not None:
         warm_up(model_dir)
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=_pool_context(), initializer=_worker_init,
-                             initargs=(os.getpid(), model_dir, load)) as pool:
-        futures = [pool.submit(fn, path, rel, model_dir) for path, rel in jobs]
+    workers = min(workers, len(jobs))
+    with ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(), initializer=_worker_init,
+                             initargs=(os.getpid(), model_dir, load, decoder_threads(workers))) as pool:
+        futures = [pool.submit(fn, path, rel, model_dir) for path, rel in largest_first(jobs)]
         for fut in as_completed(futures):
             yield fut.result()
 

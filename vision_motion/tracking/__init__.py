@@ -17,7 +17,7 @@ _EXPORTS = {
     "track_video": "tracker",
     "TrackerOptions": "tracker",
     "open_video": "video",
-    "load_kernels": "detect",
+    "load_kernels": "tracker",
 }
 
 

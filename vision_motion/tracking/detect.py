@@ -226,9 +226,21 @@ def _kernel(name: str) -> Any:
 
 
 def load_kernels() -> None:
-    """Load (from numba's cache, or compile) every kernel of :data:`KERNELS` now, e.g. before forking workers."""
+    """Load every kernel of :data:`KERNELS` now, e.g. before forking workers.
+
+    numba loads a kernel's machine code (from its disk cache, or compiles it)
+    on the first call with each set of argument types, so the window
+    measurement and the region search are called once here on a small frame,
+    with the argument types of tracking; the per-frame update is called by
+    :func:`vision_motion.tracking.tracker.load_kernels`.
+    """
     for name in KERNELS:
         _kernel(name)
+    frame = np.zeros((16, 16, 3), np.uint8)
+    markers = np.arange(2)
+    model = ColorModel(floor=MIN_CHROMA_FLOOR, hue_tol_deg=HUE_TOL_DEG)
+    detect_in_windows(frame, np.full((2, 2), 8.0), markers, 3, model)
+    coarse_peaks(frame, markers, model, step=2)
 
 
 def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarray, half: int, model: ColorModel,

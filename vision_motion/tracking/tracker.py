@@ -114,6 +114,24 @@ def _update_kernel() -> Any:
     return detect._kernel("judge_and_update")
 
 
+def load_kernels() -> None:
+    """Load every compiled kernel of tracking now (e.g. in ``vision-motion batch`` before forking its workers).
+
+    Each kernel is called once with the argument types tracking passes
+    (numba loads the machine code of a signature on its first call): the
+    window measurement and the region search by
+    :func:`vision_motion.tracking.detect.load_kernels`, the per-frame update
+    here on a dummy state.
+    """
+    detect.load_kernels()
+    n = N_MARKERS
+    state = _State(pos=np.zeros((n, 2)), vel=np.zeros((n, 2)), acc=np.zeros((n, 2)), seen=np.zeros((n, 2)),
+                   streak=np.ones(n, int), area=np.ones(n), miss=np.zeros(n, int), lk_run=np.zeros(n, int),
+                   lost=np.zeros(n, bool))
+    _update_kernel()(state, np.arange(n, dtype=np.int64), np.zeros((n, 2)), np.ones(n), np.ones(n), 0.85, 1.25, 0.1,
+                     np.zeros(n, int), np.full((n, 2), np.nan), np.zeros(n, bool))
+
+
 @dataclass(frozen=True)
 class TrackerOptions:
     """Settings of :func:`track_video` (pass them as keyword arguments).
@@ -779,4 +797,4 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
                         filled=filled, meta=meta)
 
 
-__all__ = ["TrackerOptions", "track_video"]
+__all__ = ["TrackerOptions", "load_kernels", "track_video"]
