@@ -8,6 +8,14 @@ of the whole process and of ``run_batch`` alone, clips/s, the speed-up over
 one worker, and beside them the decode-only limit: the same files only
 decoded (OpenCV, every frame) by 1 and 2 processes.
 
+Wall-clock speed-ups need idle cores (the busy-loop reference at the end says
+how many the machine gave). Beside them, a split that does not depend on the
+load: in one fresh process, CPU seconds of the start-up the workers cannot
+share (imports, ``batch.warm_up``), the extra cost of the first clip after it
+(what a worker still loads itself) and the clips at their warm cost; from
+these, the speed-up two free cores would give (start-up + first-clip extra +
+half the clips, against all of it), the bound of the start-up on it.
+
     .venv/bin/python scripts/bench_batch.py [--clips 40] [--repeat 3] [--no-dask] [--out reports/bench_batch]
 """
 from __future__ import annotations
@@ -65,7 +73,19 @@ def machine_parallelism(n: int = 10_000_000) -> float:
 
 _CHILD = ("import json, sys, time; t0 = time.perf_counter(); from vision_motion.batch import run_batch; "
           "s = run_batch(sys.argv[1], sys.argv[2], workers=int(sys.argv[3])); "
-          "print(json.dumps({'clips': s.succeeded + s.failed, 'failed': s.failed, 'run_s': s.seconds}))")
+          "import vision_motion; print(json.dumps({'clips': s.succeeded + s.failed, 'failed': s.failed, 'run_s': s.seconds, 'package': vision_motion.__file__}))")
+
+
+def _child_env(tree: str | None) -> dict:
+    """The environment of a child running the package of ``tree`` (None = this checkout) first on its path.
+
+    The children run in the temporary folder: ``python -c`` puts the current
+    folder before PYTHONPATH, which from a checkout would import that
+    checkout's package whatever ``tree`` says.
+    """
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(tree or ROOT), *filter(None, [env.get("PYTHONPATH")])])
+    return env
 
 
 def run_process(label: str, clips: Path, csv: Path, workers: int, tree: str | None = None) -> dict:
@@ -74,18 +94,33 @@ def run_process(label: str, clips: Path, csv: Path, workers: int, tree: str | No
     ``cpu_s``: user + system time of the process and its workers.
     """
     csv.unlink(missing_ok=True)
-    env = dict(os.environ)
-    if tree:
-        env["PYTHONPATH"] = os.pathsep.join([tree, *filter(None, [env.get("PYTHONPATH")])])
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     out = subprocess.run([sys.executable, "-c", _CHILD, str(clips), str(csv), str(workers)], check=True, capture_output=True,
-                         text=True, env=env)
+                         text=True, env=_child_env(tree), cwd=csv.parent)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     r = json.loads(out.stdout.strip().splitlines()[-1])
-    return {"setup": label, "procs": workers, "clips": r["clips"], "failed": r["failed"], "seconds": wall, "run_s": r["run_s"],
+    return {"setup": label, "procs": workers, "clips": r["clips"], "failed": r["failed"], "seconds": wall, "run_s": r["run_s"], "package": r["package"],
             "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)}
+
+
+_SPLIT = ("import json, sys, time; c0 = time.process_time(); from vision_motion import batch; c1 = time.process_time(); "
+          "warm = getattr(batch, 'warm_up', None); warm and warm(None); c2 = time.process_time(); per = []\n"
+          "for f in sys.argv[1:]:\n"
+          "    a = time.process_time(); r = batch.analyse_one(f, f, None); per.append(time.process_time() - a)\n"
+          "a = time.process_time(); batch.analyse_one(sys.argv[1], sys.argv[1], None); again = time.process_time() - a\n"
+          "import vision_motion; print(json.dumps({'package': vision_motion.__file__, 'import_s': c1 - c0, 'warm_up_s': c2 - c1, 'first_extra_s': per[0] - again, 'clips_s': sum(per) - per[0] + again}))")
+
+
+def startup_split(files: list[Path], tree: str | None = None) -> dict:
+    """CPU seconds (load-independent) of the serial start-up, the first clip's extra and the warm clips; the ideal 2-worker speed-up."""
+    out = subprocess.run([sys.executable, "-c", _SPLIT, *map(str, files)], check=True, capture_output=True, text=True,
+                         env=_child_env(tree), cwd=files[0].parent)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    serial = r["import_s"] + r["warm_up_s"] + r["first_extra_s"]
+    r["ideal_2_workers_speedup"] = (serial + r["clips_s"]) / (serial + r["clips_s"] / 2)
+    return r
 
 
 def _decode(path: str) -> int:
@@ -165,6 +200,8 @@ def main() -> int:
                     r = run("Dask LocalCluster, 2 workers (warm)", clips, tmp / "dask.csv", scheduler=client)
                     r["run_s"], r["procs"] = r["seconds"], 2
                     rows.append(r)
+        splits = {tree: min((startup_split(files, tree) for _ in range(args.repeat)), key=lambda r: r["clips_s"])
+                  for tree in ((None, args.compare) if args.compare else (None,))}
     ref = machine_parallelism()
     base = {None: rows[0]["seconds"]}
     for r in rows:
@@ -180,11 +217,21 @@ def main() -> int:
         r["share_of_decode_limit"] = r["clips_per_s"] / (limit["clips"] / limit["seconds"])
         print(f"{r['setup']:36s} {r['clips']:5d} {r['failed']:6d} {r['seconds']:9.2f} {r['run_s']:7.2f} {r.get('cpu_s', float('nan')):7.2f} {r['clips_per_s']:8.2f} "
               f"{r['speedup']:8.2f} {r['share_of_decode_limit']:13.2f}")
+    for label, pkg in sorted({(r["setup"], r["package"]) for r in rows if "package" in r}):
+        print(f"  {label}: {Path(pkg).parents[1]}")
     print("speed-up: over the 1-worker process of the same package; CPU s: the process and its workers; x decode-only: clips/s over the decode-only clips/s on as many processes")
     print(f"reference: two busy loops on 2 processes run {ref:.2f}x faster than one (2.00 = two free cores)")
+    print(f"\nCPU seconds in one fresh process (best of {args.repeat}, independent of the load): the serial start-up, "
+          f"the clips, and the speed-up two free cores would give")
+    print(f"{'package':40s} {'import':>7s} {'warm_up':>8s} {'1st clip extra':>14s} {'clips':>7s} {'ideal 2 workers':>15s}")
+    for tree, r in splits.items():
+        print(f"{str(Path(r['package']).parents[1]):40s} {r['import_s']:7.2f} {r['warm_up_s']:8.2f} {r['first_extra_s']:14.2f} "
+              f"{r['clips_s']:7.2f} {r['ideal_2_workers_speedup']:14.2f}x")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_batch.json").write_text(json.dumps({"rows": rows, "machine_parallelism": ref}, indent=2) + "\n")
+    split_json = {("this" if t is None else t): r for t, r in splits.items()}
+    (out / "bench_batch.json").write_text(json.dumps({"rows": rows, "machine_parallelism": ref, "startup_split": split_json,
+                                                      "load_average": os.getloadavg()}, indent=2) + "\n")
     return 0
 
 
