@@ -115,13 +115,9 @@ def _update_kernel() -> Any:
 
 
 def load_kernels() -> None:
-    """Load every compiled kernel of tracking now (e.g. in ``vision-motion batch`` before forking its workers).
+    """Load every compiled kernel of tracking now, e.g. in ``vision-motion batch`` before forking its workers.
 
-    Each kernel is called once with the argument types tracking passes
-    (numba loads the machine code of a signature on its first call): the
-    window measurement and the region search by
-    :func:`vision_motion.tracking.detect.load_kernels`, the per-frame update
-    here on a dummy state.
+    Each is called once with the argument types of tracking (:func:`detect.load_kernels`; the update here).
     """
     detect.load_kernels()
     n = N_MARKERS
