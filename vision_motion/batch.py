@@ -406,9 +406,8 @@ def warm_up(model_dir: str | None) -> None:
 
 
 def _warm_filling() -> None:
-    """Import what filling a clip's gaps imports lazily and load the symmetry kernel (a delay fit on a synthetic gait)."""
+    """Load the symmetry kernel that filling a clip's hidden markers uses (a delay fit on a synthetic gait)."""
     import numpy as np
-    from scipy.interpolate import CubicSpline  # noqa: F401 - gaps.fill_gaps imports it for any clip with a gap
 
     from .markers import N_MARKERS
     from .symmetry import fit_delay
