@@ -965,15 +965,20 @@ def test_default_model_reference_is_the_centroid_of_the_canonical_prototypes(def
 
     pats, proto = mm.default_training_set()
     ref = mm.reference_prototypes(pats, proto)
-    extra = sum(len(v) * len(mm.DEFAULT_PROTOTYPE_VIEWS) * (len(mm.DEFAULT_MARCH_PROTOTYPES) if k == "march" else 1)
-                for k, v in mm.DEFAULT_ARM_PROTOTYPES.items())
-    assert extra > 0 and proto.sum() - ref.sum() == extra == (~default.reference_mask_).sum()
+    arms = sum(len(v) * len(mm.DEFAULT_PROTOTYPE_VIEWS) * (len(mm.DEFAULT_MARCH_PROTOTYPES) if k == "march" else 1)
+               for k, v in mm.DEFAULT_ARM_PROTOTYPES.items())
+    blends = len(mm.DEFAULT_RUN_BLENDS) * len(mm.DEFAULT_PROTOTYPE_VIEWS)
+    extra = arms + blends
+    assert arms > 0 and blends > 0 and proto.sum() - ref.sum() == extra == (~default.reference_mask_).sum()
     scales = {a for v in mm.DEFAULT_ARM_PROTOTYPES.values() for a in v}
-    assert all(p.meta["arm_scale"] in scales for p, q, r in zip(pats, proto, ref) if q and not r)
+    out = [p for p, q, r in zip(pats, proto, ref) if q and not r]
+    assert all(p.meta["arm_scale"] in scales for p in out[:arms])
+    assert all(p.label == "run" and p.meta["run_blend"] in mm.DEFAULT_RUN_BLENDS for p in out[arms:])
     assert "march" not in mm.DEFAULT_ARM_PROTOTYPES  # (march prototypes would carry their degree in the name)
     assert [n for n, r in zip(default.names_, default.reference_mask_) if not r] == [
         f"{s}_dir{d:g}_el{e:g}_arm{a:g}" for s in STYLES if s in mm.DEFAULT_ARM_PROTOTYPES
-        for a in mm.DEFAULT_ARM_PROTOTYPES[s] for d, e in mm.DEFAULT_PROTOTYPE_VIEWS]
+        for a in mm.DEFAULT_ARM_PROTOTYPES[s] for d, e in mm.DEFAULT_PROTOTYPE_VIEWS] + [
+        f"run_dir{d:g}_el{e:g}_real{b:g}" for b in mm.DEFAULT_RUN_BLENDS for d, e in mm.DEFAULT_PROTOTYPE_VIEWS]
     assert default.resolve_weights({"walk": 1.0})[default.names_.index("walk_dir0_el0")] == 1.0  # a style: its canonical prototype
     want, _ = centroid_reference([p for p, r in zip(pats, ref) if r], default.lam_, upsample=default.upsample_)
     np.testing.assert_allclose(default.reference_.points, want.points, atol=1e-12)
@@ -989,3 +994,23 @@ def test_default_model_keeps_the_style_of_unseen_walkers_with_a_wide_arm_swing(d
         m = float(rng.uniform(0.5, 1.0)) if style == "march" else 0.0
         r = default.analyse(projected_pattern(style, d, e, m, 910000 + k, arm_amplitude=arm))
         assert r["label"] == style, (k, d, e, m, r["label"])
+
+
+def test_real_run_prototypes_are_the_blended_walker_and_go_with_their_subject():
+    """The run-blend prototypes are the canonical run walker with a real runner's curves (WalkerParams.run_blend) at
+    every prototype view; a model built without the subject the run_real anchor is fitted to has none of them."""
+    assert mm.RUN_REAL_SUBJECT == "cmu09"
+    pats, proto = mm.default_training_set(population=2)
+    blended = [p for p, q in zip(pats, proto) if q and "run_blend" in p.meta]
+    assert [(p.params["direction_deg"], p.params["elevation_deg"]) for p in blended] == [
+        (d, e) for _ in mm.DEFAULT_RUN_BLENDS for d, e in mm.DEFAULT_PROTOTYPE_VIEWS]
+    for p in blended:
+        want = projected_pattern("run", p.params["direction_deg"], p.params["elevation_deg"], 0.0, None, run_blend=p.meta["run_blend"])
+        np.testing.assert_allclose(p.points, want.points, atol=1e-12)
+        plain = projected_pattern("run", p.params["direction_deg"], p.params["elevation_deg"], 0.0, None)
+        assert np.abs(p.points - plain.points).max() > 0.05  # a different gait, not the canonical run again
+    without, proto_w = mm.default_training_set(population=2, exclude_subjects={"cmu09"})
+    assert not any("run_blend" in p.meta for p in without)
+    assert proto_w.sum() == proto.sum() - len(blended)
+    other, _ = mm.default_training_set(population=2, exclude_subjects={"cmu07"})
+    assert sum("run_blend" in p.meta for p in other) == len(blended)

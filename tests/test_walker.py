@@ -407,3 +407,60 @@ def test_projected_pattern_arm_amplitude_scales_the_arm_swing_alone():
     seeded = W.projected_pattern("run", -10.0, 0.0, 0.0, 7, 1.2, arm_amplitude=0.5)
     want = W.sample_params("run", 7, hip_amplitude=1.2)
     assert seeded.meta["stride_m"] == pytest.approx(want.stride_m)  # the arms do not change the stride
+
+
+# --------------------------------------------------------------------------- run_blend (a real runner's joint curves)
+
+
+def test_run_blend_interpolates_the_run_and_run_real_anchors():
+    ph = np.arange(200) / 200
+    base = W.sample_params("run")
+    assert base.run_blend == 0.0
+    ang = {b: W.joint_angles("run", ph, params=base.replace(run_blend=b)) for b in (0.0, 0.4, 1.0)}
+    w = 2 * np.pi * ph
+    for name in W.JOINTS:
+        for b, anchor in ((0.0, "run"), (1.0, "run_real")):
+            a0, a1, b1, a2, b2 = W.COEFFICIENTS[anchor][name]
+            want = a0 + a1 * np.cos(w) + b1 * np.sin(w) + a2 * np.cos(2 * w) + b2 * np.sin(2 * w)
+            if name == "sway":
+                want = want * base.pelvis_half_width / W.WalkerParams().pelvis_half_width
+            np.testing.assert_allclose(ang[b][name], want, atol=1e-9, err_msg=f"{name} at blend {b}")
+        np.testing.assert_allclose(ang[0.4][name], 0.6 * ang[0.0][name] + 0.4 * ang[1.0][name], atol=1e-9, err_msg=name)
+    # the real runner's push-off: the thigh further back, the knee straighter at toe-off, the elbows bent more
+    assert ang[1.0]["hip_flexion"].min() < ang[0.0]["hip_flexion"].min() - 5
+    assert ang[1.0]["knee_flexion"].min() < ang[0.0]["knee_flexion"].min() - 5
+    assert ang[1.0]["elbow_flexion"].mean() > ang[0.0]["elbow_flexion"].mean() + 10
+
+
+def test_run_blend_walker_is_rigid_and_planted():
+    p = W.sample_params("run", 3, run_blend=1.0)
+    mo = W.simulate_walker("run", cycles=2.0, fps=60.0, params=p)
+    bl = W.bone_lengths(mo.joints3d)
+    np.testing.assert_allclose(bl, np.broadcast_to(bl[0], bl.shape), atol=1e-9)
+    assert mo.joints3d[..., 1].min() > 0.0  # above the ground
+    assert mo.stride_m > 0.5 * W.sample_params("run").stride_m
+
+
+@pytest.mark.parametrize("style", ("walk", "limp", "march"))
+def test_run_blend_is_only_for_running(style):
+    with pytest.raises(InputError, match="run_blend"):
+        W.sample_params(style, run_blend=1.0)
+    with pytest.raises(InputError, match="run_blend"):
+        W.joint_angles(style, 0.3, params=W.sample_params(style).replace(run_blend=0.5))
+    with pytest.raises(InputError, match="run_blend"):
+        W.WalkerParams(run_blend=1.5)
+
+
+def test_sample_params_run_blend_drawn_after_the_hip_amplitude():
+    plain = [W.sample_params("run", s, hip_amplitude=(1.0, 1.5)) for s in range(20)]
+    blended = [W.sample_params("run", s, hip_amplitude=(1.0, 1.5), run_blend=(0.0, 1.0)) for s in range(20)]
+    b = np.array([m.run_blend for m in blended])
+    assert np.all((b >= 0) & (b <= 1)) and b.min() < 0.2 and b.max() > 0.8
+    for a, m in zip(plain, blended):
+        assert m.replace(run_blend=0.0, stride_m=a.stride_m) == a
+    assert W.sample_params("run", run_blend=0.5).run_blend == 0.5
+    assert W.sample_params("run", 4, run_blend=0.25).run_blend == 0.25
+    with pytest.raises(InputError, match="run_blend"):
+        W.sample_params("run", run_blend=(0.0, 1.0))  # a range needs a seed
+    with pytest.raises(InputError, match="run_blend"):
+        W.sample_params("run", 1, run_blend=(0.8, 0.2))

@@ -50,6 +50,19 @@ DEFAULT_ARM_PROTOTYPES: dict[str, tuple[float, ...]] = {"walk": (1.8,), "run": (
 wide-arm walk read as march otherwise: ``scripts/eval_generalisation.py`` section 4; the runs' keep the held-out real
 runs' and walks' probabilities calibrated, section 2); they stay out of the centroid reference (:func:`reference_prototypes`)."""
 
+DEFAULT_RUN_BLENDS: tuple[float, ...] = (1.0,)
+""":attr:`~vision_motion.walker.WalkerParams.run_blend` of extra run prototypes at :data:`DEFAULT_PROTOTYPE_VIEWS`
+(the canonical walker running with a real runner's joint curves), so that the run class spans real runs' longer
+push-off and earlier arm swing (``scripts/measure_run_kinematics.py``); they stay out of the centroid reference
+(:func:`reference_prototypes`), like the wide-arm ones. A model built without :data:`RUN_REAL_SUBJECT` has none."""
+
+RUN_REAL_SUBJECT: str = "cmu09"
+"""The real subject the walker's ``run_real`` anchor is fitted to: a model built without this subject
+(``exclude_subjects``) has no run-blend prototypes or members, so its held-out score is a stranger's."""
+
+DEFAULT_RUN_BLEND_RANGE: tuple[float, float] | None = None
+"""Range of ``run_blend`` the run population members draw (``sample_params(run_blend=)``; None: the hand-tuned run)."""
+
 DEFAULT_MARCH_EXAMPLES: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)
 """Degrees of marching of the examples that train the built-in march networks."""
 
@@ -88,7 +101,7 @@ the subjects outside :data:`REAL_TRAINING_SUBJECTS` calibrate the built-in model
 
 
 def _view_pattern(style: str, direction: float, elevation: float, march_degree: float, random_state: Any = None,
-                  hip_amplitude: Any = None, arm_amplitude: float = 1.0) -> Pattern:
+                  hip_amplitude: Any = None, arm_amplitude: float = 1.0, run_blend: Any = None) -> Pattern:
     """:func:`vision_motion.walker.walker_pattern` at any direction in [-90, 90] (it accepts -45..45).
 
     Same construction (parallel projection of the body joints at the step
@@ -96,7 +109,11 @@ def _view_pattern(style: str, direction: float, elevation: float, march_degree: 
     ``walker_pattern`` inside its range.
     """
     direction = check_number(direction, "direction", low=-MAX_VIEW_ANGLE, high=MAX_VIEW_ANGLE)
-    return projected_pattern(style, direction, elevation, march_degree, random_state, hip_amplitude, arm_amplitude)
+    return projected_pattern(style, direction, elevation, march_degree, random_state, hip_amplitude, arm_amplitude, run_blend)
+
+
+def _population_blend(style: str, exclude: frozenset[str] = frozenset()) -> tuple[float, float] | None:
+    return DEFAULT_RUN_BLEND_RANGE if style == "run" and RUN_REAL_SUBJECT not in exclude else None
 
 
 def default_training_set(example_direction_deg: float | None = None, population: int | None = None, *, real: bool | None = None,
@@ -109,7 +126,9 @@ def default_training_set(example_direction_deg: float | None = None, population:
     elevations (:data:`DEFAULT_GRID`; marching at
     :data:`DEFAULT_MARCH_EXAMPLES`) and :data:`DEFAULT_POPULATION` seeded
     population members per style at random views (runs with the wider strides
-    of :data:`DEFAULT_HIP_AMPLITUDES`). Under parallel projection a walk heading
+    of :data:`DEFAULT_HIP_AMPLITUDES`); the extra wide-arm prototypes
+    (:data:`DEFAULT_ARM_PROTOTYPES`) and real-runner prototypes
+    (:data:`DEFAULT_RUN_BLENDS`, none without :data:`RUN_REAL_SUBJECT`). Under parallel projection a walk heading
     ``d`` degrees toward the camera is the same pattern as a camera at azimuth
     ``d``, so every pattern carries both ``direction_deg = azimuth_deg = d``.
     Denser prototype sets classify no better, estimate worse and cost more per
@@ -138,8 +157,8 @@ def default_training_set(example_direction_deg: float | None = None, population:
     n_pop = DEFAULT_POPULATION if population is None else check_number(population, "population", low=0, integer=True)
     pats, proto = [], []
 
-    def add(style: str, d: float, e: float, m: float, is_proto: bool, arm: float = 1.0) -> None:
-        p = _view_pattern(style, d, e, m, arm_amplitude=arm)
+    def add(style: str, d: float, e: float, m: float, is_proto: bool, arm: float = 1.0, blend: float | None = None) -> None:
+        p = _view_pattern(style, d, e, m, arm_amplitude=arm, run_blend=blend)
         params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e}
         if style == "march":
             params["march_degree"] = m
@@ -155,12 +174,17 @@ def default_training_set(example_direction_deg: float | None = None, population:
             for m in (DEFAULT_MARCH_PROTOTYPES if style == "march" else (0.0,)):
                 for d, e in DEFAULT_PROTOTYPE_VIEWS:
                     add(style, d, e, m, True, arm)
+    exclude = check_subjects(exclude_subjects)
+    for blend in DEFAULT_RUN_BLENDS if RUN_REAL_SUBJECT not in exclude else ():
+        for d, e in DEFAULT_PROTOTYPE_VIEWS:
+            add("run", d, e, 0.0, True, blend=blend)
     rng = np.random.default_rng(DEFAULT_SEED)
     for style in STYLES:
         for k in range(n_pop):
             d, e = (float(v) for v in rng.uniform([-dmax, -25.0], [dmax, 25.0]))
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
-            p = _view_pattern(style, d, e, m, DEFAULT_SEED + k, DEFAULT_HIP_AMPLITUDES.get(style))
+            p = _view_pattern(style, d, e, m, DEFAULT_SEED + k, DEFAULT_HIP_AMPLITUDES.get(style),
+                             run_blend=_population_blend(style, exclude))
             params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
             pats.append(p.replace(params=params, meta={**p.meta, "subject": f"population-{DEFAULT_SEED + k}"}))
             proto.append(False)
@@ -181,21 +205,26 @@ def default_training_set(example_direction_deg: float | None = None, population:
 
 
 def reference_prototypes(pats: list[Pattern], prototypes: Any) -> np.ndarray:
-    """Mask (len(pats),) of the prototypes that make the built-in centroid reference: all but the wide-arm ones.
+    """Mask (len(pats),) of the prototypes that make the built-in centroid reference: all but the wide-arm and real-run ones.
 
-    The extra prototypes of :data:`DEFAULT_ARM_PROTOTYPES` (``meta["arm_scale"]``) widen their classes without
-    moving the reference every pattern is put in correspondence with (``reference_prototypes`` of
-    :meth:`MorphableModel.fit`).
+    The extra prototypes of :data:`DEFAULT_ARM_PROTOTYPES` (``meta["arm_scale"]``) and :data:`DEFAULT_RUN_BLENDS`
+    (``meta["run_blend"]``) widen their classes without moving the reference every pattern is put in correspondence
+    with (``reference_prototypes`` of :meth:`MorphableModel.fit`).
     """
-    return np.asarray(prototypes, bool) & np.array(["arm_scale" not in p.meta for p in pats])
+    return np.asarray(prototypes, bool) & np.array([not _extra_prototype(p) for p in pats])
+
+
+def _extra_prototype(p: Pattern) -> bool:
+    return "arm_scale" in p.meta or "run_blend" in p.meta
 
 
 def prototype_names(pats: list[Pattern], prototypes: Any) -> list[str]:
-    """Names of the prototypes among ``pats``: :meth:`MorphableModel.fit`'s defaults, a wide-arm one suffixed ``_arm<scale>``."""
+    """Names of the prototypes among ``pats``: :meth:`MorphableModel.fit`'s defaults, a wide-arm one suffixed ``_arm<scale>``, a real-run one ``_real<blend>``."""
     out = []
     for p in (p for p, q in zip(pats, np.asarray(prototypes, bool)) if q):
         name = _default_names([p.label], [p.params])[0]
-        out.append(name + (f"_arm{p.meta['arm_scale']:g}" if "arm_scale" in p.meta else ""))
+        out.append(name + (f"_arm{p.meta['arm_scale']:g}" if "arm_scale" in p.meta else "")
+                   + (f"_real{p.meta['run_blend']:g}" if "run_blend" in p.meta else ""))
     return out
 
 
@@ -228,7 +257,7 @@ def default_calibration_set(population: int | None = None, real: bool = True, *,
             d, e = (float(v) for v in rng.uniform([-DEFAULT_EXAMPLE_DIRECTION_DEG, -25.0], [DEFAULT_EXAMPLE_DIRECTION_DEG, 25.0]))
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
             seed = DEFAULT_SEED + CALIBRATION_SEED_OFFSET + k
-            p = _view_pattern(style, d, e, m, seed, DEFAULT_HIP_AMPLITUDES.get(style))
+            p = _view_pattern(style, d, e, m, seed, DEFAULT_HIP_AMPLITUDES.get(style), run_blend=_population_blend(style, check_subjects(exclude_subjects)))
             params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
             out.append(p.replace(params=params, meta={**p.meta, "subject": f"population-{seed}"}))
     return out + ([p for p in real_calibration_patterns() if p.meta.get("subject") not in skip] if real else [])

@@ -146,8 +146,8 @@ def _dense_phase(n: int = 400) -> np.ndarray:
     return np.arange(n) / n
 
 
-def _duty(style: str, m: float) -> float:
-    return float(sum(w * DUTY_FACTOR[name] for w, name in _anchors(style, m)))
+def _duty(style: str, m: float, run_blend: float = 0.0) -> float:
+    return float(sum(w * DUTY_FACTOR[name] for w, name in _anchors(style, m, run_blend)))
 
 
 def _harmonic2(p: np.ndarray) -> np.ndarray:
@@ -186,7 +186,7 @@ def _fit_pelvis(style: str, m: float, params: WalkerParams, stride: float | None
     style_k = "walk" if style == "limp" else style  # limp = warped walk: same path
     p = _dense_phase()
     joints = _skeleton(_angles(style_k, p, m, params), params)
-    duty = _duty(style_k, m)
+    duty = _duty(style_k, m, params.run_blend)
     basis = _harmonic2(p)
     dbasis = 4.0 * np.pi * np.stack([-basis[:, 1], basis[:, 0]], -1)  # d/dp
     rows_y, rhs_y, rows_x, rhs_x = [], [], [], []

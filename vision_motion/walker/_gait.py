@@ -62,6 +62,18 @@ _COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = 
         "thorax_rotation": (0.0, -7.0, 0.0, 0.0, 0.0),
         "sway": (0.0, 0.0, -0.015, 0.0, 0.0),
     },
+    "run_real": {  # fitted to CMU subject 09's run (scripts/measure_run_kinematics.py); the rest as "run"
+        "hip_flexion": (9.4, 24.8, -15.0, -7.5, 3.4),
+        "knee_flexion": (51.6, -9.0, -36.9, -21.7, 15.5),
+        "shoulder_flexion": (-12.7, -18.5, 17.5, -3.5, 0.6),
+        "elbow_flexion": (101.4, -10.6, 8.3, 0.8, -3.6),
+        "shoulder_abduction": (10.0, 0.0, 0.0, 0.0, 0.0),
+        "hip_adduction": (4.0, 0.0, 0.0, 0.0, 0.0),
+        "trunk_lean": (9.8, 0.0, 0.0, -1.8, 0.5),
+        "pelvis_rotation": (0.0, 6.0, 0.0, 0.0, 0.0),
+        "thorax_rotation": (0.0, -7.0, 0.0, 0.0, 0.0),
+        "sway": (0.0, 0.0, -0.015, 0.0, 0.0),
+    },
     "march_medium": {
         "hip_flexion": (13.8, 21.6, -11.3, -7.7, -3.6),
         "knee_flexion": (29.9, -14.9, -32.7, -12.5, 11.6),
@@ -90,14 +102,18 @@ _COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = 
 COEFFICIENTS: Mapping[str, Mapping[str, tuple[float, float, float, float, float]]] = MappingProxyType(
     {name: MappingProxyType(table) for name, table in _COEFFICIENTS.items()}
 )
-"""Hand-tuned Fourier coefficients ``(a0, a1, b1, a2, b2)`` of every degree of
-freedom (:data:`JOINTS`) for the anchors ``walk``, ``run``, ``march_medium``
-(march degree 0.5) and ``goose`` (march degree 1); march degree 0 is ``walk``.
-Read-only."""
+"""Fourier coefficients ``(a0, a1, b1, a2, b2)`` of every degree of freedom
+(:data:`JOINTS`) for the anchors ``walk``, ``run``, ``march_medium`` (march
+degree 0.5) and ``goose`` (march degree 1), hand-tuned; march degree 0 is
+``walk``. ``run_real``: the limb and trunk curves fitted to a real runner (CMU
+subject 09, mocap.cs.cmu.edu), the end of :attr:`WalkerParams.run_blend`: a
+longer push-off (thigh further back, knee straighter at toe-off), the arms a
+sixth of a cycle earlier and the elbows bent more than the hand-tuned ``run``
+(``scripts/measure_run_kinematics.py``). Read-only."""
 
 _MARCH_ANCHORS = ((0.0, "walk"), (0.5, "march_medium"), (1.0, "goose"))
 
-DUTY_FACTOR: dict[str, float] = {"walk": 0.62, "run": 0.38, "march_medium": 0.6, "goose": 0.6}
+DUTY_FACTOR: dict[str, float] = {"walk": 0.62, "run": 0.38, "run_real": 0.38, "march_medium": 0.6, "goose": 0.6}
 """Fraction of the cycle each foot is on the ground, per anchor (interpolated for march)."""
 
 FLAT_FOOT_SHARE: float = 0.62
@@ -145,6 +161,10 @@ class WalkerParams:
         sweep the thigh further than the canonical run does.
     trunk_lean_offset : float
         Added to the trunk lean (degrees).
+    run_blend : float in [0, 1]
+        Running only (0 for the other styles): the joint curves blend the
+        hand-tuned ``run`` anchor (0) linearly with ``run_real`` (1), a real
+        runner's (:data:`COEFFICIENTS`).
     """
 
     thigh: float = 0.45
@@ -162,12 +182,15 @@ class WalkerParams:
     arm_amplitude: float = 1.0
     hip_amplitude: float = 1.0
     trunk_lean_offset: float = 0.0
+    run_blend: float = 0.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if f.name == "trunk_lean_offset":
                 v = check_number(value, f.name, low=-30.0, high=30.0)
+            elif f.name == "run_blend":
+                v = check_number(value, f.name, low=0.0, high=1.0)
             else:
                 v = check_number(value, f.name, low=0.0, low_inclusive=False)
             object.__setattr__(self, f.name, v)
@@ -291,15 +314,24 @@ def _march_blend(march_degree: float) -> tuple[tuple[float, str], tuple[float, s
     return (0.0, _MARCH_ANCHORS[-2][1]), (1.0, _MARCH_ANCHORS[-1][1])
 
 
-def _anchors(style: str, march_degree: float) -> tuple[tuple[float, str], ...]:
+def _anchors(style: str, march_degree: float, run_blend: float = 0.0) -> tuple[tuple[float, str], ...]:
     if style == "march":
         return _march_blend(march_degree)
-    return ((1.0, "run" if style == "run" else "walk"),)
+    if style == "run":
+        return ((1.0 - run_blend, "run"), (run_blend, "run_real")) if run_blend else ((1.0, "run"),)
+    return ((1.0, "walk"),)
 
 
-def _anchor_coefficients(style: str, march_degree: float) -> np.ndarray:
-    """Coefficient table (len(JOINTS), 5) of a style, interpolated for march."""
-    return sum(w * np.array([COEFFICIENTS[name][j] for j in JOINTS], dtype=float) for w, name in _anchors(style, march_degree))
+def _check_run_blend(style: str, params: WalkerParams) -> float:
+    if params.run_blend and style != "run":
+        raise fail("run_blend", f"0 for style {style!r} (only 'run' blends toward a real runner)", params.run_blend,
+                   "Use style='run' or leave run_blend at 0.")
+    return params.run_blend
+
+
+def _anchor_coefficients(style: str, march_degree: float, run_blend: float = 0.0) -> np.ndarray:
+    """Coefficient table (len(JOINTS), 5) of a style, interpolated for march (and for ``run_blend``)."""
+    return sum(w * np.array([COEFFICIENTS[name][j] for j in JOINTS], dtype=float) for w, name in _anchors(style, march_degree, run_blend))
 
 
 def _fourier(coef: np.ndarray, phase: np.ndarray) -> np.ndarray:
@@ -309,7 +341,7 @@ def _fourier(coef: np.ndarray, phase: np.ndarray) -> np.ndarray:
 
 
 def _scaled_coefficients(style: str, march_degree: float, params: WalkerParams) -> np.ndarray:
-    coef = _anchor_coefficients(style, march_degree).copy()
+    coef = _anchor_coefficients(style, march_degree, _check_run_blend(style, params)).copy()
     j = {name: i for i, name in enumerate(JOINTS)}
     for name in ("hip_flexion", "shoulder_flexion"):
         amp = params.leg_amplitude * params.hip_amplitude if name == "hip_flexion" else params.arm_amplitude

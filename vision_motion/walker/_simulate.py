@@ -14,7 +14,7 @@ from ._body import _fit_pelvis, _harmonic2, _pelvis, _reference_degree, _skeleto
 from ._gait import (ARM_AMPLITUDE_RANGE, LEG_AMPLITUDE_RANGE, TRUNK_LEAN_RANGE_DEG, WalkerMotion, WalkerParams, _DEFAULT_CADENCE,
                     _DEFAULT_SEGMENTS, _SEGMENTS, _angles, _check_march, _check_params, _check_style, limp_warp)
 
-def sample_params(style: str, random_state: Any = None, *, hip_amplitude: Any = None) -> WalkerParams:
+def sample_params(style: str, random_state: Any = None, *, hip_amplitude: Any = None, run_blend: Any = None) -> WalkerParams:
     """Body and gait parameters of one walker.
 
     Parameters
@@ -37,6 +37,10 @@ def sample_params(style: str, random_state: Any = None, *, hip_amplitude: Any = 
         sweep): a value, or with a seed a range it is drawn from, after every
         other draw, so the rest of the walker is that of the same seed without
         it (the built-in model widens its runs' strides so).
+    run_blend : float or (low, high), optional
+        :attr:`WalkerParams.run_blend` (running only; default 0, the hand-tuned
+        run): a value, or with a seed a range it is drawn from, after
+        ``hip_amplitude``, so the rest of the walker is again that of the same seed.
 
     Returns
     -------
@@ -46,13 +50,21 @@ def sample_params(style: str, random_state: Any = None, *, hip_amplitude: Any = 
         for other degrees).
     """
     style = _check_style(style)
+    if run_blend is not None and style != "run" and np.any(np.asarray(run_blend, float) != 0):
+        raise fail("run_blend", f"None or 0 for style {style!r} (only 'run' blends toward a real runner)", run_blend,
+                   "Use style='run' or leave run_blend out.")
     if random_state is None:
-        if hip_amplitude is None:
+        if hip_amplitude is None and run_blend is None:
             return _canonical_params(style)
-        if np.ndim(hip_amplitude) != 0:
-            raise fail("hip_amplitude", "a number for the canonical walker (random_state=None)", hip_amplitude,
-                       "Pass a seed to draw it from a range, or one value.")
-        return _with_stride(style, _canonical_params(style).replace(hip_amplitude=hip_amplitude))
+        changes = {}
+        for name, value in (("hip_amplitude", hip_amplitude), ("run_blend", run_blend)):
+            if value is None:
+                continue
+            if np.ndim(value) != 0:
+                raise fail(name, "a number for the canonical walker (random_state=None)", value,
+                           "Pass a seed to draw it from a range, or one value.")
+            changes[name] = value
+        return _with_stride(style, _canonical_params(style).replace(**changes))
     rng = as_rng(random_state)
     scale = rng.uniform(0.95, 1.05)
     seg = {name: float(_DEFAULT_SEGMENTS[name] * scale * rng.uniform(0.972, 1.028)) for name in _SEGMENTS}
@@ -65,17 +77,20 @@ def sample_params(style: str, random_state: Any = None, *, hip_amplitude: Any = 
         trunk_lean_offset=float(rng.uniform(*TRUNK_LEAN_RANGE_DEG)),
     )
     if hip_amplitude is not None:  # drawn last: the other draws are those of the same seed without it
-        base = base.replace(hip_amplitude=_hip_amplitude(hip_amplitude, rng))
+        base = base.replace(hip_amplitude=_drawn(hip_amplitude, rng, "hip_amplitude", "E.g. hip_amplitude=(1.0, 1.5)."))
+    if run_blend is not None:  # after hip_amplitude, for the same reason
+        base = base.replace(run_blend=_drawn(run_blend, rng, "run_blend", "E.g. run_blend=(0.0, 1.0).", positive=False))
     return _with_stride(style, base)
 
 
-def _hip_amplitude(value: Any, rng: np.random.Generator) -> float:
+def _drawn(value: Any, rng: np.random.Generator, name: str, example: str, positive: bool = True) -> float:
+    """A value, or one drawn uniformly from a (low, high) range (``positive``: above 0, else at least 0)."""
     if np.ndim(value) == 0:
-        return check_number(value, "hip_amplitude", low=0.0, low_inclusive=False)
+        return check_number(value, name, low=0.0, low_inclusive=not positive)
     if np.shape(value) != (2,):
-        raise fail("hip_amplitude", "a number or a (low, high) range", value, "E.g. hip_amplitude=(1.0, 1.5).")
-    low = check_number(value[0], "hip_amplitude", low=0.0, low_inclusive=False)
-    high = check_number(value[1], "hip_amplitude", low=low)
+        raise fail(name, "a number or a (low, high) range", value, example)
+    low = check_number(value[0], name, low=0.0, low_inclusive=not positive)
+    high = check_number(value[1], name, low=low)
     return float(rng.uniform(low, high))
 
 
@@ -208,13 +223,13 @@ def walker_pattern(
 
 
 def projected_pattern(style: str, azimuth: float, elevation: float, m: float, random_state: Any, hip_amplitude: Any = None,
-                      arm_amplitude: float = 1.0) -> Pattern:
+                      arm_amplitude: float = 1.0, run_blend: Any = None) -> Pattern:
     """:func:`walker_pattern` for arguments already checked, at any view angle :func:`~vision_motion.camera.parallel_project` takes.
 
     The built-in model's recipe builds its training views beyond +-45 deg with it; it does not validate
-    (``walker_pattern`` is the checked public entry). ``hip_amplitude`` as in :func:`sample_params`; ``arm_amplitude``
+    (``walker_pattern`` is the checked public entry). ``hip_amplitude`` and ``run_blend`` as in :func:`sample_params`; ``arm_amplitude``
     scales the walker's :attr:`WalkerParams.arm_amplitude` (the built-in model's wide-arm walk prototypes)."""
-    params = sample_params(style, random_state, hip_amplitude=hip_amplitude)
+    params = sample_params(style, random_state, hip_amplitude=hip_amplitude, run_blend=run_blend)
     if arm_amplitude != 1.0:
         params = params.replace(arm_amplitude=params.arm_amplitude * float(arm_amplitude))
     joints = _skeleton(_angles(style, step_phases(), m, params), params)
@@ -226,6 +241,6 @@ def projected_pattern(style: str, azimuth: float, elevation: float, m: float, ra
         label=style,
         params={"azimuth_deg": azimuth, "elevation_deg": elevation, "march_degree": m},
         meta={"source": "vision_motion.walker", "seed": int(random_state) if isinstance(random_state, (int, np.integer)) else None,
-              "cadence_hz": params.cadence_hz, "stride_m": params.stride_m},
+              "cadence_hz": params.cadence_hz, "stride_m": params.stride_m, **({"run_blend": params.run_blend} if params.run_blend else {})},
         period_s=1.0 / params.cadence_hz,
     )
