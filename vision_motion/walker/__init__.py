@@ -18,7 +18,8 @@ Styles (:data:`STYLES`):
 
 - ``"walk"`` -- normal walking, 0.9 cycles/s (108 steps/min), about 1.35 m/s.
 - ``"run"`` -- jogging with a flight phase, forward lean and bent elbows,
-  1.4 cycles/s, about 2.1 m/s.
+  1.4 cycles/s, about 2.1 m/s; ``WalkerParams.run_blend`` blends its joint
+  curves toward ``run_real``, fitted to a real runner (CMU subject 09).
 - ``"limp"`` -- exactly ``walk`` time-warped by the paper's footnote 3
   (:func:`limp_warp`): ``limp(p) = walk(limp_warp(p))``, posture and pelvis
   path alike. The cycle time is unchanged; the limp runs through the first
