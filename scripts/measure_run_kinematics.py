@@ -47,7 +47,7 @@ def _smooth(x: np.ndarray, width: int) -> np.ndarray:
     if width <= 1:
         return x
     k = np.ones(width) / width
-    pad = np.pad(x, ((width // 2, width - 1 - width // 2), (0, 0)), mode="edge")
+    pad = np.pad(x, ((width // 2, width - 1 - width // 2), (0, 0)), mode="reflect", reflect_type="odd")  # the trend continues
     return np.stack([np.convolve(pad[:, c], k, mode="valid") for c in range(x.shape[1])], 1)
 
 
@@ -128,11 +128,11 @@ def kinematics(j: np.ndarray, fps: float, *, contact_leg: float = 0.1, contact_s
 FIT_JOINTS = ("hip_flexion", "knee_flexion", "shoulder_flexion", "elbow_flexion", "trunk_lean")
 
 
-def fourier_fit(j: np.ndarray, fps: float) -> dict[str, np.ndarray]:
+def fourier_fit(j: np.ndarray, fps: float, phase: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Second-order Fourier coefficients ``(a0, a1, b1, a2, b2)`` of the measured sagittal curves, both sides pooled.
 
-    Phase 0 is the maximum of the fundamental of the left ankle's forward excursion (the right side half a cycle
-    later); the curves are the world-frame measures of :func:`kinematics` (thigh from vertical, knee flexion, upper
+    Phase 0 is the maximum of the fundamental of the left ankle's forward excursion, or ``phase`` (n_frames,) when
+    given (the walker's own); the right side half a cycle later; the curves are the world-frame measures of :func:`kinematics` (thigh from vertical, knee flexion, upper
     arm from vertical, 3-D elbow angle, trunk lean), so the walker's coefficients follow from the difference of its own
     fit and a real clip's (:func:`fit_walker`).
     """
@@ -146,7 +146,7 @@ def fourier_fit(j: np.ndarray, fps: float) -> dict[str, np.ndarray]:
     w = 2 * np.pi * cad * np.arange(len(j)) / fps
     c = np.linalg.lstsq(np.stack([np.ones_like(w), np.cos(w), np.sin(w)], 1), np.einsum("ij,ij->i", j[:, I["left_ankle"]] - hip, u),
                         rcond=None)[0]
-    phase0 = np.mod((w - np.arctan2(c[2], c[1])) / (2 * np.pi), 1.0)
+    phase0 = np.mod((w - np.arctan2(c[2], c[1])) / (2 * np.pi), 1.0) if phase is None else np.asarray(phase, float)
     sc = 0.5 * (j[:, I["left_shoulder"]] + j[:, I["right_shoulder"]])
     tr = sag(sc - hip)
     lean = np.degrees(np.arctan2(np.einsum("ij,ij->i", tr, u), tr[:, 1]))
@@ -173,27 +173,46 @@ def fourier_fit(j: np.ndarray, fps: float) -> dict[str, np.ndarray]:
 def fit_walker(target: dict[str, np.ndarray], fps: float, iterations: int = 5) -> dict[str, np.ndarray]:
     """The walker's run coefficients whose measured curves (:func:`fourier_fit`) match ``target``.
 
-    Starts from the hand-tuned ``run`` anchor and adds the difference of the fits, a few times (the measures are
-    nearly the walker's own angles, so this converges in 2-3 rounds); the canonical run walker's body.
+    ``target`` is on the ankle's phase (:func:`fourier_fit` without ``phase``); it is moved to the walker's phase
+    (0 = left heel strike) by the hand-tuned run's offset between the two, so a real runner's heel strike is taken to
+    fall where the walker's run has it relative to the ankle's swing (the fit alone cannot place it: shifting every
+    curve together leaves the ankle-phase curves unchanged). Starts from the hand-tuned ``run`` anchor and adds the
+    difference of the fits on the walker's own phase, a few times (the measures are nearly the walker's angles, so
+    this converges in 2-3 rounds); the canonical run walker's body.
     """
-    from vision_motion.walker import COEFFICIENTS, JOINTS, simulate_walker
-
-    from vision_motion.walker import _gait, sample_params
+    from vision_motion.walker import COEFFICIENTS, JOINTS, _gait, sample_params, simulate_walker
 
     coef = np.array([COEFFICIENTS["run"][name] for name in JOINTS], float)
     k = {name: i for i, name in enumerate(JOINTS)}
+    mo = simulate_walker("run", cycles=4.0, fps=fps)
+    offset = _phase_offset(fourier_fit(mo.joints3d, fps)["hip_flexion"], fourier_fit(mo.joints3d, fps, mo.phase)["hip_flexion"])
+    target = {name: _shifted(c, offset) for name, c in target.items()}
     anchor = _gait._COEFFICIENTS["run_real"]  # driven in place for the fit, restored after it
     shipped = dict(anchor)
     try:
         for _ in range(iterations):
             anchor.update({name: tuple(float(v) for v in coef[i]) for i, name in enumerate(JOINTS)})
             mo = simulate_walker("run", cycles=4.0, fps=fps, params=sample_params("run", run_blend=1.0))
-            got = fourier_fit(mo.joints3d, fps)
+            got = fourier_fit(mo.joints3d, fps, mo.phase)
             for name in FIT_JOINTS:
                 coef[k[name]] += target[name] - got[name]
     finally:
         anchor.update(shipped)
     return {name: coef[k[name]] for name in FIT_JOINTS}
+
+
+def _shifted(c: np.ndarray, phi: float) -> np.ndarray:
+    """Coefficients of ``q(p - phi)`` from those ``(a0, a1, b1, a2, b2)`` of ``q(p)`` (phi in cycles)."""
+    out = np.array(c, float)
+    for h, (i, j) in ((1, (1, 2)), (2, (3, 4))):
+        a, b, al = c[i], c[j], 2 * np.pi * h * phi
+        out[i], out[j] = a * np.cos(al) - b * np.sin(al), a * np.sin(al) + b * np.cos(al)
+    return out
+
+
+def _phase_offset(on_ankle: np.ndarray, on_own: np.ndarray) -> float:
+    """The phi (cycles) with ``own(p) = ankle(p - phi)``, from the fundamentals of one curve on the two phases."""
+    return float(np.mod((np.arctan2(on_own[2], on_own[1]) - np.arctan2(on_ankle[2], on_ankle[1])) / (2 * np.pi), 1.0))
 
 
 def real_clip(path: Path, fps: float, max_seconds: float) -> np.ndarray:
