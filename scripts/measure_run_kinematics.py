@@ -280,8 +280,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: bad --variant: {exc}", file=sys.stderr)
         return 2
     print("run kinematics (leg units, degrees; real: mean (min-max) over clips; population: mean (min-max))")
-    print(f"   {'measure':11s}" + "".join(f"{k[:20]:>21s}" for k in cols))
-    print(f"   {'n clips':11s}" + "".join(f"{len(v):>21d}" for v in cols.values()))
+    print(f"   {'measure':11s}" + "".join(f" {k[:21]:>21s}" for k in cols))
+    print(f"   {'n clips':11s}" + "".join(f" {len(v):>21d}" for v in cols.values()))
     summary = {}
     for q in KEYS:
         cells: list[str] = []
@@ -289,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
             v = np.array([r[q] for r in rows])
             summary.setdefault(k, {})[q] = {"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max())}
             cells.append(f"{v.mean():.2f}" if len(v) == 1 else f"{v.mean():.2f} ({v.min():.2f}-{v.max():.2f})")
-        print(f"   {q:11s}" + "".join(f"{c:>21s}" for c in cells))
+        print(f"   {q:11s}" + "".join(f" {c:>21s}" for c in cells))
     print(f"\nmean left-side cycle ({N_BINS} bins from the left ankle's most forward frame; degrees)")
     for name in ("thigh", "knee", "arm"):
         for k, rows in cols.items():
