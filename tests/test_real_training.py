@@ -79,7 +79,13 @@ def test_default_training_set_appends_the_real_examples_as_network_examples():
     assert proto.sum() == syn_proto.sum() and not proto[len(syn):].any()  # examples, never prototypes
     assert [p.meta["tag"] for p in pats[len(syn):]] == [p.meta["tag"] for p in real]
     held, _ = M.default_training_set(real=True, exclude_subjects={"cmu09"})
-    assert len(held) == len(pats) - sum(p.meta["subject"] == "cmu09" for p in real)
+    # without cmu09: its real examples and the run prototypes with the curves fitted to it (RUN_REAL_SUBJECT)
+    fitted = sum("run_blend" in p.meta for p in pats)
+    assert M.RUN_REAL_SUBJECT == "cmu09" and fitted == len(M.DEFAULT_RUN_BLENDS) * len(M.DEFAULT_PROTOTYPE_VIEWS) > 0
+    assert len(held) == len(pats) - sum(p.meta["subject"] == "cmu09" for p in real) - fitted
+    assert not any("run_blend" in p.meta for p in held)
+    other, _ = M.default_training_set(real=True, exclude_subjects={"HC002D"})
+    assert len(other) == len(pats) - sum(p.meta["subject"] == "HC002D" for p in real)
     assert "cmu09" not in M.training_groups(held) and "cmu09" in M.training_groups(pats)
     default, _ = M.default_training_set()
     assert len(default) == (len(pats) if M.DEFAULT_REAL_EXAMPLES else len(syn))
