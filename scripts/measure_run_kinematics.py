@@ -174,11 +174,14 @@ def fit_walker(target: dict[str, np.ndarray], fps: float, iterations: int = 5) -
     """The walker's run coefficients whose measured curves (:func:`fourier_fit`) match ``target``.
 
     ``target`` is on the ankle's phase (:func:`fourier_fit` without ``phase``); it is moved to the walker's phase
-    (0 = left heel strike) by the hand-tuned run's offset between the two, so a real runner's heel strike is taken to
-    fall where the walker's run has it relative to the ankle's swing (the fit alone cannot place it: shifting every
-    curve together leaves the ankle-phase curves unchanged). Starts from the hand-tuned ``run`` anchor and adds the
-    difference of the fits on the walker's own phase, a few times (the measures are nearly the walker's angles, so
-    this converges in 2-3 rounds); the canonical run walker's body.
+    (0 = left heel strike) by the hand-tuned run's offset between the two. Starts from the hand-tuned ``run`` anchor
+    and adds the difference of the fits on the walker's own phase, a few times (the measures are nearly the walker's
+    angles, so this converges in 2-3 rounds); the canonical run walker's body. The ankle's phase cannot place the
+    heel strike (shifting every curve together leaves the ankle-phase curves unchanged), so the result is finally
+    shifted, every curve together, to the phase closest to the hand-tuned run's (least squares over the harmonics of
+    the fitted joints): the real cycle aligned with the walker's. Of the two conventions (heel strike at the hand-tuned
+    run's ankle offset, or aligned), the aligned one keeps the held-out CMU 07 walks' scores as they were without the
+    real-runner prototypes (``scripts/eval_generalisation.py`` section 2).
     """
     from vision_motion.walker import COEFFICIENTS, JOINTS, _gait, sample_params, simulate_walker
 
@@ -198,7 +201,12 @@ def fit_walker(target: dict[str, np.ndarray], fps: float, iterations: int = 5) -
                 coef[k[name]] += target[name] - got[name]
     finally:
         anchor.update(shipped)
-    return {name: coef[k[name]] for name in FIT_JOINTS}
+    fitted = {name: coef[k[name]] for name in FIT_JOINTS}
+    run = {name: np.array(COEFFICIENTS["run"][name], float) for name in FIT_JOINTS}
+    grid = np.linspace(-0.25, 0.25, 501)
+    cost = [sum(float(np.sum((_shifted(fitted[n], phi) - run[n])[1:] ** 2)) for n in FIT_JOINTS) for phi in grid]
+    phi = float(grid[int(np.argmin(cost))])
+    return {name: _shifted(c, phi) for name, c in fitted.items()}
 
 
 def _shifted(c: np.ndarray, phi: float) -> np.ndarray:

@@ -63,13 +63,13 @@ _COEFFICIENTS: dict[str, dict[str, tuple[float, float, float, float, float]]] = 
         "sway": (0.0, 0.0, -0.015, 0.0, 0.0),
     },
     "run_real": {  # fitted to CMU subject 09's run (scripts/measure_run_kinematics.py --fit); the rest as "run"
-        "hip_flexion": (9.5, 20.8, -19.6, -5.3, 6.0),
-        "knee_flexion": (52.0, -16.3, -34.2, -13.1, 22.5),
-        "shoulder_flexion": (-12.6, -14.2, 20.6, -3.3, 1.5),
-        "elbow_flexion": (101.4, -8.5, 10.3, -0.8, -3.6),
+        "hip_flexion": (9.5, 24.0, -15.5, -7.1, 3.7),
+        "knee_flexion": (52.0, -9.8, -36.6, -20.3, 16.3),
+        "shoulder_flexion": (-12.6, -17.7, 17.7, -3.6, 0.2),
+        "elbow_flexion": (101.4, -10.2, 8.6, 0.6, -3.6),
         "shoulder_abduction": (10.0, 0.0, 0.0, 0.0, 0.0),
         "hip_adduction": (4.0, 0.0, 0.0, 0.0, 0.0),
-        "trunk_lean": (9.8, 0.0, 0.0, -1.5, 1.2),
+        "trunk_lean": (9.8, 0.0, 0.0, -1.8, 0.6),
         "pelvis_rotation": (0.0, 6.0, 0.0, 0.0, 0.0),
         "thorax_rotation": (0.0, -7.0, 0.0, 0.0, 0.0),
         "sway": (0.0, 0.0, -0.015, 0.0, 0.0),
@@ -107,8 +107,8 @@ COEFFICIENTS: Mapping[str, Mapping[str, tuple[float, float, float, float, float]
 degree 0.5) and ``goose`` (march degree 1), hand-tuned; march degree 0 is
 ``walk``. ``run_real``: the limb and trunk curves fitted to a real runner (CMU
 subject 09, mocap.cs.cmu.edu), the end of :attr:`WalkerParams.run_blend`: a
-longer push-off (thigh further back, knee straighter at toe-off), the arms a
-sixth of a cycle earlier and the elbows bent more than the hand-tuned ``run``
+longer push-off (thigh further back, knee straighter at toe-off), the arms
+swinging earlier and the elbows bent more than the hand-tuned ``run``
 (``scripts/measure_run_kinematics.py``). Read-only."""
 
 _MARCH_ANCHORS = ((0.0, "walk"), (0.5, "march_medium"), (1.0, "goose"))
