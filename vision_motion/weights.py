@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from ._compiled import compiled
 from ._log import get_logger
 from ._validation import check_array, check_choice, check_number, fail
 from .containers import N_STEPS
@@ -497,8 +498,13 @@ def _active_set_kernel(H, G, sum_to_one, tol_rel, floor, max_iter, out, iters): 
         iters[b] = it if done else -1
 
 
-@functools.lru_cache(maxsize=None)
 def _exact_kernel() -> Any:
+    """:func:`_active_set_kernel` from the ahead-of-time build when present (:mod:`vision_motion._aot`), else :func:`jit_exact_kernel`."""
+    return compiled("weights", "_active_set_kernel", jit=jit_exact_kernel)
+
+
+@functools.lru_cache(maxsize=None)
+def jit_exact_kernel() -> Any:
     """:func:`_active_set_kernel` compiled by numba (cached on disk), or the plain Python function without numba."""
     try:
         from numba import njit
