@@ -27,7 +27,9 @@ rounds. Every ``vision-motion`` child runs as ``python -P -m vision_motion``
 with its checkout (this script's, or TREE) first on ``PYTHONPATH``: without
 ``-P``, ``-m`` would put the working directory first and run whichever
 checkout the script is started in; the table's header names the package
-file each one imports.
+file each one imports and how many of its kernel groups load from the
+ahead-of-time build (``python -m vision_motion._aot build``; the others run
+on numba's JIT).
 
     .venv/bin/python scripts/bench_startup.py [--repeat 7] [--compare TREE] [--breakdown] [--cache reports/bench_clips] [--out reports/bench_startup]
 """
@@ -82,6 +84,14 @@ def package_file(tree: str) -> str:
     return subprocess.run(argv, check=True, capture_output=True, text=True, env=_env(tree)).stdout.strip()
 
 
+def aot_status(tree: str) -> str:
+    """How many kernel groups a child with ``tree`` first on PYTHONPATH loads ahead-of-time built (``python -m vision_motion._aot status``)."""
+    code = ("from vision_motion._aot import status; rows = status(); "
+            "print(f\"{sum(r['build'] is not None for r in rows)}/{len(rows)} kernel groups ahead-of-time built\")")
+    run = subprocess.run([sys.executable, "-P", "-c", code], capture_output=True, text=True, env=_env(tree))
+    return run.stdout.strip() if run.returncode == 0 else "no ahead-of-time build (numba's JIT)"
+
+
 def _env(tree: str) -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": os.pathsep.join([tree, *filter(None, [os.environ.get("PYTHONPATH")])])}
 
@@ -118,9 +128,11 @@ def main() -> int:
                  "classify PATTERN --json": [*vm, "classify", pattern, "--json", "-q"]}
     commands: dict[str, Any] = {"python -c 'import numpy, cv2'": BARE, **{k: (v, own) for k, v in clip_argv.items()}}
     packages = {"": package_file(own)}
+    kernels = {"": aot_status(own)}
     if args.compare:
         tag = Path(args.compare).name
         packages[tag] = package_file(args.compare)
+        kernels[tag] = aot_status(args.compare)
         commands.update({f"{name} [{tag}]": (clip_argv[name], args.compare) for name in CLIP_COMMANDS})
     if args.breakdown:
         commands.update({f"python -c 'import numpy, cv2, {mods}'": [sys.executable, "-c", f"import numpy, cv2, {mods}"]
@@ -141,7 +153,7 @@ def main() -> int:
     load = os.getloadavg()
     print(f"whole processes, {args.repeat} interleaved rounds; load average {load[0]:.2f} on {os.cpu_count()} cores")
     for tag, path in packages.items():
-        print(f"  {'[' + tag + '] ' if tag else ''}vision_motion from {path}")
+        print(f"  {'[' + tag + '] ' if tag else ''}vision_motion from {path}; {kernels[tag]}")
     print(f"{'command':62s} {'median s':>9s} {'best s':>7s} {'CPU s':>7s} {'x bare':>7s} {'x bare CPU':>10s} {'target':>12s}")
     rows = []
     for name, ts in times.items():
@@ -161,7 +173,7 @@ def main() -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_startup.json").write_text(json.dumps({"load_average": load, "repeat": args.repeat, "clip": video,
-                                                       "tracks": tracks, "pattern": pattern, "packages": packages, "rows": rows},
+                                                       "tracks": tracks, "pattern": pattern, "packages": packages, "kernels": kernels, "rows": rows},
                                                       indent=2) + "\n")
     return 0
 

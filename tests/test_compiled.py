@@ -1,17 +1,37 @@
-"""Tests of vision_motion._compiled: lazy loading of the numba kernels."""
+"""Tests of vision_motion._compiled: lazy loading of the kernels (the ahead-of-time build: tests/test_aot.py)."""
 import pytest
 
-from vision_motion._compiled import compiled
+from vision_motion._compiled import AheadOfTime, clear_caches, compiled, find_build
+
+KERNELS = [("correspondence._kernel", "solve_local"), ("tracking._kernel", "measure_windows"),
+           ("tracking._kernel", "judge_and_update"), ("tracking._kernel", "coarse_peaks"), ("symmetry._kernel", "delay_residual")]
 
 
-@pytest.mark.parametrize("module, name", [("correspondence._kernel", "solve_local"), ("tracking._kernel", "measure_windows"),
-                                          ("tracking._kernel", "judge_and_update"), ("tracking._kernel", "coarse_peaks")])
-def test_compiled_returns_the_kernel_function(module, name):
+@pytest.fixture
+def fresh_compiled():
+    """compiled()'s caches emptied before and after (the test switches the build on or off)."""
+    clear_caches()
+    yield
+    clear_caches()
+
+
+@pytest.mark.parametrize("module, name", KERNELS)
+def test_compiled_returns_the_jit_kernel_without_a_build(module, name, monkeypatch, fresh_compiled):
     import importlib
 
+    monkeypatch.setenv("VISION_MOTION_AOT", "off")
     fn = compiled(module, name)
     assert fn is getattr(importlib.import_module(f"vision_motion.{module}"), name)
     assert compiled(module, name) is fn  # loaded once
+
+
+@pytest.mark.parametrize("module, name", KERNELS)
+def test_compiled_returns_the_build_when_there_is_one(module, name, fresh_compiled):
+    if find_build(module) is None:
+        pytest.skip(f"no ahead-of-time build of {module} (make builds it)")
+    fn = compiled(module, name)
+    assert isinstance(fn, AheadOfTime) and fn.by_key and fn.name == f"{module}.{name}"
+    assert compiled(module, name) is fn
 
 
 def test_missing_kernel_module_falls_back_to_none():

@@ -80,8 +80,7 @@ SIGNATURES: dict[str, dict[str, tuple[str, ...]]] = {
     },
     "symmetry._kernel": {
         "delay_residual": (
-            "f8[:, :, :], f8[:, :, :], b1[:, ::1], f8[:, ::1], f8[::1], f8, i8, b1",
-            "f8[:, :, :], f8[:, :, :], b1[:, ::1], f8[:, :], f8[::1], f8, i8, b1",
+            "f8[:, :, ::1], f8[:, :, ::1], b1[:, ::1], f8[:, ::1], f8[::1], f8, i8, b1",
         ),
     },
     "weights": {
@@ -181,8 +180,10 @@ def default_dir() -> Path:
         return dirs[-1]
 
 
-def build(dest: Path, groups: list[str] | None = None) -> dict[str, Path]:
+def build(dest: Path, groups: list[str] | None = None, force: bool = False) -> dict[str, Path]:
     """Build the extension of each group (default: all of :data:`SIGNATURES`) into ``dest``; stale builds there removed.
+
+    A group whose build of the current tag is in ``dest`` already is kept (``force``: rebuilt).
 
     Run it in a process of its own (``python -m vision_motion._aot build``):
     numba's disk cache must be off for the kernels it compiles (a cached
@@ -209,6 +210,10 @@ def build(dest: Path, groups: list[str] | None = None) -> dict[str, Path]:
         for group in groups or list(SIGNATURES):
             t0 = time.perf_counter()
             tag = source_tag(group)
+            if not force and (dest / build_folder_name(group, tag) / STAMP).is_file():
+                log.info("%s: up to date (%s)", group, dest / build_folder_name(group, tag))
+                out[group] = dest / build_folder_name(group, tag)
+                continue
             stage = Path(tempfile.mkdtemp(prefix=".tmp-", dir=dest))
             module = extension_name(group)
             cc = CC(module)
@@ -235,6 +240,7 @@ def build(dest: Path, groups: list[str] | None = None) -> dict[str, Path]:
                      "numpy": importlib.import_module("numpy").__version__,
                      "cpu": ll.get_host_cpu_name(), "built": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
             (stage / STAMP).write_text(json.dumps(stamp, indent=1) + "\n", encoding="utf-8")
+            stage.chmod(0o755)  # mkdtemp's 0700: other users of a shared install may read it
             final = dest / build_folder_name(group, tag)
             for old in [*dest.glob(f"{module}-*")]:  # this tag's earlier build and the stale ones
                 shutil.rmtree(old, ignore_errors=True)
@@ -257,16 +263,24 @@ def main(argv: list[str] | None = None) -> int:
     b = sub.add_parser("build", help="compile the kernels ahead of time")
     b.add_argument("--dir", type=Path, default=None, help="build folder (default: the package's if writable, else the user cache)")
     b.add_argument("--group", action="append", choices=list(SIGNATURES), help="only this group (repeatable)")
+    b.add_argument("--force", action="store_true", help="rebuild groups whose build is up to date")
+    b.add_argument("--quiet", action="store_true", help="only the summary line (and errors)")
     sub.add_parser("status", help="which build each kernel group loads")
     sub.add_parser("clean", help="remove the builds (package folder and user cache)")
     args = ap.parse_args(argv)
     if args.command == "build":
         import logging
 
-        logging.basicConfig(level=logging.INFO, format="%(message)s")
+        logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO, format="%(message)s")
         t0 = time.perf_counter()
-        built = build(args.dir if args.dir is not None else default_dir(), args.group)
-        print(f"ahead-of-time kernels: {len(built)} group(s) built in {time.perf_counter() - t0:.1f} s")
+        try:
+            dest = args.dir if args.dir is not None else default_dir()
+            built = build(dest, args.group, force=args.force)
+        except Exception as exc:  # noqa: BLE001 - a failed build leaves the JIT in charge: one message, exit 1
+            log.error("ahead-of-time build failed (%s: %s); numba's JIT runs the kernels", type(exc).__name__, exc,
+                      exc_info=not args.quiet)
+            return 1
+        print(f"ahead-of-time kernels: {len(built)} group(s) in {dest}, {time.perf_counter() - t0:.1f} s")
         return 0
     if args.command == "status":
         for row in status():

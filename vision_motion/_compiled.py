@@ -311,7 +311,9 @@ def _jit_kernel(module: str, name: str) -> Any:
     return getattr(mod, name)
 
 
-@functools.lru_cache(maxsize=None)
+_JIT_GETTERS: dict[tuple[str, str], Callable[[], Any]] = {}
+
+
 def compiled(module: str, name: str, jit: Callable[[], Any] | None = None) -> Any:
     """Function ``name`` of the kernel group ``vision_motion.<module>``: ahead-of-time built, else numba's JIT.
 
@@ -328,8 +330,24 @@ def compiled(module: str, name: str, jit: Callable[[], Any] | None = None) -> An
     callable or None
         An :class:`AheadOfTime` when the group's build is present and has the
         function, else the JIT kernel; None when neither is available (no build, no numba).
+        Loaded once per ``(module, name)``; the first ``jit`` given for it is kept.
     """
-    get_jit = jit if jit is not None else functools.partial(_jit_kernel, module, name)
+    if jit is not None:
+        _JIT_GETTERS.setdefault((module, name), jit)
+    return _kernel(module, name)
+
+
+def clear_caches() -> None:
+    """Forget the loaded kernels and builds (for tests that switch the build on or off)."""
+    _kernel.cache_clear()
+    _load_build.cache_clear()
+    source_tag.cache_clear()
+
+
+@functools.lru_cache(maxsize=None)
+def _kernel(module: str, name: str) -> Any:
+    use_numba_cache_dir()  # before any JIT fallback imports numba
+    get_jit = _JIT_GETTERS.get((module, name)) or functools.partial(_jit_kernel, module, name)
     built = _load_build(module) if module in GROUPS else None
     if built is not None:
         ext, functions = built
