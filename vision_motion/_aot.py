@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
+import importlib.util
 import json
 import os
 import shutil
@@ -207,48 +208,71 @@ def build(dest: Path, groups: list[str] | None = None, force: bool = False) -> d
             import numba
             from numba.pycc import CC
 
+        failed = []
         for group in groups or list(SIGNATURES):
-            t0 = time.perf_counter()
             tag = source_tag(group)
             if not force and (dest / build_folder_name(group, tag) / STAMP).is_file():
                 log.info("%s: up to date (%s)", group, dest / build_folder_name(group, tag))
                 out[group] = dest / build_folder_name(group, tag)
                 continue
-            stage = Path(tempfile.mkdtemp(prefix=".tmp-", dir=dest))
-            module = extension_name(group)
-            cc = CC(module)
-            cc.output_dir = str(stage)
-            cc.target_cpu = "host"
-            functions: dict[str, list] = {}
-            for name, specs in SIGNATURES[group].items():
-                kernel = jit_kernel(group, name)
-                for i, spec in enumerate(specs):
-                    args = parse_args(spec)
-                    kernel.compile(args)
-                    restype = kernel.overloads[args].signature.return_type
-                    export = f"{name.lstrip('_')}_{i}"
-                    cc.export(export, restype(*args))(_wrapper(kernel, export, len(args)))
-                    functions.setdefault(name, []).append({"export": export, "args": [type_key(a) for a in args],
-                                                           "signature": str(restype(*args))})
-            with warnings.catch_warnings(), _host_codegen():
-                warnings.simplefilter("ignore")
-                cc.compile()
-            from llvmlite import binding as ll
-
-            stamp = {"group": group, "tag": tag, "module": module, "file": cc.output_file, "functions": functions,
-                     "numba": numba.__version__, "python": sys.version.split()[0],
-                     "numpy": importlib.import_module("numpy").__version__,
-                     "cpu": ll.get_host_cpu_name(), "built": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-            (stage / STAMP).write_text(json.dumps(stamp, indent=1) + "\n", encoding="utf-8")
-            stage.chmod(0o755)  # mkdtemp's 0700: other users of a shared install may read it
-            final = dest / build_folder_name(group, tag)
-            for old in [*dest.glob(f"{module}-*")]:  # this tag's earlier build and the stale ones
-                shutil.rmtree(old, ignore_errors=True)
-            os.replace(stage, final)
-            out[group] = final
-            log.info("built %s (%d function(s)) in %.1f s: %s", group, sum(map(len, functions.values())),
-                     time.perf_counter() - t0, final)
+            try:
+                out[group] = _build_group(group, tag, dest, numba.__version__, CC)
+            except Exception as exc:  # noqa: BLE001 - the other groups still build; this one runs on the JIT
+                log.error("%s: the ahead-of-time build failed (%s: %s); numba's JIT runs it", group,
+                          type(exc).__name__, exc)
+                failed.append(group)
+        if failed:
+            raise RuntimeError(f"not built: {', '.join(failed)} (built: {', '.join(out) or 'none'})")
     return out
+
+
+def _build_group(group: str, tag: str, dest: Path, numba_version: str, CC: Any) -> Path:  # noqa: N803 - numba's class
+    """Compile one group's extension in a temporary folder of ``dest``, check it loads, move it in place of the old builds."""
+    from llvmlite import binding as ll
+
+    t0 = time.perf_counter()
+    module = extension_name(group)
+    stage = Path(tempfile.mkdtemp(prefix=".tmp-", dir=dest))
+    try:
+        cc = CC(module)
+        cc.output_dir = str(stage)
+        cc.target_cpu = "host"
+        functions: dict[str, list] = {}
+        for name, specs in SIGNATURES[group].items():
+            kernel = jit_kernel(group, name)
+            for i, spec in enumerate(specs):
+                args = parse_args(spec)
+                kernel.compile(args)
+                sig = kernel.overloads[args].signature.return_type(*args)
+                export = f"{name.lstrip('_')}_{i}"
+                cc.export(export, sig)(_wrapper(kernel, export, len(args)))
+                functions.setdefault(name, []).append({"export": export, "args": [type_key(a) for a in args],
+                                                       "signature": str(sig)})
+        with warnings.catch_warnings(), _host_codegen():
+            warnings.simplefilter("ignore")
+            cc.compile()
+        spec = importlib.util.spec_from_file_location(module, stage / cc.output_file)  # it loads, it has every export
+        ext = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(ext)
+        missing = [e["export"] for entries in functions.values() for e in entries if not hasattr(ext, e["export"])]
+        if missing:
+            raise RuntimeError(f"the built module lacks {missing}")
+        stamp = {"group": group, "tag": tag, "module": module, "file": cc.output_file, "functions": functions,
+                 "numba": numba_version, "python": sys.version.split()[0],
+                 "numpy": importlib.import_module("numpy").__version__, "cpu": ll.get_host_cpu_name(),
+                 "built": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        (stage / STAMP).write_text(json.dumps(stamp, indent=1) + "\n", encoding="utf-8")
+        stage.chmod(0o755)  # mkdtemp's 0700: other users of a shared install may read it
+        final = dest / build_folder_name(group, tag)
+        for old in dest.glob(f"{module}-*"):  # this tag's earlier build and the stale ones
+            shutil.rmtree(old, ignore_errors=True)
+        os.replace(stage, final)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    log.info("built %s (%d function(s)) in %.1f s: %s", group, sum(map(len, functions.values())),
+             time.perf_counter() - t0, final)
+    return final
 
 
 def status() -> list[dict[str, Any]]:

@@ -159,19 +159,31 @@ def _group_source(group: str) -> str:
     return match.group(0)
 
 
+def _numba_version() -> str:
+    """Text of numba's ``_version.py`` (found without importing numba), or "" without numba."""
+    try:
+        spec = importlib.util.find_spec("numba")
+        if spec is None or not spec.submodule_search_locations:
+            return ""
+        return (Path(next(iter(spec.submodule_search_locations))) / "_version.py").read_text(encoding="utf-8")
+    except (OSError, ImportError, ValueError):
+        return ""
+
+
 @functools.lru_cache(maxsize=None)
 def source_tag(group: str) -> str:
     """Tag of the build of ``group`` that fits this installation (16 hex digits).
 
     The hash of the group's kernel source (:data:`GROUPS`), of the build
     recipe and its signature list (``_aot.py``), of the interpreter's
-    extension ABI, of numpy's version (major.minor) and of the CPU
-    (:func:`cpu_identity`): a change of any of them leaves a build unused (stale).
+    extension ABI, of numpy's version (major.minor), of numba's (the JIT
+    whose code the build is) and of the CPU (:func:`cpu_identity`): a change
+    of any of them leaves a build unused (stale).
     """
     h = hashlib.sha256()
     for part in (group, _group_source(group), (PACKAGE_DIR / "_aot.py").read_text(encoding="utf-8"),
                  sys.implementation.cache_tag, importlib.machinery.EXTENSION_SUFFIXES[0],
-                 ".".join(np.__version__.split(".")[:2]), cpu_identity()):
+                 ".".join(np.__version__.split(".")[:2]), _numba_version(), cpu_identity()):
         h.update(part.encode("utf-8"))
         h.update(b"\0")
     return h.hexdigest()[:16]
@@ -274,7 +286,7 @@ def find_build(group: str) -> Path | None:
             return folder / name
     stale = [str(p) for folder in aot_dirs() if folder.is_dir() for p in folder.glob(f"{extension_name(group)}-*")]
     if stale:
-        log.debug("ahead-of-time build of %s is stale (its kernel source, numpy or the CPU changed; tag %s): %s; "
+        log.debug("ahead-of-time build of %s is stale (its kernel source, numba, numpy or the CPU changed; tag %s): %s; "
                   "numba's JIT runs it (rebuild: python -m vision_motion._aot build)", group, tag, stale)
     else:
         log.debug("no ahead-of-time build of %s (tag %s); numba's JIT runs it", group, tag)
