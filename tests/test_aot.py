@@ -321,7 +321,7 @@ def test_argument_keys_are_numbas_types():
     ro.setflags(write=False)
     values.append(ro)
     for v in values:
-        assert arg_key(v) == _aot.type_key(numba.typeof(v)), v
+        assert arg_key(v) == _compiled.stamp_key(json.loads(json.dumps(_aot.type_key(numba.typeof(v))))), v
     assert arg_key("text") is None and arg_key(2 ** 70) is None
 
 

@@ -160,14 +160,13 @@ def _group_source(group: str) -> str:
 
 
 def _numba_version() -> str:
-    """Text of numba's ``_version.py`` (found without importing numba), or "" without numba."""
-    try:
-        spec = importlib.util.find_spec("numba")
-        if spec is None or not spec.submodule_search_locations:
-            return ""
-        return (Path(next(iter(spec.submodule_search_locations))) / "_version.py").read_text(encoding="utf-8")
-    except (OSError, ImportError, ValueError):
-        return ""
+    """Text of the ``numba/_version.py`` first on ``sys.path`` (the numba an import would load, not imported), or ""."""
+    for entry in sys.path:
+        try:
+            return (Path(entry or ".") / "numba" / "_version.py").read_text(encoding="utf-8")
+        except OSError:
+            continue
+    return ""
 
 
 @functools.lru_cache(maxsize=None)
@@ -202,35 +201,45 @@ def extension_name(group: str) -> str:
 # ----------------------------------------------------------------------------- argument types as the JIT sees them
 
 
+_WRITEABLE, _ALIGNED = 0x400, 0x100  # numpy's NPY_ARRAY_WRITEABLE, NPY_ARRAY_ALIGNED (ndarray.flags.num)
+_F8, _B1, _I8 = np.dtype("<f8"), np.dtype("|b1"), np.dtype("<i8")
+
+
 def arg_key(value: Any) -> Any:
     """Key of ``value``'s numba type (as ``numba.typeof``), without numba: what an exported signature must match.
 
-    Arrays: (dtype, ndim, layout C/F/A, writeable, aligned); scalars: their
-    dtype; tuples: ("tuple" or the named tuple's class, the items' keys). None
-    for anything else (which no signature matches).
+    Arrays: (dtype, ndim, layout C/F/A, its writeable and aligned flag bits);
+    scalars: their dtype; tuples: ("tuple" or the named tuple's class, the
+    items' keys). None for anything else (which no signature matches). Built
+    from few attribute reads: it runs on every call of a kernel.
     """
     t = type(value)
     if t is np.ndarray:
-        f = value.flags
-        layout = "C" if f.c_contiguous else "F" if f.f_contiguous else "A"
-        return (value.dtype.str, value.ndim, layout, f.writeable, f.aligned)
+        n = value.flags.num
+        return (value.dtype, value.ndim, "C" if n & 1 else "F" if n & 2 else "A", n & (_WRITEABLE | _ALIGNED))
     if t is float:
-        return "<f8"
+        return _F8
     if t is bool:
-        return "|b1"
+        return _B1
     if t is int:
-        return "<i8" if -(2 ** 63) <= value < 2 ** 63 else None
+        return _I8 if -(2 ** 63) <= value < 2 ** 63 else None
     if isinstance(value, np.generic):
-        return value.dtype.str
+        return value.dtype
     if isinstance(value, tuple):
         kind = "tuple" if t is tuple else f"{t.__module__}.{t.__qualname__}"
         return (kind, tuple(arg_key(v) for v in value))
     return None
 
 
-def _tuples(obj: Any) -> Any:
-    """JSON lists back to the tuples of :func:`arg_key`."""
-    return tuple(_tuples(x) for x in obj) if isinstance(obj, list) else obj
+def stamp_key(obj: Any) -> Any:
+    """:func:`arg_key` of a stamp's argument (JSON): ``[dtype str, ndim, layout, writeable, aligned]``, a dtype str, or ``[kind, [items]]``."""
+    if isinstance(obj, str):
+        return np.dtype(obj)
+    if len(obj) == 5:
+        dtype, ndim, layout, writeable, aligned = obj
+        return (np.dtype(dtype), ndim, layout, _WRITEABLE * bool(writeable) + _ALIGNED * bool(aligned))
+    kind, items = obj
+    return (kind, tuple(stamp_key(x) for x in items))
 
 
 class AheadOfTime:
@@ -365,7 +374,7 @@ def _kernel(module: str, name: str) -> Any:
         ext, functions = built
         exports = functions.get(name, [])
         if exports:
-            by_key = {_tuples(entry["args"]): getattr(ext, entry["export"]) for entry in exports}
+            by_key = {tuple(map(stamp_key, entry["args"])): getattr(ext, entry["export"]) for entry in exports}
             return AheadOfTime(f"{module}.{name}", by_key, get_jit)
         log.debug("the ahead-of-time build of %s has no %s; numba's JIT runs it", module, name)
     return get_jit()
