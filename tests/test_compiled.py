@@ -31,6 +31,7 @@ def test_compiled_returns_the_build_when_there_is_one(module, name, fresh_compil
         pytest.skip(f"no ahead-of-time build of {module} (make builds it)")
     fn = compiled(module, name)
     assert isinstance(fn, AheadOfTime) and fn.by_key and fn.name == f"{module}.{name}"
+    assert len(fn.signatures) == len(fn.by_key) and all(sig.startswith("(") and " -> " in sig for sig in fn.signatures)
     assert compiled(module, name) is fn
 
 

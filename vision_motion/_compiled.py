@@ -254,13 +254,17 @@ class AheadOfTime:
     jit : callable
         Returns the JIT-compiled kernel (imports numba), called on the first
         call that no exported signature matches.
+    signatures : list of str
+        The exported signatures in numba's notation (as a dispatcher's ``signatures``: what is compiled).
     """
 
-    __slots__ = ("name", "by_key", "_jit", "_jit_fn")
+    __slots__ = ("name", "by_key", "signatures", "_jit", "_jit_fn")
 
-    def __init__(self, name: str, by_key: dict[tuple, Callable[..., Any]], jit: Callable[[], Any]) -> None:
+    def __init__(self, name: str, by_key: dict[tuple, Callable[..., Any]], jit: Callable[[], Any],
+                 signatures: list[str] | None = None) -> None:
         self.name = name
         self.by_key = by_key
+        self.signatures = list(signatures or [])
         self._jit = jit
         self._jit_fn: Any = None
 
@@ -375,6 +379,6 @@ def _kernel(module: str, name: str) -> Any:
         exports = functions.get(name, [])
         if exports:
             by_key = {tuple(map(stamp_key, entry["args"])): getattr(ext, entry["export"]) for entry in exports}
-            return AheadOfTime(f"{module}.{name}", by_key, get_jit)
+            return AheadOfTime(f"{module}.{name}", by_key, get_jit, [entry.get("signature", "") for entry in exports])
         log.debug("the ahead-of-time build of %s has no %s; numba's JIT runs it", module, name)
     return get_jit()
