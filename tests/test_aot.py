@@ -204,6 +204,25 @@ def test_solve_local_equals_the_jit_and_the_reference(record, upsample, tau_mode
     _replay_on_jit("correspondence._kernel", "solve_local", calls)
 
 
+def test_solve_one_equals_the_jit_and_solve_local(record):
+    """The single-pattern kernel of correspond() (where the source has it): the JIT's bits, the batch kernel's values."""
+    if not ONE:
+        pytest.skip("this correspondence kernel has no solve_one")
+    from vision_motion.containers import N_STEPS
+    from vision_motion.correspondence import correspond, correspond_batch
+
+    calls = record("correspondence._kernel", "solve_one")
+    rng = np.random.default_rng(9)
+    ref = rng.normal(size=(N_STEPS, N_MARKERS, 2))
+    pats = ref + rng.normal(scale=0.3, size=(4, N_STEPS, N_MARKERS, 2))
+    batch = correspond_batch(ref, pats)
+    for i, pat in enumerate(pats):
+        one = correspond(ref, pat)
+        np.testing.assert_array_equal(one.tau, batch.tau[i])
+        np.testing.assert_array_equal(one.xi, batch.xi[i])
+    _replay_on_jit("correspondence._kernel", "solve_one", calls)
+
+
 def test_delay_residual_equals_the_jit_and_the_numpy_residual(record):
     from vision_motion import symmetry
     from vision_motion.symmetry._partner import _delay_residuals
@@ -254,6 +273,7 @@ def _run(code: str, **env) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=full, cwd=ROOT, timeout=600)
 
 
+ONE = [("correspondence._kernel", "solve_one")] if "def solve_one(" in (ROOT / "vision_motion/correspondence/_kernel.py").read_text() else []
 PRODUCT_PATH = f"""
 import contextlib, io, json, sys
 sys.modules["numba"] = None  # any import of numba now fails
@@ -282,7 +302,7 @@ out["filled"] = filled.points[5:60, m].tolist()
 out["kernels"] = {{f"{{g}}.{{n}}": isinstance(compiled(g, n), AheadOfTime) for g, n in
                   [("tracking._kernel", "measure_windows"), ("tracking._kernel", "coarse_peaks"),
                    ("tracking._kernel", "judge_and_update"), ("correspondence._kernel", "solve_local"),
-                   ("symmetry._kernel", "delay_residual"), ("weights", "_active_set_kernel")]}}
+                   ("symmetry._kernel", "delay_residual"), ("weights", "_active_set_kernel")] + {ONE!r}}}
 out["numba"] = sorted(k for k, v in sys.modules.items() if v is not None and k.split(".")[0] in ("numba", "llvmlite", "cffi"))
 print(json.dumps(out))
 """
@@ -331,6 +351,8 @@ def test_signatures_parse_with_each_kernels_arity():
 
     for group, kernels in _aot.SIGNATURES.items():
         for name, specs in kernels.items():
+            if name == "solve_one" and not hasattr(__import__(f"vision_motion.{group}", fromlist=["_"]), name):
+                continue  # listed for the correspondence kernel of main (merged after this branch)
             for spec in specs:
                 args = _aot.parse_args(spec)
                 assert len(args) == len(inspect.signature(_aot.jit_kernel(group, name).py_func).parameters), (name, spec)

@@ -60,6 +60,8 @@ log = get_logger(__name__)
 # path calls (tests/test_aot.py compares them with what the JIT compiles on the bundled clips and the symmetry tests).
 _STATE = ("named('vision_motion.tracking.tracker._State', f8[:, ::1], f8[:, ::1], f8[:, ::1], f8[:, ::1], i8[::1], "
           "f8[::1], i8[::1], i8[::1], b1[::1])")
+_SOLVE = ("ro(f8[:, :, ::1]), ro(f8[:, ::1]), ro(f8[:, ::1]), ro(f8[::1]), ro(f8[::1]), ro(f8[::1]), ro(f8[:, ::1]), "
+          "ro(f8[:, ::1]), ro(f8[:, ::1]), ro(f8[:, ::1]), ro(f8[:, ::1]), UniTuple(i8, 3), ro(i8[::1]), ro(i8[::1]), f8, i8, b1")
 SIGNATURES: dict[str, dict[str, tuple[str, ...]]] = {
     "tracking._kernel": {
         "measure_windows": (
@@ -73,11 +75,8 @@ SIGNATURES: dict[str, dict[str, tuple[str, ...]]] = {
         ),
     },
     "correspondence._kernel": {
-        "solve_local": (
-            "ro(f8[:, :, ::1]), ro(f8[:, ::1]), ro(f8[:, ::1]), ro(f8[::1]), ro(f8[::1]), ro(f8[::1]), ro(f8[:, ::1]), "
-            "ro(f8[:, ::1]), ro(f8[:, ::1]), ro(f8[:, ::1]), ro(f8[:, ::1]), UniTuple(i8, 3), ro(i8[::1]), ro(i8[::1]), "
-            "f8, i8, b1",
-        ),
+        "solve_local": (_SOLVE,),
+        "solve_one": (_SOLVE + ", f8[::1], f8[:, :, ::1], i8[::1]",),
     },
     "symmetry._kernel": {
         "delay_residual": (
@@ -239,7 +238,11 @@ def _build_group(group: str, tag: str, dest: Path, numba_version: str, CC: Any) 
         cc.target_cpu = "host"
         functions: dict[str, list] = {}
         for name, specs in SIGNATURES[group].items():
-            kernel = jit_kernel(group, name)
+            try:
+                kernel = jit_kernel(group, name)
+            except AttributeError:  # a kernel listed for a newer source than this one
+                log.warning("%s has no kernel %s: not built", group, name)
+                continue
             for i, spec in enumerate(specs):
                 args = parse_args(spec)
                 kernel.compile(args)
