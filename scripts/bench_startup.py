@@ -9,7 +9,8 @@ when other jobs share the machine), and the ratio to the bare import.
 - ``vision-motion classify CLIP --json`` and ``vision-motion analyse CLIP --json``
   on a 3-cycle 640x480 clip rendered by the package (cached in ``--cache``),
   with a warm disk cache (the built-in model and the compiled kernels are
-  loaded, not built: one untimed run first); target <= 3x the bare import;
+  loaded, not built, the package's bytecode written: one untimed run first);
+  target <= 3x the bare import;
 - ``vision-motion classify TRACKS --json`` and ``classify PATTERN --json`` on the
   clip's tracks and pattern (made once by ``track`` / ``pattern``): the same
   classification without decoding and tracking (PATTERN: nor gap filling and
@@ -92,13 +93,24 @@ def aot_status(tree: str) -> str:
     return run.stdout.strip() if run.returncode == 0 else "no ahead-of-time build (numba's JIT)"
 
 
+def _child_env() -> dict[str, str]:
+    """The environment of every child: this one without ``PYTHONDONTWRITEBYTECODE``.
+
+    A user's Python writes the package's bytecode on the first run and reads
+    it afterwards; with that variable set (some sandboxes and CI images set
+    it) every child would compile the package's sources again, which is not
+    the start-up a user waits for.
+    """
+    return {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def _env(tree: str) -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": os.pathsep.join([tree, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    return {**_child_env(), "PYTHONPATH": os.pathsep.join([tree, *filter(None, [os.environ.get("PYTHONPATH")])])}
 
 
 def run_once(argv: list[str] | tuple[list[str], str]) -> tuple[float, float]:
     """(wall s, CPU s) of one child process; ``(argv, tree)``: with ``tree`` first on PYTHONPATH."""
-    env = None
+    env = _child_env()
     if isinstance(argv, tuple):
         argv, tree = argv
         env = _env(tree)
