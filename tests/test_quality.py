@@ -216,3 +216,38 @@ def test_a_rendered_walker_is_never_poor(spec):
     q = assess(tr)
     assert not q.poor, q.warnings
     assert not any("body" in w or "held still" in w for w in q.warnings), q.warnings
+
+
+@pytest.mark.parametrize("spec", [
+    {"style": "walk", "azimuth": 20.0, "elevation": 10.0},
+    {"style": "march", "projection": "perspective", "direction": -30.0, "elevation": -10.0, "march_degree": 0.8},
+    {"style": "limp", "projection": "perspective", "direction": 25.0, "elevation": 5.0},
+])
+def test_a_doubled_or_halved_gait_period_makes_the_tracks_poor(spec):
+    """The rendered walker (hidden samples filled with the truth) repeats after its true period and not after
+    twice or half of it: a filling chain that used a wrong period is reported."""
+    from vision_motion.render import plan_clip
+
+    plan = plan_clip(cycles=3.0, fps=30.0, size=(640, 480), walker_seed=11, **spec)
+    _, truth = plan.render()
+    period = float(plan.sidecar("x")["period_frames"])
+    tr = Trajectories(points=truth.points2d, visible=truth.visible, fps=30.0, frame_size=(640, 480),
+                      filled=~truth.visible)
+    right = assess(tr.replace(meta={"period_frames": period}))
+    assert not right.poor, right.warnings
+    assert right.period_repeat < 0.5 * quality.PERIOD_REPEAT_MAX
+    for wrong in (2.0 * period, 0.5 * period):
+        q = assess(tr.replace(meta={"period_frames": wrong}))
+        assert q.poor and q.cause == "tracking" and q.period_repeat > quality.PERIOD_REPEAT_MAX
+        assert any("do not repeat after the gait period" in w and f"{wrong:.1f} frames" in w for w in q.warnings)
+    # without a period in the tracks (nothing was filled) there is nothing to check
+    assert np.isnan(assess(tr).period_repeat) and assess(tr).to_dict()["period_repeat"] is None
+
+
+def test_period_repeat_needs_seen_pairs():
+    tr = _tracks(n=60)
+    vis = np.zeros_like(tr.visible)
+    vis[:4] = True                                   # too few frames seen a period apart
+    assert np.isnan(quality.period_repeat(tr.replace(visible=vis), 30.0))
+    # the test figure moves along ellipses of period 30: it repeats after 30 frames, not after 15
+    assert quality.period_repeat(tr, 30.0) < 0.1 < 1.0 < quality.period_repeat(tr, 15.0)

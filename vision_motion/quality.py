@@ -76,10 +76,23 @@ STILL_RUN_S: float = 0.25
 STILL_RUN_PX: float = 0.25
 """Largest distance (pixels) from its mean of a still run's positions (tracking noise is about 0.1 px)."""
 
+PERIOD_REPEAT_MAX: float = 0.8
+"""Largest :func:`period_repeat` of tracks filled with a gait period: a body repeats its pose after one period
+and swaps its sides after half of one, so a period doubled or halved by the filling chain (long gaps filled
+badly break the left/right antisymmetry) moves the limbs about as far over the period as over half of it
+(ratio near 1 or above); right periods stay well below (chosen on other bench seeds than the reported one and
+on the clean and real-motion renders, measured by ``scripts/eval_quality_flags.py``)."""
+
+PERIOD_MIN_PAIRS: int = 10
+"""Fewest (marker, frame) pairs seen at both lags for :func:`period_repeat` to measure."""
+
 STILL_BODY_SHARE: float = 0.08
 """The other markers move by a median of at least this many head-hip lengths over a still run for the run
 to count (a body walking or running on the spot swings its limbs by more than 0.15 in a quarter of a
 second; a subject slowing to a stop moves less)."""
+
+_LIMBS: tuple[int, ...] = tuple(MARKER_INDEX[m] for m in MARKER_NAMES if m.split("_")[-1] in ("elbow", "wrist", "knee", "ankle"))
+"""The swinging markers whose hip-relative motion :func:`period_repeat` compares."""
 
 _SEGMENTS: tuple[tuple[str, str], ...] = (
     ("left_shoulder", "left_elbow"), ("right_shoulder", "right_elbow"), ("left_elbow", "left_wrist"),
@@ -116,6 +129,8 @@ class QualityReport:
         The tracks are too poor to trust the answer.
     cause : str or None
         The likely cause (one of :data:`CAUSES`) when ``poor`` or when warnings name one.
+    period_repeat : float
+        :func:`period_repeat` at the gait period of the filling chain (NaN when the tracks carry none).
     """
 
     frames_decoded: int
@@ -129,6 +144,7 @@ class QualityReport:
     warnings: tuple[str, ...]
     poor: bool
     cause: str | None
+    period_repeat: float = float("nan")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values (JSON-ready)."""
@@ -137,6 +153,7 @@ class QualityReport:
         d["trimmed"] = list(self.trimmed)
         d["warnings"] = list(self.warnings)
         d["segment_cv"] = None if not np.isfinite(self.segment_cv) else round(float(self.segment_cv), 4)
+        d["period_repeat"] = None if not np.isfinite(self.period_repeat) else round(float(self.period_repeat), 4)
         return d
 
 
@@ -297,6 +314,50 @@ def _still_runs(traj: Trajectories) -> list[str]:
     return found
 
 
+def _lag_motion(traj: Trajectories, lag: float) -> float:
+    """Median distance (head-hip lengths) a seen limb marker moves relative to the hip over ``lag`` frames (NaN: too few)."""
+    pts, vis = traj.points, traj.visible
+    n = traj.n_frames
+    k = int(np.floor(lag))
+    if k < 1 or k + 1 >= n:
+        return float("nan")
+    w = lag - k
+    hip = pts[:, MARKER_INDEX["hip"]]
+    scale = float(np.nanmedian(np.linalg.norm(pts[:, MARKER_INDEX["head"]] - hip, axis=-1)))
+    limbs = list(_LIMBS)
+    rel = (pts - hip[:, None, :])[:, limbs]
+    later = (1.0 - w) * rel[k:n - 1] + w * rel[k + 1:]               # linear interpolation at t + lag
+    both = vis[:n - k - 1][:, limbs] & vis[k:n - 1][:, limbs] & vis[k + 1:][:, limbs]
+    d = np.linalg.norm(later - rel[:n - k - 1], axis=-1)[both]
+    d = d[np.isfinite(d)]
+    if d.size < PERIOD_MIN_PAIRS or not np.isfinite(scale) or scale <= 0:
+        return float("nan")
+    return float(np.median(d) / scale)
+
+
+def period_repeat(traj: Trajectories, period: float) -> float:
+    """How far the seen limb markers move relative to the hip over one gait period, against half a period.
+
+    The median over the seen (marker, frame) pairs of the hip-relative
+    displacement over ``period`` frames divided by that over ``period / 2``
+    (elbows, wrists, knees and ankles; NaN when either lag has fewer than
+    :data:`PERIOD_MIN_PAIRS` pairs). Near 0 for a right period (the pose
+    repeats); near 1 or above for a doubled or halved one (see
+    :data:`PERIOD_REPEAT_MAX`).
+
+    Parameters
+    ----------
+    traj : Trajectories
+        ``points (n, N_MARKERS, 2)`` (the hip may be filled), ``visible (n, N_MARKERS)``.
+    period : float
+        Gait period in frames.
+    """
+    full, half = _lag_motion(traj, float(period)), _lag_motion(traj, 0.5 * float(period))
+    if not (np.isfinite(full) and np.isfinite(half)) or half <= 0:
+        return float("nan")
+    return full / half
+
+
 def _still_markers(traj: Trajectories) -> list[str]:
     """Markers whose seen positions barely move while the others do (held on a static blob)."""
     spread = np.full(N_MARKERS, np.nan)
@@ -372,6 +433,13 @@ def assess(traj: Trajectories, raw: Trajectories | None = None) -> QualityReport
             warnings.append(f"gap filling {what} marker '{ends[0]}' off the body in {count} frames (segment {seg} up to "
                             f"{worst:.2f} head-hip lengths; a limb projects to at most {SEGMENT_SLACK * ratios[(a, b)]:.2f})"
                             + (" with saturated blobs in marker colours in view" if cluttered and where == "outside" else ""))
+    period = meta.get("period_frames")
+    repeat = period_repeat(body, float(period)) if period else float("nan")
+    if np.isfinite(repeat) and repeat > PERIOD_REPEAT_MAX:
+        poor = True
+        warnings.append(f"tracking: the tracks do not repeat after the gait period used ({float(period):.1f} frames): the limb "
+                        f"markers move {repeat:.0%} as far over it as over half of it (the period may be doubled or halved, "
+                        "e.g. by markers filled over long stretches)")
     held = [m for m in _still_runs(src) if m not in still]
     for marker in held:
         poor = True
@@ -393,7 +461,8 @@ def assess(traj: Trajectories, raw: Trajectories | None = None) -> QualityReport
     return QualityReport(frames_decoded=decoded, frames_used=n, subject_span=(span[0], span[1]), trimmed=trimmed,
                          visible={MARKER_NAMES[m]: round(float(vis[m]), 4) for m in range(N_MARKERS)},
                          filled={MARKER_NAMES[m]: round(float(fil[m]), 4) for m in range(N_MARKERS)},
-                         segment_cv=cv, calibration=cal, warnings=tuple(warnings), poor=poor, cause=cause)
+                         segment_cv=cv, calibration=cal, warnings=tuple(warnings), poor=poor, cause=cause,
+                         period_repeat=repeat)
 
 
 __all__ = ["QualityReport", "assess", "likely_cause", "describe_cause", "CAUSES"]
