@@ -293,7 +293,8 @@ def run_clip(path: Path, model, keep: Path | None = None) -> dict:
     return {"refused": False, "label": res["label"], "direction_deg": float(res["direction_deg"]),
             "elevation_deg": float(res["elevation_deg"]), "poor": bool(q and q.get("poor")),
             "quality_cause": (q or {}).get("cause"), "warnings": (q or {}).get("warnings", []),
-            "segment_cv": (q or {}).get("segment_cv"), "fit_quality": res.get("fit_quality"),
+            "segment_cv": (q or {}).get("segment_cv"), "period_repeat": (q or {}).get("period_repeat"),
+            "fit_quality": res.get("fit_quality"),
             "probability": res.get("probability"), "model_warnings": list(res.get("warnings") or []),
             "mean_visible": float(np.mean(list((q or {}).get("visible", {}).values()))) if q else None}
 

@@ -36,6 +36,7 @@ KINDS: tuple[tuple[str, str], ...] = (
     ("gap filling filled a gap", "filled_off_body"), ("gap filling extrapolated", "extrapolated"),
     ("limb segment lengths vary", "segment_cv"), ("markers that do not move", "static"),
     ("seen rarely and not rebuilt", "rare"), ("markers seen in", "low_visible"),
+    ("do not repeat after the gait period", "period"),
 )
 """(text in the warning, the name of the check)."""
 

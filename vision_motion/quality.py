@@ -11,7 +11,9 @@ no marker held still in the image while the body moves (a static blob), no
 gap filled off the body (a marker extrapolated off the body before its first
 or after its last seen frame is poor only with blobs in marker colours in
 view: on clean clips the extrapolation at the clip's ends strays now and then
-while the answer stays right). The thresholds follow from what a rigid projected
+while the answer stays right), and that the tracks repeat after the gait period the
+filling chain used (a period doubled or halved by badly filled far-side markers
+gives a wrong answer on tracks that look plausible). The thresholds follow from what a rigid projected
 body can do; ``scripts/eval_quality_flags.py`` measures how often they flag
 clean clips (bundled, rendered, rendered from recorded motion) and
 ``scripts/bench_footage.py`` what they catch.
