@@ -251,3 +251,20 @@ def test_gains_fold_into_the_kernel_matrices():
                                  centres, np.arange(N_MARKERS), 8, plain)
     b = detect.detect_in_windows(frame, centres, np.arange(N_MARKERS), 8, model)
     np.testing.assert_allclose(np.nan_to_num(a.area), np.nan_to_num(b.area), rtol=0.05, atol=0.3)
+
+
+def test_choose_body_prefers_a_marker_sized_blob_to_a_large_object_nearer_the_body():
+    centres = np.array([[100.0 + 10 * (m % 3), 50.0 + 15 * m] for m in range(N_MARKERS)])
+    ankle = MARKER_INDEX["right_ankle"]
+    disc = centres[MARKER_INDEX["right_knee"]] + (0.0, 8.0)          # a large saturated disc beside the knee
+    allc = np.vstack([centres, disc[None]])
+    area = np.append(np.full(N_MARKERS, 50.0), 480.0)
+    cands = [np.array([m]) for m in range(N_MARKERS)]
+    cands[ankle] = np.array([N_MARKERS, ankle])
+    assert calibrate.choose_body(cands, allc)[ankle] == N_MARKERS        # compactness alone takes the disc
+    chosen = calibrate.choose_body(cands, allc, area=area)
+    assert chosen == {m: m for m in range(N_MARKERS)}
+    # a marker partly hidden (half its area) is still taken when it is the only blob of its colour
+    area[ankle] = 25.0
+    cands[ankle] = np.array([ankle])
+    assert calibrate.choose_body(cands, allc, area=area)[ankle] == ankle

@@ -87,6 +87,10 @@ FRINGE_PEAK: float = 0.5
 SLIVER: float = 0.5
 """A chosen blob smaller than this share of the median chosen blob does not start its marker."""
 
+SIZE_WEIGHT: float = 1.0
+"""Typical segment lengths a start blob costs per squared doubling of its area against the chosen markers'
+(:func:`choose_body`; the markers are discs of one size, a saturated object near the body is mostly larger)."""
+
 STATIC_LAG: tuple[int, ...] = (7, 14)
 """Frames after the start at which the candidate blobs are measured again for the static test."""
 
@@ -324,7 +328,8 @@ def hue_candidates(hue: np.ndarray) -> list[np.ndarray]:
     return [np.flatnonzero(d[:, m] <= HUE_MATCH_MAX_DEG) for m in range(N_MARKERS)]
 
 
-def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | None = None) -> dict[int, int]:
+def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | None = None,
+                area: np.ndarray | None = None) -> dict[int, int]:
     """One blob (or none) per marker such that the chosen blobs form the most compact body.
 
     Minimises the sum of the lengths of the body's segments
@@ -335,6 +340,11 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
     plus, for each of its segments, the length that segment had in a first
     pass that takes every candidate (at most three typical lengths), so that a
     far-away blob of its colour is not taken when the marker is hidden.
+    With ``area``, the markers being discs of one size, a blob costs a
+    marker that has several candidates :data:`SIZE_WEIGHT` typical segment
+    lengths per squared doubling (or halving) of its area against the median
+    area of the blobs the first pass chose (a large saturated object near the
+    body is no marker; a marker with one candidate is chosen as before).
     A blob chosen for two markers stays with the nearer hue, and the choice
     is made again without it for the other.
 
@@ -345,6 +355,8 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
     centers : ndarray, shape (k, 2)
     hue : ndarray, shape (k,), optional
         Blob hues (degrees) for the hue term.
+    area : ndarray, shape (k,), optional
+        Blob areas (pixels) for the size term.
 
     Returns
     -------
@@ -358,12 +370,15 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
 
     ref = np.asarray(MARKER_HUES_DEG, float)
 
+    size_cost = np.zeros(len(centers))
+
     def unary(m: int, o: int, scale: float, hue_scale: float) -> float:
         if o < 0:
             return scale if scale > 0 else 1e6
+        extra = scale * size_cost[o] if len(cands[m]) > 1 else 0.0
         if hue is None:
-            return 0.0
-        return hue_scale * float(_hue_diff(hue[o], ref[m]) / HUE_MATCH_MAX_DEG) ** 2
+            return extra
+        return extra + hue_scale * float(_hue_diff(hue[o], ref[m]) / HUE_MATCH_MAX_DEG) ** 2
 
     def solve(scale: float, miss: dict[tuple[int, int], float],
               hue_scale: float) -> tuple[dict[int, int], dict[tuple[int, int], float]]:
@@ -419,6 +434,9 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
         chosen, lengths = solve(0.0, {e: 0.0 for e in edges}, hue0)
         if lengths:
             typical = float(np.median(list(lengths.values())))
+            if area is not None and chosen:
+                ref_area = float(np.median([area[o] for o in chosen.values()]))
+                size_cost = SIZE_WEIGHT * (np.log2(np.maximum(np.asarray(area, float), 1.0) / max(ref_area, 1.0))) ** 2
             # a segment to a left-out marker costs what it measured in the first pass (at most 3 typical lengths)
             miss = {e: min(lengths.get(e, 3.0 * typical), 3.0 * typical) for e in edges}
             chosen, _ = solve(typical, miss, typical)
@@ -504,7 +522,7 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
     faint |= _rims(blobs)
     moving = blobs.take(np.flatnonzero(~static & ~faint))
     cands = hue_candidates(moving.hue)
-    chosen = choose_body(cands, moving.centers, moving.hue) if len(moving) else {}
+    chosen = choose_body(cands, moving.centers, moving.hue, moving.area) if len(moving) else {}
     taken = set(chosen.values())
     if chosen:
         # slivers (a marker mostly hidden, or a rim) do not start: the tracker finds them when they show
