@@ -268,3 +268,46 @@ def test_choose_body_prefers_a_marker_sized_blob_to_a_large_object_nearer_the_bo
     area[ankle] = 25.0
     cands[ankle] = np.array([ankle])
     assert calibrate.choose_body(cands, allc, area=area)[ankle] == ankle
+
+
+def test_static_objects_are_the_large_unchanged_saturated_regions():
+    from vision_motion.tracking import _background
+
+    n = 15
+    pts = _paths(n, seed=21)
+    vis = np.ones((n, N_MARKERS), bool)
+    big = (260.0, 60.0, (40, 200, 40), 16.0)            # a large static object
+    small = (260.0, 200.0, (200, 40, 200), RADIUS)      # a static blob of marker size: left to the tracker
+    frames = _frames(pts, vis, seed=4, clutter=[big, small])
+    sat = calibrate._saturation(frames[0])[2] > 0
+    obj = _background.static_objects(frames, sat, np.pi * RADIUS ** 2)
+    assert obj is not None
+    yy, xx = np.divmod(obj.index, W)
+    assert np.hypot(xx - big[0], yy - big[1]).max() <= big[3] + _background.GROW_PX + 1.5
+    assert obj.pixels >= 0.9 * np.pi * big[3] ** 2
+    # a later frame: the object greyed where it shows, the markers untouched (none of them is static)
+    later = _frames(_paths(n + 5, seed=21)[n:], np.ones((5, N_MARKERS), bool), seed=9, clutter=[big, small])[0]
+    out = obj.clean(later)
+    b = calibrate.saturated_blobs(out)
+    assert np.hypot(*(b.centers - big[:2]).T).min() > big[3]
+    assert np.hypot(*(b.centers - small[:2]).T).min() < 1.0
+    for m in range(N_MARKERS):
+        assert np.hypot(*(b.centers - _paths(n + 5, seed=21)[n, m]).T).min() < 0.5
+    # a moving object is not static
+    moving = [_frames(pts[i:i + 1], vis[i:i + 1], seed=i, clutter=[(200.0 + 3 * i, 60.0, (40, 200, 40), 16.0)])[0]
+              for i in range(n)]
+    assert _background.static_objects(moving, calibrate._saturation(moving[0])[2] > 0, np.pi * RADIUS ** 2) is None
+
+
+def test_a_marker_passing_a_large_static_object_of_its_colour_stays_on_the_marker(tmp_path):
+    n = 40
+    pts = _paths(n, seed=13)
+    vis = np.ones((n, N_MARKERS), bool)
+    m = MARKER_INDEX["left_wrist"]
+    centre = pts[:, m].mean(axis=0) + (22.0, 0.0)       # its disc edge within the marker's search window
+    clutter = [(centre[0], centre[1], MARKER_COLORS_BGR[m], 14.0)]
+    traj = track_video(_clip(tmp_path / "object.mp4", _frames(pts, vis, seed=5, clutter=clutter)), min_fraction_visible=0)
+    assert traj.meta["calibration"]["static_object_px"] > 0
+    seen = traj.visible[:, m]
+    assert seen.mean() > 0.9
+    assert np.hypot(*(traj.points[seen, m] - pts[seen, m]).T).max() < 1.0

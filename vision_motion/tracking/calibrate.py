@@ -43,7 +43,7 @@ import cv2
 import numpy as np
 
 from ..markers import MARKER_COLORS_BGR, MARKER_HUES_DEG, MARKER_INDEX, N_MARKERS
-from . import detect
+from . import _background, detect
 
 CAST_MIN: float = 0.06
 """Largest relative deviation of the white-balance gains left uncorrected (a clean scene's own tint)."""
@@ -167,6 +167,9 @@ class Calibration:
         Moving saturated blobs not taken as markers in the start frame.
     model : detect.ColorModel or None
         The adapted colour model (None when ``identity``).
+    objects : _background.StaticObjects or None
+        Large static saturated objects, greyed in every frame before tracking
+        (:meth:`clean`; None when the calibration saw no competing blob).
     """
 
     white_balance: tuple[float, float, float]
@@ -179,6 +182,11 @@ class Calibration:
     static_markers: np.ndarray = field(repr=False)
     clutter: int
     model: detect.ColorModel | None = field(default=None, repr=False)
+    objects: _background.StaticObjects | None = field(default=None, repr=False)
+
+    def clean(self, frame: np.ndarray) -> np.ndarray:
+        """``frame`` with the large static objects (:attr:`objects`) greyed where it shows them."""
+        return frame if self.objects is None else self.objects.clean(frame)
 
     @property
     def cast(self) -> float:
@@ -200,6 +208,7 @@ class Calibration:
                 "exposure_applied": bool(self.model is not None and self.exposure > EXPOSURE_MIN_GAIN),
                 "hues_adapted": bool(self.model is not None and self.model.hues_deg is not None),
                 "static_blobs": int(self.static_centers.shape[0]), "clutter_blobs": int(self.clutter),
+                "static_object_px": 0 if self.objects is None else self.objects.pixels,
                 "start_markers": len(self.start)}
 
 
@@ -214,6 +223,17 @@ def white_balance(frame: np.ndarray, stride: int = 8) -> np.ndarray:
     med = np.maximum(med, 1.0)
     g = med.mean() / med
     return g / g.mean()
+
+
+def _saturation(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """OpenCV hue (0..179), chroma and the mask (255 = strongly coloured) of a balanced frame, each (h, w) uint8."""
+    hsv = cv2.cvtColor(f, cv2.COLOR_BGR2HSV)
+    hch, sat, val = cv2.split(hsv)
+    chroma = cv2.multiply(sat, val, scale=1.0 / 255.0)
+    sigma = float(np.median(chroma[::4, ::4])) / 1.1774
+    thr = max(MIN_BLOB_CHROMA, 5.0 * sigma)
+    mask = cv2.bitwise_and(cv2.compare(chroma, thr, cv2.CMP_GE), cv2.compare(sat, 115, cv2.CMP_GE))
+    return hch, chroma, mask
 
 
 def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None, stride: int | None = None) -> Blobs:
@@ -238,12 +258,7 @@ def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None, stride: 
     f = frame if gains is None else cv2.transform(frame, np.diag(np.asarray(gains, np.float64)))
     if stride > 1:
         f = np.ascontiguousarray(f[::stride, ::stride])
-    hsv = cv2.cvtColor(f, cv2.COLOR_BGR2HSV)
-    hch, sat, val = cv2.split(hsv)
-    chroma = cv2.multiply(sat, val, scale=1.0 / 255.0)
-    sigma = float(np.median(chroma[::4, ::4])) / 1.1774
-    thr = max(MIN_BLOB_CHROMA, 5.0 * sigma)
-    mask = cv2.bitwise_and(cv2.compare(chroma, thr, cv2.CMP_GE), cv2.compare(sat, 115, cv2.CMP_GE))
+    hch, chroma, mask = _saturation(f)
     ys, xs = np.nonzero(mask)
     empty = Blobs(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
     if ys.size == 0:
@@ -555,6 +570,11 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
     static_m = near[static]
     start = {int(m): (float(moving.centers[j, 0]), float(moving.centers[j, 1])) for m, j in chosen.items()}
     start_area = {int(m): float(moving.area[j]) for m, j in chosen.items()}
+    objects = None
+    if competing and len(frames) > 1:
+        balanced = first if not apply_wb else cv2.transform(first, np.diag(np.asarray(gains, np.float64)))
+        marker_area = float(np.median(list(start_area.values()))) if start_area else float(np.median(blobs.area))
+        objects = _background.static_objects(list(frames), _saturation(balanced)[2] > 0, marker_area)
     model = None
     if not identity:
         total = gains * (min(exposure, EXPOSURE_MAX) if apply_exp else 1.0)
@@ -584,7 +604,7 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
             gains=tuple(float(g) for g in total) if (apply_wb or apply_exp) else None,
             hues_deg=tuple(float(v) for v in hues) if adapt_hues else None, tols_deg=tols, full_chroma=full)
     return Calibration(tuple(float(g) for g in wb), exposure, tuple(float(v) for v in hues), identity, start, start_area,
-                       static_c, static_m, clutter, model)
+                       static_c, static_m, clutter, model, objects)
 
 
 PRESENT_MIN_MARKERS: int = 4

@@ -696,6 +696,8 @@ def track_video(path: str | os.PathLike, *, progress: bool = False, **options: A
     try:
         source = iter(_progress(frames, enabled=progress, desc="tracking", total=info.n_frames, unit="frame"))
         cal, buffer, skipped = calibrate.find_start(source, hue_tol_deg=opt.hue_tol_deg)
+        if cal is not None and cal.objects is not None:      # large static saturated objects: never markers
+            buffer, source = [cal.clean(f) for f in buffer], map(cal.clean, source)
         for _ in range(skipped):             # the subject not in view yet
             pts.append(np.full((N_MARKERS, 2), np.nan))
             vis.append(np.zeros(N_MARKERS, bool))
