@@ -28,7 +28,12 @@ frames of the clip:
 6. **Body.** Where a marker's hue has several moving blobs (clutter), one per
    marker is chosen so that the markers form a compact body: the sum of the
    segment lengths of the body's tree (head-shoulders-elbows-wrists,
-   hip-knees-ankles) is minimal (:func:`choose_body`).
+   hip-knees-ankles) is minimal and their areas are those of discs of one
+   size (:func:`choose_body`).
+7. **Static objects.** Saturated regions of several marker areas that keep
+   their colour over the calibration frames are part of the scene: the
+   tracker sees them greyed wherever a frame still shows them
+   (:meth:`Calibration.clean`, :mod:`vision_motion.tracking._background`).
 
 When none of this finds anything unusual, the calibration is the identity and
 the tracker starts exactly as on the protocol's ideal colours.
