@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-STABLE_TOL: int = 12
+STABLE_TOL: int = 12  # literal: 8-bit units, not a marker count
 """Largest change (8-bit, any channel) of a pixel over the calibration frames for it to be unchanged (coding noise
 of a flat saturated region is a few units; a marker moving a pixel changes its rim by tens)."""
 
