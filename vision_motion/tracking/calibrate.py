@@ -28,7 +28,12 @@ frames of the clip:
 6. **Body.** Where a marker's hue has several moving blobs (clutter), one per
    marker is chosen so that the markers form a compact body: the sum of the
    segment lengths of the body's tree (head-shoulders-elbows-wrists,
-   hip-knees-ankles) is minimal (:func:`choose_body`).
+   hip-knees-ankles) is minimal and their areas are those of discs of one
+   size (:func:`choose_body`).
+7. **Static objects.** Saturated regions of several marker areas that keep
+   their colour over the calibration frames are part of the scene: the
+   tracker sees them greyed wherever a frame still shows them
+   (:meth:`Calibration.clean`, :mod:`vision_motion.tracking._background`).
 
 When none of this finds anything unusual, the calibration is the identity and
 the tracker starts exactly as on the protocol's ideal colours.
@@ -43,7 +48,7 @@ import cv2
 import numpy as np
 
 from ..markers import MARKER_COLORS_BGR, MARKER_HUES_DEG, MARKER_INDEX, N_MARKERS
-from . import detect
+from . import _background, detect
 
 CAST_MIN: float = 0.06
 """Largest relative deviation of the white-balance gains left uncorrected (a clean scene's own tint)."""
@@ -86,6 +91,10 @@ FRINGE_PEAK: float = 0.5
 
 SLIVER: float = 0.5
 """A chosen blob smaller than this share of the median chosen blob does not start its marker."""
+
+SIZE_WEIGHT: float = 1.0
+"""Typical segment lengths a start blob costs per squared doubling of its area against the chosen markers'
+(:func:`choose_body`; the markers are discs of one size, a saturated object near the body is mostly larger)."""
 
 STATIC_LAG: tuple[int, ...] = (7, 14)
 """Frames after the start at which the candidate blobs are measured again for the static test."""
@@ -163,6 +172,9 @@ class Calibration:
         Moving saturated blobs not taken as markers in the start frame.
     model : detect.ColorModel or None
         The adapted colour model (None when ``identity``).
+    objects : _background.StaticObjects or None
+        Large static saturated objects, greyed in every frame before tracking
+        (:meth:`clean`; None when the calibration saw no competing blob).
     """
 
     white_balance: tuple[float, float, float]
@@ -175,6 +187,11 @@ class Calibration:
     static_markers: np.ndarray = field(repr=False)
     clutter: int
     model: detect.ColorModel | None = field(default=None, repr=False)
+    objects: _background.StaticObjects | None = field(default=None, repr=False)
+
+    def clean(self, frame: np.ndarray) -> np.ndarray:
+        """``frame`` with the large static objects (:attr:`objects`) greyed where it shows them."""
+        return frame if self.objects is None else self.objects.clean(frame)
 
     @property
     def cast(self) -> float:
@@ -196,6 +213,7 @@ class Calibration:
                 "exposure_applied": bool(self.model is not None and self.exposure > EXPOSURE_MIN_GAIN),
                 "hues_adapted": bool(self.model is not None and self.model.hues_deg is not None),
                 "static_blobs": int(self.static_centers.shape[0]), "clutter_blobs": int(self.clutter),
+                "static_object_px": 0 if self.objects is None else self.objects.pixels,
                 "start_markers": len(self.start)}
 
 
@@ -210,6 +228,17 @@ def white_balance(frame: np.ndarray, stride: int = 8) -> np.ndarray:
     med = np.maximum(med, 1.0)
     g = med.mean() / med
     return g / g.mean()
+
+
+def _saturation(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """OpenCV hue (0..179), chroma and the mask (255 = strongly coloured) of a balanced frame, each (h, w) uint8."""
+    hsv = cv2.cvtColor(f, cv2.COLOR_BGR2HSV)
+    hch, sat, val = cv2.split(hsv)
+    chroma = cv2.multiply(sat, val, scale=1.0 / 255.0)
+    sigma = float(np.median(chroma[::4, ::4])) / 1.1774
+    thr = max(MIN_BLOB_CHROMA, 5.0 * sigma)
+    mask = cv2.bitwise_and(cv2.compare(chroma, thr, cv2.CMP_GE), cv2.compare(sat, 115, cv2.CMP_GE))
+    return hch, chroma, mask
 
 
 def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None, stride: int | None = None) -> Blobs:
@@ -234,12 +263,7 @@ def saturated_blobs(frame: np.ndarray, gains: np.ndarray | None = None, stride: 
     f = frame if gains is None else cv2.transform(frame, np.diag(np.asarray(gains, np.float64)))
     if stride > 1:
         f = np.ascontiguousarray(f[::stride, ::stride])
-    hsv = cv2.cvtColor(f, cv2.COLOR_BGR2HSV)
-    hch, sat, val = cv2.split(hsv)
-    chroma = cv2.multiply(sat, val, scale=1.0 / 255.0)
-    sigma = float(np.median(chroma[::4, ::4])) / 1.1774
-    thr = max(MIN_BLOB_CHROMA, 5.0 * sigma)
-    mask = cv2.bitwise_and(cv2.compare(chroma, thr, cv2.CMP_GE), cv2.compare(sat, 115, cv2.CMP_GE))
+    hch, chroma, mask = _saturation(f)
     ys, xs = np.nonzero(mask)
     empty = Blobs(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
     if ys.size == 0:
@@ -324,7 +348,8 @@ def hue_candidates(hue: np.ndarray) -> list[np.ndarray]:
     return [np.flatnonzero(d[:, m] <= HUE_MATCH_MAX_DEG) for m in range(N_MARKERS)]
 
 
-def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | None = None) -> dict[int, int]:
+def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | None = None,
+                area: np.ndarray | None = None) -> dict[int, int]:
     """One blob (or none) per marker such that the chosen blobs form the most compact body.
 
     Minimises the sum of the lengths of the body's segments
@@ -335,6 +360,11 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
     plus, for each of its segments, the length that segment had in a first
     pass that takes every candidate (at most three typical lengths), so that a
     far-away blob of its colour is not taken when the marker is hidden.
+    With ``area``, the markers being discs of one size, a blob costs a
+    marker that has several candidates :data:`SIZE_WEIGHT` typical segment
+    lengths per squared doubling (or halving) of its area against the median
+    area of the blobs the first pass chose (a large saturated object near the
+    body is no marker; a marker with one candidate is chosen as before).
     A blob chosen for two markers stays with the nearer hue, and the choice
     is made again without it for the other.
 
@@ -345,6 +375,8 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
     centers : ndarray, shape (k, 2)
     hue : ndarray, shape (k,), optional
         Blob hues (degrees) for the hue term.
+    area : ndarray, shape (k,), optional
+        Blob areas (pixels) for the size term.
 
     Returns
     -------
@@ -358,12 +390,15 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
 
     ref = np.asarray(MARKER_HUES_DEG, float)
 
+    size_cost = np.zeros(len(centers))
+
     def unary(m: int, o: int, scale: float, hue_scale: float) -> float:
         if o < 0:
             return scale if scale > 0 else 1e6
+        extra = scale * size_cost[o] if len(cands[m]) > 1 else 0.0
         if hue is None:
-            return 0.0
-        return hue_scale * float(_hue_diff(hue[o], ref[m]) / HUE_MATCH_MAX_DEG) ** 2
+            return extra
+        return extra + hue_scale * float(_hue_diff(hue[o], ref[m]) / HUE_MATCH_MAX_DEG) ** 2
 
     def solve(scale: float, miss: dict[tuple[int, int], float],
               hue_scale: float) -> tuple[dict[int, int], dict[tuple[int, int], float]]:
@@ -419,6 +454,9 @@ def choose_body(cands: list[np.ndarray], centers: np.ndarray, hue: np.ndarray | 
         chosen, lengths = solve(0.0, {e: 0.0 for e in edges}, hue0)
         if lengths:
             typical = float(np.median(list(lengths.values())))
+            if area is not None and chosen:
+                ref_area = float(np.median([area[o] for o in chosen.values()]))
+                size_cost = SIZE_WEIGHT * (np.log2(np.maximum(np.asarray(area, float), 1.0) / max(ref_area, 1.0))) ** 2
             # a segment to a left-out marker costs what it measured in the first pass (at most 3 typical lengths)
             miss = {e: min(lengths.get(e, 3.0 * typical), 3.0 * typical) for e in edges}
             chosen, _ = solve(typical, miss, typical)
@@ -504,7 +542,7 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
     faint |= _rims(blobs)
     moving = blobs.take(np.flatnonzero(~static & ~faint))
     cands = hue_candidates(moving.hue)
-    chosen = choose_body(cands, moving.centers, moving.hue) if len(moving) else {}
+    chosen = choose_body(cands, moving.centers, moving.hue, moving.area) if len(moving) else {}
     taken = set(chosen.values())
     if chosen:
         # slivers (a marker mostly hidden, or a rim) do not start: the tracker finds them when they show
@@ -537,6 +575,11 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
     static_m = near[static]
     start = {int(m): (float(moving.centers[j, 0]), float(moving.centers[j, 1])) for m, j in chosen.items()}
     start_area = {int(m): float(moving.area[j]) for m, j in chosen.items()}
+    objects = None
+    if competing and len(frames) > 1:
+        balanced = first if not apply_wb else cv2.transform(first, np.diag(np.asarray(gains, np.float64)))
+        marker_area = float(np.median(list(start_area.values()))) if start_area else float(np.median(blobs.area))
+        objects = _background.static_objects(list(frames), _saturation(balanced)[2] > 0, marker_area)
     model = None
     if not identity:
         total = gains * (min(exposure, EXPOSURE_MAX) if apply_exp else 1.0)
@@ -566,7 +609,7 @@ def calibrate(frames: Sequence[np.ndarray], *, hue_tol_deg: float = detect.HUE_T
             gains=tuple(float(g) for g in total) if (apply_wb or apply_exp) else None,
             hues_deg=tuple(float(v) for v in hues) if adapt_hues else None, tols_deg=tols, full_chroma=full)
     return Calibration(tuple(float(g) for g in wb), exposure, tuple(float(v) for v in hues), identity, start, start_area,
-                       static_c, static_m, clutter, model)
+                       static_c, static_m, clutter, model, objects)
 
 
 PRESENT_MIN_MARKERS: int = 4
