@@ -40,7 +40,7 @@ from vision_motion.evaluation import pyplot, report_parser, save_figure, write_r
 
 BATCHES = (1, 15, 100, 1000)
 DTAI = ("dtaidistance dtw_ndim.warping_path (C)", "dtaidistance dtw.warping_path_fast (C, ndim)")
-KERNEL = "kernel alone (solve_one, ready arrays)"
+KERNEL = "kernel alone (solve_one, reference inputs bound)"
 """The compiled call correspond() makes, on prepared inputs and output arrays: the floor of a single call."""
 TARGETS = {1: 150.0, 1000: 20.0}
 
@@ -90,8 +90,8 @@ def single_pair(flat_ref: np.ndarray, flat: np.ndarray, ref: np.ndarray, pats: n
     tau, xi, path = np.empty(ref.shape[0]), np.empty(ref.shape), np.empty(ref.shape[0], np.int64)
     fns = {"correspond() (default)": lambda: [correspond(ref, pats[i % 50]) for i in range(n)],
            "correspond() on Patterns": lambda: [correspond(ref_pattern, pattern_objs[i % 50]) for i in range(n)],
-           KERNEL: lambda: [kernel_one(ready_one[i % 50], *inputs, tau, xi, path) for i in range(n)],
-           "kernel solve_local, batch of one": lambda: [kernel(ready[i % 50], *inputs) for i in range(n)]}
+           KERNEL: lambda: [kernel_one(ready_one[i % 50], tau, xi, path) for i in range(n)],
+           "kernel solve_local, batch of one": lambda: [kernel(ready[i % 50]) for i in range(n)]}
     try:
         from tslearn.metrics import dtw_path
 

@@ -438,3 +438,38 @@ def test_cpu_identity_is_read_without_llvmlite():
     code = "import sys; from vision_motion._compiled import cpu_identity; print(bool(cpu_identity())); print('llvmlite' in sys.modules)"
     run = _run(code)
     assert run.stdout.split() == ["True", "False"], run.stderr
+
+
+def test_a_bound_kernel_gives_the_direct_calls_bits_and_keys_its_own_arguments(record):
+    """bind(solve_one, reference inputs): the build's function found once for the varying arguments' types, the
+    direct call's outputs bit for bit; a pattern of a type the build lacks (writeable) runs on the JIT, same bits."""
+    if not ONE:
+        pytest.skip("this correspondence kernel has no solve_one")
+    from vision_motion._compiled import bind
+    from vision_motion.containers import N_STEPS
+    from vision_motion.correspondence import _solve
+
+    calls = record("correspondence._kernel", "solve_one")
+    kernel = compiled("correspondence._kernel", "solve_one")
+    rng = np.random.default_rng(4)
+    dim = 2 * N_MARKERS
+    ref = rng.normal(size=(N_STEPS, dim))
+    inputs = _solve.prepare(np.ascontiguousarray(ref).tobytes(), 1.0, 4, 3, dim)[5]
+    bound = bind(kernel, inputs, head=1)
+
+    def outputs():
+        return np.empty(N_STEPS), np.empty((N_STEPS, N_MARKERS, 2)), np.empty(N_STEPS, np.int64)
+
+    for pat in (ref + rng.normal(scale=0.3, size=(3, N_STEPS, dim))).reshape(3, N_STEPS, N_MARKERS, 2):
+        ro = _solve.read_only(pat)
+        a, b = outputs(), outputs()
+        got = bound(ro, *a)
+        want = kernel(ro, *inputs, *b)
+        assert _same((got, a), (want, b))
+    assert len(calls) == 6  # both paths through the build
+    rw = np.ascontiguousarray(pat)
+    assert rw.flags.writeable and all(key[0] != arg_key(rw) for key in kernel.by_key)
+    a, b = outputs(), outputs()
+    got = bound(rw, *a)
+    assert len(calls) == 6  # not through the build
+    assert _same((got, a), (_aot.jit_kernel("correspondence._kernel", "solve_one")(rw, *inputs, *b), b))

@@ -1,7 +1,7 @@
 """Tests of vision_motion._compiled: lazy loading of the kernels (the ahead-of-time build: tests/test_aot.py)."""
 import pytest
 
-from vision_motion._compiled import AheadOfTime, clear_caches, compiled, find_build
+from vision_motion._compiled import AheadOfTime, bind, clear_caches, compiled, find_build
 
 KERNELS = [("correspondence._kernel", "solve_local"), ("tracking._kernel", "measure_windows"),
            ("tracking._kernel", "judge_and_update"), ("tracking._kernel", "coarse_peaks"), ("symmetry._kernel", "delay_residual")]
@@ -33,6 +33,31 @@ def test_compiled_returns_the_build_when_there_is_one(module, name, fresh_compil
     assert isinstance(fn, AheadOfTime) and fn.by_key and fn.name == f"{module}.{name}"
     assert len(fn.signatures) == len(fn.by_key) and all(sig.startswith("(") and " -> " in sig for sig in fn.signatures)
     assert compiled(module, name) is fn
+
+
+@pytest.mark.parametrize("head", [0, 1, 2])
+def test_bind_inserts_the_fixed_arguments_after_head(head):
+    """bind(f, fixed, head)(*args) is f(*args[:head], *fixed, *args[head:]) for a kernel that is not a build."""
+    def f(*args):
+        return args
+
+    assert bind(f, ("x", "y"), head)(1, 2) == (1, 2)[:head] + ("x", "y") + (1, 2)[head:]
+
+
+def test_bind_of_a_build_looks_up_the_full_argument_types():
+    """An AheadOfTime kernel bound: the function of the full key (varying + fixed types), the JIT for an unknown one."""
+    import numpy as np
+
+    from vision_motion._compiled import arg_key
+
+    fixed = np.zeros(3)
+    exported, jitted = [], []
+    key = (arg_key(1.0), arg_key(fixed), arg_key(True))
+    kernel = AheadOfTime("t.f", {key: lambda *a: exported.append(a) or "built"},
+                         lambda: (lambda *a: jitted.append(a) or "jit"))
+    call = bind(kernel, (fixed,), head=1)
+    assert call(2.0, False) == "built" and exported == [(2.0, fixed, False)]
+    assert call(2, False) == "jit" and jitted == [(2, fixed, False)]  # an int: not the built float64
 
 
 def test_missing_kernel_module_falls_back_to_none():

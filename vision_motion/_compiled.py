@@ -275,13 +275,71 @@ class AheadOfTime:
         if self._jit_fn is None:
             log.debug("%s: argument types %s are not in the ahead-of-time build; numba's JIT runs it",
                       self.name, [arg_key(a) for a in args])
+        return self.jit_kernel()(*args)
+
+    def jit_kernel(self) -> Any:
+        """numba's JIT of this kernel (imported on first use), for argument types the build does not have."""
+        if self._jit_fn is None:
             self._jit_fn = self._jit()
             if self._jit_fn is None:  # pragma: no cover - numba is a dependency
                 raise ImportError(f"{self.name}: not built for these argument types and numba is unavailable")
-        return self._jit_fn(*args)
+        return self._jit_fn
+
+    def bind(self, fixed: tuple[Any, ...], head: int) -> Callable[..., Any]:
+        """``f(*args)`` = ``self(*args[:head], *fixed, *args[head:])``, the types of ``fixed`` keyed once (see :func:`bind`)."""
+        fixed = tuple(fixed)
+        fixed_keys = tuple(map(arg_key, fixed))
+        chosen: dict[tuple, Callable[..., Any]] = {}
+
+        def call(*args: Any) -> Any:
+            keys = tuple(map(arg_key, args))
+            fn = chosen.get(keys)
+            if fn is None:
+                fn = self.by_key.get(keys[:head] + fixed_keys + keys[head:])
+                if fn is None:
+                    log.debug("%s: argument types are not in the ahead-of-time build; numba's JIT runs it", self.name)
+                    fn = self.jit_kernel()
+                chosen[keys] = fn
+            return fn(*args[:head], *fixed, *args[head:])
+
+        return call
 
     def __repr__(self) -> str:
         return f"<ahead-of-time kernel {self.name}: {len(self.by_key)} signature(s)>"
+
+
+def bind(kernel: Any, fixed: tuple[Any, ...], head: int = 0) -> Callable[..., Any]:
+    """``kernel`` with the arguments ``fixed`` inserted after the first ``head`` of every call.
+
+    For a kernel called many times with the same long tail of prepared
+    arguments (the correspondence's reference inputs): an
+    :class:`AheadOfTime` kernel then keys only the arguments that vary on each
+    call (the per-call type check of the build, :func:`arg_key`, would
+    otherwise cost about as much as the kernel; ``scripts/bench_correspondence.py``).
+    The fixed arguments must not change type (e.g. read-only arrays built once).
+
+    Parameters
+    ----------
+    kernel : callable
+        From :func:`compiled` (an :class:`AheadOfTime` or a numba dispatcher).
+    fixed : tuple
+        The arguments that every call shares.
+    head : int
+        How many of a call's own arguments come before ``fixed``.
+
+    Returns
+    -------
+    callable
+        ``f(*args)`` = ``kernel(*args[:head], *fixed, *args[head:])``.
+    """
+    if isinstance(kernel, AheadOfTime):
+        return kernel.bind(fixed, head)
+    fixed = tuple(fixed)
+
+    def call(*args: Any) -> Any:
+        return kernel(*args[:head], *fixed, *args[head:])
+
+    return call
 
 
 def find_build(group: str) -> Path | None:

@@ -91,7 +91,7 @@ def correspond(reference: Pattern | np.ndarray, pattern: Pattern | np.ndarray, l
         pat = pat.view()
         pat.setflags(write=False)
     tau, xi, path = np.empty(N_STEPS), np.empty(_SHAPE), np.empty(N_STEPS, np.int64)
-    finite, cost = last[7](pat, *last[5], tau, xi, path)
+    finite, cost = last[7](pat, tau, xi, path)
     if not finite:
         points(pattern, "pattern")  # raises the full check's message
         raise AssertionError("a pattern that is not finite passed the checks")  # pragma: no cover - unreachable

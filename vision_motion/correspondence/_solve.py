@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .._compiled import compiled
+from .._compiled import bind, compiled
 from .._trig import trig_matrix
 from ..containers import N_STEPS
 from . import _steps
@@ -75,7 +75,7 @@ def solve(ref: np.ndarray, pats: np.ndarray, lam: float, u: int, tau_modes: int 
     # the same reference again: its bytes compared (not hashed) with the last one's
     if not (last[0] == key and last[1] == lam and last[2] == u and last[3] == tau_modes and last[4] == ref.shape[1]):
         last = prepare(key, lam, u, tau_modes, ref.shape[1])
-    return last[6](read_only(pats), *last[5])
+    return last[6](read_only(pats))
 
 
 def prepare(key: bytes, lam: float, u: int, tau_modes: int, dim: int) -> tuple[Any, ...]:
@@ -93,12 +93,14 @@ def prepare(key: bytes, lam: float, u: int, tau_modes: int, dim: int) -> tuple[A
     -------
     tuple
         The new value of ``LAST[0]``: ``(key, lam, u, tau_modes, dim, inputs, kernel, kernel_one)``, where
-        ``kernel(pats, *inputs)`` runs the compiled correspondence of ``pats (B, N_STEPS, dim)`` (read-only,
-        C-contiguous float64) and ``kernel_one(pat, *inputs, tau, xi, path)`` that of one pattern into the
-        given arrays (:func:`vision_motion.correspondence._kernel.solve_one`).
+        ``kernel(pats)`` runs the compiled correspondence of ``pats (B, N_STEPS, dim)`` (read-only,
+        C-contiguous float64) and ``kernel_one(pat, tau, xi, path)`` that of one pattern into the given arrays
+        (:func:`vision_motion.correspondence._kernel.solve_local` and ``solve_one`` with ``inputs`` bound,
+        :func:`vision_motion._compiled.bind`).
     """
     inputs = _reference_inputs(key, dim, int(u), float(lam), int(tau_modes))
-    last = LAST[0] = (key, lam, u, tau_modes, dim, inputs, _kernel(), _kernel("solve_one"))
+    last = LAST[0] = (key, lam, u, tau_modes, dim, inputs, bind(_kernel(), inputs, head=1),
+                      bind(_kernel("solve_one"), inputs, head=1))
     return last
 
 
