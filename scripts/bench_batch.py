@@ -81,9 +81,11 @@ def _child_env(tree: str | None) -> dict:
 
     The children run in the temporary folder: ``python -c`` puts the current
     folder before PYTHONPATH, which from a checkout would import that
-    checkout's package whatever ``tree`` says.
+    checkout's package whatever ``tree`` says. ``PYTHONDONTWRITEBYTECODE`` is
+    dropped: a user's Python writes the package's bytecode once and reads it
+    afterwards (with it set, every child would compile the sources again).
     """
-    env = dict(os.environ)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     env["PYTHONPATH"] = os.pathsep.join([str(tree or ROOT), *filter(None, [env.get("PYTHONPATH")])])
     return env
 
