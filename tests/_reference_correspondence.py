@@ -134,3 +134,17 @@ def correspond(ref: np.ndarray, pat: np.ndarray, lam: float, upsample: int = 1,
     # eq. 15: the spatial shifts are the residual
     xi = np.stack([pat[m] - (linear_at(ref, s[m]) if u == 1 else trig_at(ref, s[m])) for m in range(n_steps)])
     return tau, xi, total, path
+
+
+def assert_batch_matches(got, ref: np.ndarray, pats: np.ndarray, lam: float, upsample: int, tau_modes: int) -> None:
+    """``got`` (a batch correspondence of ``pats`` to ``ref``) equals :func:`correspond` pattern by pattern:
+    the same DP path, tau, xi and cost to 1e-12."""
+    import pytest
+
+    n = ref.shape[0]
+    for i, pat in enumerate(pats):
+        tau, xi, cost, path = correspond(ref.reshape(n, -1), pat.reshape(n, -1), lam, upsample, tau_modes)
+        np.testing.assert_array_equal(got.path[i], path)
+        np.testing.assert_allclose(got.tau[i], tau, atol=1e-12)
+        np.testing.assert_allclose(got.xi[i].reshape(n, -1), xi, atol=1e-12)
+        assert got.cost[i] == pytest.approx(cost, rel=1e-12, abs=1e-12)

@@ -159,14 +159,7 @@ def test_judge_and_update_equals_the_jit_and_the_reference(record):
     rng = np.random.default_rng(11)
     n = N_MARKERS
     for _ in range(10):
-        state = tracker._State(pos=rng.uniform(0, 300, (n, 2)), vel=rng.normal(0, 2, (n, 2)), acc=rng.normal(0, 0.3, (n, 2)),
-                               seen=rng.uniform(0, 300, (n, 2)), streak=rng.integers(0, 5, n), area=rng.uniform(40, 60, n),
-                               miss=rng.integers(0, 4, n) * (rng.random(n) < 0.4), lk_run=rng.integers(0, 3, n),
-                               lost=rng.random(n) < 0.2)
-        idx = np.sort(rng.choice(n, rng.integers(1, n + 1), replace=False)).astype(np.int64)
-        cen = rng.uniform(0, 300, (idx.size, 2))
-        typical = state.area[idx].copy()
-        area = typical * np.where(rng.random(idx.size) < 0.7, rng.uniform(0.9, 1.15, idx.size), rng.uniform(0.1, 2.5, idx.size))
+        state, idx, cen, area, typical = reference.random_update_inputs(rng, n)
         results = []
         for update in (tracker._update_kernel(), reference.judge_and_update):
             st = tracker._State(*(a.copy() for a in state))
@@ -195,12 +188,7 @@ def test_solve_local_equals_the_jit_and_the_reference(record, upsample, tau_mode
     ref = np.einsum("nk,kmd->nmd", basis, rng.normal(size=(4, N_MARKERS, 2)))
     pats = np.stack([ref + np.einsum("nk,kmd->nmd", basis, rng.normal(scale=0.3, size=(4, N_MARKERS, 2))) for _ in range(4)])
     got = correspond_batch(ref, pats, lam=lam, upsample=upsample, tau_modes=tau_modes)
-    for i, pat in enumerate(pats):
-        tau, xi, cost, path = naive.correspond(ref.reshape(N_STEPS, -1), pat.reshape(N_STEPS, -1), lam, upsample, tau_modes)
-        np.testing.assert_array_equal(got.path[i], path)
-        np.testing.assert_allclose(got.tau[i], tau, atol=1e-12)
-        np.testing.assert_allclose(got.xi[i].reshape(N_STEPS, -1), xi, atol=1e-12)
-        assert got.cost[i] == pytest.approx(cost, rel=1e-12, abs=1e-12)
+    naive.assert_batch_matches(got, ref, pats, lam, upsample, tau_modes)
     _replay_on_jit("correspondence._kernel", "solve_local", calls)
 
 

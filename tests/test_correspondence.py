@@ -356,12 +356,7 @@ def test_compiled_kernel_matches_naive_reference(upsample, tau_modes, lam):
     ref = smooth_cycle(rng, step_phases())
     pats = np.stack([smooth_cycle(rng, limp_like(step_phases())) for _ in range(3)] + [ref, smooth_cycle(rng, step_phases())])
     got = correspond_batch(ref, pats, lam=lam, upsample=upsample, tau_modes=tau_modes)
-    for i, pat in enumerate(pats):
-        tau, xi, cost, path = naive.correspond(ref.reshape(N_STEPS, -1), pat.reshape(N_STEPS, -1), lam, upsample, tau_modes)
-        np.testing.assert_array_equal(got.path[i], path)
-        np.testing.assert_allclose(got.tau[i], tau, atol=1e-12)
-        np.testing.assert_allclose(got.xi[i].reshape(N_STEPS, -1), xi, atol=1e-12)
-        assert got.cost[i] == pytest.approx(cost, rel=1e-12, abs=1e-12)
+    naive.assert_batch_matches(got, ref, pats, lam, upsample, tau_modes)
 
 
 @pytest.mark.parametrize("upsample", UPSAMPLES)

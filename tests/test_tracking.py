@@ -289,14 +289,7 @@ def test_compiled_update_matches_reference():
     rng = np.random.default_rng(11)
     n = N_MARKERS
     for trial in range(20):
-        state = tracker._State(pos=rng.uniform(0, 300, (n, 2)), vel=rng.normal(0, 2, (n, 2)), acc=rng.normal(0, 0.3, (n, 2)),
-                               seen=rng.uniform(0, 300, (n, 2)), streak=rng.integers(0, 5, n),
-                               area=rng.uniform(40, 60, n), miss=rng.integers(0, 4, n) * (rng.random(n) < 0.4),
-                               lk_run=rng.integers(0, 3, n), lost=rng.random(n) < 0.2)
-        idx = np.sort(rng.choice(n, rng.integers(1, n + 1), replace=False)).astype(np.int64)
-        cen = rng.uniform(0, 300, (idx.size, 2))
-        typical = state.area[idx].copy()
-        area = typical * np.where(rng.random(idx.size) < 0.7, rng.uniform(0.9, 1.15, idx.size), rng.uniform(0.1, 2.5, idx.size))
+        state, idx, cen, area, typical = reference.random_update_inputs(rng, n)
         results = []
         for update in (tracker._update_kernel(), reference.judge_and_update):
             st = tracker._State(*(a.copy() for a in state))
