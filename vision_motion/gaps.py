@@ -167,18 +167,31 @@ def fill_track(p: np.ndarray, max_gap: int | None = None, edges: str = "hold",
     ndarray, shape (n, 2)
         A new track, NaN where not filled.
     """
+    return _fill_track(p, max_gap, edges, interpolant)
+
+
+def _fill_track(p: np.ndarray, max_gap: int | None, edges: str, interpolant: Interpolant,
+                served: Callable[[int, int], bool] | None = None) -> np.ndarray:
+    """:func:`fill_track`, leaving the interior gaps ``[a, b)`` with ``served(a, b)`` to the caller (NaN).
+
+    The interpolant is built only when a gap needs it (its values at a gap depend on the known samples alone).
+    """
     known = np.isfinite(p).all(axis=1)
     out = p.copy()
     if known.all() or not known.any():
         return out
     t = np.flatnonzero(known)
-    f = interpolant(t.astype(float), p[known])
+    f = None
     n = p.shape[0]
     for a, b in runs(~known):
         if max_gap is not None and b - a > max_gap:
             continue
         q = np.arange(a, b)
         if a > 0 and b < n:
+            if served is not None and served(int(a), int(b)):
+                continue
+            if f is None:
+                f = interpolant(t.astype(float), p[known])
             out[a:b] = f(q.astype(float))
         elif edges == "hold":
             out[a:b] = p[t[0]] if a == 0 else p[t[-1]]
@@ -212,15 +225,18 @@ def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndar
         angle = np.unwrap(np.arctan2(rel[t, 1], rel[t, 0]))
         length = np.hypot(rel[t, 0], rel[t, 1])
         f = cubic_spline(t.astype(float), np.stack([angle, length], axis=1), extrapolate=False)
-        col = fill_track(pts[:, m], max_gap, edges)      # edges and gaps the parent cannot serve
+
+        def served(a: int, b: int) -> bool:
+            q = np.arange(a, b)
+            return bool((np.isfinite(base[q]).all(axis=1) & (q > t[0]) & (q < t[-1])).all())
+
+        col = _fill_track(pts[:, m], max_gap, edges, spline_interpolant, served)  # edges and gaps the parent cannot serve
         for a, b in runs(~known):
-            if a == 0 or b == pts.shape[0] or (max_gap is not None and b - a > max_gap):
+            if a == 0 or b == pts.shape[0] or (max_gap is not None and b - a > max_gap) or not served(a, b):
                 continue
             q = np.arange(a, b)
-            good = np.isfinite(base[q]).all(axis=1) & (q > t[0]) & (q < t[-1])
-            if good.all():
-                ang, ln = f(q.astype(float)).T
-                col[a:b] = base[q] + np.stack([ln * np.cos(ang), ln * np.sin(ang)], axis=1)
+            ang, ln = f(q.astype(float)).T
+            col[a:b] = base[q] + np.stack([ln * np.cos(ang), ln * np.sin(ang)], axis=1)
         out[:, m] = col
     return out
 
