@@ -398,9 +398,10 @@ def fill_from_partner(traj: Trajectories, period_frames: float | None = None, *,
         delays[side], gains[side] = fit_delay(rel, period, side) if time_warp else (np.full(traj.n_frames, period / 2), 0.0)
     dl = {m: delays["left" if MARKER_NAMES[m].startswith("left") else "right"] for m in LATERAL}
     info["delay_gain"] = gains
-    pred = {m: partner_prediction(rel_p, MIRROR_INDEX[m], period, dl[m]) for m in LATERAL}
+    # the fill of the targets (the view below is fitted on every left/right marker)
+    pred = {m: partner_prediction(rel_p, MIRROR_INDEX[m], period, dl[m]) for m in targets}
     hc = (hip - _centre(traj, hip)) / scale[:, None]
-    parallax = {m: _parallax(rel_p, MIRROR_INDEX[m], period, hc, pred[m], dl[m]) for m in LATERAL}
+    parallax = {m: _parallax(rel_p, MIRROR_INDEX[m], period, hc, pred[m], dl[m]) for m in targets}
     # the view is fitted on measured samples only (no interpolated partner samples)
     pred_seen = {m: partner_prediction(rel, MIRROR_INDEX[m], period, dl[m]) for m in LATERAL}
     travel = float(np.max(np.ptp(hc, axis=0)))
