@@ -126,6 +126,26 @@ def test_compiled_window_measurement_matches_reference(tmp_path, half, step):
         assert np.isfinite(a.centers[:N_MARKERS]).all() and np.isnan(a.centers[-1]).all()
 
 
+def test_window_measurement_follows_the_model_when_it_changes(tmp_path):
+    # detect_in_windows keeps the kernel bound to the last model's arrays: alternating models (another noise
+    # floor and hue band) must give each model's own measurement, as the naive reference computes it
+    rng = np.random.default_rng(7)
+    pts = _layout(rng)[None]
+    f = next(iter(video.iter_frames(_clip(tmp_path / "still.mp4", pts, seed=7))))
+    base = detect.estimate_color_model(f)
+    other = detect.ColorModel(floor=base.floor + 25.0, hue_tol_deg=base.hue_tol_deg / 2)
+    centres, markers = pts[0] + rng.uniform(-2, 2, pts[0].shape), np.arange(N_MARKERS)
+    areas = {}
+    for model in (base, other, base, other):
+        a = detect.detect_in_windows(f, centres, markers, 12, model)
+        b = reference.detect_in_windows(f, centres, markers, 12, model)
+        np.testing.assert_allclose(a.area, b.area, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(a.centers, b.centers, rtol=0, atol=1e-4)
+        areas.setdefault(id(model), []).append(a.area)
+    assert not np.allclose(areas[id(base)][0], areas[id(other)][0])   # the two models do measure differently
+    np.testing.assert_array_equal(areas[id(base)][0], areas[id(base)][1])
+
+
 @pytest.mark.parametrize("step", [1, 3])
 def test_compiled_coarse_peaks_match_reference(tmp_path, step):
     rng = np.random.default_rng(step)

@@ -35,7 +35,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .._compiled import compiled
+from .._compiled import bind, compiled
 from ..markers import MARKER_COLORS_BGR, MARKER_HUES_DEG
 
 HUE_TOL_DEG: float = 12.0
@@ -225,6 +225,25 @@ def _kernel(name: str) -> Any:
     return compiled("tracking._kernel", name)
 
 
+def bound_kernel(kernel: Any, fixed: tuple[Any, ...], head: int = 0) -> Any:
+    """``kernel`` (a compiled kernel of tracking) with the arguments ``fixed`` inserted after the first ``head``
+    of every call (:func:`vision_motion._compiled.bind`: their types are keyed once, not on every call)."""
+    return bind(kernel, fixed, head)
+
+
+_MEASURE: list[Any] = [(None, None)]
+"""``[(model, measure_windows bound to its arrays)]`` of the last :func:`detect_in_windows` (a clip's tracking
+uses one model); one pair, replaced in one assignment, so that threads never mix two models."""
+
+
+def _measure_kernel(model: ColorModel) -> Any:
+    last, fn = _MEASURE[0]
+    if last is not model:
+        fn = bound_kernel(_kernel("measure_windows"), (model.folded, float(model.floor), model.denom), head=5)
+        _MEASURE[0] = (model, fn)
+    return fn
+
+
 def load_kernels() -> None:
     """Load every kernel of :data:`KERNELS` now, e.g. before forking workers.
 
@@ -269,9 +288,8 @@ def detect_in_windows(frame: np.ndarray, centers: np.ndarray, markers: np.ndarra
     cen = np.empty((m, 2))
     area = np.empty(m)
     clipped = np.empty(m, bool)
-    _kernel("measure_windows")(frame, np.ascontiguousarray(centers, dtype=np.float64),
-                               np.ascontiguousarray(markers, dtype=np.int64), int(half), int(step),
-                               model.folded, float(model.floor), model.denom, cen, area, clipped)
+    _measure_kernel(model)(frame, np.ascontiguousarray(centers, dtype=np.float64),
+                           np.ascontiguousarray(markers, dtype=np.int64), int(half), int(step), cen, area, clipped)
     return WindowResult(cen, area, clipped)
 
 

@@ -287,6 +287,7 @@ class _Tracker:
                         seen=np.full((n, 2), np.nan),
                         area=np.full(n, np.nan),
                         miss=np.zeros(n, int), lk_run=np.zeros(n, int), lost=np.ones(n, bool))
+        self._update = detect.bound_kernel(_update_kernel(), (self.s,))   # the state never rebound: typed once
         self.typical_area = np.nan
         self.radius_measured = np.nan
         self.lo, self.hi = opt.visible_area
@@ -412,8 +413,8 @@ class _Tracker:
                         area[back_j[still]] = 0.0
             # all markers grow or shrink together when the subject's distance changes: each is judged
             # against the others (mean ratio of the plausible ones), not against its past alone
-            ratio, good, back = _update_kernel()(s, idx.astype(np.int64), cen, area, typical, self.lo, self.hi,
-                                                 opt.area_smoothing, self.stats["reacquired"], out, vis)
+            ratio, good, back = self._update(idx.astype(np.int64), cen, area, typical, self.lo, self.hi,
+                                             opt.area_smoothing, self.stats["reacquired"], out, vis)
             if back:
                 self.n_lost = int(s.lost.sum())
             if not good.all():
