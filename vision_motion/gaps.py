@@ -216,7 +216,8 @@ def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndar
             out[:, m] = fill_track(pts[:, m], max_gap, edges)
             continue
         base = out[:, parent]                         # the parent, already filled
-        ok = known & np.isfinite(base).all(axis=1)
+        base_ok = np.isfinite(base).all(axis=1)
+        ok = known & base_ok
         if ok.sum() < 4:
             out[:, m] = fill_track(pts[:, m], max_gap, edges)
             continue
@@ -226,9 +227,9 @@ def _fill_kinematic(pts: np.ndarray, max_gap: int | None, edges: str) -> np.ndar
         length = np.hypot(rel[t, 0], rel[t, 1])
         f = cubic_spline(t.astype(float), np.stack([angle, length], axis=1), extrapolate=False)
 
-        def served(a: int, b: int) -> bool:
-            q = np.arange(a, b)
-            return bool((np.isfinite(base[q]).all(axis=1) & (q > t[0]) & (q < t[-1])).all())
+        def served(a: int, b: int, lo: int = int(t[0]), hi: int = int(t[-1]), base_ok: np.ndarray = base_ok) -> bool:
+            """Whether the parent serves the whole gap [a, b): seen (or filled) there, inside the relative spline."""
+            return a > lo and b - 1 < hi and bool(base_ok[a:b].all())
 
         col = _fill_track(pts[:, m], max_gap, edges, spline_interpolant, served)  # edges and gaps the parent cannot serve
         for a, b in runs(~known):
