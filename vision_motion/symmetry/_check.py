@@ -43,7 +43,8 @@ def gait_asymmetry(traj: Trajectories, period: float) -> tuple[float | None, int
     raw = np.where(seen[..., None], pts, np.nan)
     if not (seen[:, HIP].any() and seen[:, HEAD].any()):
         return None, 0
-    base = fill_gaps(traj).points
+    # the fill leaves a gap-free hip and head as they are (the filled tracks of the pipeline): no need to run it
+    base = pts if np.isfinite(pts[:, [HIP, HEAD]]).all() else fill_gaps(traj).points
     hip, head = base[:, HIP], base[:, HEAD]
     scale = _smooth_scale(head, hip)
     rel = (raw - hip[:, None, :]) / scale[:, None, None]
