@@ -18,7 +18,7 @@ horizontal travel direction ``u`` (from the smoothed pelvis velocity) and the ve
 - ``cadence``: gait cycles per second (autocorrelation of the ankle excursion), ``stride``: speed / cadence.
 
 Left and right are averaged. The walker: its canonical walk and run and its seeded run population as the built-in
-model draws it (``model.DEFAULT_HIP_AMPLITUDES``, ``model.DEFAULT_RUN_BLEND_RANGE``), every extra run prototype of
+model draws it (``model.DEFAULT_HIP_AMPLITUDES``), every extra run prototype of
 the built-in model (``model.DEFAULT_RUN_BLENDS``), and with ``--variant NAME:field=value,...`` any further
 ``WalkerParams`` changes of the canonical run (e.g. ``--variant wide:hip_amplitude=1.5,leg_amplitude=1.1``). Evaluation-only sources
 (Bandai-Namco, UCalgary) are never read here.
@@ -275,8 +275,8 @@ def main(argv: list[str] | None = None) -> int:
         cols.setdefault("cmu07/walk", []).append(kinematics(*real_clip(p, args.fps, args.max_seconds)))
     for style in ("walk", "run"):
         cols[f"walker/{style}"] = [kinematics(walker_clip(style, sample_params(style), args.fps), args.fps)]
-    hips, blends = model.DEFAULT_HIP_AMPLITUDES.get("run"), model.DEFAULT_RUN_BLEND_RANGE
-    cols["pop/run"] = [kinematics(walker_clip("run", sample_params("run", model.DEFAULT_SEED + k, hip_amplitude=hips, run_blend=blends),
+    hips = model.DEFAULT_HIP_AMPLITUDES.get("run")
+    cols["pop/run"] = [kinematics(walker_clip("run", sample_params("run", model.DEFAULT_SEED + k, hip_amplitude=hips),
                                               args.fps), args.fps) for k in range(args.population)]
     for blend in model.DEFAULT_RUN_BLENDS:
         cols[f"proto/run_blend{blend:g}"] = [kinematics(walker_clip("run", sample_params("run", run_blend=blend), args.fps), args.fps)]

@@ -121,13 +121,11 @@ def _meta(m: Mapping[str, Any] | None, param: str) -> dict[str, Any]:
     m = _mapping(m, param)
     try:
         json.dumps(m)  # plain JSON already (the common case: every replace() re-checks): no conversion needed
-        return m
     except (TypeError, ValueError):
-        pass
-    try:
-        json.dumps(to_jsonable(m))
-    except (TypeError, ValueError) as exc:
-        raise fail(param, "a JSON-serialisable mapping", type(m).__name__) from exc
+        try:
+            json.dumps(to_jsonable(m))
+        except (TypeError, ValueError) as exc:
+            raise fail(param, "a JSON-serialisable mapping", type(m).__name__) from exc
     return m
 
 

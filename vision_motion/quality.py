@@ -316,25 +316,18 @@ def _still_runs(traj: Trajectories) -> list[str]:
     return found
 
 
-def _lag_motion(traj: Trajectories, lag: float) -> float:
-    """Median distance (head-hip lengths) a seen limb marker moves relative to the hip over ``lag`` frames (NaN: too few)."""
-    pts, vis = traj.points, traj.visible
-    n = traj.n_frames
+def _lag_motion(rel: np.ndarray, seen: np.ndarray, lag: float) -> float:
+    """Median distance a seen marker of ``rel (n, k, 2)`` moves over ``lag`` frames (NaN: too few seen pairs)."""
+    n = rel.shape[0]
     k = int(np.floor(lag))
     if k < 1 or k + 1 >= n:
         return float("nan")
     w = lag - k
-    hip = pts[:, MARKER_INDEX["hip"]]
-    scale = float(np.nanmedian(np.linalg.norm(pts[:, MARKER_INDEX["head"]] - hip, axis=-1)))
-    limbs = list(_LIMBS)
-    rel = (pts - hip[:, None, :])[:, limbs]
     later = (1.0 - w) * rel[k:n - 1] + w * rel[k + 1:]               # linear interpolation at t + lag
-    both = vis[:n - k - 1][:, limbs] & vis[k:n - 1][:, limbs] & vis[k + 1:][:, limbs]
+    both = seen[:n - k - 1] & seen[k:n - 1] & seen[k + 1:]
     d = np.linalg.norm(later - rel[:n - k - 1], axis=-1)[both]
     d = d[np.isfinite(d)]
-    if d.size < PERIOD_MIN_PAIRS or not np.isfinite(scale) or scale <= 0:
-        return float("nan")
-    return float(np.median(d) / scale)
+    return float(np.median(d)) if d.size >= PERIOD_MIN_PAIRS else float("nan")
 
 
 def period_repeat(traj: Trajectories, period: float) -> float:
@@ -354,7 +347,15 @@ def period_repeat(traj: Trajectories, period: float) -> float:
     period : float
         Gait period in frames.
     """
-    full, half = _lag_motion(traj, float(period)), _lag_motion(traj, 0.5 * float(period))
+    pts = traj.points
+    hip = pts[:, MARKER_INDEX["hip"]]
+    scale = float(np.nanmedian(np.linalg.norm(pts[:, MARKER_INDEX["head"]] - hip, axis=-1)))
+    if not np.isfinite(scale) or scale <= 0:                            # no body to measure against
+        return float("nan")
+    limbs = list(_LIMBS)
+    rel = (pts - hip[:, None, :])[:, limbs]                             # the ratio below needs no scale
+    seen = traj.visible[:, limbs]
+    full, half = _lag_motion(rel, seen, float(period)), _lag_motion(rel, seen, 0.5 * float(period))
     if not (np.isfinite(full) and np.isfinite(half)) or half <= 0:
         return float("nan")
     return full / half

@@ -60,9 +60,6 @@ RUN_REAL_SUBJECT: str = "cmu09"
 """The real subject the walker's ``run_real`` anchor is fitted to: a model built without this subject
 (``exclude_subjects``) has no run-blend prototypes or members, so its held-out score is a stranger's."""
 
-DEFAULT_RUN_BLEND_RANGE: tuple[float, float] | None = None
-"""Range of ``run_blend`` the run population members draw (``sample_params(run_blend=)``; None: the hand-tuned run)."""
-
 DEFAULT_MARCH_EXAMPLES: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)
 """Degrees of marching of the examples that train the built-in march networks."""
 
@@ -110,10 +107,6 @@ def _view_pattern(style: str, direction: float, elevation: float, march_degree: 
     """
     direction = check_number(direction, "direction", low=-MAX_VIEW_ANGLE, high=MAX_VIEW_ANGLE)
     return projected_pattern(style, direction, elevation, march_degree, random_state, hip_amplitude, arm_amplitude, run_blend)
-
-
-def _population_blend(style: str, exclude: frozenset[str] = frozenset()) -> tuple[float, float] | None:
-    return DEFAULT_RUN_BLEND_RANGE if style == "run" and RUN_REAL_SUBJECT not in exclude else None
 
 
 def default_training_set(example_direction_deg: float | None = None, population: int | None = None, *, real: bool | None = None,
@@ -183,8 +176,7 @@ def default_training_set(example_direction_deg: float | None = None, population:
         for k in range(n_pop):
             d, e = (float(v) for v in rng.uniform([-dmax, -25.0], [dmax, 25.0]))
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
-            p = _view_pattern(style, d, e, m, DEFAULT_SEED + k, DEFAULT_HIP_AMPLITUDES.get(style),
-                             run_blend=_population_blend(style, exclude))
+            p = _view_pattern(style, d, e, m, DEFAULT_SEED + k, DEFAULT_HIP_AMPLITUDES.get(style))
             params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
             pats.append(p.replace(params=params, meta={**p.meta, "subject": f"population-{DEFAULT_SEED + k}"}))
             proto.append(False)
@@ -257,7 +249,7 @@ def default_calibration_set(population: int | None = None, real: bool = True, *,
             d, e = (float(v) for v in rng.uniform([-DEFAULT_EXAMPLE_DIRECTION_DEG, -25.0], [DEFAULT_EXAMPLE_DIRECTION_DEG, 25.0]))
             m = float(rng.uniform(0.25, 1.0)) if style == "march" else 0.0
             seed = DEFAULT_SEED + CALIBRATION_SEED_OFFSET + k
-            p = _view_pattern(style, d, e, m, seed, DEFAULT_HIP_AMPLITUDES.get(style), run_blend=_population_blend(style, check_subjects(exclude_subjects)))
+            p = _view_pattern(style, d, e, m, seed, DEFAULT_HIP_AMPLITUDES.get(style))
             params = {"direction_deg": d, "azimuth_deg": d, "elevation_deg": e, **({"march_degree": m} if style == "march" else {})}
             out.append(p.replace(params=params, meta={**p.meta, "subject": f"population-{seed}"}))
     return out + ([p for p in real_calibration_patterns() if p.meta.get("subject") not in skip] if real else [])

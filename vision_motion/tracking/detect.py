@@ -225,12 +225,6 @@ def _kernel(name: str) -> Any:
     return compiled("tracking._kernel", name)
 
 
-def bound_kernel(kernel: Any, fixed: tuple[Any, ...], head: int = 0) -> Any:
-    """``kernel`` (a compiled kernel of tracking) with the arguments ``fixed`` inserted after the first ``head``
-    of every call (:func:`vision_motion._compiled.bind`: their types are keyed once, not on every call)."""
-    return bind(kernel, fixed, head)
-
-
 _MEASURE: list[Any] = [(None, None)]
 """``[(model, measure_windows bound to its arrays)]`` of the last :func:`detect_in_windows` (a clip's tracking
 uses one model); one pair, replaced in one assignment, so that threads never mix two models."""
@@ -239,7 +233,7 @@ uses one model); one pair, replaced in one assignment, so that threads never mix
 def _measure_kernel(model: ColorModel) -> Any:
     last, fn = _MEASURE[0]
     if last is not model:
-        fn = bound_kernel(_kernel("measure_windows"), (model.folded, float(model.floor), model.denom), head=5)
+        fn = bind(_kernel("measure_windows"), (model.folded, float(model.floor), model.denom), head=5)
         _MEASURE[0] = (model, fn)
     return fn
 

@@ -63,6 +63,7 @@ from typing import Any, NamedTuple
 import cv2
 import numpy as np
 
+from .._compiled import bind
 from .._log import get_logger, progress as _progress
 from .._validation import check_input_file, check_number, fail
 from ..containers import Trajectories
@@ -287,7 +288,7 @@ class _Tracker:
                         seen=np.full((n, 2), np.nan),
                         area=np.full(n, np.nan),
                         miss=np.zeros(n, int), lk_run=np.zeros(n, int), lost=np.ones(n, bool))
-        self._update = detect.bound_kernel(_update_kernel(), (self.s,))   # the state never rebound: typed once
+        self._update = bind(_update_kernel(), (self.s,))   # the state is never rebound: its types keyed once
         self.typical_area = np.nan
         self.radius_measured = np.nan
         self.lo, self.hi = opt.visible_area
